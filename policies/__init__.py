@@ -1,0 +1,1 @@
+"""Controllers that act in the warehouse: the paper's baseline and RL adapters."""

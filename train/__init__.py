@@ -1,0 +1,1 @@
+"""The ``hhamr`` command line: train, evaluate, run episodes, benchmark."""
