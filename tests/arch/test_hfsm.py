@@ -1,0 +1,230 @@
+"""The generic vectorised HFSM engine, tick by tick with scripted inputs."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hhamr_arch.errors import SpecError
+from hhamr_arch.hfsm import (
+    HierarchicalStateMachine,
+    MachineSpec,
+    StateSpec,
+    TransitionSpec,
+    validate_machine,
+)
+
+
+def flat_loop() -> MachineSpec:
+    # a --(x > 0.5)--> b --(after 1 s)--> c --(is_true flag)--> a   (a loop)
+    return MachineSpec(
+        name="loop",
+        states=(StateSpec("a"), StateSpec("b"), StateSpec("c")),
+        initial="a",
+        transitions=(
+            TransitionSpec("a", "b", "above", {"input": "x", "threshold": 0.5}),
+            TransitionSpec("b", "c", "after", {"duration": 1.0}),
+            TransitionSpec("c", "a", "is_true", {"input": "flag"}),
+        ),
+    )
+
+
+def names(m: HierarchicalStateMachine) -> list[list[str]]:
+    return [[m.node_paths[int(x)] for x in row] for row in np.atleast_2d(m.leaf)]
+
+
+def test_flat_loop_tick_by_tick() -> None:
+    m = HierarchicalStateMachine(flat_loop(), (1, 3))
+    m.reset(0.0)
+    assert names(m) == [["a", "a", "a"]]
+    flag = np.zeros((1, 3), bool)
+    # tick 1 (t=0.1): only robot 1 sees x > 0.5 -> moves to b
+    r = m.step({"x": np.array([[0.0, 0.9, 0.5]]), "flag": flag}, 0.1)
+    assert names(m) == [["a", "b", "a"]]
+    assert r.fired.tolist() == [[-1, 0, -1]]
+    assert (
+        m.describe_fired(r.fired, (0, 1))
+        == "a -> b because above(input='x', threshold=0.5, inclusive=False)"
+    )
+    # tick 2 (t=0.6): robot 1 in b for 0.5 s < 1 s -> stays; one-way: x low does not bring it back
+    r = m.step({"x": np.zeros((1, 3)), "flag": flag}, 0.6)
+    assert names(m) == [["a", "b", "a"]]
+    assert not r.changed.any()
+    # tick 3 (t=1.1): 1.0 s in b -> c
+    m.step({"x": np.zeros((1, 3)), "flag": flag}, 1.1)
+    assert names(m) == [["a", "c", "a"]]
+    # tick 4: flag on for everyone: only robot 1 (in c) loops back to a
+    m.step({"x": np.zeros((1, 3)), "flag": np.ones((1, 3), bool)}, 1.2)
+    assert names(m) == [["a", "a", "a"]]
+    assert m.time_in_state(1.5)[0, 1] == pytest.approx(0.3)
+
+
+def test_at_most_one_transition_per_tick_no_chaining() -> None:
+    # a -> b (always), b -> c (always): from a it takes two ticks to reach c
+    spec = MachineSpec(
+        "chain",
+        (StateSpec("a"), StateSpec("b"), StateSpec("c")),
+        "a",
+        (TransitionSpec("a", "b"), TransitionSpec("b", "c")),
+    )
+    m = HierarchicalStateMachine(spec, 2)
+    m.reset()
+    m.step({}, 0.0)
+    assert [m.node_paths[i] for i in m.leaf] == ["b", "b"]
+    m.step({}, 0.1)
+    assert [m.node_paths[i] for i in m.leaf] == ["c", "c"]
+
+
+def test_priority_declaration_order_within_a_state() -> None:
+    # both true: the first declared (a -> b) wins
+    spec = MachineSpec(
+        "p",
+        (StateSpec("a"), StateSpec("b"), StateSpec("c")),
+        "a",
+        (TransitionSpec("a", "b"), TransitionSpec("a", "c")),
+    )
+    m = HierarchicalStateMachine(spec, 1)
+    m.reset()
+    r = m.step({}, 0.0)
+    assert m.node_paths[int(m.leaf[0])] == "b"
+    assert int(r.fired[0]) == 0
+
+
+def nested() -> MachineSpec:
+    inner = MachineSpec(
+        "unload",
+        (StateSpec("go_to_box"), StateSpec("drop")),
+        "go_to_box",
+        (TransitionSpec("go_to_box", "drop", "accomplished", {"level": 1.0}),),
+        final=("drop",),
+    )
+    return MachineSpec(
+        "freight",
+        (StateSpec("load"), StateSpec("unload", machine=inner), StateSpec("charge")),
+        "load",
+        (
+            TransitionSpec("load", "unload", "accomplished", {"level": 0.9}),
+            TransitionSpec("unload", "load", "accomplished", {"level": 1.0}),
+            TransitionSpec("unload", "charge", "below", {"input": "battery", "threshold": 0.2}),
+            TransitionSpec("charge", "load", "above", {"input": "battery", "threshold": 0.9}),
+        ),
+    )
+
+
+def test_nested_machine_entry_final_state_and_outer_priority() -> None:
+    m = HierarchicalStateMachine(nested(), (2,))
+    m.reset(0.0)
+    assert m.max_depth == 2
+    bat = np.array([1.0, 1.0])
+    acc1 = np.array([1.0, 0.0])
+    m.step({"battery": bat}, 0.1, accomplishment=acc1)
+    # robot 0 finished loading -> enters unload at its initial state go_to_box
+    assert [m.node_paths[i] for i in m.leaf] == ["unload/go_to_box", "load"]
+    assert m.active_path_names((0,)) == ["unload", "go_to_box"]
+    assert m.entered_at[0].tolist() == [0.1, 0.1]
+    # go_to_box accomplished: the outer 'unload -> load (accomplished)' must NOT fire, since
+    # go_to_box is not final; the inner transition fires instead
+    r = m.step({"battery": bat}, 0.2, accomplishment=np.array([1.0, 0.0]))
+    assert m.node_paths[int(m.leaf[0])] == "unload/drop"
+    assert m.transitions[int(r.fired[0])].label == "unload/go_to_box -> unload/drop"
+    # the outer state was entered at 0.1, the inner one now
+    assert m.entered_at[0].tolist() == [0.1, 0.2]
+    # drop (final) accomplished AND battery low: both outer transitions are enabled; the one
+    # declared first (unload -> load) wins
+    m.step({"battery": np.array([0.1, 1.0])}, 0.3, accomplishment=np.array([1.0, 0.0]))
+    assert m.node_paths[int(m.leaf[0])] == "load"
+
+
+def test_outer_transition_preempts_inner() -> None:
+    m = HierarchicalStateMachine(nested(), 1)
+    m.reset()
+    m.step({"battery": np.ones(1)}, 0.0, accomplishment=np.ones(1))
+    assert m.node_paths[int(m.leaf[0])] == "unload/go_to_box"
+    # inner go_to_box -> drop is enabled (accomplished) and outer unload -> charge too
+    # (battery low): the outer one wins
+    m.step({"battery": np.array([0.1])}, 0.1, accomplishment=np.ones(1))
+    assert m.node_paths[int(m.leaf[0])] == "charge"
+
+
+def test_requirements_global_and_actual() -> None:
+    m = HierarchicalStateMachine(nested(), 1)
+    assert m.condition_requirements == {"battery"}
+    assert m.requirements_of_node(m.node_index("load")) == frozenset()
+    assert m.requirements_of_node(m.node_index("unload/drop")) == {"battery"}
+
+
+def test_self_loop_restarts_time_in_state() -> None:
+    spec = MachineSpec(
+        "s", (StateSpec("a"),), "a", (TransitionSpec("a", "a", "after", {"duration": 1.0}),)
+    )
+    m = HierarchicalStateMachine(spec, 1)
+    m.reset(0.0)
+    assert not m.step({}, 0.5).changed[0]
+    assert m.step({}, 1.0).changed[0]
+    assert m.time_in_state(1.25)[0] == pytest.approx(0.25)
+
+
+def test_enter_and_masked_reset() -> None:
+    m = HierarchicalStateMachine(nested(), (2, 2))
+    m.reset(0.0)
+    m.enter(m.node_index("unload"), 2.0, mask=np.array([[True, False], [False, False]]))
+    assert m.node_paths[int(m.leaf[0, 0])] == "unload/go_to_box"
+    assert m.entered_at[0, 0].tolist() == [2.0, 2.0]
+    assert m.entered_at[0, 1].tolist() == [0.0, 0.0]
+    m.reset(3.0, mask=np.array([[True, False], [False, False]]))
+    assert m.node_paths[int(m.leaf[0, 0])] == "load"
+    assert m.active_path[0, 0].tolist() == [m.node_index("load"), -1]
+
+
+def test_enabled_mask_freezes_slots() -> None:
+    m = HierarchicalStateMachine(flat_loop(), 2)
+    m.reset()
+    m.step({"x": np.ones(2), "flag": np.zeros(2, bool)}, 0.1, enabled=np.array([True, False]))
+    assert [m.node_paths[i] for i in m.leaf] == ["b", "a"]
+
+
+def test_condition_shape_and_dtype_errors() -> None:
+    m = HierarchicalStateMachine(flat_loop(), 2)
+    m.reset()
+    with pytest.raises(ValueError, match=r"returned shape \(3,\).*slot shape \(2,\)"):
+        m.step({"x": np.ones(3), "flag": np.zeros(2, bool)}, 0.1)
+    with pytest.raises(KeyError, match="needs input 'x'"):
+        m.step({}, 0.1)
+
+
+def test_validation_issues() -> None:
+    spec = MachineSpec(
+        "bad",
+        (StateSpec("a"), StateSpec("b"), StateSpec("island"), StateSpec("a")),
+        "start",
+        (
+            TransitionSpec("a", "dock"),
+            TransitionSpec("a", "b", "teleport"),
+            TransitionSpec("b", "a", "after", {"duraton": 1}),
+        ),
+    )
+    text = "\n".join(str(i) for i in validate_machine(spec))
+    assert "states[3].name: duplicate state name 'a'" in text
+    assert "initial: unknown state 'start'; states are ['a', 'b', 'island']" in text
+    assert "transitions[0].target: unknown state 'dock'" in text
+    assert "transitions[1].condition: unknown condition 'teleport'; known conditions are [" in text
+    assert (
+        "transitions[2].params.duraton: unknown field 'duraton'; allowed fields are ['duration']"
+        in text
+    )
+    with pytest.raises(SpecError, match="bad.initial"):
+        HierarchicalStateMachine(spec, 1)
+
+
+def test_unreachable_state() -> None:
+    spec = MachineSpec(
+        "u", (StateSpec("a"), StateSpec("b"), StateSpec("c")), "a", (TransitionSpec("a", "b"),)
+    )
+    (issue,) = validate_machine(spec)
+    assert issue.path == "states.c"
+    assert "unreachable" in issue.message
+    # external entry disables the check
+    assert (
+        validate_machine(MachineSpec("u", spec.states, "a", spec.transitions, external_entry=True))
+        == []
+    )
