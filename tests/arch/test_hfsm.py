@@ -212,7 +212,7 @@ def test_validation_issues() -> None:
         "transitions[2].params.duraton: unknown field 'duraton'; allowed fields are ['duration']"
         in text
     )
-    with pytest.raises(SpecError, match="bad.initial"):
+    with pytest.raises(SpecError, match=r"bad\.initial"):
         HierarchicalStateMachine(spec, 1)
 
 

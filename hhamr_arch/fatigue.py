@@ -1,0 +1,373 @@
+"""The fatigue factor (paper section 3.2, Figure 4).
+
+The fatigue factor ``f = rise * fall`` in ``[0, 1]`` weights a behaviour according to the
+time elapsed since its activation, so that a behaviour that stays active without
+accomplishing its goal fades out and lets the other behaviours of the submission get the
+robot out of a non-progressing situation.
+
+Timeline of one activation cycle, with ``t`` the time since (re)activation, in seconds
+of *simulation* time (injected by the caller; never the wall clock)::
+
+    rise:  0 --linear--> 1 at t = rise_time, then 1
+    fall:  1 until t = fatigue_time
+           1 --linear--> 0 over fall_time (reaches 0 at t = fatigue_time + fall_time)
+           0 held for block_time (until t = fatigue_time + fall_time + block_time)
+    cycle: P = fatigue_time + fall_time + block_time; at t = P the block expires, the clock
+           restarts and the behaviour is re-introduced progressively (rise from 0 again).
+
+So the four times are *durations measured from the start of the previous phase*:
+``fatigue_time`` from activation, ``fall_time`` after ``fatigue_time`` and ``block_time``
+after the fall has reached 0. Relations enforced by :class:`FatigueParams` and
+:func:`check_fatigue_times`: all times ``>= 0``; only ``fatigue_time`` may be infinite
+(``inf`` or ``None`` in YAML = the behaviour never fatigues); ``fatigue_time >= rise_time``
+(the behaviour has fully risen before it can fatigue); and the cycle ``P > 0``. With
+``rise_time = 0`` the rise subfactor is 1 from the first instant; with ``fall_time = 0`` the
+fall is a step.
+
+Lifecycle (implemented by :class:`FatigueClock`, used by the behaviour system):
+
+* **Activation** (the behaviour's submission becomes active for a robot and the behaviour was
+  not active before): both clocks start, ``t = 0``, so ``rise = 0``.
+* **Goal accomplished** (the behaviour's optional ``accomplished`` hook is true): the *fall*
+  clock restarts, so ``fall = 1`` again and the behaviour stays at full weight as long as it
+  keeps accomplishing its goal; the rise clock is not affected. This ends a fall or a block in
+  progress. Fatigue only penalises behaviours that remain active *without* accomplishing
+  their goal, as the paper says.
+* **Block expiry** (``t_fall >= P``): both clocks restart at the instant the block expired
+  (not at the tick that notices it), so the behaviour is re-introduced with a new rise.
+* **Deactivation**: the factor is 0 and the clocks are forgotten; a later activation starts
+  afresh.
+
+:func:`fatigue_factor` is the single-clock curve of Figure 4 (no accomplishment); it is
+periodic with period ``P`` because of the restart after blocking.
+
+The behaviour system applies the factor per behaviour to the *motivation* used by the
+composition function (effective motivation ``BM_i * f_i``), rather than to the
+contribution. With a normalised composition such as eq. (1), scaling the contribution would
+only pull the output towards 0 (a stuck robot would just slow down), whereas scaling the
+motivation hands the fused output over to the other behaviours, which is what gets the robot
+unstuck (Figure 4); it also makes a fatigued dominant behaviour lose the "most motivated"
+role in eq. (3).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+__all__ = [
+    "NO_FATIGUE",
+    "FatigueClock",
+    "FatigueParams",
+    "check_fatigue_times",
+    "fall_factor",
+    "fatigue_factor",
+    "rise_factor",
+]
+
+FloatArray = NDArray[np.float64]
+
+
+class FatigueParams(BaseModel):
+    """Fatigue times of one behaviour (in a submission), in seconds of simulation time.
+
+    Attributes:
+        rise_time: Duration of the linear rise from 0 to 1 after activation (>= 0).
+        fatigue_time: Time from activation at which the fall starts (>= rise_time); ``inf``
+            or ``None`` means the behaviour never fatigues.
+        fall_time: Duration of the linear fall from 1 to 0 (>= 0).
+        block_time: Time the factor is held at 0 after the fall, before the clock restarts
+            (>= 0).
+
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    rise_time: float = Field(default=0.0, ge=0.0, allow_inf_nan=False)
+    fatigue_time: float = Field(default=math.inf, ge=0.0)
+    fall_time: float = Field(default=0.0, ge=0.0, allow_inf_nan=False)
+    block_time: float = Field(default=0.0, ge=0.0, allow_inf_nan=False)
+
+    @field_validator("fatigue_time", mode="before")
+    @classmethod
+    def _none_is_inf(cls, v: Any) -> Any:
+        return math.inf if v is None else v
+
+    @field_validator("fatigue_time")
+    @classmethod
+    def _not_nan(cls, v: float) -> float:
+        if math.isnan(v):
+            raise ValueError("fatigue_time must be a number >= 0, or inf/null for no fatigue")
+        return v
+
+    @model_validator(mode="after")
+    def _relations(self) -> FatigueParams:
+        if self.fatigue_time < self.rise_time:
+            raise ValueError(
+                f"fatigue_time ({self.fatigue_time}) must be >= rise_time ({self.rise_time}): "
+                "a behaviour cannot start to fatigue before it has fully risen"
+            )
+        if self.cycle <= 0.0:
+            raise ValueError(
+                "fatigue_time + fall_time + block_time must be > 0 (otherwise the behaviour "
+                "would restart continuously); use fatigue_time: inf for no fatigue"
+            )
+        return self
+
+    @property
+    def cycle(self) -> float:
+        """Period ``P = fatigue_time + fall_time + block_time`` (``inf`` without fatigue)."""
+        return self.fatigue_time + self.fall_time + self.block_time
+
+    def as_array(self) -> FloatArray:
+        """Return ``[rise_time, fatigue_time, fall_time, block_time]`` as a float array."""
+        return np.array(
+            [self.rise_time, self.fatigue_time, self.fall_time, self.block_time], np.float64
+        )
+
+
+NO_FATIGUE = FatigueParams()
+"""Rise immediately, never fatigue: the fatigue factor is always 1."""
+
+
+def check_fatigue_times(
+    rise_time: ArrayLike, fatigue_time: ArrayLike, fall_time: ArrayLike, block_time: ArrayLike
+) -> None:
+    """Validate fatigue times (arrays allowed, broadcast together).
+
+    Args:
+        rise_time: Rise durations.
+        fatigue_time: Fatigue onset times (``inf`` = never).
+        fall_time: Fall durations.
+        block_time: Block durations.
+
+    Raises:
+        ValueError: Naming the violated relation, the field and the first offending value.
+
+    """
+    r, f, fa, b = np.broadcast_arrays(
+        *(np.asarray(x, dtype=np.float64) for x in (rise_time, fatigue_time, fall_time, block_time))
+    )
+    for name, arr, inf_ok in (
+        ("rise_time", r, False),
+        ("fatigue_time", f, True),
+        ("fall_time", fa, False),
+        ("block_time", b, False),
+    ):
+        bad = np.isnan(arr) | (arr < 0.0) | (~np.isfinite(arr) if not inf_ok else False)
+        if np.any(bad):
+            idx = tuple(int(i) for i in np.argwhere(bad)[0])
+            allowed = "a number >= 0 or inf" if inf_ok else "a finite number >= 0"
+            raise ValueError(f"{name}{list(idx)} = {arr[idx]}: must be {allowed}")
+    bad = f < r
+    if np.any(bad):
+        idx = tuple(int(i) for i in np.argwhere(bad)[0])
+        raise ValueError(
+            f"fatigue_time{list(idx)} = {f[idx]} < rise_time = {r[idx]}: fatigue_time must be "
+            ">= rise_time"
+        )
+    bad = (f + fa + b) <= 0.0
+    if np.any(bad):
+        idx = tuple(int(i) for i in np.argwhere(bad)[0])
+        raise ValueError(
+            f"fatigue_time + fall_time + block_time at {list(idx)} is 0: the cycle must be > 0"
+        )
+
+
+def rise_factor(t: ArrayLike, rise_time: ArrayLike) -> FloatArray:
+    """Rise subfactor: 0 at activation, linear to 1 at ``rise_time``, then 1.
+
+    Args:
+        t: Time since (re)activation (negative values are treated as 0).
+        rise_time: Rise duration (0 = immediately 1).
+
+    Returns:
+        ``clip(t / rise_time, 0, 1)`` (1 where ``rise_time == 0``), broadcast shape.
+
+    """
+    t = np.asarray(t, dtype=np.float64)
+    rt = np.asarray(rise_time, dtype=np.float64)
+    pos = rt > 0.0
+    x = np.divide(t, rt, out=np.ones(np.broadcast_shapes(t.shape, rt.shape)), where=pos)
+    return np.clip(x, 0.0, 1.0)
+
+
+def fall_factor(
+    t: ArrayLike, fatigue_time: ArrayLike, fall_time: ArrayLike, block_time: ArrayLike
+) -> FloatArray:
+    """Fall subfactor within one cycle: 1, linear fall to 0, held at 0 while blocked.
+
+    Args:
+        t: Time since the fall clock started, ``0 <= t < P`` (larger values are taken
+            modulo the cycle ``P``, see :func:`fatigue_factor`).
+        fatigue_time: Onset of the fall (``inf`` = never).
+        fall_time: Fall duration (0 = step).
+        block_time: Duration held at 0.
+
+    Returns:
+        The fall subfactor in ``[0, 1]``, broadcast shape.
+
+    """
+    tt = np.asarray(t, dtype=np.float64)
+    f = np.asarray(fatigue_time, dtype=np.float64)
+    fa = np.asarray(fall_time, dtype=np.float64)
+    period = f + np.asarray(block_time, dtype=np.float64) + fa
+    tc = np.mod(np.maximum(tt, 0.0), period)
+    x = tc - f
+    pos = fa > 0.0
+    lin = np.divide(x, fa, out=np.zeros(np.broadcast_shapes(x.shape, fa.shape)), where=pos)
+    ramp = np.clip(1.0 - lin, 0.0, 1.0)
+    return np.where(pos, ramp, (x < 0.0).astype(np.float64))
+
+
+def fatigue_factor(
+    t: ArrayLike,
+    rise_time: ArrayLike,
+    fatigue_time: ArrayLike,
+    fall_time: ArrayLike,
+    block_time: ArrayLike,
+    *,
+    check: bool = True,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Rise subfactor, fall subfactor and fatigue factor at times since activation ``t``.
+
+    This is the curve of Figure 4 for a behaviour that never accomplishes its goal: periodic
+    with period ``P = fatigue_time + fall_time + block_time``, since the clock restarts when
+    the block expires (see the module docstring for the complete timeline).
+
+    Args:
+        t: Times since activation (seconds, any shape, broadcast with the parameters).
+        rise_time: Rise duration.
+        fatigue_time: Fall onset (``inf`` = never fatigue).
+        fall_time: Fall duration.
+        block_time: Block duration.
+        check: Validate the times first (see :func:`check_fatigue_times`).
+
+    Returns:
+        ``(rise, fall, rise * fall)``, each of the broadcast shape.
+
+    Examples:
+        rise_time=1, fatigue_time=4, fall_time=2, block_time=1 (cycle 7): at t=0.5 rise is
+        0.5; at t=5 the fall is half done (1 - (5-4)/2 = 0.5); at t=6.5 it is blocked (0);
+        at t=7.5 the clock has restarted 0.5 s ago (rise 0.5).
+
+        >>> [float(x) for x in fatigue_factor([0.5, 5.0, 6.5, 7.5], 1, 4, 2, 1)[2]]
+        [0.5, 0.5, 0.0, 0.5]
+
+    """
+    if check:
+        check_fatigue_times(rise_time, fatigue_time, fall_time, block_time)
+    tt = np.maximum(np.asarray(t, dtype=np.float64), 0.0)
+    period = (
+        np.asarray(fatigue_time, dtype=np.float64)
+        + np.asarray(fall_time, dtype=np.float64)
+        + np.asarray(block_time, dtype=np.float64)
+    )
+    tc = np.mod(tt, period)
+    rise = rise_factor(tc, rise_time)
+    fall = fall_factor(tc, fatigue_time, fall_time, block_time)
+    return rise, fall, rise * fall
+
+
+class FatigueClock:
+    """Fatigue bookkeeping for many (slot, behaviour) pairs at once.
+
+    Keeps, for arrays of shape ``shape`` (``(n_envs, n_robots, n_behaviours)`` in the
+    behaviour system), the activation state and the start times of the rise and fall clocks,
+    and computes the subfactors at each tick following the lifecycle in the module
+    docstring. All updates are array operations.
+
+    Args:
+        shape: Shape of the (slot, behaviour) arrays.
+
+    Attributes:
+        active: Which pairs are active.
+        rise_start: Start time of the rise clock (valid where active).
+        fall_start: Start time of the fall clock (valid where active).
+        rise: Rise subfactor at the last :meth:`update` (0 where inactive).
+        fall: Fall subfactor at the last :meth:`update` (0 where inactive).
+        factor: ``rise * fall`` at the last :meth:`update` (0 where inactive).
+
+    """
+
+    def __init__(self, shape: tuple[int, ...]):
+        self.shape = shape
+        self.active = np.zeros(shape, dtype=bool)
+        self.rise_start = np.zeros(shape, dtype=np.float64)
+        self.fall_start = np.zeros(shape, dtype=np.float64)
+        self.rise = np.zeros(shape, dtype=np.float64)
+        self.fall = np.zeros(shape, dtype=np.float64)
+        self.factor = np.zeros(shape, dtype=np.float64)
+        self._tmp = np.zeros(shape, dtype=np.float64)
+
+    def reset(self) -> None:
+        """Deactivate every pair."""
+        self.active[:] = False
+        self.rise.fill(0.0)
+        self.fall.fill(0.0)
+        self.factor.fill(0.0)
+
+    def set_active(
+        self, active: NDArray[np.bool_], time: float, restart: NDArray[np.bool_] | None = None
+    ) -> None:
+        """Update which pairs are active; newly active pairs start their clocks at ``time``.
+
+        Args:
+            active: New activation mask, shape :attr:`shape`.
+            time: Simulation time of the change.
+            restart: Optional mask of pairs to (re)start even if they were already active
+                (e.g. the robot's mission was restarted).
+
+        """
+        new = active & ~self.active
+        if restart is not None:
+            new |= active & restart
+        if new.any():
+            self.rise_start[new] = time
+            self.fall_start[new] = time
+        np.copyto(self.active, active)
+
+    def update(
+        self,
+        time: float,
+        params: FloatArray,
+        accomplished: NDArray[np.bool_] | None = None,
+    ) -> FloatArray:
+        """Advance the clocks to ``time`` and compute the subfactors.
+
+        Args:
+            time: Current simulation time.
+            params: Fatigue times, shape ``shape + (4,)`` as
+                ``[rise_time, fatigue_time, fall_time, block_time]`` (validated beforehand).
+            accomplished: Optional mask of pairs whose behaviour accomplished its goal this
+                tick (their fall clock restarts).
+
+        Returns:
+            The fatigue factor (:attr:`factor`), 0 where inactive.
+
+        """
+        rise_time = params[..., 0]
+        fatigue_time = params[..., 1]
+        fall_time = params[..., 2]
+        period = fatigue_time + fall_time + params[..., 3]
+        if accomplished is not None:
+            np.copyto(self.fall_start, time, where=accomplished)
+        t_fall = np.subtract(time, self.fall_start, out=self._tmp)
+        expired = t_fall >= period
+        if expired.any():
+            # Restart at the instant the block expired (whole cycles skipped).
+            n = np.floor(t_fall[expired] / period[expired])
+            self.fall_start[expired] += n * period[expired]
+            self.rise_start[expired] = self.fall_start[expired]
+            t_fall = np.subtract(time, self.fall_start, out=self._tmp)
+        fall = fall_factor(t_fall, fatigue_time, fall_time, params[..., 3])
+        rise = rise_factor(time - self.rise_start, rise_time)
+        act = self.active
+        np.multiply(rise, act, out=self.rise)
+        np.multiply(fall, act, out=self.fall)
+        np.multiply(self.rise, self.fall, out=self.factor)
+        return self.factor
