@@ -1,0 +1,464 @@
+"""The Communication module (paper section 2.2): robot-to-robot broadcast of state messages.
+
+Every robot broadcasts, once per tick, a fixed message describing itself: its pose estimate and
+the uncertainty of that estimate, its battery level, the mission it executes, the active state of
+that mission, its load, whether it is alive, and the simulation time the message was composed at.
+A batch of messages is one float array of shape ``(n_envs, n_robots, N_MESSAGE_FIELDS)``; the
+trailing axis is indexed by :class:`MessageField`.
+
+A :class:`CommunicationChannel` carries the messages to the other robots of the same env with
+
+* a **range limit** (metres): a link exists only when sender and receiver are at most
+  ``range_m`` apart at the tick the message is sent;
+* a **loss probability**: every sender-receiver link of every tick is dropped independently with
+  probability ``loss_probability`` (one uniform draw per link per tick from the channel's
+  :class:`numpy.random.Generator`, drawn for every link whether or not it exists, so the random
+  stream never depends on the robots' positions);
+* a **latency** of ``latency_ticks`` whole ticks: a message sent at tick ``t`` reaches its
+  receivers at tick ``t + latency_ticks`` (a ring buffer of ``latency_ticks + 1`` ticks). With
+  ``latency_ticks == 0`` a message is received in the tick it was sent.
+
+Each robot keeps an **inbox**: the latest copy it received of every other robot's message and the
+tick that copy was sent at, hence its age. A robot always knows its own current message (the
+diagonal of the inbox is refreshed every tick with age 0). A robot whose ``ALIVE`` field is 0 or
+whose ``BATTERY`` is 0 or below sends nothing: the others keep its last message, which ages, and
+the coordination layer treats it as silent once it is older than its timeout. Receivers always
+listen (receiving costs nothing in this model).
+
+Everything is vectorised over ``(n_envs, n_senders, n_receivers)``; the inbox costs
+``n_envs * n_robots**2 * N_MESSAGE_FIELDS`` floats.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import IntEnum
+
+import numpy as np
+import numpy.typing as npt
+from pydantic import BaseModel, ConfigDict, Field
+
+from hhamr_arch.coordination.errors import CoordinationConfigError
+
+__all__ = [
+    "NEVER_RECEIVED",
+    "N_MESSAGE_FIELDS",
+    "CommunicationChannel",
+    "CommunicationConfig",
+    "Inbox",
+    "MessageField",
+    "make_messages",
+]
+
+FloatArray = npt.NDArray[np.float64]
+BoolArray = npt.NDArray[np.bool_]
+IntArray = npt.NDArray[np.int64]
+
+#: Value of :attr:`Inbox.sent_tick` for a link over which nothing was ever received.
+NEVER_RECEIVED: int = -1
+
+
+class MessageField(IntEnum):
+    """Index of each field along the trailing axis of a message array.
+
+    Attributes:
+        X: Estimated x position of the robot in the world frame (m).
+        Y: Estimated y position of the robot in the world frame (m).
+        THETA: Estimated heading (rad).
+        POS_STD: Uncertainty of the position estimate: the root mean square of the x and y
+            standard deviations (m).
+        HEADING_STD: Standard deviation of the heading estimate (rad).
+        BATTERY: Battery level as a fraction of full charge, in [0, 1].
+        MISSION: Index of the mission the robot executes in the coordinator's mission catalogue,
+            or -1 when it has none.
+        STATE: Index of the active state of that mission (controller-defined), or -1.
+        LOAD: Load carried, in freight units (0 when empty).
+        ALIVE: 1 while the robot is operating, 0 once it has stopped (dead or battery out).
+        TIMESTAMP: Simulation time at which the message was composed (s).
+
+    """
+
+    X = 0
+    Y = 1
+    THETA = 2
+    POS_STD = 3
+    HEADING_STD = 4
+    BATTERY = 5
+    MISSION = 6
+    STATE = 7
+    LOAD = 8
+    ALIVE = 9
+    TIMESTAMP = 10
+
+
+#: Length of the trailing axis of a message array.
+N_MESSAGE_FIELDS: int = len(MessageField)
+
+
+def make_messages(
+    *,
+    x: npt.ArrayLike,
+    y: npt.ArrayLike,
+    theta: npt.ArrayLike = 0.0,
+    pos_std: npt.ArrayLike = 0.0,
+    heading_std: npt.ArrayLike = 0.0,
+    battery: npt.ArrayLike = 1.0,
+    mission: npt.ArrayLike = -1,
+    state: npt.ArrayLike = -1,
+    load: npt.ArrayLike = 0.0,
+    alive: npt.ArrayLike = True,
+    timestamp: npt.ArrayLike = 0.0,
+) -> FloatArray:
+    """Pack per-robot quantities into a message array.
+
+    Every argument broadcasts against ``x``, whose shape ``(n_envs, n_robots)`` fixes the batch.
+
+    Args:
+        x: Estimated x position (m), shape ``(n_envs, n_robots)``.
+        y: Estimated y position (m).
+        theta: Estimated heading (rad).
+        pos_std: Position uncertainty (m), see :attr:`MessageField.POS_STD`.
+        heading_std: Heading uncertainty (rad).
+        battery: Battery level in [0, 1].
+        mission: Assigned mission index (-1 for none).
+        state: Active mission state index (-1 for none).
+        load: Load carried (freight units).
+        alive: Whether the robot is operating.
+        timestamp: Simulation time the message is composed at (s).
+
+    Returns:
+        A float64 array of shape ``(n_envs, n_robots, N_MESSAGE_FIELDS)``.
+
+    Raises:
+        ValueError: If ``x`` is not two-dimensional or an argument does not broadcast to it.
+
+    """
+    xa = np.asarray(x, dtype=np.float64)
+    if xa.ndim != 2:
+        raise ValueError(
+            f"make_messages: x must have shape (n_envs, n_robots), got shape {xa.shape}; "
+            "pass a 2-D array (a single env is a batch of one: x[None, :])."
+        )
+    out = np.empty((*xa.shape, N_MESSAGE_FIELDS), dtype=np.float64)
+    values: dict[MessageField, npt.ArrayLike] = {
+        MessageField.X: xa,
+        MessageField.Y: y,
+        MessageField.THETA: theta,
+        MessageField.POS_STD: pos_std,
+        MessageField.HEADING_STD: heading_std,
+        MessageField.BATTERY: battery,
+        MessageField.MISSION: mission,
+        MessageField.STATE: state,
+        MessageField.LOAD: load,
+        MessageField.ALIVE: alive,
+        MessageField.TIMESTAMP: timestamp,
+    }
+    for field, value in values.items():
+        arr = np.asarray(value, dtype=np.float64)
+        try:
+            out[..., field] = np.broadcast_to(arr, xa.shape)
+        except ValueError as exc:
+            raise ValueError(
+                f"make_messages: {field.name.lower()} has shape {arr.shape}, which does not "
+                f"broadcast to the batch shape {xa.shape} of x."
+            ) from exc
+    return out
+
+
+@dataclass(frozen=True)
+class Inbox:
+    """What every robot has received: its latest copy of every robot's message.
+
+    The arrays are read-only views of the channel's buffers, valid until the channel's next
+    :meth:`CommunicationChannel.step` or :meth:`CommunicationChannel.reset`; call :meth:`copy`
+    to keep them.
+
+    Attributes:
+        messages: Latest received messages, shape ``(n_envs, n_receivers, n_senders, F)``:
+            ``messages[e, i, j]`` is robot ``i``'s copy of robot ``j``'s message. Entries never
+            received are NaN. The diagonal is each robot's own current message.
+        known: Whether anything was ever received over the link, ``(n_envs, n_receivers,
+            n_senders)``; the diagonal is always True.
+        sent_tick: The tick at which the held copy was sent, or :data:`NEVER_RECEIVED`.
+        tick: The current tick (the channel's step count minus one).
+
+    """
+
+    messages: FloatArray
+    known: BoolArray
+    sent_tick: IntArray
+    tick: int
+
+    @property
+    def age_ticks(self) -> IntArray:
+        """Age of each held copy in ticks; -1 where nothing was ever received."""
+        return np.where(self.known, self.tick - self.sent_tick, NEVER_RECEIVED)
+
+    def copy(self) -> Inbox:
+        """Return an inbox whose arrays are independent copies (safe to keep across steps)."""
+        return Inbox(
+            messages=self.messages.copy(),
+            known=self.known.copy(),
+            sent_tick=self.sent_tick.copy(),
+            tick=self.tick,
+        )
+
+
+class CommunicationConfig(BaseModel):
+    """Channel parameters as declared in a coordination YAML file (``communication:``).
+
+    Attributes:
+        range_m: Maximum link distance (m); omit or null for no limit.
+        loss_probability: I.i.d. per-link, per-tick drop probability in [0, 1].
+        latency_ticks: Whole ticks between sending and receiving (>= 0).
+
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    range_m: float | None = Field(default=None, gt=0.0)
+    loss_probability: float = Field(default=0.0, ge=0.0, le=1.0)
+    latency_ticks: int = Field(default=0, ge=0, le=10_000)
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    v = a.view()
+    v.flags.writeable = False
+    return v
+
+
+class CommunicationChannel:
+    """Broadcast channel with range limit, i.i.d. link loss and fixed latency, batched over envs.
+
+    Args:
+        n_envs: Number of independent envs (links never cross envs).
+        n_robots: Number of robots per env.
+        range_m: Maximum sender-receiver distance (m) for a link, evaluated at send time;
+            ``math.inf`` (default) for no limit.
+        loss_probability: Probability in [0, 1] that a link drops a message, independently per
+            sender-receiver pair and per tick.
+        latency_ticks: Whole ticks between sending and receiving (>= 0).
+        rng: Generator used for the loss draws; :meth:`reset` replaces it. When omitted, a
+            generator must be given to :meth:`reset` before the first step.
+
+    Raises:
+        CoordinationConfigError: If an argument is out of range (the message says which and the
+            allowed values).
+
+    """
+
+    def __init__(
+        self,
+        n_envs: int,
+        n_robots: int,
+        *,
+        range_m: float = math.inf,
+        loss_probability: float = 0.0,
+        latency_ticks: int = 0,
+        rng: np.random.Generator | None = None,
+    ) -> None:
+        if int(n_envs) < 1 or int(n_robots) < 1:
+            raise CoordinationConfigError(
+                f"CommunicationChannel: n_envs and n_robots must be >= 1, got n_envs={n_envs}, "
+                f"n_robots={n_robots}."
+            )
+        if not (range_m > 0.0):
+            raise CoordinationConfigError(
+                f"CommunicationChannel: range_m must be > 0 (metres; math.inf for no limit), "
+                f"got {range_m!r}."
+            )
+        if not (0.0 <= loss_probability <= 1.0):
+            raise CoordinationConfigError(
+                "CommunicationChannel: loss_probability must lie in [0, 1], got "
+                f"{loss_probability!r}."
+            )
+        if int(latency_ticks) != latency_ticks or latency_ticks < 0:
+            raise CoordinationConfigError(
+                "CommunicationChannel: latency_ticks must be a whole number of ticks >= 0, got "
+                f"{latency_ticks!r}."
+            )
+        self.n_envs = int(n_envs)
+        self.n_robots = int(n_robots)
+        self.range_m = float(range_m)
+        self.loss_probability = float(loss_probability)
+        self.latency_ticks = int(latency_ticks)
+        e, r, f = self.n_envs, self.n_robots, N_MESSAGE_FIELDS
+        depth = self.latency_ticks + 1
+        self._buf_messages = np.zeros((depth, e, r, f), dtype=np.float64)
+        # Links are stored receiver-major, (depth, E, receiver, sender), ready for delivery.
+        self._buf_links = np.zeros((depth, e, r, r), dtype=np.bool_)
+        self._inbox = np.full((e, r, r, f), np.nan, dtype=np.float64)
+        self._sent_tick = np.full((e, r, r), NEVER_RECEIVED, dtype=np.int64)
+        self._delivered = np.zeros((e, r, r), dtype=np.bool_)
+        self._not_self = ~np.eye(r, dtype=np.bool_)
+        self._diag = np.arange(r)
+        self._tick = -1
+        self._rng = rng
+
+    @classmethod
+    def from_config(
+        cls,
+        config: CommunicationConfig,
+        n_envs: int,
+        n_robots: int,
+        rng: np.random.Generator | None = None,
+    ) -> CommunicationChannel:
+        """Build a channel from its YAML section.
+
+        Args:
+            config: The validated ``communication`` section.
+            n_envs: Number of envs.
+            n_robots: Robots per env.
+            rng: Optional generator (else give one to :meth:`reset`).
+
+        Returns:
+            The channel.
+
+        """
+        return cls(
+            n_envs,
+            n_robots,
+            range_m=math.inf if config.range_m is None else config.range_m,
+            loss_probability=config.loss_probability,
+            latency_ticks=config.latency_ticks,
+            rng=rng,
+        )
+
+    @property
+    def tick(self) -> int:
+        """Index of the last step taken (-1 before the first step)."""
+        return self._tick
+
+    @property
+    def delivered(self) -> BoolArray:
+        """Links delivered in the last step, ``(n_envs, n_receivers, n_senders)``, read-only."""
+        return _readonly(self._delivered)
+
+    def reset(self, rng: np.random.Generator) -> None:
+        """Empty the buffers and inboxes and take a new generator.
+
+        Args:
+            rng: The generator for the loss draws, derived by the caller from the episode seed.
+
+        """
+        if not isinstance(rng, np.random.Generator):
+            raise TypeError(
+                f"CommunicationChannel.reset: rng must be a numpy.random.Generator, got "
+                f"{type(rng).__name__}; derive one from the episode seed."
+            )
+        self._rng = rng
+        self._buf_messages.fill(0.0)
+        self._buf_links.fill(False)
+        self._inbox.fill(np.nan)
+        self._sent_tick.fill(NEVER_RECEIVED)
+        self._delivered.fill(False)
+        self._tick = -1
+
+    def reset_envs(self, envs: BoolArray) -> None:
+        """Empty the inboxes and in-flight messages of some envs (e.g. on auto-reset).
+
+        The generator and the tick counter are kept.
+
+        Args:
+            envs: Boolean mask ``(n_envs,)`` of the envs to clear.
+
+        """
+        envs = np.asarray(envs, dtype=np.bool_)
+        if envs.shape != (self.n_envs,):
+            raise ValueError(
+                f"CommunicationChannel.reset_envs: envs must be a boolean mask of shape "
+                f"({self.n_envs},), got {envs.shape}"
+            )
+        self._buf_links[:, envs] = False
+        self._inbox[envs] = np.nan
+        self._sent_tick[envs] = NEVER_RECEIVED
+        self._delivered[envs] = False
+
+    def step(self, messages: FloatArray, positions: FloatArray | None = None) -> Inbox:
+        """Send this tick's messages, deliver those whose latency has elapsed, return the inbox.
+
+        Args:
+            messages: Every robot's message, ``(n_envs, n_robots, N_MESSAGE_FIELDS)``.
+            positions: Positions ``(n_envs, n_robots, 2)`` (m) used for the range limit. The
+                physical range depends on where the robots really are, so a simulator passes the
+                true positions here; when omitted, the positions in the messages (the robots'
+                estimates) are used, which is what a real robot without ground truth has.
+
+        Returns:
+            The inbox after delivery (read-only views, see :class:`Inbox`).
+
+        Raises:
+            ValueError: If an array has the wrong shape.
+            RuntimeError: If no generator was given and the loss probability is positive.
+
+        """
+        e, r, f = self.n_envs, self.n_robots, N_MESSAGE_FIELDS
+        if messages.shape != (e, r, f):
+            raise ValueError(
+                f"CommunicationChannel.step: messages must have shape (n_envs, n_robots, "
+                f"N_MESSAGE_FIELDS) = {(e, r, f)}, got {messages.shape}; build them with "
+                "make_messages()."
+            )
+        self._tick += 1
+        tick = self._tick
+        depth = self.latency_ticks + 1
+        slot = tick % depth
+
+        # Which senders transmit this tick.
+        sending = (messages[..., MessageField.ALIVE] > 0.5) & (
+            messages[..., MessageField.BATTERY] > 0.0
+        )
+        links = self._buf_links[slot]  # (E, receiver, sender)
+        np.logical_and(sending[:, None, :], self._not_self, out=links)
+        if math.isfinite(self.range_m):
+            if positions is None:
+                pos = messages[..., MessageField.X : MessageField.Y + 1]
+            else:
+                if positions.shape != (e, r, 2):
+                    raise ValueError(
+                        "CommunicationChannel.step: positions must have shape (n_envs, n_robots, "
+                        f"2) = {(e, r, 2)}, got {positions.shape}."
+                    )
+                pos = positions
+            diff = pos[:, :, None, :] - pos[:, None, :, :]
+            d2 = np.einsum("eijk,eijk->eij", diff, diff)
+            links &= d2 <= self.range_m * self.range_m
+        if self.loss_probability > 0.0:
+            if self._rng is None:
+                raise RuntimeError(
+                    "CommunicationChannel.step: no random generator; call reset(rng) with a "
+                    "generator derived from the episode seed first."
+                )
+            links &= self._rng.random((e, r, r)) >= self.loss_probability
+        self._buf_messages[slot] = messages
+
+        # Deliver the messages sent latency_ticks ago (the slot written this tick when latency 0).
+        sent = tick - self.latency_ticks
+        if sent >= 0:
+            rslot = sent % depth
+            deliver = self._buf_links[rslot]
+            np.copyto(
+                self._inbox,
+                self._buf_messages[rslot][:, None, :, :],
+                where=deliver[..., None],
+            )
+            np.copyto(self._sent_tick, sent, where=deliver)
+            self._delivered[...] = deliver
+        else:
+            self._delivered.fill(False)
+
+        # A robot always knows its own current message.
+        self._inbox[:, self._diag, self._diag] = messages
+        self._sent_tick[:, self._diag, self._diag] = tick
+        return self.inbox()
+
+    def inbox(self) -> Inbox:
+        """Return the current inbox (read-only views)."""
+        sent_tick = _readonly(self._sent_tick)
+        return Inbox(
+            messages=_readonly(self._inbox),
+            known=_readonly(self._sent_tick != NEVER_RECEIVED),
+            sent_tick=sent_tick,
+            tick=self._tick,
+        )

@@ -1,0 +1,285 @@
+"""The coordination YAML file: vocabulary, tactics, plan, assignment and communication.
+
+One file (or one section of a controller file) declares the whole coordination layer::
+
+    missions: [freight_reception, battery_charging, relocating_objects]
+    robot_types: [kertrolbot]
+    resources: [gripper, rangefinder]
+    tactics:
+      merchandise_reception:
+        slots:
+          - {mission: freight_reception, count: 3, priority: 1,
+             requires: {resources: [gripper], min_battery: 0.15}}
+          - {mission: battery_charging, count: 1}
+        default: {mission: freight_reception, requires: {resources: [gripper]}}
+    plan: {initial: merchandise_reception, states: [merchandise_reception]}
+    assignment:
+      assigner: battery_criterion          # or hungarian, or a registered kind
+      params: {charge_threshold: 0.5, release_level: 0.95}
+      scheme: replicated                   # or centralised
+      silence_timeout_s: 2.0
+      decision_period_s: null
+    communication: {range_m: 30.0, loss_probability: 0.05, latency_ticks: 1}
+
+Everything is validated at load: unknown fields, wrong types and ranges, unknown missions,
+tactics, resources, robot types, conditions, assigner kinds and assigner parameters, and plan
+structure (initial state, transition ends, reachability) — each reported with the file and the
+field path, and what is allowed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from hhamr_arch.coordination.assignment import ASSIGNERS, ChargingRule
+from hhamr_arch.coordination.communication import CommunicationConfig
+from hhamr_arch.coordination.coordinator import CoordinationScheme, GroupCoordinator
+from hhamr_arch.coordination.errors import CoordinationConfigError, validation_issues
+from hhamr_arch.coordination.plan import Plan, PlanSpec
+from hhamr_arch.coordination.tactics import (
+    RobotCapabilities,
+    RobotSpec,
+    TacticSet,
+    TacticSetSpec,
+    TacticSpec,
+)
+from hhamr_arch.errors import Issue
+
+__all__ = [
+    "AssignmentConfig",
+    "CoordinationConfig",
+    "build_group_coordinator",
+    "coordination_config_from_dict",
+    "load_coordination_config",
+]
+
+
+class AssignmentConfig(BaseModel):
+    """The ``assignment`` section.
+
+    Attributes:
+        assigner: Registered assigner kind (see :data:`~.assignment.ASSIGNERS`).
+        params: Parameters of that kind (validated against its parameter model).
+        scheme: ``replicated`` (every robot decides on its own inbox) or ``centralised``.
+        silence_timeout_s: Age (s) after which a robot's latest message means it is gone.
+        decision_period_s: Periodic re-decision interval (s), or null for events only.
+
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    assigner: str = "battery_criterion"
+    params: dict[str, Any] = Field(default_factory=dict)
+    scheme: CoordinationScheme = CoordinationScheme.REPLICATED
+    silence_timeout_s: float = Field(default=2.0, gt=0.0)
+    decision_period_s: float | None = Field(default=None, gt=0.0)
+
+
+class CoordinationConfig(BaseModel):
+    """A whole coordination configuration (see the module docstring for the YAML layout).
+
+    Attributes:
+        missions: The mission catalogue (index = mission index).
+        robot_types: Robot type names.
+        resources: Resource names.
+        tactics: Tactics by name.
+        plan: The plan (states name tactics).
+        assignment: Assigner and decision settings.
+        communication: Channel settings.
+
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    missions: tuple[str, ...] = Field(min_length=1)
+    robot_types: tuple[str, ...] = ()
+    resources: tuple[str, ...] = ()
+    tactics: dict[str, TacticSpec] = Field(min_length=1)
+    plan: PlanSpec
+    assignment: AssignmentConfig = AssignmentConfig()
+    communication: CommunicationConfig = CommunicationConfig()
+
+    def tactic_set(self, source: str = "<config>", prefix: str = "") -> TacticSet:
+        """Compile the tactic set.
+
+        Args:
+            source: File name for error messages.
+            prefix: YAML path of this configuration inside the file.
+
+        Returns:
+            The compiled tactics.
+
+        """
+        spec = TacticSetSpec(
+            missions=self.missions,
+            robot_types=self.robot_types,
+            resources=self.resources,
+            tactics=self.tactics,
+        )
+        return TacticSet(spec, source, prefix)
+
+    def assigner_params(self, source: str = "<config>", prefix: str = "") -> ChargingRule:
+        """Validate the assigner's parameters against its kind's model.
+
+        Args:
+            source: File name for error messages.
+            prefix: YAML path of this configuration inside the file.
+
+        Returns:
+            The validated parameters.
+
+        Raises:
+            CoordinationConfigError: For an unknown kind, invalid parameters, or a charging
+                mission missing from the catalogue.
+
+        """
+        pre = f"{prefix}." if prefix else ""
+        a = self.assignment
+        if a.assigner not in ASSIGNERS:
+            raise CoordinationConfigError(
+                Issue(
+                    f"{pre}assignment.assigner",
+                    f"unknown assigner '{a.assigner}'; known assigners are {ASSIGNERS.names()}",
+                ),
+                source=source,
+            )
+        model = ASSIGNERS.get(a.assigner).params_model
+        try:
+            params = model.model_validate(a.params)
+        except ValidationError as exc:
+            raise CoordinationConfigError(
+                validation_issues(exc, model, f"{pre}assignment.params"), source=source
+            ) from None
+        if params.charging_mission not in self.missions:
+            raise CoordinationConfigError(
+                Issue(
+                    f"{pre}assignment.params.charging_mission",
+                    f"unknown mission '{params.charging_mission}'; the mission catalogue is "
+                    f"{list(self.missions)}",
+                ),
+                source=source,
+            )
+        return params
+
+
+def coordination_config_from_dict(
+    data: Mapping[str, Any], source: str = "<dict>", prefix: str = ""
+) -> CoordinationConfig:
+    """Validate a coordination configuration from plain data and check all its references.
+
+    Args:
+        data: The parsed YAML mapping.
+        source: File name for error messages.
+        prefix: YAML path of this configuration inside the file ("" for the root).
+
+    Returns:
+        The validated configuration.
+
+    Raises:
+        CoordinationConfigError: Naming the file and every invalid field.
+
+    """
+    if not isinstance(data, Mapping):
+        raise CoordinationConfigError(
+            Issue(prefix, f"expected a mapping of sections, got {type(data).__name__}"),
+            source=source,
+        )
+    try:
+        cfg = CoordinationConfig.model_validate(data)
+    except ValidationError as exc:
+        raise CoordinationConfigError(
+            validation_issues(exc, CoordinationConfig, prefix), source=source
+        ) from None
+    tactics = cfg.tactic_set(source, prefix)
+    Plan(
+        cfg.plan,
+        1,
+        tactics.tactic_names,
+        source=source,
+        prefix=f"{prefix}.plan" if prefix else "plan",
+    )
+    cfg.assigner_params(source, prefix)
+    return cfg
+
+
+def load_coordination_config(path: str | Path) -> CoordinationConfig:
+    """Load and fully validate a coordination YAML file.
+
+    Args:
+        path: The file.
+
+    Returns:
+        The validated configuration.
+
+    Raises:
+        FileNotFoundError: If the file does not exist.
+        CoordinationConfigError: If the YAML is malformed or invalid (file and field named).
+
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise FileNotFoundError(f"coordination config '{p}' does not exist")
+    try:
+        data = yaml.safe_load(p.read_text(encoding="utf-8"))
+    except yaml.YAMLError as exc:
+        raise CoordinationConfigError(f"not valid YAML: {exc}", source=str(p)) from None
+    return coordination_config_from_dict(data if data is not None else {}, str(p))
+
+
+def build_group_coordinator(
+    config: CoordinationConfig,
+    robots: RobotCapabilities | Sequence[RobotSpec] | Sequence[Sequence[RobotSpec]],
+    *,
+    n_envs: int = 1,
+    mission_sites: npt.ArrayLike | Mapping[str, Sequence[float]] | None = None,
+    source: str = "<config>",
+) -> GroupCoordinator:
+    """Build the :class:`~.coordinator.GroupCoordinator` a configuration describes.
+
+    Args:
+        config: The validated configuration.
+        robots: Robot capabilities, or the team (one team for every env, or one per env).
+        n_envs: Number of envs when a single team is given.
+        mission_sites: Site of each mission for the Hungarian distance term: an ``(M, 2)``
+            array in catalogue order or a mapping ``mission name -> (x, y)`` (missions without
+            a site contribute no distance cost).
+        source: File name for error messages.
+
+    Returns:
+        The coordinator (call ``reset()`` at the start of every episode).
+
+    """
+    tactics = config.tactic_set(source)
+    caps = (
+        robots
+        if isinstance(robots, RobotCapabilities)
+        else tactics.capabilities(robots, n_envs=n_envs)
+    )
+    plan = Plan(config.plan, caps.n_envs, tactics.tactic_names, source=source)
+    params = config.assigner_params(source)
+    sites: npt.NDArray[np.float64] | None = None
+    if isinstance(mission_sites, Mapping):
+        sites = np.full((tactics.n_missions, 2), np.nan)
+        for name, xy in mission_sites.items():
+            sites[tactics.mission_index(name)] = xy
+    elif mission_sites is not None:
+        sites = np.asarray(mission_sites, dtype=np.float64)
+    kind = ASSIGNERS.get(config.assignment.assigner)
+    assigner = kind.build(tactics.mission_index(params.charging_mission), params, sites)
+    a = config.assignment
+    return GroupCoordinator(
+        tactics,
+        plan,
+        assigner,
+        caps,
+        scheme=a.scheme,
+        silence_timeout_s=a.silence_timeout_s,
+        decision_period_s=a.decision_period_s,
+    )
