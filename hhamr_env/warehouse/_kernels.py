@@ -1,0 +1,961 @@
+"""Compiled kernels of the batched core: dynamics, collisions, gripper, battery, arrivals, sensing.
+
+Why compiled loops and not numpy: one control step of one warehouse is a few hundred small
+operations (4 robots x 8 rays x ~12 shapes, pairwise contacts, docks, boxes). As vectorised
+numpy that is ~150 array operations of ~1 microsecond fixed overhead each, i.e. several hundred
+microseconds per single-env step, far above the 100 us target; at 1024 envs the temporaries of
+the (envs, robots, rays, shapes) broadcasts cost more than a loop that keeps everything in
+registers (``benchmarks/bench_env_core.py`` measures both: the numpy ray caster in
+:mod:`hhamr_env.warehouse.sensors` alone is slower than this whole step). So every per-step
+kernel is one ``numba.njit(cache=True)`` function looping over envs and robots; without numba
+the same code runs as plain Python (correct, but slow: install numba).
+
+The kernels only read the random numbers they are given (drawn by the core from its
+``numpy.random.Generator``), so results are bit-identical for the same seed and actions.
+Loop order over robots inside an env is part of the semantics (two robots at one dock: the
+lower index picks first); contact resolution is Jacobi-style (all pair pushes computed from the
+same positions, then applied) so that it does not depend on robot order.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+try:  # pragma: no cover - exercised by whichever environment runs the tests
+    import numba
+
+    HAVE_NUMBA = True
+
+    def njit(fn: Callable[..., Any]) -> Callable[..., Any]:
+        """Compile ``fn`` with numba (cached on disk, numpy error model)."""
+        return numba.njit(cache=True, error_model="numpy", nogil=True)(fn)  # type: ignore[no-any-return]
+
+except ImportError:  # pragma: no cover
+    HAVE_NUMBA = False
+
+    def njit(fn: Callable[..., Any]) -> Callable[..., Any]:
+        """Return ``fn`` unchanged (numba is not installed)."""
+        return fn
+
+
+# Float parameter indices (fp vector).
+F_DT = 0
+F_NSUB = 1
+F_ITERS = 2
+F_MARGIN = 3
+F_WIDTH = 4
+F_HEIGHT = 5
+F_POS_TOL = 6
+F_HEAD_TOL = 7
+F_BAT_CAP = 8
+F_BAT_PS = 9
+F_BAT_PM = 10
+F_BAT_PC = 11
+F_BAT_CHARGE = 12
+F_LM_RANGE = 13
+F_LM_HALF_FOV = 14
+F_LM_RSTD = 15
+F_LM_RSTD_PM = 16
+F_LM_BSTD = 17
+F_LM_OCCL = 18
+F_ODO_T = 19
+F_ODO_R = 20
+F_ODO_RPM = 21
+F_ODO_TF = 22
+F_ODO_RF = 23
+F_W_DELIVERY = 24
+F_W_PICKUP = 25
+F_W_MIS = 26
+F_W_COLL = 27
+F_W_BAT = 28
+F_W_STEP = 29
+F_TRUE_POSE = 30
+N_FP = 31
+
+# Integer layout indices (ip vector): offsets into the observation vector and sizes.
+I_IR_VALID = 0
+I_IR = 1
+I_LASER_VALID = 2
+I_LASER = 3
+I_LM = 4
+I_K = 5
+I_ODO = 6
+I_BAT = 7
+I_GRIP = 8
+I_LOAD = 9
+I_CONTACT = 10
+I_DLEVEL = 11
+I_DHEAD = 12
+I_TYPE = 13
+I_POSE = 14
+I_TIME = 15
+I_F = 16
+I_D = 17
+I_NOISE_LM = 18
+I_NOISE_ODO = 19
+N_IP = 20
+
+# Robot type parameter columns (rp table).
+R_RADIUS = 0
+R_VMAX = 1
+R_WMAX = 2
+R_AMAX = 3
+R_ALPHA = 4
+R_HAS_IR = 5
+R_HAS_LASER = 6
+R_REACH = 7
+N_RP = 8
+
+# Per-robot event columns (ev).
+EV_COLLISION = 0
+EV_PICKED = 1
+EV_DELIVERED = 2
+EV_MISDELIVERED = 3
+EV_BATTERY_OUT = 4
+EV_CONTACT = 5
+N_EV = 6
+
+# Per-env counters (cnt).
+C_ARRIVED = 0
+C_REJECTED = 1
+C_PICKED = 2
+C_DELIVERED = 3
+C_MISDELIVERED = 4
+C_COLLISIONS = 5
+C_BATTERY_OUTS = 6
+N_CNT = 7
+
+# Per-env float statistics (fst).
+S_DELIVERY_TIME = 0
+S_ENERGY_CHARGED = 1
+S_DISTANCE = 2
+N_FST = 3
+
+# Per-robot statistics (rst).
+RS_DISTANCE = 0
+RS_COLLISIONS = 1
+RS_DELIVERIES = 2
+RS_RETURN = 3
+RS_PICKS = 4
+N_RST = 5
+
+TWO_PI = 2.0 * math.pi
+
+
+@njit
+def wrap_angle(a: float) -> float:
+    """Wrap an angle to [-pi, pi)."""
+    return (a + math.pi) % TWO_PI - math.pi
+
+
+@njit
+def _ray_rect(ox: float, oy: float, dx: float, dy: float, r: Any) -> float:
+    """Distance along a unit ray to an axis-aligned rectangle (inf if missed or behind)."""
+    x0 = r[0]
+    y0 = r[1]
+    x1 = r[2]
+    y1 = r[3]
+    if abs(dx) < 1e-12:
+        if ox < x0 or ox > x1:
+            return math.inf
+        txn = -math.inf
+        txf = math.inf
+    else:
+        t1 = (x0 - ox) / dx
+        t2 = (x1 - ox) / dx
+        txn = min(t1, t2)
+        txf = max(t1, t2)
+    if abs(dy) < 1e-12:
+        if oy < y0 or oy > y1:
+            return math.inf
+        tyn = -math.inf
+        tyf = math.inf
+    else:
+        t1 = (y0 - oy) / dy
+        t2 = (y1 - oy) / dy
+        tyn = min(t1, t2)
+        tyf = max(t1, t2)
+    tn = max(txn, tyn)
+    tf = min(txf, tyf)
+    if tn <= tf and tn >= 0.0:
+        return tn
+    return math.inf
+
+
+@njit
+def _ray_circle(ox: float, oy: float, dx: float, dy: float, cx: float, cy: float, rad: float) -> float:
+    """Distance along a unit ray to a circle (inf if missed, behind, or origin inside)."""
+    fx = ox - cx
+    fy = oy - cy
+    b = fx * dx + fy * dy
+    c = fx * fx + fy * fy - rad * rad
+    if c < 0.0:
+        return math.inf
+    disc = b * b - c
+    if disc < 0.0:
+        return math.inf
+    t = -b - math.sqrt(disc)
+    if t >= 0.0:
+        return t
+    return math.inf
+
+
+@njit
+def _ray_bounds(ox: float, oy: float, dx: float, dy: float, w: float, h: float) -> float:
+    """Distance along a unit ray from inside the hall to its boundary wall."""
+    t = math.inf
+    if dx > 1e-12:
+        t = min(t, (w - ox) / dx)
+    elif dx < -1e-12:
+        t = min(t, -ox / dx)
+    if dy > 1e-12:
+        t = min(t, (h - oy) / dy)
+    elif dy < -1e-12:
+        t = min(t, -oy / dy)
+    return max(t, 0.0)
+
+
+@njit
+def _point_rect_dist(x: float, y: float, r: Any) -> float:
+    """Distance from a point to an axis-aligned rectangle (0 inside)."""
+    ddx = max(r[0] - x, 0.0, x - r[2])
+    ddy = max(r[1] - y, 0.0, y - r[3])
+    return math.sqrt(ddx * ddx + ddy * ddy)
+
+
+@njit
+def _observe_env(
+    e: int,
+    pose: Any,
+    vel: Any,
+    battery: Any,
+    load: Any,
+    gripper: Any,
+    alive: Any,
+    contact: Any,
+    odo: Any,
+    queue: Any,
+    queue_len: Any,
+    t: Any,
+    max_cycles: int,
+    normals: Any,
+    obs: Any,
+    ranges: Any,
+    robot_type: Any,
+    rp: Any,
+    n_rays: Any,
+    ray_angle: Any,
+    ray_range: Any,
+    ray_noise: Any,
+    ray_slot: Any,
+    fp: Any,
+    ip: Any,
+    rects: Any,
+    circles: Any,
+    landmarks: Any,
+    chargers: Any,
+    dock_pick: Any,
+    dock_facing: Any,
+    dock_cap: Any,
+    box_drop: Any,
+    box_facing: Any,
+    obs_lo: Any,
+    obs_hi: Any,
+    rect_c: Any,
+    circ_c: Any,
+    rob_c: Any,
+    best_d: Any,
+    best_l: Any,
+    best_b: Any,
+) -> None:
+    """Write the observation of every robot of env ``e`` (and the raw ray readings).
+
+    ``rect_c`` ... ``best_b`` are scratch arrays (see :func:`_scratch`).
+    """
+    n = pose.shape[1]
+    n_rect = rects.shape[0]
+    n_circ = circles.shape[0]
+    n_lm = landmarks.shape[0]
+    obs_dim = obs.shape[2]
+    w = fp[F_WIDTH]
+    h = fp[F_HEIGHT]
+    k_slots = ip[I_K]
+    n_f = ip[I_F]
+    n_d = ip[I_D]
+    pos_tol = fp[F_POS_TOL]
+    head_tol = fp[F_HEAD_TOL]
+    for i in range(n):
+        o = obs[e, i]
+        for k in range(obs_dim):
+            o[k] = 0.0
+        ti = robot_type[i]
+        rad = rp[ti, R_RADIUS]
+        x = pose[e, i, 0]
+        y = pose[e, i, 1]
+        th = pose[e, i, 2]
+        reach = rp[ti, R_REACH]
+        # -- candidate shapes within sensor reach
+        nr = 0
+        for m in range(n_rect):
+            if _point_rect_dist(x, y, rects[m]) <= reach:
+                rect_c[nr] = m
+                nr += 1
+        nc = 0
+        for m in range(n_circ):
+            ddx = circles[m, 0] - x
+            ddy = circles[m, 1] - y
+            if math.sqrt(ddx * ddx + ddy * ddy) - circles[m, 2] <= reach:
+                circ_c[nc] = m
+                nc += 1
+        nb = 0
+        for j in range(n):
+            if j == i:
+                continue
+            ddx = pose[e, j, 0] - x
+            ddy = pose[e, j, 1] - y
+            if math.sqrt(ddx * ddx + ddy * ddy) - rp[robot_type[j], R_RADIUS] <= reach:
+                rob_c[nb] = j
+                nb += 1
+        # -- range sensors
+        for k in range(n_rays[ti]):
+            a = th + ray_angle[ti, k]
+            dx = math.cos(a)
+            dy = math.sin(a)
+            best = _ray_bounds(x, y, dx, dy, w, h)
+            for q in range(nr):
+                best = min(best, _ray_rect(x, y, dx, dy, rects[rect_c[q]]))
+            for q in range(nc):
+                m = circ_c[q]
+                best = min(best, _ray_circle(x, y, dx, dy, circles[m, 0], circles[m, 1], circles[m, 2]))
+            for q in range(nb):
+                j = rob_c[q]
+                best = min(
+                    best,
+                    _ray_circle(
+                        x, y, dx, dy, pose[e, j, 0], pose[e, j, 1], rp[robot_type[j], R_RADIUS]
+                    ),
+                )
+            rng_max = ray_range[ti, k]
+            reading = max(best - rad, 0.0)
+            if reading < rng_max:
+                reading = reading + ray_noise[ti, k] * normals[e, i, k]
+                reading = min(max(reading, 0.0), rng_max)
+            else:
+                reading = rng_max
+            ranges[e, i, k] = reading
+            o[ray_slot[ti, k]] = reading
+        if rp[ti, R_HAS_IR] > 0.0:
+            o[ip[I_IR_VALID]] = 1.0
+        if rp[ti, R_HAS_LASER] > 0.0:
+            o[ip[I_LASER_VALID]] = 1.0
+        # -- landmarks: the k nearest detections, nearest first
+        nfound = 0
+        lm_range = fp[F_LM_RANGE]
+        for lidx in range(n_lm):
+            ddx = landmarks[lidx, 1] - x
+            ddy = landmarks[lidx, 2] - y
+            dist = math.sqrt(ddx * ddx + ddy * ddy)
+            if dist > lm_range or dist < 1e-9:
+                continue
+            bearing = wrap_angle(math.atan2(ddy, ddx) - th)
+            if abs(bearing) > fp[F_LM_HALF_FOV]:
+                continue
+            if fp[F_LM_OCCL] > 0.0:
+                ux = ddx / dist
+                uy = ddy / dist
+                hidden = False
+                for m in range(n_rect):
+                    if _ray_rect(x, y, ux, uy, rects[m]) < dist - 0.01:
+                        hidden = True
+                        break
+                if not hidden:
+                    for m in range(n_circ):
+                        if (
+                            _ray_circle(x, y, ux, uy, circles[m, 0], circles[m, 1], circles[m, 2])
+                            < dist - 0.01
+                        ):
+                            hidden = True
+                            break
+                if hidden:
+                    continue
+            # insertion into the sorted top-k
+            if nfound < k_slots:
+                pos = nfound
+                nfound += 1
+            elif dist < best_d[k_slots - 1]:
+                pos = k_slots - 1
+            else:
+                continue
+            while pos > 0 and best_d[pos - 1] > dist:
+                best_d[pos] = best_d[pos - 1]
+                best_l[pos] = best_l[pos - 1]
+                best_b[pos] = best_b[pos - 1]
+                pos -= 1
+            best_d[pos] = dist
+            best_l[pos] = lidx
+            best_b[pos] = bearing
+        base = ip[I_LM]
+        nz = ip[I_NOISE_LM]
+        for s in range(nfound):
+            dist = best_d[s]
+            sr = fp[F_LM_RSTD] + fp[F_LM_RSTD_PM] * dist
+            o[base + 4 * s] = 1.0
+            o[base + 4 * s + 1] = landmarks[best_l[s], 0]
+            o[base + 4 * s + 2] = min(max(dist + sr * normals[e, i, nz + 2 * s], 0.0), lm_range)
+            o[base + 4 * s + 3] = wrap_angle(best_b[s] + fp[F_LM_BSTD] * normals[e, i, nz + 2 * s + 1])
+        # -- proprioception
+        o[ip[I_ODO]] = odo[e, i, 0]
+        o[ip[I_ODO] + 1] = odo[e, i, 1]
+        o[ip[I_ODO] + 2] = odo[e, i, 2]
+        o[ip[I_BAT]] = battery[e, i] / fp[F_BAT_CAP]
+        o[ip[I_GRIP]] = 1.0 if gripper[e, i] else 0.0
+        if load[e, i] >= 0:
+            o[ip[I_LOAD] + load[e, i]] = 1.0
+        # -- contact sensors
+        gx = x + rad * math.cos(th)
+        gy = y + rad * math.sin(th)
+        for d in range(dock_pick.shape[0]):
+            ddx = gx - dock_pick[d, 0]
+            ddy = gy - dock_pick[d, 1]
+            if ddx * ddx + ddy * ddy <= pos_tol * pos_tol and abs(wrap_angle(th - dock_facing[d])) <= head_tol:
+                o[ip[I_CONTACT]] = 1.0
+                break
+        for b in range(box_drop.shape[0]):
+            ddx = gx - box_drop[b, 0]
+            ddy = gy - box_drop[b, 1]
+            if ddx * ddx + ddy * ddy <= pos_tol * pos_tol and abs(wrap_angle(th - box_facing[b])) <= head_tol:
+                o[ip[I_CONTACT] + 1] = 1.0
+                break
+        for c in range(chargers.shape[0]):
+            ddx = x - chargers[c, 0]
+            ddy = y - chargers[c, 1]
+            if ddx * ddx + ddy * ddy <= chargers[c, 2] * chargers[c, 2]:
+                o[ip[I_CONTACT] + 2] = 1.0
+                break
+        o[ip[I_CONTACT] + 3] = 1.0 if contact[e, i] else 0.0
+        # -- dock broadcast
+        for d in range(n_d):
+            o[ip[I_DLEVEL] + d] = queue_len[e, d] / dock_cap[d]
+            if queue_len[e, d] > 0:
+                o[ip[I_DHEAD] + d * n_f + queue[e, d, 0]] = 1.0
+        o[ip[I_TYPE] + ti] = 1.0
+        if fp[F_TRUE_POSE] > 0.0:
+            o[ip[I_POSE]] = 1.0
+            o[ip[I_POSE] + 1] = x
+            o[ip[I_POSE] + 2] = y
+            o[ip[I_POSE] + 3] = math.cos(th)
+            o[ip[I_POSE] + 4] = math.sin(th)
+        o[ip[I_TIME]] = min(t[e] / max_cycles, 1.0)
+        for k in range(obs_dim):
+            v = o[k]
+            if v < obs_lo[k]:
+                o[k] = obs_lo[k]
+            elif v > obs_hi[k]:
+                o[k] = obs_hi[k]
+
+
+@njit
+def _scratch(n: int, n_rect: int, n_circ: int, k_slots: int) -> Any:
+    """Allocate the observation scratch arrays once per kernel call."""
+    return (
+        np.empty(max(n_rect, 1), dtype=np.int64),
+        np.empty(max(n_circ, 1), dtype=np.int64),
+        np.empty(max(n, 1), dtype=np.int64),
+        np.empty(k_slots, dtype=np.float64),
+        np.empty(k_slots, dtype=np.int64),
+        np.empty(k_slots, dtype=np.float64),
+    )
+
+
+@njit
+def observe_kernel(
+    mask: Any,
+    pose: Any,
+    vel: Any,
+    battery: Any,
+    load: Any,
+    gripper: Any,
+    alive: Any,
+    contact: Any,
+    odo: Any,
+    queue: Any,
+    queue_len: Any,
+    t: Any,
+    max_cycles: int,
+    normals: Any,
+    obs: Any,
+    ranges: Any,
+    robot_type: Any,
+    rp: Any,
+    n_rays: Any,
+    ray_angle: Any,
+    ray_range: Any,
+    ray_noise: Any,
+    ray_slot: Any,
+    fp: Any,
+    ip: Any,
+    rects: Any,
+    circles: Any,
+    landmarks: Any,
+    chargers: Any,
+    dock_pick: Any,
+    dock_facing: Any,
+    dock_cap: Any,
+    box_drop: Any,
+    box_facing: Any,
+    obs_lo: Any,
+    obs_hi: Any,
+) -> None:
+    """Observe every env whose ``mask`` entry is True (used after resets)."""
+    rect_c, circ_c, rob_c, best_d, best_l, best_b = _scratch(
+        pose.shape[1], rects.shape[0], circles.shape[0], ip[I_K]
+    )
+    for e in range(pose.shape[0]):
+        if mask[e]:
+            _observe_env(
+                e, pose, vel, battery, load, gripper, alive, contact, odo, queue, queue_len, t,
+                max_cycles, normals, obs, ranges, robot_type, rp, n_rays, ray_angle, ray_range,
+                ray_noise, ray_slot, fp, ip, rects, circles, landmarks, chargers, dock_pick,
+                dock_facing, dock_cap, box_drop, box_facing, obs_lo, obs_hi, rect_c, circ_c,
+                rob_c, best_d, best_l, best_b,
+            )  # fmt: skip
+
+
+@njit
+def step_kernel(
+    active: Any,
+    actions: Any,
+    normals: Any,
+    phase_u: Any,
+    arrivals: Any,
+    type_u: Any,
+    pose: Any,
+    vel: Any,
+    battery: Any,
+    load: Any,
+    load_time: Any,
+    gripper: Any,
+    alive: Any,
+    contact: Any,
+    odo: Any,
+    queue: Any,
+    queue_time: Any,
+    queue_len: Any,
+    phase: Any,
+    t: Any,
+    cnt: Any,
+    fst: Any,
+    rst: Any,
+    rewards: Any,
+    ev: Any,
+    env_ev: Any,
+    max_cycles: int,
+    obs: Any,
+    ranges: Any,
+    robot_type: Any,
+    rp: Any,
+    n_rays: Any,
+    ray_angle: Any,
+    ray_range: Any,
+    ray_noise: Any,
+    ray_slot: Any,
+    fp: Any,
+    ip: Any,
+    rects: Any,
+    circles: Any,
+    landmarks: Any,
+    chargers: Any,
+    dock_pick: Any,
+    dock_facing: Any,
+    dock_cap: Any,
+    dock_cum: Any,
+    box_drop: Any,
+    box_facing: Any,
+    box_accepts: Any,
+    phase_cum: Any,
+    obs_lo: Any,
+    obs_hi: Any,
+) -> None:
+    """Advance every active env by one control step and observe it (all arrays in place)."""
+    n_env = pose.shape[0]
+    n = pose.shape[1]
+    n_rect = rects.shape[0]
+    n_circ = circles.shape[0]
+    n_dock = dock_pick.shape[0]
+    n_box = box_drop.shape[0]
+    n_f = ip[I_F]
+    dt = fp[F_DT]
+    nsub = int(fp[F_NSUB])
+    iters = int(fp[F_ITERS])
+    hsub = dt / nsub
+    margin = fp[F_MARGIN]
+    w = fp[F_WIDTH]
+    h = fp[F_HEIGHT]
+    pos_tol = fp[F_POS_TOL]
+    head_tol = fp[F_HEAD_TOL]
+    nz_odo = ip[I_NOISE_ODO]
+    x0 = np.empty(n)
+    y0 = np.empty(n)
+    th0 = np.empty(n)
+    px = np.empty(n)
+    py = np.empty(n)
+    blocked = np.empty(n, dtype=np.bool_)
+    touch = np.empty(n, dtype=np.bool_)
+    was_alive = np.empty(n, dtype=np.bool_)
+    own = np.empty(n)
+    rect_c, circ_c, rob_c, best_d, best_l, best_b = _scratch(n, n_rect, n_circ, ip[I_K])
+    type_ptr = 0
+    for e in range(n_env):
+        if not active[e]:
+            for d in range(n_dock):
+                type_ptr += arrivals[e, d]
+            continue
+        for i in range(n):
+            for k in range(ev.shape[2]):
+                ev[e, i, k] = 0
+            own[i] = 0.0
+            was_alive[i] = alive[e, i]
+        for d in range(n_dock):
+            env_ev[e, d, 0] = 0
+            env_ev[e, d, 1] = 0
+        # -- commands with acceleration limits
+        for i in range(n):
+            ti = robot_type[i]
+            x0[i] = pose[e, i, 0]
+            y0[i] = pose[e, i, 1]
+            th0[i] = pose[e, i, 2]
+            blocked[i] = False
+            if alive[e, i]:
+                a0 = min(max(actions[e, i, 0], -1.0), 1.0)
+                a1 = min(max(actions[e, i, 1], -1.0), 1.0)
+                dv = a0 * rp[ti, R_VMAX] - vel[e, i, 0]
+                lim = rp[ti, R_AMAX] * dt
+                vel[e, i, 0] += min(max(dv, -lim), lim)
+                dw = a1 * rp[ti, R_WMAX] - vel[e, i, 1]
+                lim = rp[ti, R_ALPHA] * dt
+                vel[e, i, 1] += min(max(dw, -lim), lim)
+            else:
+                vel[e, i, 0] = 0.0
+                vel[e, i, 1] = 0.0
+        # -- physics substeps: integrate, then resolve contacts
+        for _s in range(nsub):
+            for i in range(n):
+                if alive[e, i]:
+                    v = vel[e, i, 0]
+                    om = vel[e, i, 1]
+                    mid = pose[e, i, 2] + 0.5 * om * hsub
+                    pose[e, i, 0] += v * hsub * math.cos(mid)
+                    pose[e, i, 1] += v * hsub * math.sin(mid)
+                    pose[e, i, 2] = wrap_angle(pose[e, i, 2] + om * hsub)
+                touch[i] = False
+            for it in range(iters):
+                # robot-robot (Jacobi: pushes from the same positions, applied together)
+                for i in range(n):
+                    px[i] = 0.0
+                    py[i] = 0.0
+                for i in range(n):
+                    ri = rp[robot_type[i], R_RADIUS]
+                    for j in range(i + 1, n):
+                        rs = ri + rp[robot_type[j], R_RADIUS]
+                        ddx = pose[e, j, 0] - pose[e, i, 0]
+                        if ddx > rs + margin or ddx < -rs - margin:
+                            continue
+                        ddy = pose[e, j, 1] - pose[e, i, 1]
+                        d2 = ddx * ddx + ddy * ddy
+                        if d2 >= (rs + margin) * (rs + margin):
+                            continue
+                        if it == 0:
+                            touch[i] = True
+                            touch[j] = True
+                        if d2 >= rs * rs:
+                            continue
+                        d = math.sqrt(d2)
+                        if d > 1e-12:
+                            nx = ddx / d
+                            ny = ddy / d
+                        else:
+                            nx = 1.0
+                            ny = 0.0
+                        ov = rs - d
+                        ai = alive[e, i]
+                        aj = alive[e, j]
+                        if ai and aj:
+                            wi = 0.5
+                            wj = 0.5
+                        elif ai:
+                            wi = 1.0
+                            wj = 0.0
+                        elif aj:
+                            wi = 0.0
+                            wj = 1.0
+                        else:
+                            continue
+                        px[i] -= wi * ov * nx
+                        py[i] -= wi * ov * ny
+                        px[j] += wj * ov * nx
+                        py[j] += wj * ov * ny
+                        blocked[i] = blocked[i] or ai
+                        blocked[j] = blocked[j] or aj
+                for i in range(n):
+                    pose[e, i, 0] += px[i]
+                    pose[e, i, 1] += py[i]
+                # static shapes (Jacobi over shapes), then the hall boundary
+                for i in range(n):
+                    if not alive[e, i]:
+                        continue
+                    ri = rp[robot_type[i], R_RADIUS]
+                    x = pose[e, i, 0]
+                    y = pose[e, i, 1]
+                    sx = 0.0
+                    sy = 0.0
+                    for m in range(n_rect):
+                        qx = min(max(x, rects[m, 0]), rects[m, 2])
+                        qy = min(max(y, rects[m, 1]), rects[m, 3])
+                        ddx = x - qx
+                        ddy = y - qy
+                        d2 = ddx * ddx + ddy * ddy
+                        if d2 >= (ri + margin) * (ri + margin):
+                            continue
+                        if it == 0:
+                            touch[i] = True
+                        if d2 >= ri * ri:
+                            continue
+                        d = math.sqrt(d2)
+                        if d > 1e-12:
+                            sx += (ri - d) * ddx / d
+                            sy += (ri - d) * ddy / d
+                        else:
+                            # centre on the surface: push out along the nearest face
+                            left = x - rects[m, 0]
+                            right = rects[m, 2] - x
+                            down = y - rects[m, 1]
+                            up = rects[m, 3] - y
+                            best = min(left, right, down, up)
+                            if best == left:
+                                sx -= left + ri
+                            elif best == right:
+                                sx += right + ri
+                            elif best == down:
+                                sy -= down + ri
+                            else:
+                                sy += up + ri
+                        blocked[i] = True
+                    for m in range(n_circ):
+                        ddx = x - circles[m, 0]
+                        ddy = y - circles[m, 1]
+                        rs = ri + circles[m, 2]
+                        d2 = ddx * ddx + ddy * ddy
+                        if d2 >= (rs + margin) * (rs + margin):
+                            continue
+                        if it == 0:
+                            touch[i] = True
+                        if d2 >= rs * rs:
+                            continue
+                        d = math.sqrt(d2)
+                        if d > 1e-12:
+                            sx += (rs - d) * ddx / d
+                            sy += (rs - d) * ddy / d
+                        else:
+                            sx += rs
+                        blocked[i] = True
+                    x += sx
+                    y += sy
+                    if it == 0 and (
+                        x < ri + margin or x > w - ri - margin or y < ri + margin or y > h - ri - margin
+                    ):
+                        touch[i] = True
+                    if x < ri:
+                        x = ri
+                        blocked[i] = True
+                    elif x > w - ri:
+                        x = w - ri
+                        blocked[i] = True
+                    if y < ri:
+                        y = ri
+                        blocked[i] = True
+                    elif y > h - ri:
+                        y = h - ri
+                        blocked[i] = True
+                    pose[e, i, 0] = x
+                    pose[e, i, 1] = y
+            # contact onsets
+            for i in range(n):
+                if touch[i] and not contact[e, i] and alive[e, i]:
+                    ev[e, i, EV_COLLISION] += 1
+                contact[e, i] = touch[i]
+        # -- velocities after contact, odometry, distance
+        for i in range(n):
+            ddx = pose[e, i, 0] - x0[i]
+            ddy = pose[e, i, 1] - y0[i]
+            dist = math.sqrt(ddx * ddx + ddy * ddy)
+            dth = wrap_angle(pose[e, i, 2] - th0[i])
+            if alive[e, i]:
+                if blocked[i]:
+                    mid = th0[i] + 0.5 * dth
+                    v_along = (ddx * math.cos(mid) + ddy * math.sin(mid)) / dt
+                    if vel[e, i, 0] * v_along <= 0.0:
+                        vel[e, i, 0] = 0.0
+                    elif abs(v_along) < abs(vel[e, i, 0]):
+                        vel[e, i, 0] = v_along
+                c = math.cos(th0[i])
+                s = math.sin(th0[i])
+                fx = c * ddx + s * ddy
+                fy = -s * ddx + c * ddy
+                st = fp[F_ODO_T] * dist + fp[F_ODO_TF]
+                sr = fp[F_ODO_R] * abs(dth) + fp[F_ODO_RPM] * dist + fp[F_ODO_RF]
+                odo[e, i, 0] = fx + st * normals[e, i, nz_odo]
+                odo[e, i, 1] = fy + st * normals[e, i, nz_odo + 1]
+                odo[e, i, 2] = dth + sr * normals[e, i, nz_odo + 2]
+            else:
+                odo[e, i, 0] = 0.0
+                odo[e, i, 1] = 0.0
+                odo[e, i, 2] = 0.0
+            rst[e, i, RS_DISTANCE] += dist
+            fst[e, S_DISTANCE] += dist
+            nc = ev[e, i, EV_COLLISION]
+            rst[e, i, RS_COLLISIONS] += nc
+            cnt[e, C_COLLISIONS] += nc
+            own[i] += fp[F_W_COLL] * nc
+            ev[e, i, EV_CONTACT] = 1 if contact[e, i] else 0
+        # -- gripper: pick at a dock, drop at a box
+        t_now = t[e] * dt
+        n_deliv = 0
+        for i in range(n):
+            if not alive[e, i]:
+                continue
+            ti = robot_type[i]
+            rad = rp[ti, R_RADIUS]
+            th = pose[e, i, 2]
+            gx = pose[e, i, 0] + rad * math.cos(th)
+            gy = pose[e, i, 1] + rad * math.sin(th)
+            closed = actions[e, i, 2] > 0.0
+            if load[e, i] < 0:
+                gripper[e, i] = closed
+                if closed:
+                    for d in range(n_dock):
+                        if queue_len[e, d] == 0:
+                            continue
+                        ddx = gx - dock_pick[d, 0]
+                        ddy = gy - dock_pick[d, 1]
+                        if ddx * ddx + ddy * ddy > pos_tol * pos_tol:
+                            continue
+                        if abs(wrap_angle(th - dock_facing[d])) > head_tol:
+                            continue
+                        load[e, i] = queue[e, d, 0]
+                        load_time[e, i] = queue_time[e, d, 0]
+                        ql = queue_len[e, d]
+                        for q in range(ql - 1):
+                            queue[e, d, q] = queue[e, d, q + 1]
+                            queue_time[e, d, q] = queue_time[e, d, q + 1]
+                        queue[e, d, ql - 1] = -1
+                        queue_time[e, d, ql - 1] = 0.0
+                        queue_len[e, d] = ql - 1
+                        ev[e, i, EV_PICKED] = 1
+                        cnt[e, C_PICKED] += 1
+                        rst[e, i, RS_PICKS] += 1
+                        own[i] += fp[F_W_PICKUP]
+                        break
+            elif closed:
+                gripper[e, i] = True
+            else:
+                # The gripper opens only at a box drop point; elsewhere it keeps the freight.
+                gripper[e, i] = True
+                for b in range(n_box):
+                    ddx = gx - box_drop[b, 0]
+                    ddy = gy - box_drop[b, 1]
+                    if ddx * ddx + ddy * ddy > pos_tol * pos_tol:
+                        continue
+                    if abs(wrap_angle(th - box_facing[b])) > head_tol:
+                        continue
+                    if box_accepts[b, load[e, i]]:
+                        ev[e, i, EV_DELIVERED] = 1
+                        cnt[e, C_DELIVERED] += 1
+                        rst[e, i, RS_DELIVERIES] += 1
+                        fst[e, S_DELIVERY_TIME] += t_now + dt - load_time[e, i]
+                        n_deliv += 1
+                    else:
+                        ev[e, i, EV_MISDELIVERED] = 1
+                        cnt[e, C_MISDELIVERED] += 1
+                        own[i] += fp[F_W_MIS]
+                    load[e, i] = -1
+                    load_time[e, i] = 0.0
+                    gripper[e, i] = False
+                    break
+        # -- battery
+        for i in range(n):
+            if not alive[e, i]:
+                continue
+            ddx = pose[e, i, 0] - x0[i]
+            ddy = pose[e, i, 1] - y0[i]
+            dist = math.sqrt(ddx * ddx + ddy * ddy)
+            drain = fp[F_BAT_PS] * dt + fp[F_BAT_PM] * dist
+            if load[e, i] >= 0:
+                drain += fp[F_BAT_PC] * dt
+            gain = 0.0
+            for c in range(chargers.shape[0]):
+                cx = pose[e, i, 0] - chargers[c, 0]
+                cy = pose[e, i, 1] - chargers[c, 1]
+                if cx * cx + cy * cy <= chargers[c, 2] * chargers[c, 2]:
+                    gain = fp[F_BAT_CHARGE] * dt
+                    break
+            b_old = battery[e, i]
+            b_new = min(b_old - drain + gain, fp[F_BAT_CAP])
+            if b_new <= 0.0:
+                b_new = 0.0
+                alive[e, i] = False
+                vel[e, i, 0] = 0.0
+                vel[e, i, 1] = 0.0
+                ev[e, i, EV_BATTERY_OUT] = 1
+                cnt[e, C_BATTERY_OUTS] += 1
+                own[i] += fp[F_W_BAT]
+            if b_new > b_old:
+                fst[e, S_ENERGY_CHARGED] += b_new - b_old
+            battery[e, i] = b_new
+        # -- freight arrivals (after picks, so new freight waits at least one step)
+        for d in range(n_dock):
+            for _k in range(arrivals[e, d]):
+                u = type_u[type_ptr]
+                type_ptr += 1
+                ftype = n_f - 1
+                for f in range(n_f):
+                    if u < dock_cum[d, f]:
+                        ftype = f
+                        break
+                ql = queue_len[e, d]
+                if ql < dock_cap[d]:
+                    queue[e, d, ql] = ftype
+                    queue_time[e, d, ql] = t_now + dt
+                    queue_len[e, d] = ql + 1
+                    env_ev[e, d, 0] += 1
+                    cnt[e, C_ARRIVED] += 1
+                else:
+                    env_ev[e, d, 1] += 1
+                    cnt[e, C_REJECTED] += 1
+        # -- arrival phase (continuous-time Markov chain sampled at the control rate)
+        p = phase[e]
+        u = phase_u[e]
+        for q in range(3):
+            if u < phase_cum[p, q]:
+                phase[e] = q
+                break
+        # -- rewards
+        team = fp[F_W_DELIVERY] * n_deliv
+        for i in range(n):
+            if was_alive[i]:
+                r = team + own[i] + fp[F_W_STEP]
+            else:
+                r = 0.0
+            rewards[e, i] = r
+            rst[e, i, RS_RETURN] += r
+        t[e] += 1
+        _observe_env(
+            e, pose, vel, battery, load, gripper, alive, contact, odo, queue, queue_len, t,
+            max_cycles, normals, obs, ranges, robot_type, rp, n_rays, ray_angle, ray_range,
+            ray_noise, ray_slot, fp, ip, rects, circles, landmarks, chargers, dock_pick,
+            dock_facing, dock_cap, box_drop, box_facing, obs_lo, obs_hi, rect_c, circ_c, rob_c,
+            best_d, best_l, best_b,
+        )  # fmt: skip

@@ -1,0 +1,552 @@
+"""The batched warehouse core: ``n_envs`` warehouses stepped at once, all state in arrays.
+
+Every piece of state has the leading axes ``(n_envs, n_robots)`` (or ``(n_envs, n_docks)``);
+one :meth:`WarehouseCore.step` advances all envs through one compiled kernel
+(:mod:`hhamr_env.warehouse._kernels`). A single PettingZoo env is the batch of one; the
+Stable-Baselines3 VecEnv exposes its ``n_envs x n_robots`` slots.
+
+Order of one step, per env: accelerate towards the commanded velocities (acceleration limits;
+robots out of battery are held still); integrate the differential drive over the physics
+substeps, resolving contacts after each (robots are discs; walls, shelves, dock and box bodies
+and pillars are rigid; a robot out of battery is an immovable obstacle) and counting contact
+onsets; update odometry; gripper (pick at a dock, drop at a box, in robot index order);
+battery (drain, charging, run-out); freight arrivals into the dock queues; arrival phase
+transition; rewards; time; observations. Then envs that ended (time limit, or every robot out
+of battery) are reported and, with ``auto_reset``, reset in place.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from hhamr_env.warehouse import _kernels as K
+from hhamr_env.warehouse.generator import ScenarioGenerator, WorldGenerator
+from hhamr_env.warehouse.layout import ObservationLayout, StateLayout
+from hhamr_env.warehouse.scenario import Scenario, load_scenario
+from hhamr_env.warehouse.types import StepEvents, WarehouseMap
+from hhamr_env.warehouse.world import CoreParams, build_map, build_params
+
+__all__ = ["StepResult", "WarehouseCore"]
+
+
+@dataclass(frozen=True, slots=True)
+class StepResult:
+    """What :meth:`WarehouseCore.step` returns.
+
+    Args:
+        obs: ``(n_envs, n_robots, obs_dim)`` float32 observations after the step; for envs
+            that ended and were auto-reset, the first observation of the new episode.
+        rewards: ``(n_envs, n_robots)`` float64 rewards of the step (0 for robots that were
+            already out of battery before it).
+        terminated: ``(n_envs, n_robots)`` bool, the robot is out of battery at the end of the
+            step (stays True until the episode ends; it first becomes True on the step whose
+            ``events.battery_out`` is set).
+        truncated: ``(n_envs,)`` bool, the env reached ``max_cycles`` on this step (time limit:
+            a truncation, never a termination).
+        done: ``(n_envs,)`` bool, the episode of the env ended on this step (truncated, or every
+            robot out of battery).
+        events: Per-step events (views, valid until the next step).
+        final_obs: When any env is done, ``(n_envs, n_robots, obs_dim)`` observations at the end
+            of the step before any reset (rows of done envs are the terminal observations);
+            otherwise None.
+        episode: When any env is done, end-of-episode metrics (see
+            :meth:`WarehouseCore.episode_metrics`) taken before the reset; rows of done envs
+            are meaningful. Otherwise None.
+    """
+
+    obs: NDArray[np.float32]
+    rewards: NDArray[np.float64]
+    terminated: NDArray[np.bool_]
+    truncated: NDArray[np.bool_]
+    done: NDArray[np.bool_]
+    events: StepEvents
+    final_obs: NDArray[np.float32] | None
+    episode: dict[str, NDArray[Any]] | None
+
+
+def _ro_view(a: NDArray[Any]) -> NDArray[Any]:
+    v = a.view()
+    v.flags.writeable = False
+    return v
+
+
+class WarehouseCore:
+    """``n_envs`` warehouses of one scenario, stepped together.
+
+    Args:
+        scenario: A :class:`Scenario`, a preset name or a path to a scenario YAML file.
+        n_envs: Number of envs in the batch.
+        seed: Seed of the batch's ``numpy.random.Generator`` (None: fresh entropy); it is
+            also re-seeded by :meth:`reset`.
+        max_cycles: Steps per episode (default: the scenario's ``control.max_cycles``).
+        auto_reset: Reset envs in place as soon as their episode ends (their final
+            observation and metrics are returned in the :class:`StepResult`). When False, an
+            ended env is frozen (skipped by :meth:`step`) until the next :meth:`reset`.
+        generator: Initial-world generator (default: :class:`ScenarioGenerator`).
+        **overrides: Scenario overrides (see :func:`hhamr_env.load_scenario`).
+
+    Raises:
+        ScenarioError: If the scenario or an override is invalid.
+        ValueError: If ``n_envs`` or ``max_cycles`` is not a positive integer.
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario | str = "factory-4",
+        n_envs: int = 1,
+        *,
+        seed: int | None = None,
+        max_cycles: int | None = None,
+        auto_reset: bool = True,
+        generator: WorldGenerator | None = None,
+        **overrides: Any,
+    ) -> None:
+        if isinstance(n_envs, bool) or not isinstance(n_envs, int | np.integer) or n_envs < 1:
+            raise ValueError(f"n_envs must be a positive integer, got {n_envs!r}")
+        sc = (
+            scenario
+            if isinstance(scenario, Scenario) and not overrides
+            else load_scenario(scenario, **overrides)
+        )
+        self.scenario: Scenario = sc
+        self.map: WarehouseMap = build_map(sc)
+        self.params: CoreParams = build_params(sc, self.map)
+        self.generator: WorldGenerator = generator or ScenarioGenerator(sc, self.map, self.params)
+        self.n_envs = int(n_envs)
+        self.n_robots = sc.robots.count
+        self.n_docks = len(self.map.docks)
+        self.dt = sc.control.dt
+        self.auto_reset = bool(auto_reset)
+        self._max_cycles = 1
+        self.max_cycles = sc.control.max_cycles if max_cycles is None else max_cycles
+        p = self.params
+        e, n, d = self.n_envs, self.n_robots, self.n_docks
+        self.layout: ObservationLayout = p.layout
+        self.state_layout: StateLayout = p.state_layout
+        self.obs_dim = p.layout.size
+        self.state_dim = p.state_layout.size
+        # -- state
+        self._pose = np.zeros((e, n, 3))
+        self._vel = np.zeros((e, n, 2))
+        self._battery = np.zeros((e, n))
+        self._load = np.full((e, n), -1, dtype=np.int64)
+        self._load_time = np.zeros((e, n))
+        self._gripper = np.zeros((e, n), dtype=np.bool_)
+        self._alive = np.ones((e, n), dtype=np.bool_)
+        self._contact = np.zeros((e, n), dtype=np.bool_)
+        self._odo = np.zeros((e, n, 3))
+        self._queue = np.full((e, d, p.max_queue), -1, dtype=np.int64)
+        self._queue_time = np.zeros((e, d, p.max_queue))
+        self._queue_len = np.zeros((e, d), dtype=np.int64)
+        self._phase = np.zeros(e, dtype=np.int64)
+        self._t = np.zeros(e, dtype=np.int64)
+        self._cnt = np.zeros((e, K.N_CNT), dtype=np.int64)
+        self._fst = np.zeros((e, K.N_FST))
+        self._rst = np.zeros((e, n, K.N_RST))
+        self._active = np.zeros(e, dtype=np.bool_)
+        # -- outputs
+        self._rewards = np.zeros((e, n))
+        self._ev = np.zeros((e, n, K.N_EV), dtype=np.int64)
+        self._env_ev = np.zeros((e, d, 2), dtype=np.int64)
+        self._obs = np.zeros((e, n, self.obs_dim), dtype=np.float32)
+        self._ranges = np.zeros((e, n, p.ray_angle.shape[1]))
+        self._rng = np.random.default_rng(seed)
+        self._needs_reset = True
+        self._step_static = p.step_args()
+        self._observe_static = p.observe_args()
+        self._events = StepEvents(
+            collisions=_ro_view(self._ev[:, :, K.EV_COLLISION]),
+            picked=_ro_view(self._ev[:, :, K.EV_PICKED].view(np.int64)),
+            delivered=_ro_view(self._ev[:, :, K.EV_DELIVERED]),
+            misdelivered=_ro_view(self._ev[:, :, K.EV_MISDELIVERED]),
+            battery_out=_ro_view(self._ev[:, :, K.EV_BATTERY_OUT]),
+            in_contact=_ro_view(self._ev[:, :, K.EV_CONTACT]),
+            arrivals=_ro_view(self._env_ev[:, :, 0]),
+            rejected=_ro_view(self._env_ev[:, :, 1]),
+        )
+
+    # ------------------------------------------------------------------------------------------
+    # configuration
+
+    @property
+    def max_cycles(self) -> int:
+        """Steps per episode; the step that reaches it truncates the episode."""
+        return self._max_cycles
+
+    @max_cycles.setter
+    def max_cycles(self, value: int) -> None:
+        if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
+            raise ValueError(f"max_cycles must be a positive integer, got {value!r}")
+        self._max_cycles = int(value)
+
+    @property
+    def backend(self) -> str:
+        """``numba`` when the kernels are compiled, ``python`` otherwise (slow)."""
+        return "numba" if K.HAVE_NUMBA else "python"
+
+    # ------------------------------------------------------------------------------------------
+    # reset / step
+
+    def reset(self, seed: int | None = None) -> NDArray[np.float32]:
+        """Reset every env.
+
+        Args:
+            seed: Re-seed the batch's generator; None continues its stream.
+
+        Returns:
+            ``(n_envs, n_robots, obs_dim)`` float32 first observations (a copy).
+        """
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        self._reset_envs(np.ones(self.n_envs, dtype=np.bool_))
+        self._ev[:] = 0
+        self._env_ev[:] = 0
+        self._rewards[:] = 0.0
+        self._needs_reset = False
+        return self._obs.copy()
+
+    def _reset_envs(self, mask: NDArray[np.bool_]) -> None:
+        ids = np.flatnonzero(mask)
+        world = self.generator(self._rng, ids.size)
+        self._pose[ids] = world.pose
+        self._vel[ids] = 0.0
+        self._battery[ids] = world.battery
+        self._load[ids] = -1
+        self._load_time[ids] = 0.0
+        self._gripper[ids] = False
+        self._alive[ids] = True
+        self._contact[ids] = False
+        self._odo[ids] = 0.0
+        self._queue[ids] = world.queue
+        self._queue_time[ids] = 0.0
+        self._queue_len[ids] = world.queue_len
+        self._phase[ids] = world.phase
+        self._t[ids] = 0
+        self._cnt[ids] = 0
+        self._cnt[ids, K.C_ARRIVED] = world.queue_len.sum(axis=1)
+        self._fst[ids] = 0.0
+        self._rst[ids] = 0.0
+        self._active[ids] = True
+        normals = self._rng.standard_normal((self.n_envs, self.n_robots, self.params.n_noise))
+        K.observe_kernel(
+            mask,
+            self._pose,
+            self._vel,
+            self._battery,
+            self._load,
+            self._gripper,
+            self._alive,
+            self._contact,
+            self._odo,
+            self._queue,
+            self._queue_len,
+            self._t,
+            self._max_cycles,
+            normals,
+            self._obs,
+            self._ranges,
+            *self._observe_static,
+        )
+
+    def step(self, actions: NDArray[Any]) -> StepResult:
+        """Advance every env by one control step.
+
+        Args:
+            actions: ``(n_envs, n_robots, 3)`` actions in ``[-1, 1]`` (values outside are
+                clipped): linear velocity as a fraction of the type's maximum speed, angular
+                velocity as a fraction of its maximum turn rate (counter-clockwise positive),
+                grip (> 0 close, <= 0 open). Actions of robots out of battery are ignored.
+
+        Returns:
+            The step's :class:`StepResult`.
+
+        Raises:
+            RuntimeError: If :meth:`reset` was never called.
+            ValueError: If ``actions`` has the wrong shape or contains NaN.
+        """
+        if self._needs_reset:
+            raise RuntimeError("WarehouseCore.step() called before reset(); call reset() first")
+        a = np.asarray(actions, dtype=np.float64)
+        if a.shape != (self.n_envs, self.n_robots, 3):
+            raise ValueError(
+                f"actions must have shape (n_envs, n_robots, 3) = "
+                f"({self.n_envs}, {self.n_robots}, 3), got {a.shape}"
+            )
+        if np.isnan(a).any():
+            raise ValueError("actions contain NaN")
+        rng = self._rng
+        p = self.params
+        normals = rng.standard_normal((self.n_envs, self.n_robots, p.n_noise))
+        phase_u = rng.random(self.n_envs)
+        lam = p.dock_rates[self._phase] * self.dt
+        lam *= self._active[:, None]
+        arrivals = rng.poisson(lam)
+        total = int(arrivals.sum())
+        type_u = rng.random(total) if total else np.zeros(0)
+        K.step_kernel(
+            self._active,
+            a,
+            normals,
+            phase_u,
+            arrivals,
+            type_u,
+            self._pose,
+            self._vel,
+            self._battery,
+            self._load,
+            self._load_time,
+            self._gripper,
+            self._alive,
+            self._contact,
+            self._odo,
+            self._queue,
+            self._queue_time,
+            self._queue_len,
+            self._phase,
+            self._t,
+            self._cnt,
+            self._fst,
+            self._rst,
+            self._rewards,
+            self._ev,
+            self._env_ev,
+            self._max_cycles,
+            self._obs,
+            self._ranges,
+            *self._step_static,
+        )
+        terminated = ~self._alive
+        truncated = self._active & (self._t >= self._max_cycles)
+        done = truncated | (self._active & terminated.all(axis=1))
+        final_obs = None
+        episode = None
+        if done.any():
+            final_obs = self._obs.copy()
+            episode = self.episode_metrics()
+            if self.auto_reset:
+                self._reset_envs(done)
+            else:
+                self._active[done] = False
+        return StepResult(
+            obs=self._obs.copy(),
+            rewards=self._rewards.copy(),
+            terminated=terminated,
+            truncated=truncated,
+            done=done,
+            events=self._events,
+            final_obs=final_obs,
+            episode=episode,
+        )
+
+    # ------------------------------------------------------------------------------------------
+    # observations, state, metrics
+
+    def observe(self) -> NDArray[np.float32]:
+        """Return a copy of the current observations ``(n_envs, n_robots, obs_dim)``."""
+        return self._obs.copy()
+
+    def observe_dict(self) -> dict[str, NDArray[np.float32]]:
+        """Return the current observations split into named fields (copies)."""
+        return {k: v.copy() for k, v in self.layout.split(self._obs).items()}
+
+    def state(self) -> NDArray[np.float32]:
+        """Return the global state ``(n_envs, state_dim)`` float32 (see :class:`StateLayout`)."""
+        e, n, d = self.n_envs, self.n_robots, self.n_docks
+        n_f = len(self.map.freight_types)
+        cap = self.params.dock_cap
+        rob = np.zeros((e, n, 8 + n_f), dtype=np.float32)
+        rob[..., 0:2] = self._pose[..., :2]
+        rob[..., 2] = np.cos(self._pose[..., 2])
+        rob[..., 3] = np.sin(self._pose[..., 2])
+        rob[..., 4:6] = self._vel
+        rob[..., 6] = self._battery / self.scenario.battery.capacity
+        rob[..., 7] = self._alive
+        ee, ii = np.nonzero(self._load >= 0)
+        rob[ee, ii, 8 + self._load[ee, ii]] = 1.0
+        dock = np.zeros((e, d, 1 + n_f), dtype=np.float32)
+        dock[..., 0] = self._queue_len / cap
+        ee, dd = np.nonzero(self._queue_len > 0)
+        dock[ee, dd, 1 + self._queue[ee, dd, 0]] = 1.0
+        phase = np.zeros((e, 3), dtype=np.float32)
+        phase[np.arange(e), self._phase] = 1.0
+        tfrac = np.minimum(self._t / self._max_cycles, 1.0).astype(np.float32)[:, None]
+        return np.concatenate([rob.reshape(e, -1), dock.reshape(e, -1), phase, tfrac], axis=1)
+
+    def freight_balance(self) -> dict[str, NDArray[np.int64]]:
+        """Return the freight bookkeeping per env (each ``(n_envs,)``).
+
+        ``arrived`` counts freight that entered a dock queue (including the initial queue);
+        at every step ``arrived == waiting + carried + delivered + misdelivered``. ``rejected``
+        counts arrivals turned away by a full dock; they never entered the warehouse and are
+        outside that balance.
+        """
+        return {
+            "arrived": self._cnt[:, K.C_ARRIVED].copy(),
+            "waiting": self._queue_len.sum(axis=1),
+            "carried": (self._load >= 0).sum(axis=1).astype(np.int64),
+            "delivered": self._cnt[:, K.C_DELIVERED].copy(),
+            "misdelivered": self._cnt[:, K.C_MISDELIVERED].copy(),
+            "rejected": self._cnt[:, K.C_REJECTED].copy(),
+        }
+
+    def episode_metrics(self) -> dict[str, NDArray[Any]]:
+        """Return the running episode metrics of every env (copies).
+
+        Per env ``(n_envs,)``: ``length`` (steps), ``sim_time`` (s), ``deliveries``,
+        ``misdeliveries``, ``picks``, ``arrivals``, ``rejected``, ``waiting``, ``carried``,
+        ``collisions`` (sum over robots of contact onsets; a robot-robot collision counts for
+        both), ``battery_outs``, ``deliveries_per_hour``, ``mean_delivery_time`` (s from
+        arrival at the dock to delivery; 0 when nothing was delivered), ``energy_charged``
+        (battery units), ``distance`` (m, all robots). Per robot ``(n_envs, n_robots)``:
+        ``robot_deliveries``, ``robot_picks``, ``robot_collisions``, ``robot_distance``,
+        ``robot_return``, ``robot_alive``.
+        """
+        cnt = self._cnt
+        length = self._t.copy()
+        sim_time = length * self.dt
+        deliveries = cnt[:, K.C_DELIVERED].copy()
+        with np.errstate(divide="ignore", invalid="ignore"):
+            per_hour = np.where(sim_time > 0, deliveries / np.maximum(sim_time, 1e-12) * 3600, 0.0)
+            mean_time = np.where(
+                deliveries > 0, self._fst[:, K.S_DELIVERY_TIME] / np.maximum(deliveries, 1), 0.0
+            )
+        return {
+            "length": length,
+            "sim_time": sim_time,
+            "deliveries": deliveries,
+            "misdeliveries": cnt[:, K.C_MISDELIVERED].copy(),
+            "picks": cnt[:, K.C_PICKED].copy(),
+            "arrivals": cnt[:, K.C_ARRIVED].copy(),
+            "rejected": cnt[:, K.C_REJECTED].copy(),
+            "waiting": self._queue_len.sum(axis=1),
+            "carried": (self._load >= 0).sum(axis=1).astype(np.int64),
+            "collisions": cnt[:, K.C_COLLISIONS].copy(),
+            "battery_outs": cnt[:, K.C_BATTERY_OUTS].copy(),
+            "deliveries_per_hour": per_hour,
+            "mean_delivery_time": mean_time,
+            "energy_charged": self._fst[:, K.S_ENERGY_CHARGED].copy(),
+            "distance": self._fst[:, K.S_DISTANCE].copy(),
+            "robot_deliveries": self._rst[:, :, K.RS_DELIVERIES].astype(np.int64),
+            "robot_picks": self._rst[:, :, K.RS_PICKS].astype(np.int64),
+            "robot_collisions": self._rst[:, :, K.RS_COLLISIONS].astype(np.int64),
+            "robot_distance": self._rst[:, :, K.RS_DISTANCE].copy(),
+            "robot_return": self._rst[:, :, K.RS_RETURN].copy(),
+            "robot_alive": self._alive.copy(),
+        }
+
+    # ------------------------------------------------------------------------------------------
+    # read-only ground truth (live views: they follow the state, never write to them)
+
+    @property
+    def obs(self) -> NDArray[np.float32]:
+        """Live read-only view of the current observations."""
+        return _ro_view(self._obs)
+
+    @property
+    def true_pose(self) -> NDArray[np.float64]:
+        """``(n_envs, n_robots, 3)`` true x (m), y (m), heading (rad, in [-pi, pi))."""
+        return _ro_view(self._pose)
+
+    @property
+    def velocity(self) -> NDArray[np.float64]:
+        """``(n_envs, n_robots, 2)`` linear (m/s) and angular (rad/s) velocity."""
+        return _ro_view(self._vel)
+
+    @property
+    def battery(self) -> NDArray[np.float64]:
+        """``(n_envs, n_robots)`` charge (battery units)."""
+        return _ro_view(self._battery)
+
+    @property
+    def battery_fraction(self) -> NDArray[np.float64]:
+        """``(n_envs, n_robots)`` charge as a fraction of capacity (a new array)."""
+        return self._battery / self.scenario.battery.capacity
+
+    @property
+    def load(self) -> NDArray[np.int64]:
+        """``(n_envs, n_robots)`` carried freight type index, -1 when empty."""
+        return _ro_view(self._load)
+
+    @property
+    def gripper_closed(self) -> NDArray[np.bool_]:
+        """``(n_envs, n_robots)`` gripper state."""
+        return _ro_view(self._gripper)
+
+    @property
+    def alive(self) -> NDArray[np.bool_]:
+        """``(n_envs, n_robots)`` False once the robot's battery ran out."""
+        return _ro_view(self._alive)
+
+    @property
+    def in_contact(self) -> NDArray[np.bool_]:
+        """``(n_envs, n_robots)`` the robot touches something (bumper)."""
+        return _ro_view(self._contact)
+
+    @property
+    def collisions(self) -> NDArray[np.float64]:
+        """``(n_envs, n_robots)`` contact onsets so far this episode (float counts)."""
+        return _ro_view(self._rst[:, :, K.RS_COLLISIONS])
+
+    @property
+    def odometry(self) -> NDArray[np.float64]:
+        """``(n_envs, n_robots, 3)`` last noisy odometry increment (robot frame)."""
+        return _ro_view(self._odo)
+
+    @property
+    def ranges(self) -> NDArray[np.float64]:
+        """``(n_envs, n_robots, max_rays)`` last range readings (m), per robot type ray order."""
+        return _ro_view(self._ranges)
+
+    @property
+    def ray_angles(self) -> NDArray[np.float64]:
+        """``(n_robots, max_rays)`` ray angles from each robot's heading (rad)."""
+        return self.params.ray_angle[self.params.robot_type]
+
+    @property
+    def n_rays(self) -> NDArray[np.int64]:
+        """``(n_robots,)`` number of valid rays of each robot."""
+        return self.params.n_rays[self.params.robot_type]
+
+    @property
+    def radius(self) -> NDArray[np.float64]:
+        """``(n_robots,)`` body radius of each robot (m)."""
+        return self.params.rp[self.params.robot_type, K.R_RADIUS]
+
+    @property
+    def robot_types(self) -> tuple[str, ...]:
+        """Type name of each robot."""
+        return self.params.team_types
+
+    @property
+    def queue(self) -> NDArray[np.int64]:
+        """``(n_envs, n_docks, max_queue)`` freight types waiting at each dock, head first."""
+        return _ro_view(self._queue)
+
+    @property
+    def queue_len(self) -> NDArray[np.int64]:
+        """``(n_envs, n_docks)`` number of freight waiting at each dock."""
+        return _ro_view(self._queue_len)
+
+    @property
+    def queue_time(self) -> NDArray[np.float64]:
+        """``(n_envs, n_docks, max_queue)`` arrival time (s) of each waiting freight."""
+        return _ro_view(self._queue_time)
+
+    @property
+    def phase(self) -> NDArray[np.int64]:
+        """``(n_envs,)`` arrival phase (see :class:`hhamr_env.warehouse.types.Phase`)."""
+        return _ro_view(self._phase)
+
+    @property
+    def time(self) -> NDArray[np.int64]:
+        """``(n_envs,)`` steps since the episode started."""
+        return _ro_view(self._t)
+
+    @property
+    def active(self) -> NDArray[np.bool_]:
+        """``(n_envs,)`` envs that :meth:`step` advances (False: ended, waiting for reset)."""
+        return _ro_view(self._active)

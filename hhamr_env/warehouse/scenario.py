@@ -1,0 +1,993 @@
+"""Scenario model: the YAML schema (pydantic), the loader with overrides, and the presets.
+
+A scenario file describes one hall (walls, obstacles, docks, boxes, chargers, landmarks), the
+robots (count, types, start poses), the freight arrival process, the battery, the sensors and
+the reward weights. Files live in ``configs/scenarios/``; :func:`scenarios` lists the shipped
+presets and :func:`load_scenario` validates a preset or a file, with overrides::
+
+    load_scenario("factory-4", n_robots=6, **{"battery.capacity": 50.0})
+
+Every error names the file, the field path and, where there is a fixed set, the allowed values.
+Units: metres, seconds, degrees for angles in YAML (fields ending in ``_deg``), energy in battery
+units (the battery capacity defines the scale; observations report the fraction of capacity).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from hhamr_env.warehouse.types import Resource, RobotKind
+
+__all__ = [
+    "ArrivalSpec",
+    "BatterySpec",
+    "BoxSpec",
+    "ChargerSpec",
+    "CircleSpec",
+    "ControlSpec",
+    "DockSpec",
+    "FreightSpec",
+    "GripperSpec",
+    "HallSpec",
+    "LandmarkSensorSpec",
+    "LandmarkSpec",
+    "OdometrySpec",
+    "PhaseSpec",
+    "RangeSensorSpec",
+    "RectSpec",
+    "RewardSpec",
+    "RobotTypeSpec",
+    "RobotsSpec",
+    "Scenario",
+    "ScenarioError",
+    "SensorsSpec",
+    "SpawnSpec",
+    "WallSpec",
+    "load_scenario",
+    "scenario_path",
+    "scenarios",
+]
+
+Vec2 = tuple[float, float]
+PhaseName = Literal["heavy", "normal", "none"]
+PHASE_NAMES: tuple[str, ...] = ("heavy", "normal", "none")
+
+
+class ScenarioError(ValueError):
+    """A scenario file or override is invalid; the message names the file, field and fix."""
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+# ---------------------------------------------------------------------------------------------
+# Robots and sensors
+
+
+class RangeSensorSpec(_Model):
+    """A set of range-measuring rays (infrared ring or laser scanner).
+
+    Ray ``k`` of ``count`` points at ``k * 360 / count`` degrees from the heading when
+    ``fov_deg`` is 360 (a ring, ray 0 straight ahead, counter-clockwise), otherwise at
+    ``-fov/2 + k * fov / (count - 1)`` (right to left). A reading is the distance (m) from the
+    robot's body surface to the first wall, obstacle or other robot along the ray, plus
+    Gaussian noise, clipped to ``[0, range]``; ``range`` means nothing was detected.
+
+    Args:
+        count: Number of rays.
+        range: Maximum range from the body surface (m).
+        fov_deg: Angular span (degrees, 360 = full ring).
+        noise_std: Standard deviation of the additive Gaussian range noise (m).
+
+    """
+
+    count: int = Field(ge=1, le=256)
+    range: float = Field(gt=0.0, le=100.0)
+    fov_deg: float = Field(gt=0.0, le=360.0)
+    noise_std: float = Field(default=0.0, ge=0.0)
+
+
+class RobotTypeSpec(_Model):
+    """A robot type: differential drive disc with a gripper and range sensors.
+
+    Args:
+        radius: Body radius (m); the body is a disc.
+        max_speed: Maximum linear speed (m/s); action 0 = +1 maps to it.
+        max_turn_rate: Maximum angular speed (rad/s); action 1 = +1 maps to it.
+        max_accel: Linear acceleration limit (m/s^2).
+        max_turn_accel: Angular acceleration limit (rad/s^2).
+        ir_ring: Infrared rangefinder ring, or None.
+        laser: Laser range finder, or None.
+        resources: Resources the type carries (for tactic restrictions). ``ir_ring`` and
+            ``laser`` must be listed exactly when the sensor is present; ``gripper`` is
+            required (every robot carries freight).
+
+    """
+
+    radius: float = Field(gt=0.0, le=2.0)
+    max_speed: float = Field(gt=0.0, le=10.0)
+    max_turn_rate: float = Field(gt=0.0, le=20.0)
+    max_accel: float = Field(gt=0.0)
+    max_turn_accel: float = Field(gt=0.0)
+    ir_ring: RangeSensorSpec | None = None
+    laser: RangeSensorSpec | None = None
+    resources: tuple[Resource, ...]
+
+    @model_validator(mode="after")
+    def _resources_match_sensors(self) -> RobotTypeSpec:
+        res = set(self.resources)
+        if Resource.GRIPPER not in res:
+            raise ValueError("resources must include 'gripper' (every robot carries freight)")
+        for name, spec in (("ir_ring", self.ir_ring), ("laser", self.laser)):
+            if (spec is not None) != (Resource(name) in res):
+                raise ValueError(
+                    f"resources lists {sorted(r.value for r in res)} but {name} is "
+                    f"{'set' if spec is not None else 'not set'}: list '{name}' in resources "
+                    "exactly when the sensor is configured"
+                )
+        return self
+
+
+BUILTIN_ROBOT_TYPES: dict[str, dict[str, Any]] = {
+    RobotKind.KERTROLBOT.value: {
+        "radius": 0.15,
+        "max_speed": 0.4,
+        "max_turn_rate": 2.5,
+        "max_accel": 1.0,
+        "max_turn_accel": 8.0,
+        "ir_ring": {"count": 8, "range": 1.0, "fov_deg": 360.0, "noise_std": 0.01},
+        "laser": None,
+        "resources": ["gripper", "ir_ring", "wifi"],
+    },
+    RobotKind.YAIR.value: {
+        "radius": 0.3,
+        "max_speed": 0.8,
+        "max_turn_rate": 1.8,
+        "max_accel": 1.2,
+        "max_turn_accel": 6.0,
+        "ir_ring": None,
+        "laser": {"count": 32, "range": 5.0, "fov_deg": 270.0, "noise_std": 0.02},
+        "resources": ["gripper", "laser", "camera", "wifi"],
+    },
+}
+
+
+class SpawnSpec(_Model):
+    """Where robots without an explicit start pose are placed at reset.
+
+    Args:
+        region: Lower-left and upper-right corners ``[[x0, y0], [x1, y1]]`` (m) of the area
+            robot centres are drawn from, uniformly, without overlapping obstacles or each
+            other.
+        heading_deg: Fixed initial heading (degrees), or None for uniformly random headings.
+
+    """
+
+    region: tuple[Vec2, Vec2]
+    heading_deg: float | None = None
+
+    @model_validator(mode="after")
+    def _ordered(self) -> SpawnSpec:
+        (x0, y0), (x1, y1) = self.region
+        if not (x0 < x1 and y0 < y1):
+            raise ValueError(
+                f"region must be [[x0, y0], [x1, y1]] with x0 < x1 and y0 < y1, got {self.region}"
+            )
+        return self
+
+
+class RobotsSpec(_Model):
+    """The team.
+
+    Args:
+        count: Number of robots (alias ``n_robots`` in overrides).
+        types: Robot type names, cycled over the robots (robot ``i`` has type
+            ``types[i % len(types)]``).
+        starts: Optional start poses ``[x, y, heading_deg]`` for the first robots; the others
+            (and all robots when empty) are placed at random in ``spawn.region`` at every reset.
+        spawn: The random placement region.
+
+    """
+
+    count: int = Field(ge=1, le=256)
+    types: tuple[str, ...] = Field(min_length=1)
+    starts: tuple[tuple[float, float, float], ...] = ()
+    spawn: SpawnSpec
+
+
+# ---------------------------------------------------------------------------------------------
+# Hall geometry
+
+
+class RectSpec(_Model):
+    """An axis-aligned rectangle (shelf, dock body, box body).
+
+    Args:
+        kind: Always ``rect``.
+        name: Optional name (for rendering and errors).
+        center: Centre (m).
+        size: Width along x and height along y (m).
+
+    """
+
+    kind: Literal["rect"] = "rect"
+    name: str | None = None
+    center: Vec2
+    size: tuple[Annotated[float, Field(gt=0.0)], Annotated[float, Field(gt=0.0)]]
+
+    def bounds(self) -> tuple[float, float, float, float]:
+        """Return ``(xmin, ymin, xmax, ymax)``."""
+        (cx, cy), (w, h) = self.center, self.size
+        return (cx - w / 2, cy - h / 2, cx + w / 2, cy + h / 2)
+
+
+class CircleSpec(_Model):
+    """A circular obstacle (pillar).
+
+    Args:
+        kind: Always ``circle``.
+        name: Optional name.
+        center: Centre (m).
+        radius: Radius (m).
+
+    """
+
+    kind: Literal["circle"] = "circle"
+    name: str | None = None
+    center: Vec2
+    radius: float = Field(gt=0.0)
+
+
+ObstacleSpec = Annotated[RectSpec | CircleSpec, Field(discriminator="kind")]
+
+
+class WallSpec(_Model):
+    """An interior wall: an axis-aligned segment with a thickness (becomes a rectangle).
+
+    Args:
+        start: One end (m).
+        end: Other end (m); the segment must be horizontal or vertical.
+        thickness: Wall thickness (m).
+
+    """
+
+    start: Vec2
+    end: Vec2
+    thickness: float = Field(default=0.1, gt=0.0)
+
+    @model_validator(mode="after")
+    def _axis_aligned(self) -> WallSpec:
+        (x0, y0), (x1, y1) = self.start, self.end
+        if x0 != x1 and y0 != y1:
+            raise ValueError(
+                f"walls must be horizontal or vertical (axis-aligned), got {self.start} -> "
+                f"{self.end}; split a slanted wall into axis-aligned pieces"
+            )
+        if (x0, y0) == (x1, y1):
+            raise ValueError("wall start and end are the same point")
+        return self
+
+    def bounds(self) -> tuple[float, float, float, float]:
+        """Return the wall rectangle ``(xmin, ymin, xmax, ymax)``."""
+        (x0, y0), (x1, y1) = self.start, self.end
+        t = self.thickness / 2
+        return (min(x0, x1) - t, min(y0, y1) - t, max(x0, x1) + t, max(y0, y1) + t)
+
+
+class HallSpec(_Model):
+    """The hall: a rectangle whose boundary is a wall, plus interior walls.
+
+    Args:
+        size: Width (x) and height (y) in metres.
+        walls: Interior walls.
+
+    """
+
+    size: tuple[Annotated[float, Field(gt=0.5, le=1000.0)], Annotated[float, Field(gt=0.5)]]
+    walls: tuple[WallSpec, ...] = ()
+
+
+class DockSpec(_Model):
+    """A loading dock (see :class:`hhamr_env.warehouse.types.Dock`).
+
+    Args:
+        name: Unique name.
+        body: The dock's rectangular body (an obstacle), or None.
+        pick_point: Where the robot's gripper (front) must be to pick (m).
+        facing_deg: Heading the robot must have to pick (degrees).
+        capacity: Queue capacity.
+        freight_types: Freight type names arriving here (default: all types).
+        freight_weights: Relative frequencies of ``freight_types`` (default: equal).
+        rate_scale: Multiplier on the phase arrival rates at this dock.
+
+    """
+
+    name: str
+    body: RectSpec | None = None
+    pick_point: Vec2
+    facing_deg: float
+    capacity: int = Field(default=8, ge=1, le=256)
+    freight_types: tuple[str, ...] | None = None
+    freight_weights: tuple[Annotated[float, Field(gt=0.0)], ...] | None = None
+    rate_scale: float = Field(default=1.0, ge=0.0)
+
+
+class BoxSpec(_Model):
+    """An unload box.
+
+    Args:
+        name: Unique name.
+        body: The box's rectangular body (an obstacle), or None.
+        drop_point: Where the robot's gripper must be to drop (m).
+        facing_deg: Heading the robot must have to drop (degrees).
+        accepts: Freight type names this box accepts.
+
+    """
+
+    name: str
+    body: RectSpec | None = None
+    drop_point: Vec2
+    facing_deg: float
+    accepts: tuple[str, ...] = Field(min_length=1)
+
+
+class ChargerSpec(_Model):
+    """A charging pad.
+
+    Args:
+        name: Unique name.
+        center: Centre (m).
+        radius: A robot whose centre is within this distance charges (m).
+
+    """
+
+    name: str
+    center: Vec2
+    radius: float = Field(gt=0.0)
+
+
+class LandmarkSpec(_Model):
+    """A landmark.
+
+    Args:
+        id: Unique id (reported by the landmark detector).
+        position: Position (m).
+
+    """
+
+    id: int = Field(ge=0, le=10_000)
+    position: Vec2
+
+
+# ---------------------------------------------------------------------------------------------
+# Freight, battery, sensors, rewards, control
+
+
+class PhaseSpec(_Model):
+    """One phase of the arrival process.
+
+    Args:
+        rate: Poisson arrival rate per dock (freight per second) while in this phase.
+        mean_duration: Mean sojourn time in the phase (s); sojourns are exponential.
+
+    """
+
+    rate: float = Field(ge=0.0, le=100.0)
+    mean_duration: float = Field(gt=0.0)
+
+
+def _default_transitions() -> dict[str, dict[str, float]]:
+    return {
+        "heavy": {"normal": 1.0},
+        "normal": {"heavy": 0.5, "none": 0.5},
+        "none": {"normal": 1.0},
+    }
+
+
+class ArrivalSpec(_Model):
+    """Markov-modulated Poisson arrivals with the phases heavy, normal and none.
+
+    The phase is a continuous-time Markov chain: it stays in phase ``p`` for an exponential time
+    of mean ``phases[p].mean_duration`` and then jumps to ``q`` with probability proportional
+    to ``transitions[p][q]``. While in phase ``p`` each dock receives freight as a Poisson
+    process of rate ``phases[p].rate * dock.rate_scale``. The chain is simulated exactly at the
+    control rate (transition matrix ``expm(Q dt)``).
+
+    Args:
+        phases: The three phases ``heavy``, ``normal``, ``none``.
+        transitions: Jump weights between phases (self-jumps not allowed).
+        initial_phase: Phase at reset, or ``stationary`` to draw it from the stationary law.
+        initial_queue: Freight already waiting at each dock at reset.
+
+    """
+
+    phases: dict[PhaseName, PhaseSpec]
+    transitions: dict[PhaseName, dict[PhaseName, Annotated[float, Field(ge=0.0)]]] = Field(
+        default_factory=_default_transitions
+    )
+    initial_phase: Literal["heavy", "normal", "none", "stationary"] = "stationary"
+    initial_queue: int = Field(default=0, ge=0)
+
+    @model_validator(mode="after")
+    def _complete(self) -> ArrivalSpec:
+        missing = [p for p in PHASE_NAMES if p not in self.phases]
+        if missing:
+            raise ValueError(f"phases must define all of {list(PHASE_NAMES)}; missing {missing}")
+        for p in PHASE_NAMES:
+            row = self.transitions.get(p, {})
+            if p in row and row[p] > 0:
+                raise ValueError(f"transitions.{p}.{p}: a phase cannot jump to itself")
+            if sum(v for q, v in row.items() if q != p) <= 0:
+                raise ValueError(
+                    f"transitions.{p} needs a positive weight to another phase "
+                    f"(allowed targets: {[q for q in PHASE_NAMES if q != p]})"
+                )
+        return self
+
+
+class FreightSpec(_Model):
+    """Freight types and their arrival process.
+
+    Args:
+        types: Freight type names; each must be accepted by at least one box.
+        arrival: The arrival process.
+
+    """
+
+    types: tuple[str, ...] = Field(min_length=1, max_length=32)
+    arrival: ArrivalSpec
+
+
+class BatterySpec(_Model):
+    """Battery model, shared by all robots.
+
+    Per control step a live robot's charge changes by
+    ``-(drain_per_second * dt + drain_per_metre * distance + carrying * drain_carrying_per_second
+    * dt) + on_charger * charge_rate * dt``, clipped to ``[0, capacity]``. At 0 the robot is out
+    of battery: it stops where it is, its actions are ignored until the episode ends, and it
+    stays an obstacle for the others.
+
+    Args:
+        capacity: Full charge (battery units).
+        drain_per_second: Drain while alive (units/s).
+        drain_per_metre: Drain per metre travelled (units/m).
+        drain_carrying_per_second: Extra drain while carrying freight (units/s).
+        charge_rate: Charging rate on a charger (units/s); must exceed the idle drain.
+        initial: Range ``[lo, hi]`` of the initial charge as a fraction of capacity (uniform).
+
+    """
+
+    capacity: float = Field(gt=0.0)
+    drain_per_second: float = Field(ge=0.0)
+    drain_per_metre: float = Field(ge=0.0)
+    drain_carrying_per_second: float = Field(default=0.0, ge=0.0)
+    charge_rate: float = Field(gt=0.0)
+    initial: tuple[
+        Annotated[float, Field(gt=0.0, le=1.0)], Annotated[float, Field(gt=0.0, le=1.0)]
+    ] = (1.0, 1.0)
+
+    @model_validator(mode="after")
+    def _consistent(self) -> BatterySpec:
+        if self.initial[0] > self.initial[1]:
+            raise ValueError(f"initial must be [lo, hi] with lo <= hi, got {list(self.initial)}")
+        if self.charge_rate <= self.drain_per_second + self.drain_carrying_per_second:
+            raise ValueError(
+                "charge_rate must exceed drain_per_second + drain_carrying_per_second, or a "
+                "robot on a charger never charges"
+            )
+        return self
+
+
+class GripperSpec(_Model):
+    """Where a pick or a drop is possible.
+
+    Args:
+        position_tolerance: Maximum distance from the gripper point (robot front) to a pick or
+            drop point (m).
+        heading_tolerance_deg: Maximum heading error with respect to the dock's or box's
+            facing direction (degrees).
+
+    """
+
+    position_tolerance: float = Field(default=0.1, gt=0.0)
+    heading_tolerance_deg: float = Field(default=20.0, gt=0.0, le=180.0)
+
+
+class LandmarkSensorSpec(_Model):
+    """The landmark detector (id known).
+
+    A landmark is detected when its distance from the robot centre is at most ``range``, its
+    bearing is within ``fov_deg / 2`` of the heading, and (if ``occlusion``) no wall or
+    obstacle lies between. The ``slots`` nearest detections are reported, nearest first; range
+    noise has standard deviation ``range_noise_std + range_noise_per_metre * distance`` and
+    bearing noise ``bearing_noise_std_deg``.
+
+    Args:
+        range: Maximum detection distance (m).
+        fov_deg: Field of view (degrees, centred on the heading).
+        range_noise_std: Constant part of the range noise std (m).
+        range_noise_per_metre: Range noise std per metre of distance.
+        bearing_noise_std_deg: Bearing noise std (degrees).
+        slots: Number of detection slots in the observation.
+        occlusion: Whether walls and obstacles hide landmarks (robots never do).
+
+    """
+
+    range: float = Field(default=4.0, gt=0.0)
+    fov_deg: float = Field(default=180.0, gt=0.0, le=360.0)
+    range_noise_std: float = Field(default=0.02, ge=0.0)
+    range_noise_per_metre: float = Field(default=0.01, ge=0.0)
+    bearing_noise_std_deg: float = Field(default=2.0, ge=0.0)
+    slots: int = Field(default=4, ge=1, le=32)
+    occlusion: bool = True
+
+
+class OdometrySpec(_Model):
+    """Wheel odometry: per-step pose increments in the robot frame with Gaussian noise.
+
+    The true increment is the robot's actual displacement (wheels roll without slipping; a
+    robot blocked by an obstacle reports no motion). Noise std: translation components
+    ``trans_noise * |d| + trans_noise_floor`` (m), rotation ``rot_noise * |dtheta| +
+    rot_per_metre_noise * |d| + rot_noise_floor`` (rad), where ``d`` is the distance travelled.
+
+    Args:
+        trans_noise: Translation noise per metre travelled.
+        rot_noise: Rotation noise per radian turned.
+        rot_per_metre_noise: Rotation noise per metre travelled (rad/m).
+        trans_noise_floor: Constant translation noise (m).
+        rot_noise_floor: Constant rotation noise (rad).
+
+    """
+
+    trans_noise: float = Field(default=0.05, ge=0.0)
+    rot_noise: float = Field(default=0.05, ge=0.0)
+    rot_per_metre_noise: float = Field(default=0.02, ge=0.0)
+    trans_noise_floor: float = Field(default=0.0, ge=0.0)
+    rot_noise_floor: float = Field(default=0.0, ge=0.0)
+
+
+class SensorsSpec(_Model):
+    """Sensors common to all robots (range sensors are per robot type).
+
+    Args:
+        landmarks: The landmark detector.
+        odometry: Wheel odometry noise.
+        true_pose: Whether observations include the true pose (debugging and ablations only).
+
+    """
+
+    landmarks: LandmarkSensorSpec = LandmarkSensorSpec()
+    odometry: OdometrySpec = OdometrySpec()
+    true_pose: bool = False
+
+
+class RewardSpec(_Model):
+    """Reward weights.
+
+    Each robot's reward per step is ``delivery * (correct deliveries by the whole team this
+    step) + pickup * (own pick-up) + misdelivery * (own misdelivery) + collision * (own
+    contact onsets) + battery_out * (own battery ran out) + step``.
+
+    Args:
+        delivery: Team reward per correct delivery, given to every robot alive at the step.
+        pickup: Own reward per pick-up (shaping; 0 by default).
+        misdelivery: Own reward per misdelivery (negative = penalty).
+        collision: Own reward per contact onset.
+        battery_out: Own reward when the battery runs out.
+        step: Reward per step (e.g. a small time penalty).
+
+    """
+
+    delivery: float = 1.0
+    pickup: float = 0.0
+    misdelivery: float = -1.0
+    collision: float = -0.1
+    battery_out: float = -5.0
+    step: float = 0.0
+
+
+class ControlSpec(_Model):
+    """Control rate and episode length.
+
+    Args:
+        dt: Control period (s).
+        max_cycles: Steps per episode; reaching it truncates the episode (never terminates).
+        substeps: Physics substeps per control step, or None to choose the fewest that keep
+            every robot's motion per substep below half its radius (no tunnelling).
+        iterations: Collision-resolution iterations per substep.
+        contact_margin: Distance under which two bodies count as touching (m).
+
+    """
+
+    dt: float = Field(default=0.1, gt=0.0, le=1.0)
+    max_cycles: int = Field(default=3000, ge=1)
+    substeps: int | None = Field(default=None, ge=1, le=64)
+    iterations: int = Field(default=3, ge=1, le=32)
+    contact_margin: float = Field(default=0.002, ge=0.0, le=0.1)
+
+
+# ---------------------------------------------------------------------------------------------
+# The scenario
+
+
+def _deep_merge(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
+    out = dict(base)
+    for k, v in over.items():
+        if isinstance(v, Mapping) and isinstance(out.get(k), Mapping):
+            out[k] = _deep_merge(out[k], v)
+        else:
+            out[k] = v
+    return out
+
+
+class Scenario(_Model):
+    """A validated warehouse scenario.
+
+    Args:
+        name: Scenario name.
+        description: Free text.
+        version: Scenario format version.
+        control: Control rate and episode length.
+        hall: Hall size and interior walls.
+        obstacles: Shelves (``kind: rect``) and pillars (``kind: circle``).
+        docks: Loading docks (at least one).
+        boxes: Unload boxes (at least one).
+        chargers: Charging pads.
+        landmarks: Landmarks.
+        freight: Freight types and arrivals.
+        robot_types: Robot type table. The built-in ``kertrolbot`` and ``yair`` are always
+            present; entries with those names override fields of the built-ins, other entries
+            define new types and may name a built-in as ``base`` to inherit from it.
+        robots: The team.
+        battery: Battery model.
+        gripper: Pick and drop tolerances.
+        sensors: Landmark detector, odometry, true-pose switch.
+        rewards: Reward weights.
+        source: Where the scenario was loaded from (set by the loader).
+
+    """
+
+    name: str
+    description: str = ""
+    version: int = 1
+    control: ControlSpec = ControlSpec()
+    hall: HallSpec
+    obstacles: tuple[ObstacleSpec, ...] = ()
+    docks: tuple[DockSpec, ...] = Field(min_length=1)
+    boxes: tuple[BoxSpec, ...] = Field(min_length=1)
+    chargers: tuple[ChargerSpec, ...] = ()
+    landmarks: tuple[LandmarkSpec, ...] = ()
+    freight: FreightSpec
+    robot_types: dict[str, RobotTypeSpec]
+    robots: RobotsSpec
+    battery: BatterySpec
+    gripper: GripperSpec = GripperSpec()
+    sensors: SensorsSpec = SensorsSpec()
+    rewards: RewardSpec = RewardSpec()
+    source: str = "<memory>"
+
+    @model_validator(mode="before")
+    @classmethod
+    def _merge_robot_types(cls, data: Any) -> Any:
+        if not isinstance(data, Mapping):
+            return data
+        user = data.get("robot_types") or {}
+        if not isinstance(user, Mapping):
+            return data
+        table: dict[str, Any] = {k: dict(v) for k, v in BUILTIN_ROBOT_TYPES.items()}
+        for name, spec in user.items():
+            if not isinstance(spec, Mapping):
+                table[name] = spec
+                continue
+            spec = dict(spec)
+            base = spec.pop("base", None)
+            if base is not None and base not in BUILTIN_ROBOT_TYPES:
+                raise ValueError(
+                    f"robot_types.{name}.base: unknown base type {base!r}; allowed: "
+                    f"{sorted(BUILTIN_ROBOT_TYPES)}"
+                )
+            if name in BUILTIN_ROBOT_TYPES:
+                table[name] = _deep_merge(table[name], spec)
+            elif base is not None:
+                table[name] = _deep_merge(BUILTIN_ROBOT_TYPES[base], spec)
+            else:
+                table[name] = spec
+        return {**data, "robot_types": table}
+
+    @model_validator(mode="after")
+    def _cross_references(self) -> Scenario:
+        width, height = self.hall.size
+        types = list(self.freight.types)
+        if len(set(types)) != len(types):
+            raise ValueError(f"freight.types has duplicates: {types}")
+        names: dict[str, str] = {}
+        for group, items in (("docks", self.docks), ("boxes", self.boxes)):
+            for k, it in enumerate(items):
+                if it.name in names:
+                    raise ValueError(
+                        f"{group}.{k}.name: {it.name!r} already used by {names[it.name]}"
+                    )
+                names[it.name] = f"{group}.{k}"
+        for k, ch in enumerate(self.chargers):
+            if ch.name in names:
+                raise ValueError(f"chargers.{k}.name: {ch.name!r} already used")
+            names[ch.name] = f"chargers.{k}"
+
+        def inside(p: Vec2, where: str, margin: float = 0.0) -> None:
+            if not (margin <= p[0] <= width - margin and margin <= p[1] <= height - margin):
+                raise ValueError(
+                    f"{where}: point {list(p)} lies outside the hall [0, {width}] x [0, {height}]"
+                )
+
+        for k, d in enumerate(self.docks):
+            inside(d.pick_point, f"docks.{k}.pick_point")
+            if d.freight_types is not None:
+                bad = [t for t in d.freight_types if t not in types]
+                if bad:
+                    raise ValueError(
+                        f"docks.{k}.freight_types: unknown {bad}; allowed (freight.types): {types}"
+                    )
+            n_types = len(d.freight_types) if d.freight_types is not None else len(types)
+            if d.freight_weights is not None and len(d.freight_weights) != n_types:
+                raise ValueError(
+                    f"docks.{k}.freight_weights has {len(d.freight_weights)} entries, "
+                    f"freight_types has {n_types}"
+                )
+        accepted: set[str] = set()
+        for k, b in enumerate(self.boxes):
+            inside(b.drop_point, f"boxes.{k}.drop_point")
+            bad = [t for t in b.accepts if t not in types]
+            if bad:
+                raise ValueError(
+                    f"boxes.{k}.accepts: unknown {bad}; allowed (freight.types): {types}"
+                )
+            accepted.update(b.accepts)
+        orphan = [t for t in types if t not in accepted]
+        if orphan:
+            raise ValueError(
+                f"freight.types {orphan} are accepted by no box: add them to some boxes.*.accepts"
+            )
+        for k, ch in enumerate(self.chargers):
+            inside(ch.center, f"chargers.{k}.center")
+        ids = [lm.id for lm in self.landmarks]
+        if len(set(ids)) != len(ids):
+            raise ValueError(f"landmarks: ids must be unique, got {ids}")
+        for k, lm in enumerate(self.landmarks):
+            inside(lm.position, f"landmarks.{k}.position")
+        for k, t in enumerate(self.robots.types):
+            if t not in self.robot_types:
+                raise ValueError(
+                    f"robots.types.{k}: unknown robot type {t!r}; "
+                    f"allowed: {sorted(self.robot_types)}"
+                )
+        (x0, y0), (x1, y1) = self.robots.spawn.region
+        if x0 < 0 or y0 < 0 or x1 > width or y1 > height:
+            raise ValueError(
+                f"robots.spawn.region {[list(p) for p in self.robots.spawn.region]} must lie "
+                f"inside the hall [0, {width}] x [0, {height}]"
+            )
+        for k, s in enumerate(self.robots.starts):
+            inside((s[0], s[1]), f"robots.starts.{k}")
+        return self
+
+    # -- derived data ---------------------------------------------------------------------------
+
+    @property
+    def n_robots(self) -> int:
+        """Number of robots."""
+        return self.robots.count
+
+    def robot_type_names(self) -> list[str]:
+        """Return the robot type table's names in index order (built-ins first)."""
+        return list(self.robot_types)
+
+    def robot_types_of_team(self) -> list[str]:
+        """Return the type name of each robot, in robot order."""
+        t = self.robots.types
+        return [t[i % len(t)] for i in range(self.robots.count)]
+
+
+# ---------------------------------------------------------------------------------------------
+# Loading
+
+
+ALIASES: dict[str, str] = {
+    "n_robots": "robots.count",
+    "robot_types_cycle": "robots.types",
+    "max_cycles": "control.max_cycles",
+    "dt": "control.dt",
+    "true_pose": "sensors.true_pose",
+}
+
+
+def scenario_dir() -> Path:
+    """Return the folder of the shipped scenario presets (``configs/scenarios``)."""
+    from configs import config_path
+
+    return config_path("scenarios")
+
+
+def scenarios() -> list[str]:
+    """Return the names of the shipped scenario presets, sorted."""
+    return sorted(p.stem for p in scenario_dir().glob("*.yaml"))
+
+
+def scenario_path(name_or_path: str | Path) -> Path:
+    """Resolve a preset name or a path to a scenario YAML file.
+
+    Args:
+        name_or_path: A preset name (see :func:`scenarios`) or a path to a ``.yaml`` file.
+
+    Raises:
+        ScenarioError: If it is neither a known preset nor an existing file.
+
+    """
+    p = Path(name_or_path)
+    if p.suffix in (".yaml", ".yml") or p.exists():
+        if not p.exists():
+            raise ScenarioError(f"scenario file {str(p)!r} does not exist")
+        return p
+    candidate = scenario_dir() / f"{name_or_path}.yaml"
+    if candidate.exists():
+        return candidate
+    raise ScenarioError(
+        f"unknown scenario {str(name_or_path)!r}; known scenarios: {scenarios()} "
+        "(or pass the path of a .yaml file)"
+    )
+
+
+def _apply_override(data: dict[str, Any], key: str, value: Any) -> None:
+    path = ALIASES.get(key, key).replace("__", ".").split(".")
+    node: Any = data
+    for depth, part in enumerate(path[:-1]):
+        if isinstance(node, list):
+            try:
+                node = node[int(part)]
+            except (ValueError, IndexError) as exc:
+                raise ScenarioError(
+                    f"override {key!r}: {'.'.join(path[: depth + 1])} is a list of {len(node)} "
+                    f"items; use an index in 0..{len(node) - 1}"
+                ) from exc
+            continue
+        if not isinstance(node, dict):
+            raise ScenarioError(f"override {key!r}: {'.'.join(path[:depth])} is not a mapping")
+        nxt = node.get(part)
+        if nxt is None:
+            nxt = {}
+            node[part] = nxt
+        node = nxt
+    last = path[-1]
+    if isinstance(node, list):
+        try:
+            node[int(last)] = value
+        except (ValueError, IndexError) as exc:
+            raise ScenarioError(f"override {key!r}: bad list index {last!r}") from exc
+    elif isinstance(node, dict):
+        node[last] = value
+    else:
+        raise ScenarioError(f"override {key!r}: cannot set a field inside a plain value")
+
+
+def _allowed_fields(model: type[BaseModel], loc: tuple[Any, ...]) -> list[str] | None:
+    """Walk ``loc`` through the model's fields; return the allowed field names at its parent."""
+    current: Any = model
+    for part in loc[:-1]:
+        if isinstance(part, int):
+            continue
+        fields = getattr(current, "model_fields", None)
+        if fields is None or part not in fields:
+            if isinstance(current, type) and issubclass(current, BaseModel):
+                return None
+            # dict[str, Model]: keys are free, the value is the model
+            continue
+        ann = fields[part].annotation
+        current = _model_in(ann)
+        if current is None:
+            return None
+    fields = getattr(current, "model_fields", None)
+    return sorted(fields) if fields else None
+
+
+def _model_in(ann: Any) -> type[BaseModel] | None:
+    if isinstance(ann, type) and issubclass(ann, BaseModel):
+        return ann
+    for arg in getattr(ann, "__args__", ()) or ():
+        found = _model_in(arg)
+        if found is not None:
+            return found
+    return None
+
+
+def format_validation_error(
+    exc: ValidationError, source: str, overrides: Mapping[str, Any] | None = None
+) -> str:
+    """Render a pydantic error as one line per problem: ``field.path: message``."""
+    head = f"invalid scenario {source!r}"
+    if overrides:
+        head += " with overrides " + ", ".join(f"{k}={v!r}" for k, v in overrides.items())
+    lines = [head + ":"]
+    for err in exc.errors():
+        loc = tuple(err.get("loc", ()))
+        # Discriminated unions add the tag to the path; drop it for readability.
+        path = ".".join(str(p) for p in loc if p not in ("rect", "circle"))
+        msg = err.get("msg", "invalid")
+        if msg.startswith("Value error, "):
+            msg = msg[len("Value error, ") :]
+        if not path:
+            # Cross-reference checks name their own field path at the start of the message.
+            lines.append(f"  - {msg}")
+            continue
+        if err.get("type") == "extra_forbidden":
+            allowed = _allowed_fields(Scenario, loc)
+            msg = "unknown field" + (f"; allowed fields here: {allowed}" if allowed else "")
+        elif err.get("type") == "missing":
+            msg = "required field is missing"
+        else:
+            if "input" in err and not isinstance(err["input"], (dict, list)):
+                msg += f" (got {err['input']!r})"
+        lines.append(f"  - {path}: {msg}")
+    return "\n".join(lines)
+
+
+def load_scenario(name_or_path: str | Path | Scenario = "factory-4", **overrides: Any) -> Scenario:
+    """Load and validate a scenario.
+
+    Args:
+        name_or_path: A preset name (see :func:`scenarios`), a path to a YAML file, or an
+            already loaded :class:`Scenario` (overrides are then applied to it).
+        **overrides: Field overrides applied before validation. Keys are field paths with dots
+            or double underscores (``"battery.capacity"``, ``battery__capacity``,
+            ``"docks.0.capacity"``) or the aliases ``n_robots``, ``max_cycles``, ``dt``,
+            ``true_pose``, ``robot_types_cycle`` (= ``robots.types``).
+
+    Returns:
+        The validated scenario.
+
+    Raises:
+        ScenarioError: For an unknown preset, a missing or unreadable file, invalid YAML, or
+            invalid contents; the message names the file and every offending field.
+
+    """
+    if isinstance(name_or_path, Scenario):
+        data = name_or_path.model_dump(mode="python", exclude={"robot_types"})
+        # Keep the full robot type table so that customised built-ins survive a round trip.
+        data["robot_types"] = {
+            k: v.model_dump(mode="python") for k, v in name_or_path.robot_types.items()
+        }
+        source = name_or_path.source
+    else:
+        path = scenario_path(name_or_path)
+        source = str(path)
+        try:
+            text = path.read_text(encoding="utf-8")
+        except OSError as exc:
+            raise ScenarioError(f"cannot read scenario file {source!r}: {exc}") from exc
+        try:
+            data = yaml.safe_load(text)
+        except yaml.YAMLError as exc:
+            raise ScenarioError(f"scenario file {source!r} is not valid YAML: {exc}") from exc
+        if not isinstance(data, dict):
+            raise ScenarioError(f"scenario file {source!r} must contain a mapping at the top level")
+        data.setdefault("name", path.stem)
+    for key, value in overrides.items():
+        _apply_override(data, key, value)
+    data["source"] = source
+    try:
+        return Scenario.model_validate(data)
+    except ValidationError as exc:
+        raise ScenarioError(format_validation_error(exc, source, overrides)) from None
+    except ValueError as exc:  # raised by the before-validator outside pydantic's wrapping
+        raise ScenarioError(f"invalid scenario {source!r}: {exc}") from None
+
+
+def facing_vector(facing_deg: float) -> tuple[float, float]:
+    """Return the unit vector of a heading given in degrees."""
+    a = math.radians(facing_deg)
+    return (math.cos(a), math.sin(a))

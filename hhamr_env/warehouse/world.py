@@ -1,0 +1,488 @@
+"""Compile a validated :class:`Scenario` into the static map and the numeric kernel parameters.
+
+This is where geometric feasibility is checked (pick and drop points reachable by every robot
+type of the team, chargers and spawn regions not buried in obstacles), so that a bad scenario
+fails at construction with a message naming the field, not deep inside a step.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.linalg import expm
+
+from hhamr_env.warehouse import _kernels as K
+from hhamr_env.warehouse.layout import ObservationLayout, StateLayout
+from hhamr_env.warehouse.scenario import PHASE_NAMES, Scenario, ScenarioError
+from hhamr_env.warehouse.types import (
+    Box,
+    Charger,
+    Circle,
+    Dock,
+    Landmark,
+    Rect,
+    WarehouseMap,
+)
+
+__all__ = ["CoreParams", "build_map", "build_params"]
+
+
+def build_map(sc: Scenario) -> WarehouseMap:
+    """Build the static, simulator-free map of a scenario.
+
+    Args:
+        sc: The scenario.
+
+    Returns:
+        The map: interior walls, shelves, dock and box bodies become rectangles (in that
+        order), pillars circles.
+    """
+    types = list(sc.freight.types)
+    rects: list[Rect] = []
+    for k, wall in enumerate(sc.hall.walls):
+        rects.append(Rect(f"wall_{k}", *wall.bounds()))
+    circles: list[Circle] = []
+    for k, ob in enumerate(sc.obstacles):
+        if ob.kind == "rect":
+            rects.append(Rect(ob.name or f"obstacle_{k}", *ob.bounds()))
+        else:
+            circles.append(Circle(ob.name or f"obstacle_{k}", ob.center[0], ob.center[1], ob.radius))
+    docks: list[Dock] = []
+    for k, d in enumerate(sc.docks):
+        if d.body is not None:
+            rects.append(Rect(d.name, *d.body.bounds()))
+        ftypes = d.freight_types if d.freight_types is not None else tuple(types)
+        weights = d.freight_weights if d.freight_weights is not None else (1.0,) * len(ftypes)
+        total = float(sum(weights))
+        docks.append(
+            Dock(
+                name=d.name,
+                index=k,
+                pick_point=(float(d.pick_point[0]), float(d.pick_point[1])),
+                facing=math.radians(d.facing_deg),
+                capacity=d.capacity,
+                freight_types=tuple(types.index(t) for t in ftypes),
+                freight_weights=tuple(w / total for w in weights),
+                rate_scale=d.rate_scale,
+            )
+        )
+    boxes: list[Box] = []
+    for k, b in enumerate(sc.boxes):
+        if b.body is not None:
+            rects.append(Rect(b.name, *b.body.bounds()))
+        boxes.append(
+            Box(
+                name=b.name,
+                index=k,
+                drop_point=(float(b.drop_point[0]), float(b.drop_point[1])),
+                facing=math.radians(b.facing_deg),
+                accepts=tuple(types.index(t) for t in b.accepts),
+            )
+        )
+    chargers = tuple(
+        Charger(c.name, k, c.center[0], c.center[1], c.radius) for k, c in enumerate(sc.chargers)
+    )
+    landmarks = tuple(Landmark(lm.id, lm.position[0], lm.position[1]) for lm in sc.landmarks)
+    return WarehouseMap(
+        width=float(sc.hall.size[0]),
+        height=float(sc.hall.size[1]),
+        rects=tuple(rects),
+        circles=tuple(circles),
+        docks=tuple(docks),
+        boxes=tuple(boxes),
+        chargers=chargers,
+        landmarks=landmarks,
+        freight_types=tuple(types),
+    )
+
+
+def clearance(wmap: WarehouseMap, x: float, y: float) -> float:
+    """Return the distance from a point to the nearest obstacle or hall wall (negative inside)."""
+    best = min(x, y, wmap.width - x, wmap.height - y)
+    for r in wmap.rects:
+        dx = max(r.xmin - x, 0.0, x - r.xmax)
+        dy = max(r.ymin - y, 0.0, y - r.ymax)
+        if dx == 0.0 and dy == 0.0:
+            return -1.0
+        best = min(best, math.hypot(dx, dy))
+    for c in wmap.circles:
+        best = min(best, math.hypot(x - c.x, y - c.y) - c.radius)
+    return best
+
+
+def _check_geometry(sc: Scenario, wmap: WarehouseMap, radii: dict[str, float]) -> None:
+    src = sc.source
+    for tname, r in radii.items():
+        for k, d in enumerate(wmap.docks):
+            cx = d.pick_point[0] - r * math.cos(d.facing)
+            cy = d.pick_point[1] - r * math.sin(d.facing)
+            if clearance(wmap, cx, cy) < r - 1e-9:
+                raise ScenarioError(
+                    f"invalid scenario {src!r}: docks.{k}.pick_point {list(d.pick_point)} is not "
+                    f"reachable by a {tname} robot (radius {r} m): with its gripper there and "
+                    f"heading {math.degrees(d.facing):g} deg its body would overlap an obstacle; "
+                    "move the pick point away from the dock body"
+                )
+        for k, b in enumerate(wmap.boxes):
+            cx = b.drop_point[0] - r * math.cos(b.facing)
+            cy = b.drop_point[1] - r * math.sin(b.facing)
+            if clearance(wmap, cx, cy) < r - 1e-9:
+                raise ScenarioError(
+                    f"invalid scenario {src!r}: boxes.{k}.drop_point {list(b.drop_point)} is not "
+                    f"reachable by a {tname} robot (radius {r} m); move it away from the box body"
+                )
+    for k, c in enumerate(wmap.chargers):
+        if clearance(wmap, c.x, c.y) < 0:
+            raise ScenarioError(
+                f"invalid scenario {src!r}: chargers.{k}.center {[c.x, c.y]} lies inside an "
+                "obstacle"
+            )
+    types = sc.robot_types_of_team()
+    for k, s in enumerate(sc.robots.starts[: sc.robots.count]):
+        r = radii[types[k]]
+        if clearance(wmap, s[0], s[1]) < r:
+            raise ScenarioError(
+                f"invalid scenario {src!r}: robots.starts.{k} {list(s)} puts a {types[k]} "
+                f"robot (radius {r} m) into an obstacle or wall"
+            )
+
+
+@dataclass(frozen=True)
+class CoreParams:
+    """Numeric parameters of the kernels, compiled from a scenario (read-only arrays).
+
+    Args:
+        fp: Float parameters (indices ``F_*`` in :mod:`hhamr_env.warehouse._kernels`).
+        ip: Integer layout offsets (indices ``I_*``).
+        robot_type: ``(n_robots,)`` robot type index of each robot.
+        rp: ``(n_types, N_RP)`` robot type parameters.
+        n_rays: ``(n_types,)`` rays per type.
+        ray_angle: ``(n_types, max_rays)`` ray angles from the heading (rad).
+        ray_range: ``(n_types, max_rays)`` ray maximum ranges (m).
+        ray_noise: ``(n_types, max_rays)`` ray noise std (m).
+        ray_slot: ``(n_types, max_rays)`` index of each ray's reading in the observation.
+        rects: ``(n_rects, 4)`` rectangles.
+        circles: ``(n_circles, 3)`` circles.
+        landmarks: ``(n_landmarks, 3)`` landmarks ``(id, x, y)``.
+        chargers: ``(n_chargers, 3)`` chargers.
+        dock_pick: ``(n_docks, 2)`` pick points.
+        dock_facing: ``(n_docks,)`` facings (rad).
+        dock_cap: ``(n_docks,)`` capacities.
+        dock_cum: ``(n_docks, n_types)`` cumulative freight type probabilities.
+        dock_rates: ``(3, n_docks)`` arrival rates per phase and dock (1/s).
+        box_drop: ``(n_boxes, 2)`` drop points.
+        box_facing: ``(n_boxes,)`` facings (rad).
+        box_accepts: ``(n_boxes, n_freight_types)`` acceptance table.
+        phase_cum: ``(3, 3)`` cumulative one-step phase transition probabilities.
+        phase_stationary: ``(3,)`` stationary phase distribution.
+        obs_lo: Observation lower bounds (float64 copy of the float32 bounds).
+        obs_hi: Observation upper bounds.
+        n_noise: Standard normals drawn per robot per step.
+        layout: The observation layout.
+        state_layout: The state layout.
+        substeps: Physics substeps per control step.
+        max_queue: Largest dock capacity.
+        team_types: Type name of each robot.
+        type_names: Robot type table names.
+    """
+
+    fp: NDArray[np.float64]
+    ip: NDArray[np.int64]
+    robot_type: NDArray[np.int64]
+    rp: NDArray[np.float64]
+    n_rays: NDArray[np.int64]
+    ray_angle: NDArray[np.float64]
+    ray_range: NDArray[np.float64]
+    ray_noise: NDArray[np.float64]
+    ray_slot: NDArray[np.int64]
+    rects: NDArray[np.float64]
+    circles: NDArray[np.float64]
+    landmarks: NDArray[np.float64]
+    chargers: NDArray[np.float64]
+    dock_pick: NDArray[np.float64]
+    dock_facing: NDArray[np.float64]
+    dock_cap: NDArray[np.int64]
+    dock_cum: NDArray[np.float64]
+    dock_rates: NDArray[np.float64]
+    box_drop: NDArray[np.float64]
+    box_facing: NDArray[np.float64]
+    box_accepts: NDArray[np.bool_]
+    phase_cum: NDArray[np.float64]
+    phase_stationary: NDArray[np.float64]
+    obs_lo: NDArray[np.float64]
+    obs_hi: NDArray[np.float64]
+    n_noise: int
+    layout: ObservationLayout
+    state_layout: StateLayout
+    substeps: int
+    max_queue: int
+    team_types: tuple[str, ...]
+    type_names: tuple[str, ...]
+
+    def observe_args(self) -> tuple[Any, ...]:
+        """Static arguments of the observation kernel, in order."""
+        return (
+            self.robot_type, self.rp, self.n_rays, self.ray_angle, self.ray_range,
+            self.ray_noise, self.ray_slot, self.fp, self.ip, self.rects, self.circles,
+            self.landmarks, self.chargers, self.dock_pick, self.dock_facing, self.dock_cap,
+            self.box_drop, self.box_facing, self.obs_lo, self.obs_hi,
+        )  # fmt: skip
+
+    def step_args(self) -> tuple[Any, ...]:
+        """Static arguments of the step kernel, in order."""
+        return (
+            self.robot_type, self.rp, self.n_rays, self.ray_angle, self.ray_range,
+            self.ray_noise, self.ray_slot, self.fp, self.ip, self.rects, self.circles,
+            self.landmarks, self.chargers, self.dock_pick, self.dock_facing, self.dock_cap,
+            self.dock_cum, self.box_drop, self.box_facing, self.box_accepts, self.phase_cum,
+            self.obs_lo, self.obs_hi,
+        )  # fmt: skip
+
+
+def _ray_angles(spec: Any) -> NDArray[np.float64]:
+    n = spec.count
+    if spec.fov_deg >= 360.0:
+        return np.arange(n) * (2 * np.pi / n)
+    if n == 1:
+        return np.zeros(1)
+    half = math.radians(spec.fov_deg) / 2
+    return np.linspace(-half, half, n)
+
+
+def _phase_chain(sc: Scenario, dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    arr = sc.freight.arrival
+    q = np.zeros((3, 3))
+    for p, name in enumerate(PHASE_NAMES):
+        row = arr.transitions.get(name, {})  # type: ignore[call-overload]
+        total = sum(v for k, v in row.items() if k != name)
+        leave = 1.0 / arr.phases[name].mean_duration  # type: ignore[index]
+        for j, other in enumerate(PHASE_NAMES):
+            if other != name:
+                q[p, j] = leave * row.get(other, 0.0) / total
+        q[p, p] = -leave
+    step = expm(q * dt)
+    step = np.clip(step, 0.0, None)
+    step /= step.sum(axis=1, keepdims=True)
+    cum = np.cumsum(step, axis=1)
+    cum[:, -1] = 1.0
+    a = np.vstack([q.T, np.ones(3)])
+    b = np.array([0.0, 0.0, 0.0, 1.0])
+    stationary = np.linalg.lstsq(a, b, rcond=None)[0]
+    stationary = np.clip(stationary, 0.0, None)
+    stationary /= stationary.sum()
+    return cum, stationary
+
+
+def _ro(a: NDArray[Any]) -> NDArray[Any]:
+    a = np.ascontiguousarray(a)
+    a.setflags(write=False)
+    return a
+
+
+def build_params(sc: Scenario, wmap: WarehouseMap) -> CoreParams:
+    """Compile the kernel parameters of a scenario and check its geometry.
+
+    Args:
+        sc: The scenario.
+        wmap: Its map (from :func:`build_map`).
+
+    Returns:
+        The parameters.
+
+    Raises:
+        ScenarioError: If a pick or drop point is unreachable for a robot type of the team, a
+            charger or a start pose lies in an obstacle.
+    """
+    type_names = tuple(sc.robot_types)
+    team = tuple(sc.robot_types_of_team())
+    specs = [sc.robot_types[t] for t in type_names]
+    radii = {t: sc.robot_types[t].radius for t in set(team)}
+    _check_geometry(sc, wmap, radii)
+    dt = sc.control.dt
+    n_f = len(wmap.freight_types)
+    n_d = len(wmap.docks)
+
+    n_ir = max((s.ir_ring.count for s in specs if s.ir_ring is not None), default=0)
+    n_la = max((s.laser.count for s in specs if s.laser is not None), default=0)
+    ir_range = max((s.ir_ring.range for s in specs if s.ir_ring is not None), default=1.0)
+    la_range = max((s.laser.range for s in specs if s.laser is not None), default=1.0)
+    lm = sc.sensors.landmarks
+    vmax = max(s.max_speed for s in specs)
+    layout = ObservationLayout(
+        n_ir=n_ir,
+        ir_range=ir_range,
+        n_laser=n_la,
+        laser_range=la_range,
+        landmark_slots=lm.slots,
+        landmark_range=lm.range,
+        max_landmark_id=max([1, *(lmk.id for lmk in wmap.landmarks)]),
+        freight_types=wmap.freight_types,
+        n_docks=n_d,
+        robot_types=type_names,
+        odometry_bound=float(max(math.pi, 4.0 * vmax * dt)),
+        hall_size=(wmap.width, wmap.height),
+    )
+
+    n_t = len(specs)
+    max_rays = max(
+        1,
+        max(
+            (s.ir_ring.count if s.ir_ring else 0) + (s.laser.count if s.laser else 0)
+            for s in specs
+        ),
+    )
+    rp = np.zeros((n_t, K.N_RP))
+    n_rays = np.zeros(n_t, dtype=np.int64)
+    ray_angle = np.zeros((n_t, max_rays))
+    ray_range = np.ones((n_t, max_rays))
+    ray_noise = np.zeros((n_t, max_rays))
+    ray_slot = np.zeros((n_t, max_rays), dtype=np.int64)
+    for ti, s in enumerate(specs):
+        rp[ti, K.R_RADIUS] = s.radius
+        rp[ti, K.R_VMAX] = s.max_speed
+        rp[ti, K.R_WMAX] = s.max_turn_rate
+        rp[ti, K.R_AMAX] = s.max_accel
+        rp[ti, K.R_ALPHA] = s.max_turn_accel
+        k = 0
+        reach = 0.0
+        for spec, field, flag in (
+            (s.ir_ring, "ir_ranges", K.R_HAS_IR),
+            (s.laser, "laser_ranges", K.R_HAS_LASER),
+        ):
+            if spec is None:
+                continue
+            rp[ti, flag] = 1.0
+            ang = _ray_angles(spec)
+            start = layout[field].start
+            for j, a in enumerate(ang):
+                ray_angle[ti, k] = a
+                ray_range[ti, k] = spec.range
+                ray_noise[ti, k] = spec.noise_std
+                ray_slot[ti, k] = start + j
+                k += 1
+            reach = max(reach, spec.range)
+        n_rays[ti] = k
+        rp[ti, K.R_REACH] = s.radius + reach
+    robot_type = np.array([type_names.index(t) for t in team], dtype=np.int64)
+
+    team_specs = [sc.robot_types[t] for t in set(team)]
+    if sc.control.substeps is not None:
+        substeps = sc.control.substeps
+    else:
+        substeps = max(
+            1, max(math.ceil(s.max_speed * dt / (0.5 * s.radius) - 1e-9) for s in team_specs)
+        )
+
+    bat = sc.battery
+    odo = sc.sensors.odometry
+    rw = sc.rewards
+    fp = np.zeros(K.N_FP)
+    fp[K.F_DT] = dt
+    fp[K.F_NSUB] = substeps
+    fp[K.F_ITERS] = sc.control.iterations
+    fp[K.F_MARGIN] = sc.control.contact_margin
+    fp[K.F_WIDTH] = wmap.width
+    fp[K.F_HEIGHT] = wmap.height
+    fp[K.F_POS_TOL] = sc.gripper.position_tolerance
+    fp[K.F_HEAD_TOL] = math.radians(sc.gripper.heading_tolerance_deg)
+    fp[K.F_BAT_CAP] = bat.capacity
+    fp[K.F_BAT_PS] = bat.drain_per_second
+    fp[K.F_BAT_PM] = bat.drain_per_metre
+    fp[K.F_BAT_PC] = bat.drain_carrying_per_second
+    fp[K.F_BAT_CHARGE] = bat.charge_rate
+    fp[K.F_LM_RANGE] = lm.range
+    fp[K.F_LM_HALF_FOV] = math.radians(lm.fov_deg) / 2 + (1e-9 if lm.fov_deg >= 360 else 0.0)
+    fp[K.F_LM_RSTD] = lm.range_noise_std
+    fp[K.F_LM_RSTD_PM] = lm.range_noise_per_metre
+    fp[K.F_LM_BSTD] = math.radians(lm.bearing_noise_std_deg)
+    fp[K.F_LM_OCCL] = 1.0 if lm.occlusion else 0.0
+    fp[K.F_ODO_T] = odo.trans_noise
+    fp[K.F_ODO_R] = odo.rot_noise
+    fp[K.F_ODO_RPM] = odo.rot_per_metre_noise
+    fp[K.F_ODO_TF] = odo.trans_noise_floor
+    fp[K.F_ODO_RF] = odo.rot_noise_floor
+    fp[K.F_W_DELIVERY] = rw.delivery
+    fp[K.F_W_PICKUP] = rw.pickup
+    fp[K.F_W_MIS] = rw.misdelivery
+    fp[K.F_W_COLL] = rw.collision
+    fp[K.F_W_BAT] = rw.battery_out
+    fp[K.F_W_STEP] = rw.step
+    fp[K.F_TRUE_POSE] = 1.0 if sc.sensors.true_pose else 0.0
+
+    n_noise = max_rays + 2 * lm.slots + 3
+    ip = np.zeros(K.N_IP, dtype=np.int64)
+    ip[K.I_IR_VALID] = layout["ir_valid"].start
+    ip[K.I_IR] = layout["ir_ranges"].start
+    ip[K.I_LASER_VALID] = layout["laser_valid"].start
+    ip[K.I_LASER] = layout["laser_ranges"].start
+    ip[K.I_LM] = layout["landmarks"].start
+    ip[K.I_K] = lm.slots
+    ip[K.I_ODO] = layout["odometry"].start
+    ip[K.I_BAT] = layout["battery"].start
+    ip[K.I_GRIP] = layout["gripper_closed"].start
+    ip[K.I_LOAD] = layout["load"].start
+    ip[K.I_CONTACT] = layout["contacts"].start
+    ip[K.I_DLEVEL] = layout["dock_level"].start
+    ip[K.I_DHEAD] = layout["dock_head"].start
+    ip[K.I_TYPE] = layout["robot_type"].start
+    ip[K.I_POSE] = layout["true_pose"].start
+    ip[K.I_TIME] = layout["time"].start
+    ip[K.I_F] = n_f
+    ip[K.I_D] = n_d
+    ip[K.I_NOISE_LM] = max_rays
+    ip[K.I_NOISE_ODO] = max_rays + 2 * lm.slots
+
+    dock_cum = np.zeros((n_d, n_f))
+    for d in wmap.docks:
+        wts = np.zeros(n_f)
+        for ft, wt in zip(d.freight_types, d.freight_weights, strict=True):
+            wts[ft] += wt
+        dock_cum[d.index] = np.cumsum(wts)
+        dock_cum[d.index, int(np.flatnonzero(wts)[-1]) :] = 1.0
+    rates = np.zeros((3, n_d))
+    for p, name in enumerate(PHASE_NAMES):
+        for d in wmap.docks:
+            rates[p, d.index] = sc.freight.arrival.phases[name].rate * d.rate_scale  # type: ignore[index]
+    box_accepts = np.zeros((len(wmap.boxes), n_f), dtype=np.bool_)
+    for b in wmap.boxes:
+        box_accepts[b.index, list(b.accepts)] = True
+    phase_cum, stationary = _phase_chain(sc, dt)
+
+    return CoreParams(
+        fp=_ro(fp),
+        ip=_ro(ip),
+        robot_type=_ro(robot_type),
+        rp=_ro(rp),
+        n_rays=_ro(n_rays),
+        ray_angle=_ro(ray_angle),
+        ray_range=_ro(ray_range),
+        ray_noise=_ro(ray_noise),
+        ray_slot=_ro(ray_slot),
+        rects=_ro(wmap.rect_array.copy()),
+        circles=_ro(wmap.circle_array.copy()),
+        landmarks=_ro(wmap.landmark_array.copy()),
+        chargers=_ro(wmap.charger_array.copy()),
+        dock_pick=_ro(np.array([d.pick_point for d in wmap.docks], dtype=np.float64)),
+        dock_facing=_ro(np.array([d.facing for d in wmap.docks], dtype=np.float64)),
+        dock_cap=_ro(np.array([d.capacity for d in wmap.docks], dtype=np.int64)),
+        dock_cum=_ro(dock_cum),
+        dock_rates=_ro(rates),
+        box_drop=_ro(np.array([b.drop_point for b in wmap.boxes], dtype=np.float64)),
+        box_facing=_ro(np.array([b.facing for b in wmap.boxes], dtype=np.float64)),
+        box_accepts=_ro(box_accepts),
+        phase_cum=_ro(phase_cum),
+        phase_stationary=_ro(stationary),
+        obs_lo=_ro(layout.low.astype(np.float64)),
+        obs_hi=_ro(layout.high.astype(np.float64)),
+        n_noise=n_noise,
+        layout=layout,
+        state_layout=StateLayout(sc.robots.count, n_f, n_d),
+        substeps=substeps,
+        max_queue=max(d.capacity for d in wmap.docks),
+        team_types=team,
+        type_names=type_names,
+    )
