@@ -45,7 +45,7 @@ from typing import Any, ClassVar, Literal, Protocol, TypeVar, runtime_checkable
 
 import numpy as np
 import numpy.typing as npt
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from hhamr_arch.errors import Issue, SpecError, issues_from_validation_error
 
@@ -446,7 +446,18 @@ class ParticleFilterConfig(LocaliserConfigBase):
         max_range: Range (m) over which the outlier component is uniform.
         init: ``"pose"`` (default) draws the initial particles from a Gaussian around the
             initial pose; ``"global"`` draws them uniformly over the free space of the map
-            (unknown start, kidnapped robot), which needs a ``free_space`` at construction.
+            (unknown start), which needs a ``free_space`` at construction. Global
+            localisation works best with ``outlier_probability: 0``: with an outlier floor,
+            poses that explain only one of several detections capture the particles early.
+        alpha_slow: Decay rate of the long-term average of the measurement likelihood for
+            random-particle injection (Augmented MCL, Thrun, Burgard and Fox, *Probabilistic
+            Robotics*, table 8.3); 0 (default) disables injection. When the short-term average
+            falls below the long-term one (the robot was kidnapped or the filter converged to a
+            wrong pose), each resampled particle is replaced with probability
+            ``max(0, 1 - w_fast / w_slow)`` by one drawn uniformly over free space, which needs
+            a ``free_space``. The likelihood averaged is the per-detection geometric mean, so
+            seeing more or fewer landmarks does not by itself look like a kidnapping.
+        alpha_fast: Decay rate of the short-term average; must exceed ``alpha_slow``.
 
     """
 
@@ -456,6 +467,17 @@ class ParticleFilterConfig(LocaliserConfigBase):
     outlier_probability: float = Field(default=0.05, ge=0.0, lt=1.0)
     max_range: float = Field(default=10.0, gt=0.0)
     init: Literal["pose", "global"] = "pose"
+    alpha_slow: float = Field(default=0.0, ge=0.0, lt=1.0)
+    alpha_fast: float = Field(default=0.1, gt=0.0, le=1.0)
+
+    @model_validator(mode="after")
+    def _check_alphas(self) -> ParticleFilterConfig:
+        if self.alpha_slow > 0.0 and not self.alpha_slow < self.alpha_fast:
+            raise ValueError(
+                f"alpha_slow ({self.alpha_slow}) must be smaller than alpha_fast "
+                f"({self.alpha_fast}) for random-particle injection"
+            )
+        return self
 
 
 _LocaliserT = TypeVar("_LocaliserT", bound="type[Localiser]")
@@ -912,7 +934,7 @@ class _GaussianLocaliser(Localiser):
 
         """
         e, r = self._require_shape()
-        pose = np.ascontiguousarray(np.moveaxis(self._mean, 0, -1))
+        pose = np.moveaxis(self._mean, 0, -1).copy()  # a copy: the mean is updated in place
         cov = np.empty((e, r, 3, 3))
         for k, (i, j) in enumerate(_SYM_INDEX):
             cov[..., i, j] = self._cov[k]
@@ -1373,6 +1395,12 @@ class ParticleFilterLocaliser(Localiser):
                 "particle filter with init='global' needs free_space (e.g. the OccupancyGrid "
                 "of the map) to draw particles from; pass free_space=... or use init='pose'"
             )
+        if self.config.alpha_slow > 0.0 and free_space is None:
+            raise ValueError(
+                "particle filter with alpha_slow > 0 (random-particle injection) needs "
+                "free_space (e.g. the OccupancyGrid of the map); pass free_space=... or set "
+                "alpha_slow: 0"
+            )
         self._cache: tuple[FloatArray, FloatArray] | None = None
 
     # -- state access ------------------------------------------------------------------------
@@ -1440,7 +1468,11 @@ class ParticleFilterLocaliser(Localiser):
         self._py = np.zeros((n_envs, n_robots, n))
         self._pt = np.zeros((n_envs, n_robots, n))
         self._logw = np.full((n_envs, n_robots, n), -math.log(n))
+        self._w_slow = np.zeros((n_envs, n_robots))
+        self._w_fast = np.zeros((n_envs, n_robots))
         self._cache = None
+        self.last_injected: npt.NDArray[np.int64] = np.zeros((n_envs, n_robots), dtype=np.int64)
+        """``(E, R)`` number of random particles injected by the last :meth:`update`."""
         self.last_resampled: BoolArray = np.zeros((n_envs, n_robots), dtype=bool)
         """``(E, R)`` mask of the robots resampled by the last :meth:`update`."""
 
@@ -1463,6 +1495,8 @@ class ParticleFilterLocaliser(Localiser):
             self._py[mask] = p[..., 1, None] + s[..., 1, None] * noise[1]
             self._pt[mask] = wrap_angle(p[..., 2, None] + s[..., 2, None] * noise[2])
         self._logw[mask] = -math.log(n)
+        self._w_slow[mask] = 0.0
+        self._w_fast[mask] = 0.0
         self.last_resampled[mask] = False
         self._cache = None
 
@@ -1518,7 +1552,7 @@ class ParticleFilterLocaliser(Localiser):
         py = self._py.reshape(e * r, n)
         pt = self._pt.reshape(e * r, n)
         logw = self._logw.reshape(e * r, n)
-        touched = np.zeros(e * r, dtype=bool)
+        n_det = np.zeros(e * r, dtype=np.int64)
         min_range = self.config.min_range
         for k in range(detections.n_slots):
             ids = detections.ids[..., k]
@@ -1538,18 +1572,32 @@ class ParticleFilterLocaliser(Localiser):
                 detections.bearings[..., k].ravel()[rows],
             )
             logw[rows] += ll
-            touched[rows] = True
+            n_det[rows] += 1
         self.last_resampled = np.zeros((e, r), dtype=bool)
-        rows = np.flatnonzero(touched)
+        self.last_injected = np.zeros((e, r), dtype=np.int64)
+        rows = np.flatnonzero(n_det)
         if rows.size == 0:
             return
         lw = logw[rows]
-        lw -= lw.max(axis=1, keepdims=True)
-        lw -= np.log(np.sum(np.exp(lw), axis=1, keepdims=True))
+        top = lw.max(axis=1, keepdims=True)
+        log_norm = top + np.log(np.sum(np.exp(lw - top), axis=1, keepdims=True))
+        lw -= log_norm
         logw[rows] = lw
         w = np.exp(lw)
         ess = 1.0 / np.sum(w * w, axis=1)
         need = ess < self.config.resample_threshold * n
+        inject_p = np.zeros(rows.size)
+        cfg = self.config
+        if cfg.alpha_slow > 0.0:
+            # Average likelihood of this update (sum_i w_i p(z | x_i), the normaliser),
+            # as a per-detection geometric mean.
+            w_avg = np.exp(log_norm[:, 0] / n_det[rows])
+            slow = self._w_slow.reshape(-1)
+            fast = self._w_fast.reshape(-1)
+            slow[rows] += cfg.alpha_slow * (w_avg - slow[rows])
+            fast[rows] += cfg.alpha_fast * (w_avg - fast[rows])
+            inject_p = np.maximum(0.0, 1.0 - fast[rows] / np.maximum(slow[rows], 1e-300))
+            need |= inject_p > 0.0
         if need.any():
             rs_rows = rows[need]
             rng = self._rng
@@ -1560,7 +1608,34 @@ class ParticleFilterLocaliser(Localiser):
             pt[rs_rows] = np.take_along_axis(pt[rs_rows], idx, axis=1)
             logw[rs_rows] = -math.log(n)
             self.last_resampled.ravel()[rs_rows] = True
+            if cfg.alpha_slow > 0.0:
+                self._inject(rs_rows, inject_p[need], px, py, pt, rng)
         self._cache = None
+
+    def _inject(
+        self,
+        rows: IntArray,
+        prob: FloatArray,
+        px: FloatArray,
+        py: FloatArray,
+        pt: FloatArray,
+        rng: np.random.Generator,
+    ) -> None:
+        """Replace resampled particles by uniform draws over free space with ``prob`` per row."""
+        n = self.config.n_particles
+        replace = rng.random((rows.size, n)) < prob[:, None]
+        count = int(replace.sum())
+        if count == 0:
+            return
+        assert self.free_space is not None  # checked at construction
+        xy = np.asarray(self.free_space.sample_free(rng, (count,)), dtype=np.float64)
+        theta = rng.uniform(-math.pi, math.pi, size=count)
+        sub_x, sub_y, sub_t = px[rows], py[rows], pt[rows]
+        sub_x[replace] = xy[:, 0]
+        sub_y[replace] = xy[:, 1]
+        sub_t[replace] = theta
+        px[rows], py[rows], pt[rows] = sub_x, sub_y, sub_t
+        self.last_injected.ravel()[rows] = replace.sum(axis=1)
 
     def estimate(self) -> tuple[FloatArray, FloatArray]:
         """Weighted mean (circular for theta) and weighted covariance of the particles.
