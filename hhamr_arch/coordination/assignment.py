@@ -31,7 +31,6 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 from pydantic import BaseModel, ConfigDict, Field, model_validator
-from scipy.optimize import linear_sum_assignment
 
 from hhamr_arch.coordination.tactics import NO_MISSION, SlotTable
 from hhamr_arch.registry import Registry
@@ -419,6 +418,10 @@ class HungarianAssigner(Assigner):
         params: HungarianParams | None = None,
         mission_sites: FloatArray | None = None,
     ) -> None:
+        # Imported here: scipy.optimize costs ~0.4 s to import and only this assigner needs it.
+        from scipy.optimize import linear_sum_assignment
+
+        self._solve = linear_sum_assignment
         p = params or HungarianParams()
         super().__init__(charging_mission, p)
         self.params = p
@@ -493,7 +496,7 @@ class HungarianAssigner(Assigner):
         cost = self.cost_matrix(view)
         slot_of = np.full((b_n, r_n), -1, dtype=np.int64)
         for b in range(b_n):
-            rows, cols = linear_sum_assignment(cost[b])
+            rows, cols = self._solve(cost[b])
             real = (cols < s_n) & (cost[b, rows, cols] < _BIG / 2)
             slot_of[b, rows[real]] = cols[real]
         return _finish(view, slot_of)

@@ -141,27 +141,26 @@ def make_messages(
             "pass a 2-D array (a single env is a batch of one: x[None, :])."
         )
     out = np.empty((*xa.shape, N_MESSAGE_FIELDS), dtype=np.float64)
-    values: dict[MessageField, npt.ArrayLike] = {
-        MessageField.X: xa,
-        MessageField.Y: y,
-        MessageField.THETA: theta,
-        MessageField.POS_STD: pos_std,
-        MessageField.HEADING_STD: heading_std,
-        MessageField.BATTERY: battery,
-        MessageField.MISSION: mission,
-        MessageField.STATE: state,
-        MessageField.LOAD: load,
-        MessageField.ALIVE: alive,
-        MessageField.TIMESTAMP: timestamp,
-    }
-    for field, value in values.items():
-        arr = np.asarray(value, dtype=np.float64)
+    values = (
+        (MessageField.X, xa),
+        (MessageField.Y, y),
+        (MessageField.THETA, theta),
+        (MessageField.POS_STD, pos_std),
+        (MessageField.HEADING_STD, heading_std),
+        (MessageField.BATTERY, battery),
+        (MessageField.MISSION, mission),
+        (MessageField.STATE, state),
+        (MessageField.LOAD, load),
+        (MessageField.ALIVE, alive),
+        (MessageField.TIMESTAMP, timestamp),
+    )
+    for field, value in values:
         try:
-            out[..., field] = np.broadcast_to(arr, xa.shape)
-        except ValueError as exc:
+            out[..., field] = value
+        except (ValueError, TypeError) as exc:
             raise ValueError(
-                f"make_messages: {field.name.lower()} has shape {arr.shape}, which does not "
-                f"broadcast to the batch shape {xa.shape} of x."
+                f"make_messages: {field.name.lower()} has shape {np.shape(value)}, which does "
+                f"not broadcast to the batch shape {xa.shape} of x."
             ) from exc
     return out
 
@@ -291,6 +290,12 @@ class CommunicationChannel:
         self._inbox = np.full((e, r, r, f), np.nan, dtype=np.float64)
         self._sent_tick = np.full((e, r, r), NEVER_RECEIVED, dtype=np.int64)
         self._delivered = np.zeros((e, r, r), dtype=np.bool_)
+        self._known = np.zeros((e, r, r), dtype=np.bool_)
+        # Read-only views handed out in every Inbox (the buffers are updated in place).
+        self._ro_inbox = _readonly(self._inbox)
+        self._ro_known = _readonly(self._known)
+        self._ro_sent_tick = _readonly(self._sent_tick)
+        self._ro_delivered = _readonly(self._delivered)
         self._not_self = ~np.eye(r, dtype=np.bool_)
         self._diag = np.arange(r)
         self._tick = -1
@@ -333,7 +338,7 @@ class CommunicationChannel:
     @property
     def delivered(self) -> BoolArray:
         """Links delivered in the last step, ``(n_envs, n_receivers, n_senders)``, read-only."""
-        return _readonly(self._delivered)
+        return self._ro_delivered
 
     def reset(self, rng: np.random.Generator) -> None:
         """Empty the buffers and inboxes and take a new generator.
@@ -352,6 +357,7 @@ class CommunicationChannel:
         self._buf_links.fill(False)
         self._inbox.fill(np.nan)
         self._sent_tick.fill(NEVER_RECEIVED)
+        self._known.fill(False)
         self._delivered.fill(False)
         self._tick = -1
 
@@ -373,6 +379,7 @@ class CommunicationChannel:
         self._buf_links[:, envs] = False
         self._inbox[envs] = np.nan
         self._sent_tick[envs] = NEVER_RECEIVED
+        self._known[envs] = False
         self._delivered[envs] = False
 
     def step(self, messages: FloatArray, positions: FloatArray | None = None) -> Inbox:
@@ -421,9 +428,9 @@ class CommunicationChannel:
                         f"2) = {(e, r, 2)}, got {positions.shape}."
                     )
                 pos = positions
-            diff = pos[:, :, None, :] - pos[:, None, :, :]
-            d2 = np.einsum("eijk,eijk->eij", diff, diff)
-            links &= d2 <= self.range_m * self.range_m
+            dx = pos[:, :, None, 0] - pos[:, None, :, 0]
+            dy = pos[:, :, None, 1] - pos[:, None, :, 1]
+            links &= dx * dx + dy * dy <= self.range_m * self.range_m
         if self.loss_probability > 0.0:
             if self._rng is None:
                 raise RuntimeError(
@@ -444,6 +451,7 @@ class CommunicationChannel:
                 where=deliver[..., None],
             )
             np.copyto(self._sent_tick, sent, where=deliver)
+            self._known |= deliver
             self._delivered[...] = deliver
         else:
             self._delivered.fill(False)
@@ -451,14 +459,14 @@ class CommunicationChannel:
         # A robot always knows its own current message.
         self._inbox[:, self._diag, self._diag] = messages
         self._sent_tick[:, self._diag, self._diag] = tick
+        self._known[:, self._diag, self._diag] = True
         return self.inbox()
 
     def inbox(self) -> Inbox:
         """Return the current inbox (read-only views)."""
-        sent_tick = _readonly(self._sent_tick)
         return Inbox(
-            messages=_readonly(self._inbox),
-            known=_readonly(self._sent_tick != NEVER_RECEIVED),
-            sent_tick=sent_tick,
+            messages=self._ro_inbox,
+            known=self._ro_known,
+            sent_tick=self._ro_sent_tick,
             tick=self._tick,
         )

@@ -291,26 +291,32 @@ class GroupCoordinator:
         """
         e, v, r = self.n_envs, self.n_views, self.n_robots
         msgs = self._messages(messages_received)
-        t_env = np.broadcast_to(np.asarray(time, dtype=np.float64), (e,))
-        level = np.broadcast_to(np.asarray(arrival_level, dtype=np.float64), (e,))
+        if np.ndim(time) == 0:
+            t_env = np.full(e, float(time))  # type: ignore[arg-type]
+        else:
+            t_env = np.asarray(time, dtype=np.float64)
+        level = np.asarray(arrival_level, dtype=np.float64)
+        if level.shape != (e,):
+            level = np.broadcast_to(level, (e,))
 
         plan_state = np.asarray(self.plan.step(level, t_env, plan_inputs), dtype=np.int64)
         tactic = self._plan_to_tactic[plan_state]
-        tactic_changed = (tactic != self._tactic) & ~self._fresh
+        tactic_changed = tactic != self._tactic
+        any_fresh = bool(self._fresh.any())
+        if any_fresh:
+            tactic_changed &= ~self._fresh
         self._tactic = tactic
 
+        # Comparisons with NaN (never received) are False: unknown robots are not eligible.
         battery = msgs[..., MessageField.BATTERY]
-        stamp = msgs[..., MessageField.TIMESTAMP]
-        with np.errstate(invalid="ignore"):
-            eligible = (
-                (msgs[..., MessageField.ALIVE] > 0.5)
-                & (battery > 0.0)
-                & (t_env[:, None, None] - stamp <= self.silence_timeout_s)
-            )
-            loaded = msgs[..., MessageField.LOAD] > 0.0
-        battery = np.nan_to_num(battery, nan=0.0)
-        reported = msgs[..., MessageField.MISSION]
-        current = np.where(np.isnan(reported), NO_MISSION, reported).astype(np.int64)
+        eligible = (
+            (msgs[..., MessageField.ALIVE] > 0.5)
+            & (battery > 0.0)
+            & (t_env[:, None, None] - msgs[..., MessageField.TIMESTAMP] <= self.silence_timeout_s)
+        )
+        loaded = msgs[..., MessageField.LOAD] > 0.0
+        battery = np.where(eligible, battery, 0.0)
+        current = np.where(eligible, msgs[..., MessageField.MISSION], NO_MISSION).astype(np.int64)
         if self.scheme is CoordinationScheme.REPLICATED:
             current[:, self._diag, self._diag] = self._mission
         else:
@@ -318,29 +324,46 @@ class GroupCoordinator:
 
         bucket = np.searchsorted(self._levels, battery, side="right")
         sig = ((bucket * 2 + eligible) * 2 + loaded) * (self.tactics.n_missions + 1) + current + 1
-        decide = (sig != self._last_sig).any(axis=2)
-        decide |= (self._fresh | tactic_changed)[:, None]
+        changed = sig != self._last_sig
+        forced = any_fresh or bool(tactic_changed.any())
+        periodic = None
         if self.decision_period_s is not None:
-            decide |= t_env[:, None] - self._last_decision >= self.decision_period_s
+            periodic = t_env[:, None] - self._last_decision >= self.decision_period_s
+        self._cache = (battery, msgs, eligible, current, tactic)
 
-        if decide.any():
-            flat = np.flatnonzero(decide.ravel())
-            env_of = flat // v
-            view = AssignmentView(
-                battery=battery.reshape(e * v, r)[flat],
-                position=msgs[..., MessageField.X : MessageField.Y + 1].reshape(e * v, r, 2)[flat],
-                load=np.nan_to_num(msgs[..., MessageField.LOAD], nan=0.0).reshape(e * v, r)[flat],
-                eligible=eligible.reshape(e * v, r)[flat],
-                current=current.reshape(e * v, r)[flat],
-                slots=self.tactics.slot_table(
-                    tactic[env_of], self._slot_ok[env_of], self._default_ok[env_of]
-                ),
-                n_missions=self.tactics.n_missions,
+        if not (forced or changed.any() or (periodic is not None and periodic.any())):
+            # Steady state: no view decides, so no robot's mission can change.
+            return CoordinationResult(
+                mission=self._mission.copy(),
+                swaps=np.zeros(e, dtype=np.int64),
+                tactic=tactic.copy(),
+                tactic_changed=tactic_changed,
+                decided=np.zeros((e, v), dtype=np.bool_),
+                eligible=eligible,
             )
-            rows = self.assigner.assign(view)
-            self._view_assign.reshape(e * v, r)[flat] = rows
-            self._last_sig.reshape(e * v, r)[flat] = sig.reshape(e * v, r)[flat]
-            self._last_decision.reshape(e * v)[flat] = t_env[env_of]
+
+        decide = changed.any(axis=2)
+        if forced:
+            decide |= (self._fresh | tactic_changed)[:, None]
+        if periodic is not None:
+            decide |= periodic
+        flat = np.flatnonzero(decide.ravel())
+        env_of = flat // v
+        view = AssignmentView(
+            battery=battery.reshape(e * v, r)[flat],
+            position=msgs[..., MessageField.X : MessageField.Y + 1].reshape(e * v, r, 2)[flat],
+            load=np.where(loaded, msgs[..., MessageField.LOAD], 0.0).reshape(e * v, r)[flat],
+            eligible=eligible.reshape(e * v, r)[flat],
+            current=current.reshape(e * v, r)[flat],
+            slots=self.tactics.slot_table(
+                tactic[env_of], self._slot_ok[env_of], self._default_ok[env_of]
+            ),
+            n_missions=self.tactics.n_missions,
+        )
+        rows = self.assigner.assign(view)
+        self._view_assign.reshape(e * v, r)[flat] = rows
+        self._last_sig.reshape(e * v, r)[flat] = sig.reshape(e * v, r)[flat]
+        self._last_decision.reshape(e * v)[flat] = t_env[env_of]
 
         if self.scheme is CoordinationScheme.REPLICATED:
             own = self._view_assign[:, self._diag, self._diag]
@@ -353,8 +376,8 @@ class GroupCoordinator:
         swaps = ((prev >= 0) & (new >= 0) & (new != prev)).sum(axis=1).astype(np.int64)
         self._mission = new
         self.total_swaps += swaps
-        self._fresh[:] = False
-        self._cache = (battery, msgs, eligible, current, tactic)
+        if any_fresh:
+            self._fresh[:] = False
         return CoordinationResult(
             mission=new.copy(),
             swaps=swaps,
@@ -382,7 +405,7 @@ class GroupCoordinator:
         view = AssignmentView(
             battery=battery.reshape(e * v, r),
             position=msgs[..., MessageField.X : MessageField.Y + 1].reshape(e * v, r, 2),
-            load=np.nan_to_num(msgs[..., MessageField.LOAD], nan=0.0).reshape(e * v, r),
+            load=np.where(eligible, msgs[..., MessageField.LOAD], 0.0).reshape(e * v, r),
             eligible=eligible.reshape(e * v, r),
             current=current.reshape(e * v, r),
             slots=self.tactics.slot_table(

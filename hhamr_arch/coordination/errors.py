@@ -31,30 +31,43 @@ def _path(loc: Sequence[int | str]) -> str:
 
 
 def _fields_at(model: type[BaseModel] | None, loc: Sequence[int | str]) -> list[str] | None:
-    """Walk a model along ``loc`` and return the field names of the model found there."""
-    cur: object = model
+    """Walk a model's annotations along ``loc``; return the field names of the model there."""
+    ann: object = model
     for part in loc:
-        if isinstance(part, int) or cur is None:
-            continue
-        if isinstance(cur, type) and issubclass(cur, BaseModel):
-            info = cur.model_fields.get(str(part))
-            if info is None:
-                return None
-            cur = _inner_model(info.annotation)
-        else:
-            cur = None
-    if isinstance(cur, type) and issubclass(cur, BaseModel):
-        return [f.alias or name for name, f in cur.model_fields.items()]
+        ann = _step(ann, part)
+        if ann is None:
+            return None
+    found = _as_model(ann)
+    if found is None:
+        return None
+    return [f.alias or name for name, f in found.model_fields.items()]
+
+
+def _as_model(ann: object) -> type[BaseModel] | None:
+    if isinstance(ann, type) and issubclass(ann, BaseModel):
+        return ann
+    args = [a for a in getattr(ann, "__args__", ()) or () if a is not type(None)]
+    if len(args) == 1 and getattr(ann, "__origin__", None) not in (dict, tuple, list):
+        return _as_model(args[0])
     return None
 
 
-def _inner_model(annotation: object) -> type[BaseModel] | None:
-    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
-        return annotation
-    for arg in getattr(annotation, "__args__", ()) or ():
-        found = _inner_model(arg)
-        if found is not None:
-            return found
+def _step(ann: object, part: int | str) -> object:
+    model = _as_model(ann)
+    if model is not None and isinstance(part, str):
+        info = model.model_fields.get(part)
+        return None if info is None else info.annotation
+    origin = getattr(ann, "__origin__", None)
+    args: tuple[object, ...] = tuple(getattr(ann, "__args__", ()) or ())
+    if origin is dict and len(args) == 2:
+        return args[1]
+    if origin in (tuple, list) and args:
+        return args[0]
+    # A union of alternatives (e.g. ``PlanStateSpec | str``): follow the model alternative.
+    for arg in args:
+        sub = _step(arg, part) if _as_model(arg) is not None else None
+        if sub is not None:
+            return sub
     return None
 
 
@@ -74,8 +87,14 @@ def validation_issues(
 
     """
     issues: list[Issue] = []
-    for err in exc.errors():
+    errors = exc.errors()
+    locs = [tuple(e["loc"]) for e in errors]
+    for err in errors:
         loc = tuple(err["loc"])
+        if err["type"] == "too_short" and any(
+            len(o) > len(loc) and o[: len(loc)] == loc for o in locs
+        ):
+            continue  # consequence of an invalid item reported on its own
         path = _path(loc)
         if prefix:
             path = join_path(prefix, path) if path else prefix

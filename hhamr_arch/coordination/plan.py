@@ -31,8 +31,8 @@ A state written as a plain string is a leaf whose tactic has the same name.
 **Time.** The engine measures time in state against one clock for the whole batch, while envs of
 a vectorised batch may be at different simulation times (they reset independently). The plan
 keeps its own monotonic clock that advances by the tick's time step (the largest increase of any
-env's time since the previous tick; envs of one batch share a step) and enters reset envs at the
-current clock value, so every env's time in state is exact.
+env's time since the previous tick; envs of one batch share a step) and enters envs reset
+between ticks at the clock value of their first tick, so every env's time in state is exact.
 """
 
 from __future__ import annotations
@@ -260,6 +260,7 @@ class Plan:
             self._node_tactic[n] = names.index(t)
         self._clock = 0.0
         self._prev_time = np.full(self.n_envs, np.nan)
+        self._pending = np.zeros(self.n_envs, dtype=np.bool_)
         self.last_fired: IntArray = np.full(self.n_envs, -1, dtype=np.int64)
         m.reset(time=0.0)
 
@@ -322,12 +323,14 @@ class Plan:
         if envs is None:
             self._clock = 0.0
             self._prev_time[:] = np.nan
+            self._pending[:] = False
             self.machine.reset(time=0.0)
             self.last_fired[:] = -1
             return
         mask = np.asarray(envs, dtype=np.bool_)
         self._prev_time[mask] = np.nan
         self.machine.reset(time=self._clock, mask=mask)
+        self._pending |= mask
         self.last_fired[mask] = -1
 
     def step(
@@ -347,13 +350,18 @@ class Plan:
             Active tactic index per env after the tick, ``(n_envs,)``.
 
         """
-        t = np.broadcast_to(np.asarray(time, dtype=np.float64), (self.n_envs,))
-        with np.errstate(invalid="ignore"):
-            inc = t - self._prev_time
-        known = ~np.isnan(inc)
-        if known.any():
-            self._clock += max(float(inc[known].max()), 0.0)
-        self._prev_time = t.copy()
+        if np.ndim(time) == 0:
+            t = np.full(self.n_envs, float(time))
+        else:
+            t = np.array(time, dtype=np.float64)
+        inc = float(np.fmax.reduce(t - self._prev_time))  # NaN (reset envs) ignored
+        if inc > 0.0:
+            self._clock += inc
+        self._prev_time = t
+        if self._pending.any():
+            # Envs reset since the last tick start now: their first tick is time 0 in state.
+            self.machine.reset(time=self._clock, mask=self._pending)
+            self._pending[:] = False
         feed: dict[str, Any] = {ARRIVAL_LEVEL: np.asarray(arrival_level, dtype=np.float64)}
         if inputs:
             feed.update(inputs)
