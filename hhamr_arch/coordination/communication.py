@@ -169,9 +169,9 @@ def make_messages(
 class Inbox:
     """What every robot has received: its latest copy of every robot's message.
 
-    The arrays are read-only views of the channel's buffers, valid until the channel's next
-    :meth:`CommunicationChannel.step` or :meth:`CommunicationChannel.reset`; call :meth:`copy`
-    to keep them.
+    The arrays are read-only views of the channel's buffers: the channel's next
+    :meth:`CommunicationChannel.step` or :meth:`CommunicationChannel.reset` updates them in
+    place (no copy is made per tick); call :meth:`copy` to keep a snapshot.
 
     Attributes:
         messages: Latest received messages, shape ``(n_envs, n_receivers, n_senders, F)``:

@@ -394,8 +394,8 @@ class TacticSet:
             return self._mission_index[name]
         except KeyError:
             raise CoordinationConfigError(
-                f"{self.source}: unknown mission {name!r}; the mission catalogue is "
-                f"{list(self.mission_names)}"
+                f"unknown mission {name!r}; the mission catalogue is {list(self.mission_names)}",
+                source=self.source,
             ) from None
 
     def tactic_index(self, name: str) -> int:
@@ -412,8 +412,8 @@ class TacticSet:
             return self.tactic_names.index(name)
         except ValueError:
             raise CoordinationConfigError(
-                f"{self.source}: unknown tactic {name!r}; declared tactics are "
-                f"{list(self.tactic_names)}"
+                f"unknown tactic {name!r}; declared tactics are {list(self.tactic_names)}",
+                source=self.source,
             ) from None
 
     @property
