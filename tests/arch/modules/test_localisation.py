@@ -27,7 +27,19 @@ from tests.arch.modules.sim import LANDMARKS, position_rmse, simulate
 
 ODO = OdometryNoise()
 LM = LandmarkNoise()
-METHODS = ["ekf", "ukf", "particle"]
+METHODS = ["ekf", "ekf_sequential", "ukf", "particle"]
+CONFIGS = {
+    "ekf": {"method": "ekf"},
+    "ekf_sequential": {"method": "ekf", "update": "sequential"},
+    "ukf": {"method": "ukf"},
+    "particle": {"method": "particle"},
+}
+
+
+def make(method: str, landmarks=LANDMARKS, **params) -> Localiser:
+    return make_localiser({**CONFIGS[method], **params}, landmarks)
+
+
 INIT_STD = np.array([0.05, 0.05, 0.02])
 
 
@@ -90,7 +102,8 @@ def test_odometry_noise_stds_by_hand():
 # EKF by hand
 
 
-def test_ekf_single_update_by_hand():
+@pytest.mark.parametrize("update", ["joint", "sequential"])
+def test_ekf_single_update_by_hand(update):
     # Prior: pose (0, 0, 0), P = diag(0.04, 0.04, 0.01); landmark at (2, 0); R = diag(0.01, 0.0025).
     # dx = 2, dy = 0, q = 4: predicted range 2, bearing 0; H = [[-1, 0, 0], [0, -1/2, -1]].
     # U = P Hᵀ: U[:,0] = (-0.04, 0, 0), U[:,1] = (0, -0.02, -0.01).
@@ -100,7 +113,7 @@ def test_ekf_single_update_by_hand():
     # mean = K ν = (-0.08, -0.05*8/9, -0.05*4/9).
     # P - K Uᵀ: xx 0.04 - 0.032 = 0.008; yy 0.04 - 0.02*8/9; tt 0.01 - 0.01*4/9;
     # yt -0.01*8/9; xy = xt = 0.
-    cfg = EKFConfig(landmark_noise=LandmarkNoise(range_std=0.1, bearing_std=0.05))
+    cfg = EKFConfig(landmark_noise=LandmarkNoise(range_std=0.1, bearing_std=0.05), update=update)
     ekf = EKFLocaliser(np.array([[2.0, 0.0]]), cfg)
     ekf.reset(np.zeros((1, 1, 3)), [0.2, 0.2, 0.1], np.random.default_rng(0))
     ekf.update(LandmarkDetections(np.array([[[0]]]), np.array([[[2.1]]]), np.array([[[0.05]]])))
@@ -142,13 +155,53 @@ def test_ekf_single_predict_by_hand():
     np.testing.assert_allclose(cov[0, 0], expected, atol=1e-12)
 
 
+def test_ekf_joint_update_equals_stacked_kalman_update():
+    # The joint update must equal the textbook Kalman update with all detections stacked into
+    # one measurement vector, H (2M x 3), S = H P Hᵀ + R, K = P Hᵀ S⁻¹, linearised at the prior.
+    rng = np.random.default_rng(0)
+    lm = rng.uniform(0, 10, (6, 2))
+    e, r, k = 3, 2, 4
+    pose = np.concatenate([rng.uniform(3, 7, (e, r, 2)), rng.uniform(-3, 3, (e, r, 1))], -1)
+    ids = rng.integers(-1, 6, (e, r, k))
+    z_r, z_b = rng.uniform(1, 5, (e, r, k)), rng.uniform(-3, 3, (e, r, k))
+    ekf = make_localiser({"method": "ekf", "gate_chi2": None}, lm)
+    ekf.reset(pose, [0.3, 0.2, 0.1], rng)
+    ekf.predict(rng.normal(0, 0.1, (e, r, 3)))  # correlates x, y and theta
+    x0, p0 = ekf.estimate()
+    ekf.update(LandmarkDetections(ids, z_r, z_b))
+    x1, p1 = ekf.estimate()
+    for ei in range(e):
+        for ri in range(r):
+            x, p = x0[ei, ri], p0[ei, ri]
+            rows, nus, rvar = [], [], []
+            for j in np.flatnonzero(ids[ei, ri] >= 0):
+                dx, dy = lm[ids[ei, ri, j]] - x[:2]
+                q = dx * dx + dy * dy
+                rows += [[-dx / math.sqrt(q), -dy / math.sqrt(q), 0], [dy / q, -dx / q, -1]]
+                nus += [
+                    z_r[ei, ri, j] - math.sqrt(q),
+                    wrap_angle(z_b[ei, ri, j] - math.atan2(dy, dx) + x[2]),
+                ]
+                rvar += [LM.range_stds(z_r[ei, ri, j]) ** 2, LM.bearing_std**2]
+            if not rows:
+                np.testing.assert_array_equal(x1[ei, ri], x)
+                continue
+            h, nu = np.array(rows), np.array(nus)
+            s_mat = h @ p @ h.T + np.diag(rvar)
+            gain = p @ h.T @ np.linalg.inv(s_mat)
+            xn = x + gain @ nu
+            xn[2] = wrap_angle(xn[2])
+            np.testing.assert_allclose(x1[ei, ri], xn, atol=1e-12)
+            np.testing.assert_allclose(p1[ei, ri], p - gain @ s_mat @ gain.T, atol=1e-12)
+
+
 # --------------------------------------------------------------------------------------------
 # Synthetic trajectories
 
 
 @pytest.mark.parametrize("method", METHODS)
 def test_error_bounded_with_landmarks(method, run300):
-    poses, covs = run_filter(make_localiser(method, LANDMARKS), run300)
+    poses, covs = run_filter(make(method), run300)
     rmse = position_rmse(poses, run300.truth[1:])
     assert rmse < 0.15, f"{method}: position RMSE {rmse:.3f} m over 300 steps"
     # The filter's belief is consistent: mean NEES close to 3 (chi-square, 3 dof).
@@ -160,8 +213,8 @@ def test_error_bounded_with_landmarks(method, run300):
 
 @pytest.mark.parametrize("method", METHODS)
 def test_error_grows_without_landmarks(method, run300):
-    with_lm, _ = run_filter(make_localiser(method, LANDMARKS), run300)
-    poses, covs = run_filter(make_localiser(method, LANDMARKS), run300, use_landmarks=False)
+    with_lm, _ = run_filter(make(method), run300)
+    poses, covs = run_filter(make(method), run300, use_landmarks=False)
     truth = run300.truth[1:]
     early = position_rmse(poses[:30], truth[:30])
     late = position_rmse(poses[-30:], truth[-30:])
@@ -184,10 +237,10 @@ def test_uncertainty_shrinks_when_landmarks_return(run300):
     assert np.all(ekf.uncertainty() < 0.5 * lost)
 
 
-@pytest.mark.parametrize("method", ["ekf", "ukf"])
+@pytest.mark.parametrize("method", ["ekf", "ekf_sequential", "ukf"])
 def test_batch_equals_per_robot(method):
     run = simulate(3, 2, 60, seed=4, odometry_noise=ODO, landmark_noise=LM)
-    batch, batch_cov = run_filter(make_localiser(method, LANDMARKS), run)
+    batch, batch_cov = run_filter(make(method), run)
     for e in range(3):
         for r in range(2):
             one = simulate(3, 2, 60, seed=4, odometry_noise=ODO, landmark_noise=LM)
@@ -201,7 +254,7 @@ def test_batch_equals_per_robot(method):
                 )
                 for d in one.detections
             ]
-            single, single_cov = run_filter(make_localiser(method, LANDMARKS), one)
+            single, single_cov = run_filter(make(method), one)
             np.testing.assert_allclose(single[:, 0, 0], batch[:, e, r], rtol=1e-12, atol=1e-12)
             np.testing.assert_allclose(
                 single_cov[:, 0, 0], batch_cov[:, e, r], rtol=1e-10, atol=1e-14
@@ -242,11 +295,11 @@ def test_particle_weighting_batch_equals_per_robot():
 
 @pytest.mark.parametrize("method", METHODS)
 def test_same_seed_is_bit_identical(method, run300):
-    a, ca = run_filter(make_localiser(method, LANDMARKS), run300, seed=7, n_steps=100)
-    b, cb = run_filter(make_localiser(method, LANDMARKS), run300, seed=7, n_steps=100)
+    a, ca = run_filter(make(method), run300, seed=7, n_steps=100)
+    b, cb = run_filter(make(method), run300, seed=7, n_steps=100)
     assert np.array_equal(a, b) and np.array_equal(ca, cb)
     if method == "particle":
-        c, _ = run_filter(make_localiser(method, LANDMARKS), run300, seed=8, n_steps=100)
+        c, _ = run_filter(make(method), run300, seed=8, n_steps=100)
         assert not np.array_equal(a, c)
 
 
@@ -291,7 +344,7 @@ def test_env_mask_reset_only_touches_selected_envs(run300):
 # Gating and outliers
 
 
-@pytest.mark.parametrize("method", ["ekf", "ukf"])
+@pytest.mark.parametrize("method", ["ekf", "ekf_sequential", "ukf"])
 def test_gate_rejects_outlier(method):
     # Robot at (5, 5, 0) with a tight prior; landmark 0 measured 3 m too far (outlier),
     # landmark 1 measured exactly.
@@ -299,7 +352,7 @@ def test_gate_rejects_outlier(method):
     ids = np.array([[[0, 1]]])
     ranges = np.array([[[5.0, 2.0]]])
     bearings = np.array([[[0.0, math.pi / 2]]])
-    loc = make_localiser(method, lm)
+    loc = make(method, lm)
     loc.reset(np.array([[[5.0, 5.0, 0.0]]]), [0.05, 0.05, 0.01], np.random.default_rng(0))
     loc.update(LandmarkDetections(ids, ranges, bearings))
     pose, _ = loc.estimate()
@@ -307,9 +360,9 @@ def test_gate_rejects_outlier(method):
     assert loc.last_accepted.tolist() == [[[False, True]]]
     # The exact detection leaves the EKF mean exactly in place; the UKF's sigma points see the
     # mean predicted range slightly above 2 m (range is convex), so it moves by < 1 mm.
-    np.testing.assert_allclose(pose[0, 0], [5.0, 5.0, 0.0], atol=1e-9 if method == "ekf" else 1e-3)
+    np.testing.assert_allclose(pose[0, 0], [5.0, 5.0, 0.0], atol=1e-3 if method == "ukf" else 1e-9)
     # Without the gate the outlier drags the estimate away.
-    ungated = make_localiser({"method": method, "gate_chi2": None}, lm)
+    ungated = make(method, lm, gate_chi2=None)
     ungated.reset(np.array([[[5.0, 5.0, 0.0]]]), [0.05, 0.05, 0.01], np.random.default_rng(0))
     ungated.update(LandmarkDetections(ids, ranges, bearings))
     assert ungated.estimate()[0][0, 0, 0] < 4.95
@@ -336,7 +389,7 @@ def test_particle_filter_survives_outlier():
 
 @pytest.mark.parametrize("method", METHODS)
 def test_predict_wraps_heading_across_pi(method):
-    loc = make_localiser(method, LANDMARKS)
+    loc = make(method)
     loc.reset(
         np.array([[[5.0, 5.0, math.pi - 0.01]]]), [0.01, 0.01, 0.001], np.random.default_rng(0)
     )
@@ -358,7 +411,7 @@ def test_update_across_pi(method):
     det = LandmarkDetections(
         np.array([[[0, 1, 2]]]), np.hypot(d[:, 0], d[:, 1])[None, None], bearings[None, None]
     )
-    loc = make_localiser(method, lm)
+    loc = make(method, lm)
     loc.reset(
         np.array([[[5.0, 5.0, math.pi - 0.005]]]), [0.05, 0.05, 0.05], np.random.default_rng(0)
     )
@@ -519,7 +572,7 @@ def test_injection_needs_free_space_and_ordered_alphas():
 
 
 def test_registry_names_and_types():
-    assert set(METHODS) <= set(available_localisers())
+    assert set(available_localisers()) >= {"ekf", "ukf", "particle"}
     assert isinstance(make_localiser("ekf", LANDMARKS), EKFLocaliser)
     assert isinstance(make_localiser({"method": "ukf"}, LANDMARKS), UKFLocaliser)
     pf = make_localiser({"method": "particle", "n_particles": 17}, LANDMARKS)
