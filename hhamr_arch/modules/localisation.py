@@ -651,6 +651,11 @@ class Localiser(abc.ABC):
                 f"{type(self).__name__} needs a {self.config_type.__name__}; got "
                 f"{type(config).__name__} (build it with make_localiser to select by name)"
             )
+        if free_space is not None and not isinstance(free_space, FreeSpace):
+            raise TypeError(
+                f"free_space must provide sample_free(rng, size) (e.g. an OccupancyGrid); got "
+                f"{type(free_space).__name__}"
+            )
         self.config = config
         self.free_space = free_space
         lm = np.asarray(landmarks, dtype=np.float64)
@@ -1288,7 +1293,7 @@ class UKFLocaliser(_GaussianLocaliser):
     points of the 3-D state (additive measurement noise). Means of angles (heading, bearing)
     are circular means and all angle differences are wrapped to ``[-pi, pi)``. Gating,
     :attr:`last_accepted` / :attr:`last_rejected` and the covariance update are those of
-    :class:`EKFLocaliser`. Roughly 3-4 times the cost of the EKF per tick.
+    :class:`EKFLocaliser`. About 3-5 times the cost of the EKF per tick.
 
     Args:
         landmarks: Landmark map, ``(L, 2)`` or ``(E, L, 2)``.
@@ -1497,8 +1502,12 @@ class ParticleFilterLocaliser(Localiser):
     bit-identical to those of the same robot filtered alone (they are equal in distribution);
     with the same seed and inputs a run is bit-identical.
 
-    Cost: ``O(E R N (1 + K_used))`` per tick, about ``N`` times the work of the EKF; see
-    ``benchmarks/bench_localisation.py``.
+    With ``init="global"`` the initial pose and std given to :meth:`reset` are ignored.
+
+    Cost: ``O(E R N (1 + K_used))`` per tick, dominated by drawing ``3 N`` normals per robot
+    and one likelihood evaluation per used slot and particle: on one core about 30-50 ms per
+    tick for 256 envs x 4 robots x 200 particles (20-35 k robot-ticks/s), some 30-40 times
+    the EKF; see ``benchmarks/bench_localisation.py``.
 
     Args:
         landmarks: Landmark map, ``(L, 2)`` or ``(E, L, 2)``.

@@ -10,8 +10,8 @@ site over the grid graph; its predecessor tree gives every cell its next cell to
 The waypoint of a cell is then precomputed as well: following the successor chain from the cell,
 the farthest cell within ``lookahead`` metres (in steps of the chain) such that the straight
 segment to it, and to every cell before it on the chain, stays in free cells ("line of sight",
-checked by sampling the segment every half cell, or at once when the cell's clearance already
-covers the whole segment). A query for all robots is therefore a handful of array lookups.
+checked by sampling the segment every half cell, or at once when the clearance discs around
+its two ends already cover it). A query for all robots is therefore a handful of array lookups.
 
 Robots whose cell is blocked (inside the inflation margin or, with a poor pose estimate, inside
 an obstacle) are projected to the nearest free cell and planned from there. A site whose cell is
@@ -222,23 +222,27 @@ class SitePlanner:
             (np.concatenate(costs), (np.concatenate(heads), np.concatenate(tails))), shape=(n, n)
         )
 
-    def _segment_free(self, a: IntArray, b: IntArray, steps: int) -> BoolArray:
+    def _segment_free(self, a: IntArray, b: IntArray) -> BoolArray:
         """Whether the segments between the centres of flat cells ``a`` and ``b`` are free.
 
-        ``b`` is at most ``steps`` grid moves from ``a``. A segment is accepted at once when
-        the clearance around ``a`` (less the robot radius and one cell of margin) covers its
-        length; otherwise the cells under points every half cell along it are checked.
+        A segment is accepted at once when the free discs around its two ends (clearance less
+        the robot radius and one cell of margin) cover it; otherwise the cells under points
+        every half cell along it are checked.
         """
         grid = self.grid
         n_cols = grid.shape[1]
         ra, ca = np.divmod(a, n_cols)
         rb, cb = np.divmod(b, n_cols)
-        length = np.hypot(rb - ra, cb - ca) * grid.resolution
-        room = grid.clearance.ravel()[a] - grid.robot_radius - grid.resolution
+        length = np.hypot(rb - ra, cb - ca)  # in cells
+        clear = grid.clearance.ravel()
+        margin = grid.robot_radius + grid.resolution
+        room = (np.maximum(clear[a] - margin, 0.0) + np.maximum(clear[b] - margin, 0.0)) / (
+            grid.resolution
+        )
         ok = room >= length
         todo = np.flatnonzero(~ok)
         if todo.size:
-            n_samples = math.ceil(steps * math.sqrt(2.0) * 2.0) + 1
+            n_samples = math.ceil(2.0 * float(length[todo].max())) + 1
             t = np.linspace(0.0, 1.0, n_samples, dtype=np.float32)[None, :]
             # In cell units a cell centre is an integer, so the cell under a point is its rint.
             r0 = ra[todo, None].astype(np.float32)
@@ -264,7 +268,7 @@ class SitePlanner:
             active, cur, nxt = active[moved], cur[moved], nxt[moved]
             if active.size == 0:
                 break
-            ok = self._segment_free(active, nxt, step) if step > 1 else np.ones(nxt.size, bool)
+            ok = self._segment_free(active, nxt) if step > 1 else np.ones(nxt.size, bool)
             active, cur = active[ok], nxt[ok]
             wp[active] = cur
         return wp
