@@ -14,12 +14,12 @@ The error is raised early, at construction or load time, never from deep inside 
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
 from pydantic import ValidationError
 
-__all__ = ["Issue", "SpecError", "issues_from_validation_error", "join_path"]
+__all__ = ["Issue", "SpecError", "issues_from_validation_error", "join_path", "loc_to_path"]
 
 
 @dataclass(frozen=True)
@@ -140,7 +140,16 @@ def join_path(prefix: str | int, path: str | int = "") -> str:
     return f"{head}.{path}"
 
 
-def _loc_to_path(loc: Iterable[int | str]) -> str:
+def loc_to_path(loc: Iterable[int | str]) -> str:
+    """Render a pydantic error location as a YAML field path.
+
+    Args:
+        loc: Location parts (field names and list indices).
+
+    Returns:
+        The path, e.g. ``missions.a.transitions[2].to``.
+
+    """
     path = ""
     for part in loc:
         path = join_path(path, part) if path else (f"[{part}]" if isinstance(part, int) else part)
@@ -150,7 +159,7 @@ def _loc_to_path(loc: Iterable[int | str]) -> str:
 def issues_from_validation_error(
     err: ValidationError,
     prefix: str = "",
-    allowed_fields: dict[str, Sequence[str]] | None = None,
+    allowed_fields: Mapping[str, Sequence[str]] | None = None,
 ) -> list[Issue]:
     """Translate a pydantic validation error into issues with YAML field paths.
 
@@ -168,10 +177,10 @@ def issues_from_validation_error(
     issues: list[Issue] = []
     for e in err.errors():
         loc = [p for p in e["loc"] if not (isinstance(p, str) and p.startswith("function-"))]
-        path = _loc_to_path(loc)
+        path = loc_to_path(loc)
         msg = e["msg"]
         if e["type"] == "extra_forbidden":
-            parent = _loc_to_path(loc[:-1])
+            parent = loc_to_path(loc[:-1])
             allowed = (allowed_fields or {}).get(parent)
             msg = f"unknown field '{loc[-1]}'"
             if allowed is not None:

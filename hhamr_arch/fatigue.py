@@ -205,7 +205,8 @@ def fall_factor(
         t: Time since the fall clock started, ``0 <= t < P`` (larger values are taken
             modulo the cycle ``P``, see :func:`fatigue_factor`).
         fatigue_time: Onset of the fall (``inf`` = never).
-        fall_time: Fall duration (0 = step).
+        fall_time: Fall duration (0 = a step: 1 up to and including ``fatigue_time``, the
+            limit of the ramp as ``fall_time -> 0``).
         block_time: Duration held at 0.
 
     Returns:
@@ -221,7 +222,7 @@ def fall_factor(
     pos = fa > 0.0
     lin = np.divide(x, fa, out=np.zeros(np.broadcast_shapes(x.shape, fa.shape)), where=pos)
     ramp = np.clip(1.0 - lin, 0.0, 1.0)
-    return np.where(pos, ramp, (x < 0.0).astype(np.float64))
+    return np.where(pos, ramp, (x <= 0.0).astype(np.float64))
 
 
 def fatigue_factor(
@@ -274,34 +275,45 @@ def fatigue_factor(
 
 
 class FatigueClock:
-    """Fatigue bookkeeping for many (slot, behaviour) pairs at once.
+    """Fatigue bookkeeping for many (behaviour, robot) pairs at once.
 
-    Keeps, for arrays of shape ``shape`` (``(n_envs, n_robots, n_behaviours)`` in the
-    behaviour system), the activation state and the start times of the rise and fall clocks,
-    and computes the subfactors at each tick following the lifecycle in the module
-    docstring. All updates are array operations.
+    Keeps, for arrays of shape ``shape`` (``(n_behaviours, n_envs, n_robots)`` in the
+    behaviour system), the activation state, the activation time, the start times of the
+    rise and fall clocks and the fatigue times of every pair, and computes the subfactors at
+    each tick following the lifecycle in the module docstring. All updates are array
+    operations; the hot path (:meth:`update`) allocates nothing but temporaries.
 
     Args:
-        shape: Shape of the (slot, behaviour) arrays.
+        shape: Shape of the pair arrays.
 
     Attributes:
         active: Which pairs are active.
+        activated_at: Simulation time of the last activation (valid where active).
         rise_start: Start time of the rise clock (valid where active).
         fall_start: Start time of the fall clock (valid where active).
-        rise: Rise subfactor at the last :meth:`update` (0 where inactive).
-        fall: Fall subfactor at the last :meth:`update` (0 where inactive).
-        factor: ``rise * fall`` at the last :meth:`update` (0 where inactive).
+        params: Fatigue times ``(4, *shape)``: rise, fatigue, fall and block times.
+        rise: Rise subfactor at the last :meth:`update` (valid where active).
+        fall: Fall subfactor at the last :meth:`update` (valid where active).
+        factor: ``rise * fall`` at the last :meth:`update`, 0 where inactive.
 
     """
+
+    _HUGE = 1e300  # stands for 1 / 0 in the ramps (rise_time = 0, fall_time = 0)
 
     def __init__(self, shape: tuple[int, ...]):
         self.shape = shape
         self.active = np.zeros(shape, dtype=bool)
+        self.activated_at = np.zeros(shape, dtype=np.float64)
         self.rise_start = np.zeros(shape, dtype=np.float64)
         self.fall_start = np.zeros(shape, dtype=np.float64)
+        self.params = np.zeros((4, *shape), dtype=np.float64)
+        self.params[1] = math.inf
         self.rise = np.zeros(shape, dtype=np.float64)
         self.fall = np.zeros(shape, dtype=np.float64)
         self.factor = np.zeros(shape, dtype=np.float64)
+        self._inv_rise = np.full(shape, self._HUGE)
+        self._inv_fall = np.full(shape, self._HUGE)
+        self._period = np.full(shape, math.inf)
         self._tmp = np.zeros(shape, dtype=np.float64)
 
     def reset(self) -> None:
@@ -311,9 +323,51 @@ class FatigueClock:
         self.fall.fill(0.0)
         self.factor.fill(0.0)
 
+    def set_params(self, params: ArrayLike, where: NDArray[np.bool_] | None = None) -> None:
+        """Set the fatigue times of the pairs (validated beforehand).
+
+        Args:
+            params: ``(4, *shape)`` (or broadcastable) rise, fatigue, fall and block times.
+            where: Optional mask of the pairs to change (default all).
+
+        """
+        p = np.broadcast_to(np.asarray(params, dtype=np.float64), self.params.shape)
+        if where is None:
+            np.copyto(self.params, p)
+        else:
+            np.copyto(self.params, p, where=where)
+        rt, ft, fa, bt = self.params
+        with np.errstate(divide="ignore"):
+            np.divide(1.0, rt, out=self._inv_rise, where=rt > 0.0)
+            self._inv_rise[rt <= 0.0] = self._HUGE
+            np.divide(1.0, fa, out=self._inv_fall, where=fa > 0.0)
+            self._inv_fall[fa <= 0.0] = self._HUGE
+        np.add(ft, fa, out=self._period)
+        self._period += bt
+
+    def assign(self, index: Any, params: ArrayLike) -> None:
+        """Set the fatigue times of a subset of pairs (cheaper than :meth:`set_params`).
+
+        Args:
+            index: A numpy index into the pair axes (e.g. ``(slice(None), changed_mask)``).
+            params: Fatigue times ``(4, *selected_shape)``.
+
+        """
+        p = np.asarray(params, dtype=np.float64)
+        full = (slice(None), *(index if isinstance(index, tuple) else (index,)))
+        self.params[full] = p
+        rt, ft, fa, bt = p[0], p[1], p[2], p[3]
+        with np.errstate(divide="ignore"):
+            self._inv_rise[index] = np.where(rt > 0.0, 1.0 / np.where(rt > 0, rt, 1.0), self._HUGE)
+            self._inv_fall[index] = np.where(fa > 0.0, 1.0 / np.where(fa > 0, fa, 1.0), self._HUGE)
+        self._period[index] = ft + fa + bt
+
     def set_active(
-        self, active: NDArray[np.bool_], time: float, restart: NDArray[np.bool_] | None = None
-    ) -> None:
+        self,
+        active: NDArray[np.bool_],
+        time: float,
+        restart: NDArray[np.bool_] | None = None,
+    ) -> NDArray[np.bool_]:
         """Update which pairs are active; newly active pairs start their clocks at ``time``.
 
         Args:
@@ -322,27 +376,25 @@ class FatigueClock:
             restart: Optional mask of pairs to (re)start even if they were already active
                 (e.g. the robot's mission was restarted).
 
+        Returns:
+            The mask of pairs (re)activated now.
+
         """
         new = active & ~self.active
         if restart is not None:
             new |= active & restart
         if new.any():
+            self.activated_at[new] = time
             self.rise_start[new] = time
             self.fall_start[new] = time
         np.copyto(self.active, active)
+        return new
 
-    def update(
-        self,
-        time: float,
-        params: FloatArray,
-        accomplished: NDArray[np.bool_] | None = None,
-    ) -> FloatArray:
+    def update(self, time: float, accomplished: NDArray[np.bool_] | None = None) -> FloatArray:
         """Advance the clocks to ``time`` and compute the subfactors.
 
         Args:
             time: Current simulation time.
-            params: Fatigue times, shape ``shape + (4,)`` as
-                ``[rise_time, fatigue_time, fall_time, block_time]`` (validated beforehand).
             accomplished: Optional mask of pairs whose behaviour accomplished its goal this
                 tick (their fall clock restarts).
 
@@ -350,24 +402,30 @@ class FatigueClock:
             The fatigue factor (:attr:`factor`), 0 where inactive.
 
         """
-        rise_time = params[..., 0]
-        fatigue_time = params[..., 1]
-        fall_time = params[..., 2]
-        period = fatigue_time + fall_time + params[..., 3]
         if accomplished is not None:
             np.copyto(self.fall_start, time, where=accomplished)
         t_fall = np.subtract(time, self.fall_start, out=self._tmp)
-        expired = t_fall >= period
+        expired = t_fall >= self._period
         if expired.any():
             # Restart at the instant the block expired (whole cycles skipped).
-            n = np.floor(t_fall[expired] / period[expired])
-            self.fall_start[expired] += n * period[expired]
+            period = self._period[expired]
+            n = np.floor(t_fall[expired] / period)
+            self.fall_start[expired] += n * period
             self.rise_start[expired] = self.fall_start[expired]
             t_fall = np.subtract(time, self.fall_start, out=self._tmp)
-        fall = fall_factor(t_fall, fatigue_time, fall_time, params[..., 3])
-        rise = rise_factor(time - self.rise_start, rise_time)
-        act = self.active
-        np.multiply(rise, act, out=self.rise)
-        np.multiply(fall, act, out=self.fall)
-        np.multiply(self.rise, self.fall, out=self.factor)
+        # fall = clip(1 - (t_fall - fatigue_time) / fall_time, 0, 1)
+        fall = self.fall
+        np.subtract(t_fall, self.params[1], out=fall)
+        fall *= self._inv_fall
+        np.subtract(1.0, fall, out=fall)
+        np.clip(fall, 0.0, 1.0, out=fall)
+        # rise = clip((t_rise - rise_time) / rise_time + 1, 0, 1) == clip(t_rise / rise_time)
+        rise = self.rise
+        np.subtract(time, self.rise_start, out=rise)
+        rise -= self.params[0]
+        rise *= self._inv_rise
+        rise += 1.0
+        np.clip(rise, 0.0, 1.0, out=rise)
+        np.multiply(rise, fall, out=self.factor)
+        self.factor *= self.active
         return self.factor

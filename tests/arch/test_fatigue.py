@@ -49,9 +49,10 @@ def test_fatigue_factor_arrays_and_special_cases() -> None:
     # no fatigue, immediate rise -> always 1
     _, _, prod = fatigue_factor(t, 0.0, math.inf, 0.0, 0.0)
     np.testing.assert_array_equal(prod, [1.0, 1.0, 1.0])
-    # fall_time 0 -> step at fatigue_time=2, blocked 1 s, cycle 3
-    _, fall, _ = fatigue_factor(np.array([1.9, 2.0, 2.9, 3.0]), 0.0, 2.0, 0.0, 1.0)
-    np.testing.assert_array_equal(fall, [1.0, 0.0, 0.0, 1.0])
+    # fall_time 0 -> step just after fatigue_time=2 (1 at t=2, the limit of the ramp),
+    # blocked 1 s, cycle 3
+    _, fall, _ = fatigue_factor(np.array([1.9, 2.0, 2.01, 2.9, 3.0]), 0.0, 2.0, 0.0, 1.0)
+    np.testing.assert_array_equal(fall, [1.0, 1.0, 0.0, 0.0, 1.0])
     # per-element parameters broadcast
     r, _, _ = fatigue_factor(np.array([0.5, 0.5]), np.array([1.0, 2.0]), 10.0, 1.0, 1.0)
     np.testing.assert_allclose(r, [0.5, 0.25])
@@ -73,30 +74,51 @@ def test_fatigue_relations_validated() -> None:
 
 
 def test_clock_lifecycle_accomplishment_block_and_deactivation() -> None:
-    # one slot, two behaviours; both with P above; behaviour 1 accomplishes at t=5
-    clock = FatigueClock((1, 2))
-    params = np.broadcast_to(FatigueParams(**P).as_array(), (1, 2, 4))
-    clock.set_active(np.array([[True, True]]), time=10.0)  # activation at t=10
-    f = clock.update(10.5, params)
-    np.testing.assert_allclose(f, [[0.5, 0.5]])  # rising
-    f = clock.update(14.5, params)
-    np.testing.assert_allclose(clock.fall, [[0.75, 0.75]])  # 4.5 s: falling
+    # two behaviours of one robot, both with the times of P (cycle 7)
+    clock = FatigueClock((2, 1))
+    clock.set_params(FatigueParams(**P).as_array()[:, None, None])
+    clock.set_active(np.array([[True], [True]]), time=10.0)  # activation at t=10
+    f = clock.update(10.5)
+    np.testing.assert_allclose(f, [[0.5], [0.5]])  # rising: 0.5 / 1
+    clock.update(14.5)
+    np.testing.assert_allclose(clock.fall, [[0.75], [0.75]])  # 4.5 s: 1 - 0.5 / 2
     # behaviour 1 accomplishes its goal at 15: its fall clock restarts, rise unaffected
-    f = clock.update(15.0, params, accomplished=np.array([[False, True]]))
-    np.testing.assert_allclose(f, [[0.5, 1.0]])
-    f = clock.update(16.5, params)  # b0 blocked (6.5 s); b1 1.5 s after accomplishing
-    np.testing.assert_allclose(f, [[0.0, 1.0]])
+    f = clock.update(15.0, accomplished=np.array([[False], [True]]))
+    np.testing.assert_allclose(f, [[0.5], [1.0]])  # b0: 1 - 1 / 2
+    f = clock.update(16.5)  # b0 blocked (6.5 s); b1 1.5 s after accomplishing
+    np.testing.assert_allclose(f, [[0.0], [1.0]])
     # b0: block expires at 17 -> restart at 17 exactly, even if the tick is at 17.25
-    f = clock.update(17.25, params)
-    np.testing.assert_allclose(clock.rise[0, 0], 0.25)
+    clock.update(17.25)
+    assert clock.rise[0, 0] == pytest.approx(0.25)
     assert clock.rise_start[0, 0] == 17.0
+    assert clock.activated_at[0, 0] == 10.0  # activation time is not the restart time
     # deactivate b1, reactivate at 20 -> rises from 0 again
-    clock.set_active(np.array([[True, False]]), 18.0)
-    assert clock.update(18.0, params)[0, 1] == 0.0
-    clock.set_active(np.array([[True, True]]), 20.0)
-    np.testing.assert_allclose(clock.update(20.5, params)[0, 1], 0.5)
+    clock.set_active(np.array([[True], [False]]), 18.0)
+    assert clock.update(18.0)[1, 0] == 0.0
+    new = clock.set_active(np.array([[True], [True]]), 20.0)
+    assert new.tolist() == [[False], [True]]
+    np.testing.assert_allclose(clock.update(20.5)[1, 0], 0.5)
     # b0 stayed active: its clock was not restarted by the re-activation of b1
     assert clock.rise_start[0, 0] == 17.0
+
+
+def test_clock_matches_pure_function_and_special_times() -> None:
+    # rise_time 0 / fall_time 0 / no fatigue, checked against fatigue_factor on a time grid
+    cases = np.array(
+        [
+            [1.0, 4.0, 2.0, 1.0],
+            [0.0, 2.0, 0.0, 1.0],
+            [0.0, math.inf, 0.0, 0.0],
+            [0.5, 0.5, 1.0, 0.0],
+        ]
+    )
+    clock = FatigueClock((4,))
+    clock.set_params(cases.T)
+    clock.set_active(np.ones(4, bool), 0.0)
+    for t in np.arange(0.0, 15.0, 0.05):
+        f = clock.update(float(t))
+        ref = fatigue_factor(t, cases[:, 0], cases[:, 1], cases[:, 2], cases[:, 3])[2]
+        np.testing.assert_allclose(f, ref, atol=1e-9, err_msg=f"t={t}")
 
 
 def test_fatigue_inside_fusion_releases_the_output() -> None:

@@ -1,0 +1,907 @@
+"""The individual-behaviour layer: every mission of a robot controller, for all robots.
+
+:class:`BehaviourSystem` (alias :data:`IndividualLayer`) holds the behaviours, submissions
+and missions of a controller and runs them for ``n_envs x n_robots`` robots at once. The
+group-coordination layer assigns each robot a mission (:meth:`BehaviourSystem.assign`);
+changing a robot's mission restarts it at that mission's initial state. One call of
+:meth:`BehaviourSystem.tick` per control step does, for every robot:
+
+1. the accomplishment level of the robot's active submission (from its registered function);
+2. the mission transitions (:mod:`hhamr_arch.hfsm`: outer first, declaration order, at most
+   one per robot per tick) using the percepts and that accomplishment level;
+3. behaviour activation: behaviours of the (new) active submission become active; a
+   behaviour that stays in the active submission across a transition keeps its clocks; one
+   that becomes active starts them (fatigue lifecycle, :mod:`hhamr_arch.fatigue`);
+4. every behaviour's hooks, for all robots (one call per behaviour; inactive ones are masked
+   afterwards, the fastest batch strategy);
+5. the motivation used: the hand-crafted one, or ``motivation_override`` (learned
+   motivations), or hand-crafted times ``motivation_gain`` (residual);
+6. fatigue: effective motivation = motivation x fatigue factor x active mask;
+7. fusion of each actuator variable by the active submission's composition function,
+   over the behaviours that contribute to it.
+
+It returns the fused actuator variables ``{var: (n_envs, n_robots)}`` and a
+:class:`StepInfo` (active state path, fired transitions, motivations, fatigue, ...).
+
+**Global behaviour index.** Behaviours are numbered ``0..n_behaviours-1`` in the order
+they are given (the ``behaviours:`` section of the YAML); every per-behaviour array has
+that axis last, e.g. ``StepInfo.active`` is ``(n_envs, n_robots, n_behaviours)``. This is
+the fixed-size action layout for learned motivations. When several behaviours share the
+highest motivation, equation (3) takes the one with the lowest global index.
+
+**All-zero motivation.** Where no behaviour contributing to a variable has positive
+effective motivation, the variable takes its default value (``variables`` argument, 0 by
+default: the robot stops).
+
+Internally arrays are behaviour-major (``(n_behaviours, n_envs, n_robots)``) so that
+behaviours write contiguous rows; the public views in :class:`StepInfo` put the behaviour
+axis last. They are views of buffers overwritten by the next tick: copy what you keep
+(:meth:`StepInfo.copy`).
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, fields
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from hhamr_arch.behaviour import Behaviour, TickContext
+from hhamr_arch.conditions import Condition
+from hhamr_arch.errors import Issue, SpecError
+from hhamr_arch.fatigue import NO_FATIGUE, FatigueClock
+from hhamr_arch.fusion import COMPOSITION_FUNCTIONS
+from hhamr_arch.hfsm import HierarchicalStateMachine, MachineSpec, StateSpec
+from hhamr_arch.mission import Mission, build_machine_specs
+from hhamr_arch.registry import Registry
+from hhamr_arch.submission import AccomplishmentContext, Submission
+
+__all__ = ["BehaviourSystem", "IndividualLayer", "StepInfo", "TickResult"]
+
+FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+IntArray = NDArray[np.int64]
+
+_FAST_KINDS = ("weighted_mean", "composition_table")
+
+
+@dataclass
+class StepInfo:
+    """What happened in the last tick, for every robot (views overwritten by the next tick).
+
+    Shapes: ``E = n_envs``, ``R = n_robots``, ``B = n_behaviours``, ``V = n_variables``.
+
+    Attributes:
+        time: Simulation time of the tick.
+        active: ``(E, R, B)`` behaviours active in each robot's submission.
+        motivation_raw: ``(E, R, B)`` motivations computed by the behaviours' hooks.
+        motivation: ``(E, R, B)`` motivations used (after override / gain), before fatigue.
+        effective_motivation: ``(E, R, B)`` motivation x fatigue x active: the weights of
+            the composition function.
+        fatigue_rise: ``(E, R, B)`` rise subfactor (meaningful where active).
+        fatigue_fall: ``(E, R, B)`` fall subfactor (meaningful where active).
+        fatigue: ``(E, R, B)`` fatigue factor, 0 where inactive.
+        contributions: ``(E, R, V, B)`` contributions (0 for variables a behaviour does not
+            contribute to).
+        accomplished: ``(E, R, B)`` behaviours' ``accomplished`` flags.
+        most_motivated: ``(E, R)`` global index of the most motivated behaviour (column of
+            the composition table used by eq. 3).
+        accomplishment: ``(E, R)`` accomplishment level of the submission that was active at
+            the start of the tick (the one the transitions saw).
+        fired: ``(E, R)`` index of the transition that fired (see
+            :attr:`BehaviourSystem.machine`), -1 for none.
+        leaf: ``(E, R)`` active leaf node of the state machine after the tick.
+        submission: ``(E, R)`` index of the active submission after the tick.
+        mission: ``(E, R)`` index of the assigned mission.
+        outputs: ``(E, R, V)`` fused actuator variables.
+
+    """
+
+    time: float
+    active: BoolArray
+    motivation_raw: FloatArray
+    motivation: FloatArray
+    effective_motivation: FloatArray
+    fatigue_rise: FloatArray
+    fatigue_fall: FloatArray
+    fatigue: FloatArray
+    contributions: FloatArray
+    accomplished: BoolArray
+    most_motivated: IntArray
+    accomplishment: FloatArray
+    fired: IntArray
+    leaf: IntArray
+    submission: IntArray
+    mission: IntArray
+    outputs: FloatArray
+
+    def copy(self) -> StepInfo:
+        """Return a deep copy that later ticks will not overwrite."""
+        out = copy.copy(self)
+        for f in fields(self):
+            val = getattr(self, f.name)
+            if isinstance(val, np.ndarray):
+                setattr(out, f.name, np.array(val))
+        return out
+
+
+@dataclass
+class TickResult:
+    """The result of :meth:`BehaviourSystem.tick`.
+
+    Attributes:
+        outputs: Fused value of every actuator variable, ``{var: (n_envs, n_robots)}``
+            (views of a buffer overwritten by the next tick).
+        info: Details of the tick.
+
+    """
+
+    outputs: dict[str, FloatArray]
+    info: StepInfo
+
+
+def _ro(a: NDArray[Any]) -> NDArray[Any]:
+    v = a.view()
+    v.flags.writeable = False
+    return v
+
+
+class BehaviourSystem:
+    """Runs every mission of a robot controller for ``n_envs x n_robots`` robots.
+
+    Usually built from YAML with :func:`hhamr_arch.config.load_controller` (see
+    :mod:`hhamr_arch.config`); see the module docstring for what a tick does.
+
+    Args:
+        behaviours: Behaviour instances (their ``instance_name`` must be unique); their
+            order is the global behaviour index.
+        submissions: Submissions referring to the behaviours by instance name.
+        missions: Missions referring to the submissions (and to each other for nesting).
+        n_envs: Number of environments in the batch.
+        n_robots: Robots per environment.
+        variables: Actuator variables with their default value (used where no behaviour
+            contributing to them is motivated), or a sequence of names (default 0.0);
+            default: every variable a behaviour declares, in order of appearance.
+        initial_mission: Mission every robot starts with at reset (default: the first).
+        check_values: Check every tick that motivations lie in [0, 1] and that contributions
+            and accomplishment levels are finite (raises naming the behaviour).
+        conditions: Condition registry for the transitions.
+
+    Raises:
+        SpecError: If the structure is inconsistent: duplicate names, a submission
+            referring to an unknown behaviour, a mission referring to an unknown submission
+            or mission, an invalid transition... Each issue names the field, as
+            ``submissions.<name>.behaviours[i]`` or ``missions.<name>.transitions[i].to``.
+        ValueError: If ``n_envs`` or ``n_robots`` is not a positive integer.
+
+    Attributes:
+        behaviours: The behaviours, in global index order.
+        behaviour_names: Their instance names.
+        variable_names: Actuator variable names.
+        submission_names: Submission names.
+        mission_names: Mission names.
+        machine: The state machine (top level: one state per mission, entered by
+            assignment; below: the missions).
+        percept_names: Every percept any behaviour, accomplishment function or transition of
+            the system reads (the union of the missions' global requirements), sorted.
+
+    """
+
+    def __init__(
+        self,
+        behaviours: Sequence[Behaviour],
+        submissions: Sequence[Submission],
+        missions: Sequence[Mission],
+        *,
+        n_envs: int = 1,
+        n_robots: int = 1,
+        variables: Mapping[str, float] | Sequence[str] | None = None,
+        initial_mission: str | None = None,
+        check_values: bool = True,
+        conditions: Registry[Condition] | None = None,
+    ):
+        for nm, val in (("n_envs", n_envs), ("n_robots", n_robots)):
+            if not isinstance(val, int | np.integer) or val <= 0:
+                raise ValueError(f"{nm} must be a positive integer, got {val!r}")
+        self.n_envs = int(n_envs)
+        self.n_robots = int(n_robots)
+        self.shape: tuple[int, int] = (self.n_envs, self.n_robots)
+        self.check_values = check_values
+        issues: list[Issue] = []
+
+        # ---- behaviours and variables
+        self.behaviours: tuple[Behaviour, ...] = tuple(behaviours)
+        self.behaviour_names: tuple[str, ...] = tuple(b.instance_name for b in self.behaviours)
+        self.behaviour_index = {n: i for i, n in enumerate(self.behaviour_names)}
+        for i, b in enumerate(self.behaviours):
+            if not isinstance(b, Behaviour):
+                issues.append(Issue(f"behaviours[{i}]", f"not a Behaviour: {b!r}"))
+            elif self.behaviour_index[b.instance_name] != i:
+                issues.append(Issue(f"behaviours.{b.instance_name}", "duplicate behaviour name"))
+        if not self.behaviours:
+            issues.append(Issue("behaviours", "a behaviour system needs at least one behaviour"))
+        if variables is None:
+            var_names: list[str] = []
+            for b in self.behaviours:
+                var_names += [v for v in b.variables if v not in var_names]
+            defaults = dict.fromkeys(var_names, 0.0)
+        elif isinstance(variables, Mapping):
+            defaults = {str(k): float(v) for k, v in variables.items()}
+        else:
+            defaults = dict.fromkeys(variables, 0.0)
+        self.variable_defaults: dict[str, float] = defaults
+        self.variable_names: tuple[str, ...] = tuple(defaults)
+        self.variable_index = {v: i for i, v in enumerate(self.variable_names)}
+        for b in self.behaviours:
+            for v in b.variables:
+                if v not in self.variable_index:
+                    issues.append(
+                        Issue(
+                            f"behaviours.{b.instance_name}",
+                            f"contributes to variable '{v}', which is not an actuator "
+                            f"variable of this controller; variables are "
+                            f"{list(self.variable_names)}",
+                        )
+                    )
+
+        # ---- submissions
+        self.submissions: tuple[Submission, ...] = tuple(submissions)
+        self.submission_names = tuple(s.name for s in self.submissions)
+        self.submission_index = {n: i for i, n in enumerate(self.submission_names)}
+        for i, s in enumerate(self.submissions):
+            if self.submission_index[s.name] != i:
+                issues.append(Issue(f"submissions.{s.name}", "duplicate submission name"))
+            for k, bn in enumerate(s.behaviours):
+                if bn not in self.behaviour_index:
+                    issues.append(
+                        Issue(
+                            f"submissions.{s.name}.behaviours[{k}]",
+                            f"unknown behaviour '{bn}'; behaviours are "
+                            f"{list(self.behaviour_names)}",
+                        )
+                    )
+
+        # ---- missions
+        self.missions: tuple[Mission, ...] = tuple(missions)
+        self.mission_names = tuple(m.name for m in self.missions)
+        self.mission_id = {n: i for i, n in enumerate(self.mission_names)}
+        if not self.missions:
+            issues.append(Issue("missions", "a behaviour system needs at least one mission"))
+        for i, m in enumerate(self.missions):
+            if self.mission_id[m.name] != i:
+                issues.append(Issue(f"missions.{m.name}", "duplicate mission name"))
+        if initial_mission is not None and initial_mission not in self.mission_id:
+            issues.append(
+                Issue(
+                    "initial_mission",
+                    f"unknown mission '{initial_mission}'; missions are {list(self.mission_names)}",
+                )
+            )
+        if issues:
+            raise SpecError(issues)
+        specs = build_machine_specs(
+            {m.name: m for m in self.missions}, list(self.submission_names), conditions
+        )
+        init = initial_mission or self.mission_names[0]
+        root = MachineSpec(
+            name="",
+            states=tuple(StateSpec(n, machine=specs[n]) for n in self.mission_names),
+            initial=init,
+            external_entry=True,
+        )
+        self.machine = HierarchicalStateMachine(root, self.shape, conditions=conditions)
+        self.initial_mission = self.mission_id[init]
+        self._compile_tables()
+        self._compile_requirements()
+        self._allocate()
+        self._rng: np.random.Generator | None = None
+        self._trace: Any = None
+        self.reset(0)
+
+    # ------------------------------------------------------------------ compilation
+
+    def _compile_tables(self) -> None:
+        nb, nv, ng = len(self.behaviours), len(self.variable_names), len(self.submissions)
+        self.n_behaviours, self.n_variables, self.n_submissions = nb, nv, ng
+        part = np.zeros((nb, nv), dtype=bool)
+        for i, b in enumerate(self.behaviours):
+            for v in b.variables:
+                part[i, self.variable_index[v]] = True
+        self.participation: BoolArray = part
+        self._part_t = part.T.astype(np.float64)  # (V, B)
+        self._defaults = np.array([self.variable_defaults[v] for v in self.variable_names])
+        sub_active = np.zeros((ng, nb), dtype=bool)
+        fat = np.empty((4, nb, ng), dtype=np.float64)
+        fat[:] = NO_FATIGUE.as_array()[:, None, None]
+        cols = np.zeros((nb, ng, nb), dtype=np.float64)  # cols[i, g, j] = table_g[i, j]
+        kinds: list[tuple[str, tuple[tuple[str, Any], ...]]] = []
+        sub_kind = np.zeros(ng, dtype=np.int64)
+        self._nontrivial_table = False
+        for g, s in enumerate(self.submissions):
+            idx = [self.behaviour_index[b] for b in s.behaviours]
+            sub_active[g, idx] = True
+            for bn in s.behaviours:
+                fat[:, self.behaviour_index[bn], g] = s.fatigue_of(bn).as_array()
+            tab = s.table_array if s.uses_table else np.ones((len(idx), len(idx)))
+            if s.uses_table and not np.all(tab == 1.0):
+                self._nontrivial_table = True
+            cols[np.ix_(idx, [g], idx)] = tab[:, None, :]
+            if s.composition in _FAST_KINDS:
+                key: tuple[str, tuple[tuple[str, Any], ...]] = ("table", ())
+            else:
+                params = tuple(sorted(s.composition_model.model_dump().items()))
+                key = (s.composition, params)
+            if key not in kinds:
+                kinds.append(key)
+            sub_kind[g] = kinds.index(key)
+        self._sub_active_t = np.ascontiguousarray(sub_active.T)  # (B, G)
+        self.submission_behaviours: BoolArray = sub_active
+        self._sub_fatigue = fat
+        self._cols = cols
+        self._kinds = kinds
+        self._sub_kind = sub_kind
+        n = self.machine.n_nodes
+        leaf_sub = np.full(n, -1, dtype=np.int64)
+        for node in range(n):
+            payload = self.machine.node_payload[node]
+            if self.machine.node_is_leaf[node]:
+                leaf_sub[node] = self.submission_index[payload]
+        self._leaf_sub = leaf_sub
+        node_mission = np.full(n + 1, -1, dtype=np.int64)
+        self._mission_node = np.zeros(len(self.missions), dtype=np.int64)
+        for mi, name in enumerate(self.mission_names):
+            top = self.machine.node_index(name)
+            self._mission_node[mi] = top
+        for node in range(n):
+            top = self.machine.ancestors(node)[0]
+            node_mission[node] = self.mission_id[self.machine.node_names[top]]
+        self._node_mission = node_mission
+        self._acc_fns = [s.accomplishment_fn for s in self.submissions]
+        self._acc_const = [
+            fn is not None and fn.name == "constant" and float(fn.params.level) == 0.0  # type: ignore[union-attr]
+            for fn in self._acc_fns
+        ]
+        self._on_activate = [
+            type(b).on_activate is not Behaviour.on_activate for b in self.behaviours
+        ]
+
+    def _compile_requirements(self) -> None:
+        breq = [b.requirements() for b in self.behaviours]
+        sreq = []
+        for s in self.submissions:
+            r: set[str] = set(s.accomplishment_requirements)
+            for b in s.behaviours:
+                r |= breq[self.behaviour_index[b]]
+            sreq.append(frozenset(r))
+        self._submission_requirements = tuple(sreq)
+        m = self.machine
+        glob: dict[str, set[str]] = {n: set() for n in self.mission_names}
+        for node in range(m.n_nodes):
+            mission = self.mission_names[self._node_mission[node]]
+            if m.node_is_leaf[node]:
+                glob[mission] |= sreq[self._leaf_sub[node]]
+        for t in m.transitions:
+            glob[self.mission_names[self._node_mission[t.source]]] |= t.requirements
+        self._global_requirements = {k: frozenset(v) for k, v in glob.items()}
+        names = sorted(set().union(*self._global_requirements.values()))
+        self.percept_names: tuple[str, ...] = tuple(names)
+        pidx = {p: i for i, p in enumerate(names)}
+        mask = np.zeros((m.n_nodes, len(names)), dtype=bool)
+        for node in range(m.n_nodes):
+            if m.node_is_leaf[node]:
+                req = sreq[self._leaf_sub[node]] | m.requirements_of_node(node)
+                mask[node, [pidx[p] for p in req]] = True
+        self._leaf_requirements = mask
+
+    def _allocate(self) -> None:
+        nb, nv = self.n_behaviours, self.n_variables
+        e, r = self.shape
+        self.clock = FatigueClock((nb, e, r))
+        self._m_raw = np.zeros((nb, e, r))
+        self._m_used = self._m_raw
+        self._m_buf = np.zeros((nb, e, r))
+        self._m_eff = np.zeros((nb, e, r))
+        self._contrib = np.zeros((nb, nv, e, r))
+        self._acc_flags = np.zeros((nb, e, r), dtype=bool)
+        self._active = np.zeros((nb, e, r), dtype=bool)
+        self._out = np.zeros((nv, e, r))
+        self._wc = np.zeros((nb, nv, e, r))
+        self._num = np.zeros((nv, e, r))
+        self._den = np.zeros((nv, e, r))
+        self._ok = np.zeros((nv, e, r), dtype=bool)
+        self._acc = np.zeros((e, r))
+        self._jmax = np.zeros((e, r), dtype=np.int64)
+        self.sub = np.zeros((e, r), dtype=np.int64)
+        self.mission = np.zeros((e, r), dtype=np.int64)
+        self._present = np.zeros(len(self.submissions), dtype=bool)
+        for i, b in enumerate(self.behaviours):
+            b._bind(i, self._active[i], self.clock.activated_at[i], self.variable_index)
+        self._outputs = {v: self._out[i] for i, v in enumerate(self.variable_names)}
+        self._info = StepInfo(
+            time=0.0,
+            active=_ro(np.moveaxis(self._active, 0, -1)),
+            motivation_raw=_ro(np.moveaxis(self._m_raw, 0, -1)),
+            motivation=_ro(np.moveaxis(self._m_raw, 0, -1)),
+            effective_motivation=_ro(np.moveaxis(self._m_eff, 0, -1)),
+            fatigue_rise=_ro(np.moveaxis(self.clock.rise, 0, -1)),
+            fatigue_fall=_ro(np.moveaxis(self.clock.fall, 0, -1)),
+            fatigue=_ro(np.moveaxis(self.clock.factor, 0, -1)),
+            contributions=_ro(np.moveaxis(self._contrib, (0, 1), (-1, -2))),
+            accomplished=_ro(np.moveaxis(self._acc_flags, 0, -1)),
+            most_motivated=_ro(self._jmax),
+            accomplishment=_ro(self._acc),
+            fired=np.full(self.shape, -1, dtype=np.int64),
+            leaf=_ro(self.machine.leaf),
+            submission=_ro(self.sub),
+            mission=_ro(self.mission),
+            outputs=_ro(np.moveaxis(self._out, 0, -1)),
+        )
+        self._motivation_view_raw = self._info.motivation
+        self._motivation_view_buf = _ro(np.moveaxis(self._m_buf, 0, -1))
+
+    # ------------------------------------------------------------------ queries
+
+    def mission_index(self, name: str) -> int:
+        """Return the index of a mission by name.
+
+        Args:
+            name: Mission name.
+
+        Returns:
+            Its index (the value used by :meth:`assign`).
+
+        Raises:
+            KeyError: For an unknown mission; lists the missions.
+
+        """
+        try:
+            return self.mission_id[name]
+        except KeyError:
+            raise KeyError(
+                f"unknown mission '{name}'; missions are {list(self.mission_names)}"
+            ) from None
+
+    def global_requirements(self, mission: str) -> frozenset[str]:
+        """Return the global requirements of a mission (paper 3.4).
+
+        Args:
+            mission: Mission name.
+
+        Returns:
+            Percepts read by every state (behaviours, accomplishment functions, nested
+            missions) and every transition of the mission.
+
+        """
+        return self._global_requirements[self.mission_names[self.mission_index(mission)]]
+
+    def submission_requirements(self, submission: str) -> frozenset[str]:
+        """Return the percepts read by a submission's behaviours and accomplishment function.
+
+        Args:
+            submission: Submission name.
+
+        Returns:
+            Percept names.
+
+        """
+        return self._submission_requirements[self.submission_index[submission]]
+
+    def actual_requirements_mask(self) -> BoolArray:
+        """Return every robot's actual requirements (paper 3.4) as a mask over percepts.
+
+        Returns:
+            ``(n_envs, n_robots, len(percept_names))`` booleans: the percepts read by the
+            robot's active submission and by the exit transitions of every state on its
+            active path.
+
+        """
+        return self._leaf_requirements[self.machine.leaf]
+
+    def actual_requirements(self, env: int, robot: int) -> frozenset[str]:
+        """Return one robot's actual requirements (paper 3.4).
+
+        Args:
+            env: Env index.
+            robot: Robot index.
+
+        Returns:
+            Percept names.
+
+        """
+        row = self._leaf_requirements[self.machine.leaf[env, robot]]
+        return frozenset(p for p, on in zip(self.percept_names, row, strict=True) if on)
+
+    def active_state_path(self, env: int, robot: int) -> list[str]:
+        """Return the names on one robot's active path: mission, nested missions, state.
+
+        Args:
+            env: Env index.
+            robot: Robot index.
+
+        Returns:
+            Names from the mission down to the active submission state.
+
+        """
+        return self.machine.active_path_names((env, robot))
+
+    @property
+    def active_mask(self) -> BoolArray:
+        """``(n_envs, n_robots, n_behaviours)``: behaviours active for each robot (read-only)."""
+        return self._info.active
+
+    @property
+    def info(self) -> StepInfo:
+        """The :class:`StepInfo` of the last tick (views overwritten by the next one)."""
+        return self._info
+
+    @property
+    def time(self) -> float:
+        """Simulation time of the last tick (or reset)."""
+        return self._time
+
+    # ------------------------------------------------------------------ lifecycle
+
+    def reset(
+        self,
+        seed: int | np.random.Generator | None = None,
+        *,
+        time: float = 0.0,
+        missions: ArrayLike | None = None,
+    ) -> None:
+        """Restart every robot: assigned mission at its initial state, fresh clocks.
+
+        Args:
+            seed: Seed (or generator) from which each behaviour's own generator is derived
+                (the single source of randomness of the layer).
+            time: Simulation time of the reset.
+            missions: ``(n_envs, n_robots)`` mission indices (or names) to start with;
+                default: the initial mission for every robot.
+
+        """
+        rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+        self._rng = rng
+        children = rng.spawn(len(self.behaviours))
+        for b, child in zip(self.behaviours, children, strict=True):
+            b._rng = child
+            b.setup(self.shape, child)
+        self._time = float(time)
+        self._tick = 0
+        self.machine.reset(time)
+        self.mission[:] = self.initial_mission
+        if missions is not None:
+            self.machine.enter(self._mission_node[self._mission_array(missions)], time)
+        self.clock.reset()
+        self._acc_flags[:] = False
+        self._m_raw[:] = 0.0
+        self._contrib[:] = 0.0
+        self._active[:] = False
+        self._info.fired[:] = -1
+        self._apply_state_change(None, time, restart=True)
+        if self._trace is not None:
+            self._trace.on_reset(self)
+
+    def _mission_array(self, missions: ArrayLike) -> IntArray:
+        arr = np.asarray(missions)
+        if arr.dtype.kind in "US":
+            arr = np.vectorize(self.mission_index, otypes=[np.int64])(arr)
+        arr = np.broadcast_to(arr.astype(np.int64), self.shape)
+        if arr.min() < 0 or arr.max() >= len(self.missions):
+            raise ValueError(
+                f"mission indices must be in [0, {len(self.missions)}) "
+                f"({list(self.mission_names)}), got {arr.min()}..{arr.max()}"
+            )
+        return arr
+
+    def assign(
+        self, missions: ArrayLike, *, time: float | None = None, restart: bool = False
+    ) -> BoolArray:
+        """Assign missions to robots (the coordination layer's output).
+
+        A robot whose mission changes (or every robot given, with ``restart``) starts the
+        mission at its initial state, with all its behaviours freshly activated.
+
+        Args:
+            missions: ``(n_envs, n_robots)`` mission indices or names (broadcastable).
+            time: Simulation time of the assignment (default: the last tick's time).
+            restart: Restart robots even if their mission does not change.
+
+        Returns:
+            The ``(n_envs, n_robots)`` mask of robots that (re)started a mission.
+
+        """
+        arr = self._mission_array(missions)
+        t = self._time if time is None else float(time)
+        changed = np.ones(self.shape, dtype=bool) if restart else arr != self.mission
+        if changed.any():
+            self.machine.enter(self._mission_node[arr], t, mask=changed)
+            self._apply_state_change(changed, t, restart=True)
+        return changed
+
+    def _apply_state_change(self, changed: BoolArray | None, time: float, restart: bool) -> None:
+        leaf = self.machine.leaf
+        if changed is None:
+            self.sub[...] = self._leaf_sub[leaf]
+            self.mission[...] = self._node_mission[leaf]
+            self._active[...] = self._sub_active_t[:, self.sub]
+            self.clock.set_params(self._sub_fatigue[:, :, self.sub])
+            restart_mask = np.ones_like(self._active) if restart else None
+        else:
+            new_sub = self._leaf_sub[leaf[changed]]
+            self.sub[changed] = new_sub
+            self.mission[changed] = self._node_mission[leaf[changed]]
+            self._active[:, changed] = self._sub_active_t[:, new_sub]
+            self.clock.assign((slice(None), changed), self._sub_fatigue[:, :, new_sub])
+            restart_mask = np.broadcast_to(changed, self._active.shape) if restart else None
+        new = self.clock.set_active(self._active, time, restart_mask)
+        if any(self._on_activate):
+            ctx = TickContext(time, 0.0, self.shape, self._tick)
+            for i, b in enumerate(self.behaviours):
+                if self._on_activate[i] and new[i].any():
+                    b.on_activate(new[i], ctx)
+
+    # ------------------------------------------------------------------ the tick
+
+    def _accomplishment(self, percepts: Mapping[str, Any], time: float) -> FloatArray:
+        acc = self._acc
+        acc.fill(0.0)
+        present = self._present
+        present[:] = False
+        present[self.sub] = True
+        ctx: AccomplishmentContext | None = None
+        for g in np.flatnonzero(present):
+            if self._acc_const[g]:
+                continue
+            fn = self._acc_fns[g]
+            assert fn is not None
+            if ctx is None:
+                ctx = AccomplishmentContext(
+                    percepts,
+                    time,
+                    self.machine.time_in_state(time),
+                    self._acc_flags,
+                    self.behaviour_index,
+                )
+            val = fn(ctx)
+            if self.check_values:
+                v = np.asarray(val, dtype=np.float64)
+                if not (np.all(v >= 0.0) and np.all(v <= 1.0)):
+                    raise ValueError(
+                        f"submission '{self.submission_names[g]}': accomplishment function "
+                        f"{fn.describe()} returned values outside [0, 1] (min {np.min(v)}, "
+                        f"max {np.max(v)})"
+                    )
+            np.copyto(acc, val, where=self.sub == g)
+        return acc
+
+    def tick(
+        self,
+        percepts: Mapping[str, Any],
+        time: float,
+        *,
+        motivation_override: ArrayLike | None = None,
+        motivation_gain: ArrayLike | None = None,
+        enabled: BoolArray | None = None,
+    ) -> TickResult:
+        """Advance every robot by one control step (see the module docstring).
+
+        Args:
+            percepts: Percept arrays with leading axes ``(n_envs, n_robots)``; must hold
+                every percept the active behaviours, accomplishment functions and
+                transitions read (:attr:`percept_names` covers all of them).
+            time: Simulation time (seconds; non-decreasing; injected, never wall clock).
+            motivation_override: ``(n_envs, n_robots, n_behaviours)`` motivations in
+                ``[0, 1]`` replacing the hand-crafted ones (learned motivations); entries
+                of inactive behaviours are ignored.
+            motivation_gain: ``(n_envs, n_robots, n_behaviours)`` non-negative gains
+                multiplying the hand-crafted motivations (residual learning); cannot be
+                combined with ``motivation_override``.
+            enabled: Optional ``(n_envs, n_robots)`` mask; robots where it is false do not
+                take mission transitions (e.g. stopped robots).
+
+        Returns:
+            The fused actuator variables and the step info.
+
+        Raises:
+            ValueError: If time goes backwards, an override/gain has the wrong shape or
+                values, or (with ``check_values``) a motivation is outside [0, 1] or a
+                contribution is not finite; the message names the behaviour.
+            KeyError: If a percept a behaviour reads is missing (names the behaviour).
+            BehaviourError: If a behaviour's hook returns a wrong shape or variable set.
+
+        """
+        time = float(time)
+        if time < self._time:
+            raise ValueError(f"time went backwards: {time} < previous tick {self._time}")
+        dt = time - self._time
+        self._time = time
+        self._tick += 1
+        ctx = TickContext(time, dt, self.shape, self._tick)
+        info = self._info
+        info.time = time
+
+        # 1-2. accomplishment of the current submission, then mission transitions
+        acc = self._accomplishment(percepts, time)
+        res = self.machine.step(percepts, time, accomplishment=acc, enabled=enabled)
+        info.fired = res.fired
+        if res.changed.any():
+            # 3. activation of the new submissions' behaviours
+            self._apply_state_change(res.changed, time, restart=False)
+
+        # 4. behaviours (all robots)
+        m_raw, contrib, flags = self._m_raw, self._contrib, self._acc_flags
+        for i, b in enumerate(self.behaviours):
+            try:
+                b.tick(percepts, ctx, m_raw[i], contrib[i], flags[i])
+            except KeyError as err:
+                raise KeyError(
+                    f"behaviour '{b.instance_name}' ({type(b).__name__}) needs percept {err}, "
+                    f"which is missing; percepts given are {sorted(percepts)}"
+                ) from None
+        if self.check_values:
+            self._check(m_raw, contrib)
+
+        # 5. motivation used
+        m_used = m_raw
+        info.motivation = self._motivation_view_raw
+        if motivation_override is not None or motivation_gain is not None:
+            m_used = self._external_motivation(motivation_override, motivation_gain)
+            info.motivation = self._motivation_view_buf
+
+        # 6. fatigue and effective motivation
+        factor = self.clock.update(time, flags)
+        m_eff = np.multiply(m_used, factor, out=self._m_eff)
+
+        # 7. fusion
+        self._fuse(m_eff, contrib)
+        if self._trace is not None:
+            self._trace.record(self)
+        return TickResult(self._outputs, info)
+
+    def _check(self, m_raw: FloatArray, contrib: FloatArray) -> None:
+        lo, hi = m_raw.min(), m_raw.max()
+        if not (lo >= 0.0 and hi <= 1.0):
+            for i, b in enumerate(self.behaviours):
+                row = m_raw[i]
+                if not (row.min() >= 0.0 and row.max() <= 1.0):
+                    raise ValueError(
+                        f"behaviour '{b.instance_name}' ({type(b).__name__}): motivation() "
+                        f"returned values outside [0, 1] (min {row.min()}, max {row.max()}); "
+                        "motivations must be in [0, 1]"
+                    )
+        if not np.isfinite(contrib.sum()):
+            for i, b in enumerate(self.behaviours):
+                if not np.isfinite(contrib[i]).all():
+                    raise ValueError(
+                        f"behaviour '{b.instance_name}' ({type(b).__name__}): contributions() "
+                        "returned non-finite values; contributions must be finite for every "
+                        "robot (use 0 where undefined)"
+                    )
+
+    def _external_motivation(
+        self, override: ArrayLike | None, gain: ArrayLike | None
+    ) -> FloatArray:
+        shape = (*self.shape, self.n_behaviours)
+        buf = self._m_buf
+        if override is not None and gain is not None:
+            raise ValueError("give motivation_override or motivation_gain, not both")
+        which = "motivation_override" if override is not None else "motivation_gain"
+        arr = np.asarray(override if override is not None else gain, dtype=np.float64)
+        if arr.shape != shape:
+            raise ValueError(
+                f"{which} must have shape (n_envs, n_robots, n_behaviours) = {shape}, got "
+                f"{arr.shape}; behaviours are {list(self.behaviour_names)}"
+            )
+        src = np.moveaxis(arr, -1, 0)
+        if override is not None:
+            if not (src.min() >= 0.0 and src.max() <= 1.0):
+                raise ValueError(
+                    f"motivation_override values must be in [0, 1], got {src.min()}..{src.max()}"
+                )
+            np.copyto(buf, src)
+        else:
+            if not (src.min() >= 0.0 and np.isfinite(src).all()):
+                raise ValueError("motivation_gain values must be finite and >= 0")
+            np.multiply(self._m_raw, src, out=buf)
+        return buf
+
+    def _fuse(self, m_eff: FloatArray, contrib: FloatArray) -> None:
+        kinds = self._kinds
+        np.argmax(m_eff, axis=0, out=self._jmax)
+        if len(kinds) == 1:
+            self._fuse_kind(0, m_eff, contrib, self._out)
+            return
+        kind_of = self._sub_kind[self.sub]
+        tmp = np.empty_like(self._out)
+        for k in range(len(kinds)):
+            where = kind_of == k
+            if where.any():
+                self._fuse_kind(k, m_eff, contrib, tmp)
+                np.copyto(self._out, tmp, where=where)
+
+    def _fuse_kind(self, k: int, m_eff: FloatArray, contrib: FloatArray, out: FloatArray) -> None:
+        name, params = self._kinds[k]
+        nb = self.n_behaviours
+        if name == "table":
+            if self._nontrivial_table:
+                coef = self._cols[:, self.sub, self._jmax]  # (B, E, R)
+                w = np.multiply(m_eff, coef, out=coef)
+            else:
+                w = m_eff
+            wc = np.multiply(w[:, None], contrib, out=self._wc)
+            num = wc.sum(axis=0, out=self._num)
+            den = np.matmul(self._part_t, w.reshape(nb, -1)).reshape(self._den.shape)
+            ok = np.greater(den, 0.0, out=self._ok)
+            np.divide(num, den, out=out, where=ok)
+            if not ok.all():
+                np.copyto(out, self._defaults[:, None, None], where=~ok)
+            return
+        fn = COMPOSITION_FUNCTIONS.get(name)
+        m = np.moveaxis(m_eff, 0, -1)[..., None, :]  # (E, R, 1, B)
+        c = np.moveaxis(contrib, (0, 1), (-1, -2))  # (E, R, V, B)
+        res = fn(m, c, self.participation.T, default=self._defaults, **dict(params))
+        np.copyto(out, np.moveaxis(res, -1, 0))
+
+    # ------------------------------------------------------------------ tracing & migration
+
+    def attach_trace(self, trace: Any) -> None:
+        """Record every following tick into ``trace`` (see :class:`hhamr_arch.trace.Trace`).
+
+        Args:
+            trace: A :class:`hhamr_arch.trace.Trace`, or ``None`` to stop tracing.
+
+        """
+        self._trace = trace
+        if trace is not None:
+            trace.on_attach(self)
+
+    def replace_behaviour(self, name: str, behaviour: Behaviour) -> Behaviour:
+        """Swap one behaviour's implementation between ticks (behaviour migration, 6.2).
+
+        The new behaviour takes the old one's global index, variables must match, and the
+        lifecycle (activation times, fatigue clocks) is kept, since it lives in the system.
+        The new behaviour's :meth:`~hhamr_arch.behaviour.Behaviour.setup` is called with
+        the old one's random generator, then its ``on_activate`` for the robots where it is
+        active. Copy any other per-robot state before calling, if it must be handed over.
+
+        Args:
+            name: Instance name of the behaviour to replace.
+            behaviour: The new implementation.
+
+        Returns:
+            The old behaviour.
+
+        Raises:
+            KeyError: For an unknown behaviour name.
+            ValueError: If the new behaviour's variables differ from the old one's.
+
+        """
+        if name not in self.behaviour_index:
+            raise KeyError(
+                f"unknown behaviour '{name}'; behaviours are {list(self.behaviour_names)}"
+            )
+        i = self.behaviour_index[name]
+        old = self.behaviours[i]
+        if tuple(behaviour.variables) != tuple(old.variables):
+            raise ValueError(
+                f"replacement for behaviour '{name}' contributes to {list(behaviour.variables)}"
+                f" but the original contributes to {list(old.variables)}; they must match"
+            )
+        behaviour.instance_name = name
+        behaviour._bind(i, self._active[i], self.clock.activated_at[i], self.variable_index)
+        behaviour._rng = old._rng
+        if old._rng is not None:
+            behaviour.setup(self.shape, old._rng)
+        bs = list(self.behaviours)
+        bs[i] = behaviour
+        self.behaviours = tuple(bs)
+        self._on_activate[i] = type(behaviour).on_activate is not Behaviour.on_activate
+        if self._active[i].any():
+            behaviour.on_activate(self._active[i].copy(), TickContext(self._time, 0.0, self.shape))
+        return old
+
+
+IndividualLayer = BehaviourSystem
+"""Alias: the individual-behaviour layer of the architecture is a :class:`BehaviourSystem`."""
