@@ -32,7 +32,7 @@ try:  # pragma: no cover - exercised by whichever environment runs the tests
 
     def njit(fn: Callable[..., Any]) -> Callable[..., Any]:
         """Compile ``fn`` with numba (cached on disk, numpy error model)."""
-        return numba.njit(cache=True, error_model="numpy", nogil=True)(fn)  # type: ignore[no-any-return]
+        return numba.njit(cache=True, error_model="numpy", nogil=True)(fn)  # type: ignore[no-any-return,unused-ignore]
 
 except ImportError:  # pragma: no cover
     HAVE_NUMBA = False
@@ -153,12 +153,10 @@ def wrap_angle(a: float) -> float:
 
 
 @njit
-def _ray_rect(ox: float, oy: float, dx: float, dy: float, r: Any) -> float:
+def _ray_rect(
+    ox: float, oy: float, dx: float, dy: float, x0: float, y0: float, x1: float, y1: float
+) -> float:
     """Distance along a unit ray to an axis-aligned rectangle (inf if missed or behind)."""
-    x0 = r[0]
-    y0 = r[1]
-    x1 = r[2]
-    y1 = r[3]
     if abs(dx) < 1e-12:
         if ox < x0 or ox > x1:
             return math.inf
@@ -187,7 +185,9 @@ def _ray_rect(ox: float, oy: float, dx: float, dy: float, r: Any) -> float:
 
 
 @njit
-def _ray_circle(ox: float, oy: float, dx: float, dy: float, cx: float, cy: float, rad: float) -> float:
+def _ray_circle(
+    ox: float, oy: float, dx: float, dy: float, cx: float, cy: float, rad: float
+) -> float:
     """Distance along a unit ray to a circle (inf if missed, behind, or origin inside)."""
     fx = ox - cx
     fy = oy - cy
@@ -220,16 +220,16 @@ def _ray_bounds(ox: float, oy: float, dx: float, dy: float, w: float, h: float) 
 
 
 @njit
-def _point_rect_dist(x: float, y: float, r: Any) -> float:
+def _point_rect_dist(x: float, y: float, x0: float, y0: float, x1: float, y1: float) -> float:
     """Distance from a point to an axis-aligned rectangle (0 inside)."""
-    ddx = max(r[0] - x, 0.0, x - r[2])
-    ddy = max(r[1] - y, 0.0, y - r[3])
+    ddx = max(x0 - x, 0.0, x - x1)
+    ddy = max(y0 - y, 0.0, y - y1)
     return math.sqrt(ddx * ddx + ddy * ddy)
 
 
 @njit
-def _observe_env(
-    e: int,
+def _observe_envs(
+    mask: Any,
     pose: Any,
     vel: Any,
     battery: Any,
@@ -248,7 +248,8 @@ def _observe_env(
     robot_type: Any,
     rp: Any,
     n_rays: Any,
-    ray_angle: Any,
+    ray_cos: Any,
+    ray_sin: Any,
     ray_range: Any,
     ray_noise: Any,
     ray_slot: Any,
@@ -272,15 +273,70 @@ def _observe_env(
     best_l: Any,
     best_b: Any,
 ) -> None:
-    """Write the observation of every robot of env ``e`` (and the raw ray readings).
+    """Write the observation of every robot of every env with ``mask[e]`` (and the ray readings).
 
     ``rect_c`` ... ``best_b`` are scratch arrays (see :func:`_scratch`).
     """
+    for e in range(pose.shape[0]):
+        if mask[e]:
+            _observe_one(
+                e, pose, battery, load, gripper, contact, odo, queue, queue_len, t, max_cycles,
+                normals, obs, ranges, robot_type, rp, n_rays, ray_cos, ray_sin, ray_range,
+                ray_noise, ray_slot, fp, ip, rects, circles, landmarks, chargers, dock_pick,
+                dock_facing, dock_cap, box_drop, box_facing, obs_lo, obs_hi, rect_c, circ_c,
+                rob_c, best_d, best_l, best_b,
+            )  # fmt: skip
+
+
+@njit
+def _observe_one(
+    e: int,
+    pose: Any,
+    battery: Any,
+    load: Any,
+    gripper: Any,
+    contact: Any,
+    odo: Any,
+    queue: Any,
+    queue_len: Any,
+    t: Any,
+    max_cycles: int,
+    normals: Any,
+    obs: Any,
+    ranges: Any,
+    robot_type: Any,
+    rp: Any,
+    n_rays: Any,
+    ray_cos: Any,
+    ray_sin: Any,
+    ray_range: Any,
+    ray_noise: Any,
+    ray_slot: Any,
+    fp: Any,
+    ip: Any,
+    rects: Any,
+    circles: Any,
+    landmarks: Any,
+    chargers: Any,
+    dock_pick: Any,
+    dock_facing: Any,
+    dock_cap: Any,
+    box_drop: Any,
+    box_facing: Any,
+    obs_lo: Any,
+    obs_hi: Any,
+    rect_c: Any,
+    circ_c: Any,
+    rob_c: Any,
+    best_d: Any,
+    best_l: Any,
+    best_b: Any,
+) -> None:
+    """Observe the robots of env ``e``."""
     n = pose.shape[1]
     n_rect = rects.shape[0]
     n_circ = circles.shape[0]
     n_lm = landmarks.shape[0]
-    obs_dim = obs.shape[2]
     w = fp[F_WIDTH]
     h = fp[F_HEIGHT]
     k_slots = ip[I_K]
@@ -289,9 +345,14 @@ def _observe_env(
     pos_tol = fp[F_POS_TOL]
     head_tol = fp[F_HEAD_TOL]
     for i in range(n):
-        o = obs[e, i]
-        for k in range(obs_dim):
-            o[k] = 0.0
+        # Entries a robot's type never writes (the other type's ray slots, the true pose when
+        # disabled) stay 0 from allocation; the variable-content groups are cleared here.
+        for k in range(4 * k_slots):
+            obs[e, i, ip[I_LM] + k] = 0.0
+        for k in range(n_f):
+            obs[e, i, ip[I_LOAD] + k] = 0.0
+        for k in range(n_d * n_f):
+            obs[e, i, ip[I_DHEAD] + k] = 0.0
         ti = robot_type[i]
         rad = rp[ti, R_RADIUS]
         x = pose[e, i, 0]
@@ -301,7 +362,7 @@ def _observe_env(
         # -- candidate shapes within sensor reach
         nr = 0
         for m in range(n_rect):
-            if _point_rect_dist(x, y, rects[m]) <= reach:
+            if _point_rect_dist(x, y, rects[m, 0], rects[m, 1], rects[m, 2], rects[m, 3]) <= reach:
                 rect_c[nr] = m
                 nr += 1
         nc = 0
@@ -321,16 +382,25 @@ def _observe_env(
                 rob_c[nb] = j
                 nb += 1
         # -- range sensors
+        ch = math.cos(th)
+        sh = math.sin(th)
         for k in range(n_rays[ti]):
-            a = th + ray_angle[ti, k]
-            dx = math.cos(a)
-            dy = math.sin(a)
+            ca = ray_cos[ti, k]
+            sa = ray_sin[ti, k]
+            dx = ch * ca - sh * sa
+            dy = sh * ca + ch * sa
             best = _ray_bounds(x, y, dx, dy, w, h)
             for q in range(nr):
-                best = min(best, _ray_rect(x, y, dx, dy, rects[rect_c[q]]))
+                m = rect_c[q]
+                best = min(
+                    best,
+                    _ray_rect(x, y, dx, dy, rects[m, 0], rects[m, 1], rects[m, 2], rects[m, 3]),
+                )
             for q in range(nc):
                 m = circ_c[q]
-                best = min(best, _ray_circle(x, y, dx, dy, circles[m, 0], circles[m, 1], circles[m, 2]))
+                best = min(
+                    best, _ray_circle(x, y, dx, dy, circles[m, 0], circles[m, 1], circles[m, 2])
+                )
             for q in range(nb):
                 j = rob_c[q]
                 best = min(
@@ -347,41 +417,68 @@ def _observe_env(
             else:
                 reading = rng_max
             ranges[e, i, k] = reading
-            o[ray_slot[ti, k]] = reading
+            obs[e, i, ray_slot[ti, k]] = reading
         if rp[ti, R_HAS_IR] > 0.0:
-            o[ip[I_IR_VALID]] = 1.0
+            obs[e, i, ip[I_IR_VALID]] = 1.0
         if rp[ti, R_HAS_LASER] > 0.0:
-            o[ip[I_LASER_VALID]] = 1.0
+            obs[e, i, ip[I_LASER_VALID]] = 1.0
         # -- landmarks: the k nearest detections, nearest first
         nfound = 0
         lm_range = fp[F_LM_RANGE]
+        cos_half = math.cos(fp[F_LM_HALF_FOV]) if fp[F_LM_HALF_FOV] < math.pi else -2.0
         for lidx in range(n_lm):
-            ddx = landmarks[lidx, 1] - x
-            ddy = landmarks[lidx, 2] - y
-            dist = math.sqrt(ddx * ddx + ddy * ddy)
-            if dist > lm_range or dist < 1e-9:
+            lx = landmarks[lidx, 1]
+            ly = landmarks[lidx, 2]
+            ddx = lx - x
+            ddy = ly - y
+            d2 = ddx * ddx + ddy * ddy
+            if d2 > lm_range * lm_range or d2 < 1e-18:
                 continue
-            bearing = wrap_angle(math.atan2(ddy, ddx) - th)
-            if abs(bearing) > fp[F_LM_HALF_FOV]:
+            dist = math.sqrt(d2)
+            if (ddx * ch + ddy * sh) < cos_half * dist:
                 continue
             if fp[F_LM_OCCL] > 0.0:
                 ux = ddx / dist
                 uy = ddy / dist
+                bx0 = min(x, lx)
+                bx1 = max(x, lx)
+                by0 = min(y, ly)
+                by1 = max(y, ly)
                 hidden = False
                 for m in range(n_rect):
-                    if _ray_rect(x, y, ux, uy, rects[m]) < dist - 0.01:
+                    # cheap reject: the segment's bounding box misses the rectangle
+                    if (
+                        rects[m, 0] > bx1
+                        or rects[m, 2] < bx0
+                        or rects[m, 1] > by1
+                        or rects[m, 3] < by0
+                    ):
+                        continue
+                    hit = _ray_rect(
+                        x, y, ux, uy, rects[m, 0], rects[m, 1], rects[m, 2], rects[m, 3]
+                    )
+                    if hit < dist - 0.01:
                         hidden = True
                         break
                 if not hidden:
                     for m in range(n_circ):
+                        cr = circles[m, 2]
                         if (
-                            _ray_circle(x, y, ux, uy, circles[m, 0], circles[m, 1], circles[m, 2])
+                            circles[m, 0] - cr > bx1
+                            or circles[m, 0] + cr < bx0
+                            or circles[m, 1] - cr > by1
+                            or circles[m, 1] + cr < by0
+                        ):
+                            continue
+                        if (
+                            _ray_circle(x, y, ux, uy, circles[m, 0], circles[m, 1], cr)
                             < dist - 0.01
                         ):
                             hidden = True
                             break
                 if hidden:
                     continue
+            bearing = wrap_angle(math.atan2(ddy, ddx) - th)
             # insertion into the sorted top-k
             if nfound < k_slots:
                 pos = nfound
@@ -403,59 +500,66 @@ def _observe_env(
         for s in range(nfound):
             dist = best_d[s]
             sr = fp[F_LM_RSTD] + fp[F_LM_RSTD_PM] * dist
-            o[base + 4 * s] = 1.0
-            o[base + 4 * s + 1] = landmarks[best_l[s], 0]
-            o[base + 4 * s + 2] = min(max(dist + sr * normals[e, i, nz + 2 * s], 0.0), lm_range)
-            o[base + 4 * s + 3] = wrap_angle(best_b[s] + fp[F_LM_BSTD] * normals[e, i, nz + 2 * s + 1])
-        # -- proprioception
-        o[ip[I_ODO]] = odo[e, i, 0]
-        o[ip[I_ODO] + 1] = odo[e, i, 1]
-        o[ip[I_ODO] + 2] = odo[e, i, 2]
-        o[ip[I_BAT]] = battery[e, i] / fp[F_BAT_CAP]
-        o[ip[I_GRIP]] = 1.0 if gripper[e, i] else 0.0
+            obs[e, i, base + 4 * s] = 1.0
+            obs[e, i, base + 4 * s + 1] = landmarks[best_l[s], 0]
+            obs[e, i, base + 4 * s + 2] = min(
+                max(dist + sr * normals[e, i, nz + 2 * s], 0.0), lm_range
+            )
+            obs[e, i, base + 4 * s + 3] = wrap_angle(
+                best_b[s] + fp[F_LM_BSTD] * normals[e, i, nz + 2 * s + 1]
+            )
+        # -- proprioception (odometry is the only unbounded entry: clip it to its bounds)
+        for k in range(3):
+            j = ip[I_ODO] + k
+            obs[e, i, j] = min(max(odo[e, i, k], obs_lo[j]), obs_hi[j])
+        obs[e, i, ip[I_BAT]] = battery[e, i] / fp[F_BAT_CAP]
+        obs[e, i, ip[I_GRIP]] = 1.0 if gripper[e, i] else 0.0
+        obs[e, i, ip[I_CONTACT]] = 0.0
+        obs[e, i, ip[I_CONTACT] + 1] = 0.0
+        obs[e, i, ip[I_CONTACT] + 2] = 0.0
         if load[e, i] >= 0:
-            o[ip[I_LOAD] + load[e, i]] = 1.0
+            obs[e, i, ip[I_LOAD] + load[e, i]] = 1.0
         # -- contact sensors
-        gx = x + rad * math.cos(th)
-        gy = y + rad * math.sin(th)
+        gx = x + rad * ch
+        gy = y + rad * sh
         for d in range(dock_pick.shape[0]):
             ddx = gx - dock_pick[d, 0]
             ddy = gy - dock_pick[d, 1]
-            if ddx * ddx + ddy * ddy <= pos_tol * pos_tol and abs(wrap_angle(th - dock_facing[d])) <= head_tol:
-                o[ip[I_CONTACT]] = 1.0
+            if (
+                ddx * ddx + ddy * ddy <= pos_tol * pos_tol
+                and abs(wrap_angle(th - dock_facing[d])) <= head_tol
+            ):
+                obs[e, i, ip[I_CONTACT]] = 1.0
                 break
         for b in range(box_drop.shape[0]):
             ddx = gx - box_drop[b, 0]
             ddy = gy - box_drop[b, 1]
-            if ddx * ddx + ddy * ddy <= pos_tol * pos_tol and abs(wrap_angle(th - box_facing[b])) <= head_tol:
-                o[ip[I_CONTACT] + 1] = 1.0
+            if (
+                ddx * ddx + ddy * ddy <= pos_tol * pos_tol
+                and abs(wrap_angle(th - box_facing[b])) <= head_tol
+            ):
+                obs[e, i, ip[I_CONTACT] + 1] = 1.0
                 break
         for c in range(chargers.shape[0]):
             ddx = x - chargers[c, 0]
             ddy = y - chargers[c, 1]
             if ddx * ddx + ddy * ddy <= chargers[c, 2] * chargers[c, 2]:
-                o[ip[I_CONTACT] + 2] = 1.0
+                obs[e, i, ip[I_CONTACT] + 2] = 1.0
                 break
-        o[ip[I_CONTACT] + 3] = 1.0 if contact[e, i] else 0.0
+        obs[e, i, ip[I_CONTACT] + 3] = 1.0 if contact[e, i] else 0.0
         # -- dock broadcast
         for d in range(n_d):
-            o[ip[I_DLEVEL] + d] = queue_len[e, d] / dock_cap[d]
+            obs[e, i, ip[I_DLEVEL] + d] = queue_len[e, d] / dock_cap[d]
             if queue_len[e, d] > 0:
-                o[ip[I_DHEAD] + d * n_f + queue[e, d, 0]] = 1.0
-        o[ip[I_TYPE] + ti] = 1.0
+                obs[e, i, ip[I_DHEAD] + d * n_f + queue[e, d, 0]] = 1.0
+        obs[e, i, ip[I_TYPE] + ti] = 1.0
         if fp[F_TRUE_POSE] > 0.0:
-            o[ip[I_POSE]] = 1.0
-            o[ip[I_POSE] + 1] = x
-            o[ip[I_POSE] + 2] = y
-            o[ip[I_POSE] + 3] = math.cos(th)
-            o[ip[I_POSE] + 4] = math.sin(th)
-        o[ip[I_TIME]] = min(t[e] / max_cycles, 1.0)
-        for k in range(obs_dim):
-            v = o[k]
-            if v < obs_lo[k]:
-                o[k] = obs_lo[k]
-            elif v > obs_hi[k]:
-                o[k] = obs_hi[k]
+            obs[e, i, ip[I_POSE]] = 1.0
+            obs[e, i, ip[I_POSE] + 1] = x
+            obs[e, i, ip[I_POSE] + 2] = y
+            obs[e, i, ip[I_POSE] + 3] = ch
+            obs[e, i, ip[I_POSE] + 4] = sh
+        obs[e, i, ip[I_TIME]] = min(t[e] / max_cycles, 1.0)
 
 
 @njit
@@ -492,7 +596,8 @@ def observe_kernel(
     robot_type: Any,
     rp: Any,
     n_rays: Any,
-    ray_angle: Any,
+    ray_cos: Any,
+    ray_sin: Any,
     ray_range: Any,
     ray_noise: Any,
     ray_slot: Any,
@@ -514,15 +619,13 @@ def observe_kernel(
     rect_c, circ_c, rob_c, best_d, best_l, best_b = _scratch(
         pose.shape[1], rects.shape[0], circles.shape[0], ip[I_K]
     )
-    for e in range(pose.shape[0]):
-        if mask[e]:
-            _observe_env(
-                e, pose, vel, battery, load, gripper, alive, contact, odo, queue, queue_len, t,
-                max_cycles, normals, obs, ranges, robot_type, rp, n_rays, ray_angle, ray_range,
-                ray_noise, ray_slot, fp, ip, rects, circles, landmarks, chargers, dock_pick,
-                dock_facing, dock_cap, box_drop, box_facing, obs_lo, obs_hi, rect_c, circ_c,
-                rob_c, best_d, best_l, best_b,
-            )  # fmt: skip
+    _observe_envs(
+        mask, pose, vel, battery, load, gripper, alive, contact, odo, queue, queue_len, t,
+        max_cycles, normals, obs, ranges, robot_type, rp, n_rays, ray_cos, ray_sin, ray_range,
+        ray_noise, ray_slot, fp, ip, rects, circles, landmarks, chargers, dock_pick,
+        dock_facing, dock_cap, box_drop, box_facing, obs_lo, obs_hi, rect_c, circ_c, rob_c,
+        best_d, best_l, best_b,
+    )  # fmt: skip
 
 
 @njit
@@ -554,12 +657,15 @@ def step_kernel(
     ev: Any,
     env_ev: Any,
     max_cycles: int,
+    truncated: Any,
+    done: Any,
     obs: Any,
     ranges: Any,
     robot_type: Any,
     rp: Any,
     n_rays: Any,
-    ray_angle: Any,
+    ray_cos: Any,
+    ray_sin: Any,
     ray_range: Any,
     ray_noise: Any,
     ray_slot: Any,
@@ -579,8 +685,13 @@ def step_kernel(
     phase_cum: Any,
     obs_lo: Any,
     obs_hi: Any,
-) -> None:
-    """Advance every active env by one control step and observe it (all arrays in place)."""
+) -> int:
+    """Advance every active env by one control step and observe it (all arrays in place).
+
+    Writes ``truncated[e]`` (time limit reached) and ``done[e]`` (truncated or every robot out
+    of battery) and returns the number of done envs.
+    """
+    n_done = 0
     n_env = pose.shape[0]
     n = pose.shape[1]
     n_rect = rects.shape[0]
@@ -610,6 +721,8 @@ def step_kernel(
     rect_c, circ_c, rob_c, best_d, best_l, best_b = _scratch(n, n_rect, n_circ, ip[I_K])
     type_ptr = 0
     for e in range(n_env):
+        truncated[e] = False
+        done[e] = False
         if not active[e]:
             for d in range(n_dock):
                 type_ptr += arrivals[e, d]
@@ -654,6 +767,7 @@ def step_kernel(
                 touch[i] = False
             for it in range(iters):
                 # robot-robot (Jacobi: pushes from the same positions, applied together)
+                pushed = False
                 for i in range(n):
                     px[i] = 0.0
                     py[i] = 0.0
@@ -673,14 +787,14 @@ def step_kernel(
                             touch[j] = True
                         if d2 >= rs * rs:
                             continue
-                        d = math.sqrt(d2)
-                        if d > 1e-12:
-                            nx = ddx / d
-                            ny = ddy / d
+                        dd = math.sqrt(d2)
+                        if dd > 1e-12:
+                            nx = ddx / dd
+                            ny = ddy / dd
                         else:
                             nx = 1.0
                             ny = 0.0
-                        ov = rs - d
+                        ov = rs - dd
                         ai = alive[e, i]
                         aj = alive[e, j]
                         if ai and aj:
@@ -694,6 +808,7 @@ def step_kernel(
                             wj = 1.0
                         else:
                             continue
+                        pushed = True
                         px[i] -= wi * ov * nx
                         py[i] -= wi * ov * ny
                         px[j] += wj * ov * nx
@@ -724,10 +839,10 @@ def step_kernel(
                             touch[i] = True
                         if d2 >= ri * ri:
                             continue
-                        d = math.sqrt(d2)
-                        if d > 1e-12:
-                            sx += (ri - d) * ddx / d
-                            sy += (ri - d) * ddy / d
+                        dd = math.sqrt(d2)
+                        if dd > 1e-12:
+                            sx += (ri - dd) * ddx / dd
+                            sy += (ri - dd) * ddy / dd
                         else:
                             # centre on the surface: push out along the nearest face
                             left = x - rects[m, 0]
@@ -744,6 +859,7 @@ def step_kernel(
                             else:
                                 sy += up + ri
                         blocked[i] = True
+                        pushed = True
                     for m in range(n_circ):
                         ddx = x - circles[m, 0]
                         ddy = y - circles[m, 1]
@@ -755,33 +871,44 @@ def step_kernel(
                             touch[i] = True
                         if d2 >= rs * rs:
                             continue
-                        d = math.sqrt(d2)
-                        if d > 1e-12:
-                            sx += (rs - d) * ddx / d
-                            sy += (rs - d) * ddy / d
+                        dd = math.sqrt(d2)
+                        if dd > 1e-12:
+                            sx += (rs - dd) * ddx / dd
+                            sy += (rs - dd) * ddy / dd
                         else:
                             sx += rs
                         blocked[i] = True
+                        pushed = True
                     x += sx
                     y += sy
                     if it == 0 and (
-                        x < ri + margin or x > w - ri - margin or y < ri + margin or y > h - ri - margin
+                        x < ri + margin
+                        or x > w - ri - margin
+                        or y < ri + margin
+                        or y > h - ri - margin
                     ):
                         touch[i] = True
                     if x < ri:
                         x = ri
                         blocked[i] = True
+                        pushed = True
                     elif x > w - ri:
                         x = w - ri
                         blocked[i] = True
+                        pushed = True
                     if y < ri:
                         y = ri
                         blocked[i] = True
+                        pushed = True
                     elif y > h - ri:
                         y = h - ri
                         blocked[i] = True
+                        pushed = True
                     pose[e, i, 0] = x
                     pose[e, i, 1] = y
+                if not pushed:
+                    # nothing overlapped: further iterations would change nothing
+                    break
             # contact onsets
             for i in range(n):
                 if touch[i] and not contact[e, i] and alive[e, i]:
@@ -952,10 +1079,21 @@ def step_kernel(
             rewards[e, i] = r
             rst[e, i, RS_RETURN] += r
         t[e] += 1
-        _observe_env(
-            e, pose, vel, battery, load, gripper, alive, contact, odo, queue, queue_len, t,
-            max_cycles, normals, obs, ranges, robot_type, rp, n_rays, ray_angle, ray_range,
-            ray_noise, ray_slot, fp, ip, rects, circles, landmarks, chargers, dock_pick,
-            dock_facing, dock_cap, box_drop, box_facing, obs_lo, obs_hi, rect_c, circ_c, rob_c,
-            best_d, best_l, best_b,
-        )  # fmt: skip
+        n_alive = 0
+        for i in range(n):
+            if alive[e, i]:
+                n_alive += 1
+        if t[e] >= max_cycles:
+            truncated[e] = True
+        if truncated[e] or n_alive == 0:
+            done[e] = True
+            n_done += 1
+
+    _observe_envs(
+        active, pose, vel, battery, load, gripper, alive, contact, odo, queue, queue_len, t,
+        max_cycles, normals, obs, ranges, robot_type, rp, n_rays, ray_cos, ray_sin, ray_range,
+        ray_noise, ray_slot, fp, ip, rects, circles, landmarks, chargers, dock_pick,
+        dock_facing, dock_cap, box_drop, box_facing, obs_lo, obs_hi, rect_c, circ_c, rob_c,
+        best_d, best_l, best_b,
+    )  # fmt: skip
+    return n_done

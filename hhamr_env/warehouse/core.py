@@ -56,6 +56,7 @@ class StepResult:
         episode: When any env is done, end-of-episode metrics (see
             :meth:`WarehouseCore.episode_metrics`) taken before the reset; rows of done envs
             are meaningful. Otherwise None.
+
     """
 
     obs: NDArray[np.float32]
@@ -92,6 +93,7 @@ class WarehouseCore:
     Raises:
         ScenarioError: If the scenario or an override is invalid.
         ValueError: If ``n_envs`` or ``max_cycles`` is not a positive integer.
+
     """
 
     def __init__(
@@ -154,6 +156,11 @@ class WarehouseCore:
         self._env_ev = np.zeros((e, d, 2), dtype=np.int64)
         self._obs = np.zeros((e, n, self.obs_dim), dtype=np.float32)
         self._ranges = np.zeros((e, n, p.ray_angle.shape[1]))
+        self._truncated = np.zeros(e, dtype=np.bool_)
+        self._done = np.zeros(e, dtype=np.bool_)
+        self._noise_shape = (e, n, p.n_noise)
+        self._rates_dt = p.dock_rates * self.dt
+        self._no_uniforms = np.zeros(0)
         self._rng = np.random.default_rng(seed)
         self._needs_reset = True
         self._step_static = p.step_args()
@@ -199,6 +206,7 @@ class WarehouseCore:
 
         Returns:
             ``(n_envs, n_robots, obs_dim)`` float32 first observations (a copy).
+
         """
         if seed is not None:
             self._rng = np.random.default_rng(seed)
@@ -231,7 +239,9 @@ class WarehouseCore:
         self._fst[ids] = 0.0
         self._rst[ids] = 0.0
         self._active[ids] = True
-        normals = self._rng.standard_normal((self.n_envs, self.n_robots, self.params.n_noise))
+        normals = self._rng.standard_normal(
+            (self.n_envs, self.n_robots, self.params.n_noise), dtype=np.float32
+        )
         K.observe_kernel(
             mask,
             self._pose,
@@ -267,6 +277,7 @@ class WarehouseCore:
         Raises:
             RuntimeError: If :meth:`reset` was never called.
             ValueError: If ``actions`` has the wrong shape or contains NaN.
+
         """
         if self._needs_reset:
             raise RuntimeError("WarehouseCore.step() called before reset(); call reset() first")
@@ -276,18 +287,18 @@ class WarehouseCore:
                 f"actions must have shape (n_envs, n_robots, 3) = "
                 f"({self.n_envs}, {self.n_robots}, 3), got {a.shape}"
             )
-        if np.isnan(a).any():
-            raise ValueError("actions contain NaN")
+        if not np.isfinite(a.sum()):
+            raise ValueError("actions contain NaN or infinity")
         rng = self._rng
-        p = self.params
-        normals = rng.standard_normal((self.n_envs, self.n_robots, p.n_noise))
+        normals = rng.standard_normal(self._noise_shape, dtype=np.float32)
         phase_u = rng.random(self.n_envs)
-        lam = p.dock_rates[self._phase] * self.dt
-        lam *= self._active[:, None]
+        lam = self._rates_dt[self._phase]
+        if not self.auto_reset:
+            lam *= self._active[:, None]
         arrivals = rng.poisson(lam)
         total = int(arrivals.sum())
-        type_u = rng.random(total) if total else np.zeros(0)
-        K.step_kernel(
+        type_u = rng.random(total) if total else self._no_uniforms
+        n_done = K.step_kernel(
             self._active,
             a,
             normals,
@@ -315,16 +326,18 @@ class WarehouseCore:
             self._ev,
             self._env_ev,
             self._max_cycles,
+            self._truncated,
+            self._done,
             self._obs,
             self._ranges,
             *self._step_static,
         )
         terminated = ~self._alive
-        truncated = self._active & (self._t >= self._max_cycles)
-        done = truncated | (self._active & terminated.all(axis=1))
+        truncated = self._truncated.copy()
+        done = self._done.copy()
         final_obs = None
         episode = None
-        if done.any():
+        if n_done:
             final_obs = self._obs.copy()
             episode = self.episode_metrics()
             if self.auto_reset:

@@ -32,6 +32,7 @@ class InitialWorld:
         phase: ``(n,)`` arrival phase index (see :class:`hhamr_env.warehouse.types.Phase`).
         queue: ``(n, n_docks, max_queue)`` freight types waiting, head first, -1 = empty slot.
         queue_len: ``(n, n_docks)`` number of freight waiting.
+
     """
 
     pose: NDArray[np.float64]
@@ -61,6 +62,7 @@ def static_clearance(
 
     Returns:
         The clearance of each point (m).
+
     """
     best = np.minimum(np.minimum(x, y), np.minimum(wmap.width - x, wmap.height - y))
     for r in wmap.rects:
@@ -93,6 +95,7 @@ class ScenarioGenerator:
     Raises:
         ScenarioError: At construction, if the spawn region cannot hold the team (checked by
             generating one world).
+
     """
 
     def __init__(
@@ -125,10 +128,10 @@ class ScenarioGenerator:
                 ok = static_clearance(self.wmap, cx, cy) >= r + 0.01
                 if i > 0:
                     prev = pose[todo, :i, :2]  # (m, i, 2)
-                    d = np.hypot(
+                    gap = np.hypot(
                         cx[:, :, None] - prev[:, None, :, 0], cy[:, :, None] - prev[:, None, :, 1]
                     )
-                    ok &= np.all(d >= r + self.radii[None, None, :i] + 0.05, axis=2)
+                    ok &= np.all(gap >= r + self.radii[None, None, :i] + 0.05, axis=2)
                 has = ok.any(axis=1)
                 first = np.argmax(ok, axis=1)
                 rows = np.flatnonzero(has)
@@ -170,4 +173,6 @@ class ScenarioGenerator:
                 types = (u[..., None] >= self.params.dock_cum[d][None, None, :]).sum(axis=-1)
                 queue[:, d, :k] = np.minimum(types, len(self.wmap.freight_types) - 1)
                 queue_len[:, d] = k
-        return InitialWorld(pose=pose, battery=battery, phase=phase, queue=queue, queue_len=queue_len)
+        return InitialWorld(
+            pose=pose, battery=battery, phase=phase, queue=queue, queue_len=queue_len
+        )

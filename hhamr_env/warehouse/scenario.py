@@ -383,7 +383,7 @@ class PhaseSpec(_Model):
     mean_duration: float = Field(gt=0.0)
 
 
-def _default_transitions() -> dict[str, dict[str, float]]:
+def _default_transitions() -> dict[PhaseName, dict[PhaseName, float]]:
     return {
         "heavy": {"normal": 1.0},
         "normal": {"heavy": 0.5, "none": 0.5},
@@ -421,7 +421,7 @@ class ArrivalSpec(_Model):
         if missing:
             raise ValueError(f"phases must define all of {list(PHASE_NAMES)}; missing {missing}")
         for p in PHASE_NAMES:
-            row = self.transitions.get(p, {})
+            row: Mapping[str, float] = self.transitions.get(p, {})  # type: ignore[call-overload]
             if p in row and row[p] > 0:
                 raise ValueError(f"transitions.{p}.{p}: a phase cannot jump to itself")
             if sum(v for q, v in row.items() if q != p) <= 0:
@@ -708,13 +708,15 @@ class Scenario(_Model):
         if len(set(types)) != len(types):
             raise ValueError(f"freight.types has duplicates: {types}")
         names: dict[str, str] = {}
-        for group, items in (("docks", self.docks), ("boxes", self.boxes)):
-            for k, it in enumerate(items):
-                if it.name in names:
-                    raise ValueError(
-                        f"{group}.{k}.name: {it.name!r} already used by {names[it.name]}"
-                    )
-                names[it.name] = f"{group}.{k}"
+        groups: tuple[tuple[str, list[str]], ...] = (
+            ("docks", [d.name for d in self.docks]),
+            ("boxes", [b.name for b in self.boxes]),
+        )
+        for group, items in groups:
+            for k, name in enumerate(items):
+                if name in names:
+                    raise ValueError(f"{group}.{k}.name: {name!r} already used by {names[name]}")
+                names[name] = f"{group}.{k}"
         for k, ch in enumerate(self.chargers):
             if ch.name in names:
                 raise ValueError(f"chargers.{k}.name: {ch.name!r} already used")

@@ -40,6 +40,7 @@ def build_map(sc: Scenario) -> WarehouseMap:
     Returns:
         The map: interior walls, shelves, dock and box bodies become rectangles (in that
         order), pillars circles.
+
     """
     types = list(sc.freight.types)
     rects: list[Rect] = []
@@ -50,7 +51,9 @@ def build_map(sc: Scenario) -> WarehouseMap:
         if ob.kind == "rect":
             rects.append(Rect(ob.name or f"obstacle_{k}", *ob.bounds()))
         else:
-            circles.append(Circle(ob.name or f"obstacle_{k}", ob.center[0], ob.center[1], ob.radius))
+            circles.append(
+                Circle(ob.name or f"obstacle_{k}", ob.center[0], ob.center[1], ob.radius)
+            )
     docks: list[Dock] = []
     for k, d in enumerate(sc.docks):
         if d.body is not None:
@@ -162,6 +165,8 @@ class CoreParams:
         rp: ``(n_types, N_RP)`` robot type parameters.
         n_rays: ``(n_types,)`` rays per type.
         ray_angle: ``(n_types, max_rays)`` ray angles from the heading (rad).
+        ray_cos: Cosines of ``ray_angle``.
+        ray_sin: Sines of ``ray_angle``.
         ray_range: ``(n_types, max_rays)`` ray maximum ranges (m).
         ray_noise: ``(n_types, max_rays)`` ray noise std (m).
         ray_slot: ``(n_types, max_rays)`` index of each ray's reading in the observation.
@@ -188,6 +193,7 @@ class CoreParams:
         max_queue: Largest dock capacity.
         team_types: Type name of each robot.
         type_names: Robot type table names.
+
     """
 
     fp: NDArray[np.float64]
@@ -196,6 +202,8 @@ class CoreParams:
     rp: NDArray[np.float64]
     n_rays: NDArray[np.int64]
     ray_angle: NDArray[np.float64]
+    ray_cos: NDArray[np.float64]
+    ray_sin: NDArray[np.float64]
     ray_range: NDArray[np.float64]
     ray_noise: NDArray[np.float64]
     ray_slot: NDArray[np.int64]
@@ -224,18 +232,18 @@ class CoreParams:
     type_names: tuple[str, ...]
 
     def observe_args(self) -> tuple[Any, ...]:
-        """Static arguments of the observation kernel, in order."""
+        """Return the static arguments of the observation kernel, in order."""
         return (
-            self.robot_type, self.rp, self.n_rays, self.ray_angle, self.ray_range,
+            self.robot_type, self.rp, self.n_rays, self.ray_cos, self.ray_sin, self.ray_range,
             self.ray_noise, self.ray_slot, self.fp, self.ip, self.rects, self.circles,
             self.landmarks, self.chargers, self.dock_pick, self.dock_facing, self.dock_cap,
             self.box_drop, self.box_facing, self.obs_lo, self.obs_hi,
         )  # fmt: skip
 
     def step_args(self) -> tuple[Any, ...]:
-        """Static arguments of the step kernel, in order."""
+        """Return the static arguments of the step kernel, in order."""
         return (
-            self.robot_type, self.rp, self.n_rays, self.ray_angle, self.ray_range,
+            self.robot_type, self.rp, self.n_rays, self.ray_cos, self.ray_sin, self.ray_range,
             self.ray_noise, self.ray_slot, self.fp, self.ip, self.rects, self.circles,
             self.landmarks, self.chargers, self.dock_pick, self.dock_facing, self.dock_cap,
             self.dock_cum, self.box_drop, self.box_facing, self.box_accepts, self.phase_cum,
@@ -296,6 +304,7 @@ def build_params(sc: Scenario, wmap: WarehouseMap) -> CoreParams:
     Raises:
         ScenarioError: If a pick or drop point is unreachable for a robot type of the team, a
             charger or a start pose lies in an obstacle.
+
     """
     type_names = tuple(sc.robot_types)
     team = tuple(sc.robot_types_of_team())
@@ -331,8 +340,7 @@ def build_params(sc: Scenario, wmap: WarehouseMap) -> CoreParams:
     max_rays = max(
         1,
         max(
-            (s.ir_ring.count if s.ir_ring else 0) + (s.laser.count if s.laser else 0)
-            for s in specs
+            (s.ir_ring.count if s.ir_ring else 0) + (s.laser.count if s.laser else 0) for s in specs
         ),
     )
     rp = np.zeros((n_t, K.N_RP))
@@ -413,7 +421,9 @@ def build_params(sc: Scenario, wmap: WarehouseMap) -> CoreParams:
     fp[K.F_W_STEP] = rw.step
     fp[K.F_TRUE_POSE] = 1.0 if sc.sensors.true_pose else 0.0
 
-    n_noise = max_rays + 2 * lm.slots + 3
+    # Only the team's robots draw noise: size the per-robot normals by the team's largest ray set.
+    team_rays = max(1, max(int(n_rays[type_names.index(t)]) for t in set(team)))
+    n_noise = team_rays + 2 * lm.slots + 3
     ip = np.zeros(K.N_IP, dtype=np.int64)
     ip[K.I_IR_VALID] = layout["ir_valid"].start
     ip[K.I_IR] = layout["ir_ranges"].start
@@ -433,8 +443,8 @@ def build_params(sc: Scenario, wmap: WarehouseMap) -> CoreParams:
     ip[K.I_TIME] = layout["time"].start
     ip[K.I_F] = n_f
     ip[K.I_D] = n_d
-    ip[K.I_NOISE_LM] = max_rays
-    ip[K.I_NOISE_ODO] = max_rays + 2 * lm.slots
+    ip[K.I_NOISE_LM] = team_rays
+    ip[K.I_NOISE_ODO] = team_rays + 2 * lm.slots
 
     dock_cum = np.zeros((n_d, n_f))
     for d in wmap.docks:
@@ -459,6 +469,8 @@ def build_params(sc: Scenario, wmap: WarehouseMap) -> CoreParams:
         rp=_ro(rp),
         n_rays=_ro(n_rays),
         ray_angle=_ro(ray_angle),
+        ray_cos=_ro(np.cos(ray_angle)),
+        ray_sin=_ro(np.sin(ray_angle)),
         ray_range=_ro(ray_range),
         ray_noise=_ro(ray_noise),
         ray_slot=_ro(ray_slot),

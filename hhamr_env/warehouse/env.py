@@ -1,0 +1,366 @@
+"""PettingZoo APIs over the batched core: a parallel env (a batch of one) and its AEC form."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+from numpy.typing import NDArray
+from pettingzoo import AECEnv, ParallelEnv
+from pettingzoo.utils.conversions import parallel_to_aec
+
+from hhamr_env.warehouse import _kernels as K
+from hhamr_env.warehouse.core import WarehouseCore
+from hhamr_env.warehouse.scenario import Scenario
+from hhamr_env.warehouse.types import ObsMode
+
+__all__ = ["WarehouseParallelEnv", "env", "parallel_env"]
+
+RENDER_MODES = ("human", "rgb_array")
+
+
+class WarehouseParallelEnv(ParallelEnv[str, Any, NDArray[np.float32]]):
+    """The multi-robot warehouse of the paper's use case (ROBOT2013, section 5), PettingZoo API.
+
+    **Description.** Gripper differential-drive robots carry freight from loading docks, where
+    it arrives as a Markov-modulated Poisson process (phases heavy / normal / none: the three
+    states of the paper's plan), to the unload box that accepts its type, and recharge at
+    charging pads. Robots are discs with velocity and acceleration limits, stepped at the
+    control rate (10 Hz in the presets) with rigid contacts against walls, shelves, dock and box
+    bodies, pillars and each other. Robots sense with IR rings (KertrolBot) or lasers (YAIR), a
+    landmark detector, noisy wheel odometry and contact sensors; they do not observe their pose
+    unless the scenario sets ``sensors.true_pose``. Agents are ``robot_0`` ... ``robot_{n-1}``.
+
+    **Observation** (``Box(obs_dim,)`` float32, one layout for every robot type; absent sensors
+    are 0 with their validity flag 0; ``obs_mode="dict"`` gives the same entries as a ``Dict``
+    of named Boxes). Layout for ``factory-4`` (82 entries; sizes follow the scenario's robot
+    type table, landmark slots, freight types and docks, see ``env.core.layout``):
+
+    ===== ============== ==== ============ ==============================================
+    index name           size unit         meaning
+    ===== ============== ==== ============ ==============================================
+    0     ir_valid       1    flag         1 if the robot has an IR ring
+    1-8   ir_ranges      8    m [0, 1]     IR ray k at k*45 deg from the heading
+                                           (counter-clockwise): distance from the body
+                                           surface to the first wall, obstacle or robot,
+                                           with Gaussian noise; max range = nothing seen
+    9     laser_valid    1    flag         1 if the robot has a laser
+    10-41 laser_ranges   32   m [0, 5]     laser beam k at -135 + k*270/31 deg (right to
+                                           left), same convention
+    42-57 landmarks      16   -            4 slots, nearest first, each (valid, id,
+                                           range m, bearing rad in [-pi, pi]); noisy
+                                           range and bearing; range <= 4 m, FOV 180 deg,
+                                           hidden by walls and obstacles
+    58-60 odometry       3    m, m, rad    noisy increment of the last step in the robot
+                                           frame at its start: forward, left, rotation
+    61    battery        1    fraction     charge / capacity
+    62    gripper_closed 1    flag         gripper closed
+    63-65 load           3    one-hot      carried freight type (A, B, C); all 0 = empty
+    66-69 contacts       4    flags        at a dock pick point facing it, at a box drop
+                                           point facing it, on a charger, bumper
+    70    dock_level     1    fraction     queue length / capacity (dock broadcast)
+    71-73 dock_head      3    one-hot      type at the head of the queue; 0 = empty
+    74-75 robot_type     2    one-hot      kertrolbot, yair
+    76-80 true_pose      5    flag, m, -   (valid, x, y, cos h, sin h) if enabled, else 0
+    81    time           1    fraction     t / max_cycles
+    ===== ============== ==== ============ ==============================================
+
+    **Action** (``Box(-1, 1, (3,))`` float32): linear velocity as a fraction of the type's top
+    speed (KertrolBot 0.4 m/s, YAIR 0.8 m/s), angular velocity as a fraction of its top turn
+    rate (counter-clockwise positive), grip (> 0 close, <= 0 open). Velocities follow the
+    command within the acceleration limits. A robot picks the head freight of a dock when its
+    gripper point (body front) is within ``gripper.position_tolerance`` (0.1 m) of the dock's
+    pick point, its heading within ``gripper.heading_tolerance_deg`` (20 deg) of the dock's
+    facing, and grip is closed; it drops into a box under the same conditions at the box's drop
+    point with grip open. Away from a drop point the gripper refuses to open, so freight is
+    never lost. Agents missing from the action dict get the zero action.
+
+    **Rewards** (weights in the scenario's ``rewards``): every live robot gets ``delivery``
+    (+1) per correct delivery by the team in the step; each robot gets its own ``pickup`` (0),
+    ``misdelivery`` (-1) per freight dropped into a box that does not accept it, ``collision``
+    (-0.1) per contact onset, ``battery_out`` (-5) when its battery runs out, and ``step`` (0).
+
+    **Episode end.** A robot whose battery runs out stops where it is (an obstacle for the
+    others), its actions are ignored, it is ``terminated`` on that step and removed from
+    ``agents``; the episode goes on for the others. The time limit ``max_cycles`` truncates
+    every agent (a truncation, never a termination). The episode also ends when every robot is
+    out of battery.
+
+    **Info** per agent and step: ``collisions`` (int, own contact onsets), ``picked``,
+    ``delivered``, ``misdelivered``, ``battery_out``, ``in_contact`` (bools, own), ``arrivals``
+    and ``rejected`` (ints, freight that entered / was turned away by the docks this step). On
+    the last step of an episode ``episode`` holds the end-of-episode metrics (team totals such
+    as ``deliveries``, ``deliveries_per_hour``, ``mean_delivery_time``, ``collisions``,
+    ``battery_outs``, and the agent's own ``robot_*`` figures; see
+    :meth:`WarehouseCore.episode_metrics`).
+
+    **State** (``state()``, ``state_space``): true poses, velocities, charge, alive flags and
+    loads of all robots, dock queues, arrival phase and time, for centralised critics (see
+    :class:`hhamr_env.warehouse.layout.StateLayout`).
+
+    **Arguments.**
+
+    Args:
+        scenario: Preset name (``hhamr_env.scenarios()``), YAML path or :class:`Scenario`.
+        render_mode: None, ``"rgb_array"`` or ``"human"``; rendering is delegated to
+            ``hhamr_env.render.Renderer``.
+        max_cycles: Steps per episode (default: the scenario's ``control.max_cycles``).
+        obs_mode: ``"flat"`` (default) or ``"dict"``.
+        **overrides: Scenario overrides, e.g. ``n_robots=6``, ``true_pose=True``,
+            ``**{"battery.capacity": 50.0}``.
+
+    **Version history.** v0: first release.
+
+    """
+
+    metadata: dict[str, Any] = {  # noqa: RUF012 - PettingZoo reads it as a class attribute
+        "name": "hhamr_warehouse_v0",
+        "render_modes": list(RENDER_MODES),
+        "render_fps": 10,
+        "is_parallelizable": True,
+    }
+
+    def __init__(
+        self,
+        scenario: str | Scenario = "factory-4",
+        render_mode: str | None = None,
+        max_cycles: int | None = None,
+        obs_mode: str = "flat",
+        **overrides: Any,
+    ) -> None:
+        if render_mode is not None and render_mode not in RENDER_MODES:
+            raise ValueError(
+                f"render_mode must be None or one of {list(RENDER_MODES)}, got {render_mode!r}"
+            )
+        try:
+            self.obs_mode = ObsMode(obs_mode)
+        except ValueError:
+            raise ValueError(
+                f"obs_mode must be one of {[m.value for m in ObsMode]}, got {obs_mode!r}"
+            ) from None
+        self.render_mode = render_mode
+        self.core = WarehouseCore(scenario, 1, max_cycles=max_cycles, auto_reset=False, **overrides)
+        self.scenario = self.core.scenario
+        n = self.core.n_robots
+        self.possible_agents: list[str] = [f"robot_{i}" for i in range(n)]
+        self.agents: list[str] = []
+        self._index = {a: i for i, a in enumerate(self.possible_agents)}
+        layout = self.core.layout
+        self._obs_spaces: dict[str, spaces.Space[Any]] = {}
+        self._act_spaces: dict[str, spaces.Box] = {}
+        for a in self.possible_agents:
+            if self.obs_mode is ObsMode.FLAT:
+                self._obs_spaces[a] = spaces.Box(layout.low, layout.high, dtype=np.float32)
+            else:
+                self._obs_spaces[a] = spaces.Dict(
+                    {
+                        f.name: spaces.Box(
+                            layout.low[f.slice].reshape(f.shape),
+                            layout.high[f.slice].reshape(f.shape),
+                            dtype=np.float32,
+                        )
+                        for f in layout.fields
+                    }
+                )
+            self._act_spaces[a] = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
+        w, h = self.core.map.width, self.core.map.height
+        bound = float(
+            max(w, h, *(t.max_turn_rate for t in self.scenario.robot_types.values()), 1.0)
+        )
+        self.state_space = spaces.Box(-bound, bound, shape=(self.core.state_dim,), dtype=np.float32)
+        self._actions = np.zeros((1, n, 3))
+        self._renderer: Any = None
+
+    # -- spaces ----------------------------------------------------------------------------------
+
+    def observation_space(self, agent: str) -> spaces.Space[Any]:
+        """Return the (cached) observation space of ``agent``."""
+        return self._obs_spaces[agent]
+
+    def action_space(self, agent: str) -> spaces.Box:
+        """Return the (cached) action space of ``agent``."""
+        return self._act_spaces[agent]
+
+    @property
+    def max_cycles(self) -> int:
+        """Steps per episode (settable)."""
+        return self.core.max_cycles
+
+    @max_cycles.setter
+    def max_cycles(self, value: int) -> None:
+        self.core.max_cycles = value
+
+    # -- API ---------------------------------------------------------------------------------------
+
+    def _obs_dict(self, obs: NDArray[np.float32], agents: list[str]) -> dict[str, Any]:
+        if self.obs_mode is ObsMode.FLAT:
+            return {a: obs[self._index[a]] for a in agents}
+        split = self.core.layout.split(obs)
+        return {a: {k: v[self._index[a]] for k, v in split.items()} for a in agents}
+
+    def reset(
+        self, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, Any], dict[str, dict[str, Any]]]:
+        """Start a new episode.
+
+        Args:
+            seed: Seed of the env's random generator; None continues its stream.
+            options: Unused (accepted for API compatibility).
+
+        Returns:
+            Observations and (empty) infos of every agent.
+
+        """
+        obs = self.core.reset(seed)[0]
+        self.agents = self.possible_agents[:]
+        return self._obs_dict(obs, self.agents), {a: {} for a in self.agents}
+
+    def step(
+        self, actions: dict[str, Any]
+    ) -> tuple[
+        dict[str, Any],
+        dict[str, float],
+        dict[str, bool],
+        dict[str, bool],
+        dict[str, dict[str, Any]],
+    ]:
+        """Apply one action per live agent and advance one control step.
+
+        Args:
+            actions: ``{agent: action}``; missing agents get the zero action, actions of agents
+                no longer in ``agents`` are ignored.
+
+        Returns:
+            Observations, rewards, terminations, truncations and infos of the agents that were
+            live before the step.
+
+        Raises:
+            RuntimeError: If there are no live agents (call :meth:`reset`).
+            KeyError: For an unknown agent name.
+            ValueError: For an action of the wrong shape.
+
+        """
+        if not self.agents:
+            raise RuntimeError("step() called with no live agents; call reset() first")
+        act = self._actions
+        act[:] = 0.0
+        index = self._index
+        for agent, a in actions.items():
+            i = index.get(agent)
+            if i is None:
+                raise KeyError(f"unknown agent {agent!r}; agents: {self.possible_agents}")
+            act[0, i] = a
+        res = self.core.step(act)
+        agents = self.agents
+        obs = self._obs_dict(res.obs[0], agents)
+        rew = res.rewards[0].tolist()
+        term = res.terminated[0].tolist()
+        trunc = bool(res.truncated[0])
+        ev = self.core._ev[0].tolist()
+        env_ev = self.core._env_ev[0].sum(axis=0).tolist()
+        arrivals, rejected = env_ev[0], env_ev[1]
+        rewards: dict[str, float] = {}
+        terminations: dict[str, bool] = {}
+        truncations: dict[str, bool] = {}
+        infos: dict[str, dict[str, Any]] = {}
+        for a in agents:
+            i = index[a]
+            e = ev[i]
+            rewards[a] = rew[i]
+            terminations[a] = term[i]
+            truncations[a] = trunc
+            infos[a] = {
+                "collisions": e[K.EV_COLLISION],
+                "picked": e[K.EV_PICKED] == 1,
+                "delivered": e[K.EV_DELIVERED] == 1,
+                "misdelivered": e[K.EV_MISDELIVERED] == 1,
+                "battery_out": e[K.EV_BATTERY_OUT] == 1,
+                "in_contact": e[K.EV_CONTACT] == 1,
+                "arrivals": arrivals,
+                "rejected": rejected,
+            }
+        if res.episode is not None:
+            team = {k: v[0].item() for k, v in res.episode.items() if v.ndim == 1}
+            per_robot = {k: v[0] for k, v in res.episode.items() if v.ndim == 2}
+            for a in agents:
+                i = index[a]
+                infos[a]["episode"] = {**team, **{k: v[i].item() for k, v in per_robot.items()}}
+            self.agents = []
+        else:
+            self.agents = [a for a in agents if not terminations[a]]
+        return obs, rewards, terminations, truncations, infos
+
+    def state(self) -> NDArray[np.float32]:
+        """Return the global state vector (see :class:`StateLayout`)."""
+        return self.core.state()[0]
+
+    def render(self) -> Any:
+        """Render the current frame through ``hhamr_env.render.Renderer``.
+
+        Returns:
+            An RGB array for ``render_mode="rgb_array"``, None for ``"human"`` or when no
+            render mode was set (a warning is logged).
+
+        Raises:
+            NotImplementedError: If the renderer module is not available.
+
+        """
+        if self.render_mode is None:
+            gymnasium.logger.warn(
+                "render() called without a render_mode; create the env with "
+                "render_mode='rgb_array' or 'human'"
+            )
+            return None
+        if self._renderer is None:
+            try:
+                from hhamr_env.render import Renderer  # type: ignore[import-not-found,unused-ignore]
+            except ImportError as exc:
+                raise NotImplementedError(
+                    "rendering needs the hhamr_env.render module, which is not available"
+                ) from exc
+            self._renderer = Renderer(self.core, render_mode=self.render_mode)
+        return self._renderer.render()
+
+    def close(self) -> None:
+        """Close the renderer, if any."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+
+def parallel_env(
+    scenario: str | Scenario = "factory-4",
+    render_mode: str | None = None,
+    max_cycles: int | None = None,
+    **kwargs: Any,
+) -> WarehouseParallelEnv:
+    """Create the warehouse as a PettingZoo ``ParallelEnv`` (see :class:`WarehouseParallelEnv`).
+
+    Args:
+        scenario: Preset name, YAML path or :class:`Scenario`.
+        render_mode: None, ``"rgb_array"`` or ``"human"``.
+        max_cycles: Steps per episode (default: the scenario's).
+        **kwargs: ``obs_mode`` and scenario overrides.
+
+    """
+    return WarehouseParallelEnv(scenario, render_mode=render_mode, max_cycles=max_cycles, **kwargs)
+
+
+def env(
+    scenario: str | Scenario = "factory-4",
+    render_mode: str | None = None,
+    max_cycles: int | None = None,
+    **kwargs: Any,
+) -> AECEnv[str, Any, NDArray[np.float32] | None]:
+    """Create the warehouse in PettingZoo's AEC form (``parallel_to_aec`` of :func:`parallel_env`).
+
+    Args:
+        scenario: Preset name, YAML path or :class:`Scenario`.
+        render_mode: None, ``"rgb_array"`` or ``"human"``.
+        max_cycles: Steps per episode (default: the scenario's).
+        **kwargs: ``obs_mode`` and scenario overrides.
+
+    """
+    return parallel_to_aec(parallel_env(scenario, render_mode, max_cycles, **kwargs))
