@@ -113,6 +113,10 @@ def weighted_mean(
 
     """
     w = _weights(motivation, participates)
+    # Eq. (1) is invariant to scaling the weights: normalise by the largest one so that tiny
+    # (subnormal) motivations keep full relative precision.
+    top = w.max(axis=-1, keepdims=True)
+    w = np.divide(w, top, out=np.zeros_like(w), where=top > 0.0)
     c = np.asarray(contribution, dtype=np.float64)
     return _finish(_masked_products(w, c).sum(axis=-1), w.sum(axis=-1), default)
 

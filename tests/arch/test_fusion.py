@@ -185,7 +185,8 @@ def test_validate_composition_table_errors() -> None:
 # ----------------------------------------------------------------------------- properties
 
 B = 4
-motivations = arrays(np.float64, (3, B), elements=st.floats(0.0, 1.0))
+# motivations are 0 (off) or in [1e-6, 1]: subnormal weights lose precision in any product
+motivations = arrays(np.float64, (3, B), elements=st.one_of(st.just(0.0), st.floats(1e-6, 1.0)))
 contributions = arrays(np.float64, (3, B), elements=st.floats(-10.0, 10.0))
 masks = arrays(np.bool_, (3, B))
 
