@@ -220,6 +220,22 @@ class WarehouseCore:
     def _reset_envs(self, mask: NDArray[np.bool_]) -> None:
         ids = np.flatnonzero(mask)
         world = self.generator(self._rng, ids.size)
+        k, n, d = ids.size, self.n_robots, self.n_docks
+        expected = {
+            "pose": (k, n, 3),
+            "battery": (k, n),
+            "phase": (k,),
+            "queue": (k, d, self.params.max_queue),
+            "queue_len": (k, d),
+        }
+        for name, shape in expected.items():
+            got = np.shape(getattr(world, name))
+            if got != shape:
+                raise ValueError(
+                    f"generator {type(self.generator).__name__} returned InitialWorld.{name} of "
+                    f"shape {got}, expected {shape} (n_envs, n_robots={n}, n_docks={d}, "
+                    f"max_queue={self.params.max_queue})"
+                )
         self._pose[ids] = world.pose
         self._vel[ids] = 0.0
         self._battery[ids] = world.battery

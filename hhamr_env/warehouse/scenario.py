@@ -958,10 +958,10 @@ def load_scenario(name_or_path: str | Path | Scenario = "factory-4", **overrides
 
     """
     if isinstance(name_or_path, Scenario):
-        data = name_or_path.model_dump(mode="python", exclude={"robot_types"})
+        data = name_or_path.model_dump(mode="json", exclude={"robot_types"})
         # Keep the full robot type table so that customised built-ins survive a round trip.
         data["robot_types"] = {
-            k: v.model_dump(mode="python") for k, v in name_or_path.robot_types.items()
+            k: v.model_dump(mode="json") for k, v in name_or_path.robot_types.items()
         }
         source = name_or_path.source
     else:

@@ -1,0 +1,124 @@
+"""Shared helpers for the env tests: scripted worlds and small custom scenarios."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from hhamr_env.warehouse.generator import InitialWorld
+from hhamr_env.warehouse.scenario import Scenario, load_scenario
+
+
+class FixedWorld:
+    """A generator that always starts from the same poses, charges and dock queues."""
+
+    def __init__(
+        self,
+        poses: list[tuple[float, float, float]],
+        battery: list[float] | None = None,
+        queue: list[list[int]] | None = None,
+        max_queue: int = 4,
+        phase: int = 1,
+    ) -> None:
+        self.poses = np.array([(x, y, math.radians(h)) for x, y, h in poses])
+        self.battery = np.array(battery if battery is not None else [100.0] * len(poses))
+        self.queue = queue if queue is not None else [[]]
+        self.max_queue = max_queue
+        self.phase = phase
+
+    def __call__(self, rng: np.random.Generator, n_envs: int) -> InitialWorld:
+        n_d = len(self.queue)
+        q = np.full((n_envs, n_d, self.max_queue), -1, dtype=np.int64)
+        ql = np.zeros((n_envs, n_d), dtype=np.int64)
+        for d, items in enumerate(self.queue):
+            q[:, d, : len(items)] = items
+            ql[:, d] = len(items)
+        return InitialWorld(
+            pose=np.repeat(self.poses[None], n_envs, axis=0),
+            battery=np.repeat(self.battery[None], n_envs, axis=0),
+            phase=np.full(n_envs, self.phase, dtype=np.int64),
+            queue=q,
+            queue_len=ql,
+        )
+
+
+def quiet_tiny(**overrides: Any) -> Scenario:
+    """The tiny preset with every noise source off and no random arrivals."""
+    base: dict[str, Any] = {
+        "robot_types.kertrolbot.ir_ring.noise_std": 0.0,
+        "robot_types.yair.laser.noise_std": 0.0,
+        "sensors.landmarks.range_noise_std": 0.0,
+        "sensors.landmarks.range_noise_per_metre": 0.0,
+        "sensors.landmarks.bearing_noise_std_deg": 0.0,
+        "sensors.odometry.trans_noise": 0.0,
+        "sensors.odometry.rot_noise": 0.0,
+        "sensors.odometry.rot_per_metre_noise": 0.0,
+        "freight.arrival.phases.heavy.rate": 0.0,
+        "freight.arrival.phases.normal.rate": 0.0,
+    }
+    base.update(overrides)
+    return load_scenario("tiny", **base)
+
+
+def pick_drop_scenario(accepts: str = "A", **overrides: Any) -> Scenario:
+    """A hall where a robot at the dock's pick point reaches a box by turning on the spot.
+
+    The dock faces west (robot heading 180 deg) with its pick point at (1.0, 2.0); a kertrolbot
+    (radius 0.15) there has its centre at (1.15, 2.0). Turning to heading 0 puts its gripper at
+    (1.30, 2.0): the drop point of a box facing east.
+    """
+    data: dict[str, Any] = {
+        "name": "pick-drop",
+        "hall": {"size": [4.0, 4.0]},
+        "docks": [
+            {
+                "name": "dock",
+                "body": {"center": [0.7, 2.0], "size": [0.5, 0.6]},
+                "pick_point": [1.0, 2.0],
+                "facing_deg": 180.0,
+                "capacity": 4,
+            }
+        ],
+        "boxes": [
+            {
+                "name": "box",
+                "body": {"center": [1.6, 2.0], "size": [0.5, 0.6]},
+                "drop_point": [1.30, 2.0],
+                "facing_deg": 0.0,
+                "accepts": [accepts],
+            },
+            {
+                "name": "other_box",
+                "drop_point": [3.5, 3.5],
+                "facing_deg": 90.0,
+                "accepts": ["A", "B"],
+            },
+        ],
+        "chargers": [{"name": "charger", "center": [3.0, 0.5], "radius": 0.3}],
+        "landmarks": [{"id": 0, "position": [0.05, 0.05]}],
+        "freight": {
+            "types": ["A", "B"],
+            "arrival": {
+                "phases": {
+                    "heavy": {"rate": 0.0, "mean_duration": 10.0},
+                    "normal": {"rate": 0.0, "mean_duration": 10.0},
+                    "none": {"rate": 0.0, "mean_duration": 10.0},
+                }
+            },
+        },
+        "robots": {
+            "count": 2,
+            "types": ["kertrolbot"],
+            "spawn": {"region": [[2.5, 1.0], [3.5, 3.0]]},
+        },
+        "battery": {
+            "capacity": 100.0,
+            "drain_per_second": 0.03,
+            "drain_per_metre": 0.1,
+            "drain_carrying_per_second": 0.01,
+            "charge_rate": 0.5,
+        },
+    }
+    return load_scenario(Scenario.model_validate(data), **overrides)

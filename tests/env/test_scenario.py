@@ -1,0 +1,140 @@
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+import hhamr_env
+from hhamr_env import ScenarioError, load_scenario, scenarios
+from hhamr_env.warehouse.core import WarehouseCore
+from hhamr_env.warehouse.types import Resource
+
+
+def test_presets_listed_and_valid() -> None:
+    names = scenarios()
+    assert {"factory-4", "hetero-6", "hall-32", "tiny"} <= set(names)
+    for name in names:
+        sc = load_scenario(name)
+        assert sc.name == name
+    assert load_scenario("factory-4").n_robots == 4
+    assert load_scenario("hall-32").n_robots >= 32
+    hetero = load_scenario("hetero-6").robot_types_of_team()
+    assert {"kertrolbot", "yair"} <= set(hetero)
+
+
+def test_default_scenario_is_factory_4() -> None:
+    sc = load_scenario()
+    assert sc.name == "factory-4"
+    assert len(sc.docks) == 1 and len(sc.chargers) == 1 and len(sc.boxes) == 3
+    assert set(sc.robot_types_of_team()) == {"kertrolbot"}
+
+
+def test_robot_types_carry_resources() -> None:
+    sc = load_scenario("hetero-6")
+    k = sc.robot_types["kertrolbot"]
+    y = sc.robot_types["yair"]
+    assert {Resource.GRIPPER, Resource.IR_RING} <= set(k.resources)
+    assert {Resource.GRIPPER, Resource.LASER} <= set(y.resources)
+    assert k.ir_ring is not None and k.laser is None
+    assert y.laser is not None and y.laser.count == 32
+    assert k.max_speed < y.max_speed
+
+
+def test_unknown_name_lists_known() -> None:
+    with pytest.raises(ScenarioError, match=r"known scenarios: \[.*'factory-4'.*'tiny'"):
+        load_scenario("factory-5")
+
+
+def test_overrides_alias_nested_and_double_underscore() -> None:
+    sc = load_scenario("factory-4", n_robots=8, battery__capacity=50.0, **{"docks.0.capacity": 3})
+    assert sc.n_robots == 8
+    assert sc.battery.capacity == 50.0
+    assert sc.docks[0].capacity == 3
+    sc = load_scenario("tiny", **{"robot_types.kertrolbot.max_speed": 0.2})
+    assert sc.robot_types["kertrolbot"].max_speed == 0.2
+    # the rest of the built-in type survives a partial override
+    assert sc.robot_types["kertrolbot"].ir_ring is not None
+
+
+def test_override_errors_name_field_and_allowed() -> None:
+    with pytest.raises(ScenarioError) as err:
+        load_scenario("factory-4", n_robots=0, **{"battery.capcity": 3.0})
+    msg = str(err.value)
+    assert "factory-4.yaml" in msg
+    assert "robots.count" in msg and "greater than or equal to 1" in msg
+    assert "battery.capcity: unknown field" in msg and "'capacity'" in msg
+    with pytest.raises(
+        ScenarioError, match=r"initial_phase.*'heavy', 'normal', 'none' or 'stationary'"
+    ):
+        load_scenario("tiny", **{"freight.arrival.initial_phase": "busy"})
+    with pytest.raises(ScenarioError, match=r"robots.types.0: unknown robot type 'rover'; allowed"):
+        load_scenario("tiny", **{"robots.types": ["rover"]})
+    with pytest.raises(ScenarioError, match=r"docks.0 is a list|index"):
+        load_scenario("tiny", **{"docks.7.capacity": 3})
+
+
+@pytest.mark.parametrize(
+    ("override", "pattern"),
+    [
+        ({"boxes.1.accepts": ["A"]}, r"freight.types \['B'\] are accepted by no box"),
+        ({"boxes.0.accepts": ["Z"]}, r"boxes.0.accepts: unknown \['Z'\]; allowed .*\['A', 'B'\]"),
+        ({"landmarks.1.id": 0}, r"landmarks: ids must be unique"),
+        ({"docks.0.pick_point": [9.0, 1.0]}, r"docks.0.pick_point.*outside the hall"),
+        ({"robots.spawn.region": [[2.0, 1.0], [1.0, 3.0]]}, r"x0 < x1"),
+        ({"hall.walls": [{"start": [1, 1], "end": [2, 2]}]}, r"horizontal or vertical"),
+        ({"battery.charge_rate": 0.01}, r"charge_rate must exceed"),
+        ({"obstacles.0.kind": "triangle"}, r"obstacles.0"),
+        ({"robot_types.kertrolbot.laser": {"count": 4, "range": 2.0, "fov_deg": 90.0}}, r"'laser'"),
+        ({"robot_types.custom": {"base": "tank"}}, r"unknown base type 'tank'; allowed"),
+    ],
+)
+def test_validation_errors(override: dict, pattern: str) -> None:
+    with pytest.raises(ScenarioError, match=pattern):
+        load_scenario("tiny", **override)
+
+
+def test_custom_robot_type_with_base() -> None:
+    sc = load_scenario(
+        "tiny",
+        **{
+            "robot_types.slow_yair": {"base": "yair", "max_speed": 0.3},
+            "robots.types": ["slow_yair"],
+        },
+    )
+    assert sc.robot_types["slow_yair"].max_speed == 0.3
+    assert sc.robot_types["slow_yair"].laser is not None
+    assert sc.robot_types_of_team() == ["slow_yair", "slow_yair"]
+
+
+def test_geometry_checked_at_construction() -> None:
+    # pick point so close to the dock body that a yair (r = 0.3) cannot put its gripper there
+    with pytest.raises(ScenarioError, match=r"docks.0.pick_point .* not reachable by a yair"):
+        WarehouseCore("tiny", **{"robots.types": ["yair"], "docks.0.pick_point": [0.55, 3.8]})
+    with pytest.raises(ScenarioError, match=r"could not place robot .*spawn.region"):
+        WarehouseCore("tiny", n_robots=40)
+    with pytest.raises(ScenarioError, match=r"chargers.0.center .* inside an obstacle"):
+        WarehouseCore("tiny", **{"chargers.0.center": [2.5, 2.0]})
+
+
+def test_yaml_file_errors(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: bad\nhall: [1, 2\n")
+    with pytest.raises(ScenarioError, match=r"bad.yaml.*not valid YAML"):
+        load_scenario(bad)
+    missing = tmp_path / "missing.yaml"
+    with pytest.raises(ScenarioError, match=r"does not exist"):
+        load_scenario(missing)
+    partial = tmp_path / "partial.yaml"
+    partial.write_text("name: partial\nhall: {size: [3, 3]}\n")
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(partial)
+    assert "partial.yaml" in str(err.value)
+    assert "docks: required field is missing" in str(err.value)
+
+
+def test_round_trip_of_loaded_scenario() -> None:
+    sc = load_scenario("hetero-6")
+    again = load_scenario(sc, n_robots=3)
+    assert again.n_robots == 3
+    assert again.robot_types == sc.robot_types
+    assert hhamr_env.load_scenario is load_scenario
