@@ -127,7 +127,7 @@ def test_battery_runs_out_robot_stops_and_is_removed() -> None:
     assert env.agents == ["robot_1"]
     pose = env.core.true_pose[0, 0].copy()
     for _ in range(5):
-        obs, rew, term, trunc, info = env.step({"robot_0": np.ones(3), "robot_1": np.zeros(3)})
+        obs, rew, term, _trunc, info = env.step({"robot_0": np.ones(3), "robot_1": np.zeros(3)})
         assert set(obs) == {"robot_1"} and not term["robot_1"]
     np.testing.assert_array_equal(env.core.true_pose[0, 0], pose)  # its actions are ignored
     assert env.core.battery[0, 0] == 0.0

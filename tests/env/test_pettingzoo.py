@@ -122,7 +122,7 @@ def test_truncation_not_termination_and_episode_info() -> None:
     env = hhamr_env.parallel_env("tiny", max_cycles=5)
     env.reset(seed=1)
     for step in range(5):
-        obs, rew, term, trunc, info = env.step({a: np.zeros(3) for a in env.agents})
+        _obs, _rew, term, trunc, info = env.step({a: np.zeros(3) for a in env.agents})
         assert not any(term.values())
         assert all(trunc.values()) == (step == 4)
         for a in info:
