@@ -120,7 +120,7 @@ def test_battery_runs_out_robot_stops_and_is_removed() -> None:
     env = hhamr_env.parallel_env(sc, generator=gen)
     env.reset(seed=0)
     for step in range(1, 5):
-        obs, rew, term, trunc, info = env.step({a: np.zeros(3) for a in env.agents})
+        _obs, rew, term, _trunc, info = env.step({a: np.zeros(3) for a in env.agents})
         assert term["robot_0"] == (step == 4)
         assert info["robot_0"]["battery_out"] == (step == 4)
     assert rew["robot_0"] == pytest.approx(-5.0)
