@@ -315,7 +315,7 @@ class WarehouseParallelEnv(ParallelEnv[str, Any, NDArray[np.float32]]):
             return None
         if self._renderer is None:
             try:
-                from hhamr_env.render import Renderer  # type: ignore[import-not-found,unused-ignore]
+                from hhamr_env.render import Renderer  # type: ignore[attr-defined,import-not-found,unused-ignore]
             except ImportError as exc:
                 raise NotImplementedError(
                     "rendering needs the hhamr_env.render module, which is not available"

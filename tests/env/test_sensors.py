@@ -53,7 +53,8 @@ def test_landmarks_by_hand() -> None:
 
 def test_landmark_occlusion() -> None:
     # From (1.5, 2.0) heading east, landmark 2 at (4.95, 2.0) is behind the pillar at (2.5, 2.0);
-    # landmark 3 at (2.5, 3.95) (offset (1, 1.95), range 2.19146, bearing atan2(1.95, 1) = 1.09694) is visible.
+    # landmark 3 at (2.5, 3.95) (offset (1, 1.95), range 2.19146, bearing atan2(1.95, 1) =
+    # 1.09694) is visible.
     core = _core([(1.5, 2.0, 0.0), (3.0, 1.0, 0.0)])
     lm = core.obs[0, 0, core.layout["landmarks"].slice].reshape(4, 4)
     np.testing.assert_allclose(lm[0], [1, 3, 2.19146, 1.09694], atol=1e-4)
