@@ -1,0 +1,543 @@
+"""The paper's hand-crafted warehouse controller: the baseline every learned variant is compared with.
+
+One :class:`BaselineController` runs the whole architecture for ``n_envs x n_robots`` robots:
+
+1. **Perception** (:mod:`policies.baseline.perception`): observations to typed percepts.
+2. **Global modelling** (:mod:`hhamr_arch.modules`): an EKF (or UKF / particle filter, by
+   config) fuses odometry and landmark detections into a pose estimate; a site planner on the
+   occupancy grid of the scenario's map gives each robot its next waypoint to every site role.
+3. **Communication** (:mod:`hhamr_arch.coordination.communication`): every robot broadcasts its
+   pose estimate, battery, mission, state and load over a lossy, delayed, range-limited channel.
+4. **Group coordination** (:mod:`hhamr_arch.coordination`): the plan (three states driven by
+   the freight waiting at the docks) picks a tactic; the battery-criterion assigner gives every
+   robot a mission, each robot deciding on what it received (replicated, consensus-free).
+5. **Individual behaviour** (:mod:`hhamr_arch.individual`): the missions of
+   ``configs/controllers/baseline/behaviours.yaml`` fuse their behaviours into ``v``, ``w``,
+   ``grip``.
+6. **Actuation** (:class:`Actuation`): fused variables to the env's normalised action, saturated.
+
+Site roles and their percepts: ``dock`` (the dock with the most freight waiting, ties to the
+first; staging point in front of its pick point), ``box`` (the box that accepts the carried
+freight, or the head freight of the chosen dock when empty), ``charger`` (the nearest), and
+``parking`` (the robot's start pose). See :mod:`policies.baseline.behaviours` for the names.
+
+What the controller knows: the scenario's static map, its robot types' geometry and limits, the
+observations, and each robot's start pose handed over at reset (noisy). Never the true pose.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+from numpy.typing import NDArray
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from configs import config_path
+from hhamr_arch.config import build_behaviour_system, parse_controller_config
+from hhamr_arch.coordination import (
+    CommunicationChannel,
+    build_group_coordinator,
+    load_coordination_config,
+    make_messages,
+)
+from hhamr_arch.coordination.tactics import RobotSpec
+from hhamr_arch.errors import Issue, SpecError
+from hhamr_arch.modules import MapGeometry, OccupancyGrid, SitePlanner, make_localiser, wrap_angle
+from policies.base import Controller
+from policies.baseline.perception import Perception
+
+__all__ = ["Actuation", "BaselineConfig", "BaselineController"]
+
+FloatArray = NDArray[np.float64]
+ROLES = ("dock", "box", "charger", "parking")
+
+
+class PlannerConfig(BaseModel):
+    """Occupancy grid and planner settings.
+
+    Attributes:
+        resolution: Grid cell size (m).
+        margin: Clearance added to the largest robot radius when inflating obstacles (m).
+        lookahead: Waypoint lookahead along the path (m).
+
+    """
+
+    model_config = ConfigDict(extra="forbid")
+    resolution: float = Field(default=0.1, gt=0.0)
+    margin: float = Field(default=0.04, ge=0.0)
+    lookahead: float = Field(default=1.0, gt=0.0)
+
+
+class BaselineConfig(BaseModel):
+    """The baseline controller's configuration (``configs/controllers/baseline.yaml``).
+
+    Attributes:
+        behaviours: Behaviour-system YAML (behaviours, submissions, missions), relative to
+            this file's folder.
+        coordination: Coordination YAML (plan, tactics, assignment, communication).
+        localisation: Localiser config (``method: ekf | ukf | particle`` and its parameters).
+        start_pose_std: Assumed std of the start pose handed over at reset (m, m, rad).
+        planner: Occupancy grid and planner settings.
+        staging_distance: Distance (m) from a dock's or box's goal centre to the staging point
+            where navigation ends and docking starts.
+        landmark_following: Ablation switch: false zeroes the landmark-following motivation.
+        fatigue: Ablation switch: false disables every fatigue factor (rise kept).
+        composition: Ablation: replace every submission's composition function (e.g.
+            ``weighted_mean``, ``winner_take_all``, ``softmax_weighted``); None keeps the YAML's.
+
+    """
+
+    model_config = ConfigDict(extra="forbid")
+    behaviours: str = "baseline/behaviours.yaml"
+    coordination: str = "baseline/coordination.yaml"
+    localisation: dict[str, Any] = Field(default_factory=lambda: {"method": "ekf"})
+    start_pose_std: tuple[float, float, float] = (0.05, 0.05, 0.05)
+    planner: PlannerConfig = PlannerConfig()
+    staging_distance: float = Field(default=0.3, gt=0.0)
+    landmark_following: bool = True
+    fatigue: bool = True
+    composition: str | None = None
+
+
+def load_baseline_config(
+    path: str | Path | None = None, **overrides: Any
+) -> tuple[BaselineConfig, Path]:
+    """Load and validate a baseline controller config; return it and its folder.
+
+    Raises:
+        SpecError: Naming the file and the field when the config is invalid.
+
+    """
+    p = Path(path) if path is not None else config_path("controllers", "baseline.yaml")
+    if not p.is_file():
+        raise SpecError([Issue("", f"controller config file not found: {p}")], source=str(p))
+    data = yaml.safe_load(p.read_text()) or {}
+    if not isinstance(data, dict):
+        raise SpecError([Issue("", "a controller config must be a mapping")], source=str(p))
+    data.update(overrides)
+    try:
+        cfg = BaselineConfig.model_validate(data)
+    except ValidationError as exc:
+        msgs = "; ".join(f"{'.'.join(str(x) for x in e['loc'])}: {e['msg']}" for e in exc.errors())
+        allowed = ", ".join(BaselineConfig.model_fields)
+        raise SpecError([Issue("", f"{msgs} (fields: {allowed})")], source=str(p)) from None
+    return cfg, p.parent
+
+
+class Actuation:
+    """Actuation module (paper 2.2): fused actuator variables to the env's action, saturated.
+
+    ``v`` (m/s) and ``w`` (rad/s) are divided by each robot type's top speed and turn rate and
+    clipped to ``[-1, 1]``; ``grip`` in ``[0, 1]`` becomes +1 (close) above 0.5, else -1.
+
+    Args:
+        max_speed: ``(R,)`` top speed of each robot (m/s).
+        max_turn: ``(R,)`` top turn rate of each robot (rad/s).
+
+    """
+
+    def __init__(self, max_speed: FloatArray, max_turn: FloatArray) -> None:
+        self.inv_speed = 1.0 / np.asarray(max_speed, dtype=np.float64)
+        self.inv_turn = 1.0 / np.asarray(max_turn, dtype=np.float64)
+
+    def __call__(self, v: FloatArray, w: FloatArray, grip: FloatArray) -> NDArray[np.float32]:
+        """Return ``(E, R, 3)`` float32 actions."""
+        out = np.empty((*v.shape, 3), dtype=np.float32)
+        out[..., 0] = np.clip(v * self.inv_speed, -1.0, 1.0)
+        out[..., 1] = np.clip(w * self.inv_turn, -1.0, 1.0)
+        out[..., 2] = np.where(grip > 0.5, 1.0, -1.0)
+        return out
+
+
+def _map_geometry(wmap: Any) -> MapGeometry:
+    rects = [
+        {"x_min": r.xmin, "y_min": r.ymin, "x_max": r.xmax, "y_max": r.ymax} for r in wmap.rects
+    ]
+    circles = [{"x": c.x, "y": c.y, "radius": c.radius} for c in wmap.circles]
+    return MapGeometry.from_mapping(
+        {"width": wmap.width, "height": wmap.height, "rectangles": rects, "circles": circles}
+    )
+
+
+class BaselineController(Controller):
+    """The hierarchical hybrid architecture controlling the warehouse (see the module docstring).
+
+    Args:
+        scenario: Scenario (a ``hhamr_env.Scenario``, preset name or YAML path).
+        n_envs: Number of envs in the batch.
+        config: Controller config path (default ``configs/controllers/baseline.yaml``).
+        **overrides: Fields of :class:`BaselineConfig` to override (e.g. ``fatigue=False``).
+
+    Raises:
+        SpecError: If a config is invalid (the message names the file and field).
+
+    """
+
+    name = "baseline"
+
+    def __init__(
+        self, scenario: Any, n_envs: int = 1, config: str | Path | None = None, **overrides: Any
+    ) -> None:
+        from hhamr_env import load_scenario
+        from hhamr_env.warehouse.world import build_map
+
+        sc = scenario if not isinstance(scenario, str | Path) else load_scenario(scenario)
+        super().__init__(sc, n_envs)
+        cfg, folder = load_baseline_config(config, **overrides)
+        self.config = cfg
+        self.dt = float(sc.control.dt)
+        self.map = wmap = build_map(sc)
+        e, r = self.n_envs, self.n_robots
+
+        # ---- the robots' types: geometry, limits, sensors (known a priori)
+        types = [sc.robots.types[i % len(sc.robots.types)] for i in range(r)]
+        specs = [sc.robot_types[t] for t in types]
+        self.radius = np.array([s.radius for s in specs])
+        has_laser = np.array([s.laser is not None for s in specs])
+        sensors = [s.laser if s.laser is not None else s.ir_ring for s in specs]
+        n_rays = max(int(s.count) for s in sensors if s is not None)
+        angles = np.zeros((r, n_rays))
+        max_range = np.zeros(r)
+        for i, s in enumerate(sensors):
+            if s is None:
+                continue
+            k = np.arange(n_rays)
+            if s.fov_deg >= 360.0:
+                a = k * (2 * math.pi / s.count)
+            else:
+                fov = math.radians(s.fov_deg)
+                a = -fov / 2 + k * fov / max(s.count - 1, 1)
+            angles[i] = np.where(k < s.count, a, 0.0)
+            max_range[i] = s.range
+        self.perception = Perception(
+            self._layout(sc),
+            angles,
+            has_laser,
+            max_range,
+            np.array([lm.id for lm in wmap.landmarks], dtype=np.int64),
+        )
+        self.actuation = Actuation(
+            np.array([s.max_speed for s in specs]), np.array([s.max_turn_rate for s in specs])
+        )
+
+        # ---- global modelling: map, planner to the sites, localiser
+        pc = cfg.planner
+        grid = OccupancyGrid(
+            _map_geometry(wmap),
+            resolution=pc.resolution,
+            robot_radius=float(self.radius.max()) + pc.margin,
+        )
+        self.grid = grid
+        rmax = float(self.radius.max())
+        sites: dict[str, tuple[float, float]] = {}
+        self._dock_goal = np.zeros((len(wmap.docks), 2))
+        self._dock_facing = np.array([d.facing for d in wmap.docks])
+        for d in wmap.docks:
+            u = np.array([math.cos(d.facing), math.sin(d.facing)])
+            sites[f"dock:{d.name}"] = tuple(
+                np.array(d.pick_point) - (rmax + cfg.staging_distance) * u
+            )
+        self._box_facing = np.array([b.facing for b in wmap.boxes])
+        for b in wmap.boxes:
+            u = np.array([math.cos(b.facing), math.sin(b.facing)])
+            sites[f"box:{b.name}"] = tuple(
+                np.array(b.drop_point) - (rmax + cfg.staging_distance) * u
+            )
+        for c in wmap.chargers:
+            sites[f"charger:{c.name}"] = (c.x, c.y)
+        self._n_docks, self._n_boxes = len(wmap.docks), len(wmap.boxes)
+        self._n_chargers = len(wmap.chargers)
+        self.planner = SitePlanner.cached(grid, sites, lookahead=pc.lookahead)
+        self._site_xy = self.planner.site_xy
+        # goal centres per robot: pick / drop point minus the robot's own radius along facing
+        pick = np.array([d.pick_point for d in wmap.docks]).reshape(-1, 2)
+        drop = np.array([b.drop_point for b in wmap.boxes]).reshape(-1, 2)
+        ud = np.stack([np.cos(self._dock_facing), np.sin(self._dock_facing)], -1).reshape(-1, 2)
+        ub = np.stack([np.cos(self._box_facing), np.sin(self._box_facing)], -1).reshape(-1, 2)
+        self._dock_goal = pick[None] - self.radius[:, None, None] * ud[None]  # (R, D, 2)
+        self._box_goal = drop[None] - self.radius[:, None, None] * ub[None]  # (R, B, 2)
+        self._charger_xy = np.array([[c.x, c.y] for c in wmap.chargers]).reshape(-1, 2)
+        n_types = len(wmap.freight_types)
+        self._box_of_type = np.zeros(n_types, dtype=np.int64)
+        for b in wmap.boxes:
+            for t in b.accepts:
+                self._box_of_type[t] = b.index
+        self._landmark_xy = np.array([[lm.x, lm.y] for lm in wmap.landmarks]).reshape(-1, 2)
+        self.localiser = make_localiser(
+            cfg.localisation, self._landmark_xy, free_space=grid, source="localisation"
+        )
+
+        # ---- individual behaviour layer
+        beh_path = folder / cfg.behaviours
+        doc = yaml.safe_load(beh_path.read_text())
+        doc = self._apply_ablations(doc)
+        bcfg = parse_controller_config(doc, source=str(beh_path))
+        self.system = build_behaviour_system(bcfg, n_envs=e, n_robots=r, source=str(beh_path))
+        self._lm_index = self.system.behaviour_index.get("landmarks")
+        self._gain: FloatArray | None = None
+        if not cfg.landmark_following:
+            self._gain = np.ones((e, r, self.system.n_behaviours))
+            for name, b in zip(self.system.behaviour_names, self.system.behaviours, strict=True):
+                if b.name == "landmark_following":
+                    self._gain[..., self.system.behaviour_index[name]] = 0.0
+
+        # ---- group coordination and communication
+        co_path = folder / cfg.coordination
+        ccfg = load_coordination_config(co_path)
+        self.coord_missions = tuple(ccfg.missions)
+        missing = [m for m in self.coord_missions if m not in self.system.mission_id]
+        if missing:
+            raise SpecError(
+                [
+                    Issue(
+                        "missions",
+                        f"missions {missing} are not missions of {beh_path.name} "
+                        f"({list(self.system.mission_names)})",
+                    )
+                ],
+                source=str(co_path),
+            )
+        self._mission_map = np.array([self.system.mission_id[m] for m in self.coord_missions])
+        robots = [
+            RobotSpec(t, tuple(str(x) for x in s.resources))
+            for t, s in zip(types, specs, strict=True)
+        ]
+        self.coordinator = build_group_coordinator(ccfg, robots, n_envs=e, source=str(co_path))
+        self.channel = CommunicationChannel.from_config(ccfg.communication, e, r)
+        self._dock_capacity = np.array([d.capacity for d in wmap.docks], dtype=np.float64)
+
+        # ---- per-robot bookkeeping
+        self._parking = np.zeros((e, r, 2))
+        self._time = 0.0
+        self._swaps = np.zeros((e, r), dtype=np.int64)
+        self._last = np.zeros((e, r), dtype=np.int64)
+        self._alive = np.ones((e, r), dtype=bool)
+        self._pose = np.zeros((e, r, 3))
+        self._unc = np.zeros((e, r))
+        self._navigating = np.zeros((e, r), dtype=bool)
+        nav = [s for s in self.system.submission_names if s.startswith("go_to_")]
+        self._nav_sub = np.array([s in nav for s in self.system.submission_names])
+        self._trace: Any = None
+
+    # ------------------------------------------------------------------ construction helpers
+
+    @staticmethod
+    def _layout(sc: Any) -> Any:
+        from hhamr_env.warehouse.world import build_map, build_params
+
+        return build_params(sc, build_map(sc)).layout
+
+    def _apply_ablations(self, doc: dict[str, Any]) -> dict[str, Any]:
+        cfg = self.config
+        if cfg.fatigue and cfg.composition is None:
+            return doc
+        doc = copy.deepcopy(doc)
+        if not cfg.fatigue:
+            for entry in doc.get("behaviours", {}).values():
+                if entry.get("fatigue"):
+                    entry["fatigue"] = {**entry["fatigue"], "fatigue_time": None}
+            for sub in doc.get("submissions", {}).values():
+                for f in (sub.get("fatigue") or {}).values():
+                    f["fatigue_time"] = None
+        if cfg.composition is not None:
+            for sub in doc.get("submissions", {}).values():
+                sub["composition"] = cfg.composition
+                if cfg.composition != "composition_table":
+                    sub.pop("table", None)
+        return doc
+
+    # ------------------------------------------------------------------ episode lifecycle
+
+    def _init_envs(self, mask: NDArray[np.bool_] | None, start_pose: FloatArray | None) -> None:
+        e, r = self.n_envs, self.n_robots
+        if start_pose is None:
+            region = np.asarray(self.scenario.robots.spawn.region, dtype=np.float64)
+            centre = region.mean(axis=0)
+            start_pose = np.zeros((e, r, 3))
+            start_pose[..., :2] = centre
+        sp = np.asarray(start_pose, dtype=np.float64)
+        std = np.asarray(self.config.start_pose_std)
+        sel = slice(None) if mask is None else mask
+        self._parking[sel] = sp[sel][..., :2]
+        self._pose[sel] = sp[sel]
+        if mask is None:
+            self.localiser.reset(sp, std, self._rng)
+        else:
+            self.localiser.reset(sp, std, self._rng, env_mask=mask)
+
+    def reset(
+        self,
+        obs: NDArray[np.float32],
+        *,
+        seed: int | None = None,
+        start_pose: FloatArray | None = None,
+    ) -> None:
+        """Start new episodes in every env (see :meth:`Controller.reset`)."""
+        root = np.random.default_rng(seed)
+        loc_rng, comm_rng, sys_rng = root.spawn(3)
+        self._rng = loc_rng
+        self._time = 0.0
+        self._init_envs(None, start_pose)
+        self.channel.reset(comm_rng)
+        self.coordinator.reset()
+        self.system.reset(sys_rng, time=0.0)
+        self._swaps[:] = 0
+        self._last[:] = self.system.mission
+        self._alive[:] = True
+
+    def reset_envs(
+        self,
+        mask: NDArray[np.bool_],
+        obs: NDArray[np.float32],
+        start_pose: FloatArray | None = None,
+    ) -> None:
+        """Start new episodes in the envs of ``mask`` (batched auto-reset)."""
+        mask = np.asarray(mask, dtype=bool)
+        if not mask.any():
+            return
+        self._init_envs(mask, start_pose)
+        self.channel.reset_envs(mask)
+        self.coordinator.reset(mask)
+        robots = np.broadcast_to(mask[:, None], (self.n_envs, self.n_robots))
+        missions = np.where(robots, self.system.initial_mission, self.system.mission)
+        self.system.assign(missions, time=self._time, restart=robots)
+        self._swaps[mask] = 0
+        self._last[mask] = self.system.mission[mask]
+        self._alive[mask] = True
+
+    # ------------------------------------------------------------------ the control step
+
+    def _site_percepts(self, raw: Any, pose: FloatArray) -> dict[str, Any]:
+        e, r = self.n_envs, self.n_robots
+        x, y, th = pose[..., 0], pose[..., 1], pose[..., 2]
+        xy = pose[..., :2]
+        p: dict[str, Any] = {}
+        # choose the dock with the most freight waiting (ties: the first)
+        dock = raw.dock_level.argmax(axis=-1) if self._n_docks > 1 else np.zeros((e, r), np.int64)
+        head = np.take_along_axis(raw.dock_head, dock[..., None], -1)[..., 0]
+        ftype = np.where(raw.load >= 0, raw.load, np.maximum(head, 0))
+        box = self._box_of_type[ftype]
+        if self._n_chargers:
+            dc = np.linalg.norm(xy[..., None, :] - self._charger_xy, axis=-1)
+            charger = dc.argmin(axis=-1)
+        else:
+            charger = np.zeros((e, r), np.int64)
+        ridx = np.arange(r)[None, :]
+        goals = {
+            "dock": (dock, self._dock_goal[ridx, dock], self._dock_facing[dock]),
+            "box": (self._n_docks + box, self._box_goal[ridx, box], self._box_facing[box]),
+            "charger": (
+                self._n_docks + self._n_boxes + charger,
+                self._charger_xy[charger] if self._n_chargers else xy,
+                None,
+            ),
+        }
+        for role, (site, goal, facing) in goals.items():
+            wp = self.planner.next_waypoint(xy, site)
+            d = wp.waypoints - xy
+            p[f"{role}_bearing"] = wrap_angle(np.arctan2(d[..., 1], d[..., 0]) - th)
+            p[f"{role}_distance"] = np.where(wp.reachable, wp.remaining, 0.0)
+            g = goal - xy
+            p[f"{role}_goal_distance"] = np.hypot(g[..., 0], g[..., 1])
+            p[f"{role}_goal_bearing"] = wrap_angle(np.arctan2(g[..., 1], g[..., 0]) - th)
+            if facing is not None:
+                err = wrap_angle(facing - th)
+                p[f"{role}_heading_error"] = err
+                p[f"{role}_heading_abs_error"] = np.abs(err)
+        p["charger_distance"] = p["charger_goal_distance"]
+        # parking: straight line to the start position (open floor in every preset)
+        g = self._parking - xy
+        p["parking_distance"] = np.hypot(g[..., 0], g[..., 1])
+        p["parking_bearing"] = wrap_angle(np.arctan2(g[..., 1], g[..., 0]) - th)
+        return p
+
+    def _obstacle_percepts(self, raw: Any) -> dict[str, Any]:
+        rng = raw.ranges
+        k = rng.argmin(axis=-1)
+        dmin = np.take_along_axis(rng, k[..., None], -1)[..., 0]
+        bearing = np.take_along_axis(raw.ray_angles, k[..., None], -1)[..., 0]
+        return {"obstacle_distance": dmin, "obstacle_bearing": wrap_angle(bearing)}
+
+    def _landmark_percepts(self, pose: FloatArray) -> dict[str, Any]:
+        d = self._landmark_xy[None, None] - pose[..., None, :2]  # (E, R, L, 2)
+        dist = np.hypot(d[..., 0], d[..., 1])
+        k = dist.argmin(axis=-1)
+        dk = np.take_along_axis(d, k[..., None, None], -2)[..., 0, :]
+        return {
+            "landmark_distance": np.take_along_axis(dist, k[..., None], -1)[..., 0],
+            "landmark_bearing": wrap_angle(np.arctan2(dk[..., 1], dk[..., 0]) - pose[..., 2]),
+        }
+
+    def act(self, obs: NDArray[np.float32], time: float | FloatArray = 0.0) -> NDArray[np.float32]:
+        """Run one control step of the whole architecture; return ``(E, R, 3)`` actions."""
+        self._time += self.dt
+        t = self._time
+        raw = self.perception(obs)
+        # global modelling: localisation
+        self.localiser.predict(raw.odometry)
+        self.localiser.update(raw.landmarks)
+        pose, cov = self.localiser.estimate()
+        unc = self.localiser.uncertainty()
+        self._pose, self._unc = pose, unc
+        alive = raw.battery > 0.0
+        self._alive = alive
+        # communication and group coordination
+        msgs = make_messages(
+            x=pose[..., 0],
+            y=pose[..., 1],
+            theta=pose[..., 2],
+            pos_std=unc,
+            heading_std=np.sqrt(np.maximum(cov[..., 2, 2], 0.0)),
+            battery=raw.battery,
+            mission=self.coordinator.mission,
+            state=self.system.sub,
+            load=(raw.load >= 0).astype(np.float64),
+            alive=alive,
+            timestamp=t,
+        )
+        inbox = self.channel.step(msgs)
+        waiting = (raw.dock_level * self._dock_capacity).sum(axis=-1).max(axis=-1)
+        result = self.coordinator.coordinate(inbox, arrival_level=waiting, time=t)
+        coord_mission = np.asarray(result.mission)
+        wanted = np.where(
+            coord_mission >= 0, self._mission_map[np.maximum(coord_mission, 0)], self.system.mission
+        )
+        self.system.assign(wanted, time=t)
+        changed = self.system.mission != self._last
+        self._swaps += changed
+        self._last[...] = self.system.mission
+        # percepts for the behaviours
+        percepts: dict[str, Any] = {
+            "loc_uncertainty": unc,
+            "loaded": (raw.load >= 0).astype(np.float64),
+            "unloaded": (raw.load < 0).astype(np.float64),
+            "battery": raw.battery,
+            "on_charger": raw.on_charger,
+            "at_dock": raw.at_dock,
+            "at_box": raw.at_box,
+        }
+        percepts.update(self._site_percepts(raw, pose))
+        percepts.update(self._obstacle_percepts(raw))
+        percepts.update(self._landmark_percepts(pose))
+        out = self.system.tick(percepts, t, motivation_gain=self._gain, enabled=alive)
+        f = out.outputs
+        self._navigating = self._nav_sub[self.system.sub] & alive
+        return self.actuation(f["v"], f["w"], f["grip"])
+
+    # ------------------------------------------------------------------ introspection
+
+    def diagnostics(self) -> dict[str, NDArray[Any]]:
+        """Pose estimate and uncertainty, mission, submission, navigating flag, swaps."""
+        return {
+            "pose_estimate": self._pose,
+            "pose_uncertainty": self._unc,
+            "mission": self.system.mission,
+            "submission": self.system.sub,
+            "navigating": self._navigating,
+            "mission_swaps": self._swaps,
+        }
