@@ -1,4 +1,4 @@
-"""The paper's hand-crafted warehouse controller: the baseline every learned variant is compared with.
+"""The paper's hand-crafted warehouse controller, the baseline of every comparison.
 
 One :class:`BaselineController` runs the whole architecture for ``n_envs x n_robots`` robots:
 
@@ -414,7 +414,7 @@ class BaselineController(Controller):
 
     def _site_percepts(self, raw: Any, pose: FloatArray) -> dict[str, Any]:
         e, r = self.n_envs, self.n_robots
-        x, y, th = pose[..., 0], pose[..., 1], pose[..., 2]
+        th = pose[..., 2]
         xy = pose[..., :2]
         p: dict[str, Any] = {}
         # choose the dock with the most freight waiting (ties: the first)
