@@ -228,6 +228,24 @@ def _point_rect_dist(x: float, y: float, x0: float, y0: float, x1: float, y1: fl
 
 
 @njit
+def _sort_by_x(pose: Any, e: int, order: Any) -> None:
+    """Sort ``order[e]`` (robot indices) by x, in place (insertion sort: O(n) when nearly sorted).
+
+    The order persists between steps, so it is nearly sorted every time; it is the broad phase
+    of contacts and of robot culling for the range sensors (sweep and prune along x).
+    """
+    n = order.shape[1]
+    for a in range(1, n):
+        k = order[e, a]
+        xk = pose[e, k, 0]
+        b = a - 1
+        while b >= 0 and pose[e, order[e, b], 0] > xk:
+            order[e, b + 1] = order[e, b]
+            b -= 1
+        order[e, b + 1] = k
+
+
+@njit
 def _observe_envs(
     mask: Any,
     pose: Any,
@@ -237,6 +255,7 @@ def _observe_envs(
     gripper: Any,
     alive: Any,
     contact: Any,
+    order: Any,
     odo: Any,
     queue: Any,
     queue_len: Any,
@@ -272,6 +291,7 @@ def _observe_envs(
     best_d: Any,
     best_l: Any,
     best_b: Any,
+    rank: Any,
 ) -> None:
     """Write the observation of every robot of every env with ``mask[e]`` (and the ray readings).
 
@@ -280,11 +300,11 @@ def _observe_envs(
     for e in range(pose.shape[0]):
         if mask[e]:
             _observe_one(
-                e, pose, battery, load, gripper, contact, odo, queue, queue_len, t, max_cycles,
+                e, pose, battery, load, gripper, contact, order, odo, queue, queue_len, t, max_cycles,
                 normals, obs, ranges, robot_type, rp, n_rays, ray_cos, ray_sin, ray_range,
                 ray_noise, ray_slot, fp, ip, rects, circles, landmarks, chargers, dock_pick,
                 dock_facing, dock_cap, box_drop, box_facing, obs_lo, obs_hi, rect_c, circ_c,
-                rob_c, best_d, best_l, best_b,
+                rob_c, best_d, best_l, best_b, rank,
             )  # fmt: skip
 
 
@@ -296,6 +316,7 @@ def _observe_one(
     load: Any,
     gripper: Any,
     contact: Any,
+    order: Any,
     odo: Any,
     queue: Any,
     queue_len: Any,
@@ -331,9 +352,15 @@ def _observe_one(
     best_d: Any,
     best_l: Any,
     best_b: Any,
+    rank: Any,
 ) -> None:
     """Observe the robots of env ``e``."""
     n = pose.shape[1]
+    _sort_by_x(pose, e, order)
+    r_big = 0.0
+    for a in range(n):
+        rank[order[e, a]] = a
+        r_big = max(r_big, rp[robot_type[a], R_RADIUS])
     n_rect = rects.shape[0]
     n_circ = circles.shape[0]
     n_lm = landmarks.shape[0]
@@ -373,14 +400,30 @@ def _observe_one(
                 circ_c[nc] = m
                 nc += 1
         nb = 0
-        for j in range(n):
-            if j == i:
-                continue
+        lim = reach + r_big
+        a = rank[i]
+        b = a + 1
+        while b < n:
+            j = order[e, b]
             ddx = pose[e, j, 0] - x
+            if ddx > lim:
+                break
             ddy = pose[e, j, 1] - y
             if math.sqrt(ddx * ddx + ddy * ddy) - rp[robot_type[j], R_RADIUS] <= reach:
                 rob_c[nb] = j
                 nb += 1
+            b += 1
+        b = a - 1
+        while b >= 0:
+            j = order[e, b]
+            ddx = pose[e, j, 0] - x
+            if -ddx > lim:
+                break
+            ddy = pose[e, j, 1] - y
+            if math.sqrt(ddx * ddx + ddy * ddy) - rp[robot_type[j], R_RADIUS] <= reach:
+                rob_c[nb] = j
+                nb += 1
+            b -= 1
         # -- range sensors
         ch = math.cos(th)
         sh = math.sin(th)
@@ -572,6 +615,7 @@ def _scratch(n: int, n_rect: int, n_circ: int, k_slots: int) -> Any:
         np.empty(k_slots, dtype=np.float64),
         np.empty(k_slots, dtype=np.int64),
         np.empty(k_slots, dtype=np.float64),
+        np.empty(max(n, 1), dtype=np.int64),
     )
 
 
@@ -585,6 +629,7 @@ def observe_kernel(
     gripper: Any,
     alive: Any,
     contact: Any,
+    order: Any,
     odo: Any,
     queue: Any,
     queue_len: Any,
@@ -616,15 +661,15 @@ def observe_kernel(
     obs_hi: Any,
 ) -> None:
     """Observe every env whose ``mask`` entry is True (used after resets)."""
-    rect_c, circ_c, rob_c, best_d, best_l, best_b = _scratch(
+    rect_c, circ_c, rob_c, best_d, best_l, best_b, rank = _scratch(
         pose.shape[1], rects.shape[0], circles.shape[0], ip[I_K]
     )
     _observe_envs(
-        mask, pose, vel, battery, load, gripper, alive, contact, odo, queue, queue_len, t,
+        mask, pose, vel, battery, load, gripper, alive, contact, order, odo, queue, queue_len, t,
         max_cycles, normals, obs, ranges, robot_type, rp, n_rays, ray_cos, ray_sin, ray_range,
         ray_noise, ray_slot, fp, ip, rects, circles, landmarks, chargers, dock_pick,
         dock_facing, dock_cap, box_drop, box_facing, obs_lo, obs_hi, rect_c, circ_c, rob_c,
-        best_d, best_l, best_b,
+        best_d, best_l, best_b, rank,
     )  # fmt: skip
 
 
@@ -653,6 +698,7 @@ def step_kernel(
     cnt: Any,
     fst: Any,
     rst: Any,
+    order: Any,
     rewards: Any,
     ev: Any,
     env_ev: Any,
@@ -718,7 +764,11 @@ def step_kernel(
     touch = np.empty(n, dtype=np.bool_)
     was_alive = np.empty(n, dtype=np.bool_)
     own = np.empty(n)
-    rect_c, circ_c, rob_c, best_d, best_l, best_b = _scratch(n, n_rect, n_circ, ip[I_K])
+    r_pair = 0.0
+    for i in range(n):
+        r_pair = max(r_pair, rp[robot_type[i], R_RADIUS])
+    r_pair = 2.0 * r_pair + margin
+    rect_c, circ_c, rob_c, best_d, best_l, best_b, rank = _scratch(n, n_rect, n_circ, ip[I_K])
     type_ptr = 0
     for e in range(n_env):
         truncated[e] = False
@@ -771,12 +821,19 @@ def step_kernel(
                 for i in range(n):
                     px[i] = 0.0
                     py[i] = 0.0
-                for i in range(n):
+                # broad phase: sweep and prune along x (pairs further apart than the two
+                # largest radii plus the margin cannot touch)
+                _sort_by_x(pose, e, order)
+                for a in range(n):
+                    i = order[e, a]
                     ri = rp[robot_type[i], R_RADIUS]
-                    for j in range(i + 1, n):
-                        rs = ri + rp[robot_type[j], R_RADIUS]
+                    for b in range(a + 1, n):
+                        j = order[e, b]
                         ddx = pose[e, j, 0] - pose[e, i, 0]
-                        if ddx > rs + margin or ddx < -rs - margin:
+                        if ddx > r_pair:
+                            break
+                        rs = ri + rp[robot_type[j], R_RADIUS]
+                        if ddx > rs + margin:
                             continue
                         ddy = pose[e, j, 1] - pose[e, i, 1]
                         d2 = ddx * ddx + ddy * ddy
@@ -1090,10 +1147,10 @@ def step_kernel(
             n_done += 1
 
     _observe_envs(
-        active, pose, vel, battery, load, gripper, alive, contact, odo, queue, queue_len, t,
+        active, pose, vel, battery, load, gripper, alive, contact, order, odo, queue, queue_len, t,
         max_cycles, normals, obs, ranges, robot_type, rp, n_rays, ray_cos, ray_sin, ray_range,
         ray_noise, ray_slot, fp, ip, rects, circles, landmarks, chargers, dock_pick,
         dock_facing, dock_cap, box_drop, box_facing, obs_lo, obs_hi, rect_c, circ_c, rob_c,
-        best_d, best_l, best_b,
+        best_d, best_l, best_b, rank,
     )  # fmt: skip
     return n_done

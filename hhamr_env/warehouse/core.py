@@ -140,6 +140,8 @@ class WarehouseCore:
         self._gripper = np.zeros((e, n), dtype=np.bool_)
         self._alive = np.ones((e, n), dtype=np.bool_)
         self._contact = np.zeros((e, n), dtype=np.bool_)
+        # robots sorted by x: broad-phase scratch kept between steps (nearly sorted each time)
+        self._order = np.tile(np.arange(n, dtype=np.int64), (e, 1))
         self._odo = np.zeros((e, n, 3))
         self._queue = np.full((e, d, p.max_queue), -1, dtype=np.int64)
         self._queue_time = np.zeros((e, d, p.max_queue))
@@ -244,6 +246,7 @@ class WarehouseCore:
         self._gripper[ids] = False
         self._alive[ids] = True
         self._contact[ids] = False
+        self._order[ids] = np.arange(n, dtype=np.int64)
         self._odo[ids] = 0.0
         self._queue[ids] = world.queue
         self._queue_time[ids] = 0.0
@@ -267,6 +270,7 @@ class WarehouseCore:
             self._gripper,
             self._alive,
             self._contact,
+            self._order,
             self._odo,
             self._queue,
             self._queue_len,
@@ -338,6 +342,7 @@ class WarehouseCore:
             self._cnt,
             self._fst,
             self._rst,
+            self._order,
             self._rewards,
             self._ev,
             self._env_ev,
