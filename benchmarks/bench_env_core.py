@@ -139,7 +139,8 @@ def main() -> None:
         r["ratio_to_4"] = r["ns_per_robot_step"] / base
         scaling.append(r)
         print(
-            f"hall-32 with {n:2d} robots x{n_envs:3d} envs: {r['ns_per_robot_step']:.0f} ns/robot-step "
+            f"hall-32 with {n:2d} robots x{n_envs:3d} envs: "
+            f"{r['ns_per_robot_step']:.0f} ns/robot-step "
             f"({r['ratio_to_4']:.2f}x of 4 robots; target <= 2)"
         )
     results["scaling_hall32"] = scaling

@@ -300,11 +300,11 @@ def _observe_envs(
     for e in range(pose.shape[0]):
         if mask[e]:
             _observe_one(
-                e, pose, battery, load, gripper, contact, order, odo, queue, queue_len, t, max_cycles,
-                normals, obs, ranges, robot_type, rp, n_rays, ray_cos, ray_sin, ray_range,
-                ray_noise, ray_slot, fp, ip, rects, circles, landmarks, chargers, dock_pick,
-                dock_facing, dock_cap, box_drop, box_facing, obs_lo, obs_hi, rect_c, circ_c,
-                rob_c, best_d, best_l, best_b, rank,
+                e, pose, battery, load, gripper, contact, order, odo, queue, queue_len, t,
+                max_cycles, normals, obs, ranges, robot_type, rp, n_rays, ray_cos, ray_sin,
+                ray_range, ray_noise, ray_slot, fp, ip, rects, circles, landmarks, chargers,
+                dock_pick, dock_facing, dock_cap, box_drop, box_facing, obs_lo, obs_hi, rect_c,
+                circ_c, rob_c, best_d, best_l, best_b, rank,
             )  # fmt: skip
 
 
