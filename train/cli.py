@@ -72,6 +72,126 @@ def bench(
         sys.argv = old_argv
 
 
+@app.command()
+def run(
+    scenario: Annotated[
+        str, typer.Option(help="scenario preset (see `hhamr scenarios`) or YAML path")
+    ] = "factory-4",
+    controller: Annotated[
+        str, typer.Option(help="registered controller: baseline, random, idle, ...")
+    ] = "baseline",
+    episodes: Annotated[int, typer.Option(min=1, help="number of episodes")] = 1,
+    seed: Annotated[int, typer.Option(min=0, help="seed of the first episode (then +1 each)")] = 0,
+    max_cycles: Annotated[
+        int | None, typer.Option(min=1, help="steps per episode (default: the scenario's)")
+    ] = None,
+    video: Annotated[
+        Path | None, typer.Option(help="video of the first episode (.mp4 or .gif)")
+    ] = None,
+    trace: Annotated[
+        Path | None,
+        typer.Option(help="folder for the first episode's trace, plots and mission diagrams"),
+    ] = None,
+    trace_robot: Annotated[
+        list[int] | None, typer.Option(help="robot to trace (repeatable; default 0)")
+    ] = None,
+    json_path: Annotated[
+        Path | None, typer.Option("--json", help="write the metrics to this JSON file")
+    ] = None,
+    set_: Annotated[
+        list[str] | None,
+        typer.Option("--set", help="scenario override KEY=VALUE (repeatable), e.g. n_robots=6"),
+    ] = None,
+    controller_arg: Annotated[
+        list[str] | None,
+        typer.Option(help="controller keyword argument KEY=VALUE (repeatable; YAML values)"),
+    ] = None,
+    migrate: Annotated[
+        list[str] | None,
+        typer.Option(
+            help="behaviour migration BEHAVIOUR=module:Class@TIME (repeatable; TIME in s)"
+        ),
+    ] = None,
+    video_fps: Annotated[float, typer.Option(min=1.0, help="video frame rate")] = 20.0,
+    video_speed: Annotated[
+        float, typer.Option(min=0.01, help="video playback speed relative to simulated time")
+    ] = 10.0,
+    progress: Annotated[bool, typer.Option(help="show a progress bar")] = True,
+) -> None:
+    """Run episodes of a controller, print a metrics table and write what was asked for."""
+    from rich.console import Console
+
+    from train import run as runner
+
+    try:
+        overrides = runner.parse_overrides(set_ or [])
+    except ValueError as exc:
+        raise typer.BadParameter(str(exc), param_hint="--set") from None
+    try:
+        kwargs = runner.parse_overrides(controller_arg or [])
+    except ValueError as exc:
+        raise typer.BadParameter(str(exc), param_hint="--controller-arg") from None
+    specs = []
+    for text in migrate or []:
+        try:
+            spec = runner.parse_migration(text)
+            spec.check_target()
+        except ValueError as exc:
+            raise typer.BadParameter(str(exc), param_hint="--migrate") from None
+        specs.append(spec)
+    from policies.registry import CONTROLLERS
+
+    if controller not in CONTROLLERS:
+        raise typer.BadParameter(
+            f"unknown controller {controller!r}; choose one of: {', '.join(sorted(CONTROLLERS))}",
+            param_hint="--controller",
+        )
+    if json_path is not None and json_path.is_dir():
+        raise typer.BadParameter(f"{str(json_path)!r} is a folder", param_hint="--json")
+    notes: list[str] = []
+    err = Console(stderr=True)
+    try:
+        results = runner.run_episodes(
+            scenario=scenario,
+            controller=controller,
+            episodes=episodes,
+            seed=seed,
+            max_cycles=max_cycles,
+            overrides=overrides,
+            controller_kwargs=kwargs,
+            video=video,
+            trace=trace,
+            trace_robots=trace_robot or None,
+            progress=progress,
+            migrations=specs,
+            video_fps=video_fps,
+            video_speed=video_speed,
+            notes=notes,
+        )
+    except runner.RunConfigError as exc:
+        err.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
+        raise typer.Exit(2) from None
+    out = Console()
+    runner.print_metrics_table(results, out, title=f"{controller} on {scenario}")
+    for note in notes:
+        out.print(note, highlight=False, soft_wrap=True)
+    if json_path is not None:
+        settings = {
+            "scenario": scenario,
+            "controller": controller,
+            "episodes": episodes,
+            "seed": seed,
+            "max_cycles": max_cycles,
+            "overrides": overrides,
+            "controller_kwargs": kwargs,
+            "migrations": [str(s) for s in specs],
+            "video": None if video is None else str(video),
+            "trace": None if trace is None else str(trace),
+        }
+        runner.write_metrics_json(json_path, results, settings)
+        out.print(f"metrics written to {json_path}", highlight=False, soft_wrap=True)
+
+
 def main() -> None:
     """Entry point of the ``hhamr`` console script."""
     app()

@@ -1,0 +1,401 @@
+"""Episode metrics of the warehouse: what one run of a controller achieved, and how it behaved.
+
+:class:`EpisodeMetrics` is the per-episode record (a JSON-serialisable dataclass) and
+:class:`MetricsRecorder` accumulates the figures the environment does not keep itself (pose
+error of the controller's estimate, idle and stuck robot-steps, mission swaps) while an episode
+runs. The recorder is batch-first: every update takes ``(n_envs, n_robots)`` arrays and does a
+handful of array operations, whatever the number of robots.
+
+Definitions (all over the robot-steps of *live* robots, i.e. robots whose battery has not run
+out; a robot-step is one robot during one control step):
+
+* **localisation RMSE**: root mean square, over live robot-steps, of the distance (m) between
+  the controller's ``diagnostics()["pose_estimate"]`` and the true position, and of the wrapped
+  heading difference (reported in degrees). The estimate returned after ``act(obs_t)`` is
+  compared with the true pose at ``t`` (the pose the observation was taken at). NaN when the
+  controller reports no pose estimate.
+* **idle fraction**: fraction of live robot-steps with ``|v| < 0.02 m/s`` and
+  ``|w| < 0.05 rad/s`` (true velocities after the step).
+* **stuck fraction**: fraction of live robot-steps, counted once ``stuck_window_s`` (5 s) of the
+  episode have passed, where the controller reports ``diagnostics()["navigating"]`` (its active
+  state wants the robot to move towards a site) and the robot's true position is less than
+  ``stuck_distance`` (0.10 m) away from where it was ``stuck_window_s`` earlier. A robot that
+  wants to go somewhere and has not got anywhere for 5 s is stuck, whatever the reason
+  (blocked, oscillating, pushing against a wall). NaN when the controller reports no
+  ``navigating`` flag.
+* **mission swaps**: per robot, the number of times ``diagnostics()["mission"]`` takes a valid
+  mission (``>= 0``) different from the last valid mission the robot had, summed over robots.
+  The first assignment is not a swap, and neither is a spell without a mission (``-1``) that
+  ends with the same mission again. ``None`` when the controller reports no mission.
+
+Freight, collision and battery figures come from
+:meth:`hhamr_env.warehouse.core.WarehouseCore.episode_metrics`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass, field, fields
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = [
+    "IDLE_ANGULAR_SPEED",
+    "IDLE_LINEAR_SPEED",
+    "METRIC_COLUMNS",
+    "NONDETERMINISTIC_FIELDS",
+    "STUCK_DISTANCE",
+    "STUCK_WINDOW_S",
+    "EpisodeMetrics",
+    "MetricColumn",
+    "MetricsRecorder",
+    "summarise",
+]
+
+#: A robot is idle below this linear speed (m/s) ...
+IDLE_LINEAR_SPEED = 0.02
+#: ... and below this angular speed (rad/s).
+IDLE_ANGULAR_SPEED = 0.05
+#: Look-back of the stuck test (s).
+STUCK_WINDOW_S = 5.0
+#: A navigating robot that moved less than this (m) over the look-back is stuck.
+STUCK_DISTANCE = 0.10
+
+#: Fields that depend on the machine, not on the seed (excluded from determinism checks).
+NONDETERMINISTIC_FIELDS = frozenset({"wall_seconds", "env_steps_per_s"})
+
+
+def _json_float(x: float) -> float | None:
+    return None if x is None or not math.isfinite(x) else float(x)
+
+
+@dataclass(slots=True)
+class EpisodeMetrics:
+    """What one episode of a controller in the warehouse achieved.
+
+    Args:
+        episode: Index of the episode in its run (0-based).
+        seed: Seed of the environment for this episode.
+        scenario: Scenario name.
+        controller: Controller name.
+        correct_deliveries: Freight dropped into a box that accepts its type.
+        deliveries_per_hour: Correct deliveries per simulated hour.
+        mean_delivery_time_s: Mean time (s) from a freight's arrival at the dock to its
+            delivery; NaN when nothing was delivered.
+        misdeliveries: Freight dropped into a box that does not accept its type.
+        collisions: Contact onsets summed over robots (a robot-robot contact counts twice).
+        battery_outs: Robots whose battery ran out.
+        pose_rmse_m: Position RMSE (m) of the controller's pose estimate; NaN if not reported.
+        heading_rmse_deg: Heading RMSE (deg) of the estimate; NaN if not reported.
+        idle_fraction: Fraction of live robot-steps spent standing still.
+        stuck_fraction: Fraction of live robot-steps spent stuck (see the module docstring);
+            NaN if the controller does not report ``navigating``.
+        mission_swaps: Changes of assigned mission, summed over robots; None if the controller
+            reports no mission.
+        sim_seconds: Simulated time (s).
+        steps: Control steps.
+        wall_seconds: Wall-clock time of the episode loop (s): controller, env, metrics (and
+            video frames when recording).
+        env_steps_per_s: Env steps per wall-clock second over steps 2..n (the first step is
+            left out: it may include JIT compilation of the env or the controller).
+        arrivals: Freight that entered the dock queues (initial queue included).
+        picks: Freight picked up from the docks.
+        distance_m: Distance driven by all robots (m).
+        migrations: Behaviour migrations requested for the episode, each a dict with
+            ``behaviour``, ``target``, ``time`` (requested, s), ``applied_at`` (s, or None if the
+            episode ended first) and ``error`` (None, or why the controller refused it; the old
+            behaviour then kept running).
+
+    """
+
+    episode: int
+    seed: int
+    scenario: str
+    controller: str
+    correct_deliveries: int
+    deliveries_per_hour: float
+    mean_delivery_time_s: float
+    misdeliveries: int
+    collisions: int
+    battery_outs: int
+    pose_rmse_m: float
+    heading_rmse_deg: float
+    idle_fraction: float
+    stuck_fraction: float
+    mission_swaps: int | None
+    sim_seconds: float
+    steps: int
+    wall_seconds: float
+    env_steps_per_s: float
+    arrivals: int = 0
+    picks: int = 0
+    distance_m: float = 0.0
+    migrations: list[dict[str, Any]] = field(default_factory=list)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return a JSON-safe dict (NaN and infinities become None)."""
+        out = asdict(self)
+        for k, v in out.items():
+            if isinstance(v, float):
+                out[k] = _json_float(v)
+        return out
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> EpisodeMetrics:
+        """Inverse of :meth:`to_dict` (None in a float field becomes NaN).
+
+        Raises:
+            ValueError: If a field is missing or unknown (the message names it).
+
+        """
+        names = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - names)
+        if unknown:
+            raise ValueError(f"unknown episode metrics fields {unknown}; known: {sorted(names)}")
+        kw: dict[str, Any] = dict(data)
+        for f in fields(cls):
+            if f.name not in kw:
+                continue
+            if f.type == "float" and kw[f.name] is None:
+                kw[f.name] = math.nan
+        try:
+            return cls(**kw)
+        except TypeError as exc:
+            raise ValueError(f"episode metrics record is incomplete: {exc}") from None
+
+    def deterministic_dict(self) -> dict[str, Any]:
+        """:meth:`to_dict` without the wall-clock fields (equal for equal seeds)."""
+        d = self.to_dict()
+        for k in NONDETERMINISTIC_FIELDS:
+            d.pop(k)
+        return d
+
+
+@dataclass(frozen=True, slots=True)
+class MetricColumn:
+    """A metric shown in the runner's table.
+
+    Args:
+        name: Field of :class:`EpisodeMetrics`.
+        header: Column header (short, with unit).
+        fmt: Format spec of one value.
+        summary_fmt: Format spec of the mean and standard deviation (default: ``fmt``).
+
+    """
+
+    name: str
+    header: str
+    fmt: str
+    summary_fmt: str | None = None
+
+
+#: The metrics of the per-episode table, in order.
+METRIC_COLUMNS: tuple[MetricColumn, ...] = (
+    MetricColumn("correct_deliveries", "deliv.", ".0f", ".1f"),
+    MetricColumn("deliveries_per_hour", "deliv./h", ".1f"),
+    MetricColumn("mean_delivery_time_s", "arr.→deliv. s", ".1f"),
+    MetricColumn("misdeliveries", "misdeliv.", ".0f", ".1f"),
+    MetricColumn("collisions", "collis.", ".0f", ".1f"),
+    MetricColumn("battery_outs", "batt. out", ".0f", ".1f"),
+    MetricColumn("pose_rmse_m", "pos. RMSE m", ".3f"),
+    MetricColumn("heading_rmse_deg", "head. RMSE °", ".2f"),
+    MetricColumn("idle_fraction", "idle", ".3f"),
+    MetricColumn("stuck_fraction", "stuck", ".3f"),
+    MetricColumn("mission_swaps", "swaps", ".0f", ".1f"),
+    MetricColumn("sim_seconds", "sim s", ".0f"),
+    MetricColumn("env_steps_per_s", "steps/s", ".0f"),
+)
+
+
+def summarise(episodes: Sequence[EpisodeMetrics]) -> dict[str, dict[str, float | int | None]]:
+    """Mean and sample standard deviation of every numeric metric over episodes.
+
+    Missing values (NaN, None) are left out of a metric's statistics; ``n`` says how many
+    episodes it has. The standard deviation uses ``ddof=1`` (0 for a single value).
+
+    Args:
+        episodes: Episode records.
+
+    Returns:
+        ``{field: {"mean": ..., "std": ..., "n": ...}}`` with None where nothing is known.
+
+    """
+    out: dict[str, dict[str, float | int | None]] = {}
+    if not episodes:
+        return out
+    for f in fields(EpisodeMetrics):
+        if f.name in ("episode", "seed", "scenario", "controller", "migrations"):
+            continue
+        vals = [getattr(e, f.name) for e in episodes]
+        x = np.array([v for v in vals if v is not None], dtype=np.float64)
+        x = x[np.isfinite(x)]
+        if x.size == 0:
+            out[f.name] = {"mean": None, "std": None, "n": 0}
+            continue
+        std = float(x.std(ddof=1)) if x.size > 1 else 0.0
+        out[f.name] = {"mean": float(x.mean()), "std": std, "n": int(x.size)}
+    return out
+
+
+def _wrap(a: NDArray[np.float64]) -> NDArray[np.float64]:
+    return np.remainder(a + np.pi, 2.0 * np.pi) - np.pi
+
+
+class MetricsRecorder:
+    """Accumulates the controller-side metrics of one episode per env of a batch.
+
+    Call :meth:`reset` at the start of an episode, then per control step
+    :meth:`before_step` (after ``controller.act``: true pose at the observation, the
+    controller's diagnostics, alive flags) and :meth:`after_step` (true velocities and alive
+    flags after the step). Definitions are in the module docstring.
+
+    Args:
+        n_envs: Envs in the batch.
+        n_robots: Robots per env.
+        dt: Control period (s).
+        stuck_window_s: Look-back of the stuck test (s).
+        stuck_distance: Distance (m) under which a navigating robot counts as stuck.
+        idle_linear_speed: Idle threshold on ``|v|`` (m/s).
+        idle_angular_speed: Idle threshold on ``|w|`` (rad/s).
+
+    Raises:
+        ValueError: For non-positive sizes, period, window or thresholds.
+
+    """
+
+    def __init__(
+        self,
+        n_envs: int,
+        n_robots: int,
+        dt: float,
+        *,
+        stuck_window_s: float = STUCK_WINDOW_S,
+        stuck_distance: float = STUCK_DISTANCE,
+        idle_linear_speed: float = IDLE_LINEAR_SPEED,
+        idle_angular_speed: float = IDLE_ANGULAR_SPEED,
+    ) -> None:
+        for name, v in (
+            ("n_envs", n_envs),
+            ("n_robots", n_robots),
+            ("dt", dt),
+            ("stuck_window_s", stuck_window_s),
+            ("stuck_distance", stuck_distance),
+            ("idle_linear_speed", idle_linear_speed),
+            ("idle_angular_speed", idle_angular_speed),
+        ):
+            if not v > 0:
+                raise ValueError(f"MetricsRecorder: {name} must be > 0, got {v!r}")
+        self.n_envs = int(n_envs)
+        self.n_robots = int(n_robots)
+        self.dt = float(dt)
+        self.window = max(1, round(stuck_window_s / dt))
+        self.stuck_distance_sq = float(stuck_distance) ** 2
+        self.idle_v = float(idle_linear_speed)
+        self.idle_w = float(idle_angular_speed)
+        self._hist = np.zeros((self.window, self.n_envs, self.n_robots, 2))
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget everything (start of an episode in every env)."""
+        e, r = self.n_envs, self.n_robots
+        self._step = 0
+        self.live_steps = np.zeros(e, dtype=np.int64)
+        self.idle_steps = np.zeros(e, dtype=np.int64)
+        self.pose_sq = np.zeros(e)
+        self.heading_sq = np.zeros(e)
+        self.pose_n = np.zeros(e, dtype=np.int64)
+        self.stuck_steps = np.zeros(e, dtype=np.int64)
+        self.stuck_live = np.zeros(e, dtype=np.int64)
+        self.swaps = np.zeros(e, dtype=np.int64)
+        self._last_mission = np.full((e, r), -1, dtype=np.int64)
+        self.has_pose = False
+        self.has_navigating = False
+        self.has_mission = False
+
+    def before_step(
+        self,
+        true_pose: NDArray[np.float64],
+        alive: NDArray[np.bool_],
+        diagnostics: Mapping[str, NDArray[Any]],
+    ) -> None:
+        """Record the controller's view at the observation of this step.
+
+        Args:
+            true_pose: ``(E, R, 3)`` true pose when the observation was taken.
+            alive: ``(E, R)`` robots alive at that time.
+            diagnostics: The controller's :meth:`~policies.base.Controller.diagnostics`.
+
+        """
+        est = diagnostics.get("pose_estimate")
+        if est is not None:
+            self.has_pose = True
+            d = est[..., :2] - true_pose[..., :2]
+            sq = np.einsum("erk,erk->er", d, d)
+            h = _wrap(est[..., 2] - true_pose[..., 2])
+            self.pose_sq += np.where(alive, sq, 0.0).sum(axis=1)
+            self.heading_sq += np.where(alive, h * h, 0.0).sum(axis=1)
+            self.pose_n += alive.sum(axis=1)
+        nav = diagnostics.get("navigating")
+        if nav is not None:
+            self.has_navigating = True
+            slot = self._step % self.window
+            xy = true_pose[..., :2]
+            if self._step >= self.window:
+                d = xy - self._hist[slot]
+                moved_sq = np.einsum("erk,erk->er", d, d)
+                stuck = alive & nav & (moved_sq < self.stuck_distance_sq)
+                self.stuck_steps += stuck.sum(axis=1)
+                self.stuck_live += alive.sum(axis=1)
+            self._hist[slot] = xy
+        mission = diagnostics.get("mission")
+        if mission is not None:
+            self.has_mission = True
+            m = np.asarray(mission)
+            last = self._last_mission
+            self.swaps += ((m >= 0) & (last >= 0) & (m != last)).sum(axis=1)
+            self._last_mission = np.where(m >= 0, m, last)
+        self._step += 1
+
+    def after_step(self, velocity: NDArray[np.float64], alive: NDArray[np.bool_]) -> None:
+        """Record the motion of the step.
+
+        Args:
+            velocity: ``(E, R, 2)`` true linear (m/s) and angular (rad/s) velocity after it.
+            alive: ``(E, R)`` robots alive after it.
+
+        """
+        idle = (np.abs(velocity[..., 0]) < self.idle_v) & (np.abs(velocity[..., 1]) < self.idle_w)
+        self.idle_steps += (idle & alive).sum(axis=1)
+        self.live_steps += alive.sum(axis=1)
+
+    def results(self, env: int = 0) -> dict[str, Any]:
+        """The recorded metrics of one env.
+
+        Args:
+            env: Env index in the batch.
+
+        Returns:
+            ``pose_rmse_m``, ``heading_rmse_deg``, ``idle_fraction``, ``stuck_fraction``,
+            ``mission_swaps`` (NaN / None where the controller did not report what they need,
+            NaN where there were no robot-steps to average over).
+
+        """
+        nan = math.nan
+        n = int(self.pose_n[env])
+        pos = math.sqrt(self.pose_sq[env] / n) if self.has_pose and n else nan
+        head = math.degrees(math.sqrt(self.heading_sq[env] / n)) if self.has_pose and n else nan
+        live = int(self.live_steps[env])
+        idle = self.idle_steps[env] / live if live else nan
+        sl = int(self.stuck_live[env])
+        stuck = self.stuck_steps[env] / sl if self.has_navigating and sl else nan
+        swaps = int(self.swaps[env]) if self.has_mission else None
+        return {
+            "pose_rmse_m": float(pos),
+            "heading_rmse_deg": float(head),
+            "idle_fraction": float(idle),
+            "stuck_fraction": float(stuck),
+            "mission_swaps": swaps,
+        }

@@ -1,0 +1,852 @@
+"""The episode runner: a controller drives the warehouse for a few episodes, with metrics.
+
+:func:`run_episodes` is what ``hhamr run`` calls, and what scripts call to evaluate a
+controller::
+
+    from train.run import run_episodes
+    results = run_episodes("factory-4", "baseline", episodes=10, seed=0)
+    print(results[0].correct_deliveries, results[0].pose_rmse_m)
+
+Each episode ``i`` runs on a fresh :class:`~hhamr_env.warehouse.core.WarehouseCore` reset with
+seed ``seed + i`` (one env, no auto-reset) and a freshly built controller seeded with
+:func:`controller_seed` of that seed, so an episode's result does not depend on how many
+episodes were asked for or which came before it: episode 2 of a run from seed 0 is episode 1 of
+a run from seed 1. Per step the loop does ``actions = controller.act(obs, t)``,
+``core.step(actions)`` and a few array operations for the metrics (:mod:`train.metrics`).
+
+Optional hooks, all duck-typed so that any :class:`~policies.base.Controller` works:
+
+* ``controller.start_trace(robots)``: called before the first episode when a trace is asked
+  for, so the controller can start recording;
+* ``controller.trace_export(dir, robots)``: called after the first episode; afterwards, if
+  :mod:`hhamr_arch.plotting` / :mod:`hhamr_arch.diagrams` are installed, the paper's Figure 3/4
+  plots and the mission diagrams are written next to the trace (:func:`write_trace_pictures`);
+* ``controller.migrate(behaviour, target)``: behaviour migration (paper 6.2) at a simulated
+  time, from ``--migrate BEHAVIOUR=module:Class@TIME``; if the controller lists its behaviours in
+  ``behaviour_names``, unknown names are refused before anything runs. A migration the
+  controller refuses while running is recorded in the episode's metrics and the old behaviour
+  keeps running.
+
+Files (video, JSON) are written atomically: to a temporary file in the same folder, then
+renamed, so a failed run never leaves a half-written or clobbered file behind.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib
+import importlib.util
+import math
+import os
+import tempfile
+import time as _time
+import warnings
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass
+from importlib.metadata import entry_points
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from train.metrics import EpisodeMetrics, MetricsRecorder
+
+__all__ = [
+    "BEHAVIOUR_ENTRY_POINT_GROUP",
+    "MigrationSpec",
+    "RunConfigError",
+    "atomic_path",
+    "controller_seed",
+    "metrics_table",
+    "parse_migration",
+    "parse_override",
+    "parse_overrides",
+    "print_metrics_table",
+    "run_episodes",
+    "write_metrics_json",
+    "write_trace_pictures",
+]
+
+#: Entry-point group where behaviour implementations for migration may be registered.
+BEHAVIOUR_ENTRY_POINT_GROUP = "hhamr.behaviours"
+
+#: Mixed into the episode seed to seed the controller (a stream independent of the env's).
+_CONTROLLER_STREAM = 0x5EED_C0DE
+
+#: Steps between two progress-bar updates.
+_PROGRESS_EVERY = 200
+
+
+class RunConfigError(ValueError):
+    """A run was asked for with a bad argument; raised before any episode runs.
+
+    The message says what is wrong and how to fix it (the CLI prints it as a one-line error).
+    """
+
+
+# ----------------------------------------------------------------------------------------------
+# small parsers (shared with the CLI)
+
+
+def controller_seed(seed: int) -> int:
+    """Seed of the controller for the episode whose env has ``seed``.
+
+    Derived with :class:`numpy.random.SeedSequence` from ``(seed, stream)`` so that the
+    controller's random stream is independent of the env's (seeding both with the same integer
+    would give them identical streams).
+
+    Args:
+        seed: The episode's env seed (>= 0).
+
+    """
+    return int(np.random.SeedSequence((int(seed), _CONTROLLER_STREAM)).generate_state(1)[0])
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """Parse one scenario override ``key=value`` (``--set``).
+
+    The value is read as YAML, so ``n_robots=6`` gives an int, ``true_pose=true`` a bool and
+    ``battery.initial=[0.5, 1.0]`` a list; anything else stays a string. Keys are checked
+    by :func:`hhamr_env.load_scenario` (field paths with dots, or its aliases).
+
+    Raises:
+        ValueError: If there is no ``=`` or the key is empty.
+
+    """
+    key, sep, value = text.partition("=")
+    key = key.strip()
+    if not sep or not key:
+        raise RunConfigError(
+            f"scenario override {text!r} must look like KEY=VALUE, e.g. n_robots=6 or "
+            f"battery.capacity=50"
+        )
+    try:
+        parsed = yaml.safe_load(value) if value.strip() else ""
+    except yaml.YAMLError:
+        parsed = value
+    return key, parsed
+
+
+def parse_overrides(items: Sequence[str]) -> dict[str, Any]:
+    """Parse several ``key=value`` overrides (later ones win); see :func:`parse_override`."""
+    return dict(parse_override(t) for t in items)
+
+
+@dataclass(frozen=True, slots=True)
+class MigrationSpec:
+    """A behaviour migration to apply during every episode.
+
+    Args:
+        behaviour: Instance name of the behaviour to replace.
+        target: New implementation: ``package.module:ClassName``, ``path/to/file.py:ClassName``
+            or the name of an entry point of group ``hhamr.behaviours``.
+        time: Simulated time (s) at which it is applied: before the first control step whose
+            time is >= ``time`` (between two ticks).
+
+    """
+
+    behaviour: str
+    target: str
+    time: float
+
+    def __str__(self) -> str:
+        return f"{self.behaviour}={self.target}@{self.time:g}"
+
+    def check_target(self) -> None:
+        """Check that the target can be loaded (imports its module; reads no behaviour code).
+
+        Raises:
+            ValueError: If the module, file, class or entry point does not exist.
+
+        """
+        target = self.target
+        if ":" not in target:
+            names = {ep.name for ep in entry_points(group=BEHAVIOUR_ENTRY_POINT_GROUP)}
+            if target not in names:
+                raise RunConfigError(
+                    f"migration {self}: {target!r} is not module:Class, file.py:Class or a "
+                    f"registered entry point of group {BEHAVIOUR_ENTRY_POINT_GROUP!r} "
+                    f"(registered: {sorted(names) or 'none'})"
+                )
+            return
+        module, _, attr = target.rpartition(":")
+        if not module or not attr:
+            raise RunConfigError(f"migration {self}: target must be module:Class, got {target!r}")
+        if module.endswith(".py"):
+            if not Path(module).is_file():
+                raise RunConfigError(f"migration {self}: file {module!r} does not exist")
+            return
+        try:
+            found = importlib.util.find_spec(module) is not None
+        except (ImportError, ValueError):
+            found = False
+        if not found:
+            raise RunConfigError(f"migration {self}: cannot find module {module!r}")
+        try:
+            mod = importlib.import_module(module)
+        except Exception as exc:
+            raise RunConfigError(f"migration {self}: importing {module!r} failed: {exc}") from exc
+        if not hasattr(mod, attr):
+            raise RunConfigError(f"migration {self}: module {module!r} has no attribute {attr!r}")
+
+
+def parse_migration(spec: str) -> MigrationSpec:
+    """Parse ``BEHAVIOUR=TARGET@TIME`` (``--migrate``), e.g. ``avoid=my_pkg.avoid:Avoid@60``.
+
+    Only the syntax is checked here; :meth:`MigrationSpec.check_target` checks the target.
+
+    Raises:
+        ValueError: If a part is missing or the time is not a non-negative number of seconds.
+
+    """
+    example = "e.g. avoid=my_pkg.behaviours:BetterAvoid@60"
+    name, sep, rest = spec.partition("=")
+    name = name.strip()
+    if not sep or not name:
+        raise RunConfigError(
+            f"migration {spec!r} must look like BEHAVIOUR=module:Class@TIME ({example})"
+        )
+    target, sep, when = rest.rpartition("@")
+    target = target.strip()
+    if not sep or not target:
+        raise RunConfigError(
+            f"migration {spec!r} needs a target and a time, BEHAVIOUR=module:Class@TIME ({example})"
+        )
+    try:
+        t = float(when)
+    except ValueError:
+        raise RunConfigError(
+            f"migration {spec!r}: time {when!r} is not a number of seconds ({example})"
+        ) from None
+    if not math.isfinite(t) or t < 0:
+        raise RunConfigError(f"migration {spec!r}: time must be >= 0 seconds, got {when!r}")
+    return MigrationSpec(name, target, t)
+
+
+# ----------------------------------------------------------------------------------------------
+# files
+
+
+def _temp_next_to(final: Path) -> Path:
+    final.parent.mkdir(parents=True, exist_ok=True)
+    fd, name = tempfile.mkstemp(dir=final.parent, prefix=f".{final.name}.", suffix=final.suffix)
+    os.close(fd)
+    return Path(name)
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
+    """Yield a temporary path next to ``path``; rename it onto ``path`` if the block succeeds.
+
+    The temporary file keeps ``path``'s suffix (writers that pick a format by extension work).
+    On an exception it is removed and ``path`` is left as it was.
+
+    Args:
+        path: The file to write.
+
+    """
+    final = Path(path)
+    tmp = _temp_next_to(final)
+    try:
+        yield tmp
+        os.replace(tmp, final)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+class _VideoRecorder:
+    """Streams frames of env 0 to an MP4 / GIF through :mod:`hhamr_env.render`."""
+
+    def __init__(self, core: Any, path: Path, fps: float, stride: int) -> None:
+        suffix = path.suffix.lower()
+        if suffix not in (".mp4", ".gif"):
+            raise RunConfigError(f"video file {str(path)!r} must end in .mp4 or .gif")
+        try:
+            render = importlib.import_module("hhamr_env.render")
+            renderer_cls = render.Renderer
+        except (ImportError, AttributeError) as exc:
+            raise RunConfigError(
+                f"writing a video needs hhamr_env.render.Renderer, which is not available: {exc}"
+            ) from exc
+        import imageio.v2 as imageio
+
+        self.path = path
+        self.stride = max(1, int(stride))
+        self.renderer = renderer_cls(core, render_mode="rgb_array")
+        self.even = suffix == ".mp4"
+        self.tmp = _temp_next_to(path)
+        kw: dict[str, Any] = {"fps": fps}
+        if suffix == ".mp4":
+            kw.update(codec="libx264", macro_block_size=1, quality=7)
+        else:
+            kw = {"duration": 1000.0 / fps, "loop": 0}
+        try:
+            self.writer = imageio.get_writer(self.tmp, **kw)
+        except BaseException:
+            self.tmp.unlink(missing_ok=True)
+            raise
+        self.frames = 0
+
+    def frame(self, step: int) -> None:
+        if step % self.stride:
+            return
+        img = np.asarray(self.renderer.render(), dtype=np.uint8)
+        if self.even and (img.shape[0] % 2 or img.shape[1] % 2):  # H.264 needs even sizes
+            img = np.pad(img, ((0, img.shape[0] % 2), (0, img.shape[1] % 2), (0, 0)), mode="edge")
+        self.writer.append_data(img)
+        self.frames += 1
+
+    def close(self, ok: bool) -> None:
+        try:
+            self.writer.close()
+            close = getattr(self.renderer, "close", None)
+            if close is not None:
+                close()
+            if ok:
+                os.replace(self.tmp, self.path)
+        finally:
+            self.tmp.unlink(missing_ok=True)
+
+
+# ----------------------------------------------------------------------------------------------
+# trace pictures
+
+
+def _call_first(module: Any, names: Sequence[str], *args: Any, **kwargs: Any) -> bool:
+    for name in names:
+        fn = getattr(module, name, None)
+        if callable(fn):
+            fn(*args, **kwargs)
+            return True
+    return False
+
+
+def write_trace_pictures(
+    trace_dir: str | os.PathLike[str],
+    robots: Sequence[int],
+    controller: Any = None,
+    exported: Any = None,
+) -> list[str]:
+    """Write the Figure 3/4 plots and mission diagrams for the traces found in ``trace_dir``.
+
+    Uses :mod:`hhamr_arch.plotting` and :mod:`hhamr_arch.diagrams` when they are installed
+    (each is optional): for each trace file (``exported``, what ``trace_export`` returned, or
+    every ``*.npz`` in the folder) and each robot, ``plotting.write_trace_plots(trace, out_dir,
+    robots=...)`` when it exists; otherwise, for whichever exist, ``plot_figure3``,
+    ``plot_figure4`` and ``plot_state_path`` with ``(trace, robot=k, path=...)``. Diagrams: the
+    controller's ``write_diagrams(dir)`` if it has one, else ``diagrams.write_trace_diagrams(
+    trace, out_dir)`` when it exists.
+
+    Args:
+        trace_dir: Folder the controller exported its trace into.
+        robots: Robots whose plots to draw (indices in env 0).
+        controller: The controller (for its own diagram hook).
+        exported: What ``trace_export`` returned (a path, a list of paths, or None).
+
+    Returns:
+        Notes on what was written or skipped (for the CLI to show).
+
+    """
+    out = Path(trace_dir)
+    notes: list[str] = []
+    if isinstance(exported, str | os.PathLike):
+        traces = [Path(exported)]
+    elif isinstance(exported, list | tuple) and all(
+        isinstance(p, str | os.PathLike) for p in exported
+    ):
+        traces = [Path(p) for p in exported]
+    else:
+        traces = sorted(out.glob("*.npz"))
+    traces = [p for p in traces if p.suffix == ".npz"]
+    try:
+        plotting = importlib.import_module("hhamr_arch.plotting")
+    except ImportError:
+        plotting = None
+        notes.append("plots skipped: hhamr_arch.plotting is not available")
+    if plotting is not None:
+        for tr in traces:
+            if _call_first(plotting, ("write_trace_plots",), tr, out, robots=list(robots)):
+                notes.append(f"plots of {tr.name} written to {out}")
+                continue
+            drawn = []
+            for k in robots:
+                for fig, names in (
+                    ("figure3", ("plot_figure3",)),
+                    ("figure4", ("plot_figure4",)),
+                    ("states", ("plot_state_path",)),
+                ):
+                    png = out / f"{tr.stem}.robot{k}.{fig}.png"
+                    if _call_first(plotting, names, tr, robot=k, path=png):
+                        drawn.append(png.name)
+            notes.append(
+                f"plots of {tr.name}: {', '.join(drawn)}"
+                if drawn
+                else "plots skipped: hhamr_arch.plotting has no known plot function"
+            )
+    hook = getattr(controller, "write_diagrams", None)
+    if callable(hook):
+        hook(out)
+        notes.append(f"mission diagrams written to {out}")
+        return notes
+    try:
+        diagrams = importlib.import_module("hhamr_arch.diagrams")
+    except ImportError:
+        notes.append("diagrams skipped: hhamr_arch.diagrams is not available")
+        return notes
+    done = any(_call_first(diagrams, ("write_trace_diagrams",), tr, out) for tr in traces)
+    notes.append(
+        f"mission diagrams written to {out}"
+        if done
+        else "diagrams skipped: no diagram hook on the controller or in hhamr_arch.diagrams"
+    )
+    return notes
+
+
+# ----------------------------------------------------------------------------------------------
+# the runner
+
+
+class _Progress:
+    """A rich progress bar over all steps of the run (or nothing)."""
+
+    def __init__(self, enabled: bool, total: int, episodes: int) -> None:
+        self._bar: Any = None
+        if enabled:
+            from rich.progress import (
+                BarColumn,
+                MofNCompleteColumn,
+                Progress,
+                TextColumn,
+                TimeElapsedColumn,
+                TimeRemainingColumn,
+            )
+
+            self._bar = Progress(
+                TextColumn("[bold]{task.description}"),
+                BarColumn(),
+                MofNCompleteColumn(),
+                TextColumn("steps"),
+                TimeElapsedColumn(),
+                TimeRemainingColumn(),
+                transient=False,
+            )
+            self._bar.start()
+            self._task = self._bar.add_task(f"episode 1/{episodes}", total=total)
+
+    def advance(self, n: int, description: str | None = None) -> None:
+        if self._bar is not None:
+            if description is None:
+                self._bar.advance(self._task, n)
+            else:
+                self._bar.update(self._task, advance=n, description=description)
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.stop()
+
+
+def _build_controller(
+    controller: str | Callable[..., Any],
+    scenario: Any,
+    kwargs: Mapping[str, Any],
+) -> tuple[Any, str]:
+    if isinstance(controller, str):
+        from policies.registry import make_controller
+
+        return make_controller(controller, scenario, 1, **kwargs), controller
+    ctrl = controller(scenario, 1, **kwargs)
+    return ctrl, str(getattr(ctrl, "name", "") or type(ctrl).__name__)
+
+
+def run_episodes(
+    scenario: str | Any = "factory-4",
+    controller: str | Callable[..., Any] = "baseline",
+    episodes: int = 1,
+    seed: int = 0,
+    max_cycles: int | None = None,
+    overrides: Mapping[str, Any] | None = None,
+    controller_kwargs: Mapping[str, Any] | None = None,
+    video: str | os.PathLike[str] | None = None,
+    trace: str | os.PathLike[str] | None = None,
+    trace_robots: Sequence[int] | None = None,
+    progress: bool = True,
+    migrations: Sequence[MigrationSpec | str] = (),
+    *,
+    video_fps: float = 20.0,
+    video_speed: float = 10.0,
+    notes: list[str] | None = None,
+) -> list[EpisodeMetrics]:
+    """Run ``episodes`` episodes of a controller in a scenario and return their metrics.
+
+    Args:
+        scenario: Preset name, YAML path or ``hhamr_env.Scenario``.
+        controller: Registered controller name (:mod:`policies.registry`) or a factory called
+            as ``factory(scenario, n_envs, **controller_kwargs)`` (a Controller class works).
+        episodes: Number of episodes; episode ``i`` uses env seed ``seed + i``.
+        seed: Seed of the first episode (>= 0).
+        max_cycles: Steps per episode (default: the scenario's ``control.max_cycles``).
+        overrides: Scenario overrides (see :func:`hhamr_env.load_scenario`).
+        controller_kwargs: Extra keyword arguments of the controller factory.
+        video: Write a video of the first episode here (``.mp4`` or ``.gif``).
+        trace: Export the controller's trace of the first episode into this folder, with
+            plots and diagrams where available (see the module docstring).
+        trace_robots: Robots (indices) to trace; default robot 0.
+        progress: Show a rich progress bar.
+        migrations: Behaviour migrations (:class:`MigrationSpec` or ``"name=target@time"``)
+            applied in every episode.
+        video_fps: Frame rate of the video.
+        video_speed: Playback speed of the video relative to simulated time (one frame every
+            ``round(video_speed / (video_fps * dt))`` steps, at least every step).
+        notes: If given, human-readable notes on what was written (trace files, plots,
+            failed migrations) are appended to it.
+
+    Returns:
+        One :class:`~train.metrics.EpisodeMetrics` per episode.
+
+    Raises:
+        RunConfigError: For a bad argument, an unknown scenario / override / controller, a
+            bad migration (syntax, unknown target, unknown behaviour, time after the episode
+            end, or a controller without ``migrate``), a bad video path or no renderer for a
+            video; raised before any episode runs.
+
+    """
+    from hhamr_env.warehouse.core import WarehouseCore
+
+    if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
+        raise RunConfigError(f"episodes must be a positive integer, got {episodes!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise RunConfigError(f"seed must be a non-negative integer, got {seed!r}")
+    seed = int(seed)
+    robots = [0] if trace_robots is None else [int(r) for r in trace_robots]
+    specs = [parse_migration(m) if isinstance(m, str) else m for m in migrations]
+    for spec in specs:
+        spec.check_target()
+    specs.sort(key=lambda s: s.time)
+    if video is not None and Path(video).suffix.lower() not in (".mp4", ".gif"):
+        raise RunConfigError(f"video file {str(video)!r} must end in .mp4 or .gif")
+    if not video_fps > 0 or not video_speed > 0:
+        raise RunConfigError("video_fps and video_speed must be > 0")
+
+    try:
+        core = WarehouseCore(
+            scenario, n_envs=1, auto_reset=False, max_cycles=max_cycles, **dict(overrides or {})
+        )
+    except ValueError as exc:  # ScenarioError, bad max_cycles
+        raise RunConfigError(str(exc)) from exc
+    sc = core.scenario
+    n_robots = core.n_robots
+    bad = [r for r in robots if not 0 <= r < n_robots]
+    if bad:
+        raise RunConfigError(f"trace robots {bad} out of range; the scenario has {n_robots} robots")
+    dt = core.dt
+    steps_max = core.max_cycles
+    end_time = steps_max * dt
+    for spec in specs:
+        if spec.time >= end_time:
+            raise RunConfigError(
+                f"migration {spec}: time {spec.time:g} s is not before the episode end "
+                f"({end_time:g} s = {steps_max} steps of {dt:g} s)"
+            )
+    kwargs = dict(controller_kwargs or {})
+    try:
+        ctrl, ctrl_name = _build_controller(controller, sc, kwargs)
+    except (ValueError, TypeError, ImportError) as exc:
+        raise RunConfigError(f"cannot build controller {controller!r}: {exc}") from exc
+    if specs:
+        if not callable(getattr(ctrl, "migrate", None)):
+            raise RunConfigError(
+                f"controller {ctrl_name!r} does not support behaviour migration (it has no "
+                f"migrate(behaviour, target) method)"
+            )
+        names = getattr(ctrl, "behaviour_names", None)
+        if names is not None:
+            known = [str(n) for n in names]
+            for spec in specs:
+                if spec.behaviour not in known:
+                    raise RunConfigError(
+                        f"migration {spec}: controller {ctrl_name!r} has no behaviour "
+                        f"{spec.behaviour!r}; its behaviours are {known}"
+                    )
+    if trace is not None:
+        start = getattr(ctrl, "start_trace", None)
+        if callable(start):
+            start(list(robots))
+    scenario_name = str(sc.name)
+    stride = max(1, round(video_speed / (video_fps * dt)))
+
+    results: list[EpisodeMetrics] = []
+    bar = _Progress(progress, episodes * steps_max, episodes)
+    recorder = MetricsRecorder(1, n_robots, dt)
+    try:
+        for i in range(episodes):
+            if i > 0:
+                ctrl, _ = _build_controller(controller, sc, kwargs)
+            ep_seed = seed + i
+            obs = core.reset(seed=ep_seed)
+            start_pose = getattr(core, "start_pose_estimate", None)
+            if start_pose is not None:
+                start_pose = np.array(start_pose, dtype=np.float64)
+            ctrl.reset(obs, seed=controller_seed(ep_seed), start_pose=start_pose)
+            recorder.reset()
+            vid = _VideoRecorder(core, Path(video), video_fps, stride) if video and i == 0 else None
+            ok = False
+            try:
+                m, log = _episode(core, ctrl, obs, recorder, specs, vid, bar, notes)
+                ok = True
+            finally:
+                if vid is not None:
+                    vid.close(ok)
+            if vid is not None and notes is not None:
+                notes.append(f"video of episode 0 ({vid.frames} frames) written to {video}")
+            em = core.episode_metrics()
+            steps, wall, rate = m
+            delivered = int(em["deliveries"][0])
+            results.append(
+                EpisodeMetrics(
+                    episode=i,
+                    seed=ep_seed,
+                    scenario=scenario_name,
+                    controller=ctrl_name,
+                    correct_deliveries=delivered,
+                    deliveries_per_hour=float(em["deliveries_per_hour"][0]),
+                    mean_delivery_time_s=float(em["mean_delivery_time"][0])
+                    if delivered
+                    else math.nan,
+                    misdeliveries=int(em["misdeliveries"][0]),
+                    collisions=int(em["collisions"][0]),
+                    battery_outs=int(em["battery_outs"][0]),
+                    sim_seconds=float(em["sim_time"][0]),
+                    steps=steps,
+                    wall_seconds=wall,
+                    env_steps_per_s=rate,
+                    arrivals=int(em["arrivals"][0]),
+                    picks=int(em["picks"][0]),
+                    distance_m=float(em["distance"][0]),
+                    migrations=log,
+                    **recorder.results(0),
+                )
+            )
+            if trace is not None and i == 0:
+                _export_trace(ctrl, Path(trace), robots, notes)
+            bar.advance(0, f"episode {min(i + 2, episodes)}/{episodes}")
+    finally:
+        bar.close()
+    return results
+
+
+def _export_trace(ctrl: Any, out: Path, robots: list[int], notes: list[str] | None) -> None:
+    export = getattr(ctrl, "trace_export", None)
+    msgs: list[str]
+    if not callable(export):
+        msgs = [f"no trace: controller {type(ctrl).__name__} has no trace_export(dir, robots)"]
+    else:
+        out.mkdir(parents=True, exist_ok=True)
+        exported = export(out, list(robots))
+        msgs = [f"trace of episode 0 exported to {out}"]
+        msgs += write_trace_pictures(out, robots, controller=ctrl, exported=exported)
+    if notes is not None:
+        notes.extend(msgs)
+
+
+def _episode(
+    core: Any,
+    ctrl: Any,
+    obs: Any,
+    recorder: MetricsRecorder,
+    specs: Sequence[MigrationSpec],
+    vid: _VideoRecorder | None,
+    bar: _Progress,
+    notes: list[str] | None,
+) -> tuple[tuple[int, float, float], list[dict[str, Any]]]:
+    """One episode; returns ``((steps, wall seconds, env-steps/s), migration log)``."""
+    dt = core.dt
+    steps_max = core.max_cycles
+    true_pose = core.true_pose
+    alive = core.alive
+    velocity = core.velocity
+    log: list[dict[str, Any]] = [
+        {
+            "behaviour": s.behaviour,
+            "target": s.target,
+            "time": s.time,
+            "applied_at": None,
+            "error": None,
+        }
+        for s in specs
+    ]
+    next_mig = 0
+    next_time = specs[0].time if specs else math.inf
+    act = ctrl.act
+    diagnostics = ctrl.diagnostics
+    before = recorder.before_step
+    after = recorder.after_step
+    step = core.step
+    if vid is not None:
+        vid.frame(0)
+    t0 = t1 = _time.perf_counter()
+    n = 0
+    pending = 0
+    while n < steps_max:
+        now = n * dt
+        while now >= next_time - 1e-9:
+            _migrate(ctrl, specs[next_mig], log[next_mig], now, notes)
+            next_mig += 1
+            next_time = specs[next_mig].time if next_mig < len(specs) else math.inf
+        actions = act(obs, now)
+        before(true_pose, alive, diagnostics())
+        res = step(actions)
+        obs = res.obs
+        after(velocity, alive)
+        n += 1
+        if vid is not None:
+            vid.frame(n)
+        pending += 1
+        if pending >= _PROGRESS_EVERY:
+            bar.advance(pending)
+            pending = 0
+        if n == 1:
+            t1 = _time.perf_counter()
+        if res.done[0]:
+            break
+    t_end = _time.perf_counter()
+    wall = t_end - t0
+    # The rate leaves out the first step, which may include JIT compilation (env, controller).
+    rate = (n - 1) / (t_end - t1) if n > 1 and t_end > t1 else (n / wall if wall > 0 else math.nan)
+    bar.advance(pending + (steps_max - n))
+    return (n, wall, rate), log
+
+
+def _migrate(
+    ctrl: Any, spec: MigrationSpec, entry: dict[str, Any], now: float, notes: list[str] | None
+) -> None:
+    entry["applied_at"] = now
+    try:
+        ctrl.migrate(spec.behaviour, spec.target)
+    except Exception as exc:  # the controller refused: the old behaviour keeps running
+        entry["error"] = f"{type(exc).__name__}: {exc}"
+        msg = f"migration {spec} at {now:g} s failed, old behaviour kept: {entry['error']}"
+        warnings.warn(msg, RuntimeWarning, stacklevel=2)
+        if notes is not None:
+            notes.append(msg)
+
+
+# ----------------------------------------------------------------------------------------------
+# reporting
+
+
+def metrics_table(
+    results: Sequence[EpisodeMetrics],
+    title: str | None = None,
+    *,
+    transpose: bool = False,
+) -> Any:
+    """A rich table of the metrics of each episode, with a mean ± std summary.
+
+    Args:
+        results: Episode records.
+        title: Table title.
+        transpose: One row per episode and a final mean ± std row (False), or one row per
+            metric with a column per episode and a mean ± std column (True; narrower when
+            there are few episodes).
+
+    Returns:
+        A :class:`rich.table.Table`.
+
+    """
+    from rich.table import Table
+
+    from train.metrics import METRIC_COLUMNS, summarise
+
+    def cell(v: Any, fmt: str) -> str:
+        if v is None or (isinstance(v, float) and not math.isfinite(v)):
+            return "-"
+        return format(v, fmt)
+
+    stats = summarise(results)
+
+    def summary(c: Any) -> str:
+        st = stats.get(c.name, {})
+        mean, std = st.get("mean"), st.get("std")
+        f = c.summary_fmt or c.fmt
+        return "-" if mean is None else f"{cell(mean, f)} ± {cell(std, f)}"
+
+    table = Table(title=title)
+    if transpose:
+        table.add_column("metric")
+        for r in results:
+            table.add_column(f"ep {r.episode}\nseed {r.seed}", justify="right")
+        table.add_column("mean ± std", justify="right", style="bold")
+        for c in METRIC_COLUMNS:
+            table.add_row(c.header, *(cell(getattr(r, c.name), c.fmt) for r in results), summary(c))
+        return table
+    table.add_column("ep", justify="right")
+    table.add_column("seed", justify="right")
+    for c in METRIC_COLUMNS:
+        table.add_column(c.header, justify="right")
+    for r in results:
+        table.add_row(
+            str(r.episode), str(r.seed), *(cell(getattr(r, c.name), c.fmt) for c in METRIC_COLUMNS)
+        )
+    if results:
+        table.add_section()
+        table.add_row("mean ± std", "", *(summary(c) for c in METRIC_COLUMNS), style="bold")
+    return table
+
+
+def print_metrics_table(
+    results: Sequence[EpisodeMetrics], console: Any, title: str | None = None
+) -> None:
+    """Print :func:`metrics_table` on a rich console, transposed if it is too wide for it.
+
+    Args:
+        results: Episode records.
+        console: A :class:`rich.console.Console`.
+        title: Table title.
+
+    """
+    from rich.measure import Measurement
+
+    table = metrics_table(results, title)
+    width = Measurement.get(console, console.options.update(max_width=100_000), table).maximum
+    if width > console.width:
+        table = metrics_table(results, title, transpose=True)
+    console.print(table)
+
+
+def write_metrics_json(
+    path: str | os.PathLike[str],
+    results: Sequence[EpisodeMetrics],
+    settings: Mapping[str, Any] | None = None,
+) -> Path:
+    """Write the episodes' metrics, their summary and the run settings as JSON (atomically).
+
+    The file holds ``{"format": "hhamr-run-metrics", "version": 1, "settings": {...},
+    "episodes": [EpisodeMetrics.to_dict(), ...], "summary": {field: {"mean", "std", "n"}}}``;
+    NaN values are written as ``null`` (strict JSON).
+
+    Args:
+        path: Output file.
+        results: Episode records.
+        settings: What the run was asked for (scenario, controller, seed, ...).
+
+    Returns:
+        The path written.
+
+    """
+    import json
+
+    from train.metrics import summarise
+
+    doc = {
+        "format": "hhamr-run-metrics",
+        "version": 1,
+        "settings": dict(settings or {}),
+        "episodes": [r.to_dict() for r in results],
+        "summary": summarise(results),
+    }
+    text = json.dumps(doc, indent=2, allow_nan=False, default=str)
+    final = Path(path)
+    with atomic_path(final) as tmp:
+        tmp.write_text(text + "\n", encoding="utf-8")
+    return final
