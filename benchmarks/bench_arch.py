@@ -16,9 +16,11 @@ Measured for 1024 envs x 4 robots and for 1 env x 4 robots, single-threaded:
 
 Targets (issue 2): >= 2,000,000 robot-ticks/s for the architecture's own work at
 1024 x 4, and < 100 us per tick at 1 x 4. The machine is shared, so each measurement is
-repeated (``--repeats``, default 3) and the best is reported.
+repeated in short batches (``--repeats``, default 10) and the best batch is reported; the
+tick time is also given as a multiple of one small numpy call timed in the same run (a
+yardstick that moves with the machine's load).
 
-Run: ``python benchmarks/bench_arch.py [--repeats 3] [--ticks 400]``
+Run: ``python benchmarks/bench_arch.py [--repeats 10] [--ticks 300]``
 """
 
 from __future__ import annotations
@@ -149,22 +151,41 @@ def time_hooks(system: BehaviourSystem, pool: list[dict], ticks: int, dt: float)
     return (time.perf_counter() - t0) / ticks
 
 
+def reference_op_us(shape: tuple[int, ...], calls: int = 2000) -> float:
+    """Time of one small numpy ufunc call (np.add with out=) on arrays of ``shape``.
+
+    Measured in the same run as a load-independent yardstick: the machine is shared, so
+    the tick time is also reported as a multiple of this reference.
+    """
+    a = np.ones(shape)
+    b = np.ones(shape)
+    c = np.empty(shape)
+    best = float("inf")
+    for _ in range(5):
+        t0 = time.perf_counter()
+        for _ in range(calls):
+            np.add(a, b, out=c)
+        best = min(best, (time.perf_counter() - t0) / calls)
+    return best * 1e6
+
+
 def measure(n_envs: int, n_robots: int, ticks: int, repeats: int) -> dict[str, float]:
     system = build(n_envs, n_robots)
     pool = percept_pool(n_envs, n_robots, 64)
     dt = 0.1
     time_ticks(system, pool, 20, dt)  # warm-up
-    fired = 0
     best_tick = best_hooks = float("inf")
     for _ in range(repeats):
         best_tick = min(best_tick, time_ticks(system, pool, ticks, dt))
         best_hooks = min(best_hooks, time_hooks(system, pool, ticks, dt))
     # transitions per tick (sanity: the state machines are exercised)
+    fired = 0
     for k in range(50):
         system.tick(pool[k % len(pool)], system.time + dt)
         fired += int((system.info.fired >= 0).sum())
     arch = max(best_tick - best_hooks, 1e-12)
     n = n_envs * n_robots
+    ref = reference_op_us((n_envs, n_robots, N_BEHAVIOURS))
     return {
         "robots": n,
         "tick_us": best_tick * 1e6,
@@ -173,25 +194,28 @@ def measure(n_envs: int, n_robots: int, ticks: int, repeats: int) -> dict[str, f
         "robot_ticks_per_s_arch": n / arch,
         "robot_ticks_per_s_total": n / best_tick,
         "transitions_per_tick": fired / 50,
+        "ref_op_us": ref,
+        "tick_in_ref_ops": best_tick * 1e6 / ref,
     }
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--ticks", type=int, default=400)
+    parser.add_argument("--repeats", type=int, default=10, help="timed batches per case")
+    parser.add_argument("--ticks", type=int, default=300, help="ticks per batch (1 x 4 case)")
     args = parser.parse_args()
     rows = [
-        ("1024 envs x 4 robots", measure(1024, 4, max(args.ticks // 4, 20), args.repeats)),
-        ("1 env x 4 robots", measure(1, 4, args.ticks * 5, args.repeats)),
+        ("1024 envs x 4 robots", measure(1024, 4, max(args.ticks // 10, 10), args.repeats)),
+        ("1 env x 4 robots", measure(1, 4, args.ticks, args.repeats)),
     ]
     print(
         f"hhamr_arch benchmark: {N_BEHAVIOURS} behaviours x 3 variables, 4 submissions, "
-        f"best of {args.repeats}, single thread"
+        f"best of {args.repeats} batches, single thread"
     )
     head = (
         f"{'case':<22} {'tick (us)':>10} {'hooks (us)':>11} {'arch (us)':>10} "
-        f"{'arch robot-ticks/s':>19} {'total robot-ticks/s':>20} {'transitions/tick':>17}"
+        f"{'arch robot-ticks/s':>19} {'total robot-ticks/s':>20} {'transitions/tick':>17} "
+        f"{'tick / ref op':>14}"
     )
     print(head)
     print("-" * len(head))
@@ -199,8 +223,12 @@ def main() -> None:
         print(
             f"{name:<22} {r['tick_us']:10.1f} {r['hooks_us']:11.1f} {r['arch_us']:10.1f} "
             f"{r['robot_ticks_per_s_arch']:19,.0f} {r['robot_ticks_per_s_total']:20,.0f} "
-            f"{r['transitions_per_tick']:17.1f}"
+            f"{r['transitions_per_tick']:17.1f} {r['tick_in_ref_ops']:14.0f}"
         )
+    print(
+        "ref op = one np.add(a, b, out=c) on (n_envs, n_robots, 6) arrays, timed in this run: "
+        + ", ".join(f"{name}: {r['ref_op_us']:.2f} us" for name, r in rows)
+    )
     big, small = rows[0][1], rows[1][1]
     ok1 = big["robot_ticks_per_s_arch"] >= 2e6
     ok2 = small["tick_us"] < 100.0

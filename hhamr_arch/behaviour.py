@@ -160,6 +160,7 @@ class Behaviour:
         self._activated_at: FloatArray | None = None
         self._rng: np.random.Generator | None = None
         self._var_slots: tuple[tuple[str, int], ...] = ()
+        self._has_accomplished = type(self).accomplished is not Behaviour.accomplished
 
     @classmethod
     def _validate_params(cls, params: Mapping[str, Any] | BaseModel | None) -> Any:
@@ -391,6 +392,8 @@ class Behaviour:
                 f"returned undeclared variables {extra}; declared variables are "
                 f"{list(self.variables)} (add them to `variables`)"
             )
+        if not self._has_accomplished:
+            return  # the buffer stays False (the system clears it at reset and on binding)
         acc = self.accomplished(percepts, ctx)
         if acc is None:
             accomplished_out[...] = False

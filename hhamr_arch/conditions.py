@@ -147,12 +147,13 @@ class ConditionContext:
 
         """
         try:
-            return np.asarray(self.inputs[name])
+            x = self.inputs[name]
         except KeyError:
             raise KeyError(
                 f"transition {self.transition}: its condition needs input '{name}', which is "
                 f"missing; inputs given are {sorted(self.inputs)}"
             ) from None
+        return x if type(x) is np.ndarray else np.asarray(x)
 
 
 class ConditionRef(BaseModel):
@@ -183,10 +184,11 @@ class BoundCondition:
         condition: The condition.
         params: The parameters.
         requirements: Input names read.
+        evaluate: The evaluation function ``ctx -> bool array``.
 
     """
 
-    __slots__ = ("_evaluate", "condition", "params", "requirements")
+    __slots__ = ("_description", "condition", "evaluate", "params", "requirements")
 
     def __init__(
         self,
@@ -198,7 +200,8 @@ class BoundCondition:
         self.condition = condition
         self.params = params
         self.requirements = frozenset(requirements)
-        self._evaluate = evaluate
+        self.evaluate = evaluate
+        self._description: str | None = None
 
     def __call__(self, ctx: ConditionContext) -> Any:
         """Evaluate for all slots.
@@ -210,10 +213,12 @@ class BoundCondition:
             Boolean array (or anything broadcastable to the slot shape).
 
         """
-        return self._evaluate(ctx)
+        return self.evaluate(ctx)
 
     def describe(self) -> str:
         """Return a readable ``name(param=value, ...)`` description (the transition's "why")."""
+        if self._description is not None:
+            return self._description
         if self.params is None:
             return self.condition.name
         parts = []
@@ -583,7 +588,7 @@ class _Combinator(Condition):
 
         bound = BoundCondition(self, model, reqs, evaluate)
         desc = (" and " if reduce_all else " or ").join(c.describe() for c in children)
-        bound.describe = lambda: f"({desc})"  # type: ignore[method-assign]
+        bound._description = f"({desc})"
         return bound
 
 
@@ -602,7 +607,7 @@ class _Not(Condition):
             return ~np.asarray(child(ctx), dtype=bool)
 
         bound = BoundCondition(self, model, child.requirements, evaluate)
-        bound.describe = lambda: f"not {child.describe()}"  # type: ignore[method-assign]
+        bound._description = f"not {child.describe()}"
         return bound
 
 

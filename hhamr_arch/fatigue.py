@@ -306,14 +306,18 @@ class FatigueClock:
         self.activated_at = np.zeros(shape, dtype=np.float64)
         self.rise_start = np.zeros(shape, dtype=np.float64)
         self.fall_start = np.zeros(shape, dtype=np.float64)
-        self.params = np.zeros((4, *shape), dtype=np.float64)
-        self.params[1] = math.inf
+        # table rows: rise, fatigue, fall, block times, then derived 1/rise, 1/fall, cycle
+        self.table = np.zeros((7, *shape), dtype=np.float64)
+        self.table[:] = self.derived_table(np.array([0.0, math.inf, 0.0, 0.0])).reshape(
+            (7,) + (1,) * len(shape)
+        )
+        self.params = self.table[:4]
+        self._inv_rise = self.table[4]
+        self._inv_fall = self.table[5]
+        self._period = self.table[6]
         self.rise = np.zeros(shape, dtype=np.float64)
         self.fall = np.zeros(shape, dtype=np.float64)
         self.factor = np.zeros(shape, dtype=np.float64)
-        self._inv_rise = np.full(shape, self._HUGE)
-        self._inv_fall = np.full(shape, self._HUGE)
-        self._period = np.full(shape, math.inf)
         self._tmp = np.zeros(shape, dtype=np.float64)
 
     def reset(self) -> None:
@@ -332,35 +336,43 @@ class FatigueClock:
 
         """
         p = np.broadcast_to(np.asarray(params, dtype=np.float64), self.params.shape)
+        full = self.derived_table(p)
         if where is None:
-            np.copyto(self.params, p)
+            np.copyto(self.table, full)
         else:
-            np.copyto(self.params, p, where=where)
-        rt, ft, fa, bt = self.params
-        with np.errstate(divide="ignore"):
-            np.divide(1.0, rt, out=self._inv_rise, where=rt > 0.0)
-            self._inv_rise[rt <= 0.0] = self._HUGE
-            np.divide(1.0, fa, out=self._inv_fall, where=fa > 0.0)
-            self._inv_fall[fa <= 0.0] = self._HUGE
-        np.add(ft, fa, out=self._period)
-        self._period += bt
+            np.copyto(self.table, full, where=where)
 
-    def assign(self, index: Any, params: ArrayLike) -> None:
-        """Set the fatigue times of a subset of pairs (cheaper than :meth:`set_params`).
+    @classmethod
+    def derived_table(cls, params: ArrayLike) -> FloatArray:
+        """Return the 7-row table :meth:`assign` takes, computed from fatigue times.
 
         Args:
-            index: A numpy index into the pair axes (e.g. ``(slice(None), changed_mask)``).
-            params: Fatigue times ``(4, *selected_shape)``.
+            params: ``(4, ...)`` rise, fatigue, fall and block times.
+
+        Returns:
+            ``(7, ...)``: the four times, ``1 / rise_time`` and ``1 / fall_time`` (a huge
+            number standing for 1/0) and the cycle ``fatigue_time + fall_time + block_time``.
 
         """
         p = np.asarray(params, dtype=np.float64)
-        full = (slice(None), *(index if isinstance(index, tuple) else (index,)))
-        self.params[full] = p
         rt, ft, fa, bt = p[0], p[1], p[2], p[3]
-        with np.errstate(divide="ignore"):
-            self._inv_rise[index] = np.where(rt > 0.0, 1.0 / np.where(rt > 0, rt, 1.0), self._HUGE)
-            self._inv_fall[index] = np.where(fa > 0.0, 1.0 / np.where(fa > 0, fa, 1.0), self._HUGE)
-        self._period[index] = ft + fa + bt
+        out = np.empty((7, *p.shape[1:]))
+        out[:4] = p
+        out[4] = np.where(rt > 0.0, 1.0 / np.where(rt > 0.0, rt, 1.0), cls._HUGE)
+        out[5] = np.where(fa > 0.0, 1.0 / np.where(fa > 0.0, fa, 1.0), cls._HUGE)
+        out[6] = ft + fa + bt
+        return out
+
+    def assign(self, index: Any, table: ArrayLike) -> None:
+        """Set the fatigue times of a subset of pairs from a precomputed table.
+
+        Args:
+            index: A numpy index into the pair axes (e.g. ``(slice(None), changed_mask)``).
+            table: ``derived_table(params)`` for the selected pairs, ``(7, *selected)``.
+
+        """
+        full = (slice(None), *(index if isinstance(index, tuple) else (index,)))
+        self.table[full] = table
 
     def set_active(
         self,
@@ -383,7 +395,7 @@ class FatigueClock:
         new = active & ~self.active
         if restart is not None:
             new |= active & restart
-        if new.any():
+        if np.count_nonzero(new):
             self.activated_at[new] = time
             self.rise_start[new] = time
             self.fall_start[new] = time
@@ -406,7 +418,7 @@ class FatigueClock:
             np.copyto(self.fall_start, time, where=accomplished)
         t_fall = np.subtract(time, self.fall_start, out=self._tmp)
         expired = t_fall >= self._period
-        if expired.any():
+        if np.count_nonzero(expired):
             # Restart at the instant the block expired (whole cycles skipped).
             period = self._period[expired]
             n = np.floor(t_fall[expired] / period)
@@ -418,14 +430,16 @@ class FatigueClock:
         np.subtract(t_fall, self.params[1], out=fall)
         fall *= self._inv_fall
         np.subtract(1.0, fall, out=fall)
-        np.clip(fall, 0.0, 1.0, out=fall)
+        np.minimum(fall, 1.0, out=fall)
+        np.maximum(fall, 0.0, out=fall)
         # rise = clip((t_rise - rise_time) / rise_time + 1, 0, 1) == clip(t_rise / rise_time)
         rise = self.rise
         np.subtract(time, self.rise_start, out=rise)
         rise -= self.params[0]
         rise *= self._inv_rise
         rise += 1.0
-        np.clip(rise, 0.0, 1.0, out=rise)
+        np.minimum(rise, 1.0, out=rise)
+        np.maximum(rise, 0.0, out=rise)
         np.multiply(rise, fall, out=self.factor)
         self.factor *= self.active
         return self.factor

@@ -184,7 +184,8 @@ class StepResult:
     Attributes:
         fired: Per slot, the index of the transition that fired, or -1; slot shape.
         changed: Per slot, whether a transition fired; slot shape.
-        leaf: Per slot, the active leaf node after the step; slot shape (a copy).
+        leaf: Per slot, the active leaf node after the step; slot shape (the machine's own
+            array, updated in place by later steps: copy it to keep it).
 
     """
 
@@ -439,15 +440,36 @@ class HierarchicalStateMachine:
         self._t_source = np.asarray([t.source for t in trs], dtype=np.int64)
         self._t_depth = np.asarray([t.depth for t in trs], dtype=np.int64)
         self._t_entry = np.asarray([self.node_entry_leaf[t.target] for t in trs], dtype=np.int64)
-        self._t_plan = [(t.index, t.source, t.depth, t.condition, t.label) for t in trs]
+        # under[node] for each transition: is the transition's source on node's path?
+        self._t_plan = [
+            (
+                t.index,
+                t.source,
+                t.depth,
+                t.condition.evaluate,
+                t.condition,
+                f"'{t.label}'",
+                anc[:n, t.depth] == t.source,
+            )
+            for t in trs
+        ]
+        self._anc_sets = tuple(frozenset(int(a) for a in anc[node] if a < n) for node in range(n))
         exits: list[list[int]] = [[] for _ in range(n)]
         for t in trs:
             exits[t.source].append(t.index)
         self._exits = tuple(tuple(e) for e in exits)
         self._depth_range = np.arange(d, dtype=np.int64)
         self._present = np.zeros(n + 1, dtype=bool)
+        # acc_trivial[depth]: every leaf at or below `depth` has a final chain up to it, so the
+        # accomplishment seen at that depth is the leaf's own (no masking needed).
+        leaves = self.leaf_nodes
+        self._acc_trivial = [
+            bool(np.all(chain[leaves[self.node_depth[leaves] >= depth], depth]))
+            for depth in range(d)
+        ]
         self.leaf: IntArray = np.full(self.slot_shape, self.node_entry_leaf[self.initial_node])
         self.entered_at: FloatArray = np.zeros((*self.slot_shape, d), dtype=np.float64)
+        self.leaf_entered_at: FloatArray = np.zeros(self.slot_shape, dtype=np.float64)
         self.last_fired: IntArray = np.full(self.slot_shape, -1, dtype=np.int64)
 
     # ------------------------------------------------------------------ structure queries
@@ -565,8 +587,7 @@ class HierarchicalStateMachine:
 
         """
         if depth < 0:
-            depth_arr = self.node_depth[self.leaf]
-            return time - np.take_along_axis(self.entered_at, depth_arr[..., None], -1)[..., 0]
+            return time - self.leaf_entered_at
         return time - self.entered_at[..., depth]
 
     def reset(self, time: float = 0.0, mask: BoolArray | None = None) -> None:
@@ -605,7 +626,7 @@ class HierarchicalStateMachine:
                 f"node index out of range [0, {self.n_nodes}): got {nodes.min()}..{nodes.max()}"
             )
         m = np.ones(self.slot_shape, dtype=bool) if mask is None else np.asarray(mask, bool)
-        if not m.any():
+        if not np.count_nonzero(m):
             return
         sel_nodes = nodes[m]
         new_leaf = self.node_entry_leaf[sel_nodes]
@@ -617,6 +638,7 @@ class HierarchicalStateMachine:
         ea[differs | below] = time
         self.entered_at[m] = ea
         self.leaf[m] = new_leaf
+        self.leaf_entered_at[m] = time
 
     def step(
         self,
@@ -643,47 +665,55 @@ class HierarchicalStateMachine:
 
         """
         leaf = self.leaf
-        path = self._ancestors[leaf]
-        present = self._present
-        present[:] = False
-        present[path] = True
+        if leaf.size <= 256:  # a Python set is cheaper than a scatter for small batches
+            leaves: Any = set(leaf.ravel().tolist())
+        else:
+            flags = self._present
+            flags[:] = False
+            flags[leaf] = True
+            leaves = np.flatnonzero(flags).tolist()
+        anc_sets = self._anc_sets
+        present: set[int] = set().union(*(anc_sets[x] for x in leaves))
         acc_fn = None
         if accomplishment is not None:
             acc = np.asarray(accomplishment, dtype=np.float64)
             chain = self._final_chain
+            trivial = self._acc_trivial
 
             def acc_fn(depth: int) -> FloatArray:
+                if trivial[depth]:
+                    return acc
                 return np.where(chain[leaf, depth], acc, 0.0)
 
         ctx = ConditionContext(inputs, time, self.slot_shape, self.entered_at, acc_fn)
         fired = np.full(self.slot_shape, -1, dtype=np.int64)
         any_fired = False
-        for k, src, depth, cond, label in self._t_plan:
-            if not present[src]:
+        for k, src, depth, evaluate, cond, label, under in self._t_plan:
+            if src not in present:
                 continue
             ctx.depth = depth
-            ctx.transition = f"'{label}'"
-            val = cond(ctx)
+            ctx.transition = label
+            val = evaluate(ctx)
             if not (isinstance(val, np.ndarray) and val.dtype == np.bool_):
                 val = np.asarray(val)
                 if val.dtype != np.bool_:
                     raise TypeError(
-                        f"condition {cond.describe()} of transition '{label}' returned dtype "
+                        f"condition {cond.describe()} of transition {label} returned dtype "
                         f"{val.dtype}; conditions must return boolean arrays"
                     )
-            m = path[..., depth] == src
+            m = under[leaf]
             try:
                 m &= val
             except ValueError:
                 raise ValueError(
-                    f"condition {cond.describe()} of transition '{label}' returned shape "
+                    f"condition {cond.describe()} of transition {label} returned shape "
                     f"{val.shape}, which does not fit the slot shape {self.slot_shape}"
                 ) from None
             if enabled is not None:
                 m &= enabled
             if any_fired:
                 m &= fired < 0
-            if m.any():
+            if np.count_nonzero(m):
                 fired[m] = k
                 any_fired = True
         changed = fired >= 0
@@ -694,8 +724,9 @@ class HierarchicalStateMachine:
             ea[self._depth_range >= depth_k[:, None]] = time
             self.entered_at[changed] = ea
             self.leaf[changed] = self._t_entry[ks]
+            self.leaf_entered_at[changed] = time
         self.last_fired = fired
-        return StepResult(fired=fired, changed=changed, leaf=self.leaf.copy())
+        return StepResult(fired=fired, changed=changed, leaf=self.leaf)
 
     def describe_fired(self, fired: IntArray, index: tuple[int, ...]) -> str | None:
         """Describe the transition that fired for one slot.

@@ -178,6 +178,10 @@ class BehaviourSystem:
         ValueError: If ``n_envs`` or ``n_robots`` is not a positive integer.
 
     Attributes:
+        sub: ``(n_envs, n_robots)`` index of every robot's active submission (read it, do
+            not write it).
+        mission: ``(n_envs, n_robots)`` index of every robot's assigned mission (change it
+            with :meth:`assign`).
         behaviours: The behaviours, in global index order.
         behaviour_names: Their instance names.
         variable_names: Actuator variable names.
@@ -340,6 +344,7 @@ class BehaviourSystem:
         self._sub_active_t = np.ascontiguousarray(sub_active.T)  # (B, G)
         self.submission_behaviours: BoolArray = sub_active
         self._sub_fatigue = fat
+        self._sub_fatigue_table = FatigueClock.derived_table(fat)  # (7, B, G)
         self._cols = cols
         self._kinds = kinds
         self._sub_kind = sub_kind
@@ -403,6 +408,7 @@ class BehaviourSystem:
         self._m_raw = np.zeros((nb, e, r))
         self._m_used = self._m_raw
         self._m_buf = np.zeros((nb, e, r))
+        self._scratch = np.zeros((nb, e, r))
         self._m_eff = np.zeros((nb, e, r))
         self._contrib = np.zeros((nb, nv, e, r))
         self._acc_flags = np.zeros((nb, e, r), dtype=bool)
@@ -596,17 +602,22 @@ class BehaviourSystem:
         return arr
 
     def assign(
-        self, missions: ArrayLike, *, time: float | None = None, restart: bool = False
+        self,
+        missions: ArrayLike,
+        *,
+        time: float | None = None,
+        restart: bool | ArrayLike = False,
     ) -> BoolArray:
         """Assign missions to robots (the coordination layer's output).
 
-        A robot whose mission changes (or every robot given, with ``restart``) starts the
-        mission at its initial state, with all its behaviours freshly activated.
+        A robot whose mission changes (or that ``restart`` selects) starts the mission at its
+        initial state, with all its behaviours freshly activated.
 
         Args:
             missions: ``(n_envs, n_robots)`` mission indices or names (broadcastable).
             time: Simulation time of the assignment (default: the last tick's time).
-            restart: Restart robots even if their mission does not change.
+            restart: Restart robots even if their mission does not change: ``True`` for all,
+                or an ``(n_envs, n_robots)`` boolean mask.
 
         Returns:
             The ``(n_envs, n_robots)`` mask of robots that (re)started a mission.
@@ -614,8 +625,9 @@ class BehaviourSystem:
         """
         arr = self._mission_array(missions)
         t = self._time if time is None else float(time)
-        changed = np.ones(self.shape, dtype=bool) if restart else arr != self.mission
-        if changed.any():
+        again = np.broadcast_to(np.asarray(restart, dtype=bool), self.shape)
+        changed = (arr != self.mission) | again
+        if np.count_nonzero(changed):
             self.machine.enter(self._mission_node[arr], t, mask=changed)
             self._apply_state_change(changed, t, restart=True)
         return changed
@@ -633,47 +645,61 @@ class BehaviourSystem:
             self.sub[changed] = new_sub
             self.mission[changed] = self._node_mission[leaf[changed]]
             self._active[:, changed] = self._sub_active_t[:, new_sub]
-            self.clock.assign((slice(None), changed), self._sub_fatigue[:, :, new_sub])
+            self.clock.assign((slice(None), changed), self._sub_fatigue_table[:, :, new_sub])
             restart_mask = np.broadcast_to(changed, self._active.shape) if restart else None
         new = self.clock.set_active(self._active, time, restart_mask)
         if any(self._on_activate):
             ctx = TickContext(time, 0.0, self.shape, self._tick)
             for i, b in enumerate(self.behaviours):
-                if self._on_activate[i] and new[i].any():
+                if self._on_activate[i] and np.count_nonzero(new[i]):
                     b.on_activate(new[i], ctx)
 
     # ------------------------------------------------------------------ the tick
 
+    def _present_submissions(self) -> list[int]:
+        sub = self.sub
+        if sub.size <= 64:  # a Python set is cheaper than a scatter for small batches
+            return sorted(set(sub.ravel().tolist()))
+        present = self._present
+        present[:] = False
+        present[sub] = True
+        return [int(g) for g in np.flatnonzero(present)]
+
     def _accomplishment(self, percepts: Mapping[str, Any], time: float) -> FloatArray:
         acc = self._acc
         acc.fill(0.0)
-        present = self._present
-        present[:] = False
-        present[self.sub] = True
-        ctx: AccomplishmentContext | None = None
-        for g in np.flatnonzero(present):
-            if self._acc_const[g]:
-                continue
+        present = self._present_submissions()
+        todo = [g for g in present if not self._acc_const[g]]
+        if not todo:
+            return acc
+        machine = self.machine
+        ctx = AccomplishmentContext(
+            percepts,
+            time,
+            lambda: time - machine.leaf_entered_at,
+            self._acc_flags,
+            self.behaviour_index,
+        )
+        for g in todo:
             fn = self._acc_fns[g]
             assert fn is not None
-            if ctx is None:
-                ctx = AccomplishmentContext(
-                    percepts,
-                    time,
-                    self.machine.time_in_state(time),
-                    self._acc_flags,
-                    self.behaviour_index,
-                )
             val = fn(ctx)
-            if self.check_values:
-                v = np.asarray(val, dtype=np.float64)
-                if not (np.all(v >= 0.0) and np.all(v <= 1.0)):
+            if len(present) == 1:
+                acc[...] = val
+            else:
+                np.copyto(acc, val, where=self.sub == g)
+        dev = np.abs(acc - 0.5)
+        if self.check_values and np.count_nonzero(dev <= 0.5) != dev.size:
+            for g in todo:
+                vals = acc[self.sub == g]
+                if not (vals.min() >= 0.0 and vals.max() <= 1.0):
+                    fn = self._acc_fns[g]
+                    assert fn is not None
                     raise ValueError(
                         f"submission '{self.submission_names[g]}': accomplishment function "
-                        f"{fn.describe()} returned values outside [0, 1] (min {np.min(v)}, "
-                        f"max {np.max(v)})"
+                        f"{fn.describe()} returned values outside [0, 1] (min {vals.min()}, "
+                        f"max {vals.max()})"
                     )
-            np.copyto(acc, val, where=self.sub == g)
         return acc
 
     def tick(
@@ -726,7 +752,7 @@ class BehaviourSystem:
         acc = self._accomplishment(percepts, time)
         res = self.machine.step(percepts, time, accomplishment=acc, enabled=enabled)
         info.fired = res.fired
-        if res.changed.any():
+        if np.count_nonzero(res.changed):
             # 3. activation of the new submissions' behaviours
             self._apply_state_change(res.changed, time, restart=False)
 
@@ -761,8 +787,9 @@ class BehaviourSystem:
         return TickResult(self._outputs, info)
 
     def _check(self, m_raw: FloatArray, contrib: FloatArray) -> None:
-        lo, hi = m_raw.min(), m_raw.max()
-        if not (lo >= 0.0 and hi <= 1.0):
+        # |m - 0.5| <= 0.5 <=> 0 <= m <= 1, and is false for NaN
+        dev = np.abs(np.subtract(m_raw, 0.5, out=self._scratch), out=self._scratch)
+        if np.count_nonzero(dev <= 0.5) != dev.size:
             for i, b in enumerate(self.behaviours):
                 row = m_raw[i]
                 if not (row.min() >= 0.0 and row.max() <= 1.0):
@@ -771,7 +798,7 @@ class BehaviourSystem:
                         f"returned values outside [0, 1] (min {row.min()}, max {row.max()}); "
                         "motivations must be in [0, 1]"
                     )
-        if not np.isfinite(contrib.sum()):
+        if not np.isfinite(np.add.reduce(contrib, axis=None)):
             for i, b in enumerate(self.behaviours):
                 if not np.isfinite(contrib[i]).all():
                     raise ValueError(
@@ -809,7 +836,7 @@ class BehaviourSystem:
 
     def _fuse(self, m_eff: FloatArray, contrib: FloatArray) -> None:
         kinds = self._kinds
-        np.argmax(m_eff, axis=0, out=self._jmax)
+        m_eff.argmax(axis=0, out=self._jmax)
         if len(kinds) == 1:
             self._fuse_kind(0, m_eff, contrib, self._out)
             return
@@ -817,7 +844,7 @@ class BehaviourSystem:
         tmp = np.empty_like(self._out)
         for k in range(len(kinds)):
             where = kind_of == k
-            if where.any():
+            if np.count_nonzero(where):
                 self._fuse_kind(k, m_eff, contrib, tmp)
                 np.copyto(self._out, tmp, where=where)
 
@@ -831,11 +858,11 @@ class BehaviourSystem:
             else:
                 w = m_eff
             wc = np.multiply(w[:, None], contrib, out=self._wc)
-            num = wc.sum(axis=0, out=self._num)
+            num = np.add.reduce(wc, axis=0, out=self._num)
             den = np.matmul(self._part_t, w.reshape(nb, -1)).reshape(self._den.shape)
             ok = np.greater(den, 0.0, out=self._ok)
             np.divide(num, den, out=out, where=ok)
-            if not ok.all():
+            if np.count_nonzero(ok) != ok.size:
                 np.copyto(out, self._defaults[:, None, None], where=~ok)
             return
         fn = COMPOSITION_FUNCTIONS.get(name)
@@ -890,6 +917,8 @@ class BehaviourSystem:
                 f" but the original contributes to {list(old.variables)}; they must match"
             )
         behaviour.instance_name = name
+        self._acc_flags[i] = False
+        self._contrib[i] = 0.0
         behaviour._bind(i, self._active[i], self.clock.activated_at[i], self.variable_index)
         behaviour._rng = old._rng
         if old._rng is not None:

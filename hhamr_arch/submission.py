@@ -58,7 +58,8 @@ class AccomplishmentContext:
     Args:
         percepts: Percept arrays with leading axes ``(n_envs, n_robots)``.
         time: Simulation time in seconds.
-        time_in_state: Seconds each robot has spent in its active submission, ``(E, R)``.
+        time_in_state: Seconds each robot has spent in its active submission, ``(E, R)``,
+            or a callable computing it on first use.
         behaviour_accomplished: Accomplishment flags of every behaviour of the system at the
             previous tick, ``(n_behaviours, E, R)``.
         behaviour_index: Global index of every behaviour by instance name.
@@ -72,21 +73,28 @@ class AccomplishmentContext:
 
     """
 
-    __slots__ = ("behaviour_accomplished", "behaviour_index", "percepts", "time", "time_in_state")
+    __slots__ = ("_tis", "behaviour_accomplished", "behaviour_index", "percepts", "time")
 
     def __init__(
         self,
         percepts: Mapping[str, Any],
         time: float,
-        time_in_state: FloatArray,
+        time_in_state: FloatArray | Callable[[], FloatArray],
         behaviour_accomplished: NDArray[np.bool_],
         behaviour_index: Mapping[str, int],
     ):
         self.percepts = percepts
         self.time = time
-        self.time_in_state = time_in_state
+        self._tis = time_in_state
         self.behaviour_accomplished = behaviour_accomplished
         self.behaviour_index = behaviour_index
+
+    @property
+    def time_in_state(self) -> FloatArray:
+        """Seconds each robot has spent in its active submission, ``(E, R)``."""
+        if callable(self._tis):
+            self._tis = self._tis()
+        return self._tis
 
     def input(self, name: str) -> NDArray[Any]:
         """Return the percept ``name``.
@@ -327,12 +335,14 @@ def _constant(ctx: AccomplishmentContext, p: ConstantParams) -> float:
 
 @register_accomplishment("percept", params=PerceptParams, requires=lambda p: [p.input])
 def _percept(ctx: AccomplishmentContext, p: PerceptParams) -> FloatArray:
-    return np.clip(ctx.input(p.input).astype(np.float64), 0.0, 1.0)
+    x = np.minimum(ctx.input(p.input), 1.0)
+    return np.maximum(x, 0.0, out=x)
 
 
 @register_accomplishment("approach", params=ApproachParams, requires=lambda p: [p.input])
 def _approach(ctx: AccomplishmentContext, p: ApproachParams) -> FloatArray:
-    return np.clip(1.0 - ctx.input(p.input) / p.distance, 0.0, 1.0)
+    x = np.minimum(1.0 - ctx.input(p.input) / p.distance, 1.0)
+    return np.maximum(x, 0.0, out=x)
 
 
 @register_accomplishment("below", params=ThresholdParams, requires=lambda p: [p.input])
@@ -347,7 +357,8 @@ def _above(ctx: AccomplishmentContext, p: ThresholdParams) -> FloatArray:
 
 @register_accomplishment("elapsed", params=ElapsedParams)
 def _elapsed(ctx: AccomplishmentContext, p: ElapsedParams) -> FloatArray:
-    return np.clip(ctx.time_in_state / p.duration, 0.0, 1.0)
+    x = np.minimum(ctx.time_in_state / p.duration, 1.0)
+    return np.maximum(x, 0.0, out=x)
 
 
 @register_accomplishment("behaviours", params=BehavioursParams, behaviours=lambda p: p.names)

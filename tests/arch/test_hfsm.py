@@ -228,3 +228,66 @@ def test_unreachable_state() -> None:
         validate_machine(MachineSpec("u", spec.states, "a", spec.transitions, external_entry=True))
         == []
     )
+
+
+def test_combinator_conditions() -> None:
+    # a -> b when (x > 0.5 and not flag) or after 2 s
+    spec = MachineSpec(
+        "c",
+        (StateSpec("a"), StateSpec("b")),
+        "a",
+        (
+            TransitionSpec(
+                "a",
+                "b",
+                "any_of",
+                {
+                    "conditions": [
+                        {
+                            "condition": "all_of",
+                            "params": {
+                                "conditions": [
+                                    {
+                                        "condition": "above",
+                                        "params": {"input": "x", "threshold": 0.5},
+                                    },
+                                    {
+                                        "condition": "not",
+                                        "params": {
+                                            "condition": {
+                                                "condition": "is_true",
+                                                "params": {"input": "flag"},
+                                            }
+                                        },
+                                    },
+                                ]
+                            },
+                        },
+                        {"condition": "after", "params": {"duration": 2.0}},
+                    ]
+                },
+            ),
+        ),
+    )
+    m = HierarchicalStateMachine(spec, 4)
+    m.reset(0.0)
+    assert m.transitions[0].requirements == {"x", "flag"}
+    assert m.transitions[0].reason == (
+        "((above(input='x', threshold=0.5, inclusive=False) and not is_true(input='flag')) "
+        "or after(duration=2.0))"
+    )
+    x = np.array([0.9, 0.9, 0.1, 0.1])
+    flag = np.array([False, True, False, True])
+    m.step({"x": x, "flag": flag}, 1.0)
+    assert [m.node_paths[i] for i in m.leaf] == ["b", "a", "a", "a"]
+    m.step({"x": x, "flag": flag}, 2.0)
+    assert [m.node_paths[i] for i in m.leaf] == ["b", "b", "b", "b"]
+    bad = MachineSpec(
+        "c",
+        (StateSpec("a"), StateSpec("b")),
+        "a",
+        (TransitionSpec("a", "b", "all_of", {"conditions": [{"condition": "soon"}]}),),
+    )
+    (issue,) = validate_machine(bad)
+    assert issue.path == "transitions[0].params.conditions[0].condition"
+    assert "unknown condition 'soon'" in issue.message

@@ -460,3 +460,22 @@ def test_reset_seed_reproducible_and_replace_behaviour() -> None:
     assert sys.clock.activated_at[0, 0, 0] == 0.0
     with pytest.raises(ValueError, match="must match"):
         sys.replace_behaviour("a", make_behaviour("stub_grip", name="g"))
+
+
+def test_assign_with_restart_mask() -> None:
+    a = vw("a", motivation=1.0, v=1.0)
+    subs = [Submission("s1", ["a"]), Submission("s2", ["a"])]
+    m = Mission(
+        "work",
+        [MissionState("x", submission="s1"), MissionState("y", submission="s2")],
+        "x",
+        [TransitionSpec("x", "y", "always")],
+    )
+    sys = BehaviourSystem([a], subs, [m], n_envs=1, n_robots=3)
+    sys.tick({}, 1.0)
+    assert [sys.active_state_path(0, j)[-1] for j in range(3)] == ["y", "y", "y"]
+    changed = sys.assign(
+        np.zeros((1, 3), np.int64), time=1.0, restart=np.array([[False, True, False]])
+    )
+    assert changed.tolist() == [[False, True, False]]
+    assert [sys.active_state_path(0, j)[-1] for j in range(3)] == ["y", "x", "y"]
