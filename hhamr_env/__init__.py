@@ -87,3 +87,45 @@ def __getattr__(name: str) -> Any:
 
 
 register_with_pettingzoo()
+
+# -- Gymnasium single-robot view, Stable-Baselines3 VecEnv and rendering --------------------------
+# ``WarehouseVecEnv`` imports Stable-Baselines3 (and torch) when first accessed, never before.
+
+if TYPE_CHECKING:
+    from hhamr_env.gym_env import WAREHOUSE_SINGLE_V0, WarehouseSingleEnv
+    from hhamr_env.render import Renderer, record_video
+    from hhamr_env.vec import WarehouseVecEnv
+
+_LAZY.update(
+    {
+        "WarehouseSingleEnv": "hhamr_env.gym_env",
+        "WarehouseVecEnv": "hhamr_env.vec",
+        "Renderer": "hhamr_env.render",
+        "record_video": "hhamr_env.render",
+    }
+)
+__all__ += [
+    "WAREHOUSE_SINGLE_V0",
+    "Renderer",
+    "WarehouseSingleEnv",
+    "WarehouseVecEnv",
+    "record_video",
+]
+
+#: Gymnasium id of the single-robot view (:class:`hhamr_env.gym_env.WarehouseSingleEnv`).
+WAREHOUSE_SINGLE_V0 = "hhamr/WarehouseSingle-v0"
+
+
+def _register_gymnasium() -> None:
+    """Register the single-robot view with Gymnasium (``gymnasium.make(WAREHOUSE_SINGLE_V0)``)."""
+    import gymnasium
+
+    if WAREHOUSE_SINGLE_V0 not in gymnasium.registry:
+        gymnasium.register(
+            id=WAREHOUSE_SINGLE_V0,
+            entry_point="hhamr_env.gym_env:WarehouseSingleEnv",
+            disable_env_checker=False,
+        )
+
+
+_register_gymnasium()

@@ -1,0 +1,361 @@
+"""A Stable-Baselines3 ``VecEnv`` over the batched core: ``n_envs x n_robots`` robot slots.
+
+Multi-robot training with parameter sharing: every robot of every warehouse is one slot of the
+VecEnv, slot ``k`` is robot ``k % n_robots`` of env ``k // n_robots``, all stepped by one call
+of :meth:`WarehouseCore.step` (no subprocesses, no per-robot Python loop). This module imports
+Stable-Baselines3 (and so torch); ``import hhamr_env`` does not, and
+``hhamr_env.WarehouseVecEnv`` loads it on first access::
+
+    from stable_baselines3 import PPO
+    from hhamr_env import WarehouseVecEnv
+
+    venv = WarehouseVecEnv("factory-4", n_envs=64)      # 256 slots
+    PPO("MlpPolicy", venv, seed=0).learn(100_000)
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+from numpy.typing import NDArray
+from stable_baselines3.common.vec_env.base_vec_env import (
+    VecEnv,
+    VecEnvIndices,
+    VecEnvObs,
+    VecEnvStepReturn,
+)
+
+from hhamr_env.warehouse.core import WarehouseCore
+from hhamr_env.warehouse.generator import WorldGenerator
+from hhamr_env.warehouse.scenario import Scenario
+
+__all__ = ["WarehouseVecEnv"]
+
+
+class WarehouseVecEnv(VecEnv):
+    """Every robot of ``n_envs`` warehouses as one slot of a Stable-Baselines3 ``VecEnv``.
+
+    **Slots.** ``num_envs = n_envs * n_robots``; slot ``k`` is robot ``k % n_robots`` of env
+    ``k // n_robots``. Observations are ``(num_envs, obs_dim)`` float32 (the flat layout of
+    :class:`hhamr_env.WarehouseParallelEnv`), actions ``(num_envs, 3)`` in ``[-1, 1]``,
+    rewards each robot's own reward (team delivery reward included).
+
+    **Episodes and auto-reset.** Each warehouse resets on its own as soon as its episode ends
+    (time limit ``max_cycles``, or every robot out of battery); the slots of that env are then
+    ``done`` and their returned observation is the first of the new episode, with the last one
+    in ``infos[k]["terminal_observation"]``. ``infos[k]["TimeLimit.truncated"]`` is True
+    exactly for slots whose robot was still running when the time limit hit (SB3 bootstraps
+    those from the terminal observation); it is False for terminations.
+
+    **A robot out of battery.** Its slot is ``done`` once, on the step the battery runs out (a
+    termination: ``TimeLimit.truncated`` False, ``terminal_observation`` its last observation,
+    ``episode`` its return and length). From then until its warehouse resets the robot stands
+    still and ignores actions; its slot is an *absorbing state*: it keeps returning the robot's
+    observation (battery 0), with reward 0 and ``done`` False, and ``infos[k]["masked"]`` True;
+    when the warehouse resets, the slot is ``done`` again, as a termination
+    (``TimeLimit.truncated`` False), without an ``episode`` entry. Under SB3's PPO this is
+    correct: the absorbing segment's returns are exactly 0 and never bootstrap into the robot's
+    real episode (which ended with a termination), so its value target is 0 and its advantage
+    vanishes as the critic learns that; the robot's real episode is unaffected. Such
+    transitions only dilute the batch (and shift advantage normalisation slightly); algorithms
+    that can mask use :attr:`slot_active` (False for absorbing slots, before the step) or
+    ``infos[k]["masked"]``.
+
+    **Episode statistics.** When a slot's real episode ends, ``infos[k]["episode"]`` holds
+    ``{"r": return, "l": length, "t": wall time since construction}`` as SB3's ``Monitor``
+    writes it (so ``ep_rew_mean`` is logged without a ``VecMonitor``; do not add one, it would
+    also count the absorbing segments). When a warehouse ends, each of its slots also gets
+    ``infos[k]["warehouse"]``: the env's team metrics (see
+    :meth:`WarehouseCore.episode_metrics`).
+
+    **Seeding** (SB3 2.x semantics). :meth:`seed` stores the per-slot seeds ``seed + k`` for
+    the next :meth:`reset` (so ``PPO(..., seed=s)`` works); the batch has one generator, which
+    that reset seeds with slot 0's seed ``s``. A :meth:`reset` without pending seeds continues
+    the stream. Same seed and actions give bit-identical results.
+
+    **Rendering.** With ``render_mode="rgb_array"``, :meth:`render` returns the frame of env
+    ``render_env`` (not a tiled image of every slot); :meth:`get_images` returns one frame per
+    slot (slots of one env share their env's frame). ``"human"`` shows env ``render_env`` in a
+    window.
+
+    ``get_attr`` / ``set_attr`` / ``env_method`` act on this object (the whole batch), once, and
+    return one value per requested slot.
+
+    Args:
+        scenario: Preset name, YAML path or :class:`Scenario`.
+        n_envs: Number of warehouses.
+        seed: Seed of the batch's generator at construction (None: fresh entropy).
+        max_cycles: Steps per episode (default: the scenario's ``control.max_cycles``).
+        render_mode: None, ``"rgb_array"`` or ``"human"``.
+        render_env: The env drawn by :meth:`render`.
+        render_options: Keyword arguments for :class:`hhamr_env.render.Renderer`.
+        generator: Initial-world generator (default: the scenario's; see
+            :class:`hhamr_env.warehouse.generator.WorldGenerator`), e.g. for curricula.
+        **overrides: Scenario overrides (``n_robots=8``, ...).
+
+    Raises:
+        ValueError: For a bad ``n_envs``, render mode or ``render_env``.
+
+    """
+
+    def __init__(
+        self,
+        scenario: str | Scenario = "factory-4",
+        n_envs: int = 1,
+        *,
+        seed: int | None = None,
+        max_cycles: int | None = None,
+        render_mode: str | None = None,
+        render_env: int = 0,
+        render_options: dict[str, Any] | None = None,
+        generator: WorldGenerator | None = None,
+        **overrides: Any,
+    ) -> None:
+        if render_mode is not None and render_mode not in ("rgb_array", "human"):
+            raise ValueError(
+                f"render_mode must be None, 'rgb_array' or 'human', got {render_mode!r}"
+            )
+        self.core = WarehouseCore(
+            scenario,
+            n_envs,
+            seed=seed,
+            max_cycles=max_cycles,
+            auto_reset=True,
+            generator=generator,
+            **overrides,
+        )
+        if not 0 <= render_env < self.core.n_envs:
+            raise ValueError(f"render_env must be in [0, {self.core.n_envs}), got {render_env}")
+        self.scenario = self.core.scenario
+        self.n_envs = self.core.n_envs
+        self.n_robots = self.core.n_robots
+        self.render_env = int(render_env)
+        self.render_mode = render_mode
+        self._render_options = dict(render_options or {})
+        self._renderer: Any = None
+        layout = self.core.layout
+        n_slots = self.n_envs * self.n_robots
+        obs_space = spaces.Box(layout.low, layout.high, dtype=np.float32)
+        act_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
+        super().__init__(n_slots, obs_space, act_space)
+        meta: dict[str, Any] = dict(self.metadata)
+        meta["render_fps"] = round(1.0 / self.core.dt)
+        self.metadata = meta
+        self._obs_dim = self.core.obs_dim
+        self._actions: NDArray[np.float64] = np.zeros((self.n_envs, self.n_robots, 3))
+        self._dead = np.zeros(n_slots, dtype=np.bool_)
+        self._ret = np.zeros(n_slots)
+        self._len = np.zeros(n_slots, dtype=np.int64)
+        self._t0 = time.perf_counter()
+        self._needs_reset = True
+
+    # -- slots -----------------------------------------------------------------------------------
+
+    def slot(self, env: int, robot: int) -> int:
+        """Return the slot index of ``robot`` in ``env``."""
+        return int(env) * self.n_robots + int(robot)
+
+    @property
+    def slot_active(self) -> NDArray[np.bool_]:
+        """``(num_envs,)`` False for slots in the absorbing out-of-battery state (a copy)."""
+        active: NDArray[np.bool_] = ~self._dead
+        return active
+
+    # -- VecEnv API ------------------------------------------------------------------------------
+
+    def reset(self) -> VecEnvObs:
+        """Reset every warehouse, using the seed stored by :meth:`seed` if any.
+
+        Returns:
+            ``(num_envs, obs_dim)`` float32 first observations.
+
+        """
+        seed = self._seeds[0] if self._seeds else None
+        obs = self.core.reset(None if seed is None else int(seed))
+        self._reset_seeds()
+        self._reset_options()
+        self.reset_infos = [{} for _ in range(self.num_envs)]
+        self._dead[:] = False
+        self._ret[:] = 0.0
+        self._len[:] = 0
+        self._needs_reset = False
+        return obs.reshape(self.num_envs, self._obs_dim)
+
+    def step_async(self, actions: NDArray[Any]) -> None:
+        """Store the actions ``(num_envs, 3)`` for :meth:`step_wait`.
+
+        Raises:
+            ValueError: If the actions do not have ``num_envs * 3`` entries.
+
+        """
+        a = np.asarray(actions)
+        if a.size != self.num_envs * 3:
+            raise ValueError(
+                f"actions must have shape (num_envs, 3) = ({self.num_envs}, 3), got {a.shape}"
+            )
+        self._actions[:] = a.reshape(self.n_envs, self.n_robots, 3)
+
+    def step_wait(self) -> VecEnvStepReturn:
+        """Step every warehouse with the stored actions.
+
+        Returns:
+            Observations ``(num_envs, obs_dim)`` float32, rewards ``(num_envs,)`` float32, dones
+            ``(num_envs,)`` bool and one info dict per slot (see the class docstring).
+
+        Raises:
+            RuntimeError: If :meth:`reset` was never called.
+
+        """
+        if self._needs_reset:
+            raise RuntimeError("WarehouseVecEnv.step() called before reset(); call reset() first")
+        n_slots, n = self.num_envs, self.n_robots
+        res = self.core.step(self._actions)
+        obs = res.obs.reshape(n_slots, self._obs_dim)
+        was_dead = self._dead.copy()
+        alive_before = ~was_dead
+        rewards = np.where(was_dead, 0.0, res.rewards.reshape(n_slots))
+        self._ret += rewards
+        self._len += alive_before
+        out_now = res.terminated.reshape(n_slots)
+        newly_dead = out_now & alive_before
+        env_done = np.repeat(res.done, n)
+        dones = newly_dead | env_done
+        infos: list[dict[str, Any]] = [{} for _ in range(n_slots)]
+        if was_dead.any():
+            for k in np.flatnonzero(was_dead).tolist():
+                infos[k]["masked"] = True
+        if dones.any():
+            truncated = np.repeat(res.truncated, n) & ~out_now
+            final = (
+                res.final_obs.reshape(n_slots, self._obs_dim) if res.final_obs is not None else obs
+            )
+            elapsed = round(time.perf_counter() - self._t0, 6)
+            team: dict[int, dict[str, Any]] = {}
+            if res.episode is not None:
+                ep = res.episode
+                for e in np.flatnonzero(res.done).tolist():
+                    team[e] = {k: v[e].item() for k, v in ep.items() if v.ndim == 1}
+            ret, length = self._ret.tolist(), self._len.tolist()
+            for k in np.flatnonzero(dones).tolist():
+                info = infos[k]
+                e = k // n
+                info["terminal_observation"] = final[k].copy() if env_done[k] else obs[k].copy()
+                info["TimeLimit.truncated"] = bool(truncated[k])
+                if not was_dead[k]:
+                    info["episode"] = {"r": ret[k], "l": length[k], "t": elapsed}
+                if e in team:
+                    info["warehouse"] = dict(team[e])
+            self._ret[dones] = 0.0
+            self._len[dones] = 0
+            self._dead |= newly_dead
+            self._dead[env_done] = False
+        return obs, rewards.astype(np.float32), dones, infos
+
+    def seed(self, seed: int | None = None) -> Sequence[int | None]:
+        """Store the seeds ``seed + k`` of every slot for the next :meth:`reset` (SB3 2.x).
+
+        Args:
+            seed: Base seed; None draws one from numpy's global generator, as SB3 does.
+
+        Returns:
+            The per-slot seeds; the batch's generator is seeded with the first.
+
+        """
+        return super().seed(seed)
+
+    def close(self) -> None:
+        """Close the renderer, if any."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    # -- rendering -------------------------------------------------------------------------------
+
+    def _get_renderer(self, mode: str) -> Any:
+        from hhamr_env.render import Renderer
+
+        if self._renderer is None or self._renderer.render_mode != mode:
+            if self._renderer is not None:
+                self._renderer.close()
+            self._renderer = Renderer(
+                self.core, render_mode=mode, env_index=self.render_env, **self._render_options
+            )
+        return self._renderer
+
+    def render(self, mode: str | None = None) -> NDArray[np.uint8] | None:
+        """Render env :attr:`render_env`.
+
+        Args:
+            mode: None (the render mode given at construction), ``"rgb_array"`` or ``"human"``.
+
+        Returns:
+            The frame for ``"rgb_array"``; None otherwise.
+
+        """
+        mode = mode or self.render_mode
+        if mode is None:
+            gymnasium.logger.warn(
+                "render() called without a render_mode; create the VecEnv with "
+                "render_mode='rgb_array' or 'human'"
+            )
+            return None
+        if mode not in ("rgb_array", "human"):
+            raise ValueError(f"render mode must be 'rgb_array' or 'human', got {mode!r}")
+        r = self._get_renderer(mode)
+        r.env_index = self.render_env
+        frame: NDArray[np.uint8] | None = r.render()
+        return frame
+
+    def get_images(self) -> Sequence[NDArray[np.uint8] | None]:
+        """Return one RGB frame per slot (each env is drawn once; its slots share the frame)."""
+        r = self._get_renderer("rgb_array")
+        frames = []
+        for e in range(self.n_envs):
+            r.env_index = e
+            frames.append(r.frame())
+        r.env_index = self.render_env
+        return [frames[k // self.n_robots] for k in range(self.num_envs)]
+
+    # -- attribute access (the batch is one object) ---------------------------------------------
+
+    def _indices(self, indices: VecEnvIndices) -> list[int]:
+        idx = list(self._get_indices(indices))
+        bad = [i for i in idx if not 0 <= int(i) < self.num_envs]
+        if bad:
+            raise IndexError(f"slot indices {bad} are outside [0, {self.num_envs})")
+        return idx
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        """Return ``attr_name`` of the batch, once per requested slot."""
+        value = getattr(self, attr_name)
+        return [value for _ in self._indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        """Set ``attr_name`` on the batch (shared by every slot; ``indices`` is checked only)."""
+        self._indices(indices)
+        setattr(self, attr_name, value)
+
+    def env_method(
+        self,
+        method_name: str,
+        *method_args: Any,
+        indices: VecEnvIndices = None,
+        **method_kwargs: Any,
+    ) -> list[Any]:
+        """Call ``method_name`` of the batch once; return its result once per requested slot."""
+        idx = self._indices(indices)
+        result = getattr(self, method_name)(*method_args, **method_kwargs)
+        return [result for _ in idx]
+
+    def env_is_wrapped(
+        self,
+        wrapper_class: type[gymnasium.Wrapper[Any, Any, Any, Any]],
+        indices: VecEnvIndices = None,
+    ) -> list[bool]:
+        """Return False for every requested slot (the slots are not Gymnasium envs)."""
+        return [False for _ in self._indices(indices)]
