@@ -255,58 +255,58 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
         tmp.unlink(missing_ok=True)
 
 
-class _VideoRecorder:
-    """Streams frames of env 0 to an MP4 / GIF through :mod:`hhamr_env.render`."""
+def _overlay_estimates(ctrl: Any) -> Callable[[Any, int], None]:
+    """A renderer overlay drawing the controller's pose estimates (if it reports them)."""
 
-    def __init__(self, core: Any, path: Path, fps: float, stride: int) -> None:
-        suffix = path.suffix.lower()
-        if suffix not in (".mp4", ".gif"):
-            raise RunConfigError(f"video file {str(path)!r} must end in .mp4 or .gif")
+    def draw(canvas: Any, env_index: int) -> None:
+        est = ctrl.diagnostics().get("pose_estimate")
+        if est is None:
+            return
+        p = np.asarray(est[env_index], dtype=np.float64)
+        tip = p[:, :2] + 0.25 * np.stack([np.cos(p[:, 2]), np.sin(p[:, 2])], axis=1)
+        for x, y in p[:, :2]:
+            canvas.circle(float(x), float(y), 0.12, (255, 0, 255), 1.0)
+        canvas.segments(p[:, :2], tip, (255, 0, 255), 1)
+
+    return draw
+
+
+class _Video:
+    """Frames of env 0 for :func:`hhamr_env.render.record_video`, written atomically."""
+
+    def __init__(self, core: Any, ctrl: Any, path: Path, fps: float, stride: int) -> None:
         try:
             render = importlib.import_module("hhamr_env.render")
+            self.record_video = render.record_video
             renderer_cls = render.Renderer
         except (ImportError, AttributeError) as exc:
             raise RunConfigError(
-                f"writing a video needs hhamr_env.render.Renderer, which is not available: {exc}"
+                "writing a video needs hhamr_env.render (Renderer, record_video), which is not "
+                f"available: {exc}"
             ) from exc
-        import imageio.v2 as imageio
-
         self.path = path
+        self.fps = fps
         self.stride = max(1, int(stride))
-        self.renderer = renderer_cls(core, render_mode="rgb_array")
-        self.even = suffix == ".mp4"
-        self.tmp = _temp_next_to(path)
-        kw: dict[str, Any] = {"fps": fps}
-        if suffix == ".mp4":
-            kw.update(codec="libx264", macro_block_size=1, quality=7)
-        else:
-            kw = {"duration": 1000.0 / fps, "loop": 0}
-        try:
-            self.writer = imageio.get_writer(self.tmp, **kw)
-        except BaseException:
-            self.tmp.unlink(missing_ok=True)
-            raise
+        self.renderer = renderer_cls(
+            core, render_mode="rgb_array", overlay=_overlay_estimates(ctrl)
+        )
         self.frames = 0
 
-    def frame(self, step: int) -> None:
-        if step % self.stride:
-            return
-        img = np.asarray(self.renderer.render(), dtype=np.uint8)
-        if self.even and (img.shape[0] % 2 or img.shape[1] % 2):  # H.264 needs even sizes
-            img = np.pad(img, ((0, img.shape[0] % 2), (0, img.shape[1] % 2), (0, 0)), mode="edge")
-        self.writer.append_data(img)
-        self.frames += 1
+    def write(self, frames: Iterator[Any]) -> None:
+        """Drive ``frames`` (the episode) to its end while writing them."""
 
-    def close(self, ok: bool) -> None:
+        def counted() -> Iterator[Any]:
+            for f in frames:
+                self.frames += 1
+                yield f
+
         try:
-            self.writer.close()
+            with atomic_path(self.path) as tmp:
+                self.record_video(counted(), tmp, fps=self.fps)
+        finally:
             close = getattr(self.renderer, "close", None)
             if close is not None:
                 close()
-            if ok:
-                os.replace(self.tmp, self.path)
-        finally:
-            self.tmp.unlink(missing_ok=True)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -589,16 +589,17 @@ def run_episodes(
                 start_pose = np.array(start_pose, dtype=np.float64)
             ctrl.reset(obs, seed=controller_seed(ep_seed), start_pose=start_pose)
             recorder.reset()
-            vid = _VideoRecorder(core, Path(video), video_fps, stride) if video and i == 0 else None
-            ok = False
-            try:
-                m, log = _episode(core, ctrl, obs, recorder, specs, vid, bar, notes)
-                ok = True
-            finally:
-                if vid is not None:
-                    vid.close(ok)
-            if vid is not None and notes is not None:
-                notes.append(f"video of episode 0 ({vid.frames} frames) written to {video}")
+            vid = _Video(core, ctrl, Path(video), video_fps, stride) if video and i == 0 else None
+            out: dict[str, Any] = {}
+            episode = _episode(core, ctrl, obs, recorder, specs, vid, bar, notes, out)
+            if vid is None:
+                for _ in episode:  # yields only frames, and there are none without a video
+                    pass
+            else:
+                vid.write(episode)
+                if notes is not None:
+                    notes.append(f"video of episode 0 ({vid.frames} frames) written to {video}")
+            m, log = out["timing"], out["migrations"]
             em = core.episode_metrics()
             steps, wall, rate = m
             delivered = int(em["deliveries"][0])
@@ -655,11 +656,16 @@ def _episode(
     obs: Any,
     recorder: MetricsRecorder,
     specs: Sequence[MigrationSpec],
-    vid: _VideoRecorder | None,
+    vid: _Video | None,
     bar: _Progress,
     notes: list[str] | None,
-) -> tuple[tuple[int, float, float], list[dict[str, Any]]]:
-    """One episode; returns ``((steps, wall seconds, env-steps/s), migration log)``."""
+    out: dict[str, Any],
+) -> Iterator[Any]:
+    """One episode, as a generator of video frames (none without ``vid``).
+
+    Leaves ``out["timing"] = (steps, wall seconds, env-steps/s)`` and ``out["migrations"]``
+    (the migration log) when it is exhausted.
+    """
     dt = core.dt
     steps_max = core.max_cycles
     true_pose = core.true_pose
@@ -682,8 +688,10 @@ def _episode(
     before = recorder.before_step
     after = recorder.after_step
     step = core.step
-    if vid is not None:
-        vid.frame(0)
+    render = vid.renderer.render if vid is not None else None
+    stride = vid.stride if vid is not None else 1
+    if render is not None:
+        yield render()
     t0 = t1 = _time.perf_counter()
     n = 0
     pending = 0
@@ -699,8 +707,8 @@ def _episode(
         obs = res.obs
         after(velocity, alive)
         n += 1
-        if vid is not None:
-            vid.frame(n)
+        if render is not None and n % stride == 0:
+            yield render()
         pending += 1
         if pending >= _PROGRESS_EVERY:
             bar.advance(pending)
@@ -714,7 +722,8 @@ def _episode(
     # The rate leaves out the first step, which may include JIT compilation (env, controller).
     rate = (n - 1) / (t_end - t1) if n > 1 and t_end > t1 else (n / wall if wall > 0 else math.nan)
     bar.advance(pending + (steps_max - n))
-    return (n, wall, rate), log
+    out["timing"] = (n, wall, rate)
+    out["migrations"] = log
 
 
 def _migrate(
