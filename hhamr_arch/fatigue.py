@@ -414,7 +414,7 @@ class FatigueClock:
             The fatigue factor (:attr:`factor`), 0 where inactive.
 
         """
-        if accomplished is not None:
+        if accomplished is not None and np.count_nonzero(accomplished):
             np.copyto(self.fall_start, time, where=accomplished)
         t_fall = np.subtract(time, self.fall_start, out=self._tmp)
         expired = t_fall >= self._period

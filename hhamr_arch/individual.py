@@ -641,9 +641,11 @@ class BehaviourSystem:
             self.clock.set_params(self._sub_fatigue[:, :, self.sub])
             restart_mask = np.ones_like(self._active) if restart else None
         else:
-            new_sub = self._leaf_sub[leaf[changed]]
+            changed_leaf = leaf[changed]
+            new_sub = self._leaf_sub[changed_leaf]
             self.sub[changed] = new_sub
-            self.mission[changed] = self._node_mission[leaf[changed]]
+            if restart:  # transitions stay within a mission; only assignment changes it
+                self.mission[changed] = self._node_mission[changed_leaf]
             self._active[:, changed] = self._sub_active_t[:, new_sub]
             self.clock.assign((slice(None), changed), self._sub_fatigue_table[:, :, new_sub])
             restart_mask = np.broadcast_to(changed, self._active.shape) if restart else None
@@ -667,9 +669,10 @@ class BehaviourSystem:
 
     def _accomplishment(self, percepts: Mapping[str, Any], time: float) -> FloatArray:
         acc = self._acc
-        acc.fill(0.0)
         present = self._present_submissions()
         todo = [g for g in present if not self._acc_const[g]]
+        if len(todo) != len(present):
+            acc.fill(0.0)
         if not todo:
             return acc
         machine = self.machine
