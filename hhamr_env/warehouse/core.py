@@ -169,7 +169,7 @@ class WarehouseCore:
         self._observe_static = p.observe_args()
         self._events = StepEvents(
             collisions=_ro_view(self._ev[:, :, K.EV_COLLISION]),
-            picked=_ro_view(self._ev[:, :, K.EV_PICKED].view(np.int64)),
+            picked=_ro_view(self._ev[:, :, K.EV_PICKED]),
             delivered=_ro_view(self._ev[:, :, K.EV_DELIVERED]),
             misdelivered=_ro_view(self._ev[:, :, K.EV_MISDELIVERED]),
             battery_out=_ro_view(self._ev[:, :, K.EV_BATTERY_OUT]),

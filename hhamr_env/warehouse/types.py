@@ -364,18 +364,18 @@ class WarehouseMap:
 class StepEvents:
     """What happened during one step, per robot and per dock.
 
-    The arrays are views, valid until the next step; copy what you keep.
+    The arrays are int64 views (flags are 0/1), valid until the next step; copy what you keep.
 
     Args:
         collisions: ``(n_envs, n_robots)`` int, contact onsets this step (a robot that stays in
             contact counts once; one that touches, leaves and touches again counts twice).
-        picked: ``(n_envs, n_robots)`` bool, the robot picked a freight at a dock.
-        delivered: ``(n_envs, n_robots)`` bool, the robot dropped its freight into a box that
+        picked: ``(n_envs, n_robots)`` flag, the robot picked a freight at a dock.
+        delivered: ``(n_envs, n_robots)`` flag, the robot dropped its freight into a box that
             accepts its type.
-        misdelivered: ``(n_envs, n_robots)`` bool, the robot dropped its freight into a box that
-            does not accept its type.
-        battery_out: ``(n_envs, n_robots)`` bool, the robot's battery ran out this step.
-        in_contact: ``(n_envs, n_robots)`` bool, the robot touches something at the end of the
+        misdelivered: ``(n_envs, n_robots)`` flag, the robot dropped its freight into a box
+            that does not accept its type.
+        battery_out: ``(n_envs, n_robots)`` flag, the robot's battery ran out this step.
+        in_contact: ``(n_envs, n_robots)`` flag, the robot touches something at the end of the
             step (bumper).
         arrivals: ``(n_envs, n_docks)`` int, freight that arrived and entered the dock queue.
         rejected: ``(n_envs, n_docks)`` int, freight that arrived at a full dock and was
@@ -384,10 +384,10 @@ class StepEvents:
     """
 
     collisions: NDArray[np.int64]
-    picked: NDArray[np.bool_]
-    delivered: NDArray[np.bool_]
-    misdelivered: NDArray[np.bool_]
-    battery_out: NDArray[np.bool_]
-    in_contact: NDArray[np.bool_]
+    picked: NDArray[np.int64]
+    delivered: NDArray[np.int64]
+    misdelivered: NDArray[np.int64]
+    battery_out: NDArray[np.int64]
+    in_contact: NDArray[np.int64]
     arrivals: NDArray[np.int64]
     rejected: NDArray[np.int64]

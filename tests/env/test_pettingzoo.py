@@ -142,3 +142,18 @@ def test_missing_agents_get_zero_action() -> None:
     after = env.core.true_pose[0]
     assert np.hypot(*(after[0, :2] - before[0, :2])) > 0.0
     np.testing.assert_array_equal(after[1], before[1])
+
+
+def test_card_table_matches_layout() -> None:
+    doc = WarehouseParallelEnv.__doc__ or ""
+    layout = hhamr_env.parallel_env("factory-4").core.layout
+    rows = {
+        line.split()[1]: line.split()[0]
+        for line in doc.splitlines()
+        if line[:6].strip().replace("-", "").isdigit()
+    }
+    for field in layout.fields:
+        idx = (
+            f"{field.start}" if field.size == 1 else f"{field.start}-{field.start + field.size - 1}"
+        )
+        assert rows.get(field.name) == idx, (field.name, rows.get(field.name), idx)

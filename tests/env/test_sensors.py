@@ -117,3 +117,34 @@ def test_odometry_noise_scales_with_motion() -> None:
     assert fwd.std() == pytest.approx(0.001, rel=0.2)
     np.testing.assert_array_equal(core.odometry[:, 1], 0.0)
     assert math.isclose(core.true_pose[0, 0, 0], 1.01)
+
+
+def test_laser_matches_numpy_reference() -> None:
+    core = WarehouseCore("hetero-6", 2, seed=4, **{"robot_types.yair.laser.noise_std": 0.0})
+    core.reset()
+    rng = np.random.default_rng(1)
+    for _ in range(10):
+        core.step(rng.uniform(-1, 1, (2, 6, 3)))
+    yairs = [i for i, t in enumerate(core.robot_types) if t == "yair"]
+    assert yairs
+    n_rays = int(core.n_rays[yairs[0]])
+    assert n_rays == 32
+    angles = core.ray_angles[yairs[0], :n_rays]
+    for e in range(2):
+        for i in yairs:
+            others = np.delete(core.true_pose[e, :, :2], i, axis=0)[None]
+            radii = np.delete(core.radius, i)[None]
+            p = core.true_pose[e, i][None]
+            ref = cast_rays(core.map, p[:, :2], p[:, 2], angles, others, radii)[0]
+            ref = np.clip(ref - 0.3, 0.0, 5.0)
+            np.testing.assert_allclose(core.ranges[e, i, :n_rays], ref, atol=1e-9)
+            obs = core.obs[e, i, core.layout["laser_ranges"].slice]
+            np.testing.assert_allclose(obs, ref, atol=1e-5)
+
+
+def test_true_pose_only_when_enabled() -> None:
+    hidden = _core([(1.0, 3.0, 90.0), (3.0, 1.0, 0.0)])
+    sl = hidden.layout["true_pose"].slice
+    np.testing.assert_array_equal(hidden.obs[0, :, sl], 0.0)
+    shown = _core([(1.0, 3.0, 90.0), (3.0, 1.0, 0.0)], true_pose=True)
+    np.testing.assert_allclose(shown.obs[0, 0, sl], [1.0, 1.0, 3.0, 0.0, 1.0], atol=1e-6)
