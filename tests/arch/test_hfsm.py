@@ -291,3 +291,22 @@ def test_combinator_conditions() -> None:
     (issue,) = validate_machine(bad)
     assert issue.path == "transitions[0].params.conditions[0].condition"
     assert "unknown condition 'soon'" in issue.message
+
+
+def test_large_batch_path_equals_small_batches() -> None:
+    # more than 256 slots uses the scatter path for the present states; results must match
+    # slot-by-slot machines
+    rng = np.random.default_rng(0)
+    n = 300
+    big = HierarchicalStateMachine(nested(), n)
+    small = [HierarchicalStateMachine(nested(), 1) for _ in range(n)]
+    big.reset()
+    for s in small:
+        s.reset()
+    for k in range(8):
+        bat = rng.random(n)
+        acc = (rng.random(n) > 0.5).astype(float)
+        big.step({"battery": bat}, 0.1 * k, accomplishment=acc)
+        for i, s in enumerate(small):
+            s.step({"battery": bat[i : i + 1]}, 0.1 * k, accomplishment=acc[i : i + 1])
+        assert big.leaf.tolist() == [int(s.leaf[0]) for s in small]
