@@ -425,6 +425,10 @@ class BehaviourSystem:
         self._present = np.zeros(len(self.submissions), dtype=bool)
         for i, b in enumerate(self.behaviours):
             b._bind(i, self._active[i], self.clock.activated_at[i], self.variable_index)
+        # per-behaviour output rows, created once (views of the stacked buffers)
+        self._rows = tuple(
+            (self._m_raw[i], self._contrib[i], self._acc_flags[i]) for i in range(nb)
+        )
         self._outputs = {v: self._out[i] for i, v in enumerate(self.variable_names)}
         self._info = StepInfo(
             time=0.0,
@@ -761,13 +765,16 @@ class BehaviourSystem:
 
         # 4. behaviours (all robots)
         m_raw, contrib, flags = self._m_raw, self._contrib, self._acc_flags
-        for i, b in enumerate(self.behaviours):
+        for b, (m_row, c_rows, a_row) in zip(self.behaviours, self._rows, strict=True):
             try:
-                b.tick(percepts, ctx, m_raw[i], contrib[i], flags[i])
+                b.tick(percepts, ctx, m_row, c_rows, a_row)
             except KeyError as err:
+                key = err.args[0] if err.args else None
+                if not isinstance(key, str) or key in percepts:
+                    raise
                 raise KeyError(
-                    f"behaviour '{b.instance_name}' ({type(b).__name__}) needs percept {err}, "
-                    f"which is missing; percepts given are {sorted(percepts)}"
+                    f"behaviour '{b.instance_name}' ({type(b).__name__}) needs percept "
+                    f"'{key}', which is missing; percepts given are {sorted(percepts)}"
                 ) from None
         if self.check_values:
             self._check(m_raw, contrib)
