@@ -3,8 +3,8 @@
 :class:`EpisodeMetrics` is the per-episode record (a JSON-serialisable dataclass) and
 :class:`MetricsRecorder` accumulates the figures the environment does not keep itself (pose
 error of the controller's estimate, idle and stuck robot-steps, mission swaps) while an episode
-runs. The recorder is batch-first: every update takes ``(n_envs, n_robots)`` arrays and does a
-handful of array operations, whatever the number of robots.
+runs. The recorder is batch-first: every update takes ``(n_envs, n_robots)`` arrays and only
+copies them into preallocated buffers; the figures are computed once per episode, vectorised.
 
 Definitions (all over the robot-steps of *live* robots, i.e. robots whose battery has not run
 out; a robot-step is one robot during one control step):
@@ -245,17 +245,22 @@ def _wrap(a: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 class MetricsRecorder:
-    """Accumulates the controller-side metrics of one episode per env of a batch.
+    """Records what the controller-side metrics of one episode per env of a batch need.
 
     Call :meth:`reset` at the start of an episode, then per control step
-    :meth:`before_step` (after ``controller.act``: true pose at the observation, the
-    controller's diagnostics, alive flags) and :meth:`after_step` (true velocities and alive
-    flags after the step). Definitions are in the module docstring.
+    :meth:`before_step` (after ``controller.act``: true pose at the observation, alive flags,
+    the controller's diagnostics) and :meth:`after_step` (true velocities and alive flags after
+    the step), and :meth:`results` at the end. Definitions are in the module docstring.
+
+    A step only copies its arrays into preallocated buffers (a few microseconds); the metrics
+    are computed once, vectorised over the whole episode, by :meth:`results`. Buffers hold
+    ``max_steps`` steps and double when an episode runs longer.
 
     Args:
         n_envs: Envs in the batch.
         n_robots: Robots per env.
         dt: Control period (s).
+        max_steps: Expected steps per episode (buffer size).
         stuck_window_s: Look-back of the stuck test (s).
         stuck_distance: Distance (m) under which a navigating robot counts as stuck.
         idle_linear_speed: Idle threshold on ``|v|`` (m/s).
@@ -272,6 +277,7 @@ class MetricsRecorder:
         n_robots: int,
         dt: float,
         *,
+        max_steps: int = 1024,
         stuck_window_s: float = STUCK_WINDOW_S,
         stuck_distance: float = STUCK_DISTANCE,
         idle_linear_speed: float = IDLE_LINEAR_SPEED,
@@ -281,6 +287,7 @@ class MetricsRecorder:
             ("n_envs", n_envs),
             ("n_robots", n_robots),
             ("dt", dt),
+            ("max_steps", max_steps),
             ("stuck_window_s", stuck_window_s),
             ("stuck_distance", stuck_distance),
             ("idle_linear_speed", idle_linear_speed),
@@ -295,25 +302,37 @@ class MetricsRecorder:
         self.stuck_distance_sq = float(stuck_distance) ** 2
         self.idle_v = float(idle_linear_speed)
         self.idle_w = float(idle_angular_speed)
-        self._hist = np.zeros((self.window, self.n_envs, self.n_robots, 2))
+        self._cap = int(max_steps)
+        er = (self.n_envs, self.n_robots)
+        self._buf: dict[str, NDArray[Any]] = {
+            "pose": np.zeros((self._cap, *er, 3)),
+            "alive": np.zeros((self._cap, *er), dtype=np.bool_),
+            "vel": np.zeros((self._cap, *er, 2)),
+            "alive_after": np.zeros((self._cap, *er), dtype=np.bool_),
+        }
+        #: diagnostics key -> (buffer name, dtype, trailing shape)
+        self._diag = {
+            "pose_estimate": ("est", np.float64, (3,)),
+            "navigating": ("nav", np.bool_, ()),
+            "mission": ("mission", np.int64, ()),
+        }
         self.reset()
 
     def reset(self) -> None:
         """Forget everything (start of an episode in every env)."""
-        e, r = self.n_envs, self.n_robots
         self._step = 0
-        self.live_steps = np.zeros(e, dtype=np.int64)
-        self.idle_steps = np.zeros(e, dtype=np.int64)
-        self.pose_sq = np.zeros(e)
-        self.heading_sq = np.zeros(e)
-        self.pose_n = np.zeros(e, dtype=np.int64)
-        self.stuck_steps = np.zeros(e, dtype=np.int64)
-        self.stuck_live = np.zeros(e, dtype=np.int64)
-        self.swaps = np.zeros(e, dtype=np.int64)
-        self._last_mission = np.full((e, r), -1, dtype=np.int64)
-        self.has_pose = False
-        self.has_navigating = False
-        self.has_mission = False
+        self._after = 0
+        for name, _, _ in self._diag.values():
+            ok = self._buf.get(name + "_ok")
+            if ok is not None:
+                ok[:] = False
+
+    def _grow(self) -> None:
+        self._cap *= 2
+        for k, b in self._buf.items():
+            nb = np.zeros((self._cap, *b.shape[1:]), dtype=b.dtype)
+            nb[: b.shape[0]] = b
+            self._buf[k] = nb
 
     def before_step(
         self,
@@ -329,35 +348,23 @@ class MetricsRecorder:
             diagnostics: The controller's :meth:`~policies.base.Controller.diagnostics`.
 
         """
-        est = diagnostics.get("pose_estimate")
-        if est is not None:
-            self.has_pose = True
-            d = est[..., :2] - true_pose[..., :2]
-            sq = np.einsum("erk,erk->er", d, d)
-            h = _wrap(est[..., 2] - true_pose[..., 2])
-            self.pose_sq += np.where(alive, sq, 0.0).sum(axis=1)
-            self.heading_sq += np.where(alive, h * h, 0.0).sum(axis=1)
-            self.pose_n += alive.sum(axis=1)
-        nav = diagnostics.get("navigating")
-        if nav is not None:
-            self.has_navigating = True
-            slot = self._step % self.window
-            xy = true_pose[..., :2]
-            if self._step >= self.window:
-                d = xy - self._hist[slot]
-                moved_sq = np.einsum("erk,erk->er", d, d)
-                stuck = alive & nav & (moved_sq < self.stuck_distance_sq)
-                self.stuck_steps += stuck.sum(axis=1)
-                self.stuck_live += alive.sum(axis=1)
-            self._hist[slot] = xy
-        mission = diagnostics.get("mission")
-        if mission is not None:
-            self.has_mission = True
-            m = np.asarray(mission)
-            last = self._last_mission
-            self.swaps += ((m >= 0) & (last >= 0) & (m != last)).sum(axis=1)
-            self._last_mission = np.where(m >= 0, m, last)
-        self._step += 1
+        t = self._step
+        if t >= self._cap:
+            self._grow()
+        buf = self._buf
+        buf["pose"][t] = true_pose
+        buf["alive"][t] = alive
+        for key, (name, dtype, tail) in self._diag.items():
+            value = diagnostics.get(key)
+            if value is None:
+                continue
+            b = buf.get(name)
+            if b is None:
+                b = buf[name] = np.zeros((self._cap, self.n_envs, self.n_robots, *tail), dtype)
+                buf[name + "_ok"] = np.zeros(self._cap, dtype=np.bool_)
+            b[t] = value
+            buf[name + "_ok"][t] = True
+        self._step = t + 1
 
     def after_step(self, velocity: NDArray[np.float64], alive: NDArray[np.bool_]) -> None:
         """Record the motion of the step.
@@ -367,9 +374,19 @@ class MetricsRecorder:
             alive: ``(E, R)`` robots alive after it.
 
         """
-        idle = (np.abs(velocity[..., 0]) < self.idle_v) & (np.abs(velocity[..., 1]) < self.idle_w)
-        self.idle_steps += (idle & alive).sum(axis=1)
-        self.live_steps += alive.sum(axis=1)
+        t = self._after
+        if t >= self._cap:
+            self._grow()
+        self._buf["vel"][t] = velocity
+        self._buf["alive_after"][t] = alive
+        self._after = t + 1
+
+    def _reported(self, name: str) -> NDArray[np.bool_] | None:
+        ok = self._buf.get(name + "_ok")
+        if ok is None:
+            return None
+        ok = ok[: self._step]
+        return ok if ok.any() else None
 
     def results(self, env: int = 0) -> dict[str, Any]:
         """The recorded metrics of one env.
@@ -384,18 +401,50 @@ class MetricsRecorder:
 
         """
         nan = math.nan
-        n = int(self.pose_n[env])
-        pos = math.sqrt(self.pose_sq[env] / n) if self.has_pose and n else nan
-        head = math.degrees(math.sqrt(self.heading_sq[env] / n)) if self.has_pose and n else nan
-        live = int(self.live_steps[env])
-        idle = self.idle_steps[env] / live if live else nan
-        sl = int(self.stuck_live[env])
-        stuck = self.stuck_steps[env] / sl if self.has_navigating and sl else nan
-        swaps = int(self.swaps[env]) if self.has_mission else None
-        return {
-            "pose_rmse_m": float(pos),
-            "heading_rmse_deg": float(head),
-            "idle_fraction": float(idle),
-            "stuck_fraction": float(stuck),
-            "mission_swaps": swaps,
+        n, buf = self._step, self._buf
+        pose = buf["pose"][:n, env]
+        alive = buf["alive"][:n, env]
+        out: dict[str, Any] = {
+            "pose_rmse_m": nan,
+            "heading_rmse_deg": nan,
+            "idle_fraction": nan,
+            "stuck_fraction": nan,
+            "mission_swaps": None,
         }
+        ok = self._reported("est")
+        if ok is not None:
+            est = buf["est"][:n, env]
+            live = alive & ok[:, None]
+            k = int(live.sum())
+            if k:
+                d = (est[..., :2] - pose[..., :2])[live]
+                h = _wrap(est[..., 2] - pose[..., 2])[live]
+                out["pose_rmse_m"] = float(np.sqrt(np.einsum("ij,ij->", d, d) / k))
+                out["heading_rmse_deg"] = float(np.degrees(np.sqrt(np.dot(h, h) / k)))
+        m = self._after
+        if m:
+            vel = buf["vel"][:m, env]
+            live = buf["alive_after"][:m, env]
+            idle = (np.abs(vel[..., 0]) < self.idle_v) & (np.abs(vel[..., 1]) < self.idle_w)
+            k = int(live.sum())
+            out["idle_fraction"] = float((idle & live).sum() / k) if k else nan
+        ok = self._reported("nav")
+        w = self.window
+        if ok is not None and n > w:
+            nav = buf["nav"][w:n, env]
+            judged = ok[w:n, None] & alive[w:]
+            d = pose[w:, :, :2] - pose[:-w, :, :2]
+            still = np.einsum("trk,trk->tr", d, d) < self.stuck_distance_sq
+            k = int(judged.sum())
+            out["stuck_fraction"] = float((judged & nav & still).sum() / k) if k else nan
+        ok = self._reported("mission")
+        if ok is not None:
+            mis = np.where(ok[:, None], buf["mission"][:n, env], -1)
+            valid = mis >= 0
+            # last valid mission before each step (forward fill over time; -1 if none yet)
+            idx = np.where(valid, np.arange(n)[:, None], -1)
+            np.maximum.accumulate(idx, axis=0, out=idx)
+            filled = np.where(idx >= 0, np.take_along_axis(mis, np.maximum(idx, 0), 0), -1)
+            prev = np.vstack([np.full((1, mis.shape[1]), -1), filled[:-1]])
+            out["mission_swaps"] = int((valid & (prev >= 0) & (mis != prev)).sum())
+        return out

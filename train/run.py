@@ -577,7 +577,7 @@ def run_episodes(
 
     results: list[EpisodeMetrics] = []
     bar = _Progress(progress, episodes * steps_max, episodes)
-    recorder = MetricsRecorder(1, n_robots, dt)
+    recorder = MetricsRecorder(1, n_robots, dt, max_steps=steps_max)
     try:
         for i in range(episodes):
             if i > 0:

@@ -394,7 +394,7 @@ def test_recorder_stuck_fraction() -> None:
     # is full), robot 1 navigates at 0.05 m/step = 0.25 m per window (not stuck), robot 2 stays
     # put but does not navigate (not stuck). Steps 0..4 fill the window; steps 5, 6, 7 are
     # judged: 3 stuck robot-steps of 3 x 3 live robot-steps = 1/3.
-    rec = MetricsRecorder(1, 3, dt=1.0)
+    rec = MetricsRecorder(1, 3, dt=1.0, max_steps=3)  # buffers grow past 3 steps
     nav = np.array([[True, True, False]])
     alive = np.ones((1, 3), dtype=bool)
     for t in range(8):
@@ -419,6 +419,10 @@ def test_recorder_mission_swaps() -> None:
     for m0 in (-1, 0, 0, 1, -1, 1, 2):
         rec.before_step(pose, alive, {"mission": np.array([[m0, 3]])})
     assert rec.results()["mission_swaps"] == 2
+    # a step without the key counts as "no mission" (robot 1: 3, -, 3 is no swap; 3, -, 4 is)
+    rec.before_step(pose, alive, {})
+    rec.before_step(pose, alive, {"mission": np.array([[2, 4]])})
+    assert rec.results()["mission_swaps"] == 3
 
 
 def test_recorder_rejects_bad_sizes() -> None:
