@@ -145,13 +145,21 @@ def _check_geometry(sc: Scenario, wmap: WarehouseMap, radii: dict[str, float]) -
                 "obstacle"
             )
     types = sc.robot_types_of_team()
-    for k, s in enumerate(sc.robots.starts[: sc.robots.count]):
+    starts = sc.robots.starts[: sc.robots.count]
+    for k, s in enumerate(starts):
         r = radii[types[k]]
         if clearance(wmap, s[0], s[1]) < r:
             raise ScenarioError(
                 f"invalid scenario {src!r}: robots.starts.{k} {list(s)} puts a {types[k]} "
                 f"robot (radius {r} m) into an obstacle or wall"
             )
+        for j in range(k):
+            other = starts[j]
+            if math.hypot(s[0] - other[0], s[1] - other[1]) < r + radii[types[j]]:
+                raise ScenarioError(
+                    f"invalid scenario {src!r}: robots.starts.{k} {list(s)} overlaps "
+                    f"robots.starts.{j} {list(other)}; move the robots apart"
+                )
 
 
 @dataclass(frozen=True)

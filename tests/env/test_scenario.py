@@ -2,6 +2,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import hhamr_env
@@ -112,6 +113,10 @@ def test_geometry_checked_at_construction() -> None:
         WarehouseCore("tiny", **{"robots.types": ["yair"], "docks.0.pick_point": [0.55, 3.8]})
     with pytest.raises(ScenarioError, match=r"could not place robot .*spawn.region"):
         WarehouseCore("tiny", n_robots=40)
+    with pytest.raises(ScenarioError, match=r"robots.starts.1 .* overlaps robots.starts.0"):
+        WarehouseCore("tiny", **{"robots.starts": [[1.2, 1.5, 0.0], [1.3, 1.5, 0.0]]})
+    with pytest.raises(ScenarioError, match=r"robots.starts.0 .* into an obstacle or wall"):
+        WarehouseCore("tiny", **{"robots.starts": [[2.5, 2.1, 0.0]]})
     with pytest.raises(ScenarioError, match=r"chargers.0.center .* inside an obstacle"):
         WarehouseCore("tiny", **{"chargers.0.center": [2.5, 2.0]})
 
@@ -138,3 +143,15 @@ def test_round_trip_of_loaded_scenario() -> None:
     assert again.n_robots == 3
     assert again.robot_types == sc.robot_types
     assert hhamr_env.load_scenario is load_scenario
+
+
+def test_explicit_starts_and_random_spawn() -> None:
+    core = WarehouseCore("tiny", 16, seed=0, **{"robots.starts": [[1.2, 1.5, 90.0]]})
+    core.reset()
+    pose = core.true_pose
+    np.testing.assert_allclose(pose[:, 0], np.tile([1.2, 1.5, np.pi / 2], (16, 1)))
+    (x0, y0), (x1, y1) = core.scenario.robots.spawn.region
+    assert ((pose[:, 1, 0] >= x0) & (pose[:, 1, 0] <= x1)).all()
+    assert ((pose[:, 1, 1] >= y0) & (pose[:, 1, 1] <= y1)).all()
+    assert np.unique(pose[:, 1, 0]).size == 16  # drawn anew for every env
+    assert (np.hypot(*(pose[:, 0, :2] - pose[:, 1, :2]).T) >= 0.35).all()
