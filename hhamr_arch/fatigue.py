@@ -22,7 +22,9 @@ after the fall has reached 0. Relations enforced by :class:`FatigueParams` and
 (``inf`` or ``None`` in YAML = the behaviour never fatigues); ``fatigue_time >= rise_time``
 (the behaviour has fully risen before it can fatigue); and the cycle ``P > 0``. With
 ``rise_time = 0`` the rise subfactor is 1 from the first instant; with ``fall_time = 0`` the
-fall is a step.
+fall is a step (1 up to and including ``fatigue_time``, 0 just after: the limit of the ramp).
+The paper names three parameters (rising, fatigue and blocking times) but also describes a
+falling phase; its duration is the fourth parameter, ``fall_time``.
 
 Lifecycle (implemented by :class:`FatigueClock`, used by the behaviour system):
 
