@@ -42,6 +42,15 @@ except ImportError:  # pragma: no cover
         return fn
 
 
+def compiled() -> bool:
+    """Return whether the kernels run compiled (numba installed and JIT not disabled)."""
+    if not HAVE_NUMBA:
+        return False
+    from numba.core import config
+
+    return not getattr(config, "DISABLE_JIT", False)
+
+
 # Float parameter indices (fp vector).
 F_DT = 0
 F_NSUB = 1

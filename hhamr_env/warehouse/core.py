@@ -195,7 +195,7 @@ class WarehouseCore:
     @property
     def backend(self) -> str:
         """``numba`` when the kernels are compiled, ``python`` otherwise (slow)."""
-        return "numba" if K.HAVE_NUMBA else "python"
+        return "numba" if K.compiled() else "python"
 
     # ------------------------------------------------------------------------------------------
     # reset / step
@@ -217,6 +217,29 @@ class WarehouseCore:
         self._env_ev[:] = 0
         self._rewards[:] = 0.0
         self._needs_reset = False
+        return self._obs.copy()
+
+    def reset_envs(self, mask: NDArray[np.bool_]) -> NDArray[np.float32]:
+        """Reset only the envs where ``mask`` is True (the generator's stream continues).
+
+        Args:
+            mask: ``(n_envs,)`` bool.
+
+        Returns:
+            ``(n_envs, n_robots, obs_dim)`` observations of all envs (a copy).
+
+        Raises:
+            RuntimeError: If :meth:`reset` was never called.
+            ValueError: If ``mask`` has the wrong shape.
+
+        """
+        if self._needs_reset:
+            raise RuntimeError("call reset() once before reset_envs()")
+        m = np.asarray(mask, dtype=np.bool_)
+        if m.shape != (self.n_envs,):
+            raise ValueError(f"mask must have shape ({self.n_envs},), got {m.shape}")
+        if m.any():
+            self._reset_envs(m)
         return self._obs.copy()
 
     def _reset_envs(self, mask: NDArray[np.bool_]) -> None:

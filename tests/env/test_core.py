@@ -210,3 +210,30 @@ def test_map_is_simulator_free_data() -> None:
     assert inflated.sum() > grid.sum()
     with pytest.raises(ValueError, match="resolution must be > 0"):
         m.occupancy_grid(resolution=0.0)
+
+
+def test_reset_envs_resets_only_the_masked_ones() -> None:
+    core = WarehouseCore("tiny", 3, seed=0)
+    core.reset()
+    for _ in range(5):
+        core.step(np.ones((3, 2, 3)))
+    pose = core.true_pose.copy()
+    core.reset_envs(np.array([False, True, False]))
+    np.testing.assert_array_equal(core.time, [5, 0, 5])
+    np.testing.assert_array_equal(core.true_pose[[0, 2]], pose[[0, 2]])
+    with pytest.raises(ValueError, match=r"mask must have shape \(3,\)"):
+        core.reset_envs(np.array([True]))
+
+
+def test_importing_and_stepping_never_imports_torch() -> None:
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, numpy as np, hhamr_env\n"
+        "e = hhamr_env.parallel_env('tiny'); e.reset(seed=0)\n"
+        "e.step({a: np.zeros(3) for a in e.agents})\n"
+        "c = hhamr_env.WarehouseCore('tiny', 2); c.reset(); c.step(np.zeros((2, 2, 3)))\n"
+        "assert 'torch' not in sys.modules, 'torch was imported'\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=120)
