@@ -229,9 +229,17 @@ def parse_migration(spec: str) -> MigrationSpec:
 
 
 def _temp_next_to(final: Path) -> Path:
+    """An empty temporary file next to ``final``, with the mode a new ``final`` would get."""
     final.parent.mkdir(parents=True, exist_ok=True)
     fd, name = tempfile.mkstemp(dir=final.parent, prefix=f".{final.name}.", suffix=final.suffix)
     os.close(fd)
+    try:
+        mode = final.stat().st_mode & 0o777
+    except OSError:
+        umask = os.umask(0)
+        os.umask(umask)
+        mode = 0o666 & ~umask
+    os.chmod(name, mode)
     return Path(name)
 
 
@@ -255,8 +263,12 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
         tmp.unlink(missing_ok=True)
 
 
-def _overlay_estimates(ctrl: Any) -> Callable[[Any, int], None]:
-    """A renderer overlay drawing the controller's pose estimates (if it reports them)."""
+def _overlay_estimates(ctrl: Any, colours: Any) -> Callable[[Any, int], None]:
+    """A renderer overlay: each robot's pose estimate, if the controller reports it.
+
+    Drawn as a ring with a heading tick in the robot's own colour, so the gap between a robot
+    and its ring is its localisation error.
+    """
 
     def draw(canvas: Any, env_index: int) -> None:
         est = ctrl.diagnostics().get("pose_estimate")
@@ -264,9 +276,10 @@ def _overlay_estimates(ctrl: Any) -> Callable[[Any, int], None]:
             return
         p = np.asarray(est[env_index], dtype=np.float64)
         tip = p[:, :2] + 0.25 * np.stack([np.cos(p[:, 2]), np.sin(p[:, 2])], axis=1)
-        for x, y in p[:, :2]:
-            canvas.circle(float(x), float(y), 0.12, (255, 0, 255), 1.0)
-        canvas.segments(p[:, :2], tip, (255, 0, 255), 1)
+        for k, (x, y) in enumerate(p[:, :2]):
+            colour = colours[k % len(colours)]
+            canvas.circle(float(x), float(y), 0.15, colour, 1.0)
+            canvas.segments(p[k : k + 1, :2], tip[k : k + 1], colour, 1)
 
     return draw
 
@@ -287,8 +300,9 @@ class _Video:
         self.path = path
         self.fps = fps
         self.stride = max(1, int(stride))
+        colours = getattr(render, "ROBOT_COLOURS", [(255, 0, 255)])
         self.renderer = renderer_cls(
-            core, render_mode="rgb_array", overlay=_overlay_estimates(ctrl)
+            core, render_mode="rgb_array", overlay=_overlay_estimates(ctrl, colours)
         )
         self.frames = 0
 
