@@ -41,6 +41,7 @@ from configs import config_path
 from hhamr_arch.config import build_behaviour_system, parse_controller_config
 from hhamr_arch.coordination import (
     CommunicationChannel,
+    MessageField,
     build_group_coordinator,
     load_coordination_config,
     make_messages,
@@ -89,6 +90,13 @@ class BaselineConfig(BaseModel):
         fatigue: Ablation switch: false disables every fatigue factor (rise kept).
         composition: Ablation: replace every submission's composition function (e.g.
             ``weighted_mean``, ``winner_take_all``, ``softmax_weighted``); None keeps the YAML's.
+        dock_states: Submissions in which a robot occupies a dock; another robot reported
+            (over the communication module) in one of them within ``busy_radius`` of a dock's
+            staging point makes that dock busy (percept ``dock_busy``).
+        queue_radius: Path distance (m) to the dock's staging point under which a robot waits
+            while the dock is busy (percept ``dock_blocked``).
+        busy_radius: See ``dock_states`` (m).
+        message_timeout_s: Messages older than this are ignored for ``dock_busy`` (s).
 
     """
 
@@ -102,6 +110,10 @@ class BaselineConfig(BaseModel):
     landmark_following: bool = True
     fatigue: bool = True
     composition: str | None = None
+    dock_states: tuple[str, ...] = ("adjust_freight", "load_freight", "exit_dock")
+    queue_radius: float = Field(default=1.5, gt=0.0)
+    busy_radius: float = Field(default=1.0, gt=0.0)
+    message_timeout_s: float = Field(default=2.0, gt=0.0)
 
 
 def load_baseline_config(
@@ -322,6 +334,23 @@ class BaselineController(Controller):
         self._navigating = np.zeros((e, r), dtype=bool)
         nav = [s for s in self.system.submission_names if s.startswith("go_to_")]
         self._nav_sub = np.array([s in nav for s in self.system.submission_names])
+        unknown = [n for n in cfg.dock_states if n not in self.system.submission_index]
+        if unknown:
+            raise SpecError(
+                [
+                    Issue(
+                        "dock_states",
+                        f"unknown submissions {unknown}; submissions are "
+                        f"{list(self.system.submission_names)}",
+                    )
+                ],
+                source="baseline controller config",
+            )
+        self._dock_state = np.zeros(len(self.system.submission_names) + 1, dtype=bool)
+        for n in cfg.dock_states:
+            self._dock_state[self.system.submission_index[n]] = True
+        self._inbox: Any = None
+        self._timeout_ticks = max(1, round(cfg.message_timeout_s / self.dt))
         self._trace: Any = None
 
     # ------------------------------------------------------------------ construction helpers
@@ -450,11 +479,31 @@ class BaselineController(Controller):
                 p[f"{role}_heading_error"] = err
                 p[f"{role}_heading_abs_error"] = np.abs(err)
         p["charger_distance"] = p["charger_goal_distance"]
+        p["dock_busy"] = self._dock_busy(self._site_xy[dock])
+        p["dock_blocked"] = p["dock_busy"] & (p["dock_distance"] < self.config.queue_radius)
         # parking: straight line to the start position (open floor in every preset)
         g = self._parking - xy
         p["parking_distance"] = np.hypot(g[..., 0], g[..., 1])
         p["parking_bearing"] = wrap_angle(np.arctan2(g[..., 1], g[..., 0]) - th)
         return p
+
+    def _dock_busy(self, staging: FloatArray) -> NDArray[np.bool_]:
+        """Whether another robot reports occupying the dock a robot is heading for.
+
+        Uses only what each robot received (its inbox): other robots' reported state and
+        position, fresher than ``message_timeout_s``.
+        """
+        inbox = self._inbox
+        msg = inbox.messages  # (E, receiver, sender, F)
+        state = msg[..., MessageField.STATE]
+        st = np.where(np.isfinite(state), state, -1).astype(np.int64)
+        occupying = self._dock_state[st] & inbox.known
+        occupying &= (inbox.tick - inbox.sent_tick) <= self._timeout_ticks
+        occupying &= ~np.eye(self.n_robots, dtype=bool)
+        sx = msg[..., MessageField.X] - staging[..., 0:1]
+        sy = msg[..., MessageField.Y] - staging[..., 1:2]
+        near = sx * sx + sy * sy < self.config.busy_radius**2
+        return np.any(occupying & near, axis=-1)
 
     def _obstacle_percepts(self, raw: Any) -> dict[str, Any]:
         rng = raw.ranges
@@ -501,6 +550,7 @@ class BaselineController(Controller):
             timestamp=t,
         )
         inbox = self.channel.step(msgs)
+        self._inbox = inbox
         waiting = (raw.dock_level * self._dock_capacity).sum(axis=-1).max(axis=-1)
         result = self.coordinator.coordinate(inbox, arrival_level=waiting, time=t)
         coord_mission = np.asarray(result.mission)

@@ -1,6 +1,7 @@
 # The individual-behaviour layer of the baseline warehouse controller (paper sections 3 and 5).
 #
-# Missions: "freight_reception" (the seven submissions of section 5.4, run in a loop),
+# Missions: "freight_reception" (the seven submissions of section 5.4 run in a loop, plus a
+# queueing state in front of a busy dock),
 # "battery_charging" and "standby" (park and wait while the plan needs no more robots on the
 # dock). Percepts per site role (dock, box, charger, parking) are documented in
 # policies/baseline/behaviours.py; the controller computes them.
@@ -89,6 +90,9 @@ submissions:
       - [0.0, 0.5, 0.0, 1.0, 1.0]
       - [1.0, 1.0, 1.0, 1.0, 1.0]
     accomplishment: {function: approach, params: {input: dock_distance, distance: 6.0}}
+  wait_for_dock:
+    behaviours: [hold, avoid, grip_open]
+    accomplishment: {function: constant, params: {level: 0.0}}
   adjust_freight:
     behaviours: [align_dock, grip_open]
     accomplishment: {function: below, params: {input: dock_heading_abs_error, threshold: 0.1}}
@@ -133,6 +137,7 @@ missions:
     initial: go_to_dock
     states:
       go_to_dock: go_to_dock
+      wait_for_dock: wait_for_dock
       adjust_freight: adjust_freight
       load_freight: load_freight
       exit_dock: exit_dock
@@ -142,7 +147,10 @@ missions:
     transitions:
       # a robot that already carries freight goes to unload it first
       - {from: go_to_dock, to: go_to_box, condition: above, params: {input: loaded, threshold: 0.5}}
+      # queue: wait near the dock while another robot reports occupying it (communication)
+      - {from: go_to_dock, to: wait_for_dock, condition: is_true, params: {input: dock_blocked}}
       - {from: go_to_dock, to: adjust_freight, condition: below, params: {input: dock_distance, threshold: 0.12}}
+      - {from: wait_for_dock, to: go_to_dock, condition: is_false, params: {input: dock_busy}}
       - {from: adjust_freight, to: load_freight, condition: below, params: {input: dock_heading_abs_error, threshold: 0.1}}
       - {from: adjust_freight, to: go_to_dock, condition: after, params: {duration: 10.0}}
       - {from: load_freight, to: exit_dock, condition: above, params: {input: loaded, threshold: 0.5}}
