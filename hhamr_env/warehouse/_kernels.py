@@ -157,8 +157,14 @@ TWO_PI = 2.0 * math.pi
 
 @njit
 def wrap_angle(a: float) -> float:
-    """Wrap an angle to [-pi, pi)."""
-    return (a + math.pi) % TWO_PI - math.pi
+    """Wrap an angle to [-pi, pi) (one add in the common case, a modulo otherwise)."""
+    if a >= math.pi:
+        a -= TWO_PI
+    elif a < -math.pi:
+        a += TWO_PI
+    if a >= math.pi or a < -math.pi:
+        a = (a + math.pi) % TWO_PI - math.pi
+    return a
 
 
 @njit
@@ -265,6 +271,7 @@ def _observe_envs(
     alive: Any,
     contact: Any,
     order: Any,
+    hcs: Any,
     odo: Any,
     queue: Any,
     queue_len: Any,
@@ -301,6 +308,7 @@ def _observe_envs(
     best_l: Any,
     best_b: Any,
     rank: Any,
+    fresh: bool,
 ) -> None:
     """Write the observation of every robot of every env with ``mask[e]`` (and the ray readings).
 
@@ -309,11 +317,11 @@ def _observe_envs(
     for e in range(pose.shape[0]):
         if mask[e]:
             _observe_one(
-                e, pose, battery, load, gripper, contact, order, odo, queue, queue_len, t,
-                max_cycles, normals, obs, ranges, robot_type, rp, n_rays, ray_cos, ray_sin,
+                e, pose, battery, load, gripper, contact, order, hcs, odo, queue, queue_len,
+                t, max_cycles, normals, obs, ranges, robot_type, rp, n_rays, ray_cos, ray_sin,
                 ray_range, ray_noise, ray_slot, fp, ip, rects, circles, landmarks, chargers,
                 dock_pick, dock_facing, dock_cap, box_drop, box_facing, obs_lo, obs_hi, rect_c,
-                circ_c, rob_c, best_d, best_l, best_b, rank,
+                circ_c, rob_c, best_d, best_l, best_b, rank, fresh,
             )  # fmt: skip
 
 
@@ -326,6 +334,7 @@ def _observe_one(
     gripper: Any,
     contact: Any,
     order: Any,
+    hcs: Any,
     odo: Any,
     queue: Any,
     queue_len: Any,
@@ -362,8 +371,13 @@ def _observe_one(
     best_l: Any,
     best_b: Any,
     rank: Any,
+    fresh: bool,
 ) -> None:
-    """Observe the robots of env ``e``."""
+    """Observe the robots of env ``e``.
+
+    ``hcs[e, i]`` caches (cos, sin) of each heading: computed here when ``fresh`` (after a
+    reset), otherwise already updated by the step kernel.
+    """
     n = pose.shape[1]
     _sort_by_x(pose, e, order)
     r_big = 0.0
@@ -434,8 +448,11 @@ def _observe_one(
                 nb += 1
             b -= 1
         # -- range sensors
-        ch = math.cos(th)
-        sh = math.sin(th)
+        if fresh:
+            hcs[e, i, 0] = math.cos(th)
+            hcs[e, i, 1] = math.sin(th)
+        ch = hcs[e, i, 0]
+        sh = hcs[e, i, 1]
         for k in range(n_rays[ti]):
             ca = ray_cos[ti, k]
             sa = ray_sin[ti, k]
@@ -639,6 +656,7 @@ def observe_kernel(
     alive: Any,
     contact: Any,
     order: Any,
+    hcs: Any,
     odo: Any,
     queue: Any,
     queue_len: Any,
@@ -674,11 +692,11 @@ def observe_kernel(
         pose.shape[1], rects.shape[0], circles.shape[0], ip[I_K]
     )
     _observe_envs(
-        mask, pose, vel, battery, load, gripper, alive, contact, order, odo, queue, queue_len, t,
-        max_cycles, normals, obs, ranges, robot_type, rp, n_rays, ray_cos, ray_sin, ray_range,
-        ray_noise, ray_slot, fp, ip, rects, circles, landmarks, chargers, dock_pick,
-        dock_facing, dock_cap, box_drop, box_facing, obs_lo, obs_hi, rect_c, circ_c, rob_c,
-        best_d, best_l, best_b, rank,
+        mask, pose, vel, battery, load, gripper, alive, contact, order, hcs, odo, queue,
+        queue_len, t, max_cycles, normals, obs, ranges, robot_type, rp, n_rays, ray_cos,
+        ray_sin, ray_range, ray_noise, ray_slot, fp, ip, rects, circles, landmarks, chargers,
+        dock_pick, dock_facing, dock_cap, box_drop, box_facing, obs_lo, obs_hi, rect_c, circ_c,
+        rob_c, best_d, best_l, best_b, rank, True,
     )  # fmt: skip
 
 
@@ -708,6 +726,7 @@ def step_kernel(
     fst: Any,
     rst: Any,
     order: Any,
+    hcs: Any,
     rewards: Any,
     ev: Any,
     env_ev: Any,
@@ -994,8 +1013,8 @@ def step_kernel(
                         vel[e, i, 0] = 0.0
                     elif abs(v_along) < abs(vel[e, i, 0]):
                         vel[e, i, 0] = v_along
-                c = math.cos(th0[i])
-                s = math.sin(th0[i])
+                c = hcs[e, i, 0]  # heading at the start of the step
+                s = hcs[e, i, 1]
                 fx = c * ddx + s * ddy
                 fy = -s * ddx + c * ddy
                 st = fp[F_ODO_T] * dist + fp[F_ODO_TF]
@@ -1007,6 +1026,9 @@ def step_kernel(
                 odo[e, i, 0] = 0.0
                 odo[e, i, 1] = 0.0
                 odo[e, i, 2] = 0.0
+            if pose[e, i, 2] != th0[i]:
+                hcs[e, i, 0] = math.cos(pose[e, i, 2])
+                hcs[e, i, 1] = math.sin(pose[e, i, 2])
             rst[e, i, RS_DISTANCE] += dist
             fst[e, S_DISTANCE] += dist
             nc = ev[e, i, EV_COLLISION]
@@ -1023,8 +1045,8 @@ def step_kernel(
             ti = robot_type[i]
             rad = rp[ti, R_RADIUS]
             th = pose[e, i, 2]
-            gx = pose[e, i, 0] + rad * math.cos(th)
-            gy = pose[e, i, 1] + rad * math.sin(th)
+            gx = pose[e, i, 0] + rad * hcs[e, i, 0]
+            gy = pose[e, i, 1] + rad * hcs[e, i, 1]
             closed = actions[e, i, 2] > 0.0
             if load[e, i] < 0:
                 gripper[e, i] = closed
@@ -1156,10 +1178,10 @@ def step_kernel(
             n_done += 1
 
     _observe_envs(
-        active, pose, vel, battery, load, gripper, alive, contact, order, odo, queue, queue_len, t,
-        max_cycles, normals, obs, ranges, robot_type, rp, n_rays, ray_cos, ray_sin, ray_range,
-        ray_noise, ray_slot, fp, ip, rects, circles, landmarks, chargers, dock_pick,
-        dock_facing, dock_cap, box_drop, box_facing, obs_lo, obs_hi, rect_c, circ_c, rob_c,
-        best_d, best_l, best_b, rank,
+        active, pose, vel, battery, load, gripper, alive, contact, order, hcs, odo, queue,
+        queue_len, t, max_cycles, normals, obs, ranges, robot_type, rp, n_rays, ray_cos,
+        ray_sin, ray_range, ray_noise, ray_slot, fp, ip, rects, circles, landmarks, chargers,
+        dock_pick, dock_facing, dock_cap, box_drop, box_facing, obs_lo, obs_hi, rect_c, circ_c,
+        rob_c, best_d, best_l, best_b, rank, False,
     )  # fmt: skip
     return n_done

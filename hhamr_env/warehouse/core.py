@@ -133,6 +133,7 @@ class WarehouseCore:
         self.state_dim = p.state_layout.size
         # -- state
         self._pose = np.zeros((e, n, 3))
+        self._start_est = np.zeros((e, n, 3))
         self._vel = np.zeros((e, n, 2))
         self._battery = np.zeros((e, n))
         self._load = np.full((e, n), -1, dtype=np.int64)
@@ -142,6 +143,8 @@ class WarehouseCore:
         self._contact = np.zeros((e, n), dtype=np.bool_)
         # robots sorted by x: broad-phase scratch kept between steps (nearly sorted each time)
         self._order = np.tile(np.arange(n, dtype=np.int64), (e, 1))
+        # (cos, sin) of each heading, cached between the kernels
+        self._hcs = np.zeros((e, n, 2))
         self._odo = np.zeros((e, n, 3))
         self._queue = np.full((e, d, p.max_queue), -1, dtype=np.int64)
         self._queue_time = np.zeros((e, d, p.max_queue))
@@ -160,7 +163,7 @@ class WarehouseCore:
         self._ranges = np.zeros((e, n, p.ray_angle.shape[1]))
         self._truncated = np.zeros(e, dtype=np.bool_)
         self._done = np.zeros(e, dtype=np.bool_)
-        self._noise_shape = (e, n, p.n_noise)
+        self._normals = np.zeros((e, n, p.n_noise), dtype=np.float32)
         self._rates_dt = p.dock_rates * self.dt
         self._no_uniforms = np.zeros(0)
         self._rng = np.random.default_rng(seed)
@@ -262,6 +265,13 @@ class WarehouseCore:
                     f"max_queue={self.params.max_queue})"
                 )
         self._pose[ids] = world.pose
+        sp = self.scenario.sensors.start_pose
+        start_noise = self._rng.standard_normal((k, n, 3)) * np.array(
+            [sp.position_std, sp.position_std, np.deg2rad(sp.heading_std_deg)]
+        )
+        est = np.asarray(world.pose, dtype=np.float64) + start_noise
+        est[..., 2] = (est[..., 2] + np.pi) % (2.0 * np.pi) - np.pi
+        self._start_est[ids] = est
         self._vel[ids] = 0.0
         self._battery[ids] = world.battery
         self._load[ids] = -1
@@ -294,6 +304,7 @@ class WarehouseCore:
             self._alive,
             self._contact,
             self._order,
+            self._hcs,
             self._odo,
             self._queue,
             self._queue_len,
@@ -333,7 +344,8 @@ class WarehouseCore:
         if not np.isfinite(a.sum()):
             raise ValueError("actions contain NaN or infinity")
         rng = self._rng
-        normals = rng.standard_normal(self._noise_shape, dtype=np.float32)
+        normals = self._normals
+        rng.standard_normal(dtype=np.float32, out=normals)
         phase_u = rng.random(self.n_envs)
         lam = self._rates_dt[self._phase]
         if not self.auto_reset:
@@ -366,6 +378,7 @@ class WarehouseCore:
             self._fst,
             self._rst,
             self._order,
+            self._hcs,
             self._rewards,
             self._ev,
             self._env_ev,
@@ -502,6 +515,16 @@ class WarehouseCore:
     def obs(self) -> NDArray[np.float32]:
         """Live read-only view of the current observations."""
         return _ro_view(self._obs)
+
+    @property
+    def start_pose_estimate(self) -> NDArray[np.float64]:
+        """``(n_envs, n_robots, 3)`` start pose handed to each robot at its env's last reset.
+
+        The true start pose plus the scenario's ``sensors.start_pose`` noise (x m, y m,
+        heading rad): what a fleet manager tells a robot about where it was parked. This is
+        the only pose information a controller gets, besides the observations.
+        """
+        return _ro_view(self._start_est)
 
     @property
     def true_pose(self) -> NDArray[np.float64]:

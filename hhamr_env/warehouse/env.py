@@ -210,12 +210,16 @@ class WarehouseParallelEnv(ParallelEnv[str, Any, NDArray[np.float32]]):
             options: Unused (accepted for API compatibility).
 
         Returns:
-            Observations and (empty) infos of every agent.
+            Observations and infos of every agent; ``infos[agent]["start_pose"]`` is the
+            noisy start pose ``(x, y, heading)`` handed to the robot (see
+            :attr:`WarehouseCore.start_pose_estimate`).
 
         """
         obs = self.core.reset(seed)[0]
         self.agents = self.possible_agents[:]
-        return self._obs_dict(obs, self.agents), {a: {} for a in self.agents}
+        start = self.core.start_pose_estimate[0]
+        infos = {a: {"start_pose": start[i].copy()} for i, a in enumerate(self.agents)}
+        return self._obs_dict(obs, self.agents), infos
 
     def step(
         self, actions: dict[str, Any]

@@ -553,6 +553,24 @@ class OdometrySpec(_Model):
     rot_noise_floor: float = Field(default=0.0, ge=0.0)
 
 
+class StartPoseSpec(_Model):
+    """Noise of the start pose handed to each robot at reset.
+
+    A deployed fleet manager tells every robot where it was parked; the robot starts its
+    localisation from that estimate. The core exposes it as
+    :attr:`~hhamr_env.warehouse.core.WarehouseCore.start_pose_estimate` (and the PettingZoo env
+    as ``infos[agent]["start_pose"]`` at reset): the true start pose plus Gaussian noise.
+
+    Args:
+        position_std: Std of the x and y errors (m).
+        heading_std_deg: Std of the heading error (degrees).
+
+    """
+
+    position_std: float = Field(default=0.05, ge=0.0, le=10.0)
+    heading_std_deg: float = Field(default=3.0, ge=0.0, le=180.0)
+
+
 class SensorsSpec(_Model):
     """Sensors common to all robots (range sensors are per robot type).
 
@@ -560,12 +578,14 @@ class SensorsSpec(_Model):
         landmarks: The landmark detector.
         odometry: Wheel odometry noise.
         true_pose: Whether observations include the true pose (debugging and ablations only).
+        start_pose: Noise of the start pose handed to each robot at reset.
 
     """
 
     landmarks: LandmarkSensorSpec = LandmarkSensorSpec()
     odometry: OdometrySpec = OdometrySpec()
     true_pose: bool = False
+    start_pose: StartPoseSpec = StartPoseSpec()
 
 
 class RewardSpec(_Model):
