@@ -164,3 +164,54 @@ def test_battery_drain_and_charging_by_hand() -> None:
     core._battery[0, 0] = 99.99
     core.step(np.zeros((1, 2, 3)))
     assert core.battery[0, 0] == 100.0  # capped at capacity
+
+
+def _goto(pose: np.ndarray, target: tuple[float, float], heading: float) -> tuple[float, float]:
+    """A go-to-pose controller on the true pose: drive to ``target``, then turn to ``heading``."""
+    x, y, th = pose
+    dx, dy = target[0] - x, target[1] - y
+    dist = math.hypot(dx, dy)
+    if dist > 0.02:
+        err = math.remainder(math.atan2(dy, dx) - th, 2 * math.pi)
+        v = min(1.0, 2.0 * dist) * max(0.0, math.cos(err)) ** 3
+        return v, float(np.clip(2.0 * err, -1, 1))
+    err = math.remainder(heading - th, 2 * math.pi)
+    return 0.0, float(np.clip(1.5 * err, -1, 1))
+
+
+def test_drive_pick_drive_drop_in_tiny() -> None:
+    # tiny: dock pick point (0.55, 2.0) facing west, box_A drop point (4.45, 1.0) facing east;
+    # a kertrolbot (r = 0.15) picks with its centre at (0.70, 2.0) and drops at (4.30, 1.0).
+    core = WarehouseCore(
+        quiet_tiny(),
+        1,
+        seed=0,
+        max_cycles=1000,
+        generator=FixedWorld([(1.2, 1.0, 0.0), (2.0, 3.4, 0.0)], queue=[[0]]),
+    )
+    core.reset()
+    plan = [
+        ((0.70, 2.0), math.pi, 1.0),  # to the dock, facing it, then close the gripper
+        ((1.5, 1.0), 0.0, 1.0),  # around the pillar, carrying
+        ((4.30, 1.0), 0.0, -1.0),  # to box A, facing it, then open
+    ]
+    stage, total = 0, np.zeros(2)
+    for _ in range(600):
+        target, heading, grip = plan[stage]
+        pose = core.true_pose[0, 0]
+        v, w = _goto(pose, target, heading)
+        settled = v == 0.0 and abs(math.remainder(heading - pose[2], 2 * math.pi)) < 0.05
+        g = grip if (settled or stage == 1) else (1.0 if stage > 0 else -1.0)
+        res = core.step(np.array([[[v, w, g], [0.0, 0.0, 0.0]]]))
+        total += res.rewards[0]
+        if stage == 0 and res.events.picked[0, 0]:
+            stage = 1
+        elif stage == 1 and math.dist(core.true_pose[0, 0, :2], target) < 0.05:
+            stage = 2
+        elif stage == 2 and res.events.delivered[0, 0]:
+            break
+    else:
+        raise AssertionError(f"no delivery; stopped in stage {stage}")
+    assert core.episode_metrics()["deliveries"][0] == 1
+    assert core.collisions[0, 0] == 0
+    np.testing.assert_allclose(total, [1.0, 1.0])  # team reward, no penalties
