@@ -18,8 +18,8 @@ What a frame shows:
 * robots: a disc in the robot's colour (:meth:`Renderer.robot_colour`; YAIR robots are larger,
   having a larger radius), a dark outline (red while the bumper touches something), a heading
   line from near the centre to the front, the gripper as a bar across the front (dark =
-  closed, light = open), the carried freight as a square in its type colour just behind the
-  front, a battery bar above (green to red by charge); a robot out of battery is greyed and
+  closed, light = open), the carried freight as a square in its type colour held in front of
+  the gripper, a battery bar above (green to red by charge); a robot out of battery is greyed and
   crossed; highlighted robots get a gold ring;
 * optionally each robot's range-sensor rays (IR red, laser orange), drawn from the body surface
   to the measured range, with a dot where the ray hit something;
@@ -449,8 +449,9 @@ class Renderer:
                 w,
             )
             if load[i] >= 0:
-                side = max(0.45 * r, 2.0)
-                lx, ly = col + 0.62 * r * fx, row + 0.62 * r * fy
+                # the carried freight sits in the gripper, just in front of the body
+                side = max(0.7 * r, 4.0)
+                lx, ly = col + (r + 0.5 * side + 1.0) * fx, row + (r + 0.5 * side + 1.0) * fy
                 ra, ca = round(ly - side / 2), round(lx - side / 2)
                 sd = round(side)
                 cv.fill_px(ra, ca, ra + sd, ca + sd, freight_colour(int(load[i])))
