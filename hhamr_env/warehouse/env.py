@@ -88,7 +88,8 @@ class WarehouseParallelEnv(ParallelEnv[str, Any, NDArray[np.float32]]):
     every agent (a truncation, never a termination). The episode also ends when every robot is
     out of battery.
 
-    **Info** per agent and step: ``collisions`` (int, own contact onsets), ``picked``,
+    **Info** at reset: ``start_pose`` (the noisy start pose handed to the robot, x m, y m,
+    heading rad). Per agent and step: ``collisions`` (int, own contact onsets), ``picked``,
     ``delivered``, ``misdelivered``, ``battery_out``, ``in_contact`` (bools, own), ``arrivals``
     and ``rejected`` (ints, freight that entered / was turned away by the docks this step). On
     the last step of an episode ``episode`` holds the end-of-episode metrics (team totals such
