@@ -516,6 +516,29 @@ class WarehouseCore:
         """Live read-only view of the current observations."""
         return _ro_view(self._obs)
 
+    def disable_robots(self, mask: NDArray[np.bool_]) -> None:
+        """Make robots fail where they are (a failure-injection hook for experiments).
+
+        A disabled robot behaves like one whose battery ran out, without the battery event:
+        it stops, its actions are ignored, it stays an obstacle for the others and it is
+        ``terminated`` from the next step on, until its env resets. Freight it carries stays
+        in its gripper (still counted as carried).
+
+        Args:
+            mask: ``(n_envs, n_robots)`` bool, the robots to disable.
+
+        Raises:
+            ValueError: If ``mask`` has the wrong shape.
+
+        """
+        m = np.asarray(mask, dtype=np.bool_)
+        if m.shape != (self.n_envs, self.n_robots):
+            raise ValueError(
+                f"mask must have shape ({self.n_envs}, {self.n_robots}), got {m.shape}"
+            )
+        self._alive[m] = False
+        self._vel[m] = 0.0
+
     @property
     def start_pose_estimate(self) -> NDArray[np.float64]:
         """``(n_envs, n_robots, 3)`` start pose handed to each robot at its env's last reset.

@@ -39,3 +39,18 @@ def test_pettingzoo_reset_infos_carry_the_start_pose():
     _, infos = env.reset(seed=3)
     for i, agent in enumerate(env.agents):
         np.testing.assert_allclose(infos[agent]["start_pose"], env.core.start_pose_estimate[0, i])
+
+
+def test_disabled_robot_stops_is_terminated_and_the_others_go_on():
+    core = hhamr_env.WarehouseCore("tiny", n_envs=2, seed=0, auto_reset=False, max_cycles=50)
+    core.reset(seed=0)
+    mask = np.array([[True, False], [False, False]])
+    core.disable_robots(mask)
+    before = core.true_pose.copy()
+    act = np.tile(np.array([1.0, 0.3, -1.0], dtype=np.float32), (2, 2, 1))
+    for _ in range(10):
+        res = core.step(act)
+    np.testing.assert_array_equal(core.true_pose[0, 0], before[0, 0])
+    assert not np.allclose(core.true_pose[0, 1], before[0, 1])
+    assert res.terminated[0, 0] and not res.terminated[0, 1]
+    assert int(core.episode_metrics()["battery_outs"][0]) == 0
