@@ -329,6 +329,7 @@ class BaselineController(Controller):
         self._swaps = np.zeros((e, r), dtype=np.int64)
         self._last = np.zeros((e, r), dtype=np.int64)
         self._alive = np.ones((e, r), dtype=bool)
+        self._failed = np.zeros((e, r), dtype=bool)
         self._pose = np.zeros((e, r, 3))
         self._unc = np.zeros((e, r))
         self._navigating = np.zeros((e, r), dtype=bool)
@@ -418,6 +419,7 @@ class BaselineController(Controller):
         self._swaps[:] = 0
         self._last[:] = self.system.mission
         self._alive[:] = True
+        self._failed[:] = False
 
     def reset_envs(
         self,
@@ -438,6 +440,15 @@ class BaselineController(Controller):
         self._swaps[mask] = 0
         self._last[mask] = self.system.mission[mask]
         self._alive[mask] = True
+        self._failed[mask] = False
+
+    def disable_robots(self, mask: NDArray[np.bool_]) -> None:
+        """Mark robots as failed (their controller stops: no actions, no messages).
+
+        The counterpart of ``WarehouseCore.disable_robots`` for failure-injection experiments:
+        the failed robots' teammates only notice through the silence on the channel.
+        """
+        self._failed |= np.asarray(mask, dtype=bool)
 
     # ------------------------------------------------------------------ the control step
 
@@ -533,7 +544,7 @@ class BaselineController(Controller):
         pose, cov = self.localiser.estimate()
         unc = self.localiser.uncertainty()
         self._pose, self._unc = pose, unc
-        alive = raw.battery > 0.0
+        alive = (raw.battery > 0.0) & ~self._failed
         self._alive = alive
         # communication and group coordination
         msgs = make_messages(
