@@ -69,7 +69,8 @@ class WarehouseVecEnv(VecEnv):
     **Episode statistics.** When a slot's real episode ends, ``infos[k]["episode"]`` holds
     ``{"r": return, "l": length, "t": wall time since construction}`` as SB3's ``Monitor``
     writes it (so ``ep_rew_mean`` is logged without a ``VecMonitor``; do not add one, it would
-    also count the absorbing segments). When a warehouse ends, each of its slots also gets
+    also count the absorbing segments); :meth:`env_is_wrapped` reports ``Monitor`` so that
+    ``evaluate_policy`` uses these entries too. When a warehouse ends, each of its slots also gets
     ``infos[k]["warehouse"]``: the env's team metrics (see
     :meth:`WarehouseCore.episode_metrics`).
 
@@ -357,5 +358,14 @@ class WarehouseVecEnv(VecEnv):
         wrapper_class: type[gymnasium.Wrapper[Any, Any, Any, Any]],
         indices: VecEnvIndices = None,
     ) -> list[bool]:
-        """Return False for every requested slot (the slots are not Gymnasium envs)."""
-        return [False for _ in self._indices(indices)]
+        """Report whether the slots are wrapped with ``wrapper_class``.
+
+        True only for SB3's ``Monitor``: the slots write Monitor-style ``info["episode"]``
+        entries at the end of each real episode (not at the end of an absorbing segment), so
+        ``evaluate_policy`` counts episodes from them, as it does for Atari's life-loss dones.
+        False for any other wrapper.
+        """
+        from stable_baselines3.common.monitor import Monitor
+
+        wrapped = wrapper_class is Monitor
+        return [wrapped for _ in self._indices(indices)]

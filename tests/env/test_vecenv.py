@@ -112,6 +112,28 @@ def test_battery_out_slot_is_done_once_then_absorbing() -> None:
     assert venv.slot_active.all()
 
 
+def test_evaluate_policy_counts_real_episodes_only() -> None:
+    import warnings
+
+    from stable_baselines3.common.evaluation import evaluate_policy
+
+    class StandStill:
+        def predict(self, obs, state=None, episode_start=None, deterministic=True):  # type: ignore[no-untyped-def]
+            return np.zeros((obs.shape[0], 3), dtype=np.float32), None
+
+    venv = WarehouseVecEnv("tiny", n_envs=2, max_cycles=50, seed=0)
+    _low_battery(venv, robot=0, charge=0.1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no "not wrapped with a Monitor" warning
+        rewards, lengths = evaluate_policy(
+            StandStill(), venv, n_eval_episodes=4, return_episode_rewards=True
+        )
+    # robot 0 of each env runs out on step 34 (-5); robot 1 stands until the limit of 50 (0):
+    # the absorbing segment of robot 0 (steps 35-50) is not counted as an episode
+    assert sorted(lengths) == [34, 34, 50, 50]
+    assert sorted(rewards) == pytest.approx([-5.0, -5.0, 0.0, 0.0])
+
+
 def test_seeding_follows_sb3_semantics() -> None:
     def rollout(seed: int | None) -> np.ndarray:
         venv = WarehouseVecEnv("tiny", n_envs=3)
