@@ -192,6 +192,16 @@ def run(
         out.print(f"metrics written to {json_path}", highlight=False, soft_wrap=True)
 
 
+@app.command(
+    context_settings={"allow_extra_args": True, "ignore_unknown_options": True},
+)
+def claims(ctx: typer.Context) -> None:
+    """Measure the paper's claims about the baseline (``hhamr claims --help`` for options)."""
+    from train.claims import main as claims_main
+
+    claims_main(list(ctx.args))
+
+
 def main() -> None:
     """Entry point of the ``hhamr`` console script."""
     app()

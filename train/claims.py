@@ -1,0 +1,202 @@
+"""The paper's claims about the baseline, measured (``hhamr claims``).
+
+On a scenario (default ``factory-4``), ``--seeds`` episodes of ``--minutes`` simulated minutes run
+side by side on the batched core (one env per episode) for each condition:
+
+* ``baseline`` — the hand-crafted controller as configured;
+* ``no-landmark-following`` — the landmark-following motivation zeroed (paper 3.5);
+* ``no-fatigue`` — every fatigue factor disabled (paper 3.2, Figure 4);
+* ``robot-failure`` — robot 0 fails at half time (``WarehouseCore.disable_robots``; its
+  controller falls silent on the channel).
+
+Per condition it reports mean ± std over the episodes of: deliveries per simulated hour, the
+deliveries in each quarter of the episode (steady delivery means every quarter has some),
+battery run-outs, localisation RMSE (m), the stuck fraction (a robot that wants to go somewhere
+and has moved less than 0.10 m in 5 s, see :mod:`train.metrics`), and for the battery criterion
+the fraction of charging assignments that went to the weakest live robot (true battery). For the
+failure condition: deliveries per hour before and after the failure and the missions the
+survivors swapped within 60 s of it (reassignment).
+
+All figures come from one seed (``--seed``): the batch's generator and the controller's.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from train.metrics import MetricsRecorder
+
+CONDITIONS: dict[str, dict[str, Any]] = {
+    "baseline": {},
+    "no-landmark-following": {"landmark_following": False},
+    "no-fatigue": {"fatigue": False},
+    "robot-failure": {},
+}
+
+
+@dataclass
+class ConditionResult:
+    """What one condition measured, one entry per episode (env)."""
+
+    name: str
+    deliveries_per_hour: list[float]
+    quarter_deliveries: list[list[int]]
+    battery_outs: list[int]
+    collisions: list[int]
+    pose_rmse_m: list[float]
+    stuck_fraction: list[float]
+    weakest_to_charge: list[float]
+    charge_assignments: list[int]
+    after_failure_per_hour: list[float] | None = None
+    before_failure_per_hour: list[float] | None = None
+    reassigned_after_failure: list[int] | None = None
+    wall_s: float = 0.0
+
+
+def run_condition(
+    name: str, scenario: str, seeds: int, minutes: float, seed: int, progress: bool = True
+) -> ConditionResult:
+    """Run one condition on ``seeds`` envs for ``minutes`` simulated minutes."""
+    import hhamr_env
+    from policies.baseline import BaselineController
+
+    kwargs = CONDITIONS[name]
+    probe = hhamr_env.load_scenario(scenario)
+    steps = round(minutes * 60.0 / probe.control.dt)
+    core = hhamr_env.WarehouseCore(
+        probe, n_envs=seeds, seed=seed, auto_reset=False, max_cycles=steps
+    )
+    ctl = BaselineController(core.scenario, seeds, **kwargs)
+    obs = core.reset(seed=seed)
+    ctl.reset(obs, seed=seed, start_pose=core.start_pose_estimate.copy())
+    rec = MetricsRecorder(seeds, core.n_robots, core.dt, max_steps=steps)
+    rec.reset()
+    charging = ctl.system.mission_id["battery_charging"]
+    quarter = np.zeros((seeds, 4), dtype=np.int64)
+    weakest = np.zeros(seeds)
+    assigned = np.zeros(seeds, dtype=np.int64)
+    prev_mission = ctl.system.mission.copy()
+    fail_step = steps // 2 if name == "robot-failure" else -1
+    delivered_at_fail = np.zeros(seeds)
+    swaps_after = np.zeros(seeds, dtype=np.int64)
+    t0 = time.perf_counter()
+    for t in range(steps):
+        if t == fail_step:
+            mask = np.zeros((seeds, core.n_robots), dtype=bool)
+            mask[:, 0] = True
+            core.disable_robots(mask)
+            ctl.disable_robots(mask)
+            delivered_at_fail = core.episode_metrics()["deliveries"].astype(float)
+        pose = core.true_pose.copy()
+        alive = core.alive.copy()
+        action = ctl.act(obs, t * core.dt)
+        rec.before_step(pose, alive, ctl.diagnostics())
+        res = core.step(action)
+        obs = res.obs
+        rec.after_step(core.velocity, core.alive)
+        quarter[:, min(4 * t // steps, 3)] += np.asarray(res.events.delivered).sum(axis=1)
+        mission = ctl.system.mission
+        new_charge = (mission == charging) & (prev_mission != charging) & alive
+        if new_charge.any():
+            bat = np.where(alive, core.battery_fraction, np.inf)
+            is_min = bat <= bat.min(axis=1, keepdims=True) + 1e-9
+            weakest += (new_charge & is_min).sum(axis=1)
+            assigned += new_charge.sum(axis=1)
+        if fail_step >= 0 and fail_step <= t < fail_step + round(60.0 / core.dt):
+            swaps_after += ((mission != prev_mission) & core.alive).sum(axis=1)
+        prev_mission = mission.copy()
+        if progress and t % max(1, steps // 20) == 0:
+            print(f"  {name}: {100 * t // steps:3d} %", end="\r", flush=True)
+    wall = time.perf_counter() - t0
+    m = core.episode_metrics()
+    hours = steps * core.dt / 3600.0
+    out = ConditionResult(
+        name=name,
+        deliveries_per_hour=(m["deliveries"] / hours).tolist(),
+        quarter_deliveries=quarter.tolist(),
+        battery_outs=m["battery_outs"].tolist(),
+        collisions=m["collisions"].tolist(),
+        pose_rmse_m=[rec.results(e)["pose_rmse_m"] for e in range(seeds)],
+        stuck_fraction=[rec.results(e)["stuck_fraction"] for e in range(seeds)],
+        weakest_to_charge=np.where(
+            assigned > 0, weakest / np.maximum(assigned, 1), np.nan
+        ).tolist(),
+        charge_assignments=assigned.tolist(),
+        wall_s=wall,
+    )
+    if fail_step >= 0:
+        half = hours / 2.0
+        out.before_failure_per_hour = (delivered_at_fail / half).tolist()
+        out.after_failure_per_hour = ((m["deliveries"] - delivered_at_fail) / half).tolist()
+        out.reassigned_after_failure = swaps_after.tolist()
+    return out
+
+
+def _ms(values: list[float] | None) -> str:
+    if not values:
+        return "-"
+    a = np.asarray(values, dtype=float)
+    a = a[np.isfinite(a)]
+    if a.size == 0:
+        return "-"
+    return f"{a.mean():.3g} ± {a.std(ddof=1) if a.size > 1 else 0.0:.2g}"
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Parse arguments, run the conditions, print the table and write the JSON."""
+    p = argparse.ArgumentParser(prog="hhamr claims", description=__doc__.split("\n\n")[0])
+    p.add_argument("--scenario", default="factory-4")
+    p.add_argument("--seeds", type=int, default=10, help="episodes per condition")
+    p.add_argument("--minutes", type=float, default=60.0, help="simulated minutes per episode")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--conditions", nargs="*", default=list(CONDITIONS), choices=list(CONDITIONS))
+    p.add_argument("--json", type=Path, default=None, help="write the results here")
+    args = p.parse_args(argv)
+    results = [
+        run_condition(c, args.scenario, args.seeds, args.minutes, args.seed)
+        for c in args.conditions
+    ]
+    from rich.console import Console
+    from rich.table import Table
+
+    table = Table(title=f"claims on {args.scenario}: {args.seeds} episodes x {args.minutes:g} min")
+    table.add_column("metric")
+    for r in results:
+        table.add_column(r.name, justify="right")
+    rows: list[tuple[str, Any]] = [
+        ("deliveries / h", lambda r: _ms(r.deliveries_per_hour)),
+        ("min deliveries in a quarter", lambda r: str(int(np.min(r.quarter_deliveries)))),
+        ("battery run-outs (total)", lambda r: str(int(np.sum(r.battery_outs)))),
+        ("collisions", lambda r: _ms(r.collisions)),
+        ("localisation RMSE m", lambda r: _ms(r.pose_rmse_m)),
+        ("stuck fraction", lambda r: _ms(r.stuck_fraction)),
+        ("charging -> weakest robot", lambda r: _ms(r.weakest_to_charge)),
+        ("charging assignments", lambda r: _ms(r.charge_assignments)),
+        ("deliveries / h before failure", lambda r: _ms(r.before_failure_per_hour)),
+        ("deliveries / h after failure", lambda r: _ms(r.after_failure_per_hour)),
+        ("swaps within 60 s of failure", lambda r: _ms(r.reassigned_after_failure)),
+        ("wall s", lambda r: f"{r.wall_s:.0f}"),
+    ]
+    for label, fn in rows:
+        table.add_row(label, *[fn(r) for r in results])
+    Console().print(table)
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        payload = {
+            "args": vars(args) | {"json": str(args.json)},
+            "results": [r.__dict__ for r in results],
+        }
+        tmp = args.json.with_suffix(args.json.suffix + ".tmp")
+        tmp.write_text(json.dumps(payload, indent=2))
+        tmp.replace(args.json)
+
+
+if __name__ == "__main__":
+    main()
