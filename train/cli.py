@@ -194,6 +194,7 @@ def run(
 
 @app.command(
     context_settings={"allow_extra_args": True, "ignore_unknown_options": True},
+    add_help_option=False,
 )
 def claims(ctx: typer.Context) -> None:
     """Measure the paper's claims about the baseline (``hhamr claims --help`` for options)."""

@@ -1,0 +1,36 @@
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from train.claims import main, run_condition
+
+
+def test_failure_condition_disables_robot_zero_and_reports_before_and_after():
+    r = run_condition("robot-failure", "tiny", seeds=2, minutes=0.5, seed=0, progress=False)
+    assert len(r.deliveries_per_hour) == 2
+    assert r.before_failure_per_hour is not None and r.after_failure_per_hour is not None
+    assert np.all(np.isfinite(r.pose_rmse_m))
+    assert all(len(q) == 4 for q in r.quarter_deliveries)
+
+
+def test_claims_cli_writes_json(tmp_path):
+    out = tmp_path / "c.json"
+    main(
+        [
+            "--scenario",
+            "tiny",
+            "--seeds",
+            "2",
+            "--minutes",
+            "0.3",
+            "--conditions",
+            "baseline",
+            "no-fatigue",
+            "--json",
+            str(out),
+        ]
+    )
+    data = json.loads(out.read_text())
+    assert [r["name"] for r in data["results"]] == ["baseline", "no-fatigue"]
