@@ -80,7 +80,7 @@ def bench_pettingzoo(steps: int, repeat: int) -> dict:
     return {"us_per_step": t * 1e6, "env_steps_per_s": 1.0 / t}
 
 
-def bench_numpy_rays(n_envs: int, repeat: int) -> dict:
+def bench_numpy_rays(n_envs: int, repeat: int, calls: int = 1) -> dict:
     core = WarehouseCore("factory-4", n_envs, seed=0)
     core.reset()
     pose = core.true_pose.reshape(-1, 3).copy()
@@ -93,9 +93,10 @@ def bench_numpy_rays(n_envs: int, repeat: int) -> dict:
     radius = np.full(others.shape[:2], 0.15)
 
     def run() -> None:
-        cast_rays(core.map, pose[:, :2], pose[:, 2], angles, others, radius)
+        for _ in range(calls):
+            cast_rays(core.map, pose[:, :2], pose[:, 2], angles, others, radius)
 
-    t = best_time(run, repeat)
+    t = best_time(run, repeat) / calls
     return {"n_envs": n_envs, "us_per_call": t * 1e6, "env_steps_per_s_upper_bound": n_envs / t}
 
 
@@ -129,6 +130,12 @@ def main() -> None:
     print(
         f"numpy reference ray casting only, x{args.n_envs}: {npr['us_per_call']:.0f} us "
         f"= {npr['us_per_call'] / core['us_per_step']:.2f}x the whole compiled step"
+    )
+    npr1 = bench_numpy_rays(1, args.repeat, calls=200)
+    results["numpy_rays_factory4_single"] = npr1
+    print(
+        f"numpy reference ray casting only, x1: {npr1['us_per_call']:.0f} us "
+        f"= {npr1['us_per_call'] / single['us_per_step']:.2f}x the whole compiled step"
     )
     scaling = []
     base = None

@@ -43,12 +43,13 @@ def scenarios() -> None:
 
 @app.command(
     context_settings={"allow_extra_args": True, "ignore_unknown_options": True},
+    add_help_option=False,
 )
 def bench(
     ctx: typer.Context,
     name: Annotated[str, typer.Argument(help=f"one of: {', '.join(BENCHMARKS)}")],
 ) -> None:
-    """Run a benchmark; extra options are passed to it (``hhamr bench env -- --help``)."""
+    """Run a benchmark: arch, env, localisation, coordination or baseline (NAME --help)."""
     if name not in BENCHMARKS:
         raise typer.BadParameter(
             f"unknown benchmark {name!r}; choose one of: {', '.join(BENCHMARKS)}",

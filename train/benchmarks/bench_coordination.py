@@ -27,10 +27,10 @@ from __future__ import annotations
 import argparse
 import time
 from collections.abc import Callable
-from pathlib import Path
 
 import numpy as np
 
+from configs import config_path
 from hhamr_arch.coordination import (
     N_MESSAGE_FIELDS,
     CommunicationChannel,
@@ -40,7 +40,7 @@ from hhamr_arch.coordination import (
     make_messages,
 )
 
-CONFIG = Path(__file__).parents[1] / "configs" / "controllers" / "coordination"
+CONFIG = config_path("controllers", "coordination")
 TEAM = [RobotSpec("kertrolbot", ("gripper", "rangefinder"))] * 4
 DT = 0.1
 
