@@ -327,43 +327,7 @@ class _Video:
 # trace pictures
 
 
-def _call_first(module: Any, names: Sequence[str], *args: Any, **kwargs: Any) -> bool:
-    for name in names:
-        fn = getattr(module, name, None)
-        if callable(fn):
-            fn(*args, **kwargs)
-            return True
-    return False
-
-
-def write_trace_pictures(
-    trace_dir: str | os.PathLike[str],
-    robots: Sequence[int],
-    controller: Any = None,
-    exported: Any = None,
-) -> list[str]:
-    """Write the Figure 3/4 plots and mission diagrams for the traces found in ``trace_dir``.
-
-    Uses :mod:`hhamr_arch.plotting` and :mod:`hhamr_arch.diagrams` when they are installed
-    (each is optional): for each trace file (``exported``, what ``trace_export`` returned, or
-    every ``*.npz`` in the folder) and each robot, ``plotting.write_trace_plots(trace, out_dir,
-    robots=...)`` when it exists; otherwise, for whichever exist, ``plot_figure3``,
-    ``plot_figure4`` and ``plot_state_path`` with ``(trace, robot=k, path=...)``. Diagrams: the
-    controller's ``write_diagrams(dir)`` if it has one, else ``diagrams.write_trace_diagrams(
-    trace, out_dir)`` when it exists.
-
-    Args:
-        trace_dir: Folder the controller exported its trace into.
-        robots: Robots whose plots to draw (indices in env 0).
-        controller: The controller (for its own diagram hook).
-        exported: What ``trace_export`` returned (a path, a list of paths, or None).
-
-    Returns:
-        Notes on what was written or skipped (for the CLI to show).
-
-    """
-    out = Path(trace_dir)
-    notes: list[str] = []
+def _trace_files(out: Path, exported: Any) -> list[Path]:
     if isinstance(exported, str | os.PathLike):
         traces = [Path(exported)]
     elif isinstance(exported, list | tuple) and all(
@@ -372,48 +336,91 @@ def write_trace_pictures(
         traces = [Path(p) for p in exported]
     else:
         traces = sorted(out.glob("*.npz"))
-    traces = [p for p in traces if p.suffix == ".npz"]
+    return [p for p in traces if p.suffix == ".npz" and p.is_file()]
+
+
+def _optional_module(name: str) -> Any:
     try:
-        plotting = importlib.import_module("hhamr_arch.plotting")
+        return importlib.import_module(name)
     except ImportError:
-        plotting = None
+        return None
+
+
+def write_trace_pictures(
+    trace_dir: str | os.PathLike[str],
+    robots: Sequence[int],
+    controller: Any = None,
+    exported: Any = None,
+) -> list[str]:
+    """Write the Figure 3/4 plots and the mission and plan diagrams of an exported trace.
+
+    Each part is optional and skipped with a note when its module is missing:
+
+    * plots, with :mod:`hhamr_arch.plotting`: ``write_trace_plots(trace, dir, robots=...)``
+      for every trace file (``exported``, what ``trace_export`` returned, or every ``*.npz``
+      in the folder): Figure 3, Figure 4 and the active state path of each robot;
+    * diagrams, with :mod:`hhamr_arch.diagrams`: the controller's ``write_diagrams(dir)`` if
+      it has one; otherwise the missions of each trace as ``<stem>.missions.mmd`` / ``.dot``
+      with the traced robots' final states highlighted, and, if the controller has a group
+      coordinator with a plan (``controller.coordinator.plan``), the plan as ``plan.mmd`` /
+      ``plan.dot`` with env 0's active tactic highlighted.
+
+    A part that fails is reported in the notes instead of raising: the episode's metrics are
+    worth more than a picture.
+
+    Args:
+        trace_dir: Folder the controller exported its trace into; pictures go there too.
+        robots: Robots whose plots to draw (indices in env 0).
+        controller: The controller (for its own diagram hook and its plan).
+        exported: What ``trace_export`` returned (a path, a list of paths, or None).
+
+    Returns:
+        Notes on what was written or skipped (for the CLI to show).
+
+    """
+    out = Path(trace_dir)
+    notes: list[str] = []
+    traces = _trace_files(out, exported)
+    if not traces:
+        notes.append(f"no trace file (*.npz) in {out}: plots and mission diagrams skipped")
+    plotting = _optional_module("hhamr_arch.plotting")
+    if plotting is None:
         notes.append("plots skipped: hhamr_arch.plotting is not available")
-    if plotting is not None:
-        for tr in traces:
-            if _call_first(plotting, ("write_trace_plots",), tr, out, robots=list(robots)):
-                notes.append(f"plots of {tr.name} written to {out}")
-                continue
-            drawn = []
-            for k in robots:
-                for fig, names in (
-                    ("figure3", ("plot_figure3",)),
-                    ("figure4", ("plot_figure4",)),
-                    ("states", ("plot_state_path",)),
-                ):
-                    png = out / f"{tr.stem}.robot{k}.{fig}.png"
-                    if _call_first(plotting, names, tr, robot=k, path=png):
-                        drawn.append(png.name)
-            notes.append(
-                f"plots of {tr.name}: {', '.join(drawn)}"
-                if drawn
-                else "plots skipped: hhamr_arch.plotting has no known plot function"
-            )
+    for tr in traces if plotting is not None else []:
+        try:
+            files = plotting.write_trace_plots(tr, out, robots=list(robots))
+            notes.append(f"plots of {tr.name}: {len(files)} files in {out}")
+        except Exception as exc:
+            notes.append(f"plots of {tr.name} failed: {type(exc).__name__}: {exc}")
     hook = getattr(controller, "write_diagrams", None)
     if callable(hook):
-        hook(out)
-        notes.append(f"mission diagrams written to {out}")
+        try:
+            hook(out)
+            notes.append(f"diagrams written to {out}")
+        except Exception as exc:
+            notes.append(f"diagrams failed: {type(exc).__name__}: {exc}")
         return notes
-    try:
-        diagrams = importlib.import_module("hhamr_arch.diagrams")
-    except ImportError:
+    diagrams = _optional_module("hhamr_arch.diagrams")
+    if diagrams is None:
         notes.append("diagrams skipped: hhamr_arch.diagrams is not available")
         return notes
-    done = any(_call_first(diagrams, ("write_trace_diagrams",), tr, out) for tr in traces)
-    notes.append(
-        f"mission diagrams written to {out}"
-        if done
-        else "diagrams skipped: no diagram hook on the controller or in hhamr_arch.diagrams"
-    )
+    written: list[str] = []
+    jobs: list[tuple[Any, str, Any]] = []
+    for tr in traces:
+        stem = tr.name.removesuffix(".npz")
+        jobs.append((tr, f"{stem}.missions", [(0, int(r)) for r in robots]))
+    plan = getattr(getattr(controller, "coordinator", None), "plan", None)
+    if plan is not None:
+        jobs.append((plan, "plan", (0,)))
+    for source, stem, active in jobs:
+        try:
+            for suffix in (".mmd", ".dot"):
+                diagrams.write_diagram(source, out / f"{stem}{suffix}", active=active)
+                written.append(f"{stem}{suffix}")
+        except Exception as exc:
+            notes.append(f"diagram {stem} failed: {type(exc).__name__}: {exc}")
+    if written:
+        notes.append(f"diagrams in {out}: {', '.join(written)}")
     return notes
 
 

@@ -231,24 +231,61 @@ def test_trace_without_export_hook_is_a_note(tmp_path: Path) -> None:
 def test_trace_pictures_use_plotting_and_diagrams_when_present(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    calls: list[tuple[str, Any]] = []
+    calls: list[tuple[Any, ...]] = []
+
+    def plots(trace: Path, out: Path, robots: list[int]) -> list[Path]:
+        calls.append(("plots", Path(trace).name, robots))
+        return [out / "a.png", out / "b.png"]
+
+    def diagram(source: Any, path: Path, active: Any) -> Path:
+        calls.append(("diagram", Path(path).name, active))
+        return path
+
     plotting = types.ModuleType("hhamr_arch.plotting")
-    plotting.write_trace_plots = lambda trace, out, robots: calls.append(("plots", robots))  # type: ignore[attr-defined]
+    plotting.write_trace_plots = plots  # type: ignore[attr-defined]
     diagrams = types.ModuleType("hhamr_arch.diagrams")
-    diagrams.write_trace_diagrams = lambda trace, out: calls.append(("diagrams", Path(trace).name))  # type: ignore[attr-defined]
+    diagrams.write_diagram = diagram  # type: ignore[attr-defined]
     monkeypatch.setitem(sys.modules, "hhamr_arch.plotting", plotting)
     monkeypatch.setitem(sys.modules, "hhamr_arch.diagrams", diagrams)
     trace = tmp_path / "a.npz"
     np.savez(trace, time=np.zeros(3))
-    notes = write_trace_pictures(tmp_path, [0, 2], exported=trace)
-    assert calls == [("plots", [0, 2]), ("diagrams", "a.npz")]
-    assert len(notes) == 2
+    ctrl = types.SimpleNamespace(coordinator=types.SimpleNamespace(plan="the plan"))
+    notes = write_trace_pictures(tmp_path, [0, 2], controller=ctrl, exported=trace)
+    assert calls == [
+        ("plots", "a.npz", [0, 2]),
+        ("diagram", "a.missions.mmd", [(0, 0), (0, 2)]),
+        ("diagram", "a.missions.dot", [(0, 0), (0, 2)]),
+        ("diagram", "plan.mmd", (0,)),
+        ("diagram", "plan.dot", (0,)),
+    ]
+    assert any("2 files" in n for n in notes)
+    # a failing plot is a note, not an exception
+    plotting.write_trace_plots = lambda *a, **k: 1 / 0  # type: ignore[attr-defined]
+    notes = write_trace_pictures(tmp_path, [0], exported=trace)
+    assert any("failed: ZeroDivisionError" in n for n in notes)
     # without the modules (None in sys.modules makes the import fail): notes say what was skipped
     monkeypatch.setitem(sys.modules, "hhamr_arch.plotting", None)
     monkeypatch.setitem(sys.modules, "hhamr_arch.diagrams", None)
     notes = write_trace_pictures(tmp_path, [0])
     assert any("plots skipped" in n for n in notes)
     assert any("diagrams skipped" in n for n in notes)
+
+
+def test_trace_pictures_with_the_real_modules(tmp_path: Path) -> None:
+    """A trace of the architecture's example system, drawn by hhamr_arch's own helpers."""
+    pytest.importorskip("hhamr_arch.plotting")
+    pytest.importorskip("hhamr_arch.diagrams")
+    from hhamr_arch.examples import run_demo
+    from hhamr_arch.trace import Trace
+
+    path = tmp_path / "demo.trace.npz"
+    trace = Trace(robots=[(0, 0), (1, 0)])
+    run_demo(n_envs=2, seed=0, duration=3.0, trace=trace)
+    trace.save(path)
+    notes = write_trace_pictures(tmp_path, [0], exported=path)
+    names = {p.name for p in tmp_path.iterdir()}
+    assert {"demo.trace.robot0.figure3.png", "demo.trace.missions.mmd"} <= names, notes
+    assert "classDef active" in (tmp_path / "demo.trace.missions.mmd").read_text()
 
 
 def test_video_gif_is_readable(tmp_path: Path) -> None:
