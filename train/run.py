@@ -7,12 +7,14 @@ controller::
     results = run_episodes("factory-4", "baseline", episodes=10, seed=0)
     print(results[0].correct_deliveries, results[0].pose_rmse_m)
 
-Each episode ``i`` runs on a fresh :class:`~hhamr_env.warehouse.core.WarehouseCore` reset with
-seed ``seed + i`` (one env, no auto-reset) and a freshly built controller seeded with
-:func:`controller_seed` of that seed, so an episode's result does not depend on how many
-episodes were asked for or which came before it: episode 2 of a run from seed 0 is episode 1 of
-a run from seed 1. Per step the loop does ``actions = controller.act(obs, t)``,
-``core.step(actions)`` and a few array operations for the metrics (:mod:`train.metrics`).
+Episode ``i`` runs on a :class:`~hhamr_env.warehouse.core.WarehouseCore` (one env, no
+auto-reset) reset with seed ``seed + i``, and a freshly built controller seeded with
+:func:`controller_seed` of that seed and handed the core's ``start_pose_estimate`` (the noisy
+start pose the fleet manager gives each robot). So an episode's result does not depend on how
+many episodes were asked for or which came before it (a migration or any state a controller
+keeps across resets cannot leak): episode 2 of a run from seed 0 is episode 1 of a run from
+seed 1. Per step the loop does ``actions = controller.act(obs, t)``, ``core.step(actions)``
+and copies a few arrays for the metrics (:mod:`train.metrics`).
 
 Optional hooks, all duck-typed so that any :class:`~policies.base.Controller` works:
 
