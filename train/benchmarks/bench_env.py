@@ -103,21 +103,33 @@ def bench_core(
 
 
 def bench_vecenv(n_envs: int, seconds: float, repeat: int) -> dict[str, Any]:
+    """The VecEnv and a bare core of the same size, timed in alternation (same machine state)."""
+    from hhamr_env import WarehouseCore
     from hhamr_env.vec import WarehouseVecEnv
 
     venv = WarehouseVecEnv("factory-4", n_envs=n_envs, seed=0)
     venv.reset()
+    core = WarehouseCore("factory-4", n_envs, seed=0)
+    core.reset()
     acts = np.random.default_rng(3).uniform(-1, 1, (BUFFER, venv.num_envs, 3)).astype(np.float32)
+    acts_core = acts.reshape(BUFFER, n_envs, core.n_robots, 3).astype(np.float64)
 
-    def step(k: int) -> None:
+    def step_vec(k: int) -> None:
         venv.step(acts[k % BUFFER])
 
-    t = timed(step, seconds, repeat)
+    def step_core(k: int) -> None:
+        core.step(acts_core[k % BUFFER])
+
+    t_vec = t_core = float("inf")
+    for _ in range(repeat):
+        t_core = min(t_core, timed(step_core, seconds / 2, 1))
+        t_vec = min(t_vec, timed(step_vec, seconds / 2, 1))
     return {
         "n_envs": n_envs,
         "slots": venv.num_envs,
-        "env_steps_per_s": n_envs / t,
-        "slot_steps_per_s": venv.num_envs / t,
+        "env_steps_per_s": n_envs / t_vec,
+        "slot_steps_per_s": venv.num_envs / t_vec,
+        "core_env_steps_per_s": n_envs / t_core,
     }
 
 
@@ -318,10 +330,6 @@ def main() -> None:
     with console.status("SB3 VecEnv, Gymnasium view, rendering..."):
         n_vec = 64 if args.quick else 256
         res["vecenv"] = bench_vecenv(n_vec, sec, rep)
-        core_same = next((r for r in res["core"] if r["n_envs"] == n_vec), None)
-        if core_same is None:
-            core_same = bench_core("factory-4", n_vec, sec, rep)
-        res["vecenv"]["core_env_steps_per_s"] = core_same["env_steps_per_s"]
         res["gym_single"] = bench_gym_single(sec, rep)
         res["render"] = [
             bench_render("factory-4", False, sec, rep),
@@ -336,8 +344,8 @@ def main() -> None:
     t4.add_row(
         f"SB3 WarehouseVecEnv, {v['n_envs']} envs ({v['slots']} slots)",
         f"{_fmt(v['env_steps_per_s'])} env-steps/s",
-        f"{v['env_steps_per_s'] / v['core_env_steps_per_s']:.2f}x the bare core; "
-        f"{_fmt(v['slot_steps_per_s'])} slot-steps/s",
+        f"{v['env_steps_per_s'] / v['core_env_steps_per_s']:.2f}x the bare core (timed "
+        f"alternately); {_fmt(v['slot_steps_per_s'])} slot-steps/s",
     )
     t4.add_row(
         "Gymnasium WarehouseSingle-v0, factory-4",
