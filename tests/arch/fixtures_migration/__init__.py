@@ -1,0 +1,1 @@
+"""Importable modules with replacement behaviours for the behaviour-migration tests."""

@@ -1,0 +1,3 @@
+"""A module that fails at import time (for the migration tests)."""
+
+raise RuntimeError("simulated import failure")
