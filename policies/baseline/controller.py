@@ -50,7 +50,7 @@ from hhamr_arch.coordination.tactics import RobotSpec
 from hhamr_arch.errors import Issue, SpecError
 from hhamr_arch.modules import MapGeometry, OccupancyGrid, SitePlanner, make_localiser, wrap_angle
 from policies.base import Controller
-from policies.baseline.perception import Perception
+from policies.baseline.perception import Perception, SitePercepts, compiled
 
 __all__ = ["Actuation", "BaselineConfig", "BaselineController"]
 
@@ -353,6 +353,28 @@ class BaselineController(Controller):
         self._inbox: Any = None
         self._timeout_ticks = max(1, round(cfg.message_timeout_s / self.dt))
         self._trace: Any = None
+        # compiled percepts (same values as _site/_obstacle/_landmark_percepts, which specify
+        # them); set `fast = False` to run the numpy reference code instead
+        self.fast = compiled() and self._n_chargers > 0 and len(wmap.landmarks) > 0
+        self._site_fast = (
+            SitePercepts(
+                self.planner,
+                self._dock_goal,
+                self._box_goal,
+                self._dock_facing,
+                self._box_facing,
+                self._charger_xy,
+                self._box_of_type,
+                self._landmark_xy,
+                self._dock_state,
+                self._timeout_ticks,
+                cfg.busy_radius,
+                cfg.queue_radius,
+                (MessageField.X, MessageField.Y, MessageField.STATE),
+            )
+            if self.fast
+            else None
+        )
 
     # ------------------------------------------------------------------ construction helpers
 
@@ -575,16 +597,19 @@ class BaselineController(Controller):
         # percepts for the behaviours
         percepts: dict[str, Any] = {
             "loc_uncertainty": unc,
-            "loaded": (raw.load >= 0).astype(np.float64),
-            "unloaded": (raw.load < 0).astype(np.float64),
             "battery": raw.battery,
             "on_charger": raw.on_charger,
             "at_dock": raw.at_dock,
             "at_box": raw.at_box,
         }
-        percepts.update(self._site_percepts(raw, pose))
-        percepts.update(self._obstacle_percepts(raw))
-        percepts.update(self._landmark_percepts(pose))
+        if self.fast and self._site_fast is not None:
+            percepts.update(self._site_fast(raw, pose, self._parking, inbox))
+        else:
+            percepts["loaded"] = (raw.load >= 0).astype(np.float64)
+            percepts["unloaded"] = (raw.load < 0).astype(np.float64)
+            percepts.update(self._site_percepts(raw, pose))
+            percepts.update(self._obstacle_percepts(raw))
+            percepts.update(self._landmark_percepts(pose))
         out = self.system.tick(percepts, t, motivation_gain=self._gain, enabled=alive)
         f = out.outputs
         self._navigating = self._nav_sub[self.system.sub] & alive

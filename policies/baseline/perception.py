@@ -6,20 +6,54 @@ obstacle directions in the robot frame (from an IR ring or a laser, whichever th
 landmark detections as :class:`~hhamr_arch.modules.LandmarkDetections`, and the robot's own
 signals (battery, load, contact flags, the docks' broadcasts). Everything is batched over
 ``(n_envs, n_robots)``.
+
+The decoding is one compiled loop (numba) over the robots: written with numpy it is about 25
+small array operations, which dominate the cost for a single env. :meth:`Perception.reference`
+is that numpy version, kept as the specification (tests check that both give identical
+percepts); it also runs when numba is missing or its JIT is disabled.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from hhamr_arch.modules import LandmarkDetections
 
-__all__ = ["Perception", "RawPercepts"]
+__all__ = ["Perception", "RawPercepts", "compiled", "njit"]
 
 FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+IntArray = NDArray[np.int64]
+
+try:  # pragma: no cover - depends on the installation
+    import numba
+
+    _HAVE_NUMBA = True
+
+    def njit(fn: Callable[..., Any]) -> Callable[..., Any]:
+        """Compile ``fn`` with numba (cached on disk, numpy error model, no fast-math)."""
+        return numba.njit(cache=True, error_model="numpy", nogil=True)(fn)  # type: ignore[no-any-return,unused-ignore]
+
+except ImportError:  # pragma: no cover
+    _HAVE_NUMBA = False
+
+    def njit(fn: Callable[..., Any]) -> Callable[..., Any]:
+        """Return ``fn`` unchanged (numba is not installed)."""
+        return fn
+
+
+def compiled() -> bool:
+    """Return whether the compiled fast paths run (numba installed and its JIT enabled)."""
+    if not _HAVE_NUMBA:
+        return False
+    from numba.core import config
+
+    return not getattr(config, "DISABLE_JIT", False)
 
 
 @dataclass
@@ -61,6 +95,80 @@ class RawPercepts:
     dock_head: NDArray[np.int64]
 
 
+@njit
+def _decode(
+    obs: NDArray[Any],
+    ir0: int,
+    laser0: int,
+    count: IntArray,
+    has_laser: BoolArray,
+    max_range: FloatArray,
+    lm0: int,
+    id_to_index: IntArray,
+    odo0: int,
+    bat: int,
+    grip: int,
+    load0: int,
+    n_types: int,
+    cont0: int,
+    dl0: int,
+    dh0: int,
+    ranges: FloatArray,
+    lm_ids: IntArray,
+    lm_r: FloatArray,
+    lm_b: FloatArray,
+    odometry: FloatArray,
+    battery: FloatArray,
+    load: IntArray,
+    gripper: BoolArray,
+    contacts: BoolArray,
+    dock_level: FloatArray,
+    dock_head: IntArray,
+) -> None:  # pragma: no cover - compiled; Perception.reference is the specification
+    n_envs, n_robots = obs.shape[0], obs.shape[1]
+    n_rays = ranges.shape[2]
+    n_slots = lm_ids.shape[2]
+    n_docks = dock_level.shape[2]
+    n_id = id_to_index.size
+    for e in range(n_envs):
+        for r in range(n_robots):
+            o = obs[e, r]
+            base = laser0 if has_laser[r] else ir0
+            c = count[r]
+            for k in range(n_rays):
+                ranges[e, r, k] = np.float64(o[base + k]) if k < c else max_range[r]
+            for k in range(n_slots):
+                j = lm0 + 4 * k
+                raw = int(np.rint(np.float64(o[j + 1])))
+                raw = min(max(raw, 0), n_id - 1)
+                lm_ids[e, r, k] = id_to_index[raw] if np.float64(o[j]) > 0.5 else -1
+                lm_r[e, r, k] = o[j + 2]
+                lm_b[e, r, k] = o[j + 3]
+            for k in range(3):
+                odometry[e, r, k] = o[odo0 + k]
+            battery[e, r] = o[bat]
+            gripper[e, r] = np.float64(o[grip]) > 0.5
+            best = np.float64(o[load0])
+            arg = 0
+            for k in range(1, n_types):
+                v = np.float64(o[load0 + k])
+                if v > best:
+                    best, arg = v, k
+            load[e, r] = arg if best > 0.5 else -1
+            for k in range(4):
+                contacts[e, r, k] = np.float64(o[cont0 + k]) > 0.5
+            for d in range(n_docks):
+                dock_level[e, r, d] = o[dl0 + d]
+                j = dh0 + d * n_types
+                best = np.float64(o[j])
+                arg = 0
+                for k in range(1, n_types):
+                    v = np.float64(o[j + k])
+                    if v > best:
+                        best, arg = v, k
+                dock_head[e, r, d] = arg if best > 0.5 else -1
+
+
 class Perception:
     """Adapts flat warehouse observations to :class:`RawPercepts`.
 
@@ -72,6 +180,9 @@ class Perception:
         max_range: ``(R,)`` maximum range of each robot's range sensor (m).
         landmark_ids: Landmark ids of the map, in map order (detected ids are translated to
             indices into this list).
+        ray_count: ``(R,)`` number of rays of each robot's sensor (default: ``n_rays`` for
+            every robot); rays ``k >= ray_count`` of a robot read ``max_range`` (nothing seen),
+            so robots with a laser and robots with an IR ring can share one batch.
 
     """
 
@@ -82,6 +193,7 @@ class Perception:
         has_laser: NDArray[np.bool_],
         max_range: FloatArray,
         landmark_ids: NDArray[np.int64],
+        ray_count: NDArray[np.int64] | None = None,
     ) -> None:
         self.layout = layout
         get = layout.__getitem__  # type: ignore[attr-defined]
@@ -101,18 +213,107 @@ class Perception:
         self.n_rays = ray_angles.shape[1]
         self.ray_angles = np.asarray(ray_angles, dtype=np.float64)
         self.max_range = np.asarray(max_range, dtype=np.float64)
+        n_robots = self.ray_angles.shape[0]
+        count = np.full(n_robots, self.n_rays) if ray_count is None else ray_count
+        self.ray_count = np.minimum(np.asarray(count, dtype=np.int64), self.n_rays)
         ids = np.asarray(landmark_ids, dtype=np.int64)
         self._id_to_index = np.full(int(ids.max(initial=0)) + 2, -1, dtype=np.int64)
         self._id_to_index[ids] = np.arange(ids.size)
+        self.n_slots = (self._lm.stop - self._lm.start) // 4
+        self.fast = compiled()
+        self._ir_width = self._ir.stop - self._ir.start
+        self._laser_width = self._laser.stop - self._laser.start
+        width = np.where(self.has_laser, self._laser_width, self._ir_width)
+        if np.any(self.ray_count > width):
+            raise ValueError(
+                f"ray_count {self.ray_count.tolist()} exceeds the rays the observation holds "
+                f"(IR ring {self._ir_width}, laser {self._laser_width})"
+            )
+        self._angles_b: FloatArray | None = None
+        self._max_range_b: FloatArray | None = None
 
     def __call__(self, obs: NDArray[np.float32]) -> RawPercepts:
-        """Turn ``(E, R, obs_dim)`` observations into typed percepts."""
+        """Turn ``(E, R, obs_dim)`` observations into typed percepts (fresh arrays)."""
+        if not self.fast:
+            return self.reference(obs)
+        o = np.asarray(obs)
+        e, r = o.shape[:2]
+        n, k, nd = self.n_rays, self.n_slots, self.n_docks
+        ranges = np.empty((e, r, n))
+        lm_ids = np.empty((e, r, k), dtype=np.int64)
+        lm_r = np.empty((e, r, k))
+        lm_b = np.empty((e, r, k))
+        odometry = np.empty((e, r, 3))
+        battery = np.empty((e, r))
+        load = np.empty((e, r), dtype=np.int64)
+        gripper = np.empty((e, r), dtype=bool)
+        contacts = np.empty((4, e, r), dtype=bool).transpose(1, 2, 0)
+        dock_level = np.empty((e, r, nd))
+        dock_head = np.empty((e, r, nd), dtype=np.int64)
+        _decode(
+            o,
+            self._ir.start,
+            self._laser.start,
+            self.ray_count,
+            self.has_laser,
+            self.max_range,
+            self._lm.start,
+            self._id_to_index,
+            self._odo.start,
+            self._battery,
+            self._grip,
+            self._load.start,
+            self.n_types,
+            self._contacts.start,
+            self._dock_level.start,
+            self._dock_head.slice.start,
+            ranges,
+            lm_ids,
+            lm_r,
+            lm_b,
+            odometry,
+            battery,
+            load,
+            gripper,
+            contacts,
+            dock_level,
+            dock_head,
+        )
+        if self._angles_b is None or self._angles_b.shape[0] != e:
+            self._angles_b = np.broadcast_to(self.ray_angles, (e, r, n))
+            self._max_range_b = np.broadcast_to(self.max_range[None, :, None], (e, r, 1))
+        assert self._max_range_b is not None
+        return RawPercepts(
+            ranges=ranges,
+            ray_angles=self._angles_b,
+            max_range=self._max_range_b,
+            landmarks=LandmarkDetections(lm_ids, lm_r, lm_b),
+            odometry=odometry,
+            battery=battery,
+            load=load,
+            gripper_closed=gripper,
+            at_dock=contacts[..., 0],
+            at_box=contacts[..., 1],
+            on_charger=contacts[..., 2],
+            bumper=contacts[..., 3],
+            dock_level=dock_level,
+            dock_head=dock_head,
+        )
+
+    def reference(self, obs: NDArray[np.float32]) -> RawPercepts:
+        """Numpy version of :meth:`__call__` (the specification of the compiled decoder)."""
         o = np.asarray(obs, dtype=np.float64)
         e, r = o.shape[:2]
-        ir = o[..., self._ir]
-        laser = o[..., self._laser]
         n = self.n_rays
-        ranges = np.where(self.has_laser[None, :, None], laser[..., :n], ir[..., :n])
+        pad = np.broadcast_to(self.max_range[None, :, None], (e, r, n))
+        laser_robot = self.has_laser[None, :, None]
+        ranges = pad.copy()
+        ni, nl = min(n, self._ir_width), min(n, self._laser_width)
+        ir = o[..., self._ir][..., :ni]
+        laser = o[..., self._laser][..., :nl]
+        ranges[..., :ni] = np.where(laser_robot, ranges[..., :ni], ir)
+        ranges[..., :nl] = np.where(laser_robot, laser, ranges[..., :nl])
+        ranges = np.where(np.arange(n) < self.ray_count[:, None], ranges, pad)
         lm = o[..., self._lm].reshape(e, r, -1, 4)
         valid = lm[..., 0] > 0.5
         raw_id = np.clip(np.rint(lm[..., 1]).astype(np.int64), 0, self._id_to_index.size - 1)
@@ -139,3 +340,357 @@ class Perception:
             dock_level=o[..., self._dock_level],
             dock_head=head_idx,
         )
+
+
+# ---------------------------------------------------------------------------------------------
+# Site, obstacle and landmark percepts of the baseline controller, compiled
+
+#: Float percepts written by :func:`_site_kernel`, in row order (``charger_distance`` is the
+#: same row as ``charger_goal_distance``).
+SITE_ROWS: tuple[str, ...] = (
+    "dock_distance",
+    "dock_goal_distance",
+    "dock_heading_error",
+    "dock_heading_abs_error",
+    "box_distance",
+    "box_goal_distance",
+    "box_heading_error",
+    "box_heading_abs_error",
+    "charger_goal_distance",
+    "parking_distance",
+    "obstacle_distance",
+    "obstacle_bearing",
+    "landmark_distance",
+    "loaded",
+    "unloaded",
+)
+#: Bearing percepts: ``wrap(atan2(Y, X) - theta)`` of the vectors the kernel writes.
+BEARING_ROWS: tuple[str, ...] = (
+    "dock_bearing",
+    "dock_goal_bearing",
+    "box_bearing",
+    "box_goal_bearing",
+    "charger_bearing",
+    "charger_goal_bearing",
+    "parking_bearing",
+    "landmark_bearing",
+)
+
+_TWO_PI = 2.0 * np.pi
+_INV_TWO_PI = 1.0 / _TWO_PI
+
+
+@njit
+def _wrap(a: float) -> float:  # pragma: no cover - compiled
+    # the expression of hhamr_arch.modules.wrap_angle, operation for operation
+    return a - _TWO_PI * np.floor((a + np.pi) * _INV_TWO_PI)
+
+
+@njit
+def _waypoint(x: float, y: float, s: int, plan: tuple[Any, ...]) -> tuple[float, float, float]:
+    # SitePlanner.next_waypoint for one robot and one site: (waypoint x, y, path distance)
+    (
+        inv_res,
+        n_rows,
+        n_cols,
+        nearest_free,
+        field,
+        waypoint,
+        goal,
+        site_free,
+        site_xy,
+        goal_offset,
+        centre_x,
+        centre_y,
+    ) = plan
+    row = min(max(np.floor(y * inv_res), 0.0), n_rows - 1.0)
+    col = min(max(np.floor(x * inv_res), 0.0), n_cols - 1.0)
+    node = nearest_free[int(row) * n_cols + int(col)]
+    cost = field[s, node]
+    if not cost < np.inf:
+        return x, y, 0.0
+    wp = waypoint[s, node]
+    if wp == goal[s] and site_free[s]:
+        wx, wy = site_xy[s, 0], site_xy[s, 1]
+    else:
+        wx, wy = centre_x[wp], centre_y[wp]
+    ox = x - centre_x[node]
+    oy = y - centre_y[node]
+    return wx, wy, np.sqrt(ox * ox + oy * oy) + cost + goal_offset[s]
+
+
+@njit
+def _site_kernel(
+    pose: FloatArray,
+    load: IntArray,
+    dock_level: FloatArray,
+    dock_head: IntArray,
+    ranges: FloatArray,
+    ray_angles: FloatArray,
+    parking: FloatArray,
+    box_of_type: IntArray,
+    dock_goal: FloatArray,
+    box_goal: FloatArray,
+    dock_facing: FloatArray,
+    box_facing: FloatArray,
+    charger_xy: FloatArray,
+    landmark_xy: FloatArray,
+    plan: tuple[Any, ...],
+    msgs: FloatArray,
+    known: BoolArray,
+    sent_tick: IntArray,
+    tick: int,
+    timeout_ticks: int,
+    dock_state: BoolArray,
+    busy_r2: float,
+    queue_radius: float,
+    f_x: int,
+    f_y: int,
+    f_state: int,
+    out: FloatArray,
+    vec_y: FloatArray,
+    vec_x: FloatArray,
+    flags: BoolArray,
+) -> None:  # pragma: no cover - compiled; BaselineController._site_percepts is the specification
+    n_envs, n_robots = pose.shape[0], pose.shape[1]
+    n_docks, n_boxes = dock_facing.size, box_facing.size
+    n_chargers = charger_xy.shape[0]
+    n_rays = ranges.shape[2]
+    n_lm = landmark_xy.shape[0]
+    n_state = dock_state.size
+    for e in range(n_envs):
+        for r in range(n_robots):
+            x, y, th = pose[e, r, 0], pose[e, r, 1], pose[e, r, 2]
+            # the dock with the most freight waiting (first on ties), the box for the load
+            dock = 0
+            if n_docks > 1:
+                best = dock_level[e, r, 0]
+                for d in range(1, n_docks):
+                    if dock_level[e, r, d] > best:
+                        best, dock = dock_level[e, r, d], d
+            ftype = load[e, r] if load[e, r] >= 0 else max(dock_head[e, r, dock], 0)
+            box = box_of_type[ftype]
+            charger = 0
+            best = np.inf
+            for c in range(n_chargers):
+                cx = x - charger_xy[c, 0]
+                cy = y - charger_xy[c, 1]
+                dc = np.sqrt(cx * cx + cy * cy)
+                if dc < best:
+                    best, charger = dc, c
+            # dock: planner, goal centre, facing
+            wx, wy, dist = _waypoint(x, y, dock, plan)
+            vec_x[0, e, r], vec_y[0, e, r] = wx - x, wy - y
+            out[0, e, r] = dist
+            gx, gy = dock_goal[r, dock, 0] - x, dock_goal[r, dock, 1] - y
+            out[1, e, r] = np.hypot(gx, gy)
+            vec_x[1, e, r], vec_y[1, e, r] = gx, gy
+            err = _wrap(dock_facing[dock] - th)
+            out[2, e, r], out[3, e, r] = err, abs(err)
+            # box
+            wx, wy, dist = _waypoint(x, y, n_docks + box, plan)
+            vec_x[2, e, r], vec_y[2, e, r] = wx - x, wy - y
+            out[4, e, r] = dist
+            gx, gy = box_goal[r, box, 0] - x, box_goal[r, box, 1] - y
+            out[5, e, r] = np.hypot(gx, gy)
+            vec_x[3, e, r], vec_y[3, e, r] = gx, gy
+            err = _wrap(box_facing[box] - th)
+            out[6, e, r], out[7, e, r] = err, abs(err)
+            # charger (its distance percept is the straight-line one)
+            wx, wy, dist = _waypoint(x, y, n_docks + n_boxes + charger, plan)
+            vec_x[4, e, r], vec_y[4, e, r] = wx - x, wy - y
+            gx, gy = charger_xy[charger, 0] - x, charger_xy[charger, 1] - y
+            out[8, e, r] = np.hypot(gx, gy)
+            vec_x[5, e, r], vec_y[5, e, r] = gx, gy
+            # parking: straight line to the start position
+            gx, gy = parking[e, r, 0] - x, parking[e, r, 1] - y
+            out[9, e, r] = np.hypot(gx, gy)
+            vec_x[6, e, r], vec_y[6, e, r] = gx, gy
+            # nearest obstacle (first on ties)
+            k = 0
+            best = ranges[e, r, 0]
+            for j in range(1, n_rays):
+                if ranges[e, r, j] < best:
+                    best, k = ranges[e, r, j], j
+            out[10, e, r] = best
+            out[11, e, r] = _wrap(ray_angles[r, k])
+            # nearest landmark of the map (first on ties)
+            k = 0
+            best = np.inf
+            for j in range(n_lm):
+                dl = np.hypot(landmark_xy[j, 0] - x, landmark_xy[j, 1] - y)
+                if dl < best:
+                    best, k = dl, j
+            out[12, e, r] = best
+            vec_x[7, e, r], vec_y[7, e, r] = landmark_xy[k, 0] - x, landmark_xy[k, 1] - y
+            loaded = load[e, r] >= 0
+            out[13, e, r] = 1.0 if loaded else 0.0
+            out[14, e, r] = 0.0 if loaded else 1.0
+            # dock busy: another robot reports occupying this robot's dock (fresh messages)
+            sx0, sy0 = plan[8][dock, 0], plan[8][dock, 1]
+            busy = False
+            for o in range(n_robots):
+                if o == r or not known[e, r, o] or tick - sent_tick[e, r, o] > timeout_ticks:
+                    continue
+                st = msgs[e, r, o, f_state]
+                idx = int(st) if np.isfinite(st) else -1
+                if idx < 0:
+                    idx += n_state
+                if not dock_state[idx]:
+                    continue
+                sx = msgs[e, r, o, f_x] - sx0
+                sy = msgs[e, r, o, f_y] - sy0
+                if sx * sx + sy * sy < busy_r2:
+                    busy = True
+                    break
+            flags[0, e, r] = busy
+            flags[1, e, r] = busy and out[0, e, r] < queue_radius
+
+
+@njit
+def _bearing_kernel(
+    angles: FloatArray, pose: FloatArray, out: FloatArray
+) -> None:  # pragma: no cover - compiled
+    n_envs, n_robots = pose.shape[0], pose.shape[1]
+    for k in range(angles.shape[0]):
+        for e in range(n_envs):
+            for r in range(n_robots):
+                out[k, e, r] = _wrap(angles[k, e, r] - pose[e, r, 2])
+
+
+class SitePercepts:
+    """The baseline's site, obstacle and landmark percepts, compiled.
+
+    Computes what ``BaselineController._site_percepts``, ``_obstacle_percepts`` and
+    ``_landmark_percepts`` compute (those numpy methods are the specification; tests check that
+    both agree exactly) in one loop over the robots, plus one numpy ``arctan2`` call for every
+    bearing (numpy's and the C library's ``atan2`` differ in the last bit for some inputs, and
+    bit-identical trajectories need numpy's).
+
+    The planner queries read the precomputed tables of the
+    :class:`~hhamr_arch.modules.SitePlanner` and its :class:`~hhamr_arch.modules.OccupancyGrid`
+    (navigation field, waypoint table, nearest free cell, cell centres): the same lookups as
+    :meth:`~hhamr_arch.modules.SitePlanner.next_waypoint`, without its per-call validation.
+
+    Args:
+        planner: The controller's site planner; sites are ordered docks, boxes, chargers.
+        dock_goal: ``(R, D, 2)`` where each robot's centre must be to pick at each dock (m).
+        box_goal: ``(R, B, 2)`` where each robot's centre must be to drop at each box (m).
+        dock_facing: ``(D,)`` heading a robot must have at each dock (rad).
+        box_facing: ``(B,)`` heading a robot must have at each box (rad).
+        charger_xy: ``(C,)`` charger centres (m), ``C >= 1``.
+        box_of_type: ``(T,)`` the box accepting each freight type.
+        landmark_xy: ``(L, 2)`` landmark positions (m), ``L >= 1``.
+        dock_state: ``(G + 1,)`` whether each submission occupies a dock (last entry: False,
+            for "no state").
+        timeout_ticks: Messages older than this many ticks are ignored for ``dock_busy``.
+        busy_radius: See ``BaselineConfig.busy_radius`` (m).
+        queue_radius: See ``BaselineConfig.queue_radius`` (m).
+        message_fields: Indices of the ``x``, ``y`` and ``state`` message fields.
+
+    """
+
+    def __init__(
+        self,
+        planner: Any,
+        dock_goal: FloatArray,
+        box_goal: FloatArray,
+        dock_facing: FloatArray,
+        box_facing: FloatArray,
+        charger_xy: FloatArray,
+        box_of_type: IntArray,
+        landmark_xy: FloatArray,
+        dock_state: BoolArray,
+        timeout_ticks: int,
+        busy_radius: float,
+        queue_radius: float,
+        message_fields: tuple[int, int, int],
+    ) -> None:
+        if len(charger_xy) == 0 or len(landmark_xy) == 0:
+            raise ValueError("SitePercepts needs at least one charger and one landmark")
+        grid = planner.grid
+        c = np.ascontiguousarray
+        n = grid.n_cells
+        self._static = (
+            c(box_of_type, dtype=np.int64),
+            c(dock_goal, dtype=np.float64),
+            c(box_goal, dtype=np.float64),
+            c(dock_facing, dtype=np.float64),
+            c(box_facing, dtype=np.float64),
+            c(charger_xy, dtype=np.float64),
+            c(landmark_xy, dtype=np.float64),
+        )
+        self._plan = (
+            1.0 / grid.resolution,
+            int(grid.shape[0]),
+            int(grid.shape[1]),
+            c(grid._nearest_free_flat, dtype=np.int64),
+            c(planner._field, dtype=np.float64).reshape(-1, n),
+            c(planner._waypoint, dtype=np.int64).reshape(-1, n),
+            c(planner._goal, dtype=np.int64),
+            c(planner._site_free, dtype=bool),
+            c(planner.site_xy, dtype=np.float64),
+            c(planner._goal_offset, dtype=np.float64),
+            c(grid._centre_x, dtype=np.float64),
+            c(grid._centre_y, dtype=np.float64),
+        )
+        self._dock_state = c(dock_state, dtype=bool)
+        self._timeout_ticks = int(timeout_ticks)
+        self._busy_r2 = float(busy_radius) ** 2
+        self._queue_radius = float(queue_radius)
+        self._fields = tuple(int(f) for f in message_fields)
+
+    def __call__(
+        self, raw: RawPercepts, pose: FloatArray, parking: FloatArray, inbox: Any
+    ) -> dict[str, NDArray[Any]]:
+        """Return the percepts for ``(E, R, 3)`` pose estimates (fresh arrays).
+
+        Args:
+            raw: This tick's typed percepts.
+            pose: ``(E, R, 3)`` pose estimates.
+            parking: ``(E, R, 2)`` parking positions (m).
+            inbox: This tick's :class:`~hhamr_arch.coordination.Inbox`.
+
+        Returns:
+            Every name of :data:`SITE_ROWS`, :data:`BEARING_ROWS`, ``charger_distance``,
+            ``dock_busy`` and ``dock_blocked`` -> ``(E, R)`` array.
+
+        """
+        e, r = pose.shape[:2]
+        nf, nb = len(SITE_ROWS), len(BEARING_ROWS)
+        out = np.empty((nf + nb, e, r))
+        vec = np.empty((2, nb, e, r))
+        flags = np.empty((2, e, r), dtype=bool)
+        _site_kernel(
+            pose,
+            raw.load,
+            raw.dock_level,
+            raw.dock_head,
+            raw.ranges,
+            raw.ray_angles[0] if raw.ray_angles.ndim == 3 else raw.ray_angles,
+            parking,
+            *self._static,
+            self._plan,
+            inbox.messages,
+            inbox.known,
+            inbox.sent_tick,
+            int(inbox.tick),
+            self._timeout_ticks,
+            self._dock_state,
+            self._busy_r2,
+            self._queue_radius,
+            *self._fields,
+            out,
+            vec[0],
+            vec[1],
+            flags,
+        )
+        bearings = out[nf:]
+        np.arctan2(vec[0], vec[1], out=bearings)
+        _bearing_kernel(bearings, pose, bearings)
+        p: dict[str, NDArray[Any]] = dict(zip(SITE_ROWS, out[:nf], strict=True))
+        p.update(zip(BEARING_ROWS, bearings, strict=True))
+        p["charger_distance"] = p["charger_goal_distance"]
+        p["dock_busy"] = flags[0]
+        p["dock_blocked"] = flags[1]
+        return p
