@@ -815,6 +815,30 @@ class Scenario(_Model):
         t = self.robots.types
         return [t[i % len(t)] for i in range(self.robots.count)]
 
+    def to_dict(self) -> dict[str, Any]:
+        """Return the full scenario (defaults and the robot type table included) as plain data.
+
+        ``load_scenario(Scenario.model_validate(sc.to_dict()))`` gives back an equal scenario;
+        ``source`` is left out.
+        """
+        return self.model_dump(mode="json", exclude={"source"})
+
+    def save_yaml(self, path: str | Path) -> Path:
+        """Write the full scenario to a YAML file that :func:`load_scenario` reads back.
+
+        Args:
+            path: Destination file (``.yaml``); parent folders are created.
+
+        Returns:
+            The path written.
+
+        """
+        out = Path(path)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        text = yaml.safe_dump(self.to_dict(), sort_keys=False, default_flow_style=None)
+        out.write_text(f"# scenario {self.name!r}, saved from {self.source}\n{text}", "utf-8")
+        return out
+
 
 # ---------------------------------------------------------------------------------------------
 # Loading

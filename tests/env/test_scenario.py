@@ -155,3 +155,11 @@ def test_explicit_starts_and_random_spawn() -> None:
     assert ((pose[:, 1, 1] >= y0) & (pose[:, 1, 1] <= y1)).all()
     assert np.unique(pose[:, 1, 0]).size == 16  # drawn anew for every env
     assert (np.hypot(*(pose[:, 0, :2] - pose[:, 1, :2]).T) >= 0.35).all()
+
+
+def test_save_yaml_round_trip(tmp_path: Path) -> None:
+    sc = load_scenario("hetero-6", n_robots=5, **{"robot_types.yair.max_speed": 0.6})
+    path = sc.save_yaml(tmp_path / "saved" / "hetero.yaml")
+    again = load_scenario(path)
+    assert again.to_dict() == sc.to_dict()
+    assert again.source == str(path)
