@@ -24,8 +24,9 @@ optionally saves it (``path=``; the format follows the suffix: ``.png``, ``.svg`
   when there are few).
 * :func:`write_trace_plots` — all three for several robots, into a folder.
 
-Fired transitions are drawn as thin vertical dotted lines in Figures 3 and 4 (their line
-labels start with ``_`` so legends skip them). Times are simulation seconds. Actuator
+Lines join the recorded ticks. Fired transitions are drawn as thin vertical dotted lines
+in Figures 3 and 4 (their line labels start with ``_`` so legends skip them), with the name
+of the state entered when there are few. Times are simulation seconds. Actuator
 variables get units from ``units=`` (default :data:`DEFAULT_UNITS`: ``v`` in m/s, ``w`` in
 rad/s, ``grip`` as a 0..1 command); unknown variables are drawn without a unit.
 
@@ -316,6 +317,13 @@ def plot_figure3(
     return fig
 
 
+def _runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:
+    """Return the ``(start, stop)`` index ranges of the runs of true values of ``mask``."""
+    m = np.concatenate([[False], np.asarray(mask, dtype=bool), [False]])
+    edges = np.flatnonzero(m[1:] != m[:-1])
+    return [(int(a), int(b)) for a, b in zip(edges[::2], edges[1::2], strict=True)]
+
+
 def _default_fatigued(view: _View) -> int:
     """Pick the behaviour whose fatigue is most visible: lowest fall subfactor while active."""
     active = view.get("active")
@@ -394,18 +402,10 @@ def plot_figure4(
     ax.plot(t, rise, color="tab:green", linestyle="--", linewidth=1.5, label="rise", zorder=3)
     ax.plot(t, fall, color="tab:red", linestyle="-.", linewidth=1.5, label="fall", zorder=3)
     blocked = on & (view.get("fatigue_fall")[:, b] <= 0.0)
-    if len(t) > 1 and blocked.any():
-        ax.fill_between(
-            t,
-            0,
-            1,
-            where=blocked,
-            step="post",
-            color="tab:red",
-            alpha=0.12,
-            transform=ax.get_xaxis_transform(),
-            label="blocked",
-        )
+    for n, (i, j) in enumerate(_runs(blocked)):
+        # a run of blocked ticks i..j-1 lasts until the next tick (or one period after it)
+        end = t[j] if j < len(t) else t[-1] + (t[-1] - t[-2] if len(t) > 1 else 0.0)
+        ax.axvspan(t[i], end, color="tab:red", alpha=0.12, label="_blocked" if n else "blocked")
     ax.set_ylim(-0.05, 1.05)
     ax.set_ylabel("subfactor")
     ax.set_title(f"Fatigue of '{name}' on {view.who()}")
