@@ -614,6 +614,10 @@ def write_diagram(source: Any, path: str | Path, **kwargs: Any) -> Path | None:
     """
     p = Path(path)
     suffix = p.suffix.lower()
+    if isinstance(source, str | Path):  # a trace file: read it once
+        from hhamr_arch.trace import TraceData
+
+        source = TraceData.load(source)
     if suffix in (".mmd", ".mermaid"):
         p.write_text(to_mermaid(source, **kwargs))
         return p

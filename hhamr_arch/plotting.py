@@ -557,6 +557,7 @@ def write_trace_plots(
     env: int = 0,
     formats: Sequence[str] = ("png",),
     stem: str | None = None,
+    time_range: tuple[float, float] | None = None,
     dpi: int = 120,
 ) -> list[Path]:
     """Write Figure 3, Figure 4 and the state path of several robots into a folder.
@@ -570,6 +571,8 @@ def write_trace_plots(
         env: Env index.
         formats: File formats (suffixes without the dot), e.g. ``("png", "svg")``.
         stem: File name stem; default: the trace file's stem (``"trace"`` in memory).
+        time_range: Optional ``(t0, t1)`` window in seconds (long episodes are dense: zoom
+            into the part of interest).
         dpi: Resolution of raster output.
 
     Returns:
@@ -590,7 +593,7 @@ def write_trace_plots(
             ("figure4", plot_figure4),
             ("states", plot_state_path),
         ):
-            fig = fn(data, r, env=env)
+            fig = fn(data, r, env=env, time_range=time_range)
             for fmt in formats:
                 p = out / f"{stem}.robot{r}.{kind}.{fmt}"
                 fig.savefig(p, dpi=dpi)
