@@ -80,6 +80,30 @@ _INV_TWO_PI = 1.0 / _TWO_PI
 _MIN_VAR = 1e-12
 """Floor applied to covariance diagonals so that the filters never divide by zero."""
 
+_KERNELS: Any = None
+
+
+def _kernels() -> Any:
+    """Return the compiled EKF kernels (:mod:`._localisation_kernels`), or None without numba.
+
+    Imported on first use, so that importing this module does not import numba; None too
+    when numba's JIT is disabled (the kernels would run as slow Python).
+    """
+    global _KERNELS
+    if _KERNELS is None:
+        try:
+            from numba.core import config
+
+            if getattr(config, "DISABLE_JIT", False):
+                _KERNELS = False
+            else:
+                from hhamr_arch.modules import _localisation_kernels
+
+                _KERNELS = _localisation_kernels
+        except ImportError:  # pragma: no cover - numba is a core dependency
+            _KERNELS = False
+    return _KERNELS or None
+
 
 # --------------------------------------------------------------------------------------------
 # Geometry helpers
@@ -636,6 +660,9 @@ class Localiser(abc.ABC):
 
     method_name: ClassVar[str] = ""
     config_type: ClassVar[type[LocaliserConfigBase]] = LocaliserConfigBase
+    fast: bool = True
+    """Use the compiled kernels where a filter has them (the EKF); False runs the numpy code,
+    which specifies them (results agree to rounding, see :mod:`._localisation_kernels`)."""
 
     def __init__(
         self,
@@ -808,15 +835,19 @@ class Localiser(abc.ABC):
                 f"detections must have leading shape (n_envs, n_robots) = {(e, r)}; got "
                 f"{det.ids.shape[:2]}"
             )
-        if det.ids.size:
-            lo, hi = int(det.ids.min()), int(det.ids.max())
-            if lo < -1 or hi >= self._n_landmarks:
-                raise ValueError(
-                    f"detection ids must be in [-1, {self._n_landmarks - 1}] (-1 = empty slot, "
-                    f"the map has {self._n_landmarks} landmarks); got values in [{lo}, {hi}]"
-                )
-        finite = np.isfinite(det.ranges) & np.isfinite(det.bearings)
-        if not np.all(finite | (det.ids < 0)):
+        kernels = _kernels() if self.fast else None
+        if kernels is not None:
+            lo, hi, ok = kernels.check_detections(det.ids, det.ranges, det.bearings)
+        else:
+            lo, hi = (int(det.ids.min()), int(det.ids.max())) if det.ids.size else (0, -1)
+            finite = np.isfinite(det.ranges) & np.isfinite(det.bearings)
+            ok = bool(np.all(finite | (det.ids < 0)))
+        if det.ids.size and (lo < -1 or hi >= self._n_landmarks):
+            raise ValueError(
+                f"detection ids must be in [-1, {self._n_landmarks - 1}] (-1 = empty slot, "
+                f"the map has {self._n_landmarks} landmarks); got values in [{lo}, {hi}]"
+            )
+        if not ok:
             raise ValueError("a used detection slot holds a non-finite range or bearing")
         self._update(det)
 
@@ -945,6 +976,12 @@ class _GaussianLocaliser(Localiser):
 
         """
         e, r = self._require_shape()
+        kernels = _kernels() if self.fast else None
+        if kernels is not None:
+            pose = np.empty((e, r, 3))
+            cov = np.empty((e, r, 3, 3))
+            kernels.estimate(self._mean, self._cov, pose, cov)
+            return pose, cov
         pose = np.moveaxis(self._mean, 0, -1).copy()  # a copy: the mean is updated in place
         cov = np.empty((e, r, 3, 3))
         for k, (i, j) in enumerate(_SYM_INDEX):
@@ -1059,6 +1096,21 @@ class EKFLocaliser(_GaussianLocaliser):
     config: EKFConfig
 
     def _predict(self, odometry: FloatArray) -> None:
+        kernels = _kernels() if self.fast else None
+        if kernels is not None:
+            n = self.config.odometry_noise
+            kernels.predict(
+                self._mean,
+                self._cov,
+                np.ascontiguousarray(odometry),
+                n.translation_std_floor,
+                n.forward_std_per_m,
+                n.lateral_std_per_m,
+                n.heading_std_floor,
+                n.heading_std_per_m,
+                n.heading_std_per_rad,
+            )
+            return
         dxr = odometry[..., 0]
         dyr = odometry[..., 1]
         dtr = odometry[..., 2]
@@ -1103,6 +1155,10 @@ class EKFLocaliser(_GaussianLocaliser):
             self._update_sequential(detections)
 
     def _update_joint(self, det: LandmarkDetections) -> None:
+        kernels = _kernels() if self.fast else None
+        if kernels is not None:
+            self._update_joint_compiled(kernels, det)
+            return
         cfg = self.config
         mean, p = self._mean, self._cov
         ids = det.ids
@@ -1210,6 +1266,41 @@ class EKFLocaliser(_GaussianLocaliser):
         mean[1] += n_yx * g_x + n_yy * g_y + n_yt * g_t
         mean[2] = wrap_angle(mean[2] + n_tx * g_x + n_ty * g_y + n_tt * g_t)
         self._cov = p_new
+
+    def _update_joint_compiled(self, kernels: Any, det: LandmarkDetections) -> None:
+        """:meth:`_update_joint` by the compiled kernels (the numpy code specifies them)."""
+        cfg = self.config
+        shape = det.ids.shape
+        ids = np.ascontiguousarray(det.ids)
+        ranges = np.ascontiguousarray(det.ranges)
+        valid = np.empty(shape, dtype=bool)
+        dx = np.empty(shape)
+        dy = np.empty(shape)
+        any_valid = kernels.joint_update_prepare(
+            self._mean, ids, ranges, self._lm_x, self._lm_y, cfg.min_range, valid, dx, dy
+        )
+        self.last_accepted = np.zeros(shape, dtype=bool)
+        self.last_rejected = np.zeros(shape, dtype=bool)
+        if not any_valid:
+            return
+        noise = cfg.landmark_noise
+        kernels.joint_update_apply(
+            self._mean,
+            self._cov,
+            valid,
+            dx,
+            dy,
+            np.arctan2(dy, dx),  # numpy's, as in the numpy update (see the kernels' notes)
+            ranges,
+            np.ascontiguousarray(det.bearings),
+            noise.range_std,
+            noise.range_std_per_m,
+            noise.bearing_std**2,
+            0.0 if cfg.gate_chi2 is None else cfg.gate_chi2,
+            cfg.gate_chi2 is not None,
+            self.last_accepted,
+            self.last_rejected,
+        )
 
     def _update_sequential(self, detections: LandmarkDetections) -> None:
         self._begin_update(detections)

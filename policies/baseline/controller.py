@@ -232,6 +232,7 @@ class BaselineController(Controller):
             has_laser,
             max_range,
             np.array([lm.id for lm in wmap.landmarks], dtype=np.int64),
+            ray_count=np.array([0 if s is None else int(s.count) for s in sensors]),
         )
         self.actuation = Actuation(
             np.array([s.max_speed for s in specs]), np.array([s.max_turn_rate for s in specs])
