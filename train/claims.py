@@ -6,16 +6,19 @@ side by side on the batched core (one env per episode) for each condition:
 * ``baseline`` — the hand-crafted controller as configured;
 * ``no-landmark-following`` — the landmark-following motivation zeroed (paper 3.5);
 * ``no-fatigue`` — every fatigue factor disabled (paper 3.2, Figure 4);
-* ``robot-failure`` — robot 0 fails at half time (``WarehouseCore.disable_robots``; its
-  controller falls silent on the channel).
+* ``robot-failure`` — robot 0 fails (``WarehouseCore.disable_robots``; its controller falls
+  silent on the channel) at the first step after half time at which it is driving between sites
+  (a ``go_to_*`` submission): a robot failing inside the only dock's pick point would block every
+  delivery, which no reassignment can repair, and that is not what the claim is about.
 
 Per condition it reports mean ± std over the episodes of: deliveries per simulated hour, the
 deliveries in each quarter of the episode (steady delivery means every quarter has some),
 battery run-outs, localisation RMSE (m), the stuck fraction (a robot that wants to go somewhere
 and has moved less than 0.10 m in 5 s, see :mod:`train.metrics`), and for the battery criterion
 the fraction of charging assignments that went to the weakest live robot (true battery). For the
-failure condition: deliveries per hour before and after the failure and the missions the
-survivors swapped within 60 s of it (reassignment).
+failure condition: deliveries per hour before and after the failure, the mission swaps of the
+survivors within 60 s of it, and how many survivors run Freight Reception just before the failure
+and 60 s after it (reassignment of the failed robot's slot).
 
 All figures come from one seed (``--seed``): the batch's generator and the controller's.
 """
@@ -30,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import yaml
 
 from train.metrics import MetricsRecorder
 
@@ -57,18 +61,26 @@ class ConditionResult:
     after_failure_per_hour: list[float] | None = None
     before_failure_per_hour: list[float] | None = None
     reassigned_after_failure: list[int] | None = None
+    reception_before_failure: list[int] | None = None
+    reception_after_failure: list[int] | None = None
     wall_s: float = 0.0
 
 
 def run_condition(
-    name: str, scenario: str, seeds: int, minutes: float, seed: int, progress: bool = True
+    name: str,
+    scenario: str,
+    seeds: int,
+    minutes: float,
+    seed: int,
+    progress: bool = True,
+    overrides: dict[str, Any] | None = None,
 ) -> ConditionResult:
     """Run one condition on ``seeds`` envs for ``minutes`` simulated minutes."""
     import hhamr_env
     from policies.baseline import BaselineController
 
     kwargs = CONDITIONS[name]
-    probe = hhamr_env.load_scenario(scenario)
+    probe = hhamr_env.load_scenario(scenario, **(overrides or {}))
     steps = round(minutes * 60.0 / probe.control.dt)
     core = hhamr_env.WarehouseCore(
         probe, n_envs=seeds, seed=seed, auto_reset=False, max_cycles=steps
@@ -83,17 +95,31 @@ def run_condition(
     weakest = np.zeros(seeds)
     assigned = np.zeros(seeds, dtype=np.int64)
     prev_mission = ctl.system.mission.copy()
-    fail_step = steps // 2 if name == "robot-failure" else -1
+    failing = name == "robot-failure"
+    half = steps // 2
+    failed = np.zeros(seeds, dtype=bool)
+    fail_at = np.full(seeds, -1, dtype=np.int64)
     delivered_at_fail = np.zeros(seeds)
     swaps_after = np.zeros(seeds, dtype=np.int64)
+    reception = ctl.system.mission_id["freight_reception"]
+    rec_before = np.zeros(seeds, dtype=np.int64)
+    rec_after = np.zeros(seeds, dtype=np.int64)
+    nav = np.array([n.startswith("go_to_") for n in ctl.system.submission_names])
+    window = round(60.0 / core.dt)
     t0 = time.perf_counter()
     for t in range(steps):
-        if t == fail_step:
-            mask = np.zeros((seeds, core.n_robots), dtype=bool)
-            mask[:, 0] = True
-            core.disable_robots(mask)
-            ctl.disable_robots(mask)
-            delivered_at_fail = core.episode_metrics()["deliveries"].astype(float)
+        if failing and t >= half:
+            now = ~failed & nav[ctl.system.sub[:, 0]]
+            if now.any():
+                mask = np.zeros((seeds, core.n_robots), dtype=bool)
+                mask[now, 0] = True
+                survivors = core.alive & ~mask
+                rec_before[now] = ((ctl.system.mission == reception) & survivors).sum(axis=1)[now]
+                delivered_at_fail[now] = core.episode_metrics()["deliveries"][now]
+                core.disable_robots(mask)
+                ctl.disable_robots(mask)
+                failed |= now
+                fail_at[now] = t
         pose = core.true_pose.copy()
         alive = core.alive.copy()
         action = ctl.act(obs, t * core.dt)
@@ -109,8 +135,11 @@ def run_condition(
             is_min = bat <= bat.min(axis=1, keepdims=True) + 1e-9
             weakest += (new_charge & is_min).sum(axis=1)
             assigned += new_charge.sum(axis=1)
-        if fail_step >= 0 and fail_step <= t < fail_step + round(60.0 / core.dt):
-            swaps_after += ((mission != prev_mission) & core.alive).sum(axis=1)
+        if failing:
+            in_window = failed & (t < fail_at + window)
+            swaps_after += (((mission != prev_mission) & core.alive).sum(axis=1)) * in_window
+            ends = failed & (t == fail_at + window)
+            rec_after[ends] = ((mission == reception) & core.alive).sum(axis=1)[ends]
         prev_mission = mission.copy()
         if progress and t % max(1, steps // 20) == 0:
             print(f"  {name}: {100 * t // steps:3d} %", end="\r", flush=True)
@@ -131,11 +160,14 @@ def run_condition(
         charge_assignments=assigned.tolist(),
         wall_s=wall,
     )
-    if fail_step >= 0:
-        half = hours / 2.0
-        out.before_failure_per_hour = (delivered_at_fail / half).tolist()
-        out.after_failure_per_hour = ((m["deliveries"] - delivered_at_fail) / half).tolist()
+    if failing:
+        t_fail = np.where(failed, fail_at, steps) * core.dt / 3600.0
+        t_left = np.maximum(hours - t_fail, 1e-9)
+        out.before_failure_per_hour = (delivered_at_fail / np.maximum(t_fail, 1e-9)).tolist()
+        out.after_failure_per_hour = ((m["deliveries"] - delivered_at_fail) / t_left).tolist()
         out.reassigned_after_failure = swaps_after.tolist()
+        out.reception_before_failure = rec_before.tolist()
+        out.reception_after_failure = rec_after.tolist()
     return out
 
 
@@ -158,9 +190,22 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--conditions", nargs="*", default=list(CONDITIONS), choices=list(CONDITIONS))
     p.add_argument("--json", type=Path, default=None, help="write the results here")
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="scenario override, e.g. --set sensors.landmarks.range=2.0 (repeatable)",
+    )
     args = p.parse_args(argv)
+    overrides: dict[str, Any] = {}
+    for item in args.set:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            p.error(f"--set expects KEY=VALUE, got {item!r}")
+        overrides[key] = yaml.safe_load(value)
     results = [
-        run_condition(c, args.scenario, args.seeds, args.minutes, args.seed)
+        run_condition(c, args.scenario, args.seeds, args.minutes, args.seed, overrides=overrides)
         for c in args.conditions
     ]
     from rich.console import Console
@@ -182,6 +227,8 @@ def main(argv: list[str] | None = None) -> None:
         ("deliveries / h before failure", lambda r: _ms(r.before_failure_per_hour)),
         ("deliveries / h after failure", lambda r: _ms(r.after_failure_per_hour)),
         ("swaps within 60 s of failure", lambda r: _ms(r.reassigned_after_failure)),
+        ("survivors on reception before", lambda r: _ms(r.reception_before_failure)),
+        ("survivors on reception 60 s after", lambda r: _ms(r.reception_after_failure)),
         ("wall s", lambda r: f"{r.wall_s:.0f}"),
     ]
     for label, fn in rows:
