@@ -13,7 +13,11 @@ changing a robot's mission restarts it at that mission's initial state. One call
    behaviour that stays in the active submission across a transition keeps its clocks; one
    that becomes active starts them (fatigue lifecycle, :mod:`hhamr_arch.fatigue`);
 4. every behaviour's hooks, for all robots (one call per behaviour; inactive ones are masked
-   afterwards, the fastest batch strategy);
+   afterwards, the fastest batch strategy). The hooks of a behaviour that is active for no
+   robot can be skipped (``skip_idle_behaviours``; its motivation, contribution and
+   accomplished rows then hold 0), except when it keeps per-robot state (its class overrides
+   ``setup``, e.g. ``wander``, whose random stream must advance every tick) or a trace is
+   attached (it records every behaviour);
 5. the motivation used: the hand-crafted one, or ``motivation_override`` (learned
    motivations), or hand-crafted times ``motivation_gain`` (residual);
 6. fatigue: effective motivation = motivation x fatigue factor x active mask;
@@ -191,6 +195,11 @@ class BehaviourSystem:
             assignment; below: the missions).
         percept_names: Every percept any behaviour, accomplishment function or transition of
             the system reads (the union of the missions' global requirements), sorted.
+        skip_idle_behaviours: Skip the hooks of stateless behaviours that are active for no
+            robot (see the module docstring). The fused outputs are the same either way, only
+            ``StepInfo.motivation_raw``, ``contributions`` and ``accomplished`` then hold 0 for
+            those behaviours. Default False; a controller that does not read those rows sets it
+            (the baseline does).
 
     """
 
@@ -214,6 +223,7 @@ class BehaviourSystem:
         self.n_robots = int(n_robots)
         self.shape: tuple[int, int] = (self.n_envs, self.n_robots)
         self.check_values = check_values
+        self.skip_idle_behaviours = False
         issues: list[Issue] = []
 
         # ---- behaviours and variables
@@ -429,6 +439,11 @@ class BehaviourSystem:
         self._rows = tuple(
             (self._m_raw[i], self._contrib[i], self._acc_flags[i]) for i in range(nb)
         )
+        self._runs_of: tuple[Behaviour, ...] = ()
+        self._runs: tuple[Any, ...] = ()
+        self._live_runs: tuple[Any, ...] = ()
+        self._ran_all = True
+        self._keep_ticking: list[bool] = []
         self._outputs = {v: self._out[i] for i, v in enumerate(self.variable_names)}
         self._info = StepInfo(
             time=0.0,
@@ -653,12 +668,45 @@ class BehaviourSystem:
             self._active[:, changed] = self._sub_active_t[:, new_sub]
             self.clock.assign((slice(None), changed), self._sub_fatigue_table[:, :, new_sub])
             restart_mask = np.broadcast_to(changed, self._active.shape) if restart else None
+        self._refresh_live()
         new = self.clock.set_active(self._active, time, restart_mask)
         if any(self._on_activate):
             ctx = TickContext(time, 0.0, self.shape, self._tick)
             for i, b in enumerate(self.behaviours):
                 if self._on_activate[i] and np.count_nonzero(new[i]):
                     b.on_activate(new[i], ctx)
+
+    def _sync_runs(self) -> None:
+        """Pair the behaviours with their output rows again if the tuple was replaced."""
+        if self._runs_of is not self.behaviours:
+            self._runs_of = self.behaviours
+            self._runs = tuple(zip(self.behaviours, self._rows, strict=True))
+            self._keep_ticking = [type(b).setup is not Behaviour.setup for b in self.behaviours]
+            self._ran_all = True
+            self._refresh_live()
+
+    def _refresh_live(self) -> None:
+        """Recompute whose hooks run (after the active masks changed); zero the rows of the rest."""
+        self._sync_runs()
+        live: list[bool] = np.asarray(
+            self._active.reshape(self.n_behaviours, -1).any(axis=1)
+        ).tolist()
+        before = self._runs if self._ran_all else self._live_runs
+        self._live_runs = tuple(
+            run
+            for run, on, keep in zip(self._runs, live, self._keep_ticking, strict=True)
+            if on or keep
+        )
+        self._clear_idle_rows(before)
+
+    def _clear_idle_rows(self, before: tuple[Any, ...]) -> None:
+        """Zero the output rows of the behaviours of ``before`` whose hooks are now skipped."""
+        running = {id(b) for b, _ in self._live_runs}
+        for b, (m_row, c_rows, a_row) in before:
+            if id(b) not in running:
+                m_row.fill(0.0)
+                c_rows.fill(0.0)
+                a_row.fill(False)
 
     # ------------------------------------------------------------------ the tick
 
@@ -763,9 +811,17 @@ class BehaviourSystem:
             # 3. activation of the new submissions' behaviours
             self._apply_state_change(res.changed, time, restart=False)
 
-        # 4. behaviours (all robots)
+        # 4. behaviours (all robots; those active for no robot skipped, see the module doc)
         m_raw, contrib, flags = self._m_raw, self._contrib, self._acc_flags
-        for b, (m_row, c_rows, a_row) in zip(self.behaviours, self._rows, strict=True):
+        self._sync_runs()
+        if self.skip_idle_behaviours and self._trace is None:
+            runs = self._live_runs
+            if self._ran_all:
+                self._clear_idle_rows(self._runs)
+        else:
+            runs = self._runs
+        self._ran_all = runs is self._runs
+        for b, (m_row, c_rows, a_row) in runs:
             try:
                 b.tick(percepts, ctx, m_row, c_rows, a_row)
             except KeyError as err:

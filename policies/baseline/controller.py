@@ -291,6 +291,8 @@ class BaselineController(Controller):
         doc = self._apply_ablations(doc)
         bcfg = parse_controller_config(doc, source=str(beh_path))
         self.system = build_behaviour_system(bcfg, n_envs=e, n_robots=r, source=str(beh_path))
+        # the controller reads only the fused outputs: skip the hooks of idle behaviours
+        self.system.skip_idle_behaviours = True
         self._lm_index = self.system.behaviour_index.get("landmarks")
         self._gain: FloatArray | None = None
         if not cfg.landmark_following:
