@@ -37,7 +37,6 @@ from __future__ import annotations
 
 import contextlib
 import importlib
-import importlib.util
 import math
 import os
 import tempfile
@@ -45,7 +44,6 @@ import time as _time
 import warnings
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
-from importlib.metadata import entry_points
 from pathlib import Path
 from typing import Any
 
@@ -55,7 +53,6 @@ import yaml
 from train.metrics import EpisodeMetrics, MetricsRecorder
 
 __all__ = [
-    "BEHAVIOUR_ENTRY_POINT_GROUP",
     "MigrationSpec",
     "RunConfigError",
     "atomic_path",
@@ -69,9 +66,6 @@ __all__ = [
     "write_metrics_json",
     "write_trace_pictures",
 ]
-
-#: Entry-point group where behaviour implementations for migration may be registered.
-BEHAVIOUR_ENTRY_POINT_GROUP = "hhamr.behaviours"
 
 #: Mixed into the episode seed to seed the controller (a stream independent of the env's).
 _CONTROLLER_STREAM = 0x5EED_C0DE
@@ -89,6 +83,13 @@ class RunConfigError(ValueError):
 
 # ----------------------------------------------------------------------------------------------
 # small parsers (shared with the CLI)
+
+
+def _optional_module(name: str) -> Any:
+    try:
+        return importlib.import_module(name)
+    except ImportError:
+        return None
 
 
 def controller_seed(seed: int) -> int:
@@ -156,41 +157,23 @@ class MigrationSpec:
         return f"{self.behaviour}={self.target}@{self.time:g}"
 
     def check_target(self) -> None:
-        """Check that the target can be loaded (imports its module; reads no behaviour code).
+        """Check that the target can be loaded, before anything runs.
+
+        Loads the class as a migration would (:func:`hhamr_arch.migration.load_behaviour_class`:
+        module, file or entry point found, a valid ``Behaviour`` subclass). What only the
+        running system can check (same actuator variables, parameters, percepts) is checked by
+        the controller at the swap.
 
         Raises:
-            ValueError: If the module, file, class or entry point does not exist.
+            RunConfigError: If the target cannot be loaded (the message says why).
 
         """
-        target = self.target
-        if ":" not in target:
-            names = {ep.name for ep in entry_points(group=BEHAVIOUR_ENTRY_POINT_GROUP)}
-            if target not in names:
-                raise RunConfigError(
-                    f"migration {self}: {target!r} is not module:Class, file.py:Class or a "
-                    f"registered entry point of group {BEHAVIOUR_ENTRY_POINT_GROUP!r} "
-                    f"(registered: {sorted(names) or 'none'})"
-                )
-            return
-        module, _, attr = target.rpartition(":")
-        if not module or not attr:
-            raise RunConfigError(f"migration {self}: target must be module:Class, got {target!r}")
-        if module.endswith(".py"):
-            if not Path(module).is_file():
-                raise RunConfigError(f"migration {self}: file {module!r} does not exist")
-            return
+        from hhamr_arch.migration import load_behaviour_class
+
         try:
-            found = importlib.util.find_spec(module) is not None
-        except (ImportError, ValueError):
-            found = False
-        if not found:
-            raise RunConfigError(f"migration {self}: cannot find module {module!r}")
-        try:
-            mod = importlib.import_module(module)
+            load_behaviour_class(self.target)
         except Exception as exc:
-            raise RunConfigError(f"migration {self}: importing {module!r} failed: {exc}") from exc
-        if not hasattr(mod, attr):
-            raise RunConfigError(f"migration {self}: module {module!r} has no attribute {attr!r}")
+            raise RunConfigError(f"migration {self}: {exc}") from exc
 
 
 def parse_migration(spec: str) -> MigrationSpec:
@@ -339,13 +322,6 @@ def _trace_files(out: Path, exported: Any) -> list[Path]:
     else:
         traces = sorted(out.glob("*.npz"))
     return [p for p in traces if p.suffix == ".npz" and p.is_file()]
-
-
-def _optional_module(name: str) -> Any:
-    try:
-        return importlib.import_module(name)
-    except ImportError:
-        return None
 
 
 def write_trace_pictures(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -14,7 +15,12 @@ runner = CliRunner()
 
 
 def invoke(*args: str):  # type: ignore[no-untyped-def]
-    return runner.invoke(app, ["run", *args], terminal_width=200)
+    return runner.invoke(app, ["run", *args], terminal_width=200, env={"COLUMNS": "200"})
+
+
+def flat(text: str) -> str:
+    """The output with rich's panel borders and line wrapping removed."""
+    return " ".join(re.sub(r"[│╭╮╰╯─]", " ", text).split())
 
 
 def strict_json(path: Path) -> dict:  # type: ignore[type-arg]
@@ -61,10 +67,13 @@ def test_run_set_overrides_the_scenario(tmp_path: Path) -> None:
         (["--set", "n_robots"], "KEY=VALUE"),
         (["--set", "battery.nope=3"], "nope"),
         (["--migrate", "avoid"], "BEHAVIOUR=module:Class@TIME"),
-        (["--migrate", "avoid=collections:OrderedDict@soon"], "not a number of seconds"),
+        (["--migrate", "avoid=hhamr_arch.examples:Wander@soon"], "not a number of seconds"),
         (["--migrate", "avoid=collections:Nope@3"], "has no attribute 'Nope'"),
-        (["--migrate", "avoid=collections:OrderedDict@1"], "does not support behaviour migration"),
-        (["--migrate", "avoid=collections:OrderedDict@3"], "not before the episode end"),
+        (
+            ["--migrate", "avoid=hhamr_arch.examples:Wander@1"],
+            "does not support behaviour migration",
+        ),
+        (["--migrate", "avoid=hhamr_arch.examples:Wander@3"], "not before the episode end"),
         (["--video", "x.avi"], "must end in .mp4 or .gif"),
     ],
 )
@@ -74,7 +83,7 @@ def test_bad_arguments_exit_2_and_keep_files(args: list[str], message: str, tmp_
     base = ["--scenario", "tiny", "--controller", "random", "--max-cycles", "20"]
     res = invoke(*base, *args, "--json", str(out), "--no-progress")
     assert res.exit_code == 2, res.output
-    assert message in " ".join(res.output.split())  # rich may wrap long messages
+    assert message in flat(res.output)
     assert "Traceback" not in res.output
     assert out.read_text() == "previous results"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["f.json"]

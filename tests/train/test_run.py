@@ -152,10 +152,10 @@ def test_migration_is_applied_at_its_time() -> None:
         made.append(Scripted(scenario, n_envs))
         return made[-1]
 
-    ms = run(factory, episodes=2, migrations=["go_to=collections:OrderedDict@2.5"])
+    ms = run(factory, episodes=2, migrations=["go_to=hhamr_arch.examples:Wander@2.5"])
     # t = 2.5 s is step 25 (dt 0.1): applied before the 26th act, in every episode
     for ctrl in made:
-        assert ctrl.migrations == [("go_to", "collections:OrderedDict", 25)]
+        assert ctrl.migrations == [("go_to", "hhamr_arch.examples:Wander", 25)]
     for m in ms:
         (log,) = m.migrations
         assert log["applied_at"] == pytest.approx(2.5) and log["error"] is None
@@ -166,7 +166,7 @@ def test_refused_migration_keeps_running_and_is_logged() -> None:
     with pytest.warns(RuntimeWarning, match="old behaviour kept"):
         (m,) = run(
             lambda sc, n: Scripted(sc, n, fail_migration=True),
-            migrations=[MigrationSpec("avoid", "collections:OrderedDict", 1.0)],
+            migrations=[MigrationSpec("avoid", "hhamr_arch.examples:Wander", 1.0)],
             notes=notes,
         )
     assert m.steps == CYCLES
@@ -184,10 +184,11 @@ def test_refused_migration_keeps_running_and_is_logged() -> None:
         ({"seed": -1}, "seed must be a non-negative integer"),
         ({"video": "out.avi"}, r"must end in \.mp4 or \.gif"),
         ({"trace": "t", "trace_robots": [5]}, r"trace robots \[5\] out of range"),
-        ({"migrations": ["go_to=collections:OrderedDict@60"]}, "not before the episode end"),
+        ({"migrations": ["go_to=hhamr_arch.examples:Wander@60"]}, "not before the episode end"),
         ({"migrations": ["go_to=collections:Nope@1"]}, "has no attribute 'Nope'"),
-        ({"migrations": ["go_to=no_such_module_x:A@1"]}, "cannot find module"),
-        ({"migrations": ["fly=collections:OrderedDict@1"]}, "has no behaviour 'fly'"),
+        ({"migrations": ["go_to=no_such_module_x:A@1"]}, "cannot import module"),
+        ({"migrations": ["go_to=collections:OrderedDict@1"]}, "not a subclass of"),
+        ({"migrations": ["fly=hhamr_arch.examples:Wander@1"]}, "has no behaviour 'fly'"),
     ],
 )
 def test_bad_arguments_fail_before_running(
@@ -204,7 +205,7 @@ def test_bad_arguments_fail_before_running(
 
 def test_migration_needs_a_controller_that_migrates() -> None:
     with pytest.raises(RunConfigError, match="does not support behaviour migration"):
-        run("idle", migrations=["avoid=collections:OrderedDict@1"])
+        run("idle", migrations=["avoid=hhamr_arch.examples:Wander@1"])
 
 
 def test_trace_hooks_first_episode_only(tmp_path: Path) -> None:
@@ -332,7 +333,7 @@ def test_parse_migration() -> None:
             parse_migration(bad)
     with pytest.raises(ValueError, match="does not exist"):
         parse_migration("a=missing_dir/f.py:C@1").check_target()
-    with pytest.raises(ValueError, match="entry point"):
+    with pytest.raises(ValueError, match="no entry point"):
         parse_migration("a=not_registered_anywhere@1").check_target()
 
 
