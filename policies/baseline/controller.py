@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import copy
 import math
+import time as _time
 from pathlib import Path
 from typing import Any
 
@@ -40,6 +41,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from configs import config_path
 from hhamr_arch.config import build_behaviour_system, parse_controller_config
 from hhamr_arch.coordination import (
+    N_MESSAGE_FIELDS,
     CommunicationChannel,
     MessageField,
     build_group_coordinator,
@@ -50,12 +52,22 @@ from hhamr_arch.coordination.tactics import RobotSpec
 from hhamr_arch.errors import Issue, SpecError
 from hhamr_arch.modules import MapGeometry, OccupancyGrid, SitePlanner, make_localiser, wrap_angle
 from policies.base import Controller
-from policies.baseline.perception import Perception, SitePercepts, compiled
+from policies.baseline.perception import Perception, SitePercepts, compiled, njit
 
-__all__ = ["Actuation", "BaselineConfig", "BaselineController"]
+__all__ = ["TIMING_SECTIONS", "Actuation", "BaselineConfig", "BaselineController"]
 
 FloatArray = NDArray[np.float64]
 ROLES = ("dock", "box", "charger", "parking")
+
+#: Sections of :meth:`BaselineController.act` timed by :meth:`BaselineController.enable_timings`.
+TIMING_SECTIONS = (
+    "perception",
+    "localisation",
+    "coordination",
+    "planning",
+    "behaviours",
+    "actuation",
+)
 
 
 class PlannerConfig(BaseModel):
@@ -156,14 +168,94 @@ class Actuation:
     def __init__(self, max_speed: FloatArray, max_turn: FloatArray) -> None:
         self.inv_speed = 1.0 / np.asarray(max_speed, dtype=np.float64)
         self.inv_turn = 1.0 / np.asarray(max_turn, dtype=np.float64)
+        self.fast = compiled()  # a compiled loop for (E, R) inputs; same values
 
     def __call__(self, v: FloatArray, w: FloatArray, grip: FloatArray) -> NDArray[np.float32]:
         """Return ``(E, R, 3)`` float32 actions."""
         out = np.empty((*v.shape, 3), dtype=np.float32)
+        if self.fast and v.ndim == 2:
+            _actuate(v, w, grip, self.inv_speed, self.inv_turn, out)
+            return out
         out[..., 0] = np.clip(v * self.inv_speed, -1.0, 1.0)
         out[..., 1] = np.clip(w * self.inv_turn, -1.0, 1.0)
         out[..., 2] = np.where(grip > 0.5, 1.0, -1.0)
         return out
+
+
+@njit
+def _actuate(
+    v: FloatArray,
+    w: FloatArray,
+    grip: FloatArray,
+    inv_speed: FloatArray,
+    inv_turn: FloatArray,
+    out: NDArray[np.float32],
+) -> None:  # pragma: no cover - compiled; Actuation's numpy code is the specification
+    for e in range(v.shape[0]):
+        for r in range(v.shape[1]):
+            a = v[e, r] * inv_speed[r]
+            b = w[e, r] * inv_turn[r]
+            out[e, r, 0] = -1.0 if a < -1.0 else (1.0 if a > 1.0 else a)
+            out[e, r, 1] = -1.0 if b < -1.0 else (1.0 if b > 1.0 else b)
+            out[e, r, 2] = 1.0 if grip[e, r] > 0.5 else -1.0
+
+
+@njit
+def _messages(
+    pose: FloatArray,
+    unc: FloatArray,
+    cov: FloatArray,
+    battery: FloatArray,
+    failed: NDArray[np.bool_],
+    mission: NDArray[np.int64],
+    state: NDArray[np.int64],
+    load: NDArray[np.int64],
+    t: float,
+    dock_level: FloatArray,
+    capacity: FloatArray,
+    fields: NDArray[np.int64],
+    msgs: FloatArray,
+    alive: NDArray[np.bool_],
+    waiting: FloatArray,
+) -> None:  # pragma: no cover - compiled; make_messages and act's numpy code specify it
+    f_x, f_y, f_th, f_ps, f_hs, f_bat, f_mis, f_st, f_load, f_alive, f_ts = fields
+    for e in range(pose.shape[0]):
+        most = -np.inf
+        for r in range(pose.shape[1]):
+            on = battery[e, r] > 0.0 and not failed[e, r]
+            alive[e, r] = on
+            m = msgs[e, r]
+            m[f_x], m[f_y], m[f_th] = pose[e, r, 0], pose[e, r, 1], pose[e, r, 2]
+            m[f_ps] = unc[e, r]
+            m[f_hs] = np.sqrt(max(cov[e, r, 2, 2], 0.0))
+            m[f_bat] = battery[e, r]
+            m[f_mis] = mission[e, r]
+            m[f_st] = state[e, r]
+            m[f_load] = 1.0 if load[e, r] >= 0 else 0.0
+            m[f_alive] = 1.0 if on else 0.0
+            m[f_ts] = t
+            level = dock_level[e, r, 0] * capacity[0]
+            for d in range(1, capacity.size):
+                level += dock_level[e, r, d] * capacity[d]
+            most = max(most, level)
+        waiting[e] = most
+
+
+@njit
+def _wanted(
+    coord: NDArray[np.int64],
+    mission_map: NDArray[np.int64],
+    current: NDArray[np.int64],
+    wanted: NDArray[np.int64],
+) -> bool:  # pragma: no cover - compiled
+    changes = False
+    for e in range(coord.shape[0]):
+        for r in range(coord.shape[1]):
+            c = coord[e, r]
+            m = mission_map[c] if c >= 0 else current[e, r]
+            wanted[e, r] = m
+            changes |= m != current[e, r]
+    return changes
 
 
 def _map_geometry(wmap: Any) -> MapGeometry:
@@ -358,7 +450,25 @@ class BaselineController(Controller):
         self._trace: Any = None
         # compiled percepts (same values as _site/_obstacle/_landmark_percepts, which specify
         # them); set `fast = False` to run the numpy reference code instead
-        self.fast = compiled() and self._n_chargers > 0 and len(wmap.landmarks) > 0
+        self.fast = (
+            compiled() and self._n_chargers > 0 and len(wmap.landmarks) > 0 and self._n_docks < 8
+        )
+        fields = (
+            MessageField.X,
+            MessageField.Y,
+            MessageField.THETA,
+            MessageField.POS_STD,
+            MessageField.HEADING_STD,
+            MessageField.BATTERY,
+            MessageField.MISSION,
+            MessageField.STATE,
+            MessageField.LOAD,
+            MessageField.ALIVE,
+            MessageField.TIMESTAMP,
+        )
+        self._message_fields = np.array([int(f) for f in fields], dtype=np.int64)
+        self._timings: dict[str, float] | None = None
+        self._timed_steps = 0
         self._site_fast = (
             SitePercepts(
                 self.planner,
@@ -558,45 +668,119 @@ class BaselineController(Controller):
             "landmark_bearing": wrap_angle(np.arctan2(dk[..., 1], dk[..., 0]) - pose[..., 2]),
         }
 
+    def enable_timings(self, enabled: bool = True) -> None:
+        """Time the sections of every following :meth:`act` (see :attr:`timings`).
+
+        Off by default; when off, :meth:`act` only tests one attribute per section.
+
+        Args:
+            enabled: Start (and zero) the timers, or stop them.
+
+        """
+        self._timings = dict.fromkeys(TIMING_SECTIONS, 0.0) if enabled else None
+        self._timed_steps = 0
+
+    @property
+    def timings(self) -> dict[str, float]:
+        """Mean wall seconds per :meth:`act` of each section since :meth:`enable_timings`.
+
+        Sections (:data:`TIMING_SECTIONS`): ``perception`` (observations to percepts),
+        ``localisation`` (EKF predict, update, estimate), ``coordination`` (messages,
+        communication channel, group coordinator, mission assignment), ``planning`` (site,
+        obstacle and landmark percepts: planner queries, dock selection and queueing),
+        ``behaviours`` (the behaviour system's tick: transitions, hooks, fatigue, fusion),
+        ``actuation``. Empty when timings are off.
+        """
+        if self._timings is None:
+            return {}
+        n = max(self._timed_steps, 1)
+        return {k: v / n for k, v in self._timings.items()}
+
     def act(self, obs: NDArray[np.float32], time: float | FloatArray = 0.0) -> NDArray[np.float32]:
         """Run one control step of the whole architecture; return ``(E, R, 3)`` actions."""
+        tm = self._timings
+        if tm is not None:
+            self._timed_steps += 1
+            t0 = _time.perf_counter()
         self._time += self.dt
         t = self._time
         raw = self.perception(obs)
+        if tm is not None:
+            t1 = _time.perf_counter()
+            tm["perception"] += t1 - t0
+            t0 = t1
         # global modelling: localisation
         self.localiser.predict(raw.odometry)
         self.localiser.update(raw.landmarks)
         pose, cov = self.localiser.estimate()
         unc = self.localiser.uncertainty()
         self._pose, self._unc = pose, unc
-        alive = (raw.battery > 0.0) & ~self._failed
-        self._alive = alive
+        if tm is not None:
+            t1 = _time.perf_counter()
+            tm["localisation"] += t1 - t0
+            t0 = t1
         # communication and group coordination
-        msgs = make_messages(
-            x=pose[..., 0],
-            y=pose[..., 1],
-            theta=pose[..., 2],
-            pos_std=unc,
-            heading_std=np.sqrt(np.maximum(cov[..., 2, 2], 0.0)),
-            battery=raw.battery,
-            mission=self.coordinator.mission,
-            state=self.system.sub,
-            load=(raw.load >= 0).astype(np.float64),
-            alive=alive,
-            timestamp=t,
-        )
+        if self.fast:
+            e, r = self.n_envs, self.n_robots
+            msgs = np.empty((e, r, N_MESSAGE_FIELDS))
+            alive = np.empty((e, r), dtype=bool)
+            waiting = np.empty(e)
+            _messages(
+                pose,
+                unc,
+                cov,
+                raw.battery,
+                self._failed,
+                self.coordinator.mission,
+                self.system.sub,
+                raw.load,
+                t,
+                raw.dock_level,
+                self._dock_capacity,
+                self._message_fields,
+                msgs,
+                alive,
+                waiting,
+            )
+        else:
+            alive = (raw.battery > 0.0) & ~self._failed
+            msgs = make_messages(
+                x=pose[..., 0],
+                y=pose[..., 1],
+                theta=pose[..., 2],
+                pos_std=unc,
+                heading_std=np.sqrt(np.maximum(cov[..., 2, 2], 0.0)),
+                battery=raw.battery,
+                mission=self.coordinator.mission,
+                state=self.system.sub,
+                load=(raw.load >= 0).astype(np.float64),
+                alive=alive,
+                timestamp=t,
+            )
+            waiting = (raw.dock_level * self._dock_capacity).sum(axis=-1).max(axis=-1)
+        self._alive = alive
         inbox = self.channel.step(msgs)
         self._inbox = inbox
-        waiting = (raw.dock_level * self._dock_capacity).sum(axis=-1).max(axis=-1)
         result = self.coordinator.coordinate(inbox, arrival_level=waiting, time=t)
         coord_mission = np.asarray(result.mission)
-        wanted = np.where(
-            coord_mission >= 0, self._mission_map[np.maximum(coord_mission, 0)], self.system.mission
-        )
-        self.system.assign(wanted, time=t)
+        if self.fast:
+            wanted = np.empty_like(self.system.mission)
+            if _wanted(coord_mission, self._mission_map, self.system.mission, wanted):
+                self.system.assign(wanted, time=t)  # (assign() changes nothing otherwise)
+        else:
+            wanted = np.where(
+                coord_mission >= 0,
+                self._mission_map[np.maximum(coord_mission, 0)],
+                self.system.mission,
+            )
+            self.system.assign(wanted, time=t)
         changed = self.system.mission != self._last
         self._swaps += changed
         self._last[...] = self.system.mission
+        if tm is not None:
+            t1 = _time.perf_counter()
+            tm["coordination"] += t1 - t0
+            t0 = t1
         # percepts for the behaviours
         percepts: dict[str, Any] = {
             "loc_uncertainty": unc,
@@ -613,10 +797,21 @@ class BaselineController(Controller):
             percepts.update(self._site_percepts(raw, pose))
             percepts.update(self._obstacle_percepts(raw))
             percepts.update(self._landmark_percepts(pose))
+        if tm is not None:
+            t1 = _time.perf_counter()
+            tm["planning"] += t1 - t0
+            t0 = t1
         out = self.system.tick(percepts, t, motivation_gain=self._gain, enabled=alive)
+        if tm is not None:
+            t1 = _time.perf_counter()
+            tm["behaviours"] += t1 - t0
+            t0 = t1
         f = out.outputs
         self._navigating = self._nav_sub[self.system.sub] & alive
-        return self.actuation(f["v"], f["w"], f["grip"])
+        action = self.actuation(f["v"], f["w"], f["grip"])
+        if tm is not None:
+            tm["actuation"] += _time.perf_counter() - t0
+        return action
 
     # ------------------------------------------------------------------ introspection
 
