@@ -124,6 +124,17 @@ def test_episodes_are_independent() -> None:
     assert d2 == d1
 
 
+def test_baseline_through_the_runner() -> None:
+    """The baseline reports what the diagnostics-based metrics need, and starts localised."""
+    (m,) = run("baseline", max_cycles=60)
+    assert m.controller == "baseline" and m.steps == 60
+    # handed the fleet manager's start pose, the estimate stays within a few cm in 6 s (it
+    # would be metres off without it: the robots spawn anywhere in a 1 m x 2 m region)
+    assert 0.0 < m.pose_rmse_m < 0.3 and 0.0 <= m.heading_rmse_deg < 10.0
+    assert 0.0 <= m.stuck_fraction <= 1.0 and m.mission_swaps is not None
+    assert 0.0 <= m.idle_fraction < 1.0
+
+
 def test_controller_gets_derived_seed_and_start_pose() -> None:
     made: list[Scripted] = []
 
