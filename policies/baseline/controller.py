@@ -668,6 +668,24 @@ class BaselineController(Controller):
             "landmark_bearing": wrap_angle(np.arctan2(dk[..., 1], dk[..., 0]) - pose[..., 2]),
         }
 
+    def set_fast_paths(self, enabled: bool = True) -> None:
+        """Switch the compiled percepts, EKF and glue code and the idle-hook skipping on or off.
+
+        With ``enabled=False`` every module runs its numpy reference code and the behaviour
+        system runs every behaviour's hooks: the actions are the same (the tests check it),
+        only slower. Compiled paths stay off where numba is missing or its JIT is disabled.
+
+        Args:
+            enabled: Use the fast paths.
+
+        """
+        on = bool(enabled)
+        self.fast = on and self._site_fast is not None
+        self.perception.fast = on and compiled()
+        self.actuation.fast = on and compiled()
+        self.localiser.fast = on
+        self.system.skip_idle_behaviours = on
+
     def enable_timings(self, enabled: bool = True) -> None:
         """Time the sections of every following :meth:`act` (see :attr:`timings`).
 

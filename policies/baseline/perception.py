@@ -514,13 +514,21 @@ def _site_kernel(
                     best, k = ranges[e, r, j], j
             out[10, e, r] = best
             out[11, e, r] = _wrap(ray_angles[r, k])
-            # nearest landmark of the map (first on ties)
+            # nearest landmark of the map by hypot (first on ties); hypot is evaluated only
+            # for landmarks whose squared distance is within 1e-10 (relative) of the least,
+            # the only ones that can be nearest or tie with it given hypot's < 1 ulp error
+            least = np.inf
+            for j in range(n_lm):
+                lx, ly = landmark_xy[j, 0] - x, landmark_xy[j, 1] - y
+                least = min(least, lx * lx + ly * ly)
             k = 0
             best = np.inf
             for j in range(n_lm):
-                dl = np.hypot(landmark_xy[j, 0] - x, landmark_xy[j, 1] - y)
-                if dl < best:
-                    best, k = dl, j
+                lx, ly = landmark_xy[j, 0] - x, landmark_xy[j, 1] - y
+                if lx * lx + ly * ly <= least * (1.0 + 1e-10):
+                    dl = np.hypot(lx, ly)
+                    if dl < best:
+                        best, k = dl, j
             out[12, e, r] = best
             vec_x[7, e, r], vec_y[7, e, r] = landmark_xy[k, 0] - x, landmark_xy[k, 1] - y
             loaded = load[e, r] >= 0
