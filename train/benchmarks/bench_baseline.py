@@ -12,6 +12,8 @@ Measured in one run, so that every ratio compares numbers from the same machine 
 * **Before / after**: the same controller with its fast paths off
   (:meth:`~policies.baseline.BaselineController.set_fast_paths`: every module's numpy
   reference code, every behaviour's hooks), which gives the same actions.
+* **Change by change**: the fast paths switched on one after another (1 and 256 envs), the
+  speed-up of each optimisation measured in the same run.
 * **Time split** per step (1 and 256 envs): the env step, and the controller's sections
   (:attr:`~policies.baseline.BaselineController.timings`): perception, localisation,
   planning (site, obstacle and landmark percepts), communication and coordination,
@@ -199,6 +201,51 @@ def bench_batched(sizes: tuple[int, ...], seconds: float, repeat: int) -> list[d
     return rows
 
 
+#: The optimisations, in the order they are switched on by :func:`bench_changes`.
+CHANGES: tuple[tuple[str, str], ...] = (
+    ("perception", "+ compiled perception"),
+    ("localisation", "+ compiled EKF"),
+    ("controller", "+ compiled site percepts, messages"),
+    ("skip", "+ idle behaviours' hooks skipped"),
+    ("actuation", "+ compiled actuation"),
+)
+
+
+def _set_changes(ctrl: Any, on: set[str]) -> None:
+    from policies.baseline.perception import compiled
+
+    ctrl.set_fast_paths(False)
+    ctrl.perception.fast = "perception" in on and compiled()
+    ctrl.localiser.fast = "localisation" in on
+    ctrl.fast = "controller" in on and ctrl._site_fast is not None
+    ctrl.system.skip_idle_behaviours = "skip" in on
+    ctrl.actuation.fast = "actuation" in on and compiled()
+
+
+def bench_changes(n_envs: int, seconds: float, repeat: int) -> list[dict[str, Any]]:
+    """Env-steps/s of the batched core with the optimisations switched on one by one."""
+    rows = []
+    on: set[str] = set()
+    prev = None
+    for key, label in (("", "numpy reference code"), *CHANGES):
+        if key:
+            on.add(key)
+        loop = CoreLoop(n_envs)
+        assert loop.ctrl is not None
+        _set_changes(loop.ctrl, on)
+        rate = n_envs / timed(loop.step, seconds, repeat, warmup=5)
+        rows.append(
+            {
+                "change": key or "none",
+                "label": label,
+                "env_steps_per_s": rate,
+                "speedup_of_change": rate / prev if prev else 1.0,
+            }
+        )
+        prev = rate
+    return rows
+
+
 _SUB = ("transitions", "hooks", "fatigue", "fusion")
 
 
@@ -279,8 +326,25 @@ def _fmt(x: float) -> str:
     return f"{x:,.0f}"
 
 
-def main() -> None:
-    """Run the benchmark (``hhamr bench baseline -- --help`` for the options)."""
+def _sizes(text: str) -> tuple[int, ...]:
+    try:
+        sizes = tuple(int(x) for x in text.split(",") if x.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected comma-separated env counts, got {text!r}"
+        ) from None
+    if not sizes or min(sizes) < 1:
+        raise argparse.ArgumentTypeError(f"env counts must be positive integers, got {text!r}")
+    return sizes
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Run the benchmark (``hhamr bench baseline -- --help`` for the options).
+
+    Args:
+        argv: Command-line arguments (default ``sys.argv[1:]``).
+
+    """
     ap = argparse.ArgumentParser(
         prog="hhamr bench baseline", description=(__doc__ or "").splitlines()[0]
     )
@@ -289,10 +353,20 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3, help="timed runs per figure (best kept)")
     ap.add_argument("--json", type=str, default=None, help="also write the results here")
     ap.add_argument("--profile", action="store_true", help="cProfile the PettingZoo loop")
-    args = ap.parse_args()
+    ap.add_argument("--sizes", type=_sizes, default=None, help="batch sizes (default 1,16,64,256)")
+    ap.add_argument(
+        "--change-sizes", type=_sizes, default=None, help="sizes of the change table (1,256)"
+    )
+    ap.add_argument("--split-envs", type=int, default=256, help="batch of the time split")
+    ap.add_argument("--split-steps", type=int, default=None, help="steps timed for the split")
+    args = ap.parse_args(argv)
     if args.quick:
         args.seconds, args.repeat = 0.2, 1
     sec, rep = args.seconds, args.repeat
+    sizes = args.sizes or ((1, 16, 256) if args.quick else (1, 16, 64, 256))
+    change_sizes = args.change_sizes or ((1, 64) if args.quick else (1, 256))
+    split_n = max(1, args.split_envs)
+    split_steps = args.split_steps or (300 if args.quick else 2000)
 
     from rich.console import Console
     from rich.table import Table
@@ -331,7 +405,6 @@ def main() -> None:
     )
     console.print(t1)
 
-    sizes = (1, 16, 256) if args.quick else (1, 16, 64, 256)
     with console.status("batched core..."):
         rows = res["batched"] = bench_batched(sizes, sec, rep)
     t2 = Table(title="Batched core with the baseline (env-steps/s)")
@@ -339,7 +412,7 @@ def main() -> None:
         t2.add_column(col, justify="right")
     for r in rows:
         target = ""
-        if r["n_envs"] == 256:
+        if r["n_envs"] == 256:  # the target's batch size
             ok = r["baseline"] >= TARGET_BATCHED_256
             r["meets_target"] = ok
             target = f">= {_fmt(TARGET_BATCHED_256)} {'ok' if ok else 'MISSED'}"
@@ -354,16 +427,31 @@ def main() -> None:
         )
     console.print(t2)
 
+    with console.status("change by change..."):
+        res["changes"] = {str(n): bench_changes(n, sec, rep) for n in change_sizes}
+    t4 = Table(title="Batched core with the baseline: the optimisations in turn (env-steps/s)")
+    t4.add_column("change")
+    for n in res["changes"]:
+        t4.add_column(f"{n} env{'s' if n != '1' else ''}", justify="right")
+        t4.add_column("x", justify="right")
+    by_n = list(res["changes"].values())
+    for i, row in enumerate(by_n[0]):
+        cells = [row["label"]]
+        for rows_n in by_n:
+            cells += [_fmt(rows_n[i]["env_steps_per_s"]), f"{rows_n[i]['speedup_of_change']:.2f}"]
+        t4.add_row(*cells)
+    console.print(t4)
+
     with console.status("time split..."):
         split = res["split"] = {
-            "pettingzoo_1": time_split(PettingZooLoop(), 300 if args.quick else 2000),
-            "core_256": time_split(CoreLoop(256), 20 if args.quick else 150),
+            "pettingzoo_1": time_split(PettingZooLoop(), split_steps),
+            f"core_{split_n}": time_split(CoreLoop(split_n), max(10, split_steps * 20 // split_n)),
         }
-    t3 = Table(title="Time per env-step (microseconds; core row: per batched step / 256)")
+    t3 = Table(title=f"Time per env-step (microseconds; core column: per batched step / {split_n})")
     t3.add_column("section")
     t3.add_column("PettingZoo, 1 env", justify="right")
     t3.add_column("%", justify="right")
-    t3.add_column("core, 256 envs", justify="right")
+    t3.add_column(f"core, {split_n} envs", justify="right")
     t3.add_column("%", justify="right")
     labels = {
         "env": "environment step",
@@ -381,13 +469,13 @@ def main() -> None:
         "other": "loop, API glue, timers",
         "total": "total",
     }
-    a, b = split["pettingzoo_1"], split["core_256"]
+    a, b = split["pettingzoo_1"], split[f"core_{split_n}"]
     for key, label in labels.items():
         t3.add_row(
             label,
             f"{a[key]:.1f}",
             f"{100 * a[key] / a['total']:.0f}",
-            f"{b[key] / 256:.2f}",
+            f"{b[key] / split_n:.2f}",
             f"{100 * b[key] / b['total']:.0f}",
         )
     console.print(t3)
