@@ -204,6 +204,18 @@ def claims(ctx: typer.Context) -> None:
     claims_main(list(ctx.args))
 
 
+@app.command(
+    "eval",
+    context_settings={"allow_extra_args": True, "ignore_unknown_options": True},
+    add_help_option=False,
+)
+def eval_(ctx: typer.Context) -> None:
+    """Compare controllers on the same seeds: results.csv, report.md, plots (``--help``)."""
+    from train.eval import main as eval_main
+
+    eval_main(list(ctx.args))
+
+
 def main() -> None:
     """Entry point of the ``hhamr`` console script."""
     app()
