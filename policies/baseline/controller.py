@@ -23,6 +23,14 @@ freight, or the head freight of the chosen dock when empty), ``charger`` (the ne
 
 What the controller knows: the scenario's static map, its robot types' geometry and limits, the
 observations, and each robot's start pose handed over at reset (noisy). Never the true pose.
+
+Speed: for a handful of robots a step is dominated by the fixed cost of small numpy calls, so the
+perception decoding, the EKF, the site / obstacle / landmark percepts, the message packing and
+the actuation run as compiled loops (numba), and the behaviour system skips the hooks of idle
+stateless behaviours. Each compiled loop mirrors numpy code that stays as its specification:
+:meth:`BaselineController.set_fast_paths` switches them off, and the tests check that the
+actions are bit-identical. ``hhamr bench baseline`` measures the result and the time split
+(:meth:`BaselineController.enable_timings`).
 """
 
 from __future__ import annotations
