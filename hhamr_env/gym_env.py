@@ -104,9 +104,10 @@ class WarehouseSingleEnv(gymnasium.Env[Any, Any]):
     **Action.** ``Box(-1, 1, (3,))`` float32: linear velocity and angular velocity as fractions
     of the robot type's limits, grip (> 0 close).
 
-    **Reward.** The controlled robot's reward in the multi-robot env: the team delivery reward
-    (also for deliveries made by teammates), and its own pick-up, misdelivery, collision,
-    battery-out and step terms (weights in the scenario's ``rewards``).
+    **Reward.** The controlled robot's reward in the multi-robot env: the team delivery and
+    dispatch rewards (also for deliveries and dispatches made by teammates), and its own
+    pick-up, misdelivery, collision, battery-out and step terms (weights in the scenario's
+    ``rewards``).
 
     **Episode end.** ``terminated`` when the controlled robot's battery runs out (the view ends
     there, even if teammates could go on); ``truncated`` at ``max_cycles`` (the time limit is
@@ -114,7 +115,8 @@ class WarehouseSingleEnv(gymnasium.Env[Any, Any]):
     the controlled robot's own (``robot_*`` keys).
 
     **Info** every step: the controlled robot's ``collisions``, ``picked``, ``delivered``,
-    ``misdelivered``, ``battery_out``, ``in_contact``, and the dock ``arrivals`` / ``rejected``.
+    ``misdelivered``, ``retrieved``, ``dispatched``, ``battery_out``, ``in_contact``, and the
+    dock ``arrivals`` / ``rejected``.
 
     **Seeding.** ``reset(seed=s)`` derives, from ``s``, the seed of the warehouse's generator
     and the seed handed to the teammate policy's ``reset`` (when it has one); the same seed and
@@ -317,6 +319,8 @@ class WarehouseSingleEnv(gymnasium.Env[Any, Any]):
             "picked": bool(ev.picked[0, i]),
             "delivered": bool(ev.delivered[0, i]),
             "misdelivered": bool(ev.misdelivered[0, i]),
+            "retrieved": bool(ev.retrieved[0, i]),
+            "dispatched": bool(ev.dispatched[0, i]),
             "battery_out": bool(ev.battery_out[0, i]),
             "in_contact": bool(ev.in_contact[0, i]),
             "arrivals": int(ev.arrivals[0].sum()),

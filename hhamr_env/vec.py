@@ -43,7 +43,7 @@ class WarehouseVecEnv(VecEnv):
     **Slots.** ``num_envs = n_envs * n_robots``; slot ``k`` is robot ``k % n_robots`` of env
     ``k // n_robots``. Observations are ``(num_envs, obs_dim)`` float32 (the flat layout of
     :class:`hhamr_env.WarehouseParallelEnv`), actions ``(num_envs, 3)`` in ``[-1, 1]``,
-    rewards each robot's own reward (team delivery reward included).
+    rewards each robot's own reward (team delivery and dispatch rewards included).
 
     **Episodes and auto-reset.** Each warehouse resets on its own as soon as its episode ends
     (time limit ``max_cycles``, or every robot out of battery); the slots of that env are then

@@ -1,11 +1,14 @@
 # factory-4: the factory of the paper's use case (ROBOT2013, section 5, Figure 5).
-# One loading dock where freight arrives (left wall), three unload boxes (right wall), one
-# charging station, four gripper differential-drive robots (KertrolBot-like).
+# One loading dock where freight arrives (left wall), three unload boxes (right wall) that store
+# what is delivered and give it back (pickable), a dispatch area where freight leaves the
+# warehouse (top wall, for the "merchandise dispatch" plan state and the relocation mission of
+# section 5.3), one charging station, four gripper differential-drive robots (KertrolBot-like).
 # Units: metres, seconds, degrees (fields ending in _deg), battery units.
 name: factory-4
 description: >-
-  The paper's factory: one loading dock, three unload boxes (one per freight type), a charging
-  station, shelves and pillars, ten landmarks on walls and shelves, four KertrolBot robots.
+  The paper's factory: one loading dock, three pickable unload boxes (one per freight type), a
+  dispatch area, a charging station, shelves and pillars, ten landmarks on walls and shelves,
+  four KertrolBot robots.
 version: 1
 
 control:
@@ -29,10 +32,16 @@ docks:
     facing_deg: 180.0
     capacity: 8
 
-boxes:
-  - {name: box_A, body: {center: [9.7, 1.5], size: [0.6, 1.0]}, drop_point: [9.35, 1.5], facing_deg: 0.0, accepts: [A]}
-  - {name: box_B, body: {center: [9.7, 4.0], size: [0.6, 1.0]}, drop_point: [9.35, 4.0], facing_deg: 0.0, accepts: [B]}
-  - {name: box_C, body: {center: [9.7, 6.5], size: [0.6, 1.0]}, drop_point: [9.35, 6.5], facing_deg: 0.0, accepts: [C]}
+boxes:   # each stores up to 16 freight; robots may take freight out again (pickable)
+  - {name: box_A, body: {center: [9.7, 1.5], size: [0.6, 1.0]}, drop_point: [9.35, 1.5], facing_deg: 0.0, accepts: [A], capacity: 16, pickable: true}
+  - {name: box_B, body: {center: [9.7, 4.0], size: [0.6, 1.0]}, drop_point: [9.35, 4.0], facing_deg: 0.0, accepts: [B], capacity: 16, pickable: true}
+  - {name: box_C, body: {center: [9.7, 6.5], size: [0.6, 1.0]}, drop_point: [9.35, 6.5], facing_deg: 0.0, accepts: [C], capacity: 16, pickable: true}
+
+dispatch:   # outbound dock on the top wall: freight handed over here leaves the warehouse
+  - name: dispatch
+    body: {center: [5.0, 7.85], size: [1.2, 0.3]}
+    drop_point: [5.0, 7.55]   # gripper here, facing the wall (north)
+    facing_deg: 90.0
 
 chargers:
   - {name: charger, center: [5.0, 0.5], radius: 0.3}
@@ -89,6 +98,7 @@ sensors:
 
 rewards:
   delivery: 1.0
+  dispatch: 1.0
   pickup: 0.0
   misdelivery: -1.0
   collision: -0.1

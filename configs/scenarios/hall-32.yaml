@@ -1,8 +1,11 @@
 # hall-32: a large distribution hall, 40 m x 30 m, with 32 robots of both types (24 KertrolBots,
-# 8 YAIRs), two loading docks, four freight types and boxes, four chargers, twelve shelves.
+# 8 YAIRs), two loading docks, four freight types and pickable boxes, a dispatch area on the top
+# wall, four chargers, twelve shelves.
 # Used for scaling tests and benchmarks (override n_robots up to 256).
 name: hall-32
-description: Large hall with two docks, four boxes, four chargers, 12 shelves and 32 robots.
+description: >-
+  Large hall with two docks, four pickable boxes, a dispatch area, four chargers, 12 shelves and
+  32 robots.
 version: 1
 
 control:
@@ -45,10 +48,16 @@ docks:
     capacity: 16
 
 boxes:
-  - {name: box_A, body: {center: [39.7, 6.0], size: [0.6, 1.6]}, drop_point: [39.35, 6.0], facing_deg: 0.0, accepts: [A]}
-  - {name: box_B, body: {center: [39.7, 12.0], size: [0.6, 1.6]}, drop_point: [39.35, 12.0], facing_deg: 0.0, accepts: [B]}
-  - {name: box_C, body: {center: [39.7, 18.0], size: [0.6, 1.6]}, drop_point: [39.35, 18.0], facing_deg: 0.0, accepts: [C]}
-  - {name: box_D, body: {center: [39.7, 24.0], size: [0.6, 1.6]}, drop_point: [39.35, 24.0], facing_deg: 0.0, accepts: [D]}
+  - {name: box_A, body: {center: [39.7, 6.0], size: [0.6, 1.6]}, drop_point: [39.35, 6.0], facing_deg: 0.0, accepts: [A], capacity: 16, pickable: true}
+  - {name: box_B, body: {center: [39.7, 12.0], size: [0.6, 1.6]}, drop_point: [39.35, 12.0], facing_deg: 0.0, accepts: [B], capacity: 16, pickable: true}
+  - {name: box_C, body: {center: [39.7, 18.0], size: [0.6, 1.6]}, drop_point: [39.35, 18.0], facing_deg: 0.0, accepts: [C], capacity: 16, pickable: true}
+  - {name: box_D, body: {center: [39.7, 24.0], size: [0.6, 1.6]}, drop_point: [39.35, 24.0], facing_deg: 0.0, accepts: [D], capacity: 16, pickable: true}
+
+dispatch:
+  - name: dispatch
+    body: {center: [20.0, 29.8], size: [1.6, 0.4]}
+    drop_point: [20.0, 29.45]
+    facing_deg: 90.0
 
 chargers:
   - {name: charger_0, center: [10.0, 0.6], radius: 0.45}

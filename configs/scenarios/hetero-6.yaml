@@ -1,10 +1,11 @@
 # hetero-6: a larger factory with both robot types: four KertrolBots (IR ring) and two YAIRs
-# (laser). Same dock, freight types and boxes as factory-4, so the observation layout is the same
-# and policies trained on factory-4 can be evaluated here.
+# (laser). Same dock, freight types and boxes as factory-4 (pickable, with a dispatch area on the
+# top wall), so the observation layout is the same and policies trained on factory-4 can be
+# evaluated here.
 name: hetero-6
 description: >-
-  Heterogeneous team in a 12 m x 9 m factory: one loading dock, three boxes, two chargers,
-  four KertrolBots and two YAIRs.
+  Heterogeneous team in a 12 m x 9 m factory: one loading dock, three pickable boxes, a dispatch
+  area, two chargers, four KertrolBots and two YAIRs.
 version: 1
 
 control:
@@ -29,9 +30,15 @@ docks:
     capacity: 10
 
 boxes:
-  - {name: box_A, body: {center: [11.7, 1.5], size: [0.6, 1.2]}, drop_point: [11.35, 1.5], facing_deg: 0.0, accepts: [A]}
-  - {name: box_B, body: {center: [11.7, 4.5], size: [0.6, 1.2]}, drop_point: [11.35, 4.5], facing_deg: 0.0, accepts: [B]}
-  - {name: box_C, body: {center: [11.7, 7.5], size: [0.6, 1.2]}, drop_point: [11.35, 7.5], facing_deg: 0.0, accepts: [C]}
+  - {name: box_A, body: {center: [11.7, 1.5], size: [0.6, 1.2]}, drop_point: [11.35, 1.5], facing_deg: 0.0, accepts: [A], capacity: 16, pickable: true}
+  - {name: box_B, body: {center: [11.7, 4.5], size: [0.6, 1.2]}, drop_point: [11.35, 4.5], facing_deg: 0.0, accepts: [B], capacity: 16, pickable: true}
+  - {name: box_C, body: {center: [11.7, 7.5], size: [0.6, 1.2]}, drop_point: [11.35, 7.5], facing_deg: 0.0, accepts: [C], capacity: 16, pickable: true}
+
+dispatch:
+  - name: dispatch
+    body: {center: [6.0, 8.85], size: [1.2, 0.3]}
+    drop_point: [6.0, 8.55]
+    facing_deg: 90.0
 
 chargers:
   - {name: charger_west, center: [3.0, 0.5], radius: 0.4}

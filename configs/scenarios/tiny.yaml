@@ -1,4 +1,5 @@
-# tiny: a small hall for tests (2 KertrolBots, one dock, two boxes, one charger).
+# tiny: a small hall for tests (2 KertrolBots, one dock, two boxes, a dispatch area on the bottom
+# wall, one charger).
 name: tiny
 description: Small hall for fast tests; frequent arrivals and short episodes.
 version: 1
@@ -24,6 +25,12 @@ docks:
 boxes:
   - {name: box_A, body: {center: [4.75, 1.0], size: [0.5, 0.8]}, drop_point: [4.45, 1.0], facing_deg: 0.0, accepts: [A]}
   - {name: box_B, body: {center: [4.75, 3.0], size: [0.5, 0.8]}, drop_point: [4.45, 3.0], facing_deg: 0.0, accepts: [B]}
+
+dispatch:
+  - name: dispatch
+    body: {center: [1.5, 0.15], size: [0.8, 0.3]}
+    drop_point: [1.5, 0.45]   # gripper here, facing the wall (south)
+    facing_deg: -90.0
 
 chargers:
   - {name: charger, center: [2.5, 0.4], radius: 0.3}

@@ -1,10 +1,11 @@
 """The warehouse renderer: a top-down view of one env of a :class:`WarehouseCore`.
 
 Frames are rasterised with numpy (:class:`hhamr_env.render.canvas.Canvas`): the static hall
-(floor grid, walls, shelves, pillars, docks, boxes, chargers, landmarks) is drawn once, and each
-frame copies it and draws the dock queues, the robots, optional sensor rays, an optional overlay
-and a status line. ``render_mode="rgb_array"`` needs nothing else and works headless;
-``"human"`` shows the same frames in a pygame-ce window (optional extra ``hhamr[human]``).
+(floor grid, walls, shelves, pillars, docks, boxes, dispatch areas, chargers, landmarks) is
+drawn once, and each frame copies it and draws the dock queues, the box stock, the robots,
+optional sensor rays, an optional overlay and a status line. ``render_mode="rgb_array"`` needs
+nothing else and works headless; ``"human"`` shows the same frames in a pygame-ce window
+(optional extra ``hhamr[human]``).
 
 What a frame shows:
 
@@ -13,7 +14,10 @@ What a frame shows:
 * loading docks (slate blocks): the waiting freight as small squares in the freight type's
   colour, head of the queue first (outlined white), and the label ``length/capacity`` above;
 * unload boxes: filled with a light tint of the colour of the freight type they accept, with
-  the accepted type letters written on them;
+  the accepted type letters written on them, and the stock label ``stock/capacity`` above the
+  body (ending in ``+`` for a pickable box, from which robots can take freight);
+* dispatch areas (teal blocks labelled ``OUT``; an outlined teal square at the drop point of an
+  area without a body), where freight leaves the warehouse;
 * chargers (gold pads with a ``+``); landmarks (magenta squares with their ids);
 * robots: a disc in the robot's colour (:meth:`Renderer.robot_colour`; YAIR robots are larger,
   having a larger radius), a dark outline (red while the bumper touches something), a heading
@@ -23,7 +27,8 @@ What a frame shows:
   crossed; highlighted robots get a gold ring;
 * optionally each robot's range-sensor rays (IR red, laser orange), drawn from the body surface
   to the measured range, with a dot where the ray hit something;
-* a status line: simulated time, arrival phase, deliveries, misdeliveries, collisions.
+* a status line: simulated time, arrival phase, deliveries, misdeliveries, collisions, and the
+  dispatched freight when the scenario has dispatch areas.
 
 The centre pixel of a live robot always has the robot's colour (the heading line starts at 35%
 of the radius), which makes frames checkable.
@@ -37,6 +42,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from hhamr_env.render._font import GLYPH_WIDTH
 from hhamr_env.render.canvas import Canvas, as_colour
 from hhamr_env.warehouse.types import Phase
 
@@ -97,6 +103,8 @@ SHELF_EDGE = as_colour((95, 70, 45))
 PILLAR = as_colour((95, 95, 100))
 DOCK = as_colour((80, 90, 115))
 DOCK_EDGE = as_colour((40, 45, 60))
+DISPATCH = as_colour((0, 128, 110))
+DISPATCH_EDGE = as_colour((0, 70, 60))
 CHARGER = as_colour((255, 205, 40))
 CHARGER_EDGE = as_colour((170, 130, 0))
 LANDMARK = as_colour((200, 0, 200))
@@ -296,9 +304,16 @@ class Renderer:
         )
         dock_names = {d.name for d in m.docks}
         box_by_name = {b.name: b for b in m.boxes}
+        dispatch_names = {a.name for a in m.dispatch}
         for r in m.rects:
             if r.name in dock_names:
                 cv.rect(r.xmin, r.ymin, r.xmax, r.ymax, fill=DOCK, outline=DOCK_EDGE)
+            elif r.name in dispatch_names:
+                cv.rect(r.xmin, r.ymin, r.xmax, r.ymax, fill=DISPATCH, outline=DISPATCH_EDGE)
+                bw = (r.xmax - r.xmin) * self.scale
+                bh = (r.ymax - r.ymin) * self.scale
+                if 3 * (GLYPH_WIDTH + 1) <= bw - 2 and bh >= 8:
+                    cv.text((r.xmin + r.xmax) / 2, (r.ymin + r.ymax) / 2, "OUT", WHITE)
             elif r.name in box_by_name:
                 box = box_by_name[r.name]
                 base = freight_colour(box.accepts[0]) if box.accepts else LIGHT
@@ -312,6 +327,13 @@ class Renderer:
                 cv.text((r.xmin + r.xmax) / 2, (r.ymin + r.ymax) / 2, label, INK, scale=scale)
             else:
                 cv.rect(r.xmin, r.ymin, r.xmax, r.ymax, fill=SHELF, outline=SHELF_EDGE)
+        rect_names = {r.name for r in m.rects}
+        for a in m.dispatch:
+            if a.name not in rect_names:
+                col, row = cv.to_pixel(a.drop_point)
+                cv.outline_px(
+                    round(row) - 4, round(col) - 4, round(row) + 5, round(col) + 5, DISPATCH, 2
+                )
         for c in m.circles:
             cv.disc(c.x, c.y, c.radius, PILLAR)
         for ch in m.chargers:
@@ -382,6 +404,24 @@ class Renderer:
                 INK,
                 anchor="bottom-left" if (c0 + c1) / 2 < self.width / 2 else "right",
             )
+
+    def _draw_boxes(self, cv: Canvas, e: int) -> None:
+        core = self.core
+        stock = core.box_stock[e]
+        for b, box in enumerate(core.map.boxes):
+            label = f"{int(stock[b])}/{box.capacity}" + ("+" if box.pickable else "")
+            width = len(label) * (GLYPH_WIDTH + 1)
+            body = self._dock_rects.get(box.name)
+            if body is None:
+                col, row = cv.to_pixel(box.drop_point)
+                cv.text_px(col, row - 8, label, INK, anchor="bottom")
+                continue
+            c0, r0 = cv.to_pixel((body.xmin, body.ymax))
+            c1, _ = cv.to_pixel((body.xmax, body.ymax))
+            # above the body, kept inside the frame (boxes often stand against a wall)
+            left = c1 - width if (c0 + c1) / 2 > self.width / 2 else c0
+            left = min(max(left, 1.0), self.width - width - 1.0)
+            cv.text_px(left, r0 - 2, label, INK, anchor="bottom-left")
 
     def _draw_rays(self, cv: Canvas, e: int, pose: NDArray[np.float64]) -> None:
         core = self.core
@@ -482,6 +522,8 @@ class Renderer:
             f"T {t:.1f} S  {phase}  DELIVERED {int(m['deliveries'][e])}  "
             f"MISDELIVERED {int(m['misdeliveries'][e])}  COLLISIONS {int(m['collisions'][e])}"
         )
+        if core.map.dispatch:
+            text += f"  DISPATCHED {int(m['dispatches'][e])}"
         if core.n_envs > 1:
             text += f"  ENV {e}"
         cv.text_px(6, HEADER_PX / 2, text, HEADER_INK, anchor="left")
@@ -499,6 +541,7 @@ class Renderer:
         e = self._env_index
         pose = np.asarray(self.core.true_pose[e], dtype=np.float64)
         self._draw_docks(cv, e)
+        self._draw_boxes(cv, e)
         if self.show_rays:
             self._draw_rays(cv, e, pose)
         self._draw_robots(cv, e, pose)

@@ -83,7 +83,8 @@ F_W_COLL = 27
 F_W_BAT = 28
 F_W_STEP = 29
 F_TRUE_POSE = 30
-N_FP = 31
+F_W_DISPATCH = 31
+N_FP = 32
 
 # Integer layout indices (ip vector): offsets into the observation vector and sizes.
 I_IR_VALID = 0
@@ -106,7 +107,8 @@ I_F = 16
 I_D = 17
 I_NOISE_LM = 18
 I_NOISE_ODO = 19
-N_IP = 20
+I_BSTOCK = 20
+N_IP = 21
 
 # Robot type parameter columns (rp table).
 R_RADIUS = 0
@@ -126,7 +128,9 @@ EV_DELIVERED = 2
 EV_MISDELIVERED = 3
 EV_BATTERY_OUT = 4
 EV_CONTACT = 5
-N_EV = 6
+EV_RETRIEVED = 6
+EV_DISPATCHED = 7
+N_EV = 8
 
 # Per-env counters (cnt).
 C_ARRIVED = 0
@@ -136,7 +140,10 @@ C_DELIVERED = 3
 C_MISDELIVERED = 4
 C_COLLISIONS = 5
 C_BATTERY_OUTS = 6
-N_CNT = 7
+C_RETRIEVED = 7
+C_DISPATCHED = 8
+C_RELOCATED = 9
+N_CNT = 10
 
 # Per-env float statistics (fst).
 S_DELIVERY_TIME = 0
@@ -150,7 +157,9 @@ RS_COLLISIONS = 1
 RS_DELIVERIES = 2
 RS_RETURN = 3
 RS_PICKS = 4
-N_RST = 5
+RS_RETRIEVALS = 5
+RS_DISPATCHES = 6
+N_RST = 7
 
 TWO_PI = 2.0 * math.pi
 
@@ -275,6 +284,7 @@ def _observe_envs(
     odo: Any,
     queue: Any,
     queue_len: Any,
+    stock: Any,
     t: Any,
     max_cycles: int,
     normals: Any,
@@ -299,6 +309,9 @@ def _observe_envs(
     dock_cap: Any,
     box_drop: Any,
     box_facing: Any,
+    box_cap: Any,
+    disp_drop: Any,
+    disp_facing: Any,
     obs_lo: Any,
     obs_hi: Any,
     rect_c: Any,
@@ -308,20 +321,22 @@ def _observe_envs(
     best_l: Any,
     best_b: Any,
     rank: Any,
+    box_frac: Any,
     fresh: bool,
 ) -> None:
     """Write the observation of every robot of every env with ``mask[e]`` (and the ray readings).
 
-    ``rect_c`` ... ``best_b`` are scratch arrays (see :func:`_scratch`).
+    ``rect_c`` ... ``box_frac`` are scratch arrays (see :func:`_scratch`).
     """
     for e in range(pose.shape[0]):
         if mask[e]:
             _observe_one(
                 e, pose, battery, load, gripper, contact, order, hcs, odo, queue, queue_len,
-                t, max_cycles, normals, obs, ranges, robot_type, rp, n_rays, ray_cos, ray_sin,
-                ray_range, ray_noise, ray_slot, fp, ip, rects, circles, landmarks, chargers,
-                dock_pick, dock_facing, dock_cap, box_drop, box_facing, obs_lo, obs_hi, rect_c,
-                circ_c, rob_c, best_d, best_l, best_b, rank, fresh,
+                stock, t, max_cycles, normals, obs, ranges, robot_type, rp, n_rays, ray_cos,
+                ray_sin, ray_range, ray_noise, ray_slot, fp, ip, rects, circles, landmarks,
+                chargers, dock_pick, dock_facing, dock_cap, box_drop, box_facing, box_cap,
+                disp_drop, disp_facing, obs_lo, obs_hi, rect_c, circ_c, rob_c, best_d, best_l,
+                best_b, rank, box_frac, fresh,
             )  # fmt: skip
 
 
@@ -338,6 +353,7 @@ def _observe_one(
     odo: Any,
     queue: Any,
     queue_len: Any,
+    stock: Any,
     t: Any,
     max_cycles: int,
     normals: Any,
@@ -362,6 +378,9 @@ def _observe_one(
     dock_cap: Any,
     box_drop: Any,
     box_facing: Any,
+    box_cap: Any,
+    disp_drop: Any,
+    disp_facing: Any,
     obs_lo: Any,
     obs_hi: Any,
     rect_c: Any,
@@ -371,6 +390,7 @@ def _observe_one(
     best_l: Any,
     best_b: Any,
     rank: Any,
+    box_frac: Any,
     fresh: bool,
 ) -> None:
     """Observe the robots of env ``e``.
@@ -394,6 +414,12 @@ def _observe_one(
     n_d = ip[I_D]
     pos_tol = fp[F_POS_TOL]
     head_tol = fp[F_HEAD_TOL]
+    n_box = box_drop.shape[0]
+    for b in range(n_box):
+        total = 0
+        for f in range(n_f):
+            total += stock[e, b, f]
+        box_frac[b] = total / box_cap[b]
     for i in range(n):
         # Entries a robot's type never writes (the other type's ray slots, the true pose when
         # disabled) stay 0 from allocation; the variable-content groups are cleared here.
@@ -586,6 +612,7 @@ def _observe_one(
         obs[e, i, ip[I_CONTACT]] = 0.0
         obs[e, i, ip[I_CONTACT] + 1] = 0.0
         obs[e, i, ip[I_CONTACT] + 2] = 0.0
+        obs[e, i, ip[I_CONTACT] + 4] = 0.0
         if load[e, i] >= 0:
             obs[e, i, ip[I_LOAD] + load[e, i]] = 1.0
         # -- contact sensors
@@ -616,11 +643,22 @@ def _observe_one(
                 obs[e, i, ip[I_CONTACT] + 2] = 1.0
                 break
         obs[e, i, ip[I_CONTACT] + 3] = 1.0 if contact[e, i] else 0.0
-        # -- dock broadcast
+        for b in range(disp_drop.shape[0]):
+            ddx = gx - disp_drop[b, 0]
+            ddy = gy - disp_drop[b, 1]
+            if (
+                ddx * ddx + ddy * ddy <= pos_tol * pos_tol
+                and abs(wrap_angle(th - disp_facing[b])) <= head_tol
+            ):
+                obs[e, i, ip[I_CONTACT] + 4] = 1.0
+                break
+        # -- dock and box broadcast
         for d in range(n_d):
             obs[e, i, ip[I_DLEVEL] + d] = queue_len[e, d] / dock_cap[d]
             if queue_len[e, d] > 0:
                 obs[e, i, ip[I_DHEAD] + d * n_f + queue[e, d, 0]] = 1.0
+        for b in range(n_box):
+            obs[e, i, ip[I_BSTOCK] + b] = box_frac[b]
         obs[e, i, ip[I_TYPE] + ti] = 1.0
         if fp[F_TRUE_POSE] > 0.0:
             obs[e, i, ip[I_POSE]] = 1.0
@@ -632,7 +670,7 @@ def _observe_one(
 
 
 @njit
-def _scratch(n: int, n_rect: int, n_circ: int, k_slots: int) -> Any:
+def _scratch(n: int, n_rect: int, n_circ: int, k_slots: int, n_box: int) -> Any:
     """Allocate the observation scratch arrays once per kernel call."""
     return (
         np.empty(max(n_rect, 1), dtype=np.int64),
@@ -642,6 +680,7 @@ def _scratch(n: int, n_rect: int, n_circ: int, k_slots: int) -> Any:
         np.empty(k_slots, dtype=np.int64),
         np.empty(k_slots, dtype=np.float64),
         np.empty(max(n, 1), dtype=np.int64),
+        np.empty(max(n_box, 1), dtype=np.float64),
     )
 
 
@@ -660,6 +699,7 @@ def observe_kernel(
     odo: Any,
     queue: Any,
     queue_len: Any,
+    stock: Any,
     t: Any,
     max_cycles: int,
     normals: Any,
@@ -684,19 +724,23 @@ def observe_kernel(
     dock_cap: Any,
     box_drop: Any,
     box_facing: Any,
+    box_cap: Any,
+    disp_drop: Any,
+    disp_facing: Any,
     obs_lo: Any,
     obs_hi: Any,
 ) -> None:
     """Observe every env whose ``mask`` entry is True (used after resets)."""
-    rect_c, circ_c, rob_c, best_d, best_l, best_b, rank = _scratch(
-        pose.shape[1], rects.shape[0], circles.shape[0], ip[I_K]
+    rect_c, circ_c, rob_c, best_d, best_l, best_b, rank, box_frac = _scratch(
+        pose.shape[1], rects.shape[0], circles.shape[0], ip[I_K], box_drop.shape[0]
     )
     _observe_envs(
         mask, pose, vel, battery, load, gripper, alive, contact, order, hcs, odo, queue,
-        queue_len, t, max_cycles, normals, obs, ranges, robot_type, rp, n_rays, ray_cos,
+        queue_len, stock, t, max_cycles, normals, obs, ranges, robot_type, rp, n_rays, ray_cos,
         ray_sin, ray_range, ray_noise, ray_slot, fp, ip, rects, circles, landmarks, chargers,
-        dock_pick, dock_facing, dock_cap, box_drop, box_facing, obs_lo, obs_hi, rect_c, circ_c,
-        rob_c, best_d, best_l, best_b, rank, True,
+        dock_pick, dock_facing, dock_cap, box_drop, box_facing, box_cap, disp_drop,
+        disp_facing, obs_lo, obs_hi, rect_c, circ_c, rob_c, best_d, best_l, best_b, rank,
+        box_frac, True,
     )  # fmt: skip
 
 
@@ -713,6 +757,7 @@ def step_kernel(
     battery: Any,
     load: Any,
     load_time: Any,
+    load_box: Any,
     gripper: Any,
     alive: Any,
     contact: Any,
@@ -720,6 +765,7 @@ def step_kernel(
     queue: Any,
     queue_time: Any,
     queue_len: Any,
+    stock: Any,
     phase: Any,
     t: Any,
     cnt: Any,
@@ -756,6 +802,10 @@ def step_kernel(
     box_drop: Any,
     box_facing: Any,
     box_accepts: Any,
+    box_cap: Any,
+    box_pickable: Any,
+    disp_drop: Any,
+    disp_facing: Any,
     phase_cum: Any,
     obs_lo: Any,
     obs_hi: Any,
@@ -772,6 +822,7 @@ def step_kernel(
     n_circ = circles.shape[0]
     n_dock = dock_pick.shape[0]
     n_box = box_drop.shape[0]
+    n_disp = disp_drop.shape[0]
     n_f = ip[I_F]
     dt = fp[F_DT]
     nsub = int(fp[F_NSUB])
@@ -796,7 +847,9 @@ def step_kernel(
     for i in range(n):
         r_pair = max(r_pair, rp[robot_type[i], R_RADIUS])
     r_pair = 2.0 * r_pair + margin
-    rect_c, circ_c, rob_c, best_d, best_l, best_b, rank = _scratch(n, n_rect, n_circ, ip[I_K])
+    rect_c, circ_c, rob_c, best_d, best_l, best_b, rank, box_frac = _scratch(
+        n, n_rect, n_circ, ip[I_K], n_box
+    )
     type_ptr = 0
     for e in range(n_env):
         truncated[e] = False
@@ -1036,9 +1089,10 @@ def step_kernel(
             cnt[e, C_COLLISIONS] += nc
             own[i] += fp[F_W_COLL] * nc
             ev[e, i, EV_CONTACT] = 1 if contact[e, i] else 0
-        # -- gripper: pick at a dock, drop at a box
+        # -- gripper: pick at a dock or take from a pickable box; drop at a box or dispatch
         t_now = t[e] * dt
         n_deliv = 0
+        n_sent = 0
         for i in range(n):
             if not alive[e, i]:
                 continue
@@ -1051,6 +1105,7 @@ def step_kernel(
             if load[e, i] < 0:
                 gripper[e, i] = closed
                 if closed:
+                    got = False
                     for d in range(n_dock):
                         if queue_len[e, d] == 0:
                             continue
@@ -1062,6 +1117,7 @@ def step_kernel(
                             continue
                         load[e, i] = queue[e, d, 0]
                         load_time[e, i] = queue_time[e, d, 0]
+                        load_box[e, i] = -1
                         ql = queue_len[e, d]
                         for q in range(ql - 1):
                             queue[e, d, q] = queue[e, d, q + 1]
@@ -1073,12 +1129,42 @@ def step_kernel(
                         cnt[e, C_PICKED] += 1
                         rst[e, i, RS_PICKS] += 1
                         own[i] += fp[F_W_PICKUP]
+                        got = True
                         break
+                    if not got:
+                        for b in range(n_box):
+                            if not box_pickable[b]:
+                                continue
+                            ddx = gx - box_drop[b, 0]
+                            ddy = gy - box_drop[b, 1]
+                            if ddx * ddx + ddy * ddy > pos_tol * pos_tol:
+                                continue
+                            if abs(wrap_angle(th - box_facing[b])) > head_tol:
+                                continue
+                            # one item of the most plentiful type (ties: lowest type index)
+                            ftype = -1
+                            most = 0
+                            for f in range(n_f):
+                                if stock[e, b, f] > most:
+                                    most = stock[e, b, f]
+                                    ftype = f
+                            if ftype < 0:
+                                break  # empty box: nothing to take
+                            stock[e, b, ftype] -= 1
+                            load[e, i] = ftype
+                            load_time[e, i] = t_now + dt
+                            load_box[e, i] = b
+                            ev[e, i, EV_RETRIEVED] = 1
+                            cnt[e, C_RETRIEVED] += 1
+                            rst[e, i, RS_RETRIEVALS] += 1
+                            break
             elif closed:
                 gripper[e, i] = True
             else:
-                # The gripper opens only at a box drop point; elsewhere it keeps the freight.
+                # The gripper opens only at a box drop point (unless the box is full) or a
+                # dispatch drop point; elsewhere it keeps the freight.
                 gripper[e, i] = True
+                at_box = False
                 for b in range(n_box):
                     ddx = gx - box_drop[b, 0]
                     ddy = gy - box_drop[b, 1]
@@ -1086,20 +1172,49 @@ def step_kernel(
                         continue
                     if abs(wrap_angle(th - box_facing[b])) > head_tol:
                         continue
-                    if box_accepts[b, load[e, i]]:
+                    at_box = True
+                    total = 0
+                    for f in range(n_f):
+                        total += stock[e, b, f]
+                    if total >= box_cap[b]:
+                        break  # a full box refuses the drop: the robot keeps its freight
+                    ftype = load[e, i]
+                    if box_accepts[b, ftype]:
+                        stock[e, b, ftype] += 1
                         ev[e, i, EV_DELIVERED] = 1
                         cnt[e, C_DELIVERED] += 1
                         rst[e, i, RS_DELIVERIES] += 1
-                        fst[e, S_DELIVERY_TIME] += t_now + dt - load_time[e, i]
-                        n_deliv += 1
+                        if load_box[e, i] < 0:
+                            fst[e, S_DELIVERY_TIME] += t_now + dt - load_time[e, i]
+                            n_deliv += 1
+                        else:
+                            cnt[e, C_RELOCATED] += 1
                     else:
                         ev[e, i, EV_MISDELIVERED] = 1
                         cnt[e, C_MISDELIVERED] += 1
                         own[i] += fp[F_W_MIS]
                     load[e, i] = -1
                     load_time[e, i] = 0.0
+                    load_box[e, i] = -1
                     gripper[e, i] = False
                     break
+                if not at_box:
+                    for b in range(n_disp):
+                        ddx = gx - disp_drop[b, 0]
+                        ddy = gy - disp_drop[b, 1]
+                        if ddx * ddx + ddy * ddy > pos_tol * pos_tol:
+                            continue
+                        if abs(wrap_angle(th - disp_facing[b])) > head_tol:
+                            continue
+                        ev[e, i, EV_DISPATCHED] = 1
+                        cnt[e, C_DISPATCHED] += 1
+                        rst[e, i, RS_DISPATCHES] += 1
+                        n_sent += 1
+                        load[e, i] = -1
+                        load_time[e, i] = 0.0
+                        load_box[e, i] = -1
+                        gripper[e, i] = False
+                        break
         # -- battery
         for i in range(n):
             if not alive[e, i]:
@@ -1158,7 +1273,7 @@ def step_kernel(
                 phase[e] = q
                 break
         # -- rewards
-        team = fp[F_W_DELIVERY] * n_deliv
+        team = fp[F_W_DELIVERY] * n_deliv + fp[F_W_DISPATCH] * n_sent
         for i in range(n):
             if was_alive[i]:
                 r = team + own[i] + fp[F_W_STEP]
@@ -1179,9 +1294,10 @@ def step_kernel(
 
     _observe_envs(
         active, pose, vel, battery, load, gripper, alive, contact, order, hcs, odo, queue,
-        queue_len, t, max_cycles, normals, obs, ranges, robot_type, rp, n_rays, ray_cos,
+        queue_len, stock, t, max_cycles, normals, obs, ranges, robot_type, rp, n_rays, ray_cos,
         ray_sin, ray_range, ray_noise, ray_slot, fp, ip, rects, circles, landmarks, chargers,
-        dock_pick, dock_facing, dock_cap, box_drop, box_facing, obs_lo, obs_hi, rect_c, circ_c,
-        rob_c, best_d, best_l, best_b, rank, False,
+        dock_pick, dock_facing, dock_cap, box_drop, box_facing, box_cap, disp_drop,
+        disp_facing, obs_lo, obs_hi, rect_c, circ_c, rob_c, best_d, best_l, best_b, rank,
+        box_frac, False,
     )  # fmt: skip
     return n_done

@@ -7,12 +7,13 @@ Stable-Baselines3 VecEnv exposes its ``n_envs x n_robots`` slots.
 
 Order of one step, per env: accelerate towards the commanded velocities (acceleration limits;
 robots out of battery are held still); integrate the differential drive over the physics
-substeps, resolving contacts after each (robots are discs; walls, shelves, dock and box bodies
-and pillars are rigid; a robot out of battery is an immovable obstacle) and counting contact
-onsets; update odometry; gripper (pick at a dock, drop at a box, in robot index order);
-battery (drain, charging, run-out); freight arrivals into the dock queues; arrival phase
-transition; rewards; time; observations. Then envs that ended (time limit, or every robot out
-of battery) are reported and, with ``auto_reset``, reset in place.
+substeps, resolving contacts after each (robots are discs; walls, shelves, dock, box and
+dispatch bodies and pillars are rigid; a robot out of battery is an immovable obstacle) and
+counting contact onsets; update odometry; gripper (pick at a dock or take from a pickable box,
+drop into a box or hand over at a dispatch area, in robot index order); battery (drain,
+charging, run-out); freight arrivals into the dock queues; arrival phase transition; rewards;
+time; observations. Then envs that ended (time limit, or every robot out of battery) are
+reported and, with ``auto_reset``, reset in place.
 """
 
 from __future__ import annotations
@@ -121,6 +122,7 @@ class WarehouseCore:
         self.n_envs = int(n_envs)
         self.n_robots = sc.robots.count
         self.n_docks = len(self.map.docks)
+        self.n_boxes = len(self.map.boxes)
         self.dt = sc.control.dt
         self.auto_reset = bool(auto_reset)
         self._max_cycles = 1
@@ -138,6 +140,7 @@ class WarehouseCore:
         self._battery = np.zeros((e, n))
         self._load = np.full((e, n), -1, dtype=np.int64)
         self._load_time = np.zeros((e, n))
+        self._load_box = np.full((e, n), -1, dtype=np.int64)
         self._gripper = np.zeros((e, n), dtype=np.bool_)
         self._alive = np.ones((e, n), dtype=np.bool_)
         self._contact = np.zeros((e, n), dtype=np.bool_)
@@ -149,6 +152,7 @@ class WarehouseCore:
         self._queue = np.full((e, d, p.max_queue), -1, dtype=np.int64)
         self._queue_time = np.zeros((e, d, p.max_queue))
         self._queue_len = np.zeros((e, d), dtype=np.int64)
+        self._stock = np.zeros((e, self.n_boxes, len(self.map.freight_types)), dtype=np.int64)
         self._phase = np.zeros(e, dtype=np.int64)
         self._t = np.zeros(e, dtype=np.int64)
         self._cnt = np.zeros((e, K.N_CNT), dtype=np.int64)
@@ -179,6 +183,8 @@ class WarehouseCore:
             in_contact=_ro_view(self._ev[:, :, K.EV_CONTACT]),
             arrivals=_ro_view(self._env_ev[:, :, 0]),
             rejected=_ro_view(self._env_ev[:, :, 1]),
+            retrieved=_ro_view(self._ev[:, :, K.EV_RETRIEVED]),
+            dispatched=_ro_view(self._ev[:, :, K.EV_DISPATCHED]),
         )
 
     # ------------------------------------------------------------------------------------------
@@ -256,13 +262,30 @@ class WarehouseCore:
             "queue": (k, d, self.params.max_queue),
             "queue_len": (k, d),
         }
+        n_b, n_f = self._stock.shape[1:]
+        if world.stock is not None:
+            expected["stock"] = (k, n_b, n_f)
         for name, shape in expected.items():
             got = np.shape(getattr(world, name))
             if got != shape:
                 raise ValueError(
                     f"generator {type(self.generator).__name__} returned InitialWorld.{name} of "
                     f"shape {got}, expected {shape} (n_envs, n_robots={n}, n_docks={d}, "
-                    f"max_queue={self.params.max_queue})"
+                    f"max_queue={self.params.max_queue}, n_boxes={n_b}, n_freight_types={n_f})"
+                )
+        if world.stock is not None:
+            stock = np.asarray(world.stock, dtype=np.int64)
+            bad = (
+                (stock < 0).any()
+                or (stock.sum(axis=2) > self.params.box_cap).any()
+                or (stock * ~self.params.box_accepts).any()
+            )
+            if bad:
+                raise ValueError(
+                    f"generator {type(self.generator).__name__} returned an InitialWorld.stock "
+                    "that is negative, exceeds a box's capacity "
+                    f"{self.params.box_cap.tolist()} or holds a freight type the box does not "
+                    "accept"
                 )
         self._pose[ids] = world.pose
         sp = self.scenario.sensors.start_pose
@@ -276,6 +299,7 @@ class WarehouseCore:
         self._battery[ids] = world.battery
         self._load[ids] = -1
         self._load_time[ids] = 0.0
+        self._load_box[ids] = -1
         self._gripper[ids] = False
         self._alive[ids] = True
         self._contact[ids] = False
@@ -284,10 +308,13 @@ class WarehouseCore:
         self._queue[ids] = world.queue
         self._queue_time[ids] = 0.0
         self._queue_len[ids] = world.queue_len
+        self._stock[ids] = 0 if world.stock is None else world.stock
         self._phase[ids] = world.phase
         self._t[ids] = 0
         self._cnt[ids] = 0
-        self._cnt[ids, K.C_ARRIVED] = world.queue_len.sum(axis=1)
+        self._cnt[ids, K.C_ARRIVED] = np.sum(world.queue_len, axis=1) + self._stock[ids].sum(
+            axis=(1, 2)
+        )
         self._fst[ids] = 0.0
         self._rst[ids] = 0.0
         self._active[ids] = True
@@ -308,6 +335,7 @@ class WarehouseCore:
             self._odo,
             self._queue,
             self._queue_len,
+            self._stock,
             self._t,
             self._max_cycles,
             normals,
@@ -365,6 +393,7 @@ class WarehouseCore:
             self._battery,
             self._load,
             self._load_time,
+            self._load_box,
             self._gripper,
             self._alive,
             self._contact,
@@ -372,6 +401,7 @@ class WarehouseCore:
             self._queue,
             self._queue_time,
             self._queue_len,
+            self._stock,
             self._phase,
             self._t,
             self._cnt,
@@ -441,59 +471,84 @@ class WarehouseCore:
         dock[..., 0] = self._queue_len / cap
         ee, dd = np.nonzero(self._queue_len > 0)
         dock[ee, dd, 1 + self._queue[ee, dd, 0]] = 1.0
+        box = np.zeros((e, self.n_boxes, 1 + n_f), dtype=np.float32)
+        bcap = self.params.box_cap[None, :, None]
+        box[..., 1:] = self._stock / bcap
+        box[..., 0] = self._stock.sum(axis=2) / bcap[..., 0]
         phase = np.zeros((e, 3), dtype=np.float32)
         phase[np.arange(e), self._phase] = 1.0
         tfrac = np.minimum(self._t / self._max_cycles, 1.0).astype(np.float32)[:, None]
-        return np.concatenate([rob.reshape(e, -1), dock.reshape(e, -1), phase, tfrac], axis=1)
+        return np.concatenate(
+            [rob.reshape(e, -1), dock.reshape(e, -1), box.reshape(e, -1), phase, tfrac], axis=1
+        )
 
     def freight_balance(self) -> dict[str, NDArray[np.int64]]:
         """Return the freight bookkeeping per env (each ``(n_envs,)``).
 
-        ``arrived`` counts freight that entered a dock queue (including the initial queue);
-        at every step ``arrived == waiting + carried + delivered + misdelivered``. ``rejected``
-        counts arrivals turned away by a full dock; they never entered the warehouse and are
-        outside that balance.
+        ``arrived`` counts freight that entered the warehouse: through a dock queue, the
+        initial queues and the initial box stock included. At every step
+        ``arrived == waiting + carried + in_boxes + dispatched + misdelivered``: freight waits
+        at a dock, rides in a gripper, sits in a box's stock, or has left (handed over at a
+        dispatch area, or dropped into a box that does not accept it).
+
+        The cumulative counters ``delivered`` (correct drops into a box, relocations included)
+        and ``retrieved`` (freight taken out of a box) are outside the balance: a freight may
+        be delivered and retrieved many times, and ``in_boxes`` changes by ``+1`` per delivery
+        and ``-1`` per retrieval (``in_boxes == initial stock + delivered - retrieved``).
+        ``rejected`` counts arrivals turned away by a full dock; they never entered the
+        warehouse.
         """
         return {
             "arrived": self._cnt[:, K.C_ARRIVED].copy(),
             "waiting": self._queue_len.sum(axis=1),
             "carried": (self._load >= 0).sum(axis=1).astype(np.int64),
-            "delivered": self._cnt[:, K.C_DELIVERED].copy(),
+            "in_boxes": self._stock.sum(axis=(1, 2)),
+            "dispatched": self._cnt[:, K.C_DISPATCHED].copy(),
             "misdelivered": self._cnt[:, K.C_MISDELIVERED].copy(),
+            "delivered": self._cnt[:, K.C_DELIVERED].copy(),
+            "retrieved": self._cnt[:, K.C_RETRIEVED].copy(),
             "rejected": self._cnt[:, K.C_REJECTED].copy(),
         }
 
     def episode_metrics(self) -> dict[str, NDArray[Any]]:
         """Return the running episode metrics of every env (copies).
 
-        Per env ``(n_envs,)``: ``length`` (steps), ``sim_time`` (s), ``deliveries``,
-        ``misdeliveries``, ``picks``, ``arrivals``, ``rejected``, ``waiting``, ``carried``,
-        ``collisions`` (sum over robots of contact onsets; a robot-robot collision counts for
-        both), ``battery_outs``, ``deliveries_per_hour``, ``mean_delivery_time`` (s from
-        arrival at the dock to delivery; 0 when nothing was delivered), ``energy_charged``
+        Per env ``(n_envs,)``: ``length`` (steps), ``sim_time`` (s), ``deliveries`` (correct
+        drops into a box, relocations included), ``relocations`` (correct drops of freight
+        taken out of a box), ``misdeliveries``, ``picks`` (at docks), ``retrievals`` (from
+        boxes), ``dispatches``, ``arrivals``, ``rejected``, ``waiting``, ``carried``,
+        ``in_boxes``, ``collisions`` (sum over robots of contact onsets; a robot-robot
+        collision counts for both), ``battery_outs``, ``deliveries_per_hour`` (all correct
+        deliveries), ``mean_delivery_time`` (s from arrival at the dock to the first delivery,
+        over the deliveries of dock freight; 0 when there were none), ``energy_charged``
         (battery units), ``distance`` (m, all robots). Per robot ``(n_envs, n_robots)``:
-        ``robot_deliveries``, ``robot_picks``, ``robot_collisions``, ``robot_distance``,
-        ``robot_return``, ``robot_alive``.
+        ``robot_deliveries``, ``robot_picks``, ``robot_retrievals``, ``robot_dispatches``,
+        ``robot_collisions``, ``robot_distance``, ``robot_return``, ``robot_alive``.
         """
         cnt = self._cnt
         length = self._t.copy()
         sim_time = length * self.dt
         deliveries = cnt[:, K.C_DELIVERED].copy()
+        first = deliveries - cnt[:, K.C_RELOCATED]
         with np.errstate(divide="ignore", invalid="ignore"):
             per_hour = np.where(sim_time > 0, deliveries / np.maximum(sim_time, 1e-12) * 3600, 0.0)
             mean_time = np.where(
-                deliveries > 0, self._fst[:, K.S_DELIVERY_TIME] / np.maximum(deliveries, 1), 0.0
+                first > 0, self._fst[:, K.S_DELIVERY_TIME] / np.maximum(first, 1), 0.0
             )
         return {
             "length": length,
             "sim_time": sim_time,
             "deliveries": deliveries,
+            "relocations": cnt[:, K.C_RELOCATED].copy(),
             "misdeliveries": cnt[:, K.C_MISDELIVERED].copy(),
             "picks": cnt[:, K.C_PICKED].copy(),
+            "retrievals": cnt[:, K.C_RETRIEVED].copy(),
+            "dispatches": cnt[:, K.C_DISPATCHED].copy(),
             "arrivals": cnt[:, K.C_ARRIVED].copy(),
             "rejected": cnt[:, K.C_REJECTED].copy(),
             "waiting": self._queue_len.sum(axis=1),
             "carried": (self._load >= 0).sum(axis=1).astype(np.int64),
+            "in_boxes": self._stock.sum(axis=(1, 2)),
             "collisions": cnt[:, K.C_COLLISIONS].copy(),
             "battery_outs": cnt[:, K.C_BATTERY_OUTS].copy(),
             "deliveries_per_hour": per_hour,
@@ -502,6 +557,8 @@ class WarehouseCore:
             "distance": self._fst[:, K.S_DISTANCE].copy(),
             "robot_deliveries": self._rst[:, :, K.RS_DELIVERIES].astype(np.int64),
             "robot_picks": self._rst[:, :, K.RS_PICKS].astype(np.int64),
+            "robot_retrievals": self._rst[:, :, K.RS_RETRIEVALS].astype(np.int64),
+            "robot_dispatches": self._rst[:, :, K.RS_DISPATCHES].astype(np.int64),
             "robot_collisions": self._rst[:, :, K.RS_COLLISIONS].astype(np.int64),
             "robot_distance": self._rst[:, :, K.RS_DISTANCE].copy(),
             "robot_return": self._rst[:, :, K.RS_RETURN].copy(),
@@ -575,6 +632,11 @@ class WarehouseCore:
         return _ro_view(self._load)
 
     @property
+    def load_origin(self) -> NDArray[np.int64]:
+        """``(n_envs, n_robots)`` box the carried freight was taken from, -1 (dock or empty)."""
+        return _ro_view(self._load_box)
+
+    @property
     def gripper_closed(self) -> NDArray[np.bool_]:
         """``(n_envs, n_robots)`` gripper state."""
         return _ro_view(self._gripper)
@@ -638,6 +700,16 @@ class WarehouseCore:
     def queue_time(self) -> NDArray[np.float64]:
         """``(n_envs, n_docks, max_queue)`` arrival time (s) of each waiting freight."""
         return _ro_view(self._queue_time)
+
+    @property
+    def stock(self) -> NDArray[np.int64]:
+        """``(n_envs, n_boxes, n_freight_types)`` freight stored in each box, per type."""
+        return _ro_view(self._stock)
+
+    @property
+    def box_stock(self) -> NDArray[np.int64]:
+        """``(n_envs, n_boxes)`` number of freight stored in each box (a new array)."""
+        return self._stock.sum(axis=2)
 
     @property
     def phase(self) -> NDArray[np.int64]:

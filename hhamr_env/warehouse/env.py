@@ -27,16 +27,20 @@ class WarehouseParallelEnv(ParallelEnv[str, Any, NDArray[np.float32]]):
     **Description.** Gripper differential-drive robots carry freight from loading docks, where
     it arrives as a Markov-modulated Poisson process (phases heavy / normal / none: the three
     states of the paper's plan), to the unload box that accepts its type, and recharge at
-    charging pads. Robots are discs with velocity and acceleration limits, stepped at the
-    control rate (10 Hz in the presets) with rigid contacts against walls, shelves, dock and box
-    bodies, pillars and each other. Robots sense with IR rings (KertrolBot) or lasers (YAIR), a
-    landmark detector, noisy wheel odometry and contact sensors; they do not observe their pose
-    unless the scenario sets ``sensors.true_pose``. Agents are ``robot_0`` ... ``robot_{n-1}``.
+    charging pads. Boxes store what is delivered (up to their capacity); from ``pickable`` boxes
+    robots can take freight out again and relocate it to another box or hand it over at a
+    dispatch area, where it leaves the warehouse (the paper's merchandise dispatch and
+    relocation mission, sections 5.1 and 5.3). Robots are discs with velocity and acceleration
+    limits, stepped at the control rate (10 Hz in the presets) with rigid contacts against
+    walls, shelves, dock, box and dispatch bodies, pillars and each other. Robots sense with IR
+    rings (KertrolBot) or lasers (YAIR), a landmark detector, noisy wheel odometry and contact
+    sensors; they do not observe their pose unless the scenario sets ``sensors.true_pose``.
+    Agents are ``robot_0`` ... ``robot_{n-1}``.
 
     **Observation** (``Box(obs_dim,)`` float32, one layout for every robot type; absent sensors
     are 0 with their validity flag 0; ``obs_mode="dict"`` gives the same entries as a ``Dict``
-    of named Boxes). Layout for ``factory-4`` (82 entries; sizes follow the scenario's robot
-    type table, landmark slots, freight types and docks, see ``env.core.layout``):
+    of named Boxes). Layout for ``factory-4`` (86 entries; sizes follow the scenario's robot
+    type table, landmark slots, freight types, docks and boxes, see ``env.core.layout``):
 
     ===== ============== ==== ============ ==============================================
     index name           size unit         meaning
@@ -58,13 +62,16 @@ class WarehouseParallelEnv(ParallelEnv[str, Any, NDArray[np.float32]]):
     61    battery        1    fraction     charge / capacity
     62    gripper_closed 1    flag         gripper closed
     63-65 load           3    one-hot      carried freight type (A, B, C); all 0 = empty
-    66-69 contacts       4    flags        at a dock pick point facing it, at a box drop
-                                           point facing it, on a charger, bumper
-    70    dock_level     1    fraction     queue length / capacity (dock broadcast)
-    71-73 dock_head      3    one-hot      type at the head of the queue; 0 = empty
-    74-75 robot_type     2    one-hot      kertrolbot, yair
-    76-80 true_pose      5    flag, m, -   (valid, x, y, cos h, sin h) if enabled, else 0
-    81    time           1    fraction     t / max_cycles
+    66-70 contacts       5    flags        at a dock pick point facing it, at a box drop
+                                           point facing it, on a charger, bumper, at a
+                                           dispatch drop point facing it
+    71    dock_level     1    fraction     queue length / capacity (dock broadcast)
+    72-74 dock_head      3    one-hot      type at the head of the queue; 0 = empty
+    75-77 box_stock      3    fraction     stock / capacity of each box (box broadcast;
+                                           1 = full)
+    78-79 robot_type     2    one-hot      kertrolbot, yair
+    80-84 true_pose      5    flag, m, -   (valid, x, y, cos h, sin h) if enabled, else 0
+    85    time           1    fraction     t / max_cycles
     ===== ============== ==== ============ ==============================================
 
     **Action** (``Box(-1, 1, (3,))`` float32): linear velocity as a fraction of the type's top
@@ -74,13 +81,22 @@ class WarehouseParallelEnv(ParallelEnv[str, Any, NDArray[np.float32]]):
     gripper point (body front) is within ``gripper.position_tolerance`` (0.1 m) of the dock's
     pick point, its heading within ``gripper.heading_tolerance_deg`` (20 deg) of the dock's
     facing, and grip is closed; it drops into a box under the same conditions at the box's drop
-    point with grip open. Away from a drop point the gripper refuses to open, so freight is
-    never lost. Agents missing from the action dict get the zero action.
+    point with grip open. A correct delivery adds the freight to the box's stock; a full box
+    refuses the drop (the gripper stays closed, the robot keeps its freight). With an empty
+    gripper, grip closed, at a ``pickable`` box's drop point facing it, the robot takes one item
+    of the box's stock (of the type the box holds most of; ties: the first type). At a dispatch
+    area's drop point, facing it, with grip open, the robot hands its freight over, whatever its
+    type: it leaves the warehouse. Away from these points the gripper refuses to open, so
+    freight is never lost. Agents missing from the action dict get the zero action.
 
     **Rewards** (weights in the scenario's ``rewards``): every live robot gets ``delivery``
-    (+1) per correct delivery by the team in the step; each robot gets its own ``pickup`` (0),
-    ``misdelivery`` (-1) per freight dropped into a box that does not accept it, ``collision``
-    (-0.1) per contact onset, ``battery_out`` (-5) when its battery runs out, and ``step`` (0).
+    (+1) per correct delivery by the team in the step of freight picked at a dock, and
+    ``dispatch`` (+1) per freight the team dispatched; each robot gets its own ``pickup`` (0,
+    picks at docks only), ``misdelivery`` (-1) per freight dropped into a box that does not
+    accept it, ``collision`` (-0.1) per contact onset, ``battery_out`` (-5) when its battery
+    runs out, and ``step`` (0). Freight taken out of a box and dropped into a box again (a
+    relocation) counts as delivered but earns no delivery reward, so stock cannot be moved
+    around for reward: each freight earns at most one delivery and one dispatch reward.
 
     **Episode end.** A robot whose battery runs out stops where it is (an obstacle for the
     others), its actions are ignored, it is ``terminated`` on that step and removed from
@@ -89,17 +105,18 @@ class WarehouseParallelEnv(ParallelEnv[str, Any, NDArray[np.float32]]):
     out of battery.
 
     **Info** at reset: ``start_pose`` (the noisy start pose handed to the robot, x m, y m,
-    heading rad). Per agent and step: ``collisions`` (int, own contact onsets), ``picked``,
-    ``delivered``, ``misdelivered``, ``battery_out``, ``in_contact`` (bools, own), ``arrivals``
-    and ``rejected`` (ints, freight that entered / was turned away by the docks this step). On
-    the last step of an episode ``episode`` holds the end-of-episode metrics (team totals such
-    as ``deliveries``, ``deliveries_per_hour``, ``mean_delivery_time``, ``collisions``,
-    ``battery_outs``, and the agent's own ``robot_*`` figures; see
-    :meth:`WarehouseCore.episode_metrics`).
+    heading rad). Per agent and step: ``collisions`` (int, own contact onsets), ``picked``
+    (at a dock), ``delivered``, ``misdelivered``, ``retrieved`` (took freight out of a box),
+    ``dispatched``, ``battery_out``, ``in_contact`` (bools, own), ``arrivals`` and
+    ``rejected`` (ints, freight that entered / was turned away by the docks this step). On the
+    last step of an episode ``episode`` holds the end-of-episode metrics (team totals such as
+    ``deliveries``, ``relocations``, ``retrievals``, ``dispatches``, ``in_boxes``,
+    ``deliveries_per_hour``, ``mean_delivery_time``, ``collisions``, ``battery_outs``, and the
+    agent's own ``robot_*`` figures; see :meth:`WarehouseCore.episode_metrics`).
 
     **State** (``state()``, ``state_space``): true poses, velocities, charge, alive flags and
-    loads of all robots, dock queues, arrival phase and time, for centralised critics (see
-    :class:`hhamr_env.warehouse.layout.StateLayout`).
+    loads of all robots, dock queues, box stock (total and per freight type), arrival phase and
+    time, for centralised critics (see :class:`hhamr_env.warehouse.layout.StateLayout`).
 
     **Arguments.**
 
@@ -281,6 +298,8 @@ class WarehouseParallelEnv(ParallelEnv[str, Any, NDArray[np.float32]]):
                 "picked": e[K.EV_PICKED] == 1,
                 "delivered": e[K.EV_DELIVERED] == 1,
                 "misdelivered": e[K.EV_MISDELIVERED] == 1,
+                "retrieved": e[K.EV_RETRIEVED] == 1,
+                "dispatched": e[K.EV_DISPATCHED] == 1,
                 "battery_out": e[K.EV_BATTERY_OUT] == 1,
                 "in_contact": e[K.EV_CONTACT] == 1,
                 "arrivals": arrivals,

@@ -1,4 +1,4 @@
-"""Initial worlds: where robots start, their charge, the arrival phase and the dock queues.
+"""Initial worlds: where robots start, their charge, the arrival phase, dock queues, box stock.
 
 The world that is generated is kept apart from how it evolves (as in Jumanji): the core asks a
 generator for the initial state of the envs it resets, so tests and curricula swap generators
@@ -32,6 +32,9 @@ class InitialWorld:
         phase: ``(n,)`` arrival phase index (see :class:`hhamr_env.warehouse.types.Phase`).
         queue: ``(n, n_docks, max_queue)`` freight types waiting, head first, -1 = empty slot.
         queue_len: ``(n, n_docks)`` number of freight waiting.
+        stock: ``(n, n_boxes, n_freight_types)`` freight stored in each box, per type, or None
+            for empty boxes. The core checks it against the boxes' capacities and accepted
+            types.
 
     """
 
@@ -40,6 +43,7 @@ class InitialWorld:
     phase: NDArray[np.int64]
     queue: NDArray[np.int64]
     queue_len: NDArray[np.int64]
+    stock: NDArray[np.int64] | None = None
 
 
 class WorldGenerator(Protocol):
@@ -84,7 +88,9 @@ class ScenarioGenerator:
     already placed (by 5 cm), headings uniform (or ``spawn.heading_deg``). Charge is uniform in
     ``battery.initial`` times the capacity; the phase is ``freight.arrival.initial_phase`` or
     drawn from the stationary law; each dock starts with ``initial_queue`` freight of random
-    types (capped at the capacity).
+    types (capped at the capacity); each box starts with its ``initial_stock`` freight, each of
+    a type drawn uniformly from the types it accepts (no random numbers are drawn for boxes
+    that start empty).
 
     Args:
         scenario: The scenario.
@@ -173,6 +179,13 @@ class ScenarioGenerator:
                 types = (u[..., None] >= self.params.dock_cum[d][None, None, :]).sum(axis=-1)
                 queue[:, d, :k] = np.minimum(types, len(self.wmap.freight_types) - 1)
                 queue_len[:, d] = k
+        stock = np.zeros((n_envs, len(self.wmap.boxes), len(self.wmap.freight_types)), np.int64)
+        for box in self.wmap.boxes:
+            k = int(self.params.box_initial[box.index])
+            if k:
+                draw = rng.integers(len(box.accepts), size=(n_envs, k))
+                for j, ftype in enumerate(box.accepts):
+                    stock[:, box.index, ftype] += (draw == j).sum(axis=1)
         return InitialWorld(
-            pose=pose, battery=battery, phase=phase, queue=queue, queue_len=queue_len
+            pose=pose, battery=battery, phase=phase, queue=queue, queue_len=queue_len, stock=stock
         )

@@ -1,10 +1,10 @@
 """The observation and state layouts: one documented float32 vector per robot.
 
-The layout is fixed by the scenario's robot type table, landmark slots, freight types and docks
-(not by which robots are in the team), so every robot of every type has the same observation
-space; sensors a robot does not have are zero with their validity flag 0. The built-in type
-table is the same in every preset, so presets with the same docks and freight types
-(``factory-4`` and ``hetero-6``) share one layout.
+The layout is fixed by the scenario's robot type table, landmark slots, freight types, docks and
+boxes (not by which robots are in the team), so every robot of every type has the same
+observation space; sensors a robot does not have are zero with their validity flag 0. The
+built-in type table is the same in every preset, so presets with the same docks, boxes and
+freight types (``factory-4`` and ``hetero-6``) share one layout.
 """
 
 from __future__ import annotations
@@ -62,6 +62,7 @@ class ObservationLayout:
         max_landmark_id: Largest landmark id.
         freight_types: Freight type names.
         n_docks: Number of docks.
+        n_boxes: Number of boxes.
         robot_types: Robot type table names.
         odometry_bound: Bound on each odometry increment component (m or rad per step).
         hall_size: Hall width and height (m), for the true-pose bounds.
@@ -80,6 +81,7 @@ class ObservationLayout:
         max_landmark_id: int,
         freight_types: tuple[str, ...],
         n_docks: int,
+        n_boxes: int,
         robot_types: tuple[str, ...],
         odometry_bound: float,
         hall_size: tuple[float, float],
@@ -144,13 +146,14 @@ class ObservationLayout:
             ),
             (
                 "contacts",
-                4,
+                5,
                 0.0,
                 1.0,
                 "flags",
                 "own contact sensors: (at a dock pick point facing the dock, at a box drop "
-                "point facing the box, on a charger, bumper touching something)",
-                (4,),
+                "point facing the box, on a charger, bumper touching something, at a dispatch "
+                "drop point facing the dispatch area)",
+                (5,),
             ),
             (
                 "dock_level",
@@ -170,6 +173,16 @@ class ObservationLayout:
                 "type of the freight at the head of each dock's queue (row per dock, one-hot "
                 "over freight types; all 0 = queue empty), as broadcast by the dock",
                 (n_docks, n_f),
+            ),
+            (
+                "box_stock",
+                n_boxes,
+                0.0,
+                1.0,
+                "fraction",
+                "stock / capacity of each box (1 = full: the box refuses drops), as broadcast "
+                "by the boxes",
+                (n_boxes,),
             ),
             (
                 "robot_type",
@@ -261,23 +274,28 @@ class StateLayout:
 
     Per robot ``i`` (in robot order): x (m), y (m), cos heading, sin heading, linear velocity
     (m/s), angular velocity (rad/s), battery fraction, alive flag, carried type one-hot (F).
-    Then per dock: queue fraction and head type one-hot (F). Then the arrival phase one-hot
-    (heavy, normal, none) and the elapsed episode fraction.
+    Then per dock: queue fraction and head type one-hot (F). Then per box: stock / capacity and
+    the stock of each freight type / capacity (F). Then the arrival phase one-hot (heavy,
+    normal, none) and the elapsed episode fraction.
 
     Args:
         n_robots: Team size.
         n_freight_types: Number of freight types.
         n_docks: Number of docks.
+        n_boxes: Number of boxes.
 
     """
 
-    def __init__(self, n_robots: int, n_freight_types: int, n_docks: int) -> None:
+    def __init__(self, n_robots: int, n_freight_types: int, n_docks: int, n_boxes: int) -> None:
         self.per_robot = 8 + n_freight_types
         self.per_dock = 1 + n_freight_types
+        self.per_box = 1 + n_freight_types
         self.n_robots = n_robots
         self.n_docks = n_docks
+        self.n_boxes = n_boxes
         self.robot_start = 0
         self.dock_start = n_robots * self.per_robot
-        self.phase_start = self.dock_start + n_docks * self.per_dock
+        self.box_start = self.dock_start + n_docks * self.per_dock
+        self.phase_start = self.box_start + n_boxes * self.per_box
         self.time_index = self.phase_start + 3
         self.size = self.time_index + 1

@@ -1,6 +1,7 @@
 """Scenario model: the YAML schema (pydantic), the loader with overrides, and the presets.
 
-A scenario file describes one hall (walls, obstacles, docks, boxes, chargers, landmarks), the
+A scenario file describes one hall (walls, obstacles, docks, boxes, dispatch areas, chargers,
+landmarks), the
 robots (count, types, start poses), the freight arrival process, the battery, the sensors and
 the reward weights. Files live in ``configs/scenarios/``; :func:`scenarios` lists the shipped
 presets and :func:`load_scenario` validates a preset or a file, with overrides::
@@ -31,6 +32,7 @@ __all__ = [
     "ChargerSpec",
     "CircleSpec",
     "ControlSpec",
+    "DispatchSpec",
     "DockSpec",
     "FreightSpec",
     "GripperSpec",
@@ -320,14 +322,23 @@ class DockSpec(_Model):
 
 
 class BoxSpec(_Model):
-    """An unload box.
+    """An unload box that stores the freight delivered into it.
+
+    A correct delivery adds the freight to the box's stock; a full box (stock = ``capacity``)
+    refuses every drop, so the robot keeps its freight. A ``pickable`` box also gives freight
+    back: a robot with an empty gripper at its drop point, facing it, with the grip closed
+    takes one item from the stock (the paper's relocation mission, section 5.3).
 
     Args:
         name: Unique name.
         body: The box's rectangular body (an obstacle), or None.
-        drop_point: Where the robot's gripper must be to drop (m).
-        facing_deg: Heading the robot must have to drop (degrees).
+        drop_point: Where the robot's gripper must be to drop or take freight (m).
+        facing_deg: Heading the robot must have to drop or take freight (degrees).
         accepts: Freight type names this box accepts.
+        capacity: Number of freight the box holds.
+        pickable: Whether robots may take freight out of the box.
+        initial_stock: Freight in the box at reset (at most ``capacity``), each of a type drawn
+            uniformly from ``accepts``; it counts as arrived in the freight balance.
 
     """
 
@@ -336,6 +347,40 @@ class BoxSpec(_Model):
     drop_point: Vec2
     facing_deg: float
     accepts: tuple[str, ...] = Field(min_length=1)
+    capacity: int = Field(default=16, ge=1, le=100_000)
+    pickable: bool = False
+    initial_stock: int = Field(default=0, ge=0)
+
+    @model_validator(mode="after")
+    def _stock_fits(self) -> BoxSpec:
+        if self.initial_stock > self.capacity:
+            raise ValueError(
+                f"initial_stock {self.initial_stock} exceeds capacity {self.capacity}; lower "
+                "initial_stock or raise capacity"
+            )
+        return self
+
+
+class DispatchSpec(_Model):
+    """A dispatch area: the outbound dock where freight leaves the warehouse.
+
+    A robot carrying freight whose gripper is at ``drop_point``, facing ``facing_deg``, with
+    the grip open, hands the freight over: it is dispatched (removed from the warehouse),
+    whatever its type.
+
+    Args:
+        name: Unique name.
+        body: The area's rectangular body (an obstacle, e.g. a conveyor or a truck bay), or
+            None.
+        drop_point: Where the robot's gripper must be to hand freight over (m).
+        facing_deg: Heading the robot must have to hand freight over (degrees).
+
+    """
+
+    name: str
+    body: RectSpec | None = None
+    drop_point: Vec2
+    facing_deg: float
 
 
 class ChargerSpec(_Model):
@@ -591,13 +636,22 @@ class SensorsSpec(_Model):
 class RewardSpec(_Model):
     """Reward weights.
 
-    Each robot's reward per step is ``delivery * (correct deliveries by the whole team this
-    step) + pickup * (own pick-up) + misdelivery * (own misdelivery) + collision * (own
-    contact onsets) + battery_out * (own battery ran out) + step``.
+    Each robot's reward per step is ``delivery * (correct deliveries of dock freight by the
+    whole team this step) + dispatch * (dispatches by the whole team this step) + pickup *
+    (own pick-up at a dock) + misdelivery * (own misdelivery) + collision * (own contact
+    onsets) + battery_out * (own battery ran out) + step``.
+
+    Freight taken out of a box and dropped into a box again (a relocation) is a correct
+    delivery but earns no delivery reward: each freight is rewarded once for reaching a box and
+    once for leaving through a dispatch area, so moving stock around cannot farm reward.
 
     Args:
-        delivery: Team reward per correct delivery, given to every robot alive at the step.
-        pickup: Own reward per pick-up (shaping; 0 by default).
+        delivery: Team reward per correct delivery of freight picked at a dock, given to every
+            robot alive at the step.
+        dispatch: Team reward per freight dispatched (handed over at a dispatch area), given to
+            every robot alive at the step.
+        pickup: Own reward per pick-up at a dock (shaping; 0 by default; taking freight out of
+            a box earns nothing).
         misdelivery: Own reward per misdelivery (negative = penalty).
         collision: Own reward per contact onset.
         battery_out: Own reward when the battery runs out.
@@ -606,6 +660,7 @@ class RewardSpec(_Model):
     """
 
     delivery: float = 1.0
+    dispatch: float = 1.0
     pickup: float = 0.0
     misdelivery: float = -1.0
     collision: float = -0.1
@@ -659,6 +714,7 @@ class Scenario(_Model):
         obstacles: Shelves (``kind: rect``) and pillars (``kind: circle``).
         docks: Loading docks (at least one).
         boxes: Unload boxes (at least one).
+        dispatch: Dispatch areas, where freight leaves the warehouse (optional).
         chargers: Charging pads.
         landmarks: Landmarks.
         freight: Freight types and arrivals.
@@ -682,6 +738,7 @@ class Scenario(_Model):
     obstacles: tuple[ObstacleSpec, ...] = ()
     docks: tuple[DockSpec, ...] = Field(min_length=1)
     boxes: tuple[BoxSpec, ...] = Field(min_length=1)
+    dispatch: tuple[DispatchSpec, ...] = ()
     chargers: tuple[ChargerSpec, ...] = ()
     landmarks: tuple[LandmarkSpec, ...] = ()
     freight: FreightSpec
@@ -731,6 +788,7 @@ class Scenario(_Model):
         groups: tuple[tuple[str, list[str]], ...] = (
             ("docks", [d.name for d in self.docks]),
             ("boxes", [b.name for b in self.boxes]),
+            ("dispatch", [a.name for a in self.dispatch]),
         )
         for group, items in groups:
             for k, name in enumerate(items):
@@ -776,6 +834,8 @@ class Scenario(_Model):
             raise ValueError(
                 f"freight.types {orphan} are accepted by no box: add them to some boxes.*.accepts"
             )
+        for k, area in enumerate(self.dispatch):
+            inside(area.drop_point, f"dispatch.{k}.drop_point")
         for k, ch in enumerate(self.chargers):
             inside(ch.center, f"chargers.{k}.center")
         ids = [lm.id for lm in self.landmarks]

@@ -24,6 +24,7 @@ __all__ = [
     "Box",
     "Charger",
     "Circle",
+    "Dispatch",
     "Dock",
     "Landmark",
     "ObsMode",
@@ -150,12 +151,20 @@ class Dock:
 class Box:
     """An unload box: freight dropped here is delivered if the box accepts its type.
 
+    A delivered freight joins the box's stock (counted per freight type); a full box refuses
+    every drop (the gripper stays closed and the robot keeps its freight). From a ``pickable``
+    box a robot with an empty gripper takes one item of the stock under the same conditions as
+    a pick at a dock: gripper point within the position tolerance of ``drop_point``, heading
+    within the heading tolerance of ``facing``, grip command closed.
+
     Args:
         name: Box name.
         index: Box index (order in the scenario).
-        drop_point: Where the gripper must be to drop (m).
-        facing: Heading the robot must have to drop (rad).
+        drop_point: Where the gripper must be to drop or take freight (m).
+        facing: Heading the robot must have to drop or take freight (rad).
         accepts: Freight type indices this box accepts; any other type is a misdelivery.
+        capacity: Number of freight the box holds.
+        pickable: Whether robots may take freight out of the box.
 
     """
 
@@ -164,6 +173,30 @@ class Box:
     drop_point: tuple[float, float]
     facing: float
     accepts: tuple[int, ...]
+    capacity: int = 16
+    pickable: bool = False
+
+
+@dataclass(frozen=True, slots=True)
+class Dispatch:
+    """A dispatch area (outbound dock): freight handed over here leaves the warehouse.
+
+    A robot carrying freight dispatches it, whatever its type, when its gripper point is within
+    the position tolerance of ``drop_point``, its heading within the heading tolerance of
+    ``facing``, and its grip command is open.
+
+    Args:
+        name: Dispatch area name.
+        index: Dispatch area index (order in the scenario).
+        drop_point: Where the gripper must be to hand freight over (m).
+        facing: Heading the robot must have to hand freight over (rad).
+
+    """
+
+    name: str
+    index: int
+    drop_point: tuple[float, float]
+    facing: float
 
 
 @dataclass(frozen=True, slots=True)
@@ -214,9 +247,10 @@ def _ro(a: NDArray[Any]) -> NDArray[Any]:
 class WarehouseMap:
     """The static geometry of a hall, simulator-free: a controller may use it as its prior map.
 
-    Obstacles are axis-aligned rectangles (interior walls, shelves, dock and box bodies) and
-    circles (pillars); the hall boundary ``[0, width] x [0, height]`` is a wall. Docks, boxes,
-    chargers and landmarks are listed with their indices as used in observations.
+    Obstacles are axis-aligned rectangles (interior walls, shelves, dock, box and dispatch
+    bodies) and circles (pillars); the hall boundary ``[0, width] x [0, height]`` is a wall.
+    Docks, boxes, dispatch areas, chargers and landmarks are listed with their indices as used
+    in observations.
 
     Args:
         width: Hall size along x (m).
@@ -228,6 +262,7 @@ class WarehouseMap:
         chargers: Charging pads.
         landmarks: Landmarks.
         freight_types: Freight type names; a type's index is its position here.
+        dispatch: Dispatch areas (outbound docks).
 
     """
 
@@ -240,6 +275,7 @@ class WarehouseMap:
     chargers: tuple[Charger, ...]
     landmarks: tuple[Landmark, ...]
     freight_types: tuple[str, ...]
+    dispatch: tuple[Dispatch, ...] = ()
     _arrays: dict[str, NDArray[Any]] = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -349,8 +385,19 @@ class WarehouseMap:
                     "drop_point": list(b.drop_point),
                     "facing": b.facing,
                     "accepts": list(b.accepts),
+                    "capacity": b.capacity,
+                    "pickable": b.pickable,
                 }
                 for b in self.boxes
+            ],
+            "dispatch": [
+                {
+                    "name": a.name,
+                    "index": a.index,
+                    "drop_point": list(a.drop_point),
+                    "facing": a.facing,
+                }
+                for a in self.dispatch
             ],
             "chargers": [
                 {"name": c.name, "index": c.index, "x": c.x, "y": c.y, "radius": c.radius}
@@ -371,7 +418,7 @@ class StepEvents:
             contact counts once; one that touches, leaves and touches again counts twice).
         picked: ``(n_envs, n_robots)`` flag, the robot picked a freight at a dock.
         delivered: ``(n_envs, n_robots)`` flag, the robot dropped its freight into a box that
-            accepts its type.
+            accepts its type (it joins the box's stock).
         misdelivered: ``(n_envs, n_robots)`` flag, the robot dropped its freight into a box
             that does not accept its type.
         battery_out: ``(n_envs, n_robots)`` flag, the robot's battery ran out this step.
@@ -380,6 +427,10 @@ class StepEvents:
         arrivals: ``(n_envs, n_docks)`` int, freight that arrived and entered the dock queue.
         rejected: ``(n_envs, n_docks)`` int, freight that arrived at a full dock and was
             turned away (never enters the conservation balance).
+        retrieved: ``(n_envs, n_robots)`` flag, the robot took a freight out of a pickable
+            box's stock.
+        dispatched: ``(n_envs, n_robots)`` flag, the robot handed its freight over at a
+            dispatch area (it left the warehouse).
 
     """
 
@@ -391,3 +442,5 @@ class StepEvents:
     in_contact: NDArray[np.int64]
     arrivals: NDArray[np.int64]
     rejected: NDArray[np.int64]
+    retrieved: NDArray[np.int64]
+    dispatched: NDArray[np.int64]

@@ -22,6 +22,7 @@ from hhamr_env.warehouse.types import (
     Box,
     Charger,
     Circle,
+    Dispatch,
     Dock,
     Landmark,
     Rect,
@@ -38,8 +39,8 @@ def build_map(sc: Scenario) -> WarehouseMap:
         sc: The scenario.
 
     Returns:
-        The map: interior walls, shelves, dock and box bodies become rectangles (in that
-        order), pillars circles.
+        The map: interior walls, shelves, dock, box and dispatch bodies become rectangles (in
+        that order), pillars circles.
 
     """
     types = list(sc.freight.types)
@@ -84,6 +85,20 @@ def build_map(sc: Scenario) -> WarehouseMap:
                 drop_point=(float(b.drop_point[0]), float(b.drop_point[1])),
                 facing=math.radians(b.facing_deg),
                 accepts=tuple(types.index(t) for t in b.accepts),
+                capacity=b.capacity,
+                pickable=b.pickable,
+            )
+        )
+    dispatch: list[Dispatch] = []
+    for k, a in enumerate(sc.dispatch):
+        if a.body is not None:
+            rects.append(Rect(a.name, *a.body.bounds()))
+        dispatch.append(
+            Dispatch(
+                name=a.name,
+                index=k,
+                drop_point=(float(a.drop_point[0]), float(a.drop_point[1])),
+                facing=math.radians(a.facing_deg),
             )
         )
     chargers = tuple(
@@ -100,6 +115,7 @@ def build_map(sc: Scenario) -> WarehouseMap:
         chargers=chargers,
         landmarks=landmarks,
         freight_types=tuple(types),
+        dispatch=tuple(dispatch),
     )
 
 
@@ -137,6 +153,16 @@ def _check_geometry(sc: Scenario, wmap: WarehouseMap, radii: dict[str, float]) -
                 raise ScenarioError(
                     f"invalid scenario {src!r}: boxes.{k}.drop_point {list(b.drop_point)} is not "
                     f"reachable by a {tname} robot (radius {r} m); move it away from the box body"
+                )
+        for k, a in enumerate(wmap.dispatch):
+            cx = a.drop_point[0] - r * math.cos(a.facing)
+            cy = a.drop_point[1] - r * math.sin(a.facing)
+            if clearance(wmap, cx, cy) < r - 1e-9:
+                raise ScenarioError(
+                    f"invalid scenario {src!r}: dispatch.{k}.drop_point {list(a.drop_point)} is "
+                    f"not reachable by a {tname} robot (radius {r} m): with its gripper there and "
+                    f"heading {math.degrees(a.facing):g} deg its body would overlap an obstacle; "
+                    "move the drop point away from the dispatch body"
                 )
     for k, c in enumerate(wmap.chargers):
         if clearance(wmap, c.x, c.y) < 0:
@@ -190,6 +216,11 @@ class CoreParams:
         box_drop: ``(n_boxes, 2)`` drop points.
         box_facing: ``(n_boxes,)`` facings (rad).
         box_accepts: ``(n_boxes, n_freight_types)`` acceptance table.
+        box_cap: ``(n_boxes,)`` capacities.
+        box_pickable: ``(n_boxes,)`` whether robots may take freight out of each box.
+        box_initial: ``(n_boxes,)`` stock at reset.
+        disp_drop: ``(n_dispatch, 2)`` dispatch drop points.
+        disp_facing: ``(n_dispatch,)`` dispatch facings (rad).
         phase_cum: ``(3, 3)`` cumulative one-step phase transition probabilities.
         phase_stationary: ``(3,)`` stationary phase distribution.
         obs_lo: Observation lower bounds (float64 copy of the float32 bounds).
@@ -227,6 +258,11 @@ class CoreParams:
     box_drop: NDArray[np.float64]
     box_facing: NDArray[np.float64]
     box_accepts: NDArray[np.bool_]
+    box_cap: NDArray[np.int64]
+    box_pickable: NDArray[np.bool_]
+    box_initial: NDArray[np.int64]
+    disp_drop: NDArray[np.float64]
+    disp_facing: NDArray[np.float64]
     phase_cum: NDArray[np.float64]
     phase_stationary: NDArray[np.float64]
     obs_lo: NDArray[np.float64]
@@ -245,7 +281,8 @@ class CoreParams:
             self.robot_type, self.rp, self.n_rays, self.ray_cos, self.ray_sin, self.ray_range,
             self.ray_noise, self.ray_slot, self.fp, self.ip, self.rects, self.circles,
             self.landmarks, self.chargers, self.dock_pick, self.dock_facing, self.dock_cap,
-            self.box_drop, self.box_facing, self.obs_lo, self.obs_hi,
+            self.box_drop, self.box_facing, self.box_cap, self.disp_drop, self.disp_facing,
+            self.obs_lo, self.obs_hi,
         )  # fmt: skip
 
     def step_args(self) -> tuple[Any, ...]:
@@ -254,8 +291,9 @@ class CoreParams:
             self.robot_type, self.rp, self.n_rays, self.ray_cos, self.ray_sin, self.ray_range,
             self.ray_noise, self.ray_slot, self.fp, self.ip, self.rects, self.circles,
             self.landmarks, self.chargers, self.dock_pick, self.dock_facing, self.dock_cap,
-            self.dock_cum, self.box_drop, self.box_facing, self.box_accepts, self.phase_cum,
-            self.obs_lo, self.obs_hi,
+            self.dock_cum, self.box_drop, self.box_facing, self.box_accepts, self.box_cap,
+            self.box_pickable, self.disp_drop, self.disp_facing, self.phase_cum, self.obs_lo,
+            self.obs_hi,
         )  # fmt: skip
 
 
@@ -339,6 +377,7 @@ def build_params(sc: Scenario, wmap: WarehouseMap) -> CoreParams:
         max_landmark_id=max([1, *(lmk.id for lmk in wmap.landmarks)]),
         freight_types=wmap.freight_types,
         n_docks=n_d,
+        n_boxes=len(wmap.boxes),
         robot_types=type_names,
         odometry_bound=float(max(math.pi, 4.0 * vmax * dt)),
         hall_size=(wmap.width, wmap.height),
@@ -422,6 +461,7 @@ def build_params(sc: Scenario, wmap: WarehouseMap) -> CoreParams:
     fp[K.F_ODO_TF] = odo.trans_noise_floor
     fp[K.F_ODO_RF] = odo.rot_noise_floor
     fp[K.F_W_DELIVERY] = rw.delivery
+    fp[K.F_W_DISPATCH] = rw.dispatch
     fp[K.F_W_PICKUP] = rw.pickup
     fp[K.F_W_MIS] = rw.misdelivery
     fp[K.F_W_COLL] = rw.collision
@@ -446,6 +486,7 @@ def build_params(sc: Scenario, wmap: WarehouseMap) -> CoreParams:
     ip[K.I_CONTACT] = layout["contacts"].start
     ip[K.I_DLEVEL] = layout["dock_level"].start
     ip[K.I_DHEAD] = layout["dock_head"].start
+    ip[K.I_BSTOCK] = layout["box_stock"].start
     ip[K.I_TYPE] = layout["robot_type"].start
     ip[K.I_POSE] = layout["true_pose"].start
     ip[K.I_TIME] = layout["time"].start
@@ -494,13 +535,20 @@ def build_params(sc: Scenario, wmap: WarehouseMap) -> CoreParams:
         box_drop=_ro(np.array([b.drop_point for b in wmap.boxes], dtype=np.float64)),
         box_facing=_ro(np.array([b.facing for b in wmap.boxes], dtype=np.float64)),
         box_accepts=_ro(box_accepts),
+        box_cap=_ro(np.array([b.capacity for b in wmap.boxes], dtype=np.int64)),
+        box_pickable=_ro(np.array([b.pickable for b in wmap.boxes], dtype=np.bool_)),
+        box_initial=_ro(np.array([b.initial_stock for b in sc.boxes], dtype=np.int64)),
+        disp_drop=_ro(
+            np.array([a.drop_point for a in wmap.dispatch], dtype=np.float64).reshape(-1, 2)
+        ),
+        disp_facing=_ro(np.array([a.facing for a in wmap.dispatch], dtype=np.float64)),
         phase_cum=_ro(phase_cum),
         phase_stationary=_ro(stationary),
         obs_lo=_ro(layout.low.astype(np.float64)),
         obs_hi=_ro(layout.high.astype(np.float64)),
         n_noise=n_noise,
         layout=layout,
-        state_layout=StateLayout(sc.robots.count, n_f, n_d),
+        state_layout=StateLayout(sc.robots.count, n_f, n_d, len(wmap.boxes)),
         substeps=substeps,
         max_queue=max(d.capacity for d in wmap.docks),
         team_types=team,

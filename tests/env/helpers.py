@@ -7,12 +7,16 @@ from typing import Any
 
 import numpy as np
 
+from hhamr_env.warehouse.core import WarehouseCore
 from hhamr_env.warehouse.generator import InitialWorld
 from hhamr_env.warehouse.scenario import Scenario, load_scenario
 
 
 class FixedWorld:
-    """A generator that always starts from the same poses, charges and dock queues."""
+    """A generator that always starts from the same poses, charges, dock queues and box stock.
+
+    ``stock`` is one row per box of per-freight-type counts (None: empty boxes).
+    """
 
     def __init__(
         self,
@@ -21,12 +25,14 @@ class FixedWorld:
         queue: list[list[int]] | None = None,
         max_queue: int = 4,
         phase: int = 1,
+        stock: list[list[int]] | None = None,
     ) -> None:
         self.poses = np.array([(x, y, math.radians(h)) for x, y, h in poses])
         self.battery = np.array(battery if battery is not None else [100.0] * len(poses))
         self.queue = queue if queue is not None else [[]]
         self.max_queue = max_queue
         self.phase = phase
+        self.stock = None if stock is None else np.array(stock, dtype=np.int64)
 
     def __call__(self, rng: np.random.Generator, n_envs: int) -> InitialWorld:
         n_d = len(self.queue)
@@ -41,7 +47,20 @@ class FixedWorld:
             phase=np.full(n_envs, self.phase, dtype=np.int64),
             queue=q,
             queue_len=ql,
+            stock=None if self.stock is None else np.repeat(self.stock[None], n_envs, axis=0),
         )
+
+
+def turn_to(core: WarehouseCore, heading: float, grip: float) -> None:
+    """Turn robot 0 of env 0 on the spot to ``heading`` (rad) with a fixed grip command."""
+    for _ in range(200):
+        err = math.remainder(heading - core.true_pose[0, 0, 2], 2 * math.pi)
+        if abs(err) < 0.06:
+            return
+        act = np.zeros((1, core.n_robots, 3))
+        act[0, 0] = (0.0, 0.2 * np.sign(err), grip)
+        core.step(act)
+    raise AssertionError("did not reach the heading")  # pragma: no cover
 
 
 def quiet_tiny(**overrides: Any) -> Scenario:
@@ -62,12 +81,14 @@ def quiet_tiny(**overrides: Any) -> Scenario:
     return load_scenario("tiny", **base)
 
 
-def pick_drop_scenario(accepts: str = "A", **overrides: Any) -> Scenario:
+def pick_drop_scenario(accepts: str = "A", dispatch: bool = False, **overrides: Any) -> Scenario:
     """A hall where a robot at the dock's pick point reaches a box by turning on the spot.
 
     The dock faces west (robot heading 180 deg) with its pick point at (1.0, 2.0); a kertrolbot
     (radius 0.15) there has its centre at (1.15, 2.0). Turning to heading 0 puts its gripper at
-    (1.30, 2.0): the drop point of a box facing east.
+    (1.30, 2.0): the drop point of a box facing east. With ``dispatch``, turning to heading
+    -90 deg puts it at (1.15, 1.85): the drop point of a dispatch area facing south, whose body
+    spans x in [1.0, 1.3], y in [1.4, 1.7] (0.3 m from the robot centre).
     """
     data: dict[str, Any] = {
         "name": "pick-drop",
@@ -96,6 +117,16 @@ def pick_drop_scenario(accepts: str = "A", **overrides: Any) -> Scenario:
                 "accepts": ["A", "B"],
             },
         ],
+        "dispatch": [
+            {
+                "name": "dispatch",
+                "body": {"center": [1.15, 1.55], "size": [0.3, 0.3]},
+                "drop_point": [1.15, 1.85],
+                "facing_deg": -90.0,
+            }
+        ]
+        if dispatch
+        else [],
         "chargers": [{"name": "charger", "center": [3.0, 0.5], "radius": 0.3}],
         "landmarks": [{"id": 0, "position": [0.05, 0.05]}],
         "freight": {

@@ -86,6 +86,15 @@ def test_state_layout() -> None:
     phase = st[0, sl.phase_start : sl.phase_start + 3]
     assert phase.sum() == 1.0 and phase[core.phase[0]] == 1.0
     assert st[0, sl.dock_start] == pytest.approx(core.queue_len[0, 0] / 8)
+    # per box: stock / capacity, then per type (A, B, C) / capacity; 3 boxes after the dock
+    assert sl.per_box == 4 and sl.box_start == sl.dock_start + 4
+    assert sl.phase_start == sl.box_start + 3 * 4
+    # 4 robots x 11 + 1 dock x 4 + 3 boxes x 4 + 3 phase + 1 time = 64
+    assert sl.size == core.state_dim == 64
+    np.testing.assert_array_equal(st[:, sl.box_start : sl.phase_start], 0.0)  # boxes start empty
+    core._stock[1, 2, 2] = 4  # box_C holds 4 C of 16
+    st = core.state()
+    np.testing.assert_allclose(st[1, sl.box_start + 2 * 4 : sl.phase_start], [0.25, 0.0, 0.0, 0.25])
 
 
 def test_ground_truth_is_read_only() -> None:

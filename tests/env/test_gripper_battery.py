@@ -9,7 +9,7 @@ import pytest
 
 import hhamr_env
 from hhamr_env.warehouse.core import WarehouseCore
-from tests.env.helpers import FixedWorld, pick_drop_scenario, quiet_tiny
+from tests.env.helpers import FixedWorld, pick_drop_scenario, quiet_tiny, turn_to
 
 # Robot 0 starts at the pick pose: centre (1.15, 2.0), heading 180 deg, gripper at (1.0, 2.0).
 AT_PICK = (1.15, 2.0, 180.0)
@@ -29,23 +29,13 @@ def _act(r0, r1=(0.0, 0.0, 0.0)) -> np.ndarray:
     return np.array([[r0, r1]], dtype=np.float64)
 
 
-def _turn_to(core: WarehouseCore, heading: float, grip: float) -> None:
-    for _ in range(200):
-        err = math.remainder(heading - core.true_pose[0, 0, 2], 2 * math.pi)
-        if abs(err) < 0.06:
-            break
-        core.step(_act((0.0, 0.2 * np.sign(err), grip)))
-    else:  # pragma: no cover - the loop always converges
-        raise AssertionError("did not reach the heading")
-
-
 def test_no_pick_with_open_grip_or_wrong_heading() -> None:
     core = _core()
     res = core.step(_act((0, 0, -1)))
     assert not res.events.picked[0, 0] and core.load[0, 0] == -1
     layout = core.layout
     assert core.obs[0, 0, layout["contacts"].start] == 1.0  # at the pick point, facing the dock
-    _turn_to(core, math.radians(90), grip=-1)
+    turn_to(core, math.radians(90), grip=-1)
     res = core.step(_act((0, 0, 1)))
     assert not res.events.picked[0, 0] and core.load[0, 0] == -1
     assert core.obs[0, 0, layout["contacts"].start] == 0.0
@@ -63,7 +53,7 @@ def test_full_pick_and_drop() -> None:
     assert core.queue_len[0, 0] == 0
     assert core.obs[0, 0, layout["load"].start] == 1.0
     assert core.obs[0, 0, layout["dock_level"].start] == 0.0
-    _turn_to(core, 0.0, grip=1)
+    turn_to(core, 0.0, grip=1)
     assert core.load[0, 0] == 0  # still carrying while turning
     assert core.obs[0, 0, layout["contacts"].start + 1] == 1.0  # at the box drop point
     res = core.step(_act((0, 0, -1)))
@@ -83,7 +73,7 @@ def test_full_pick_and_drop() -> None:
 def test_misdelivery_penalises_only_the_robot() -> None:
     core = _core(accepts="B", **{"boxes.1.accepts": ["A"]})
     core.step(_act((0, 0, 1)))
-    _turn_to(core, 0.0, grip=1)
+    turn_to(core, 0.0, grip=1)
     res = core.step(_act((0, 0, -1)))
     assert res.events.misdelivered[0, 0] and not res.events.delivered[0, 0]
     np.testing.assert_allclose(res.rewards[0], [-1.0, 0.0])
@@ -94,7 +84,7 @@ def test_misdelivery_penalises_only_the_robot() -> None:
 def test_gripper_refuses_to_open_away_from_a_box() -> None:
     core = _core()
     core.step(_act((0, 0, 1)))
-    _turn_to(core, math.radians(90), grip=1)
+    turn_to(core, math.radians(90), grip=1)
     for _ in range(3):
         res = core.step(_act((0, 0, -1)))
         assert not res.events.delivered[0, 0] and not res.events.misdelivered[0, 0]

@@ -57,9 +57,12 @@ def test_random_run_invariants(scenario: str, n_envs: int, steps: int, overrides
         assert (d[:, iu[0], iu[1]] >= rsum[iu] - ROBOT_TOL).all()
         # freight conservation at every step
         bal = core.freight_balance()
-        total = bal["waiting"] + bal["carried"] + bal["delivered"] + bal["misdelivered"]
+        total = (bal["waiting"] + bal["carried"] + bal["in_boxes"] + bal["dispatched"]) + bal[
+            "misdelivered"
+        ]
         np.testing.assert_array_equal(bal["arrived"], total)
         assert (core.queue_len <= core.params.dock_cap).all()
+        assert (core.box_stock <= core.params.box_cap).all()
         # battery never rises away from a charger (envs that were not reset this step)
         keep = ~res.done
         on = np.zeros(core.battery.shape, dtype=bool)
@@ -84,3 +87,64 @@ def test_truncation_exactly_at_max_cycles() -> None:
         res = core.step(np.zeros((2, 2, 3)))
         assert res.truncated.all() == (step % 7 == 0)
         assert not res.terminated.any()
+
+
+def test_conservation_with_box_stock_retrievals_and_dispatch() -> None:
+    # tiny with very wide gripper tolerances (1.2 m, any heading) so that random actions (held
+    # for two steps, mostly forward) often pick at the dock, drop into boxes, take freight out
+    # of them and hand freight over at the dispatch area. Both boxes are pickable; box_A
+    # (capacity 2) starts with 1 A, box_B (capacity 2) starts full with 2 B. Heavy arrivals keep
+    # the dock busy; two episodes of 400 steps per env (auto-reset included).
+    n_envs, steps = 32, 800
+    core = WarehouseCore(
+        "tiny",
+        n_envs,
+        seed=3,
+        max_cycles=400,
+        **{
+            "gripper.position_tolerance": 1.2,
+            "gripper.heading_tolerance_deg": 180.0,
+            "freight.arrival.initial_phase": "heavy",
+            "freight.arrival.phases.heavy.mean_duration": 1e9,
+            "boxes.0.pickable": True,
+            "boxes.0.capacity": 2,
+            "boxes.0.initial_stock": 1,
+            "boxes.1.pickable": True,
+            "boxes.1.capacity": 2,
+            "boxes.1.initial_stock": 2,
+        },
+    )
+    core.reset()
+    rng = np.random.default_rng(8)
+    totals = dict.fromkeys(("picked", "delivered", "misdelivered", "retrieved", "dispatched"), 0)
+    full_a = 0
+    a = np.zeros((n_envs, 2, 3))
+    for k in range(steps):
+        if k % 2 == 0:
+            a = rng.uniform(-1, 1, (n_envs, 2, 3))
+            a[..., 0] = rng.uniform(-0.2, 1.0, (n_envs, 2))
+        a[..., 2] = rng.uniform(-1, 1, (n_envs, 2))
+        res = core.step(a)
+        ev = res.events
+        for name in totals:
+            totals[name] += int(getattr(ev, name).sum())
+        bal = core.freight_balance()
+        np.testing.assert_array_equal(
+            bal["arrived"],
+            bal["waiting"] + bal["carried"] + bal["in_boxes"] + bal["dispatched"]
+            + bal["misdelivered"],
+        )  # fmt: skip
+        # 1 + 2 items at reset: in_boxes = 3 + delivered - retrieved, per env
+        np.testing.assert_array_equal(bal["in_boxes"], 3 + bal["delivered"] - bal["retrieved"])
+        stock = core.stock
+        assert (stock >= 0).all() and (stock.sum(axis=2) <= 2).all()
+        # box_A holds only A, box_B only B (misdelivered freight never enters a stock)
+        assert (stock[:, 0, 1] == 0).all() and (stock[:, 1, 0] == 0).all()
+        full_a += int((stock[:, 0, 0] == 2).sum())
+        # the box broadcast is stock / capacity, the same for every robot
+        frac = core.obs[..., core.layout["box_stock"].slice]
+        np.testing.assert_allclose(frac, np.repeat(stock.sum(axis=2)[:, None] / 2, 2, axis=1))
+        # the origin is a box only while carrying
+        assert not ((core.load_origin >= 0) & (core.load < 0)).any()
+    assert all(v > 0 for v in totals.values()), totals
+    assert full_a > 0  # box_A filled up, so drops were refused at some point

@@ -95,7 +95,9 @@ def test_same_layout_for_factory_and_hetero() -> None:
     f = hhamr_env.parallel_env("factory-4")
     h = hhamr_env.parallel_env("hetero-6")
     assert f.core.layout.names() == h.core.layout.names()
-    assert f.core.obs_dim == h.core.obs_dim == 82
+    # 1 + 8 IR + 1 + 32 laser + 16 landmarks + 3 odometry + 1 battery + 1 gripper + 3 load
+    # + 5 contacts + 1 dock level + 3 dock head + 3 box stock + 2 robot type + 5 pose + 1 time
+    assert f.core.obs_dim == h.core.obs_dim == 86
 
 
 def test_arguments_validated() -> None:
@@ -157,3 +159,25 @@ def test_card_table_matches_layout() -> None:
             f"{field.start}" if field.size == 1 else f"{field.start}-{field.start + field.size - 1}"
         )
         assert rows.get(field.name) == idx, (field.name, rows.get(field.name), idx)
+
+
+def test_layout_has_box_stock_and_dispatch_contact() -> None:
+    layout = hhamr_env.parallel_env("factory-4").core.layout
+    contacts = layout["contacts"]
+    assert contacts.size == 5 and contacts.description.endswith("facing the dispatch area)")
+    assert layout["box_stock"].size == 3 and layout["box_stock"].shape == (3,)
+    names = layout.names()
+    assert names.index("box_stock") == names.index("dock_head") + 1
+    # hall-32: 4 boxes
+    assert hhamr_env.WarehouseCore("hall-32", 1).layout["box_stock"].size == 4
+
+
+def test_environment_docs_match_the_card_and_layout() -> None:
+    import inspect
+    from pathlib import Path
+
+    text = (Path(__file__).parents[2] / "docs" / "environment.md").read_text(encoding="utf-8")
+    card = inspect.cleandoc(WarehouseParallelEnv.__doc__ or "")
+    table = hhamr_env.parallel_env("factory-4").core.layout.markdown_table()
+    assert f"```text\n{card}\n```" in text, "docs/environment.md: regenerate the card"
+    assert table in text, "docs/environment.md: regenerate the observation table"

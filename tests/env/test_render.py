@@ -15,7 +15,7 @@ from pettingzoo.test import render_test
 import hhamr_env
 from hhamr_env.render import FREIGHT_COLOURS, Renderer, attach, record_video
 from hhamr_env.render.canvas import Canvas
-from hhamr_env.render.renderer import CHARGER, DOCK, HEADER_INK, IR_RAY, WALL
+from hhamr_env.render.renderer import CHARGER, DISPATCH, DOCK, HEADER_INK, INK, IR_RAY, WALL
 from hhamr_env.warehouse.generator import InitialWorld
 
 
@@ -151,6 +151,37 @@ def test_static_hall_and_dock_queue(factory_core: hhamr_env.WarehouseCore) -> No
         assert np.all(body == FREIGHT_COLOURS[t], axis=2).sum() == 36 * count
     # the status line has text
     assert np.all(frame[:18] == HEADER_INK, axis=2).sum() > 50
+
+
+def test_dispatch_area_and_box_stock_label() -> None:
+    core = hhamr_env.WarehouseCore("factory-4", 1, seed=0)
+    core.generator = _Scripted(POSES, queue=[], cap=8)
+    core.reset(0)
+    r = Renderer(core)
+    empty = r.render()
+    assert empty is not None
+    cv = r.canvas()
+    # factory-4's dispatch body spans x in [4.4, 5.6], y in [7.7, 8.0]; (4.5, 7.8) is off the
+    # "OUT" label
+    assert tuple(empty[cv.pixel_of(4.5, 7.8)]) == tuple(DISPATCH)
+    # box_A's label "0/16+" sits above its body (top edge y = 2.0), right-aligned with it
+    row, col = cv.pixel_of(9.7, 2.0)
+    label = (slice(row - 12, row - 1), slice(col - 40, col + 20))
+    before = np.all(empty[label] == INK, axis=2)
+    assert before.sum() > 20
+    core._stock[0, 0, 0] = 5
+    frame = r.render()
+    assert frame is not None
+    after = np.all(frame[label] == INK, axis=2)
+    assert before.sum() > 20 and not np.array_equal(before, after)  # "5/16+" now
+    # the status line mentions dispatched freight only when there are dispatch areas
+    bare = hhamr_env.WarehouseCore("tiny", 1, seed=0, dispatch=[])
+    bare.reset(0)
+    with_area = hhamr_env.WarehouseCore("tiny", 1, seed=0)
+    with_area.reset(0)
+    headers = [Renderer(c).render() for c in (bare, with_area)]
+    ink = [np.all(h[:18] == HEADER_INK, axis=2).sum() for h in headers if h is not None]
+    assert ink[1] > ink[0]
 
 
 def test_rays_and_overlay(factory_core: hhamr_env.WarehouseCore) -> None:

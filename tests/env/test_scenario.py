@@ -87,11 +87,44 @@ def test_override_errors_name_field_and_allowed() -> None:
         ({"obstacles.0.kind": "triangle"}, r"obstacles.0"),
         ({"robot_types.kertrolbot.laser": {"count": 4, "range": 2.0, "fov_deg": 90.0}}, r"'laser'"),
         ({"robot_types.custom": {"base": "tank"}}, r"unknown base type 'tank'; allowed"),
+        # box stock and dispatch areas
+        ({"boxes.0.capacity": 0}, r"boxes.0.capacity: Input should be greater than or equal to 1"),
+        ({"boxes.1.pickable": "sometimes"}, r"boxes.1.pickable: Input should be a valid boolean"),
+        (
+            {"boxes.0.initial_stock": 20},
+            r"boxes.0: initial_stock 20 exceeds capacity 16; lower initial_stock or raise",
+        ),
+        ({"boxes.0.initial_stock": -1}, r"boxes.0.initial_stock: Input should be greater than"),
+        ({"dispatch.0.drop_point": [7.0, 0.5]}, r"dispatch.0.drop_point.*outside the hall"),
+        ({"dispatch.0.name": "box_A"}, r"dispatch.0.name: 'box_A' already used by boxes.0"),
+        (
+            {"dispatch.0.colour": "red"},
+            r"dispatch.0.colour: unknown field; allowed fields here: \['body', 'drop_point', "
+            r"'facing_deg', 'name'\]",
+        ),
+        ({"dispatch.0.facing_deg": None}, r"dispatch.0.facing_deg: Input should be a valid number"),
+        ({"rewards.dispatch": "lots"}, r"rewards.dispatch: Input should be a valid number"),
     ],
 )
 def test_validation_errors(override: dict, pattern: str) -> None:
     with pytest.raises(ScenarioError, match=pattern):
         load_scenario("tiny", **override)
+
+
+def test_box_and_dispatch_defaults() -> None:
+    sc = load_scenario("tiny")
+    assert [(b.capacity, b.pickable, b.initial_stock) for b in sc.boxes] == [(16, False, 0)] * 2
+    assert sc.rewards.dispatch == 1.0
+    assert [a.name for a in sc.dispatch] == ["dispatch"]
+    # the paper's factory and the larger presets store freight in pickable boxes and dispatch it
+    for name in ("factory-4", "hetero-6", "hall-32"):
+        preset = load_scenario(name)
+        assert all(b.pickable and b.capacity == 16 for b in preset.boxes), name
+        assert len(preset.dispatch) == 1, name
+    # dispatch areas are optional
+    bare = load_scenario("tiny", dispatch=[])
+    assert bare.dispatch == ()
+    assert WarehouseCore(bare, 1).layout["contacts"].size == 5
 
 
 def test_custom_robot_type_with_base() -> None:
@@ -119,6 +152,12 @@ def test_geometry_checked_at_construction() -> None:
         WarehouseCore("tiny", **{"robots.starts": [[2.5, 2.1, 0.0]]})
     with pytest.raises(ScenarioError, match=r"chargers.0.center .* inside an obstacle"):
         WarehouseCore("tiny", **{"chargers.0.center": [2.5, 2.0]})
+    # dispatch drop point (0.2, 0.5) facing south, 0.2 m from the west wall: the robot centre is
+    # r above it, (0.2, 0.5 + r); a kertrolbot (r = 0.15) clears the wall by 0.2 >= 0.15, a
+    # yair (r = 0.3) would overlap it (0.2 < 0.3)
+    with pytest.raises(ScenarioError, match=r"dispatch.0.drop_point .* not reachable by a yair"):
+        WarehouseCore("tiny", **{"robots.types": ["yair"], "dispatch.0.drop_point": [0.2, 0.5]})
+    WarehouseCore("tiny", **{"dispatch.0.drop_point": [0.2, 0.5]})  # fine for kertrolbots
 
 
 def test_yaml_file_errors(tmp_path: Path) -> None:
