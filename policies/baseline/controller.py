@@ -596,6 +596,13 @@ class BaselineController(Controller):
     # ------------------------------------------------------------------ the control step
 
     def _site_percepts(self, raw: Any, pose: FloatArray) -> dict[str, Any]:
+        """Site percepts, numpy reference code.
+
+        :class:`~policies.baseline.perception.SitePercepts` computes this method's,
+        ``_obstacle_percepts``' and ``_landmark_percepts``' percepts in one compiled loop: a
+        change here needs the same change there (``tests/policies/test_baseline_fast.py``
+        checks that both agree exactly).
+        """
         e, r = self.n_envs, self.n_robots
         th = pose[..., 2]
         xy = pose[..., :2]

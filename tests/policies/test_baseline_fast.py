@@ -84,7 +84,10 @@ def test_site_percepts_equal_reference_for_perturbed_poses():
         ref.update(ctl._obstacle_percepts(raw))
         ref.update(ctl._landmark_percepts(pose))
         got = ctl._site_fast(raw, pose, ctl._parking, ctl._inbox)
-        assert set(got) == set(ref)
+        assert set(got) == set(ref), (
+            "SitePercepts (policies/baseline/perception.py) must compute the percepts of "
+            f"BaselineController._site_percepts & co.: differing {sorted(set(got) ^ set(ref))}"
+        )
         for name, val in ref.items():
             assert got[name].dtype == val.dtype, name
             np.testing.assert_array_equal(got[name], val, err_msg=name)
