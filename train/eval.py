@@ -23,7 +23,7 @@ or from a script::
 
 The label (default: the spec itself) names the controller in the tables, plots and CSV. Every
 spec is checked before anything runs: unknown controllers, bad keys and bad values are refused
-with what is allowed, by building each controller once for a single env.
+with what is allowed, by building each controller for a single env and running one step.
 
 **Paired design.** Each controller runs all episodes as one batch: a
 :class:`~hhamr_env.warehouse.core.WarehouseCore` with ``n_envs = seeds``, ``seed = seed`` and
@@ -348,15 +348,31 @@ def _run_factory(spec: ControllerSpec) -> Callable[..., Any]:
 
 
 def _resolve(spec: ControllerSpec, scenario: Any) -> Callable[..., Any]:
-    """The spec's factory, checked by building the controller once for one env."""
+    """The spec's factory, checked by building the controller for one env and running a step.
+
+    The step also compiles what the controller and the env compile on first use, so that no
+    controller's wall time includes another's compilation.
+    """
+    from hhamr_env.warehouse.core import WarehouseCore
+
     factory = _registered_factory(spec) if spec.name is not None else _run_factory(spec)
     try:
-        factory(scenario, 1, **dict(spec.kwargs))
+        ctrl = factory(scenario, 1, **dict(spec.kwargs))
     except EvalConfigError:
         raise
     except Exception as exc:
         raise EvalConfigError(
             f"controller spec {spec.label!r}: cannot build {spec.spec!r}: {_short(str(exc))}"
+        ) from exc
+    core = WarehouseCore(scenario, n_envs=1, seed=0, auto_reset=False, max_cycles=2)
+    try:
+        obs = core.reset(seed=0)
+        ctrl.reset(obs, seed=controller_seed(0), start_pose=core.start_pose_estimate.copy())
+        core.step(ctrl.act(obs, 0.0))
+    except Exception as exc:
+        raise EvalConfigError(
+            f"controller spec {spec.label!r}: {spec.spec!r} fails on its first step: "
+            f"{type(exc).__name__}: {_short(str(exc))}"
         ) from exc
     return factory
 
@@ -1186,7 +1202,7 @@ def _print_summary(result: EvalResult, console: Any) -> None:
         title=f"{result.plan.scenario.name}: {result.plan.seeds} episodes x "
         f"{result.plan.minutes:g} min (mean; see report.md for CIs)"
     )
-    table.add_column("controller")
+    table.add_column("controller", no_wrap=True)
     for m in metrics:
         table.add_column(m.short or m.title, justify="right")
     for c in labels:

@@ -480,7 +480,8 @@ def plot_metric(
     """Point-and-CI plot of one metric across controllers, written as a PNG.
 
     Left panel: every episode's value (grey dots), the mean (circle) and the IQM (diamond),
-    each with its 95 % bootstrap CI. Right panel (with two or more controllers): the paired
+    each with its 95 % bootstrap CI; a controller for which the metric is undefined in some
+    episodes shows how many remain (``n=``). Right panel (with two or more controllers): the paired
     difference against the reference controller with its CI, and a line at 0; intervals that
     exclude 0 are drawn in colour. Controllers read top to bottom in report order.
 
@@ -536,7 +537,14 @@ def plot_metric(
                 s.iqm, yi - 0.18, xerr=err(s.iqm, s.iqm_ci), fmt="D", color="C1",
                 capsize=3, ms=5, zorder=3, label="IQM" if yi == y[0] else None,
             )  # fmt: skip
-    ax.set_yticks(y, [s.controller for s in stats])
+    total = max((len(s.values) for s in stats), default=0)
+    for yi, s in zip(y, stats, strict=True):
+        if s.n == 0:
+            ax.text(
+                0.5, yi, "no data", transform=ax.get_yaxis_transform(), ha="center",
+                va="center", color="0.4", fontsize=9, style="italic",
+            )  # fmt: skip
+    ax.set_yticks(y, [s.controller if s.n == total else f"{s.controller} (n={s.n})" for s in stats])
     ax.set_xlabel(metric.heading)
     ax.set_title(f"{metric.title}: mean and IQM, {CONFIDENCE:.0%} CI", fontsize=10)
     ax.grid(axis="x", alpha=0.3)

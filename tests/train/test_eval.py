@@ -253,6 +253,16 @@ def test_run_folder_hook(tmp_path: Path, monkeypatch) -> None:
     with pytest.raises(EvalConfigError, match=r"run folder .* does not exist"):
         plan_eval("tiny", [f"{tmp_path}/runs/missing/"], seeds=1)
 
+    class Broken(IdleController):
+        def act(self, obs, time):
+            raise RuntimeError("policy weights missing")
+
+    monkeypatch.setattr(registry, "load_run", lambda path: Broken)
+    out = tmp_path / "out"
+    with pytest.raises(EvalConfigError, match=r"fails on its first step: .*weights missing"):
+        ev.evaluate("tiny", ["idle", f"{run}/"], seeds=1, minutes=0.1, out=out)
+    assert not out.exists()
+
 
 # ---------------------------------------------------------------------------------- CLI
 
