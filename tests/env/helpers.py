@@ -153,3 +153,16 @@ def pick_drop_scenario(accepts: str = "A", dispatch: bool = False, **overrides: 
         },
     }
     return load_scenario(Scenario.model_validate(data), **overrides)
+
+
+def goto(pose: np.ndarray, target: tuple[float, float], heading: float) -> tuple[float, float]:
+    """A go-to-pose controller on the true pose: drive to ``target``, then turn to ``heading``."""
+    x, y, th = pose
+    dx, dy = target[0] - x, target[1] - y
+    dist = math.hypot(dx, dy)
+    if dist > 0.02:
+        err = math.remainder(math.atan2(dy, dx) - th, 2 * math.pi)
+        v = min(1.0, 2.0 * dist) * max(0.0, math.cos(err)) ** 3
+        return v, float(np.clip(2.0 * err, -1, 1))
+    err = math.remainder(heading - th, 2 * math.pi)
+    return 0.0, float(np.clip(1.5 * err, -1, 1))

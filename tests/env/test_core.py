@@ -209,6 +209,18 @@ def test_map_is_simulator_free_data() -> None:
     assert d["docks"][0]["pick_point"] == [0.65, 4.0]
     assert d["docks"][0]["facing"] == pytest.approx(np.pi)
     assert [b["accepts"] for b in d["boxes"]] == [[0], [1], [2]]
+    assert [(b["capacity"], b["pickable"]) for b in d["boxes"]] == [(16, True)] * 3
+    assert d["dispatch"] == [
+        {
+            "name": "dispatch",
+            "index": 0,
+            "drop_point": [5.0, 7.55],
+            "facing": pytest.approx(np.pi / 2),
+        }
+    ]
+    # the dispatch body is an obstacle: centre (5.0, 7.85), size (1.2, 0.3)
+    body = next(r for r in m.rects if r.name == "dispatch")
+    assert (body.xmin, body.ymin, body.xmax, body.ymax) == pytest.approx((4.4, 7.7, 5.6, 8.0))
     assert m.freight_types == ("A", "B", "C")
     assert len(m.landmarks) == 10 and m.landmark_array.shape == (10, 3)
     grid = m.occupancy_grid(resolution=0.1)

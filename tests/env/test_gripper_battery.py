@@ -9,7 +9,7 @@ import pytest
 
 import hhamr_env
 from hhamr_env.warehouse.core import WarehouseCore
-from tests.env.helpers import FixedWorld, pick_drop_scenario, quiet_tiny, turn_to
+from tests.env.helpers import FixedWorld, goto, pick_drop_scenario, quiet_tiny, turn_to
 
 # Robot 0 starts at the pick pose: centre (1.15, 2.0), heading 180 deg, gripper at (1.0, 2.0).
 AT_PICK = (1.15, 2.0, 180.0)
@@ -156,19 +156,6 @@ def test_battery_drain_and_charging_by_hand() -> None:
     assert core.battery[0, 0] == 100.0  # capped at capacity
 
 
-def _goto(pose: np.ndarray, target: tuple[float, float], heading: float) -> tuple[float, float]:
-    """A go-to-pose controller on the true pose: drive to ``target``, then turn to ``heading``."""
-    x, y, th = pose
-    dx, dy = target[0] - x, target[1] - y
-    dist = math.hypot(dx, dy)
-    if dist > 0.02:
-        err = math.remainder(math.atan2(dy, dx) - th, 2 * math.pi)
-        v = min(1.0, 2.0 * dist) * max(0.0, math.cos(err)) ** 3
-        return v, float(np.clip(2.0 * err, -1, 1))
-    err = math.remainder(heading - th, 2 * math.pi)
-    return 0.0, float(np.clip(1.5 * err, -1, 1))
-
-
 def test_drive_pick_drive_drop_in_tiny() -> None:
     # tiny: dock pick point (0.55, 2.0) facing west, box_A drop point (4.45, 1.0) facing east;
     # a kertrolbot (r = 0.15) picks with its centre at (0.70, 2.0) and drops at (4.30, 1.0).
@@ -189,7 +176,7 @@ def test_drive_pick_drive_drop_in_tiny() -> None:
     for _ in range(600):
         target, heading, grip = plan[stage]
         pose = core.true_pose[0, 0]
-        v, w = _goto(pose, target, heading)
+        v, w = goto(pose, target, heading)
         settled = v == 0.0 and abs(math.remainder(heading - pose[2], 2 * math.pi)) < 0.05
         g = grip if (settled or stage == 1) else (1.0 if stage > 0 else -1.0)
         res = core.step(np.array([[[v, w, g], [0.0, 0.0, 0.0]]]))
