@@ -109,7 +109,7 @@ class BaselineConfig(BaseModel):
         landmark_following: Ablation switch: false zeroes the landmark-following motivation.
         fatigue: Ablation switch: false disables every fatigue factor (rise kept).
         composition: Ablation: replace every submission's composition function (e.g.
-            ``weighted_mean``, ``winner_take_all``, ``softmax_weighted``); None keeps the YAML's.
+            ``weighted_mean``, ``winner_take_all``, ``softmax``); None keeps the YAML's.
         dock_states: Submissions in which a robot occupies a dock; another robot reported
             (over the communication module) in one of them within ``busy_radius`` of a dock's
             staging point makes that dock busy (percept ``dock_busy``).
@@ -365,6 +365,13 @@ class BaselineController(Controller):
             sites[f"charger:{c.name}"] = (c.x, c.y)
         self._n_docks, self._n_boxes = len(wmap.docks), len(wmap.boxes)
         self._n_chargers = len(wmap.chargers)
+        # dispatch areas come last, so dock / box / charger site ids are unchanged
+        dispatch = tuple(getattr(wmap, "dispatch", ()))
+        for a in dispatch:
+            u = np.array([math.cos(a.facing), math.sin(a.facing)])
+            sites[f"dispatch:{a.name}"] = tuple(
+                np.array(a.drop_point) - (rmax + cfg.staging_distance) * u
+            )
         self.planner = SitePlanner.cached(grid, sites, lookahead=pc.lookahead)
         self._site_xy = self.planner.site_xy
         # goal centres per robot: pick / drop point minus the robot's own radius along facing
@@ -380,6 +387,21 @@ class BaselineController(Controller):
         for b in wmap.boxes:
             for t in b.accepts:
                 self._box_of_type[t] = b.index
+        # relocation (paper 5.3): pickable boxes hold stock, dispatch areas take it out
+        self._pickable = np.array([b.pickable for b in wmap.boxes], dtype=bool)
+        self._n_dispatch = len(dispatch)
+        self._dispatch_site0 = self._n_docks + self._n_boxes + self._n_chargers
+        self._dispatch_facing = np.array([a.facing for a in dispatch], dtype=np.float64)
+        dp = np.array([a.drop_point for a in dispatch], dtype=np.float64).reshape(-1, 2)
+        ua = np.stack([np.cos(self._dispatch_facing), np.sin(self._dispatch_facing)], -1).reshape(
+            -1, 2
+        )
+        self._dispatch_goal = dp[None] - self.radius[:, None, None] * ua[None]  # (R, A, 2)
+        layout = self.perception.layout
+        names = layout.names()  # type: ignore[attr-defined]
+        self._stock_slice = layout["box_stock"].slice if "box_stock" in names else None  # type: ignore[index]
+        contacts = layout["contacts"]  # type: ignore[index]
+        self._dispatch_contact = contacts.start + 4 if contacts.size > 4 else None
         self._landmark_xy = np.array([[lm.x, lm.y] for lm in wmap.landmarks]).reshape(-1, 2)
         self.localiser = make_localiser(
             cfg.localisation, self._landmark_xy, free_space=grid, source="localisation"
@@ -454,6 +476,10 @@ class BaselineController(Controller):
         for n in cfg.dock_states:
             self._dock_state[self.system.submission_index[n]] = True
         self._inbox: Any = None
+        self._migrator: Any = None
+        self._percept_keys: frozenset[str] = frozenset(self.system.percept_names)
+        self._relocating = self.system.mission_id.get("relocating_objects")
+        self._reloc_idle: dict[str, Any] | None = None
         self._timeout_ticks = max(1, round(cfg.message_timeout_s / self.dt))
         self._trace: Any = None
         # compiled percepts (same values as _site/_obstacle/_landmark_percepts, which specify
@@ -648,6 +674,74 @@ class BaselineController(Controller):
         p["parking_bearing"] = wrap_angle(np.arctan2(g[..., 1], g[..., 0]) - th)
         return p
 
+    def _relocation_percepts(self, obs: NDArray[np.float32], pose: FloatArray) -> dict[str, Any]:
+        """Percepts of the relocating-objects mission: the ``stock`` and ``dispatch`` roles.
+
+        ``stock`` is the pickable box with the most stock (from the boxes' broadcast
+        ``box_stock``; ties to the first), ``stock_available`` whether any pickable box holds
+        freight; ``dispatch`` the nearest dispatch area; ``at_dispatch`` the contact flag. When
+        no robot runs the mission the percepts are constant zeros (nothing reads them).
+        """
+        e, r = self.n_envs, self.n_robots
+        if (
+            self._relocating is None
+            or self._stock_slice is None
+            or self._n_dispatch == 0
+            or not np.any(self.system.mission == self._relocating)
+        ):
+            if self._reloc_idle is None:
+                z = np.zeros((e, r))
+                zb = np.zeros((e, r), dtype=bool)
+                self._reloc_idle = {
+                    **{
+                        f"{role}_{k}": z
+                        for role in ("stock", "dispatch")
+                        for k in (
+                            "bearing",
+                            "distance",
+                            "goal_bearing",
+                            "goal_distance",
+                            "heading_error",
+                            "heading_abs_error",
+                        )
+                    },
+                    "stock_available": zb,
+                    "at_dispatch": zb,
+                }
+            return self._reloc_idle
+        xy, th = pose[..., :2], pose[..., 2]
+        stock = np.where(self._pickable, obs[..., self._stock_slice], -1.0)
+        box = stock.argmax(axis=-1)
+        available = np.take_along_axis(stock, box[..., None], -1)[..., 0] > 0.0
+        ridx = np.arange(r)[None, :]
+        if self._n_dispatch > 1:
+            d = xy[..., None, :] - self._dispatch_goal[None]
+            area = np.hypot(d[..., 0], d[..., 1]).argmin(axis=-1)
+        else:
+            area = np.zeros((e, r), dtype=np.int64)
+        p: dict[str, Any] = {"stock_available": available}
+        roles = {
+            "stock": (self._n_docks + box, self._box_goal[ridx, box], self._box_facing[box]),
+            "dispatch": (
+                self._dispatch_site0 + area,
+                self._dispatch_goal[ridx, area],
+                self._dispatch_facing[area],
+            ),
+        }
+        for role, (site, goal, facing) in roles.items():
+            wp = self.planner.next_waypoint(xy, site)
+            d = wp.waypoints - xy
+            p[f"{role}_bearing"] = wrap_angle(np.arctan2(d[..., 1], d[..., 0]) - th)
+            p[f"{role}_distance"] = np.where(wp.reachable, wp.remaining, 0.0)
+            g = goal - xy
+            p[f"{role}_goal_distance"] = np.hypot(g[..., 0], g[..., 1])
+            p[f"{role}_goal_bearing"] = wrap_angle(np.arctan2(g[..., 1], g[..., 0]) - th)
+            err = wrap_angle(facing - th)
+            p[f"{role}_heading_error"] = err
+            p[f"{role}_heading_abs_error"] = np.abs(err)
+        p["at_dispatch"] = obs[..., self._dispatch_contact] > 0.5
+        return p
+
     def _dock_busy(self, staging: FloatArray) -> NDArray[np.bool_]:
         """Whether another robot reports occupying the dock a robot is heading for.
 
@@ -830,6 +924,9 @@ class BaselineController(Controller):
             percepts.update(self._site_percepts(raw, pose))
             percepts.update(self._obstacle_percepts(raw))
             percepts.update(self._landmark_percepts(pose))
+        percepts.update(self._relocation_percepts(obs, pose))
+        if len(percepts) != len(self._percept_keys):
+            self._percept_keys = frozenset(percepts)
         if tm is not None:
             t1 = _time.perf_counter()
             tm["planning"] += t1 - t0
@@ -845,6 +942,54 @@ class BaselineController(Controller):
         if tm is not None:
             tm["actuation"] += _time.perf_counter() - t0
         return action
+
+    # ------------------------------------------------------------------ migration and tracing
+
+    @property
+    def behaviour_names(self) -> tuple[str, ...]:
+        """Instance names of the behaviours (the targets of :meth:`migrate`)."""
+        return self.system.behaviour_names
+
+    def migrate(self, behaviour: str, target: Any, **kwargs: Any) -> Any:
+        """Replace one behaviour's implementation between ticks (behaviour migration, 6.2).
+
+        Args:
+            behaviour: Instance name of the behaviour (see :attr:`behaviour_names`).
+            target: ``"package.module:Class"``, ``"path/file.py:Class"``, an entry point of
+                group ``hhamr.behaviours``, or a class.
+            **kwargs: Passed to :meth:`hhamr_arch.migration.BehaviourMigrator.migrate`
+                (``params=``, ``reload=``).
+
+        Returns:
+            The migration record.
+
+        Raises:
+            hhamr_arch.migration.MigrationError: If the new implementation is refused (bad
+                module, not a behaviour, other variables, percepts the controller does not
+                provide...); the old behaviour keeps running.
+
+        """
+        from hhamr_arch.migration import BehaviourMigrator
+
+        if self._migrator is None:
+            self._migrator = BehaviourMigrator(self.system)
+        self._migrator.available = frozenset(self._percept_keys)
+        return self._migrator.migrate(behaviour, target, **kwargs)
+
+    def start_trace(self, robots: Any = (0,)) -> None:
+        """Record every following tick of env 0's ``robots`` (see :mod:`hhamr_arch.trace`)."""
+        from hhamr_arch.trace import Trace
+
+        self._trace = Trace(robots=[(0, int(r)) for r in robots])
+        self.system.attach_trace(self._trace)
+
+    def trace_export(self, directory: str | Path, robots: Any = None) -> list[Path]:
+        """Write the recorded trace to ``directory/trace.npz``; return the written paths."""
+        if self._trace is None:
+            return []
+        out = Path(directory)
+        out.mkdir(parents=True, exist_ok=True)
+        return [self._trace.save(out / "trace.npz")]
 
     # ------------------------------------------------------------------ introspection
 

@@ -1,7 +1,8 @@
 # The individual-behaviour layer of the baseline warehouse controller (paper sections 3 and 5).
 #
 # Missions: "freight_reception" (the seven submissions of section 5.4 run in a loop, plus a
-# queueing state in front of a busy dock),
+# queueing state in front of a busy dock), "relocating_objects" (section 5.3: stored freight
+# from the boxes to the dispatch area),
 # "battery_charging" and "standby" (park and wait while the plan needs no more robots on the
 # dock). Percepts per site role (dock, box, charger, parking) are documented in
 # policies/baseline/behaviours.py; the controller computes them.
@@ -34,6 +35,14 @@ behaviours:
     type: seek_goal
     params: {target: parking, speed: 0.3, turn_gain: 2.0, max_turn: 1.5, slow_radius: 0.6, tolerance: 0.3}
     fatigue: {rise_time: 0.5, fatigue_time: 40.0, fall_time: 3.0, block_time: 6.0}
+  go_stock:
+    type: seek_goal
+    params: {target: stock, speed: 0.38, turn_gain: 2.0, max_turn: 1.5, slow_radius: 0.6, tolerance: 0.05}
+    fatigue: {rise_time: 0.5, fatigue_time: 40.0, fall_time: 3.0, block_time: 6.0}
+  go_dispatch:
+    type: seek_goal
+    params: {target: dispatch, speed: 0.38, turn_gain: 2.0, max_turn: 1.5, slow_radius: 0.6, tolerance: 0.05}
+    fatigue: {rise_time: 0.5, fatigue_time: 40.0, fall_time: 3.0, block_time: 6.0}
   # --- environment object collision avoiding (from the range sensors)
   avoid:
     type: avoid_obstacle
@@ -60,6 +69,20 @@ behaviours:
   approach_box:
     type: approach_site
     params: {site: box, speed: 0.1, slow_radius: 0.25, max_heading_error: 0.4}
+    fatigue: {rise_time: 0.3, fatigue_time: 20.0, fall_time: 2.0, block_time: 3.0}
+  align_stock:
+    type: align_heading
+    params: {site: stock, turn_gain: 2.0, max_turn: 1.0, full_error: 0.3}
+  approach_stock:
+    type: approach_site
+    params: {site: stock, speed: 0.1, slow_radius: 0.25, max_heading_error: 0.4}
+    fatigue: {rise_time: 0.3, fatigue_time: 20.0, fall_time: 2.0, block_time: 3.0}
+  align_dispatch:
+    type: align_heading
+    params: {site: dispatch, turn_gain: 2.0, max_turn: 1.0, full_error: 0.3}
+  approach_dispatch:
+    type: approach_site
+    params: {site: dispatch, speed: 0.1, slow_radius: 0.25, max_heading_error: 0.4}
     fatigue: {rise_time: 0.3, fatigue_time: 20.0, fall_time: 2.0, block_time: 3.0}
   back_out:
     type: back_out
@@ -122,6 +145,35 @@ submissions:
   charge:
     behaviours: [hold, grip_close]
     accomplishment: {function: percept, params: {input: battery}}
+  # ---------------- Relocating objects (section 5.3): stored freight to the dispatch area
+  go_to_stock:
+    behaviours: [go_stock, avoid, landmarks, wander, grip_open]
+    composition: composition_table
+    table: *nav_table
+    accomplishment: {function: approach, params: {input: stock_distance, distance: 8.0}}
+  wait_for_stock:
+    behaviours: [hold, avoid, grip_open]
+    accomplishment: {function: constant, params: {level: 0.0}}
+  adjust_stock:
+    behaviours: [align_stock, grip_open]
+    accomplishment: {function: below, params: {input: stock_heading_abs_error, threshold: 0.1}}
+  pick_from_box:
+    behaviours: [align_stock, approach_stock, grip_close]
+    accomplishment: {function: percept, params: {input: loaded}}
+  exit_stock:
+    behaviours: [back_out, grip_close]
+    accomplishment: {function: elapsed, params: {duration: 2.0}}
+  go_to_dispatch:
+    behaviours: [go_dispatch, avoid, landmarks, wander, grip_close]
+    composition: composition_table
+    table: *nav_table
+    accomplishment: {function: approach, params: {input: dispatch_distance, distance: 8.0}}
+  hand_over:
+    behaviours: [align_dispatch, approach_dispatch, grip_open]
+    accomplishment: {function: percept, params: {input: unloaded}}
+  exit_dispatch:
+    behaviours: [back_out, grip_open]
+    accomplishment: {function: elapsed, params: {duration: 2.0}}
   # ---------------- Standby
   go_to_parking:
     behaviours: [go_parking, avoid, landmarks, wander, grip_close]
@@ -171,6 +223,32 @@ missions:
       - {from: go_to_charger, to: charge, condition: is_true, params: {input: on_charger}}
       - {from: charge, to: go_to_charger, condition: is_false, params: {input: on_charger}}
     final: [charge]
+  relocating_objects:
+    initial: go_to_stock
+    states:
+      go_to_stock: go_to_stock
+      wait_for_stock: wait_for_stock
+      adjust_stock: adjust_stock
+      pick_from_box: pick_from_box
+      exit_stock: exit_stock
+      go_to_dispatch: go_to_dispatch
+      hand_over: hand_over
+      exit_dispatch: exit_dispatch
+    transitions:
+      - {from: go_to_stock, to: go_to_dispatch, condition: above, params: {input: loaded, threshold: 0.5}}
+      - {from: go_to_stock, to: wait_for_stock, condition: is_false, params: {input: stock_available}}
+      - {from: go_to_stock, to: adjust_stock, condition: below, params: {input: stock_distance, threshold: 0.12}}
+      - {from: wait_for_stock, to: go_to_stock, condition: is_true, params: {input: stock_available}}
+      - {from: adjust_stock, to: pick_from_box, condition: below, params: {input: stock_heading_abs_error, threshold: 0.1}}
+      - {from: adjust_stock, to: go_to_stock, condition: after, params: {duration: 10.0}}
+      - {from: pick_from_box, to: exit_stock, condition: above, params: {input: loaded, threshold: 0.5}}
+      - {from: pick_from_box, to: exit_stock, condition: after, params: {duration: 25.0}}
+      - {from: exit_stock, to: go_to_dispatch, condition: after, params: {duration: 2.0}}
+      - {from: go_to_dispatch, to: go_to_stock, condition: below, params: {input: loaded, threshold: 0.5}}
+      - {from: go_to_dispatch, to: hand_over, condition: below, params: {input: dispatch_distance, threshold: 0.12}}
+      - {from: hand_over, to: exit_dispatch, condition: below, params: {input: loaded, threshold: 0.5}}
+      - {from: hand_over, to: exit_dispatch, condition: after, params: {duration: 25.0}}
+      - {from: exit_dispatch, to: go_to_stock, condition: after, params: {duration: 2.0}}
   standby:
     initial: go_to_parking
     states:
