@@ -565,14 +565,14 @@ def plot_metric(
                 capsize=3, ms=6,
             )  # fmt: skip
         bx.text(
-            0.5, y[0], "reference", transform=bx.get_yaxis_transform(), ha="center",
+            0.02, y[0], f"{ref} (reference)", transform=bx.get_yaxis_transform(), ha="left",
             va="center", color="0.4", fontsize=9, style="italic",
         )  # fmt: skip
         bx.text(
             0.99, 0.01, "red: CI excludes 0", transform=bx.transAxes, ha="right", va="bottom",
             color="C3", fontsize=8,
         )  # fmt: skip
-        bx.set_xlabel(f"difference to {ref} ({metric.unit or 'same unit'})")
+        bx.set_xlabel(f"difference to {ref}" + (f" ({metric.unit})" if metric.unit else ""))
         bx.set_title(f"paired difference vs {ref}, {CONFIDENCE:.0%} CI", fontsize=10)
         bx.grid(axis="x", alpha=0.3)
     fig.tight_layout()
