@@ -1190,26 +1190,44 @@ def main(argv: Sequence[str] | None = None) -> EvalResult:
     return result
 
 
-def _print_summary(result: EvalResult, console: Any) -> None:
+def _summary_table(result: EvalResult, transpose: bool) -> Any:
     from rich.table import Table
 
     from train import report
 
     labels = [s.label for s in result.plan.controllers]
     metrics = list(report.REPORT_METRICS)
-    values = {m.name: report.metric_values(result.rows, m.name, labels) for m in metrics}
+    cells: dict[tuple[str, str], str] = {}
+    for m in metrics:
+        values = report.metric_values(result.rows, m.name, labels)
+        for c in labels:
+            v = values[c][np.isfinite(values[c])]
+            cells[c, m.name] = format(float(v.mean()), m.fmt) if v.size else "-"
     table = Table(
         title=f"{result.plan.scenario.name}: {result.plan.seeds} episodes x "
         f"{result.plan.minutes:g} min (mean; see report.md for CIs)"
     )
+    if transpose:
+        table.add_column("metric", no_wrap=True)
+        for c in labels:
+            table.add_column(c, justify="right", overflow="fold")
+        for m in metrics:
+            table.add_row(m.short or m.title, *(cells[c, m.name] for c in labels))
+        return table
     table.add_column("controller", no_wrap=True)
     for m in metrics:
-        table.add_column(m.short or m.title, justify="right")
+        table.add_column(m.short or m.title, justify="right", no_wrap=True)
     for c in labels:
-        cells = []
-        for m in metrics:
-            v = values[m.name][c]
-            v = v[np.isfinite(v)]
-            cells.append(format(float(v.mean()), m.fmt) if v.size else "-")
-        table.add_row(c, *cells)
+        table.add_row(c, *(cells[c, m.name] for m in metrics))
+    return table
+
+
+def _print_summary(result: EvalResult, console: Any) -> None:
+    """Print the means per controller, transposed when the table is too wide."""
+    from rich.measure import Measurement
+
+    table = _summary_table(result, transpose=False)
+    width = Measurement.get(console, console.options.update(max_width=100_000), table).maximum
+    if width > console.width:
+        table = _summary_table(result, transpose=True)
     console.print(table)

@@ -685,7 +685,10 @@ def _ci(ci: tuple[float, float], fmt: str) -> str:
 def _signed(v: float, fmt: str) -> str:
     if not math.isfinite(v):
         return "–"
-    return format(v, "+" + fmt).replace("-", "−")
+    text = format(v, "+" + fmt)
+    if float(text) == 0.0:  # no "-0.000" for a tiny negative
+        text = format(0.0, "+" + fmt)
+    return text.replace("-", "−")
 
 
 def _cell(text: str) -> str:
