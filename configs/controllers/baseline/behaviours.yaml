@@ -202,6 +202,7 @@ missions:
       # queue: wait near the dock while another robot reports occupying it (communication)
       - {from: go_to_dock, to: wait_for_dock, condition: is_true, params: {input: dock_blocked}}
       - {from: go_to_dock, to: adjust_freight, condition: below, params: {input: dock_distance, threshold: 0.12}}
+      - {from: go_to_dock, to: adjust_freight, condition: below, params: {input: dock_goal_distance, threshold: 0.4}}
       - {from: wait_for_dock, to: go_to_dock, condition: is_false, params: {input: dock_busy}}
       - {from: adjust_freight, to: load_freight, condition: below, params: {input: dock_heading_abs_error, threshold: 0.1}}
       - {from: adjust_freight, to: go_to_dock, condition: after, params: {duration: 10.0}}
@@ -211,6 +212,7 @@ missions:
       - {from: exit_dock, to: go_to_box, condition: after, params: {duration: 2.0}}
       - {from: go_to_box, to: go_to_dock, condition: below, params: {input: loaded, threshold: 0.5}}
       - {from: go_to_box, to: download_freight, condition: below, params: {input: box_distance, threshold: 0.12}}
+      - {from: go_to_box, to: download_freight, condition: below, params: {input: box_goal_distance, threshold: 0.4}}
       - {from: download_freight, to: exit_box, condition: below, params: {input: loaded, threshold: 0.5}}
       - {from: download_freight, to: exit_box, condition: after, params: {duration: 25.0}}
       - {from: exit_box, to: go_to_dock, condition: after, params: {duration: 2.0}}
@@ -238,6 +240,7 @@ missions:
       - {from: go_to_stock, to: go_to_dispatch, condition: above, params: {input: loaded, threshold: 0.5}}
       - {from: go_to_stock, to: wait_for_stock, condition: is_false, params: {input: stock_available}}
       - {from: go_to_stock, to: adjust_stock, condition: below, params: {input: stock_distance, threshold: 0.12}}
+      - {from: go_to_stock, to: adjust_stock, condition: below, params: {input: stock_goal_distance, threshold: 0.4}}
       - {from: wait_for_stock, to: go_to_stock, condition: is_true, params: {input: stock_available}}
       - {from: adjust_stock, to: pick_from_box, condition: below, params: {input: stock_heading_abs_error, threshold: 0.1}}
       - {from: adjust_stock, to: go_to_stock, condition: after, params: {duration: 10.0}}
@@ -246,6 +249,7 @@ missions:
       - {from: exit_stock, to: go_to_dispatch, condition: after, params: {duration: 2.0}}
       - {from: go_to_dispatch, to: go_to_stock, condition: below, params: {input: loaded, threshold: 0.5}}
       - {from: go_to_dispatch, to: hand_over, condition: below, params: {input: dispatch_distance, threshold: 0.12}}
+      - {from: go_to_dispatch, to: hand_over, condition: below, params: {input: dispatch_goal_distance, threshold: 0.4}}
       - {from: hand_over, to: exit_dispatch, condition: below, params: {input: loaded, threshold: 0.5}}
       - {from: hand_over, to: exit_dispatch, condition: after, params: {duration: 25.0}}
       - {from: exit_dispatch, to: go_to_stock, condition: after, params: {duration: 2.0}}
