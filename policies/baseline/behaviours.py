@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 from pydantic import BaseModel, ConfigDict, Field
 
 from hhamr_arch.behaviour import Behaviour, TickContext, register_behaviour
+from hhamr_arch.examples import AvoidObstacle
 
 FloatArray = NDArray[np.float64]
 Percepts = Mapping[str, Any]
@@ -220,3 +221,17 @@ class BackOut(Behaviour):
     def contributions(self, percepts: Percepts, ctx: TickContext) -> dict[str, float]:
         """Reverse at constant speed, no turn."""
         return {"v": -self.params.speed, "w": 0.0}
+
+
+class CautiousAvoidance(AvoidObstacle):
+    """Collision avoidance that also halves the forward speed while it acts.
+
+    A drop-in replacement for ``avoid_obstacle`` (same parameters, variables and percepts), e.g.
+    for behaviour migration while an episode runs:
+    ``hhamr run --migrate "avoid=policies.baseline.behaviours:CautiousAvoidance@60"``.
+    """
+
+    def contributions(self, percepts: Percepts, ctx: TickContext) -> dict[str, FloatArray]:
+        """The avoidance turn of ``avoid_obstacle`` with half its forward speed."""
+        out = super().contributions(percepts, ctx)
+        return {"v": 0.5 * np.asarray(out["v"]), "w": out["w"]}
