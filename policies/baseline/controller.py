@@ -654,17 +654,7 @@ class BaselineController(Controller):
             ),
         }
         for role, (site, goal, facing) in goals.items():
-            wp = self.planner.next_waypoint(xy, site)
-            d = wp.waypoints - xy
-            p[f"{role}_bearing"] = wrap_angle(np.arctan2(d[..., 1], d[..., 0]) - th)
-            p[f"{role}_distance"] = np.where(wp.reachable, wp.remaining, 0.0)
-            g = goal - xy
-            p[f"{role}_goal_distance"] = np.hypot(g[..., 0], g[..., 1])
-            p[f"{role}_goal_bearing"] = wrap_angle(np.arctan2(g[..., 1], g[..., 0]) - th)
-            if facing is not None:
-                err = wrap_angle(facing - th)
-                p[f"{role}_heading_error"] = err
-                p[f"{role}_heading_abs_error"] = np.abs(err)
+            self._role_percepts(p, role, site, goal, facing, xy, th)
         p["charger_distance"] = p["charger_goal_distance"]
         p["dock_busy"] = self._dock_busy(self._site_xy[dock])
         p["dock_blocked"] = p["dock_busy"] & (p["dock_distance"] < self.config.queue_radius)
@@ -729,18 +719,32 @@ class BaselineController(Controller):
             ),
         }
         for role, (site, goal, facing) in roles.items():
-            wp = self.planner.next_waypoint(xy, site)
-            d = wp.waypoints - xy
-            p[f"{role}_bearing"] = wrap_angle(np.arctan2(d[..., 1], d[..., 0]) - th)
-            p[f"{role}_distance"] = np.where(wp.reachable, wp.remaining, 0.0)
-            g = goal - xy
-            p[f"{role}_goal_distance"] = np.hypot(g[..., 0], g[..., 1])
-            p[f"{role}_goal_bearing"] = wrap_angle(np.arctan2(g[..., 1], g[..., 0]) - th)
+            self._role_percepts(p, role, site, goal, facing, xy, th)
+        p["at_dispatch"] = obs[..., self._dispatch_contact] > 0.5
+        return p
+
+    def _role_percepts(
+        self,
+        p: dict[str, Any],
+        role: str,
+        site: NDArray[np.int64],
+        goal: FloatArray,
+        facing: FloatArray | None,
+        xy: FloatArray,
+        th: FloatArray,
+    ) -> None:
+        """Add one site role's percepts to ``p`` (see :mod:`policies.baseline.behaviours`)."""
+        wp = self.planner.next_waypoint(xy, site)
+        d = wp.waypoints - xy
+        p[f"{role}_bearing"] = wrap_angle(np.arctan2(d[..., 1], d[..., 0]) - th)
+        p[f"{role}_distance"] = np.where(wp.reachable, wp.remaining, 0.0)
+        g = goal - xy
+        p[f"{role}_goal_distance"] = np.hypot(g[..., 0], g[..., 1])
+        p[f"{role}_goal_bearing"] = wrap_angle(np.arctan2(g[..., 1], g[..., 0]) - th)
+        if facing is not None:
             err = wrap_angle(facing - th)
             p[f"{role}_heading_error"] = err
             p[f"{role}_heading_abs_error"] = np.abs(err)
-        p["at_dispatch"] = obs[..., self._dispatch_contact] > 0.5
-        return p
 
     def _dock_busy(self, staging: FloatArray) -> NDArray[np.bool_]:
         """Whether another robot reports occupying the dock a robot is heading for.
