@@ -476,6 +476,8 @@ class BaselineController(Controller):
         for n in cfg.dock_states:
             self._dock_state[self.system.submission_index[n]] = True
         self._inbox: Any = None
+        #: The percepts of the last tick (name -> (E, R) array), e.g. for learned policies.
+        self.last_percepts: dict[str, Any] = {}
         self._migrator: Any = None
         self._percept_keys: frozenset[str] = frozenset(self.system.percept_names)
         self._relocating = self.system.mission_id.get("relocating_objects")
@@ -827,8 +829,30 @@ class BaselineController(Controller):
         n = max(self._timed_steps, 1)
         return {k: v / n for k, v in self._timings.items()}
 
-    def act(self, obs: NDArray[np.float32], time: float | FloatArray = 0.0) -> NDArray[np.float32]:
-        """Run one control step of the whole architecture; return ``(E, R, 3)`` actions."""
+    def act(
+        self,
+        obs: NDArray[np.float32],
+        time: float | FloatArray = 0.0,
+        *,
+        motivation_override: FloatArray | None = None,
+        motivation_gain: FloatArray | None = None,
+        missions: NDArray[np.int64] | None = None,
+    ) -> NDArray[np.float32]:
+        """Run one control step of the whole architecture; return ``(E, R, 3)`` actions.
+
+        Args:
+            obs: ``(E, R, obs_dim)`` observations.
+            time: Ignored (the controller keeps its own simulation clock, ``dt`` per call).
+            motivation_override: ``(E, R, n_behaviours)`` motivations in ``[0, 1]`` replacing
+                the hand-crafted ones (learned motivations; behaviour order:
+                :attr:`behaviour_names`).
+            motivation_gain: ``(E, R, n_behaviours)`` non-negative gains on the hand-crafted
+                motivations (residual learning).
+            missions: ``(E, R)`` mission indices into the coordination config's ``missions``
+                replacing the coordinator's assignment (learned tactic assignment); ``-1``
+                keeps a robot's current mission.
+
+        """
         tm = self._timings
         if tm is not None:
             self._timed_steps += 1
@@ -894,6 +918,19 @@ class BaselineController(Controller):
         self._inbox = inbox
         result = self.coordinator.coordinate(inbox, arrival_level=waiting, time=t)
         coord_mission = np.asarray(result.mission)
+        if missions is not None:
+            given = np.asarray(missions, dtype=np.int64)
+            if given.shape != coord_mission.shape:
+                raise ValueError(
+                    f"missions must have shape {coord_mission.shape} (n_envs, n_robots), "
+                    f"got {given.shape}"
+                )
+            if given.max(initial=-1) >= len(self.coord_missions):
+                raise ValueError(
+                    f"mission indices must be -1 or in [0, {len(self.coord_missions)}) "
+                    f"({list(self.coord_missions)}), got {int(given.max())}"
+                )
+            coord_mission = given
         if self.fast:
             wanted = np.empty_like(self.system.mission)
             if _wanted(coord_mission, self._mission_map, self.system.mission, wanted):
@@ -935,7 +972,22 @@ class BaselineController(Controller):
             t1 = _time.perf_counter()
             tm["planning"] += t1 - t0
             t0 = t1
-        out = self.system.tick(percepts, t, motivation_gain=self._gain, enabled=alive)
+        self.last_percepts = percepts
+        gain = self._gain
+        if motivation_gain is not None:
+            g = np.asarray(motivation_gain, dtype=np.float64)
+            gain = g if gain is None else g * gain
+        if motivation_override is not None and self._gain is not None:
+            motivation_override = np.asarray(motivation_override, dtype=np.float64) * (
+                self._gain > 0
+            )
+        out = self.system.tick(
+            percepts,
+            t,
+            motivation_override=motivation_override,
+            motivation_gain=None if motivation_override is not None else gain,
+            enabled=alive,
+        )
         if tm is not None:
             t1 = _time.perf_counter()
             tm["behaviours"] += t1 - t0

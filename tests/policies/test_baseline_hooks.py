@@ -93,3 +93,23 @@ def test_with_no_arrivals_the_plan_dispatches_stored_freight():
     assert seen
     assert int(m["retrievals"][0]) >= 1
     assert int(m["dispatches"][0]) >= 1
+
+
+def test_motivation_override_and_mission_override_reach_the_layers():
+    core, ctl, obs = _setup()
+    b = ctl.system.n_behaviours
+    ov = np.zeros((1, 2, b))
+    k = ctl.system.behaviour_index["hold"]
+    ov[..., k] = 1.0  # only "hold" is motivated where it is active
+    obs = core.step(ctl.act(obs, 0.0, motivation_override=ov)).obs
+    info = ctl.system.info
+    np.testing.assert_array_equal(info.motivation[..., k][info.active[..., k]], 1.0)
+    others = np.ones(b, dtype=bool)
+    others[k] = False
+    assert np.all(info.motivation[..., others] == 0.0)
+    charging = ctl.coord_missions.index("battery_charging")
+    ctl.act(obs, 0.0, missions=np.array([[charging, -1]]))
+    assert ctl.system.mission[0, 0] == ctl.system.mission_id["battery_charging"]
+    assert "loc_uncertainty" in ctl.last_percepts
+    with pytest.raises(ValueError, match="mission indices"):
+        ctl.act(obs, 0.0, missions=np.array([[99, -1]]))
