@@ -478,6 +478,10 @@ class BaselineController(Controller):
         self._inbox: Any = None
         #: The percepts of the last tick (name -> (E, R) array), e.g. for learned policies.
         self.last_percepts: dict[str, Any] = {}
+        #: The decoded observation of the last tick (:class:`RawPercepts`), or None.
+        self.last_raw: Any = None
+        #: The group coordinator's result of the last tick (``CoordinationResult``), or None.
+        self.last_coordination: Any = None
         self._migrator: Any = None
         self._percept_keys: frozenset[str] = frozenset(self.system.percept_names)
         self._relocating = self.system.mission_id.get("relocating_objects")
@@ -725,6 +729,18 @@ class BaselineController(Controller):
         p["at_dispatch"] = obs[..., self._dispatch_contact] > 0.5
         return p
 
+    def _box_full(self, obs: NDArray[np.float32], load: NDArray[np.int64]) -> NDArray[np.bool_]:
+        """Whether the box that accepts a robot's freight is full (from the boxes' broadcast).
+
+        A full box refuses drops; a robot waits for a relocating teammate to make room instead
+        of blocking the box's drop point. False for empty robots and scenarios without stock.
+        """
+        if self._stock_slice is None:
+            return np.zeros(load.shape, dtype=bool)
+        box = self._box_of_type[np.maximum(load, 0)]
+        level = np.take_along_axis(obs[..., self._stock_slice], box[..., None], -1)[..., 0]
+        return (level >= 0.999) & (load >= 0)
+
     def _role_percepts(
         self,
         p: dict[str, Any],
@@ -840,6 +856,9 @@ class BaselineController(Controller):
     ) -> NDArray[np.float32]:
         """Run one control step of the whole architecture; return ``(E, R, 3)`` actions.
 
+        The same as :meth:`perceive` followed by :meth:`decide` (learned policies call the two
+        halves themselves, to choose motivations from the percepts of the same tick).
+
         Args:
             obs: ``(E, R, obs_dim)`` observations.
             time: Ignored (the controller keeps its own simulation clock, ``dt`` per call).
@@ -853,6 +872,24 @@ class BaselineController(Controller):
                 keeps a robot's current mission.
 
         """
+        self.perceive(obs, missions=missions)
+        return self.decide(motivation_override=motivation_override, motivation_gain=motivation_gain)
+
+    def perceive(
+        self, obs: NDArray[np.float32], *, missions: NDArray[np.int64] | None = None
+    ) -> dict[str, Any]:
+        """First half of :meth:`act`: perception, localisation, coordination and percepts.
+
+        Advances the controller's clock by ``dt``, sets :attr:`last_percepts`,
+        :attr:`last_raw` (the decoded observation) and :attr:`last_coordination` (the group
+        coordinator's result of this tick), and returns the percepts. Must be followed by
+        :meth:`decide` before the next :meth:`perceive`.
+
+        Args:
+            obs: ``(E, R, obs_dim)`` observations.
+            missions: See :meth:`act`.
+
+        """
         tm = self._timings
         if tm is not None:
             self._timed_steps += 1
@@ -860,6 +897,7 @@ class BaselineController(Controller):
         self._time += self.dt
         t = self._time
         raw = self.perception(obs)
+        self.last_raw = raw
         if tm is not None:
             t1 = _time.perf_counter()
             tm["perception"] += t1 - t0
@@ -917,6 +955,7 @@ class BaselineController(Controller):
         inbox = self.channel.step(msgs)
         self._inbox = inbox
         result = self.coordinator.coordinate(inbox, arrival_level=waiting, time=t)
+        self.last_coordination = result
         coord_mission = np.asarray(result.mission)
         if missions is not None:
             given = np.asarray(missions, dtype=np.int64)
@@ -966,6 +1005,7 @@ class BaselineController(Controller):
             percepts.update(self._obstacle_percepts(raw))
             percepts.update(self._landmark_percepts(pose))
         percepts.update(self._relocation_percepts(obs, pose))
+        percepts["box_full"] = self._box_full(obs, raw.load)
         if len(percepts) != len(self._percept_keys):
             self._percept_keys = frozenset(percepts)
         if tm is not None:
@@ -973,6 +1013,29 @@ class BaselineController(Controller):
             tm["planning"] += t1 - t0
             t0 = t1
         self.last_percepts = percepts
+        return percepts
+
+    def decide(
+        self,
+        *,
+        motivation_override: FloatArray | None = None,
+        motivation_gain: FloatArray | None = None,
+    ) -> NDArray[np.float32]:
+        """Second half of :meth:`act`: the behaviour system's tick and actuation.
+
+        Uses the percepts of the last :meth:`perceive`; returns ``(E, R, 3)`` actions.
+
+        Args:
+            motivation_override: See :meth:`act`.
+            motivation_gain: See :meth:`act`.
+
+        """
+        tm = self._timings
+        if tm is not None:
+            t0 = _time.perf_counter()
+        percepts = self.last_percepts
+        t = self._time
+        alive = self._alive
         gain = self._gain
         if motivation_gain is not None:
             g = np.asarray(motivation_gain, dtype=np.float64)
