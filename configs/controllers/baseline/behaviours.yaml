@@ -130,6 +130,9 @@ submissions:
     composition: composition_table
     table: *nav_table
     accomplishment: {function: approach, params: {input: box_distance, distance: 8.0}}
+  wait_for_box:
+    behaviours: [hold, avoid, grip_close]
+    accomplishment: {function: constant, params: {level: 0.0}}
   download_freight:
     behaviours: [align_box, approach_box, grip_open]
     accomplishment: {function: percept, params: {input: unloaded}}
@@ -194,6 +197,7 @@ missions:
       load_freight: load_freight
       exit_dock: exit_dock
       go_to_box: go_to_box
+      wait_for_box: wait_for_box
       download_freight: download_freight
       exit_box: exit_box
     transitions:
@@ -211,6 +215,12 @@ missions:
       - {from: load_freight, to: exit_dock, condition: after, params: {duration: 25.0}}
       - {from: exit_dock, to: go_to_box, condition: after, params: {duration: 2.0}}
       - {from: go_to_box, to: go_to_dock, condition: below, params: {input: loaded, threshold: 0.5}}
+      # a full box refuses the freight: wait near it (not at its drop point) until a
+      # relocating teammate has made room
+      - {from: go_to_box, to: wait_for_box, condition: all_of, params: {conditions: [
+          {condition: is_true, params: {input: box_full}},
+          {condition: below, params: {input: box_distance, threshold: 1.5}}]}}
+      - {from: wait_for_box, to: go_to_box, condition: is_false, params: {input: box_full}}
       - {from: go_to_box, to: download_freight, condition: below, params: {input: box_distance, threshold: 0.12}}
       - {from: go_to_box, to: download_freight, condition: below, params: {input: box_goal_distance, threshold: 0.4}}
       - {from: download_freight, to: exit_box, condition: below, params: {input: loaded, threshold: 0.5}}

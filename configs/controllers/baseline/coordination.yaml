@@ -7,14 +7,15 @@ resources: [gripper, ir_ring, laser, camera, wifi]
 
 tactics:
   # 5.2: a big amount of freight is received: 3 x Freight Reception + 1 x Battery charging,
-  # not preassigned; the charging slot goes by the battery criterion and stays empty (that
-  # robot joins freight reception, the default) while nobody needs to charge.
+  # not preassigned; the charging slot goes by the battery criterion and stays empty while
+  # nobody needs to charge (that robot relocates stored freight, the default, so the boxes
+  # do not fill up).
   merchandise_reception:
     description: Big amount of freight received; everybody unloads the dock.
     slots:
       - {mission: freight_reception, count: 3, priority: 2, requires: {resources: [gripper], min_battery: 0.15}}
       - {mission: battery_charging, count: 1, priority: 3}
-    default: {mission: freight_reception, requires: {resources: [gripper], min_battery: 0.15}}
+    default: {mission: relocating_objects, requires: {resources: [gripper], min_battery: 0.15}}
   # Some freight is received: three robots on the dock, the fourth relocates stored freight to
   # the dispatch area (or charges).
   standard_movement:
