@@ -26,6 +26,7 @@ app = typer.Typer(
 BENCHMARKS: dict[str, str] = {
     "arch": "train.benchmarks.bench_arch",
     "env": "train.benchmarks.bench_env",
+    "env-core": "train.benchmarks.bench_env_core",
     "localisation": "train.benchmarks.bench_localisation",
     "coordination": "train.benchmarks.bench_coordination",
     "baseline": "train.benchmarks.bench_baseline",

@@ -12,7 +12,7 @@ Measures, in one run, with random actions:
 Timings are the best of ``--repeat`` runs (the machine is shared); ratios compare numbers
 measured in this same run.
 
-    python benchmarks/bench_env_core.py [--n-envs 1024] [--steps 50] [--repeat 5] [--json out.json]
+    hhamr bench env-core [--n-envs 1024] [--steps 50] [--repeat 5] [--json out.json]
 """
 
 from __future__ import annotations
