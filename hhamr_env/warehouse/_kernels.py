@@ -5,7 +5,7 @@ operations (4 robots x 8 rays x ~12 shapes, pairwise contacts, docks, boxes). As
 numpy that is ~150 array operations of ~1 microsecond fixed overhead each, i.e. several hundred
 microseconds per single-env step, far above the 100 us target; at 1024 envs the temporaries of
 the (envs, robots, rays, shapes) broadcasts cost more than a loop that keeps everything in
-registers (``train/benchmarks/bench_env_core.py`` (``hhamr bench env-core``) measures both: the numpy ray caster in
+registers (``hhamr bench env-core`` measures both: the numpy ray caster in
 :mod:`hhamr_env.warehouse.sensors` alone is slower than this whole step). So every per-step
 kernel is one ``numba.njit(cache=True)`` function looping over envs and robots; without numba
 the same code runs as plain Python (correct, but slow: install numba).

@@ -1,7 +1,7 @@
 """Reference range sensing in vectorised numpy (the compiled kernels do the same in loops).
 
 :func:`cast_rays` is an independent implementation of the kernels' ray caster, used to test
-them and, in ``train/benchmarks/bench_env_core.py`` (``hhamr bench env-core``), to measure what vectorised numpy costs for the
+them and, in ``hhamr bench env-core``, to measure what vectorised numpy costs for the
 same work (it is slower than the whole compiled step, which is why the core is compiled).
 """
 
