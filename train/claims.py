@@ -14,8 +14,10 @@ side by side on the batched core (one env per episode) for each condition:
 Per condition it reports mean ± std over the episodes of: deliveries per simulated hour, the
 deliveries in each quarter of the episode (steady delivery means every quarter has some),
 battery run-outs, localisation RMSE (m), the stuck fraction (a robot that wants to go somewhere
-and has moved less than 0.10 m in 5 s, see :mod:`train.metrics`), and for the battery criterion
-the fraction of charging assignments that went to the weakest live robot (true battery). For the
+and has moved less than 0.10 m in 5 s, see :mod:`train.metrics`), the no-progress fraction (of
+the robot-steps spent driving to a site, those where the path length left to that site is not
+at least 0.2 m shorter than 10 s before: stuck *or* circling / oscillating), and for the battery
+criterion the fraction of charging assignments that went to the weakest live robot (true battery). For the
 failure condition: deliveries per hour before and after the failure, the mission swaps of the
 survivors within 60 s of it, and how many survivors run Freight Reception just before the failure
 and 60 s after it (reassignment of the failed robot's slot).
@@ -56,6 +58,7 @@ class ConditionResult:
     collisions: list[int]
     pose_rmse_m: list[float]
     stuck_fraction: list[float]
+    no_progress_fraction: list[float]
     weakest_to_charge: list[float]
     charge_assignments: list[int]
     after_failure_per_hour: list[float] | None = None
@@ -106,6 +109,15 @@ def run_condition(
     rec_after = np.zeros(seeds, dtype=np.int64)
     nav = np.array([n.startswith("go_to_") for n in ctl.system.submission_names])
     window = round(60.0 / core.dt)
+    # no progress: path length left to the active site role vs 10 s earlier
+    role_of = [
+        n[len("go_to_") :] if n.startswith("go_to_") else "" for n in ctl.system.submission_names
+    ]
+    lag = round(10.0 / core.dt)
+    hist_d = np.full((lag, seeds, core.n_robots), np.nan)
+    hist_s = np.full((lag, seeds, core.n_robots), -1, dtype=np.int64)
+    driving = np.zeros(seeds)
+    no_progress = np.zeros(seeds)
     t0 = time.perf_counter()
     for t in range(steps):
         if failing and t >= half:
@@ -124,6 +136,20 @@ def run_condition(
         alive = core.alive.copy()
         action = ctl.act(obs, t * core.dt)
         rec.before_step(pose, alive, ctl.diagnostics())
+        sub = ctl.system.sub
+        remaining = np.full((seeds, core.n_robots), np.nan)
+        for g, role in enumerate(role_of):
+            if role and f"{role}_distance" in ctl.last_percepts:
+                here = sub == g
+                if here.any():
+                    remaining[here] = np.asarray(ctl.last_percepts[f"{role}_distance"])[here]
+        k = t % lag
+        if t >= lag:
+            same = (hist_s[k] == sub) & np.isfinite(remaining) & alive
+            driving += same.sum(axis=1)
+            no_progress += (same & (hist_d[k] - remaining < 0.2)).sum(axis=1)
+        hist_d[k] = remaining
+        hist_s[k] = sub
         res = core.step(action)
         obs = res.obs
         rec.after_step(core.velocity, core.alive)
@@ -154,6 +180,7 @@ def run_condition(
         collisions=m["collisions"].tolist(),
         pose_rmse_m=[rec.results(e)["pose_rmse_m"] for e in range(seeds)],
         stuck_fraction=[rec.results(e)["stuck_fraction"] for e in range(seeds)],
+        no_progress_fraction=(no_progress / np.maximum(driving, 1)).tolist(),
         weakest_to_charge=np.where(
             assigned > 0, weakest / np.maximum(assigned, 1), np.nan
         ).tolist(),
@@ -222,6 +249,7 @@ def main(argv: list[str] | None = None) -> None:
         ("collisions", lambda r: _ms(r.collisions)),
         ("localisation RMSE m", lambda r: _ms(r.pose_rmse_m)),
         ("stuck fraction", lambda r: _ms(r.stuck_fraction)),
+        ("no-progress fraction (10 s)", lambda r: _ms(r.no_progress_fraction)),
         ("charging -> weakest robot", lambda r: _ms(r.weakest_to_charge)),
         ("charging assignments", lambda r: _ms(r.charge_assignments)),
         ("deliveries / h before failure", lambda r: _ms(r.before_failure_per_hour)),
