@@ -16,11 +16,11 @@ deliveries in each quarter of the episode (steady delivery means every quarter h
 battery run-outs, localisation RMSE (m), the stuck fraction (a robot that wants to go somewhere
 and has moved less than 0.10 m in 5 s, see :mod:`train.metrics`), the no-progress fraction (of
 the robot-steps spent driving to a site, those where the path length left to that site is not
-at least 0.2 m shorter than 10 s before: stuck *or* circling / oscillating), and for the battery
-criterion the fraction of charging assignments that went to the weakest live robot (true battery). For the
-failure condition: deliveries per hour before and after the failure, the mission swaps of the
-survivors within 60 s of it, and how many survivors run Freight Reception just before the failure
-and 60 s after it (reassignment of the failed robot's slot).
+at least 0.2 m shorter than 10 s before: stuck *or* circling / oscillating), and for the
+battery criterion the fraction of charging assignments that went to the weakest live robot
+(true battery). For the failure condition: deliveries per hour before and after the failure,
+the mission swaps of the survivors within 60 s of it, and how many survivors run Freight
+Reception just before the failure and 60 s after it (reassignment of the failed robot's slot).
 
 All figures come from one seed (``--seed``): the batch's generator and the controller's.
 """
