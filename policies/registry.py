@@ -1,4 +1,11 @@
-"""Controllers by name, so the CLI and configs can pick one (``--controller baseline``)."""
+"""Controllers by name, so the CLI and configs can pick one (``--controller baseline``).
+
+Trained runs: :func:`load_run` rebuilds a controller from a run folder written by
+``hhamr train`` (what ``hhamr eval`` calls for a controller spec that is a path); the
+registered names ``learned-motivation``, ``learned-tactic`` and ``end-to-end`` do the same
+from a ``run=PATH`` keyword (``hhamr run --controller learned-tactic --controller-arg
+run=runs/tactic-tiny``).
+"""
 
 from __future__ import annotations
 
@@ -8,13 +15,16 @@ from typing import Any
 
 from policies.base import Controller
 
-__all__ = ["CONTROLLERS", "make_controller", "register_controller"]
+__all__ = ["CONTROLLERS", "load_run", "make_controller", "register_controller"]
 
 #: name -> "module:factory" (imported lazily, so that listing names imports nothing heavy).
 CONTROLLERS: dict[str, str] = {
     "random": "policies.base:RandomController",
     "idle": "policies.base:IdleController",
     "baseline": "policies.baseline:BaselineController",
+    "learned-motivation": "policies.learned.controllers:learned_motivation",
+    "learned-tactic": "policies.learned.controllers:learned_tactic",
+    "end-to-end": "policies.learned.controllers:end_to_end",
 }
 
 
@@ -40,3 +50,23 @@ def make_controller(name: str, scenario: Any, n_envs: int = 1, **kwargs: Any) ->
     module_name, _, attr = CONTROLLERS[name].partition(":")
     factory: Callable[..., Controller] = getattr(importlib.import_module(module_name), attr)
     return factory(scenario, n_envs, **kwargs)
+
+
+def load_run(path: Any) -> Callable[..., Controller]:
+    """Rebuild the controller of a trained run folder (``runs/<name>/``).
+
+    Returns a factory ``factory(scenario, n_envs, **overrides) -> Controller``: the learned
+    motivation run gives the baseline with the policy's motivations, the tactic run the
+    baseline with the policy's mission assignment, the end-to-end run the policy for its
+    robot and the baseline for the others; actions are deterministic. Overrides are fields of
+    the baseline config (``fatigue=False``, ...).
+
+    Raises:
+        policies.learned.runs.RunFolderError: If the folder is missing or incomplete (the
+            message says what is missing and how to create it).
+
+    """
+    from policies.learned.runs import load_run as _load_run
+
+    factory: Callable[..., Controller] = _load_run(path)
+    return factory

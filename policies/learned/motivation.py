@@ -1,0 +1,273 @@
+"""``hhamr/Motivation-v0``: learn the motivation functions; the rest of the architecture stays.
+
+Two forms share one implementation (:class:`~policies.learned.warehouse.ControlledWarehouse`):
+
+* :class:`MotivationEnv`, the Gymnasium env (``gymnasium.make("hhamr/Motivation-v0")``): one
+  warehouse, the motivations of all its robots in one action;
+* :class:`policies.learned.vec.MotivationVecEnv`, the batched SB3 VecEnv: every robot of
+  ``n_envs`` warehouses is one slot, for parameter sharing (no subprocesses).
+"""
+
+from __future__ import annotations
+
+from enum import StrEnum
+from pathlib import Path
+from typing import Any
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+from numpy.typing import ArrayLike, NDArray
+
+from policies.learned.features import BeliefFeatures
+from policies.learned.warehouse import ControlledWarehouse
+
+__all__ = ["MOTIVATION_V0", "MotivationEnv", "MotivationMode", "motivation_action_space"]
+
+MOTIVATION_V0 = "hhamr/Motivation-v0"
+
+
+class MotivationMode(StrEnum):
+    """What the learned action is.
+
+    Attributes:
+        OVERRIDE: The motivations themselves, in ``[0, 1]``, replacing the hand-crafted ones.
+        RESIDUAL: A gain in ``[0, 2]`` multiplying the hand-crafted motivations.
+
+    """
+
+    OVERRIDE = "override"
+    RESIDUAL = "residual"
+
+
+def parse_mode(mode: str | MotivationMode) -> MotivationMode:
+    """Return the :class:`MotivationMode` for ``mode``.
+
+    Raises:
+        ValueError: For an unknown mode (lists the allowed ones).
+
+    """
+    try:
+        return MotivationMode(mode)
+    except ValueError:
+        raise ValueError(
+            f"mode must be one of {[m.value for m in MotivationMode]}, got {mode!r}"
+        ) from None
+
+
+def motivation_action_space(mode: MotivationMode, n_behaviours: int) -> spaces.Box:
+    """One robot's action space: ``Box(0, 1, (B,))`` (override) or ``Box(0, 2, (B,))``."""
+    high = 1.0 if mode is MotivationMode.OVERRIDE else 2.0
+    return spaces.Box(0.0, high, shape=(n_behaviours,), dtype=np.float32)
+
+
+def to_motivations(
+    mode: MotivationMode, actions: NDArray[Any], high: float
+) -> dict[str, NDArray[np.float64]]:
+    """Keyword arguments of :meth:`ControlledWarehouse.tick` for ``(E, R, B)`` actions."""
+    a = np.clip(np.asarray(actions, dtype=np.float64), 0.0, high)
+    if mode is MotivationMode.OVERRIDE:
+        return {"motivation_override": a}
+    return {"motivation_gain": a}
+
+
+class MotivationEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.float32]]):
+    """The baseline architecture with learned motivation functions, one warehouse per env.
+
+    **Description.** The paper's architecture runs unchanged (perception, EKF localisation,
+    communication, plan, tactics, mission assignment, missions and submissions, fatigue,
+    fusion by each submission's composition function, actuation) except the motivation
+    functions: at every control step (``dt``, 0.1 s in the presets) the action gives, for each
+    robot, the motivation of every behaviour of the controller (global behaviour order of
+    ``configs/controllers/baseline/behaviours.yaml``, :attr:`behaviour_names`). Entries of
+    behaviours that are not active in the robot's submission are ignored (masked): the fusion
+    only sees active behaviours. With ``mode="residual"`` the action is a gain in ``[0, 2]``
+    multiplying the hand-crafted motivations instead (a learned correction on top of the
+    paper's functions; gain 1 everywhere is the baseline exactly). The policy decides on the
+    percepts of the same tick (the controller's ``perceive`` / ``decide`` halves).
+
+    **Observation.** ``Box((n_robots, D))`` float32, one row per robot: the robot's belief
+    state, computed by :class:`~policies.learned.features.BeliefFeatures` from what the
+    controller perceived (never ground truth). ``D`` = 69 + S + M
+    (S submissions, M missions of the controller). In order:
+
+    =====================================  ==========  ==========================================
+    entries                                units       meaning
+    =====================================  ==========  ==========================================
+    ``x``, ``y``                           1           pose estimate / hall width, height
+    ``heading_cos``, ``heading_sin``       1           estimated heading
+    ``pos_std``                            m           localiser position uncertainty
+    ``<role>_distance``                    m           path length to the role's staging point
+                                                       (0 if unreachable); roles dock, box,
+                                                       charger, stock, dispatch
+    ``<role>_waypoint_cos/sin``            1           bearing of the planner's next waypoint
+    ``<role>_goal_distance``               m           distance to the goal centre
+    ``<role>_goal_cos/sin``                1           bearing of the goal centre
+    ``<role>_heading_error_cos/sin``       1           site facing minus heading (not charger)
+    ``parking_distance``, ``_cos/_sin``    m, 1        start position: distance, bearing
+    ``obstacle_distance``, ``_cos/_sin``   m, 1        nearest range reading, its bearing
+    ``range_sector_0..7``                  1           shortest range per 45-degree sector
+                                                       (sector 0 ahead, counter-clockwise) /
+                                                       max range; 1 = nothing seen
+    ``landmark_distance``, ``_cos/_sin``   m, 1        nearest mapped landmark (from the
+                                                       estimate)
+    ``battery``                            1           charge, fraction of capacity
+    ``loaded``, ``on_charger``,            0/1         gripper holds freight; contacts
+    ``at_dock``, ``at_box``,
+    ``at_dispatch``
+    ``dock_busy``, ``dock_blocked``        0/1         another robot reports the chosen dock
+                                                       (and the robot is in the queue radius)
+    ``stock_available``                    0/1         a pickable box holds stored freight
+    ``submission_<name>``                  0/1         active submission, one-hot
+    ``mission_<name>``                     0/1         assigned mission, one-hot
+    =====================================  ==========  ==========================================
+
+    Bearings are in the robot's estimated frame. :attr:`feature_names` lists every entry; the
+    relocation roles (``stock``, ``dispatch``) are zeros while no robot of the warehouse runs
+    the relocating-objects mission (the controller does not compute them then).
+
+    **Action.** ``Box(0, 1, (n_robots, B))`` float32 (``B`` behaviours, 21 shipped), or
+    ``Box(0, 2, (n_robots, B))`` with ``mode="residual"``; values outside are clipped.
+
+    **Reward.** The mean over robots of the env's per-robot rewards: the team reward for
+    every correct delivery and dispatch, plus the robots' mean penalty for misdeliveries,
+    collisions, battery run-outs and steps (weights: the scenario's ``rewards``).
+
+    **Episode end.** ``terminated`` when every robot is out of battery; ``truncated`` at
+    ``max_cycles`` (the time limit is never a termination). The info of the last step holds
+    ``episode``: the warehouse's metrics (``WarehouseCore.episode_metrics``, per-robot entries
+    as lists).
+
+    **Seeding.** ``reset(seed=s)`` seeds the warehouse with ``s`` and the controller with a
+    seed derived from it; same seed and actions give bit-identical episodes.
+
+    **Rendering.** ``render_mode="rgb_array"`` draws the warehouse
+    (:class:`hhamr_env.render.Renderer`).
+
+    Args:
+        scenario: Preset name, YAML path or ``hhamr_env.Scenario``.
+        mode: ``"override"`` or ``"residual"`` (:class:`MotivationMode`).
+        max_cycles: Steps per episode (default: the scenario's).
+        controller_config: Baseline controller config path (default: the shipped one).
+        controller_overrides: Baseline config fields to override (e.g. ``fatigue=False``).
+        render_mode: None or ``"rgb_array"``.
+        **scenario_overrides: Scenario overrides (``n_robots=3``, ...).
+
+    Raises:
+        ValueError: For an unknown mode or render mode, or a bad scenario.
+
+    **Version history.** v0: first release.
+
+    """
+
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 10}  # noqa: RUF012
+
+    def __init__(
+        self,
+        scenario: Any = "tiny",
+        mode: str = "override",
+        max_cycles: int | None = None,
+        controller_config: str | Path | None = None,
+        controller_overrides: dict[str, Any] | None = None,
+        render_mode: str | None = None,
+        **scenario_overrides: Any,
+    ) -> None:
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self.mode = parse_mode(mode)
+        self.warehouse = ControlledWarehouse(
+            scenario,
+            1,
+            max_cycles=max_cycles,
+            auto_reset=False,
+            controller_config=controller_config,
+            controller_overrides=controller_overrides,
+            scenario_overrides=scenario_overrides,
+        )
+        self.controller = self.warehouse.controller
+        self.features = BeliefFeatures(self.controller)
+        r, d = self.warehouse.n_robots, self.features.dim
+        self.observation_space = spaces.Box(
+            np.broadcast_to(self.features.low, (r, d)).copy(),
+            np.broadcast_to(self.features.high, (r, d)).copy(),
+            dtype=np.float32,
+        )
+        one = motivation_action_space(self.mode, self.warehouse.n_behaviours)
+        self._high = float(one.high.max())
+        self.action_space = spaces.Box(
+            0.0, self._high, shape=(r, self.warehouse.n_behaviours), dtype=np.float32
+        )
+        self.render_mode = render_mode
+        self.metadata = {**type(self).metadata, "render_fps": round(1.0 / self.warehouse.dt)}
+        self._renderer: Any = None
+        self._needs_reset = True
+
+    @property
+    def behaviour_names(self) -> tuple[str, ...]:
+        """The behaviours, in action order."""
+        return tuple(self.controller.behaviour_names)
+
+    @property
+    def feature_names(self) -> tuple[str, ...]:
+        """The observation entries, in order."""
+        return self.features.names
+
+    def active_mask(self) -> NDArray[np.bool_]:
+        """``(n_robots, B)`` behaviours active in each robot's submission at the last tick."""
+        return np.array(self.controller.system.info.active[0], dtype=bool)
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[NDArray[np.float32], dict[str, Any]]:
+        """Start an episode (see the card's seeding); return the first observation."""
+        super().reset(seed=seed)
+        self.warehouse.reset(seed)
+        self._needs_reset = False
+        return self.features()[0], {}
+
+    def step(
+        self, action: ArrayLike
+    ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
+        """Run one control step with the given motivations (or gains).
+
+        Raises:
+            RuntimeError: After the episode ended (call :meth:`reset`).
+            ValueError: For an action of the wrong shape.
+
+        """
+        if self._needs_reset:
+            raise RuntimeError("step() after the episode ended (or before reset()); call reset()")
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != self.action_space.shape:
+            raise ValueError(
+                f"action must have shape {self.action_space.shape} (n_robots, n_behaviours), "
+                f"got {a.shape}; behaviours are {list(self.behaviour_names)}"
+            )
+        res = self.warehouse.tick(**to_motivations(self.mode, a[None], self._high))
+        reward = float(res.rewards[0].mean())
+        truncated = bool(res.truncated[0])
+        terminated = bool(res.done[0]) and not truncated
+        info: dict[str, Any] = {}
+        if res.done[0]:
+            ep = res.episode if res.episode is not None else self.warehouse.episode_metrics()
+            info["episode"] = {k: v[0].tolist() for k, v in ep.items()}
+            self._needs_reset = True
+        return self.features()[0], reward, terminated, truncated, info
+
+    def render(self) -> NDArray[np.uint8] | None:
+        """Return the RGB frame (``render_mode="rgb_array"``), else None."""
+        if self.render_mode is None:
+            gymnasium.logger.warn("render() called without render_mode='rgb_array'")
+            return None
+        if self._renderer is None:
+            from hhamr_env.render import Renderer
+
+            self._renderer = Renderer(self.warehouse.core, render_mode=self.render_mode)
+        frame: NDArray[np.uint8] | None = self._renderer.render()
+        return frame
+
+    def close(self) -> None:
+        """Close the renderer, if any."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None

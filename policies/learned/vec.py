@@ -1,0 +1,440 @@
+"""Batched Stable-Baselines3 VecEnvs of the learning environments (no subprocesses).
+
+Each holds one :class:`~policies.learned.warehouse.ControlledWarehouse` of ``n_envs``
+warehouses that reset on their own, and follows :class:`hhamr_env.WarehouseVecEnv`'s
+conventions: ``infos[k]["terminal_observation"]`` and ``infos[k]["TimeLimit.truncated"]`` on
+done slots, Monitor-style ``infos[k]["episode"]`` entries (so no ``VecMonitor`` is needed, and
+``evaluate_policy`` counts episodes from them), ``infos[k]["warehouse"]`` (the team metrics)
+when a warehouse ends, SB3 2.x seeding.
+
+* :class:`MotivationVecEnv`: every robot is a slot (``n_envs * n_robots``), parameter
+  sharing of the learned motivations (``hhamr/Motivation-v0``'s card describes observation,
+  action and reward; here per robot).
+* :class:`TacticVecEnv`: every warehouse is a slot (``hhamr/Tactic-v0``).
+* :class:`SingleRobotVecEnv`: every warehouse is a slot; its robot ``robot`` is under direct
+  velocity control (``hhamr/SingleRobot-v0``).
+
+**Terminal observations.** A belief state needs a tick of the controller, which cannot be run
+on the final sensor reading of an ended episode without advancing it. So for the Motivation and
+Tactic forms, the ``terminal_observation`` of a warehouse that ended is the observation of the
+episode's last control step (0.1 s before the end in the presets), which is what the value
+bootstrap at a time limit then uses. The end-to-end form observes raw sensors, and its terminal
+observation is exact.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from numpy.typing import NDArray
+from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs, VecEnvStepReturn
+
+from policies.learned.features import BeliefFeatures
+from policies.learned.motivation import motivation_action_space, parse_mode, to_motivations
+from policies.learned.tactic import (
+    DecisionMode,
+    TacticFeatures,
+    TacticSchedule,
+    apply_assignment,
+)
+from policies.learned.vecbase import BatchVecEnv
+from policies.learned.warehouse import ControlledWarehouse
+
+__all__ = ["MotivationVecEnv", "SingleRobotVecEnv", "TacticVecEnv"]
+
+
+def _team(ep: dict[str, NDArray[Any]] | None, envs: list[int]) -> dict[int, dict[str, Any]]:
+    if ep is None:
+        return {}
+    return {e: {k: v[e].item() for k, v in ep.items() if v.ndim == 1} for e in envs}
+
+
+class MotivationVecEnv(BatchVecEnv):
+    """Learned motivations with parameter sharing: every robot of ``n_envs`` warehouses a slot.
+
+    Slot ``k`` is robot ``k % n_robots`` of warehouse ``k // n_robots``. Observation
+    ``Box((D,))``: the robot's belief state (the table of
+    :class:`~policies.learned.motivation.MotivationEnv`); action ``Box(0, 1, (B,))`` (or
+    ``Box(0, 2, (B,))`` gains with ``mode="residual"``); reward: the robot's own reward (team
+    delivery and dispatch rewards, its own penalties).
+
+    **A robot out of battery** ends its slot's episode (a termination) and then, until its
+    warehouse resets, sits in an absorbing state (reward 0, ``done`` False,
+    ``infos[k]["masked"]`` True), ended by a termination when the warehouse resets, exactly
+    as in :class:`hhamr_env.WarehouseVecEnv`.
+
+    Args:
+        scenario: Preset name, YAML path or ``hhamr_env.Scenario``.
+        n_envs: Number of warehouses.
+        mode: ``"override"`` or ``"residual"``.
+        seed: Seed of the first reset when none is stored by :meth:`seed`.
+        max_cycles: Steps per episode (default: the scenario's).
+        controller_config: Baseline controller config path.
+        controller_overrides: Baseline config fields to override.
+        **scenario_overrides: Scenario overrides.
+
+    Raises:
+        ValueError: For a bad mode, scenario or ``n_envs``.
+
+    """
+
+    def __init__(
+        self,
+        scenario: Any = "tiny",
+        n_envs: int = 1,
+        mode: str = "override",
+        *,
+        seed: int | None = None,
+        max_cycles: int | None = None,
+        controller_config: str | Path | None = None,
+        controller_overrides: dict[str, Any] | None = None,
+        **scenario_overrides: Any,
+    ) -> None:
+        self.mode = parse_mode(mode)
+        self.warehouse = ControlledWarehouse(
+            scenario,
+            n_envs,
+            seed=seed,
+            max_cycles=max_cycles,
+            auto_reset=True,
+            controller_config=controller_config,
+            controller_overrides=controller_overrides,
+            scenario_overrides=scenario_overrides,
+        )
+        wh = self.warehouse
+        self.n_envs, self.n_robots = wh.n_envs, wh.n_robots
+        self.features = BeliefFeatures(wh.controller)
+        obs_space = spaces.Box(self.features.low, self.features.high, dtype=np.float32)
+        act_space = motivation_action_space(self.mode, wh.n_behaviours)
+        self._high = float(act_space.high.max())
+        n = self.n_envs * self.n_robots
+        super().__init__(n, obs_space, act_space)
+        self._init_book(n)
+        self._dead = np.zeros(n, dtype=bool)
+        self._actions = np.zeros((self.n_envs, self.n_robots, wh.n_behaviours))
+        self._obs = np.zeros((n, self.features.dim), dtype=np.float32)
+
+    @property
+    def behaviour_names(self) -> tuple[str, ...]:
+        """The behaviours, in action order."""
+        return tuple(self.warehouse.controller.behaviour_names)
+
+    @property
+    def slot_active(self) -> NDArray[np.bool_]:
+        """``(num_envs,)`` False for slots in the absorbing out-of-battery state."""
+        active: NDArray[np.bool_] = ~self._dead
+        return active
+
+    def reset(self) -> VecEnvObs:
+        """Reset every warehouse; return ``(num_envs, D)`` observations."""
+        self.warehouse.reset(self._pending_seed())
+        self._dead[:] = False
+        self._ret[:] = 0.0
+        self._len[:] = 0
+        self._needs_reset = False
+        self._obs = self.features().reshape(self.num_envs, -1)
+        return self._obs.copy()
+
+    def step_async(self, actions: NDArray[Any]) -> None:
+        """Store ``(num_envs, B)`` actions.
+
+        Raises:
+            ValueError: For the wrong number of entries.
+
+        """
+        a = np.asarray(actions, dtype=np.float64)
+        if a.size != self._actions.size:
+            raise ValueError(
+                f"actions must have shape (num_envs, n_behaviours) = ({self.num_envs}, "
+                f"{self._actions.shape[-1]}), got {a.shape}"
+            )
+        self._actions[:] = a.reshape(self._actions.shape)
+
+    def step_wait(self) -> VecEnvStepReturn:
+        """Run one control step of every warehouse (see the class docstring)."""
+        self._check_reset()
+        n_slots, n = self.num_envs, self.n_robots
+        last = self._obs
+        res = self.warehouse.tick(**to_motivations(self.mode, self._actions, self._high))
+        obs = self.features().reshape(n_slots, -1)
+        was_dead = self._dead.copy()
+        rewards = np.where(was_dead, 0.0, res.rewards.reshape(n_slots))
+        self._ret += rewards
+        self._len += ~was_dead
+        out_now = res.terminated.reshape(n_slots)
+        newly_dead = out_now & ~was_dead
+        env_done = np.repeat(res.done, n)
+        dones = newly_dead | env_done
+        infos: list[dict[str, Any]] = [{} for _ in range(n_slots)]
+        for k in np.flatnonzero(was_dead).tolist():
+            infos[k]["masked"] = True
+        if dones.any():
+            truncated = np.repeat(res.truncated, n) & ~out_now
+            team = _team(res.episode, np.flatnonzero(res.done).tolist())
+            t = self._elapsed()
+            for k in np.flatnonzero(dones).tolist():
+                info = infos[k]
+                info["terminal_observation"] = (last[k] if env_done[k] else obs[k]).copy()
+                info["TimeLimit.truncated"] = bool(truncated[k])
+                if not was_dead[k]:
+                    info["episode"] = {"r": float(self._ret[k]), "l": int(self._len[k]), "t": t}
+                if k // n in team:
+                    info["warehouse"] = dict(team[k // n])
+            self._ret[dones] = 0.0
+            self._len[dones] = 0
+            self._dead |= newly_dead
+            self._dead[env_done] = False
+        self._obs = obs
+        return obs.copy(), rewards.astype(np.float32), dones, infos
+
+
+class TacticVecEnv(BatchVecEnv):
+    """A learned group coordinator per warehouse: every warehouse of the batch is a slot.
+
+    Observation, action, masks and reward as :class:`~policies.learned.tactic.TacticEnv`;
+    :meth:`action_masks` returns ``(num_envs, n_robots * M)``. Decisions are periodic (all
+    warehouses decide together); a step is cut short when a warehouse ends.
+
+    Args:
+        scenario: Preset name, YAML path or ``hhamr_env.Scenario``.
+        n_envs: Number of warehouses.
+        decision: ``"period"`` (the batched form decides periodically; event-driven decisions
+            are per warehouse: use :class:`~policies.learned.tactic.TacticEnv`, ``n_envs=1``).
+        decision_period_s: Seconds between decisions.
+        max_interval_s: Longest interval between decisions (events, ``n_envs=1`` only).
+        seed: Seed of the first reset when none is stored by :meth:`seed`.
+        max_cycles: Steps per episode (default: the scenario's).
+        controller_config: Baseline controller config path.
+        controller_overrides: Baseline config fields to override.
+        **scenario_overrides: Scenario overrides.
+
+    Raises:
+        ValueError: For a bad schedule (``"events"`` with more than one warehouse), scenario
+            or ``n_envs``.
+
+    """
+
+    def __init__(
+        self,
+        scenario: Any = "tiny",
+        n_envs: int = 1,
+        decision: str = "period",
+        decision_period_s: float = 5.0,
+        max_interval_s: float = 30.0,
+        *,
+        seed: int | None = None,
+        max_cycles: int | None = None,
+        controller_config: str | Path | None = None,
+        controller_overrides: dict[str, Any] | None = None,
+        **scenario_overrides: Any,
+    ) -> None:
+        self.warehouse = ControlledWarehouse(
+            scenario,
+            n_envs,
+            seed=seed,
+            max_cycles=max_cycles,
+            auto_reset=True,
+            controller_config=controller_config,
+            controller_overrides=controller_overrides,
+            scenario_overrides=scenario_overrides,
+        )
+        wh = self.warehouse
+        self.schedule = TacticSchedule.make(decision, decision_period_s, max_interval_s, wh.dt)
+        if self.schedule.decision is DecisionMode.EVENTS and wh.n_envs > 1:
+            raise ValueError(
+                "decision='events' needs one warehouse per env (decisions are per warehouse): "
+                "use decision='period' with n_envs > 1, or the Gymnasium form "
+                "hhamr/Tactic-v0 (TacticEnv) in a DummyVecEnv"
+            )
+        self.n_envs, self.n_robots = wh.n_envs, wh.n_robots
+        self.features = TacticFeatures(wh)
+        obs_space = spaces.Box(self.features.low, self.features.high, dtype=np.float32)
+        act_space = spaces.MultiDiscrete([len(self.features.missions)] * self.n_robots)
+        super().__init__(self.n_envs, obs_space, act_space)
+        self._init_book(self.n_envs)
+        self._actions = np.zeros((self.n_envs, self.n_robots), dtype=np.int64)
+        self._obs = np.zeros((self.n_envs, self.features.dim), dtype=np.float32)
+
+    @property
+    def mission_names(self) -> tuple[str, ...]:
+        """The missions, in action order."""
+        return self.features.missions
+
+    def action_masks(self) -> NDArray[np.bool_]:
+        """``(num_envs, n_robots * M)`` feasible missions (for MaskablePPO)."""
+        return self.features.action_masks().reshape(self.n_envs, -1)
+
+    def reset(self) -> VecEnvObs:
+        """Reset every warehouse; return the first decision's observations."""
+        self.warehouse.reset(self._pending_seed())
+        self._ret[:] = 0.0
+        self._len[:] = 0
+        self._needs_reset = False
+        self._obs = self.features()
+        return self._obs.copy()
+
+    def step_async(self, actions: NDArray[Any]) -> None:
+        """Store ``(num_envs, n_robots)`` mission choices.
+
+        Raises:
+            ValueError: For the wrong number of entries.
+
+        """
+        a = np.asarray(actions, dtype=np.int64)
+        if a.size != self._actions.size:
+            raise ValueError(
+                f"actions must have shape (num_envs, n_robots) = {self._actions.shape}, "
+                f"got {a.shape}"
+            )
+        self._actions[:] = a.reshape(self._actions.shape)
+
+    def step_wait(self) -> VecEnvStepReturn:
+        """Assign the missions and run every warehouse until the next decision."""
+        self._check_reset()
+        wh = self.warehouse
+        missions, bad = apply_assignment(self._actions, self.features.action_masks())
+        rewards = np.zeros(self.n_envs)
+        last = self._obs
+        res = None
+        for _ in range(self.schedule.max_ticks):
+            res = wh.tick(missions=missions)
+            rewards += res.rewards.mean(axis=1)
+            if res.done.any():
+                break
+            last = self.features()
+        assert res is not None
+        obs = self.features()
+        self._ret += rewards
+        self._len += 1
+        dones = res.done.copy()
+        infos: list[dict[str, Any]] = [{"infeasible": int(b)} for b in bad]
+        if dones.any():
+            team = _team(res.episode, np.flatnonzero(dones).tolist())
+            t = self._elapsed()
+            for k in np.flatnonzero(dones).tolist():
+                info = infos[k]
+                info["terminal_observation"] = last[k].copy()
+                info["TimeLimit.truncated"] = bool(res.truncated[k])
+                info["episode"] = {"r": float(self._ret[k]), "l": int(self._len[k]), "t": t}
+                info["warehouse"] = team.get(k, {})
+            self._ret[dones] = 0.0
+            self._len[dones] = 0
+        self._obs = obs
+        return obs.copy(), rewards.astype(np.float32), dones, infos
+
+
+class SingleRobotVecEnv(BatchVecEnv):
+    """The end-to-end reference, batched: robot ``robot`` of each warehouse under direct control.
+
+    Observation: that robot's raw observation (``Box(obs_dim,)``, the layout of
+    :class:`hhamr_env.WarehouseParallelEnv`); action ``Box(-1, 1, (3,))`` (linear and angular
+    velocity as fractions of the limits, grip); reward: that robot's reward. The teammates run
+    the baseline architecture, which treats the robot as failed (it sends no messages and the
+    teammates' coordination does not count on it). A slot's episode ends when its robot runs
+    out of battery (termination; its warehouse is reset then) or at the time limit.
+
+    Args:
+        scenario: Preset name, YAML path or ``hhamr_env.Scenario``.
+        n_envs: Number of warehouses.
+        robot: Index of the directly controlled robot.
+        seed: Seed of the first reset when none is stored by :meth:`seed`.
+        max_cycles: Steps per episode (default: the scenario's).
+        controller_config: Baseline controller config path (the teammates').
+        controller_overrides: Baseline config fields to override.
+        **scenario_overrides: Scenario overrides.
+
+    Raises:
+        ValueError: For a robot outside the team, a bad scenario or ``n_envs``.
+
+    """
+
+    def __init__(
+        self,
+        scenario: Any = "tiny",
+        n_envs: int = 1,
+        robot: int = 0,
+        *,
+        seed: int | None = None,
+        max_cycles: int | None = None,
+        controller_config: str | Path | None = None,
+        controller_overrides: dict[str, Any] | None = None,
+        **scenario_overrides: Any,
+    ) -> None:
+        self.warehouse = ControlledWarehouse(
+            scenario,
+            n_envs,
+            seed=seed,
+            max_cycles=max_cycles,
+            auto_reset=True,
+            controller_config=controller_config,
+            controller_overrides=controller_overrides,
+            scenario_overrides=scenario_overrides,
+            uncontrolled=(int(robot),),
+        )
+        wh = self.warehouse
+        self.robot = int(robot)
+        self.n_envs, self.n_robots = wh.n_envs, wh.n_robots
+        layout = wh.core.layout
+        obs_space = spaces.Box(layout.low, layout.high, dtype=np.float32)
+        act_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
+        super().__init__(self.n_envs, obs_space, act_space)
+        self._init_book(self.n_envs)
+        self._mask = np.zeros((self.n_envs, self.n_robots), dtype=bool)
+        self._mask[:, self.robot] = True
+        self._given = np.zeros((self.n_envs, self.n_robots, 3))
+
+    def reset(self) -> VecEnvObs:
+        """Reset every warehouse; return the robot's first observations."""
+        obs = self.warehouse.reset(self._pending_seed())
+        self._ret[:] = 0.0
+        self._len[:] = 0
+        self._needs_reset = False
+        return obs[:, self.robot].copy()
+
+    def step_async(self, actions: NDArray[Any]) -> None:
+        """Store ``(num_envs, 3)`` velocity commands.
+
+        Raises:
+            ValueError: For the wrong number of entries.
+
+        """
+        a = np.asarray(actions, dtype=np.float64)
+        if a.size != self.num_envs * 3:
+            raise ValueError(
+                f"actions must have shape (num_envs, 3) = ({self.num_envs}, 3), got {a.shape}"
+            )
+        self._given[:, self.robot] = np.clip(a.reshape(self.num_envs, 3), -1.0, 1.0)
+
+    def step_wait(self) -> VecEnvStepReturn:
+        """Step every warehouse (teammates by the baseline)."""
+        self._check_reset()
+        wh, i = self.warehouse, self.robot
+        res = wh.tick(robot_actions=(self._mask, self._given))
+        out_now = res.terminated[:, i] & (res.reset_early | res.done)
+        extra = res.reset_early
+        obs = wh.obs[:, i].copy()
+        rewards = res.rewards[:, i].copy()
+        self._ret += rewards
+        self._len += 1
+        dones = res.done | extra
+        infos: list[dict[str, Any]] = [{} for _ in range(self.n_envs)]
+        if dones.any():
+            team = _team(res.episode, np.flatnonzero(res.done).tolist())
+            t = self._elapsed()
+            for k in np.flatnonzero(dones).tolist():
+                info = infos[k]
+                if res.done[k]:
+                    assert res.final_obs is not None
+                    info["terminal_observation"] = res.final_obs[k, i].copy()
+                else:
+                    info["terminal_observation"] = res.step_obs[k, i].copy()
+                info["TimeLimit.truncated"] = bool(res.truncated[k] and not out_now[k])
+                info["episode"] = {"r": float(self._ret[k]), "l": int(self._len[k]), "t": t}
+                if k in team:
+                    info["warehouse"] = team[k]
+            self._ret[dones] = 0.0
+            self._len[dones] = 0
+        return obs, rewards.astype(np.float32), dones, infos
