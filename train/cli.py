@@ -217,6 +217,59 @@ def eval_(ctx: typer.Context) -> None:
     eval_main(list(ctx.args))
 
 
+@app.command("train")
+def train_(
+    kind: Annotated[str, typer.Argument(help="what to learn: motivation, tactic or end-to-end")],
+    config: Annotated[
+        Path | None,
+        typer.Option(help="train config YAML (e.g. configs/train/tiny-motivation.yaml) or name"),
+    ] = None,
+    timesteps: Annotated[
+        int | None, typer.Option(min=1, help="steps to train (default: the config's)")
+    ] = None,
+    seed: Annotated[int | None, typer.Option(min=0, help="seed (default: the config's)")] = None,
+    resume: Annotated[
+        Path | None, typer.Option(help="continue this run folder (adds --timesteps steps)")
+    ] = None,
+    out: Annotated[Path, typer.Option(help="parent folder of the run folder")] = Path("runs"),
+    name: Annotated[
+        str | None, typer.Option(help="run folder name (default: <config stem>-s<seed>)")
+    ] = None,
+    progress: Annotated[bool, typer.Option(help="show a progress bar")] = True,
+) -> None:
+    """Train learned motivations, a learned tactic or the end-to-end reference (SB3)."""
+    from rich.console import Console
+
+    from train.train import TrainConfigError, main_command
+    from train.train import train as run_training
+
+    err = Console(stderr=True)
+    try:
+        result = run_training(
+            kind,
+            config,
+            timesteps=timesteps,
+            seed=seed,
+            resume=resume,
+            out=out,
+            name=name,
+            progress=progress,
+            command=main_command(),
+        )
+    except TrainConfigError as exc:
+        err.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
+        raise typer.Exit(2) from None
+    m = result.manifest
+    ev = m.get("last_eval") or {}
+    extra = f", last evaluation {ev['mean_reward']:.3f}" if ev else ""
+    Console().print(
+        f"trained {m['kind']} ({m['algo']}) for {m['timesteps']} steps in "
+        f"{m['wall_seconds']:.0f} s{extra}; run folder {result.folder}",
+        highlight=False,
+        soft_wrap=True,
+    )
+
+
 def main() -> None:
     """Entry point of the ``hhamr`` console script."""
     app()

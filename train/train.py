@@ -1,0 +1,801 @@
+"""Training entry points (``hhamr train motivation|tactic|end-to-end``) with Stable-Baselines3.
+
+::
+
+    hhamr train motivation --config configs/train/motivation-factory-4.yaml --seed 0
+    hhamr train tactic --config configs/train/tiny-tactic.yaml --timesteps 2000 --out runs/
+    hhamr train motivation --resume runs/motivation-factory-4-s0 --timesteps 100000
+
+or from a script: ``train("motivation", "configs/train/tiny-motivation.yaml", out="runs")``.
+
+**Config** (RL-Zoo-like YAML, validated by :class:`TrainConfig`; errors name the file and
+the field)::
+
+    kind: motivation            # optional; must match the command
+    algo: PPO                   # PPO, or MaskablePPO (sb3-contrib; tactic runs)
+    policy: MlpPolicy
+    n_timesteps: 200000
+    seed: 0
+    env:                        # the batched VecEnv of policies.learned.vec
+      scenario: factory-4
+      n_envs: 8                 # warehouses (motivation: n_envs x n_robots slots)
+      max_cycles: 3000
+      kwargs: {mode: residual}  # MotivationVecEnv / TacticVecEnv / SingleRobotVecEnv options
+      scenario_overrides: {}
+    controller: {config: null, overrides: {}}   # the baseline controller config
+    normalize: {norm_obs: true, norm_reward: true, clip_obs: 10.0}   # or false
+    hyperparameters: {n_steps: 256, batch_size: 256, learning_rate: 3.0e-4,
+                      policy_kwargs: {net_arch: [64, 64], activation_fn: tanh}}
+    eval: {freq: 20000, n_episodes: 4, n_envs: 2, seed_offset: 1000000, max_cycles: null}
+    checkpoint: {freq: 100000}
+
+**Checks before training** (:func:`check_config`): the algorithm's hyperparameter names; the
+rollout (``n_steps x slots``) against ``batch_size`` (must hold at least one batch and split
+into whole batches) and against ``n_timesteps``; MaskablePPO only where there are masks; the
+scenario against the controller and the env options (by building the env once). Each message
+says what to change.
+
+**Run folder** ``<out>/<name>/`` (default name: the config file's stem and the seed): see
+:mod:`policies.learned.runs`. Periodic evaluation runs on held-out seeds (``seed +
+eval.seed_offset``, the same seeds at every evaluation, on a separate env), checkpoints every
+``checkpoint.freq`` steps, TensorBoard logs under ``tb/`` with the hyperparameters (SB3's
+``HParam``). ``--resume`` continues a run folder where it stopped (its own config; the
+timesteps are added) and appends to the manifest's ``history``.
+"""
+
+from __future__ import annotations
+
+import inspect
+import platform
+import shlex
+import shutil
+import subprocess
+import sys
+import time
+from datetime import UTC, datetime
+from enum import StrEnum
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError
+
+__all__ = [
+    "TrainConfig",
+    "TrainConfigError",
+    "TrainKind",
+    "TrainResult",
+    "check_config",
+    "load_train_config",
+    "make_vec_env",
+    "resolve_config_path",
+    "train",
+]
+
+
+class TrainKind(StrEnum):
+    """What is learned."""
+
+    MOTIVATION = "motivation"
+    TACTIC = "tactic"
+    END_TO_END = "end-to-end"
+
+
+class TrainConfigError(ValueError):
+    """A training config or argument is wrong; raised before training starts."""
+
+
+# ----------------------------------------------------------------------------------------------
+# the config
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class EnvSection(_Model):
+    """The training env (a batched VecEnv of :mod:`policies.learned.vec`)."""
+
+    scenario: str = "tiny"
+    n_envs: int = Field(default=4, ge=1)
+    max_cycles: int | None = Field(default=None, ge=1)
+    kwargs: dict[str, Any] = Field(default_factory=dict)
+    scenario_overrides: dict[str, Any] = Field(default_factory=dict)
+
+
+class ControllerSection(_Model):
+    """The baseline controller config (path relative to the train YAML, or a shipped one)."""
+
+    config: str | None = None
+    overrides: dict[str, Any] = Field(default_factory=dict)
+
+
+class NormalizeSection(_Model):
+    """``VecNormalize`` settings (observation and reward normalisation)."""
+
+    norm_obs: bool = True
+    norm_reward: bool = True
+    clip_obs: float = Field(default=10.0, gt=0.0)
+
+
+class EvalSection(_Model):
+    """Periodic evaluation on held-out seeds (``freq: 0`` turns it off)."""
+
+    freq: int = Field(default=10_000, ge=0)
+    n_episodes: int = Field(default=2, ge=1)
+    n_envs: int = Field(default=1, ge=1)
+    seed_offset: int = Field(default=1_000_000, ge=1)
+    max_cycles: int | None = Field(default=None, ge=1)
+    deterministic: bool = True
+
+
+class CheckpointSection(_Model):
+    """Periodic checkpoints (``freq: 0`` turns them off)."""
+
+    freq: int = Field(default=0, ge=0)
+
+
+class TrainConfig(_Model):
+    """A training config (see the module docstring for the YAML form)."""
+
+    kind: TrainKind | None = None
+    name: str | None = None
+    description: str | None = None
+    algo: Literal["PPO", "MaskablePPO"] = "PPO"
+    policy: str = "MlpPolicy"
+    n_timesteps: int = Field(ge=1)
+    seed: int = Field(default=0, ge=0)
+    device: str = "cpu"
+    torch_threads: int = Field(default=1, ge=1)
+    env: EnvSection = Field(default_factory=EnvSection)
+    controller: ControllerSection = Field(default_factory=ControllerSection)
+    normalize: NormalizeSection | bool = True
+    hyperparameters: dict[str, Any] = Field(default_factory=dict)
+    eval: EvalSection = Field(default_factory=EvalSection)
+    checkpoint: CheckpointSection = Field(default_factory=CheckpointSection)
+    _source: str = PrivateAttr(default="train config")
+
+    @property
+    def normalization(self) -> NormalizeSection | None:
+        """The normalisation settings, or None when off."""
+        if self.normalize is False:
+            return None
+        return NormalizeSection() if self.normalize is True else self.normalize
+
+
+def resolve_config_path(path: str | Path) -> Path:
+    """A train config path, or the name of a shipped one (``tiny-motivation``).
+
+    Raises:
+        TrainConfigError: If neither exists (lists the shipped configs).
+
+    """
+    from configs import config_path
+
+    p = Path(path)
+    if p.is_file():
+        return p
+    shipped = config_path("train", p.name if p.suffix else f"{p.name}.yaml")
+    if shipped.is_file():
+        return shipped
+    names = sorted(q.stem for q in config_path("train").glob("*.yaml"))
+    raise TrainConfigError(
+        f"train config {str(path)!r} not found; give a YAML path or a shipped config: "
+        f"{', '.join(names)}"
+    )
+
+
+def load_train_config(path: str | Path) -> TrainConfig:
+    """Load and validate a train config.
+
+    Raises:
+        TrainConfigError: Naming the file and the field for invalid content.
+
+    """
+    p = resolve_config_path(path)
+    try:
+        data = yaml.safe_load(p.read_text(encoding="utf-8")) or {}
+    except yaml.YAMLError as exc:
+        raise TrainConfigError(f"{p}: not valid YAML: {exc}") from None
+    if not isinstance(data, dict):
+        raise TrainConfigError(f"{p}: a train config must be a mapping of fields")
+    try:
+        cfg = TrainConfig.model_validate(data)
+    except ValidationError as exc:
+        msgs = []
+        for e in exc.errors():
+            loc = ".".join(str(x) for x in e["loc"])
+            msg = e["msg"]
+            if e["type"] == "extra_forbidden":
+                section = _section_model(e["loc"][:-1])
+                msg = f"unknown field; allowed: {', '.join(section.model_fields)}"
+            msgs.append(f"{loc}: {msg}")
+        raise TrainConfigError(f"{p}: " + "; ".join(msgs)) from None
+    if cfg.controller.config is not None:
+        cp = Path(cfg.controller.config)
+        if not cp.is_absolute() and not cp.is_file() and (p.parent / cp).is_file():
+            cfg.controller.config = str(p.parent / cp)
+    cfg._source = str(p)
+    return cfg
+
+
+def _section_model(loc: tuple[Any, ...]) -> type[BaseModel]:
+    model: type[BaseModel] = TrainConfig
+    for key in loc:
+        field = model.model_fields.get(str(key))
+        ann = getattr(field, "annotation", None)
+        if isinstance(ann, type) and issubclass(ann, BaseModel):
+            model = ann
+        elif str(key) == "normalize":
+            model = NormalizeSection
+    return model
+
+
+def _source(cfg: TrainConfig) -> str:
+    return cfg._source
+
+
+# ----------------------------------------------------------------------------------------------
+# environments
+
+
+_VEC_ENVS = {
+    TrainKind.MOTIVATION: "MotivationVecEnv",
+    TrainKind.TACTIC: "TacticVecEnv",
+    TrainKind.END_TO_END: "SingleRobotVecEnv",
+}
+
+
+def make_vec_env(
+    kind: TrainKind,
+    cfg: TrainConfig,
+    *,
+    n_envs: int | None = None,
+    max_cycles: int | None = None,
+    seed: int | None = None,
+) -> Any:
+    """Build the batched VecEnv of ``kind`` from the config's ``env`` and ``controller``.
+
+    Raises:
+        TrainConfigError: For a bad scenario, controller config or env option (the message
+            names the config field).
+
+    """
+    import policies.learned.vec as vec
+
+    cls = getattr(vec, _VEC_ENVS[kind])
+    e = cfg.env
+    allowed = [
+        n
+        for n in inspect.signature(cls.__init__).parameters
+        if n
+        not in (
+            "self",
+            "scenario",
+            "n_envs",
+            "seed",
+            "max_cycles",
+            "controller_config",
+            "controller_overrides",
+            "scenario_overrides",
+        )
+        and inspect.signature(cls.__init__).parameters[n].kind is not inspect.Parameter.VAR_KEYWORD
+    ]
+    bad = [k for k in e.kwargs if k not in allowed]
+    if bad:
+        raise TrainConfigError(
+            f"{_source(cfg)}: env.kwargs: unknown option(s) {bad} for {kind.value} runs "
+            f"({cls.__name__}); allowed: {', '.join(allowed)}"
+        )
+    try:
+        return cls(
+            e.scenario,
+            n_envs or e.n_envs,
+            seed=seed,
+            max_cycles=max_cycles or e.max_cycles,
+            controller_config=cfg.controller.config,
+            controller_overrides=dict(cfg.controller.overrides),
+            **dict(e.kwargs),
+            **dict(e.scenario_overrides),
+        )
+    except Exception as exc:  # ScenarioError, SpecError, ValueError from the env
+        raise TrainConfigError(
+            f"{_source(cfg)}: env / controller: cannot build the {kind.value} env on scenario "
+            f"{e.scenario!r}: {type(exc).__name__}: {exc}"
+        ) from exc
+
+
+def _algo_class(algo: str) -> Any:
+    if algo == "MaskablePPO":
+        from sb3_contrib import MaskablePPO
+
+        return MaskablePPO
+    from stable_baselines3 import PPO
+
+    return PPO
+
+
+def _policy_kwargs(hp: dict[str, Any]) -> dict[str, Any]:
+    hp = dict(hp)
+    pk = dict(hp.get("policy_kwargs") or {})
+    act = pk.get("activation_fn")
+    if isinstance(act, str):
+        import torch
+
+        table = {"tanh": torch.nn.Tanh, "relu": torch.nn.ReLU, "elu": torch.nn.ELU}
+        if act not in table:
+            raise TrainConfigError(
+                f"hyperparameters.policy_kwargs.activation_fn must be one of {sorted(table)}, "
+                f"got {act!r}"
+            )
+        pk["activation_fn"] = table[act]
+    if pk:
+        hp["policy_kwargs"] = pk
+    return hp
+
+
+def check_config(kind: TrainKind | str, cfg: TrainConfig) -> Any:
+    """Check the parameters that interact, before training; return the training VecEnv.
+
+    Raises:
+        TrainConfigError: Saying what to change.
+
+    """
+    kind = TrainKind(kind)
+    src = _source(cfg)
+    if cfg.kind is not None and cfg.kind is not kind:
+        raise TrainConfigError(
+            f"{src}: kind is {cfg.kind.value!r} but the command trains {kind.value!r}; run "
+            f"`hhamr train {cfg.kind.value} --config {src}` or change kind"
+        )
+    if cfg.algo == "MaskablePPO" and kind is not TrainKind.TACTIC:
+        raise TrainConfigError(
+            f"{src}: algo: MaskablePPO needs action masks, which only tactic runs have; use "
+            "algo: PPO"
+        )
+    cls = _algo_class(cfg.algo)
+    allowed = [
+        n for n in inspect.signature(cls.__init__).parameters if n not in ("self", "policy", "env")
+    ]
+    bad = [k for k in cfg.hyperparameters if k not in allowed]
+    if bad:
+        raise TrainConfigError(
+            f"{src}: hyperparameters: {cfg.algo} has no parameter {', '.join(map(repr, bad))}; "
+            f"its parameters: {', '.join(allowed)}"
+        )
+    fixed = [
+        k for k in ("seed", "device", "tensorboard_log", "verbose") if k in cfg.hyperparameters
+    ]
+    if fixed:
+        raise TrainConfigError(
+            f"{src}: hyperparameters: set {fixed} at the top level of the config (seed, "
+            "device) or leave them out (tensorboard_log, verbose are set by hhamr train)"
+        )
+    _policy_kwargs(cfg.hyperparameters)
+    venv = make_vec_env(kind, cfg, seed=cfg.seed)
+    slots = int(venv.num_envs)
+    n_steps = int(cfg.hyperparameters.get("n_steps", 2048))
+    batch = int(cfg.hyperparameters.get("batch_size", 64))
+    rollout = n_steps * slots
+    what = (
+        f"n_steps ({n_steps}) x slots ({slots} = env.n_envs {cfg.env.n_envs}"
+        + (f" x {venv.n_robots} robots" if kind is TrainKind.MOTIVATION else "")
+        + f") = {rollout}"
+    )
+    if batch > rollout:
+        raise TrainConfigError(
+            f"{src}: hyperparameters.batch_size ({batch}) is larger than one rollout, {what}; "
+            f"lower batch_size to at most {rollout} or raise n_steps / env.n_envs"
+        )
+    if rollout % batch:
+        divisors = [d for d in range(1, rollout + 1) if rollout % d == 0]
+        near = min(divisors, key=lambda d: abs(d - batch))
+        raise TrainConfigError(
+            f"{src}: hyperparameters.batch_size ({batch}) does not split the rollout, {what}, "
+            f"into whole minibatches; use batch_size {near} (or change n_steps / env.n_envs)"
+        )
+    if cfg.n_timesteps < rollout:
+        raise TrainConfigError(
+            f"{src}: n_timesteps ({cfg.n_timesteps}) is less than one rollout, {what}; raise "
+            f"n_timesteps to at least {rollout} or lower n_steps"
+        )
+    return venv
+
+
+# ----------------------------------------------------------------------------------------------
+# callbacks
+
+
+def _callbacks(cfg: TrainConfig, kind: TrainKind, folder: Path, slots: int, venv: Any) -> list[Any]:
+    from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
+    from stable_baselines3.common.logger import HParam
+
+    hparams = {
+        "algo": cfg.algo,
+        "kind": kind.value,
+        "scenario": cfg.env.scenario,
+        "n_envs": cfg.env.n_envs,
+        "slots": slots,
+        "seed": cfg.seed,
+        **{k: v for k, v in cfg.hyperparameters.items() if isinstance(v, int | float | str)},
+        **{f"env.{k}": v for k, v in cfg.env.kwargs.items() if isinstance(v, int | float | str)},
+    }
+
+    class HParamCallback(BaseCallback):
+        """Record the hyperparameters in TensorBoard (SB3's ``HParam``)."""
+
+        def _on_training_start(self) -> None:
+            metrics = {"rollout/ep_rew_mean": 0.0, "eval/mean_reward": 0.0}
+            self.logger.record(
+                "hparams", HParam(hparams, metrics), exclude=("stdout", "log", "json", "csv")
+            )
+
+        def _on_step(self) -> bool:
+            return True
+
+    out: list[Any] = [HParamCallback()]
+    if cfg.eval.freq > 0:
+        eval_env = make_vec_env(kind, cfg, n_envs=cfg.eval.n_envs, max_cycles=cfg.eval.max_cycles)
+        norm = cfg.normalization
+        if norm is not None:
+            from stable_baselines3.common.vec_env import VecNormalize
+
+            eval_env = VecNormalize(
+                eval_env,
+                training=False,
+                norm_obs=norm.norm_obs,
+                norm_reward=False,
+                clip_obs=norm.clip_obs,
+            )
+        base: Any = EvalCallback
+        extra: dict[str, Any] = {}
+        if cfg.algo == "MaskablePPO":
+            from sb3_contrib.common.maskable.callbacks import MaskableEvalCallback
+
+            base = MaskableEvalCallback
+        eval_seed = cfg.seed + cfg.eval.seed_offset
+
+        class HeldOutEval(base):  # type: ignore[misc, valid-type]
+            """Evaluate on the same held-out seeds every time."""
+
+            def _on_step(self) -> bool:
+                if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
+                    self.eval_env.seed(eval_seed)
+                result: bool = super()._on_step()
+                return result
+
+        out.append(
+            HeldOutEval(
+                eval_env,
+                n_eval_episodes=cfg.eval.n_episodes,
+                eval_freq=max(1, cfg.eval.freq // slots),
+                log_path=str(folder),
+                best_model_save_path=str(folder),
+                deterministic=cfg.eval.deterministic,
+                verbose=0,
+                **extra,
+            )
+        )
+    if cfg.checkpoint.freq > 0:
+        out.append(
+            CheckpointCallback(
+                save_freq=max(1, cfg.checkpoint.freq // slots),
+                save_path=str(folder / "checkpoints"),
+                name_prefix="model",
+                save_vecnormalize=cfg.normalization is not None,
+            )
+        )
+    return out
+
+
+# ----------------------------------------------------------------------------------------------
+# run folders
+
+
+def _copy_controller_config(cfg: TrainConfig, dest: Path) -> None:
+    """Copy the baseline controller config (and the files it names) into ``dest``."""
+    from configs import config_path
+    from policies.baseline.controller import BaselineConfig
+
+    src = Path(cfg.controller.config) if cfg.controller.config else None
+    src = src or config_path("controllers", "baseline.yaml")
+    data = yaml.safe_load(src.read_text(encoding="utf-8")) or {}
+    data.update(cfg.controller.overrides)
+    dest.mkdir(parents=True, exist_ok=True)
+    defaults = BaselineConfig()
+    for key in ("behaviours", "coordination"):
+        rel = Path(str(data.get(key, getattr(defaults, key))))
+        if rel.is_absolute():
+            target, source = Path("files") / rel.name, rel
+        else:
+            target, source = rel, src.parent / rel
+        (dest / target).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(source, dest / target)
+        data[key] = str(target)
+    text = yaml.safe_dump(data, sort_keys=False, default_flow_style=None)
+    (dest / "baseline.yaml").write_text(
+        f"# baseline controller config of this run (from {src}, overrides applied)\n{text}",
+        encoding="utf-8",
+    )
+
+
+def _versions() -> dict[str, str]:
+    import importlib.metadata as md
+
+    out = {"python": platform.python_version()}
+    for dist in ("hhamr", "numpy", "torch", "stable-baselines3", "sb3-contrib", "gymnasium"):
+        try:
+            out[dist] = md.version(dist)
+        except md.PackageNotFoundError:
+            out[dist] = "not installed"
+    return out
+
+
+def _git_commit() -> str | None:
+    try:
+        return (
+            subprocess.run(
+                ["git", "-C", str(Path(__file__).resolve().parent), "rev-parse", "HEAD"],
+                capture_output=True,
+                text=True,
+                timeout=10,
+                check=True,
+            ).stdout.strip()
+            or None
+        )
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
+def _last_eval(folder: Path) -> dict[str, Any] | None:
+    p = folder / "evaluations.npz"
+    if not p.is_file():
+        return None
+    with np.load(p) as d:
+        r = d["results"]
+        if r.size == 0:
+            return None
+        means = r.mean(axis=1)
+        best = int(means.argmax())
+        return {
+            "timesteps": int(d["timesteps"][-1]),
+            "mean_reward": float(means[-1]),
+            "best_timesteps": int(d["timesteps"][best]),
+            "best_mean_reward": float(means[best]),
+            "evaluations": int(r.shape[0]),
+        }
+
+
+class TrainResult:
+    """What :func:`train` returns.
+
+    Attributes:
+        folder: The run folder.
+        model: The trained model.
+        manifest: The run manifest (``run.yaml``).
+
+    """
+
+    def __init__(self, folder: Path, model: Any, manifest: dict[str, Any]) -> None:
+        self.folder = folder
+        self.model = model
+        self.manifest = manifest
+
+
+# ----------------------------------------------------------------------------------------------
+# training
+
+
+def train(
+    kind: TrainKind | str,
+    config: str | Path | None = None,
+    *,
+    timesteps: int | None = None,
+    seed: int | None = None,
+    resume: str | Path | None = None,
+    out: str | Path = "runs",
+    name: str | None = None,
+    progress: bool = False,
+    command: str | None = None,
+) -> TrainResult:
+    """Train a policy and write its run folder.
+
+    Args:
+        kind: ``motivation``, ``tactic`` or ``end-to-end``.
+        config: Train config (path or shipped name); with ``resume``, default the run's.
+        timesteps: Steps to train (default the config's ``n_timesteps``; with ``resume``,
+            added to those done).
+        seed: Seed (default the config's).
+        resume: A run folder to continue.
+        out: Parent folder of new run folders.
+        name: Run folder name (default ``<config stem>-s<seed>``).
+        progress: Show a progress bar (tqdm / rich).
+        command: The command line recorded in the manifest.
+
+    Returns:
+        The :class:`TrainResult`.
+
+    Raises:
+        TrainConfigError: For a bad config, argument or run folder, before training starts.
+
+    """
+    import torch
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    try:
+        kind = TrainKind(kind)
+    except ValueError:
+        raise TrainConfigError(
+            f"unknown kind {kind!r}; choose one of: {', '.join(k.value for k in TrainKind)}"
+        ) from None
+    manifest: dict[str, Any] = {}
+    if resume is not None:
+        from policies.learned.runs import RunFolderError, read_manifest
+
+        folder = Path(resume)
+        try:
+            manifest = read_manifest(folder)
+        except RunFolderError as exc:
+            raise TrainConfigError(f"--resume: {exc}") from None
+        if manifest["kind"] != kind.value:
+            raise TrainConfigError(
+                f"--resume: {folder} is a {manifest['kind']} run; run `hhamr train "
+                f"{manifest['kind']} --resume {folder}`"
+            )
+        cfg = load_train_config(config if config is not None else folder / "train.yaml")
+    else:
+        if config is None:
+            raise TrainConfigError("give --config configs/train/NAME.yaml (or --resume RUN)")
+        cfg = load_train_config(config)
+    if seed is not None:
+        cfg.seed = int(seed)
+    if timesteps is not None:
+        if timesteps < 1:
+            raise TrainConfigError(f"--timesteps must be >= 1, got {timesteps}")
+        if resume is None:
+            cfg.n_timesteps = int(timesteps)
+    steps = int(timesteps if timesteps is not None else cfg.n_timesteps)
+    torch.set_num_threads(cfg.torch_threads)
+    venv = check_config(kind, cfg)
+    slots = int(venv.num_envs)
+    if resume is None:
+        stem = name or cfg.name or f"{Path(_source(cfg)).stem}-s{cfg.seed}"
+        folder = Path(out) / stem
+        if folder.exists() and any(folder.iterdir()):
+            raise TrainConfigError(
+                f"run folder {folder} already exists; continue it with --resume {folder}, or "
+                "pick another --name / --out"
+            )
+        folder.mkdir(parents=True, exist_ok=True)
+        _write_inputs(cfg, folder)
+    cls = _algo_class(cfg.algo)
+    norm = cfg.normalization
+    if norm is not None:
+        if resume is not None:
+            venv = VecNormalize.load(str(folder / "vecnormalize.pkl"), venv)
+            venv.training = True
+        else:
+            venv = VecNormalize(
+                venv,
+                norm_obs=norm.norm_obs,
+                norm_reward=norm.norm_reward,
+                clip_obs=norm.clip_obs,
+                gamma=float(cfg.hyperparameters.get("gamma", 0.99)),
+            )
+    hp = _policy_kwargs(cfg.hyperparameters)
+    if resume is not None:
+        model = cls.load(
+            str(folder / "model.zip"),
+            env=venv,
+            device=cfg.device,
+            tensorboard_log=str(folder / "tb"),
+        )
+        model.set_random_seed(cfg.seed + int(model.num_timesteps))
+        venv.seed(cfg.seed + int(model.num_timesteps))
+    else:
+        model = cls(
+            cfg.policy,
+            venv,
+            seed=cfg.seed,
+            device=cfg.device,
+            verbose=0,
+            tensorboard_log=str(folder / "tb"),
+            **hp,
+        )
+    callbacks = _callbacks(cfg, kind, folder, slots, venv)
+    t0 = time.perf_counter()
+    model.learn(
+        total_timesteps=steps,
+        callback=callbacks,
+        progress_bar=progress,
+        tb_log_name="run",
+        reset_num_timesteps=resume is None,
+    )
+    wall = time.perf_counter() - t0
+    model.save(str(folder / "model.zip"))
+    if norm is not None:
+        venv.save(str(folder / "vecnormalize.pkl"))
+    entry = {
+        "command": command or _python_call(kind, config, timesteps, seed, resume, out, name),
+        "seed": cfg.seed,
+        "timesteps": steps,
+        "wall_seconds": round(wall, 2),
+        "finished": datetime.now(UTC).isoformat(timespec="seconds"),
+    }
+    history = [*(manifest.get("history") or []), entry]
+    env_kwargs = dict(cfg.env.kwargs)
+    manifest = {
+        "format": "hhamr-run",
+        "version": 1,
+        "kind": kind.value,
+        "algo": cfg.algo,
+        "policy": cfg.policy,
+        "name": folder.name,
+        "command": history[0]["command"],
+        "seed": history[0]["seed"],
+        "timesteps": int(model.num_timesteps),
+        "wall_seconds": round(sum(h["wall_seconds"] for h in history), 2),
+        "scenario": cfg.env.scenario,
+        "n_envs": cfg.env.n_envs,
+        "slots": slots,
+        "env_kwargs": env_kwargs,
+        "normalize": norm is not None,
+        "last_eval": _last_eval(folder),
+        "versions": _versions(),
+        "git_commit": _git_commit(),
+        "history": history,
+    }
+    (folder / "run.yaml").write_text(
+        "# hhamr training run (policies.learned.runs describes the folder)\n"
+        + yaml.safe_dump(manifest, sort_keys=False),
+        encoding="utf-8",
+    )
+    venv.close()
+    return TrainResult(folder, model, manifest)
+
+
+def _write_inputs(cfg: TrainConfig, folder: Path) -> None:
+    """Write the configs the run is trained with: train.yaml, scenario.yaml, controller/."""
+    from hhamr_env import load_scenario
+
+    data = cfg.model_dump(mode="json", exclude_none=False)
+    (folder / "train.yaml").write_text(
+        f"# train config of this run (from {_source(cfg)}, command-line overrides applied)\n"
+        + yaml.safe_dump(data, sort_keys=False),
+        encoding="utf-8",
+    )
+    load_scenario(cfg.env.scenario, **dict(cfg.env.scenario_overrides)).save_yaml(
+        folder / "scenario.yaml"
+    )
+    _copy_controller_config(cfg, folder / "controller")
+
+
+def _python_call(
+    kind: TrainKind,
+    config: str | Path | None,
+    timesteps: int | None,
+    seed: int | None,
+    resume: str | Path | None,
+    out: str | Path,
+    name: str | None,
+) -> str:
+    args = ["hhamr", "train", kind.value]
+    if config is not None:
+        args += ["--config", str(config)]
+    if timesteps is not None:
+        args += ["--timesteps", str(timesteps)]
+    if seed is not None:
+        args += ["--seed", str(seed)]
+    if resume is not None:
+        args += ["--resume", str(resume)]
+    else:
+        args += ["--out", str(out)]
+    if name is not None:
+        args += ["--name", name]
+    return shlex.join(args)
+
+
+def main_command() -> str:
+    """The command line of this process (for the manifest)."""
+    return shlex.join(["hhamr", *sys.argv[1:]])
