@@ -725,6 +725,9 @@ def train(
     }
     history = [*(manifest.get("history") or []), entry]
     env_kwargs = dict(cfg.env.kwargs)
+    inner = venv.venv if isinstance(venv, VecNormalize) else venv
+    if hasattr(inner, "normalized_actions"):
+        env_kwargs["normalized_actions"] = bool(inner.normalized_actions)
     manifest = {
         "format": "hhamr-run",
         "version": 1,

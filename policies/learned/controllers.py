@@ -135,14 +135,16 @@ class LearnedMotivationController(_Learned):
 
     def __init__(self, scenario: Any, n_envs: int = 1, **kwargs: Any) -> None:
         from policies.learned.features import BeliefFeatures
-        from policies.learned.motivation import parse_mode
+        from policies.learned.motivation import motivation_action_space, parse_mode
 
         super().__init__(scenario, n_envs, **kwargs)
         self.mode = parse_mode(self.env_kwargs.get("mode", "override"))
+        self.normalized = bool(self.env_kwargs.get("normalized_actions", True))
         self.features = BeliefFeatures(self.baseline)
         self._check_space("observation", (self.features.dim,), self.model.observation_space)
         self._check_space("action", (self.baseline.system.n_behaviours,), self.model.action_space)
-        self._high = float(np.max(self.model.action_space.high))
+        native = motivation_action_space(self.mode, self.baseline.system.n_behaviours)
+        self._high = float(native.high.max())
 
     def act(self, obs, time=0.0):  # type: ignore[no-untyped-def]
         """One control step with the policy's motivations."""
@@ -152,7 +154,7 @@ class LearnedMotivationController(_Learned):
         x = self.features()
         e, r, d = x.shape
         a = self._policy(x.reshape(e * r, d)).reshape(e, r, -1)
-        return self.baseline.decide(**to_motivations(self.mode, a, self._high))
+        return self.baseline.decide(**to_motivations(self.mode, a, self._high, self.normalized))
 
 
 class LearnedTacticController(_Learned):

@@ -62,10 +62,23 @@ def motivation_action_space(mode: MotivationMode, n_behaviours: int) -> spaces.B
 
 
 def to_motivations(
-    mode: MotivationMode, actions: NDArray[Any], high: float
+    mode: MotivationMode, actions: NDArray[Any], high: float, normalized: bool = False
 ) -> dict[str, NDArray[np.float64]]:
-    """Keyword arguments of :meth:`ControlledWarehouse.tick` for ``(E, R, B)`` actions."""
-    a = np.clip(np.asarray(actions, dtype=np.float64), 0.0, high)
+    """Keyword arguments of :meth:`ControlledWarehouse.tick` for ``(E, R, B)`` actions.
+
+    Args:
+        mode: Override or residual.
+        actions: The actions.
+        high: Top of the native range (1 for motivations, 2 for gains).
+        normalized: The actions are in ``[-1, 1]`` and map linearly onto ``[0, high]``
+            (``0`` is motivation 0.5, or gain 1: the hand-crafted motivations).
+
+    """
+    a = np.asarray(actions, dtype=np.float64)
+    if normalized:
+        a = (np.clip(a, -1.0, 1.0) + 1.0) * (0.5 * high)
+    else:
+        a = np.clip(a, 0.0, high)
     if mode is MotivationMode.OVERRIDE:
         return {"motivation_override": a}
     return {"motivation_gain": a}

@@ -57,9 +57,13 @@ class MotivationVecEnv(BatchVecEnv):
 
     Slot ``k`` is robot ``k % n_robots`` of warehouse ``k // n_robots``. Observation
     ``Box((D,))``: the robot's belief state (the table of
-    :class:`~policies.learned.motivation.MotivationEnv`); action ``Box(0, 1, (B,))`` (or
-    ``Box(0, 2, (B,))`` gains with ``mode="residual"``); reward: the robot's own reward (team
-    delivery and dispatch rewards, its own penalties).
+    :class:`~policies.learned.motivation.MotivationEnv`); action: the robot's motivations
+    (``mode="override"``) or gains on the hand-crafted ones (``mode="residual"``), by default
+    in the normalised form ``Box(-1, 1, (B,))`` that SB3's Gaussian policies expect
+    (motivation ``(a + 1) / 2``, gain ``a + 1``: a policy that outputs 0 runs the baseline
+    exactly in residual mode); with ``normalized_actions=False`` the native ``Box(0, 1)`` /
+    ``Box(0, 2)`` of the Gymnasium form. Reward: the robot's own reward (team delivery and
+    dispatch rewards, its own penalties).
 
     **A robot out of battery** ends its slot's episode (a termination) and then, until its
     warehouse resets, sits in an absorbing state (reward 0, ``done`` False,
@@ -70,6 +74,7 @@ class MotivationVecEnv(BatchVecEnv):
         scenario: Preset name, YAML path or ``hhamr_env.Scenario``.
         n_envs: Number of warehouses.
         mode: ``"override"`` or ``"residual"``.
+        normalized_actions: Actions in ``[-1, 1]`` (default) or in the native range.
         seed: Seed of the first reset when none is stored by :meth:`seed`.
         max_cycles: Steps per episode (default: the scenario's).
         controller_config: Baseline controller config path.
@@ -86,6 +91,7 @@ class MotivationVecEnv(BatchVecEnv):
         scenario: Any = "tiny",
         n_envs: int = 1,
         mode: str = "override",
+        normalized_actions: bool = True,
         *,
         seed: int | None = None,
         max_cycles: int | None = None,
@@ -94,6 +100,7 @@ class MotivationVecEnv(BatchVecEnv):
         **scenario_overrides: Any,
     ) -> None:
         self.mode = parse_mode(mode)
+        self.normalized_actions = bool(normalized_actions)
         self.warehouse = ControlledWarehouse(
             scenario,
             n_envs,
@@ -110,6 +117,8 @@ class MotivationVecEnv(BatchVecEnv):
         obs_space = spaces.Box(self.features.low, self.features.high, dtype=np.float32)
         act_space = motivation_action_space(self.mode, wh.n_behaviours)
         self._high = float(act_space.high.max())
+        if self.normalized_actions:
+            act_space = spaces.Box(-1.0, 1.0, shape=act_space.shape, dtype=np.float32)
         n = self.n_envs * self.n_robots
         super().__init__(n, obs_space, act_space)
         self._init_book(n)
@@ -158,7 +167,9 @@ class MotivationVecEnv(BatchVecEnv):
         self._check_reset()
         n_slots, n = self.num_envs, self.n_robots
         last = self._obs
-        res = self.warehouse.tick(**to_motivations(self.mode, self._actions, self._high))
+        res = self.warehouse.tick(
+            **to_motivations(self.mode, self._actions, self._high, self.normalized_actions)
+        )
         obs = self.features().reshape(n_slots, -1)
         was_dead = self._dead.copy()
         rewards = np.where(was_dead, 0.0, res.rewards.reshape(n_slots))

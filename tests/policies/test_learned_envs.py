@@ -225,3 +225,16 @@ def test_tactic_vecenv_masks_per_slot():
 def test_controlled_warehouse_refuses_robot_outside_team():
     with pytest.raises(ValueError, match="outside the team"):
         ControlledWarehouse("tiny", 1, uncontrolled=(5,))
+
+
+def test_vecenv_zero_normalised_residual_is_the_baseline():
+    # normalised residual action a = 0 is gain (0 + 1) * 2 / 2 = 1: the hand-crafted motivations
+    venv = MotivationVecEnv("tiny", 1, mode="residual", max_cycles=50)
+    venv.seed(3)
+    venv.reset()
+    ref = _baseline_poses(3, 20)
+    zero = np.zeros((venv.num_envs, venv.action_space.shape[0]), dtype=np.float32)
+    assert venv.action_space.low.min() == -1.0
+    for k in range(20):
+        venv.step(zero)
+        np.testing.assert_array_equal(venv.warehouse.core.true_pose, ref[k])
