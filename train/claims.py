@@ -53,6 +53,7 @@ class ConditionResult:
 
     name: str
     deliveries_per_hour: list[float]
+    dispatches_per_hour: list[float]
     quarter_deliveries: list[list[int]]
     battery_outs: list[int]
     collisions: list[int]
@@ -62,6 +63,7 @@ class ConditionResult:
     weakest_to_charge: list[float]
     charge_assignments: list[int]
     after_failure_per_hour: list[float] | None = None
+    dispatches_after_failure_per_hour: list[float] | None = None
     before_failure_per_hour: list[float] | None = None
     reassigned_after_failure: list[int] | None = None
     reception_before_failure: list[int] | None = None
@@ -103,6 +105,7 @@ def run_condition(
     failed = np.zeros(seeds, dtype=bool)
     fail_at = np.full(seeds, -1, dtype=np.int64)
     delivered_at_fail = np.zeros(seeds)
+    dispatched_at_fail = np.zeros(seeds)
     swaps_after = np.zeros(seeds, dtype=np.int64)
     reception = ctl.system.mission_id["freight_reception"]
     rec_before = np.zeros(seeds, dtype=np.int64)
@@ -127,7 +130,9 @@ def run_condition(
                 mask[now, 0] = True
                 survivors = core.alive & ~mask
                 rec_before[now] = ((ctl.system.mission == reception) & survivors).sum(axis=1)[now]
-                delivered_at_fail[now] = core.episode_metrics()["deliveries"][now]
+                em = core.episode_metrics()
+                delivered_at_fail[now] = em["deliveries"][now]
+                dispatched_at_fail[now] = em["dispatches"][now]
                 core.disable_robots(mask)
                 ctl.disable_robots(mask)
                 failed |= now
@@ -175,6 +180,7 @@ def run_condition(
     out = ConditionResult(
         name=name,
         deliveries_per_hour=(m["deliveries"] / hours).tolist(),
+        dispatches_per_hour=(m.get("dispatches", np.zeros(seeds)) / hours).tolist(),
         quarter_deliveries=quarter.tolist(),
         battery_outs=m["battery_outs"].tolist(),
         collisions=m["collisions"].tolist(),
@@ -192,6 +198,9 @@ def run_condition(
         t_left = np.maximum(hours - t_fail, 1e-9)
         out.before_failure_per_hour = (delivered_at_fail / np.maximum(t_fail, 1e-9)).tolist()
         out.after_failure_per_hour = ((m["deliveries"] - delivered_at_fail) / t_left).tolist()
+        out.dispatches_after_failure_per_hour = (
+            (m["dispatches"] - dispatched_at_fail) / t_left
+        ).tolist()
         out.reassigned_after_failure = swaps_after.tolist()
         out.reception_before_failure = rec_before.tolist()
         out.reception_after_failure = rec_after.tolist()
@@ -244,6 +253,7 @@ def main(argv: list[str] | None = None) -> None:
         table.add_column(r.name, justify="right")
     rows: list[tuple[str, Any]] = [
         ("deliveries / h", lambda r: _ms(r.deliveries_per_hour)),
+        ("dispatches / h", lambda r: _ms(r.dispatches_per_hour)),
         ("min deliveries in a quarter", lambda r: str(int(np.min(r.quarter_deliveries)))),
         ("battery run-outs (total)", lambda r: str(int(np.sum(r.battery_outs)))),
         ("collisions", lambda r: _ms(r.collisions)),
@@ -254,6 +264,7 @@ def main(argv: list[str] | None = None) -> None:
         ("charging assignments", lambda r: _ms(r.charge_assignments)),
         ("deliveries / h before failure", lambda r: _ms(r.before_failure_per_hour)),
         ("deliveries / h after failure", lambda r: _ms(r.after_failure_per_hour)),
+        ("dispatches / h after failure", lambda r: _ms(r.dispatches_after_failure_per_hour)),
         ("swaps within 60 s of failure", lambda r: _ms(r.reassigned_after_failure)),
         ("survivors on reception before", lambda r: _ms(r.reception_before_failure)),
         ("survivors on reception 60 s after", lambda r: _ms(r.reception_after_failure)),

@@ -485,6 +485,20 @@ class BaselineController(Controller):
         self._migrator: Any = None
         self._percept_keys: frozenset[str] = frozenset(self.system.percept_names)
         self._relocating = self.system.mission_id.get("relocating_objects")
+        # submissions that read the stock / dispatch percepts (relocation and cross-docking)
+        reloc_subs = {
+            "go_to_stock",
+            "wait_for_stock",
+            "adjust_stock",
+            "pick_from_box",
+            "exit_stock",
+            "go_to_dispatch",
+            "hand_over",
+            "exit_dispatch",
+        }
+        self._reloc_sub = np.array(
+            [n in reloc_subs for n in self.system.submission_names] + [False], dtype=bool
+        )
         self._reloc_idle: dict[str, Any] | None = None
         self._timeout_ticks = max(1, round(cfg.message_timeout_s / self.dt))
         self._trace: Any = None
@@ -676,14 +690,18 @@ class BaselineController(Controller):
         ``stock`` is the pickable box with the most stock (from the boxes' broadcast
         ``box_stock``; ties to the first), ``stock_available`` whether any pickable box holds
         freight; ``dispatch`` the nearest dispatch area; ``at_dispatch`` the contact flag. When
-        no robot runs the mission the percepts are constant zeros (nothing reads them).
+        no robot runs the mission or a submission that reads them (cross-docking) the percepts
+        are constant zeros (nothing reads them).
         """
         e, r = self.n_envs, self.n_robots
         if (
             self._relocating is None
             or self._stock_slice is None
             or self._n_dispatch == 0
-            or not np.any(self.system.mission == self._relocating)
+            or not (
+                np.any(self.system.mission == self._relocating)
+                or np.any(self._reloc_sub[self.system.sub])
+            )
         ):
             if self._reloc_idle is None:
                 z = np.zeros((e, r))

@@ -200,6 +200,9 @@ missions:
       wait_for_box: wait_for_box
       download_freight: download_freight
       exit_box: exit_box
+      cross_dock: go_to_dispatch
+      cross_dock_hand_over: hand_over
+      cross_dock_exit: exit_dispatch
     transitions:
       # a robot that already carries freight goes to unload it first
       - {from: go_to_dock, to: go_to_box, condition: above, params: {input: loaded, threshold: 0.5}}
@@ -221,6 +224,15 @@ missions:
           {condition: is_true, params: {input: box_full}},
           {condition: below, params: {input: box_distance, threshold: 1.5}}]}}
       - {from: wait_for_box, to: go_to_box, condition: is_false, params: {input: box_full}}
+      # still full after 15 s (nobody free to relocate): cross-dock, i.e. hand the freight
+      # straight to the dispatch area, so full boxes never deadlock the team
+      - {from: wait_for_box, to: cross_dock, condition: after, params: {duration: 15.0}}
+      - {from: cross_dock, to: go_to_dock, condition: below, params: {input: loaded, threshold: 0.5}}
+      - {from: cross_dock, to: cross_dock_hand_over, condition: below, params: {input: dispatch_distance, threshold: 0.12}}
+      - {from: cross_dock, to: cross_dock_hand_over, condition: below, params: {input: dispatch_goal_distance, threshold: 0.4}}
+      - {from: cross_dock_hand_over, to: cross_dock_exit, condition: below, params: {input: loaded, threshold: 0.5}}
+      - {from: cross_dock_hand_over, to: cross_dock_exit, condition: after, params: {duration: 25.0}}
+      - {from: cross_dock_exit, to: go_to_dock, condition: after, params: {duration: 2.0}}
       - {from: go_to_box, to: download_freight, condition: below, params: {input: box_distance, threshold: 0.12}}
       - {from: go_to_box, to: download_freight, condition: below, params: {input: box_goal_distance, threshold: 0.4}}
       - {from: download_freight, to: exit_box, condition: below, params: {input: loaded, threshold: 0.5}}
