@@ -644,6 +644,11 @@ def train(
                 f"{manifest['kind']} --resume {folder}`"
             )
         cfg = load_train_config(config if config is not None else folder / "train.yaml")
+        # the run's own copies of the scenario and the controller config (overrides applied)
+        cfg.env.scenario = str(folder / "scenario.yaml")
+        cfg.env.scenario_overrides = {}
+        cfg.controller.config = str(folder / "controller" / "baseline.yaml")
+        cfg.controller.overrides = {}
     else:
         if config is None:
             raise TrainConfigError("give --config configs/train/NAME.yaml (or --resume RUN)")
@@ -739,7 +744,7 @@ def train(
         "seed": history[0]["seed"],
         "timesteps": int(model.num_timesteps),
         "wall_seconds": round(sum(h["wall_seconds"] for h in history), 2),
-        "scenario": cfg.env.scenario,
+        "scenario": manifest.get("scenario", cfg.env.scenario),
         "n_envs": cfg.env.n_envs,
         "slots": slots,
         "env_kwargs": env_kwargs,

@@ -62,12 +62,16 @@ def test_bad_spec_syntax(text: str, match: str) -> None:
 @pytest.mark.parametrize(
     ("specs", "match"),
     [
-        (["nope"], r"unknown controller 'nope'; registered controllers: baseline, idle, random"),
+        (
+            ["nope"],
+            r"unknown controller 'nope'; registered controllers: baseline, end-to-end, idle, "
+            r"learned-motivation, learned-tactic, random",
+        ),
         (["idle:speed=1"], r"controller 'idle' has no option 'speed'; its options: none"),
         (["baseline:fatgue=false"], r"fatgue: Extra inputs.*fields: .*fatigue"),
         (["baseline:fatigue=maybe"], r"fatigue: Input should be a valid boolean"),
         (["baseline:composition=median"], r"unknown composition function 'median'.*softmax"),
-        (["runs/motivation/"], r"run folders need the learned-policy support \(hhamr train"),
+        (["runs/motivation/"], r"run folder 'runs/motivation' does not exist \(train one"),
         (["idle", "idle"], r"labels must be unique, \['idle'\]"),
         ([], "no controllers to evaluate"),
     ],
@@ -285,7 +289,7 @@ def test_cli_eval_runs(tmp_path: Path) -> None:
     [
         (["--controllers", "nope"], "unknown controller 'nope'"),
         (["--controllers", "baseline:fatigue=perhaps"], "valid boolean"),
-        (["--controllers", "runs/x/"], "run folders need the learned-policy support"),
+        (["--controllers", "runs/x/"], "run folder 'runs/x' does not exist"),
         (["--preset", "missing.yaml"], "preset file 'missing.yaml' not found"),
         (["--controllers", "idle", "--set", "novalue"], "must look like KEY=VALUE"),
         (["--controllers", "idle", "--seeds", "many"], "invalid int value"),
