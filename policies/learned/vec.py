@@ -212,8 +212,8 @@ class TacticVecEnv(BatchVecEnv):
     Args:
         scenario: Preset name, YAML path or ``hhamr_env.Scenario``.
         n_envs: Number of warehouses.
-        decision: ``"period"`` (the batched form decides periodically; event-driven decisions
-            are per warehouse: use :class:`~policies.learned.tactic.TacticEnv`, ``n_envs=1``).
+        decision: ``"period"``, or ``"events"`` with ``n_envs=1`` (event-driven decisions are
+            per warehouse).
         decision_period_s: Seconds between decisions.
         max_interval_s: Longest interval between decisions (events, ``n_envs=1`` only).
         seed: Seed of the first reset when none is stored by :meth:`seed`.
@@ -307,6 +307,7 @@ class TacticVecEnv(BatchVecEnv):
         self._check_reset()
         wh = self.warehouse
         missions, bad = apply_assignment(self._actions, self.features.action_masks())
+        events = self.schedule.decision is DecisionMode.EVENTS
         rewards = np.zeros(self.n_envs)
         last = self._obs
         res = None
@@ -316,6 +317,8 @@ class TacticVecEnv(BatchVecEnv):
             if res.done.any():
                 break
             last = self.features()
+            if events and self.schedule.event(wh.controller).any():
+                break
         assert res is not None
         obs = self.features()
         self._ret += rewards

@@ -238,3 +238,19 @@ def test_vecenv_zero_normalised_residual_is_the_baseline():
     for k in range(20):
         venv.step(zero)
         np.testing.assert_array_equal(venv.warehouse.core.true_pose, ref[k])
+
+
+def test_tactic_vecenv_event_decisions_end_early():
+    venv = TacticVecEnv("tiny", 1, decision="events", max_interval_s=2.0, max_cycles=60)
+    venv.seed(0)
+    venv.reset()
+    lengths = []
+    for _ in range(4):
+        masks = venv.action_masks().reshape(1, venv.n_robots, -1)
+        t0 = int(venv.warehouse.core.time[0])
+        venv.step(masks.argmax(-1))
+        lengths.append(int(venv.warehouse.core.time[0]) - t0)
+    # an interval lasts at most max_interval_s = 2 s = 20 control steps, and the events (the
+    # coordinator's decisions) cut some of them short
+    assert all(1 <= n <= 20 for n in lengths)
+    assert min(lengths) < 20
