@@ -82,7 +82,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from train.metrics import MetricsRecorder
-from train.run import RunConfigError, controller_seed
+from train.run import RunConfigError, StepProgress, controller_seed
 
 __all__ = [
     "CSV_COLUMNS",
@@ -810,45 +810,6 @@ class EvalResult:
         return [r for run in self.runs for r in run.rows]
 
 
-class _Bar:
-    """A rich progress bar over every step of every controller (or nothing)."""
-
-    def __init__(self, enabled: bool, total: int) -> None:
-        self._bar: Any = None
-        if enabled:
-            from rich.progress import (
-                BarColumn,
-                MofNCompleteColumn,
-                Progress,
-                TextColumn,
-                TimeElapsedColumn,
-                TimeRemainingColumn,
-            )
-
-            self._bar = Progress(
-                TextColumn("[bold]{task.description}"),
-                BarColumn(),
-                MofNCompleteColumn(),
-                TextColumn("steps"),
-                TimeElapsedColumn(),
-                TimeRemainingColumn(),
-            )
-            self._bar.start()
-            self._task = self._bar.add_task("eval", total=total)
-
-    def describe(self, text: str) -> None:
-        if self._bar is not None:
-            self._bar.update(self._task, description=text)
-
-    def advance(self, n: int) -> None:
-        if self._bar is not None:
-            self._bar.advance(self._task, n)
-
-    def close(self) -> None:
-        if self._bar is not None:
-            self._bar.stop()
-
-
 def run_plan(plan: EvalPlan, progress: bool = True) -> EvalResult:
     """Run every controller of the plan on the same seeds (the paired design).
 
@@ -861,7 +822,7 @@ def run_plan(plan: EvalPlan, progress: bool = True) -> EvalResult:
 
     """
     n = len(plan.controllers)
-    bar = _Bar(progress, n * plan.steps)
+    bar = StepProgress(progress, n * plan.steps, "eval")
     runs = []
     try:
         for i, spec in enumerate(plan.controllers):

@@ -406,10 +406,19 @@ def write_trace_pictures(
 # the runner
 
 
-class _Progress:
-    """A rich progress bar over all steps of the run (or nothing)."""
+class StepProgress:
+    """A rich progress bar counting simulation steps (or nothing, when disabled).
 
-    def __init__(self, enabled: bool, total: int, episodes: int) -> None:
+    Shared by ``hhamr run`` and ``hhamr eval``.
+
+    Args:
+        enabled: Show the bar.
+        total: Steps in all.
+        description: First label of the bar.
+
+    """
+
+    def __init__(self, enabled: bool, total: int, description: str) -> None:
         self._bar: Any = None
         if enabled:
             from rich.progress import (
@@ -431,9 +440,15 @@ class _Progress:
                 transient=False,
             )
             self._bar.start()
-            self._task = self._bar.add_task(f"episode 1/{episodes}", total=total)
+            self._task = self._bar.add_task(description, total=total)
+
+    def describe(self, text: str) -> None:
+        """Change the bar's label."""
+        if self._bar is not None:
+            self._bar.update(self._task, description=text)
 
     def advance(self, n: int, description: str | None = None) -> None:
+        """Count ``n`` more steps (and change the label if given)."""
         if self._bar is not None:
             if description is None:
                 self._bar.advance(self._task, n)
@@ -441,6 +456,7 @@ class _Progress:
                 self._bar.update(self._task, advance=n, description=description)
 
     def close(self) -> None:
+        """Remove the bar from the terminal's live display."""
         if self._bar is not None:
             self._bar.stop()
 
@@ -575,7 +591,7 @@ def run_episodes(
     stride = max(1, round(video_speed / (video_fps * dt)))
 
     results: list[EpisodeMetrics] = []
-    bar = _Progress(progress, episodes * steps_max, episodes)
+    bar = StepProgress(progress, episodes * steps_max, f"episode 1/{episodes}")
     recorder = MetricsRecorder(1, n_robots, dt, max_steps=steps_max)
     try:
         for i in range(episodes):
@@ -656,7 +672,7 @@ def _episode(
     recorder: MetricsRecorder,
     specs: Sequence[MigrationSpec],
     vid: _Video | None,
-    bar: _Progress,
+    bar: StepProgress,
     notes: list[str] | None,
     out: dict[str, Any],
 ) -> Iterator[Any]:
