@@ -1,14 +1,14 @@
 # Learned motivations on factory-4, residual form (a gain in [0, 2] on the paper's hand-crafted
 # motivation functions; gain 1 is the baseline), parameter sharing over 8 warehouses x 4 robots
-# = 32 slots. Budget: about 30 minutes on 2 CPU cores (training alone measured at about 9k
-# robot steps/s on a shared 2-core machine; run.yaml records the wall time); evaluation on
+# = 32 slots. Budget: about 25 minutes on one of 2 CPU cores (about 5.7k robot steps/s measured
+# with a tactic training on the other core; run.yaml records the wall time); evaluation on
 # held-out seeds every 500k steps.
 #
 #   hhamr train motivation --config configs/train/motivation-factory-4.yaml --seed 0
 kind: motivation
 algo: PPO
 policy: MlpPolicy
-n_timesteps: 12000000
+n_timesteps: 8000000
 seed: 0
 torch_threads: 1
 env:
