@@ -28,6 +28,9 @@ the field)::
                       policy_kwargs: {net_arch: [64, 64], activation_fn: tanh}}
     eval: {freq: 20000, n_episodes: 4, n_envs: 2, seed_offset: 1000000, max_cycles: null}
     checkpoint: {freq: 100000}
+    imitation: {steps: 20000, epochs: 10, batch_size: 256, learning_rate: 1.0e-3}
+                                # optional warm start: clone the env's expert first (tactic
+                                # runs: the hand-crafted coordinator; train.imitation)
 
 **Checks before training** (:func:`check_config`): the algorithm's hyperparameter names; the
 rollout (``n_steps x slots``) against ``batch_size`` (must hold at least one batch and split
@@ -130,6 +133,16 @@ class EvalSection(_Model):
     deterministic: bool = True
 
 
+class ImitationSection(_Model):
+    """Behaviour cloning of the env's expert before reinforcement (:mod:`train.imitation`)."""
+
+    steps: int = Field(ge=1)
+    epochs: int = Field(default=10, ge=1)
+    batch_size: int = Field(default=256, ge=1)
+    learning_rate: float = Field(default=1.0e-3, gt=0.0)
+    fit_value: bool = True
+
+
 class CheckpointSection(_Model):
     """Periodic checkpoints (``freq: 0`` turns them off)."""
 
@@ -154,6 +167,7 @@ class TrainConfig(_Model):
     hyperparameters: dict[str, Any] = Field(default_factory=dict)
     eval: EvalSection = Field(default_factory=EvalSection)
     checkpoint: CheckpointSection = Field(default_factory=CheckpointSection)
+    imitation: ImitationSection | None = None
     _source: str = PrivateAttr(default="train config")
 
     @property
@@ -375,6 +389,14 @@ def check_config(kind: TrainKind | str, cfg: TrainConfig) -> Any:
     _policy_kwargs(cfg.hyperparameters)
     venv = make_vec_env(kind, cfg, seed=cfg.seed)
     slots = int(venv.num_envs)
+    if cfg.imitation is not None:
+        from train.imitation import expert_of
+
+        if expert_of(venv) is None:
+            raise TrainConfigError(
+                f"{src}: imitation: the {kind.value} env has no expert to clone (only tactic "
+                "runs have one: the hand-crafted coordinator); remove the imitation section"
+            )
     n_steps = int(cfg.hyperparameters.get("n_steps", 2048))
     batch = int(cfg.hyperparameters.get("batch_size", 64))
     rollout = n_steps * slots
@@ -708,6 +730,21 @@ def train(
             tensorboard_log=str(folder / "tb"),
             **hp,
         )
+    imitation = dict(manifest.get("imitation") or {})
+    if cfg.imitation is not None and resume is None:
+        from train.imitation import clone_expert
+
+        im = cfg.imitation
+        imitation = clone_expert(
+            model,
+            venv,
+            steps=im.steps,
+            epochs=im.epochs,
+            batch_size=im.batch_size,
+            learning_rate=im.learning_rate,
+            fit_value=im.fit_value,
+            seed=cfg.seed,
+        )
     callbacks = _callbacks(cfg, kind, folder, slots, venv)
     t0 = time.perf_counter()
     model.learn(
@@ -733,6 +770,8 @@ def train(
     inner = venv.venv if isinstance(venv, VecNormalize) else venv
     if hasattr(inner, "normalized_actions"):
         env_kwargs["normalized_actions"] = bool(inner.normalized_actions)
+    if isinstance(getattr(inner, "hint", None), bool):
+        env_kwargs["hint"] = bool(inner.hint)
     manifest = {
         "format": "hhamr-run",
         "version": 1,
@@ -750,6 +789,7 @@ def train(
         "env_kwargs": env_kwargs,
         "normalize": norm is not None,
         "last_eval": _last_eval(folder),
+        **({"imitation": imitation} if imitation else {}),
         "versions": _versions(),
         "git_commit": _git_commit(),
         "history": history,

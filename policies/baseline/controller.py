@@ -848,6 +848,12 @@ class BaselineController(Controller):
         self._timed_steps = 0
 
     @property
+    def alive(self) -> NDArray[np.bool_]:
+        """``(E, R)`` robots whose controller runs: not out of battery, not failed (last tick)."""
+        out: NDArray[np.bool_] = self._alive.copy()
+        return out
+
+    @property
     def timings(self) -> dict[str, float]:
         """Mean wall seconds per :meth:`act` of each section since :meth:`enable_timings`.
 

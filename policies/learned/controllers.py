@@ -180,7 +180,9 @@ class LearnedTacticController(_Learned):
             kw.get("max_interval_s", 30.0),
             float(self.baseline.dt),
         )
-        self.features = TacticFeatures(_WarehouseView(self.baseline))
+        self.features = TacticFeatures(
+            _WarehouseView(self.baseline), hint=bool(kw.get("hint", False))
+        )
         self._check_space("observation", (self.features.dim,), self.model.observation_space)
         n_m = len(self.features.missions)
         if list(getattr(self.model.action_space, "nvec", [])) != [n_m] * self.n_robots:

@@ -108,20 +108,28 @@ class TacticFeatures:
     Per robot (rows in robot order): ``battery`` (fraction of capacity), ``loaded`` (0/1),
     ``alive`` (0/1: not out of battery, not failed), ``x``, ``y`` (pose estimate / hall width,
     height), ``pos_std`` (m), ``mission_<name>`` one-hot over the coordination config's
-    missions. Then per dock ``dock_level_<name>`` (queue fill, fraction of capacity), per
-    tactic ``plan_<tactic>`` (the plan state's tactic, one-hot). No clock: the episode length
-    of an evaluation need not be the training one (the time limit is a truncation, which the
-    value bootstrap handles). Everything comes from the robots' beliefs and broadcasts (what a
+    missions and, with ``hint=True`` (default), ``hint_<name>``: the mission the paper's
+    hand-crafted coordinator (plan, tactic, battery-criterion assigner, run on the same
+    received messages) would give the robot now, one-hot (all zeros for none). The hint makes
+    the learned coordinator a residual on the hand-crafted one, as the residual motivations
+    are on the hand-crafted motivation functions: copying it is one option among others, and
+    :meth:`expert` is what imitation learning starts from. Then per dock
+    ``dock_level_<name>`` (queue fill, fraction of capacity), per tactic ``plan_<tactic>``
+    (the plan state's tactic, one-hot). No clock: the episode length of an evaluation need
+    not be the training one (the time limit is a truncation, which the value bootstrap
+    handles). Everything comes from the robots' beliefs and broadcasts (what a
     central coordinator receiving every robot's messages would know), never ground truth.
 
     Args:
         warehouse: The :class:`~policies.learned.warehouse.ControlledWarehouse` (or any object
             with its ``controller``, ``scenario``, ``n_envs`` and ``n_robots``).
+        hint: Observe the hand-crafted coordinator's assignment (``hint_<mission>``).
 
     """
 
-    def __init__(self, warehouse: Any) -> None:
+    def __init__(self, warehouse: Any, hint: bool = True) -> None:
         self.warehouse = warehouse
+        self.hint = bool(hint)
         c = warehouse.controller
         self.missions: tuple[str, ...] = tuple(c.coord_missions)
         self.tactics: tuple[str, ...] = tuple(c.coordinator.plan.tactic_names)
@@ -131,6 +139,8 @@ class TacticFeatures:
         for r in range(warehouse.n_robots):
             names += [f"robot{r}_{k}" for k in ("battery", "loaded", "alive", "x", "y", "pos_std")]
             names += [f"robot{r}_mission_{m}" for m in self.missions]
+            if self.hint:
+                names += [f"robot{r}_hint_{m}" for m in self.missions]
         names += [f"dock_level_{d}" for d in self.docks]
         names += [f"plan_{t}" for t in self.tactics]
         self.names = tuple(names)
@@ -154,6 +164,36 @@ class TacticFeatures:
         m: NDArray[np.int64] = self._coord_of_system[self.warehouse.controller.system.mission]
         return m
 
+    def handcrafted(self) -> NDArray[np.int64]:
+        """``(E, R)`` the hand-crafted coordinator's assignment of the last tick (-1: none)."""
+        res = self.warehouse.controller.last_coordination
+        if res is None:
+            return np.full((self.warehouse.n_envs, self.warehouse.n_robots), -1, dtype=np.int64)
+        return np.asarray(res.mission, dtype=np.int64)
+
+    def expert(self) -> NDArray[np.int64]:
+        """``(E, R)`` feasible actions that reproduce the hand-crafted assignment.
+
+        The hand-crafted coordinator's mission where the mask allows it, else the robot's
+        current mission where allowed, else its first allowed mission (a robot's choice has no
+        effect then: out of battery, failed, or a restriction the hand-crafted assigner would
+        also respect at its next decision).
+        """
+        masks = self.action_masks()
+        first = masks.argmax(axis=-1)
+
+        def allowed(a: NDArray[np.int64]) -> NDArray[np.bool_]:
+            ok = np.take_along_axis(masks, np.maximum(a, 0)[..., None], -1)[..., 0]
+            out: NDArray[np.bool_] = (a >= 0) & ok
+            return out
+
+        cur = self.coord_mission()
+        hint = self.handcrafted()
+        out: NDArray[np.int64] = np.where(
+            allowed(hint), hint, np.where(allowed(cur), cur, first)
+        ).astype(np.int64)
+        return out
+
     def __call__(self) -> NDArray[np.float32]:
         """Return ``(n_envs, dim)`` features of the last tick."""
         wh = self.warehouse
@@ -169,7 +209,7 @@ class TacticFeatures:
                     [
                         np.asarray(p["battery"], dtype=np.float64),
                         np.asarray(p["loaded"], dtype=np.float64),
-                        np.asarray(c._alive, dtype=np.float64),
+                        np.asarray(c.alive, dtype=np.float64),
                         pose[..., 0] * self._inv_size[0],
                         pose[..., 1] * self._inv_size[1],
                         np.asarray(d["pose_uncertainty"], dtype=np.float64),
@@ -177,6 +217,11 @@ class TacticFeatures:
                     axis=-1,
                 ),
                 mission[..., None] == np.arange(len(self.missions)),
+                *(
+                    [self.handcrafted()[..., None] == np.arange(len(self.missions))]
+                    if self.hint
+                    else []
+                ),
             ],
             axis=-1,
         ).reshape(e, -1)
@@ -237,7 +282,8 @@ class TacticEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.int64]]):
 
     **Observation.** ``Box((dim,))`` float32 (:class:`TacticFeatures`): per robot battery,
     load, alive, position estimate (fractions of the hall), position uncertainty (m) and
-    mission one-hot; per dock its queue fill; the plan state's tactic one-hot.
+    mission one-hot, the hand-crafted coordinator's mission one-hot (``hint=True``); per dock
+    its queue fill; the plan state's tactic one-hot.
     :attr:`feature_names` lists the entries.
 
     **Action.** ``MultiDiscrete([M] * n_robots)``. :meth:`action_masks` (for sb3-contrib's
@@ -263,6 +309,7 @@ class TacticEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.int64]]):
         controller_config: Baseline controller config path.
         controller_overrides: Baseline config fields to override.
         render_mode: None or ``"rgb_array"``.
+        hint: Observe the hand-crafted coordinator's assignment (:class:`TacticFeatures`).
         **scenario_overrides: Scenario overrides.
 
     Raises:
@@ -284,6 +331,7 @@ class TacticEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.int64]]):
         controller_config: str | Path | None = None,
         controller_overrides: dict[str, Any] | None = None,
         render_mode: str | None = None,
+        hint: bool = True,
         **scenario_overrides: Any,
     ) -> None:
         if render_mode not in (None, "rgb_array"):
@@ -300,7 +348,7 @@ class TacticEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.int64]]):
         self.schedule = TacticSchedule.make(
             decision, decision_period_s, max_interval_s, self.warehouse.dt
         )
-        self.features = TacticFeatures(self.warehouse)
+        self.features = TacticFeatures(self.warehouse, hint=hint)
         self.observation_space = spaces.Box(self.features.low, self.features.high, dtype=np.float32)
         n_m = len(self.features.missions)
         self.action_space = spaces.MultiDiscrete([n_m] * self.warehouse.n_robots)
@@ -322,6 +370,10 @@ class TacticEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.int64]]):
     def action_masks(self) -> NDArray[np.bool_]:
         """``(n_robots * M,)`` feasible missions of each robot, flattened (MaskablePPO)."""
         return self.features.action_masks()[0].reshape(-1)
+
+    def expert_action(self) -> NDArray[np.int64]:
+        """``(n_robots,)`` the action that reproduces the hand-crafted assignment now."""
+        return self.features.expert()[0]
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None

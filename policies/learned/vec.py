@@ -220,6 +220,8 @@ class TacticVecEnv(BatchVecEnv):
         max_cycles: Steps per episode (default: the scenario's).
         controller_config: Baseline controller config path.
         controller_overrides: Baseline config fields to override.
+        hint: Observe the hand-crafted coordinator's assignment
+            (:class:`~policies.learned.tactic.TacticFeatures`).
         **scenario_overrides: Scenario overrides.
 
     Raises:
@@ -240,6 +242,7 @@ class TacticVecEnv(BatchVecEnv):
         max_cycles: int | None = None,
         controller_config: str | Path | None = None,
         controller_overrides: dict[str, Any] | None = None,
+        hint: bool = True,
         **scenario_overrides: Any,
     ) -> None:
         self.warehouse = ControlledWarehouse(
@@ -261,7 +264,8 @@ class TacticVecEnv(BatchVecEnv):
                 "hhamr/Tactic-v0 (TacticEnv) in a DummyVecEnv"
             )
         self.n_envs, self.n_robots = wh.n_envs, wh.n_robots
-        self.features = TacticFeatures(wh)
+        self.features = TacticFeatures(wh, hint=hint)
+        self.hint = bool(hint)
         obs_space = spaces.Box(self.features.low, self.features.high, dtype=np.float32)
         act_space = spaces.MultiDiscrete([len(self.features.missions)] * self.n_robots)
         super().__init__(self.n_envs, obs_space, act_space)
@@ -277,6 +281,10 @@ class TacticVecEnv(BatchVecEnv):
     def action_masks(self) -> NDArray[np.bool_]:
         """``(num_envs, n_robots * M)`` feasible missions (for MaskablePPO)."""
         return self.features.action_masks().reshape(self.n_envs, -1)
+
+    def expert_actions(self) -> NDArray[np.int64]:
+        """``(num_envs, n_robots)`` actions that reproduce the hand-crafted assignment now."""
+        return self.features.expert()
 
     def reset(self) -> VecEnvObs:
         """Reset every warehouse; return the first decision's observations."""
