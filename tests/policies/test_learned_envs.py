@@ -254,3 +254,30 @@ def test_tactic_vecenv_event_decisions_end_early():
     # coordinator's decisions) cut some of them short
     assert all(1 <= n <= 20 for n in lengths)
     assert min(lengths) < 20
+
+
+def test_tactic_hint_is_the_handcrafted_assignment_and_the_expert_follows_it():
+    venv = TacticVecEnv("tiny", 2, decision_period_s=0.2, max_cycles=40)
+    plain = TacticVecEnv("tiny", 2, decision_period_s=0.2, max_cycles=40, hint=False)
+    n_m = len(venv.mission_names)
+    # the hint adds one one-hot block of M entries per robot, nothing else
+    assert venv.observation_space.shape[0] - plain.observation_space.shape[0] == venv.n_robots * n_m
+    names = venv.features.names
+    venv.seed(5)
+    obs = venv.reset()
+    for _ in range(5):
+        hand = venv.features.handcrafted()
+        for r in range(venv.n_robots):
+            cols = [names.index(f"robot{r}_hint_{m}") for m in venv.mission_names]
+            want = hand[:, r, None] == np.arange(n_m)
+            np.testing.assert_array_equal(obs[:, cols], want.astype(np.float32))
+        expert = venv.expert_actions()
+        masks = venv.action_masks().reshape(2, venv.n_robots, n_m)
+        # the expert only makes feasible choices, and copies the hand-crafted one where allowed
+        assert np.take_along_axis(masks, expert[..., None], -1).all()
+        ok = (hand >= 0) & np.take_along_axis(masks, np.maximum(hand, 0)[..., None], -1)[..., 0]
+        np.testing.assert_array_equal(expert[ok], hand[ok])
+        obs, _, _, infos = venv.step(expert)
+        assert all(i["infeasible"] == 0 for i in infos)
+        # the chosen missions are the robots' missions for the whole interval
+        np.testing.assert_array_equal(venv.features.coord_mission(), expert)

@@ -185,3 +185,43 @@ def test_missing_or_incomplete_run_folders(tmp_path, runs):
             (broken / f.name).write_bytes(f.read_bytes())
     with pytest.raises(RunFolderError, match=r"incomplete: missing .*model\.zip"):
         load_run(broken)
+
+
+def test_discounted_returns_by_hand():
+    from train.imitation import _discounted
+
+    # r = 1, 2, 4 with gamma 0.5 and an episode end after step 1:
+    # G1 = 2 (the episode ends there), G0 = 1 + 0.5 * 2 = 2, G2 = 4 with an unknown tail
+    # (no episode end after it and fewer than 3 / (1 - 0.5) = 6 steps left): incomplete
+    ret, complete = _discounted(
+        np.array([[1.0], [2.0], [4.0]]), np.array([[False], [True], [False]]), 0.5
+    )
+    np.testing.assert_allclose(ret[:, 0], [2.0, 2.0, 4.0])
+    assert complete[:, 0].tolist() == [True, True, False]
+
+
+def test_imitation_clones_the_handcrafted_coordinator(tmp_path):
+    cfg = load_train_config("tiny-tactic").model_dump(mode="json")
+    cfg["imitation"] = {"steps": 200, "epochs": 30, "batch_size": 32, "learning_rate": 3e-3}
+    cfg["eval"] = {"freq": 0}
+    path = tmp_path / "tactic-imitation.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    res = train("tactic", path, out=tmp_path / "runs")
+    im = res.manifest["imitation"]
+    assert im["steps"] >= 200
+    # the hand-crafted assignment is in the observation (hint): the clone reproduces nearly
+    # all of it (an untrained policy picks among 4 missions per robot: about 25 %)
+    assert im["accuracy"] >= 0.9
+    assert res.manifest["env_kwargs"]["hint"] is True
+    # the reloaded controller observes the hint too (same observation size as the policy)
+    ctrl = load_run(res.folder)("tiny", 1)
+    assert ctrl.features.hint
+
+
+def test_imitation_needs_an_expert(tmp_path):
+    cfg = load_train_config("tiny-motivation").model_dump(mode="json")
+    cfg["imitation"] = {"steps": 100}
+    path = tmp_path / "motivation-imitation.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    with pytest.raises(TrainConfigError, match="no expert to clone"):
+        train("motivation", path, out=tmp_path / "runs")
