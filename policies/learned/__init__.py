@@ -9,6 +9,11 @@ Importing this package registers three Gymnasium ids:
 * ``hhamr/SingleRobot-v0`` (:class:`~policies.learned.single_robot.SingleRobotEnv`): one robot
   under direct velocity control among baseline teammates (the end-to-end reference).
 
+``hhamr/Motivation-v0`` is multi-agent by nature: its PettingZoo forms (one agent per robot,
+:class:`~policies.learned.parallel.MotivationParallelEnv`; :func:`parallel_env` and the AEC
+:func:`env`) are registered with PettingZoo's registry under the same id
+(``pettingzoo.make("parallel", "hhamr/Motivation-v0")``).
+
 Their batched Stable-Baselines3 forms are in :mod:`policies.learned.vec` (imported on first
 access, since they import Stable-Baselines3 and torch). :mod:`policies.learned.controllers`
 turns a trained run back into a :class:`~policies.base.Controller`
@@ -28,14 +33,18 @@ import gymnasium
 __all__ = [
     "ENV_IDS",
     "MOTIVATION_V0",
+    "PETTINGZOO_ENV_IDS",
     "SINGLE_ROBOT_V0",
     "TACTIC_V0",
     "MotivationEnv",
+    "MotivationParallelEnv",
     "MotivationVecEnv",
     "SingleRobotEnv",
     "SingleRobotVecEnv",
     "TacticEnv",
     "TacticVecEnv",
+    "env",
+    "parallel_env",
 ]
 
 MOTIVATION_V0 = "hhamr/Motivation-v0"
@@ -49,8 +58,16 @@ ENV_IDS: dict[str, str] = {
     SINGLE_ROBOT_V0: "policies.learned.single_robot:SingleRobotEnv",
 }
 
+#: PettingZoo id -> (parallel entry point, AEC entry point), as ``hhamr_env.registration``.
+PETTINGZOO_ENV_IDS: dict[str, tuple[str, str]] = {
+    MOTIVATION_V0: ("policies.learned.parallel:parallel_env", "policies.learned.parallel:env"),
+}
+
 _LAZY = {
     "MotivationEnv": "policies.learned.motivation",
+    "MotivationParallelEnv": "policies.learned.parallel",
+    "parallel_env": "policies.learned.parallel",
+    "env": "policies.learned.parallel",
     "TacticEnv": "policies.learned.tactic",
     "SingleRobotEnv": "policies.learned.single_robot",
     "MotivationVecEnv": "policies.learned.vec",
@@ -71,3 +88,16 @@ def __getattr__(name: str) -> Any:
 for _id, _entry in ENV_IDS.items():
     if _id not in gymnasium.registry:
         gymnasium.register(id=_id, entry_point=_entry)
+
+
+def _register_with_pettingzoo() -> None:
+    import pettingzoo
+
+    for _pz_id, (_par, _aec) in PETTINGZOO_ENV_IDS.items():
+        if _pz_id not in pettingzoo.parallel_registry:
+            pettingzoo.register("parallel", _pz_id, entry_point=_par)
+        if _pz_id not in pettingzoo.aec_registry:
+            pettingzoo.register("aec", _pz_id, entry_point=_aec)
+
+
+_register_with_pettingzoo()

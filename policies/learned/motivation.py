@@ -1,11 +1,13 @@
 """``hhamr/Motivation-v0``: learn the motivation functions; the rest of the architecture stays.
 
-Two forms share one implementation (:class:`~policies.learned.warehouse.ControlledWarehouse`):
+Three forms share one implementation (:class:`~policies.learned.warehouse.ControlledWarehouse`):
 
 * :class:`MotivationEnv`, the Gymnasium env (``gymnasium.make("hhamr/Motivation-v0")``): one
   warehouse, the motivations of all its robots in one action;
 * :class:`policies.learned.vec.MotivationVecEnv`, the batched SB3 VecEnv: every robot of
-  ``n_envs`` warehouses is one slot, for parameter sharing (no subprocesses).
+  ``n_envs`` warehouses is one slot, for parameter sharing (no subprocesses);
+* :class:`policies.learned.parallel.MotivationParallelEnv`, the PettingZoo form (and its AEC
+  form): one agent per robot, each with its own belief state, motivations and reward.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from gymnasium import spaces
 from numpy.typing import ArrayLike, NDArray
 
 from policies.learned.features import BeliefFeatures
-from policies.learned.warehouse import ControlledWarehouse
+from policies.learned.warehouse import ControlledWarehouse, TickResult
 
 __all__ = ["MOTIVATION_V0", "MotivationEnv", "MotivationMode", "motivation_action_space"]
 
@@ -248,6 +250,35 @@ class MotivationEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.float32]]):
             ValueError: For an action of the wrong shape.
 
         """
+        res = self.tick(action)
+        reward = float(res.rewards[0].mean())
+        truncated = bool(res.truncated[0])
+        terminated = bool(res.done[0]) and not truncated
+        info: dict[str, Any] = {}
+        if res.done[0]:
+            info["episode"] = {k: v.tolist() for k, v in self.episode_metrics(res).items()}
+        return self.features()[0], reward, terminated, truncated, info
+
+    def tick(self, action: ArrayLike, normalized: bool = False) -> TickResult:
+        """Run one control step and return the warehouse's per-robot result.
+
+        The part of :meth:`step` before the team reward is formed, shared with the PettingZoo
+        form (:class:`~policies.learned.parallel.MotivationParallelEnv`); after an episode end
+        (``res.done[0]``) the env needs :meth:`reset`.
+
+        Args:
+            action: ``(n_robots, B)`` motivations or gains, in the native range of
+                :attr:`action_space` (values outside are clipped).
+            normalized: The actions are in ``[-1, 1]`` instead (see :func:`to_motivations`).
+
+        Returns:
+            The :class:`~policies.learned.warehouse.TickResult` (batch axis of size 1).
+
+        Raises:
+            RuntimeError: After the episode ended (call :meth:`reset`).
+            ValueError: For an action of the wrong shape.
+
+        """
         if self._needs_reset:
             raise RuntimeError("step() after the episode ended (or before reset()); call reset()")
         a = np.asarray(action, dtype=np.float64)
@@ -256,16 +287,23 @@ class MotivationEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.float32]]):
                 f"action must have shape {self.action_space.shape} (n_robots, n_behaviours), "
                 f"got {a.shape}; behaviours are {list(self.behaviour_names)}"
             )
-        res = self.warehouse.tick(**to_motivations(self.mode, a[None], self._high))
-        reward = float(res.rewards[0].mean())
-        truncated = bool(res.truncated[0])
-        terminated = bool(res.done[0]) and not truncated
-        info: dict[str, Any] = {}
+        res = self.warehouse.tick(**to_motivations(self.mode, a[None], self._high, normalized))
         if res.done[0]:
-            ep = res.episode if res.episode is not None else self.warehouse.episode_metrics()
-            info["episode"] = {k: v[0].tolist() for k, v in ep.items()}
             self._needs_reset = True
-        return self.features()[0], reward, terminated, truncated, info
+        return res
+
+    def episode_metrics(self, res: TickResult | None = None) -> dict[str, NDArray[Any]]:
+        """The warehouse's episode metrics (team entries 0-d, per-robot entries ``(R,)``).
+
+        Args:
+            res: The result of the step that ended the episode (its end-of-episode metrics);
+                None for the running metrics.
+
+        """
+        ep = res.episode if res is not None and res.episode is not None else None
+        if ep is None:
+            ep = self.warehouse.episode_metrics()
+        return {k: np.asarray(v[0]) for k, v in ep.items()}
 
     def render(self) -> NDArray[np.uint8] | None:
         """Return the RGB frame (``render_mode="rgb_array"``), else None."""
