@@ -183,19 +183,15 @@ class MotivationVecEnv(BatchVecEnv):
         for k in np.flatnonzero(was_dead).tolist():
             infos[k]["masked"] = True
         if dones.any():
-            truncated = np.repeat(res.truncated, n) & ~out_now
-            team = _team(res.episode, np.flatnonzero(res.done).tolist())
-            t = self._elapsed()
-            for k in np.flatnonzero(dones).tolist():
-                info = infos[k]
-                info["terminal_observation"] = (last[k] if env_done[k] else obs[k]).copy()
-                info["TimeLimit.truncated"] = bool(truncated[k])
-                if not was_dead[k]:
-                    info["episode"] = {"r": float(self._ret[k]), "l": int(self._len[k]), "t": t}
-                if k // n in team:
-                    info["warehouse"] = dict(team[k // n])
-            self._ret[dones] = 0.0
-            self._len[dones] = 0
+            self._end_episodes(
+                infos,
+                dones,
+                np.where(env_done[:, None], last, obs),
+                np.repeat(res.truncated, n) & ~out_now,
+                _team(res.episode, np.flatnonzero(res.done).tolist()),
+                slots_per_warehouse=n,
+                counted=~was_dead,
+            )
             self._dead |= newly_dead
             self._dead[env_done] = False
         self._obs = obs
@@ -333,17 +329,8 @@ class TacticVecEnv(BatchVecEnv):
         self._len += 1
         dones = res.done.copy()
         infos: list[dict[str, Any]] = [{"infeasible": int(b)} for b in bad]
-        if dones.any():
-            team = _team(res.episode, np.flatnonzero(dones).tolist())
-            t = self._elapsed()
-            for k in np.flatnonzero(dones).tolist():
-                info = infos[k]
-                info["terminal_observation"] = last[k].copy()
-                info["TimeLimit.truncated"] = bool(res.truncated[k])
-                info["episode"] = {"r": float(self._ret[k]), "l": int(self._len[k]), "t": t}
-                info["warehouse"] = team.get(k, {})
-            self._ret[dones] = 0.0
-            self._len[dones] = 0
+        team = _team(res.episode, np.flatnonzero(dones).tolist())
+        self._end_episodes(infos, dones, last, res.truncated, team)
         self._obs = obs
         return obs.copy(), rewards.astype(np.float32), dones, infos
 
@@ -444,19 +431,10 @@ class SingleRobotVecEnv(BatchVecEnv):
         dones = res.done | extra
         infos: list[dict[str, Any]] = [{} for _ in range(self.n_envs)]
         if dones.any():
+            terminal = res.step_obs[:, i].copy()
+            if res.done.any():
+                assert res.final_obs is not None
+                terminal[res.done] = res.final_obs[res.done, i]
             team = _team(res.episode, np.flatnonzero(res.done).tolist())
-            t = self._elapsed()
-            for k in np.flatnonzero(dones).tolist():
-                info = infos[k]
-                if res.done[k]:
-                    assert res.final_obs is not None
-                    info["terminal_observation"] = res.final_obs[k, i].copy()
-                else:
-                    info["terminal_observation"] = res.step_obs[k, i].copy()
-                info["TimeLimit.truncated"] = bool(res.truncated[k] and not out_now[k])
-                info["episode"] = {"r": float(self._ret[k]), "l": int(self._len[k]), "t": t}
-                if k in team:
-                    info["warehouse"] = team[k]
-            self._ret[dones] = 0.0
-            self._len[dones] = 0
+            self._end_episodes(infos, dones, terminal, res.truncated & ~out_now, team)
         return obs, rewards.astype(np.float32), dones, infos

@@ -46,6 +46,40 @@ class BatchVecEnv(VecEnv):
         self.reset_infos = [{} for _ in range(self.num_envs)]
         return None if seed is None else int(seed)
 
+    def _end_episodes(
+        self,
+        infos: list[dict[str, Any]],
+        dones: NDArray[np.bool_],
+        terminal: NDArray[Any],
+        truncated: NDArray[np.bool_],
+        team: dict[int, dict[str, Any]],
+        *,
+        slots_per_warehouse: int = 1,
+        counted: NDArray[np.bool_] | None = None,
+    ) -> None:
+        """Close the episodes of the ``dones`` slots (SB3's conventions, shared by subclasses).
+
+        Writes ``terminal_observation`` (row ``k`` of ``terminal``), ``TimeLimit.truncated``,
+        the Monitor-style ``episode`` entry (unless ``counted`` is False for the slot: an
+        absorbing slot that already reported its episode) and ``warehouse`` (the team metrics
+        of the slot's warehouse ``k // slots_per_warehouse``, when it ended); then zeroes the
+        slots' return and length.
+        """
+        if not dones.any():
+            return
+        t = self._elapsed()
+        for k in np.flatnonzero(dones).tolist():
+            info = infos[k]
+            info["terminal_observation"] = np.array(terminal[k], copy=True)
+            info["TimeLimit.truncated"] = bool(truncated[k])
+            if counted is None or counted[k]:
+                info["episode"] = {"r": float(self._ret[k]), "l": int(self._len[k]), "t": t}
+            w = k // slots_per_warehouse
+            if w in team:
+                info["warehouse"] = dict(team[w])
+        self._ret[dones] = 0.0
+        self._len[dones] = 0
+
     def _check_reset(self) -> None:
         if self._needs_reset:
             raise RuntimeError(f"{type(self).__name__}.step() before reset(); call reset() first")
