@@ -4,7 +4,9 @@ Trained runs: :func:`load_run` rebuilds a controller from a run folder written b
 ``hhamr train`` (what ``hhamr eval`` calls for a controller spec that is a path); the
 registered names ``learned-motivation``, ``learned-tactic`` and ``end-to-end`` do the same
 from a ``run=PATH`` keyword (``hhamr run --controller learned-tactic --controller-arg
-run=runs/tactic-tiny``).
+run=runs/tactic-tiny``). :func:`load_combined` joins a motivation run and a tactic run (what
+``hhamr eval`` calls for ``LABEL=PATH_A+PATH_B``); the registered ``learned-combined`` takes
+them as ``motivation=PATH,tactic=PATH``.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from typing import Any
 
 from policies.base import Controller
 
-__all__ = ["CONTROLLERS", "load_run", "make_controller", "register_controller"]
+__all__ = ["CONTROLLERS", "load_combined", "load_run", "make_controller", "register_controller"]
 
 #: name -> "module:factory" (imported lazily, so that listing names imports nothing heavy).
 CONTROLLERS: dict[str, str] = {
@@ -24,6 +26,7 @@ CONTROLLERS: dict[str, str] = {
     "baseline": "policies.baseline:BaselineController",
     "learned-motivation": "policies.learned.controllers:learned_motivation",
     "learned-tactic": "policies.learned.controllers:learned_tactic",
+    "learned-combined": "policies.learned.controllers:learned_combined",
     "end-to-end": "policies.learned.controllers:end_to_end",
 }
 
@@ -69,4 +72,24 @@ def load_run(path: Any) -> Callable[..., Controller]:
     from policies.learned.runs import load_run as _load_run
 
     factory: Callable[..., Controller] = _load_run(path)
+    return factory
+
+
+def load_combined(*paths: Any) -> Callable[..., Controller]:
+    """Rebuild the combined controller of a motivation run and a tactic run (in any order).
+
+    Returns a factory ``factory(scenario, n_envs, **overrides) -> Controller``: the baseline
+    (with the tactic run's controller config) with the motivation policy's motivations and
+    the tactic policy's mission assignment; actions are deterministic.
+
+    Raises:
+        policies.learned.runs.RunFolderError: If there are not two folders, a folder is
+            missing or incomplete, or the runs cannot be combined (an end-to-end run, two
+            runs of the same kind, different training scenarios); the message says what to
+            change.
+
+    """
+    from policies.learned.runs import load_combined as _load_combined
+
+    factory: Callable[..., Controller] = _load_combined(*paths)
     return factory

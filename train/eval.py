@@ -19,11 +19,30 @@ or from a script::
 * a path to a run folder (``runs/<name>/``, anything with a ``/``), resolved by
   ``policies.registry.load_run(path)``, which returns a controller factory called as
   ``factory(scenario, n_envs, **overrides)`` like a registered controller. Without that hook
-  (the learned-policy support, ``hhamr train``) a run folder is refused with a message.
+  (the learned-policy support, ``hhamr train``) a run folder is refused with a message;
+* two run folders joined by ``+``, one motivation run and one tactic run in any order
+  (``both=runs/motivation-x+runs/tactic-y``): both learned pieces together
+  (:class:`~policies.learned.controllers.LearnedCombinedController`, built by
+  ``policies.registry.load_combined``; the tactic run's controller config is used). Two runs
+  of the same kind, an end-to-end run, more or fewer than two folders and runs trained on
+  different scenarios are refused with what to change.
+
+A run folder or a pair may end with ``:key=value,...`` overrides of the baseline controller
+config, as a registered controller.
 
 The label (default: the spec itself) names the controller in the tables, plots and CSV. Every
 spec is checked before anything runs: unknown controllers, bad keys and bad values are refused
 with what is allowed, by building each controller for a single env and running one step.
+
+**Generalisation.** Run folders may be evaluated on a scenario they were not trained on: another
+preset (``--scenario hetero-6``) or scenario overrides (``--set n_robots=6``; every override is
+validated by :func:`hhamr_env.load_scenario` and recorded in the report's setup and command).
+A motivation policy is per robot and its observation depends only on the controller config, so
+it runs on any team size; a tactic policy is fixed to its team size, and a scenario with
+another one is refused before anything runs with a one-line error naming the controller spec.
+The report's setup says, for every run whose training scenario (name, robots or settings)
+differs from the evaluation scenario, ``generalisation: trained on X (N robots), evaluated on Y
+(M robots)``.
 
 **Paired design.** Each controller runs all episodes as one batch: a
 :class:`~hhamr_env.warehouse.core.WarehouseCore` with ``n_envs = seeds``, ``seed = seed`` and
@@ -46,9 +65,12 @@ seed ``seed + i``: the batch shares one stream, so a batch's worlds depend on it
 tables and plots from :mod:`train.report`.
 
 **Outputs** (``--out``, default ``out/eval-<scenario>/``): ``results.csv`` (one row per
-controller x episode), ``report.md`` and one ``<metric>.png`` per metric. Nothing is written
-until every episode has run, all files are rendered into a temporary folder next to the output
-folder and then renamed into place, so an error never leaves a partial report.
+controller x episode), ``report.md``, one ``<metric>.png`` per metric and, when a controller is
+built from training runs, ``learning_curves.png`` (the runs' held-out evaluations, see
+:func:`train.report.plot_learning_curves`; the report also gives each run's training cost).
+Nothing is written until every episode has run, all files are rendered into a temporary folder
+next to the output folder and then renamed into place, so an error never leaves a partial
+report.
 
 **Presets** (``--preset``, e.g. ``configs/eval/ablations.yaml``) list controllers and may set
 the scenario, seeds, minutes, batch seed and scenario overrides (:class:`EvalPreset`); options
@@ -158,8 +180,10 @@ class ControllerSpec:
         label: Name in the tables, plots and CSV.
         spec: The spec without its label (``baseline:fatigue=false``, ``runs/m/``).
         name: Registered controller name, or None for a run folder.
-        run: Run folder, or None for a registered controller.
+        run: Run folder, or None for a registered controller or a combined one.
         kwargs: Keyword overrides passed to the controller factory.
+        combined: The two run folders of a combined controller (``PATH_A+PATH_B``), in the
+            order given; empty otherwise.
 
     """
 
@@ -168,6 +192,12 @@ class ControllerSpec:
     name: str | None = None
     run: Path | None = None
     kwargs: Mapping[str, Any] = field(default_factory=dict)
+    combined: tuple[Path, ...] = ()
+
+    @property
+    def run_folders(self) -> tuple[Path, ...]:
+        """Every run folder the controller is built from (none for a registered controller)."""
+        return self.combined or ((self.run,) if self.run is not None else ())
 
 
 def _split_top_level(text: str, sep: str = ",") -> list[str]:
@@ -251,6 +281,18 @@ def parse_controller_spec(text: str) -> ControllerSpec:
         base, colon, tail = spec.rpartition(":")
         if colon and "=" in tail and "/" not in tail:
             path, kwargs = base, _parse_kwargs(tail, text)
+        if "+" in path and not Path(path).expanduser().is_dir():
+            parts = [p.strip() for p in path.split("+")]
+            if len(parts) != 2 or not all(parts):
+                raise EvalConfigError(
+                    f"controller spec {text!r}: a combined controller joins exactly two run "
+                    f"folders with '+', got {len(parts)} part(s) "
+                    f"({', '.join(repr(p) for p in parts)}); give "
+                    "LABEL=runs/motivation-NAME+runs/tactic-NAME (one motivation run and one "
+                    "tactic run, in any order)"
+                )
+            folders = tuple(Path(p).expanduser() for p in parts)
+            return ControllerSpec(label or spec, spec, kwargs=kwargs, combined=folders)
         return ControllerSpec(label or spec, spec, run=Path(path).expanduser(), kwargs=kwargs)
     name, colon, tail = spec.partition(":")
     name = name.strip()
@@ -316,9 +358,42 @@ def _registered_factory(spec: ControllerSpec) -> Callable[..., Any]:
     return functools.partial(make_controller, spec.name)
 
 
+def _combined_factory(spec: ControllerSpec) -> Callable[..., Any]:
+    import policies.registry as registry
+
+    load_combined = getattr(registry, "load_combined", None)
+    if load_combined is None:
+        raise EvalConfigError(
+            f"controller spec {spec.label!r}: combined run folders need "
+            "policies.registry.load_combined, which is not available in this installation"
+        )
+    for folder in spec.combined:
+        if not folder.is_dir():
+            raise EvalConfigError(
+                f"controller spec {spec.label!r}: run folder {str(folder)!r} does not exist "
+                f"(train one with hhamr train ..., or check the path)"
+            )
+    shown = " + ".join(repr(str(f)) for f in spec.combined)
+    try:
+        factory = load_combined(*spec.combined)
+    except Exception as exc:
+        raise EvalConfigError(
+            f"controller spec {spec.label!r}: cannot combine run folders {shown}: "
+            f"{_short(str(exc))}"
+        ) from exc
+    if not callable(factory):
+        raise EvalConfigError(
+            f"controller spec {spec.label!r}: policies.registry.load_combined returned "
+            f"{type(factory).__name__}, expected a factory(scenario, n_envs, **overrides)"
+        )
+    return factory
+
+
 def _run_factory(spec: ControllerSpec) -> Callable[..., Any]:
     import policies.registry as registry
 
+    if spec.combined:
+        return _combined_factory(spec)
     assert spec.run is not None
     load_run = getattr(registry, "load_run", None)
     if load_run is None:
@@ -414,6 +489,7 @@ class PresetController(BaseModel):
             name=base.name,
             run=base.run,
             kwargs={**base.kwargs, **self.kwargs},
+            combined=base.combined,
         )
 
 
@@ -961,6 +1037,7 @@ def write_outputs(
     labels = [s.label for s in plan.controllers]
     stats = report.compute_stats(result.rows, labels)
     commit, dirty = _git_commit(Path(__file__).resolve().parent)
+    evaluated_on = plan.scenario.to_dict()
     setup = report.ReportSetup(
         scenario=str(plan.scenario.name),
         n_robots=int(plan.scenario.robots.count),
@@ -970,7 +1047,16 @@ def write_outputs(
         steps=plan.steps,
         dt=float(plan.scenario.control.dt),
         controllers=[
-            report.ControllerInfo(r.spec.label, r.spec.spec, r.wall_seconds, r.steps_per_second)
+            report.ControllerInfo(
+                r.spec.label,
+                r.spec.spec,
+                r.wall_seconds,
+                r.steps_per_second,
+                runs=tuple(
+                    report.read_run_info(f, r.spec.label, evaluated_on) for f in r.spec.run_folders
+                ),
+                notes=_controller_notes(r.spec),
+            )
             for r in result.runs
         ],
         command=command or _python_call(plan),
@@ -986,11 +1072,20 @@ def write_outputs(
     try:
         write_results_csv(stage / "results.csv", result.rows)
         pngs = report.write_plots(stats, stage)
-        text = report.render_report(setup, stats, {k: p.name for k, p in pngs.items()})
+        runs = [r for c in setup.controllers for r in c.runs]
+        curves = report.plot_learning_curves(runs, stage / "learning_curves.png") if runs else None
+        text = report.render_report(
+            setup,
+            stats,
+            {k: p.name for k, p in pngs.items()},
+            learning_curves=curves.name if curves is not None else None,
+        )
         (stage / "report.md").write_text(text, encoding="utf-8")
         folder.mkdir(parents=True, exist_ok=True)
         written = []
-        names = ["results.csv", *(p.name for p in pngs.values()), "report.md"]
+        names = ["results.csv", *(p.name for p in pngs.values())]
+        names += [curves.name] if curves is not None else []
+        names.append("report.md")
         for name in names:
             os.replace(stage / name, folder / name)
             written.append(folder / name)
@@ -998,6 +1093,27 @@ def write_outputs(
         shutil.rmtree(stage, ignore_errors=True)
     result.files = written
     return written
+
+
+def _controller_notes(spec: ControllerSpec) -> tuple[str, ...]:
+    """Setup lines about a combined controller's controller config."""
+    if not spec.combined:
+        return ()
+    from policies.learned.runs import controller_config_differences, read_manifest
+
+    kinds = {read_manifest(f)["kind"]: f for f in spec.combined}
+    tactic, motivation = kinds["tactic"], kinds["motivation"]
+    note = f"baseline controller config: the tactic run's (`{tactic}/controller/baseline.yaml`)"
+    diff = controller_config_differences(motivation, tactic)
+    if diff:
+        note += (
+            "; the motivation run was trained with a different one (differs in "
+            + ", ".join(f"`{d}`" for d in diff)
+            + ")"
+        )
+    else:
+        note += ", the same as the motivation run's"
+    return (note,)
 
 
 def _python_call(plan: EvalPlan) -> str:
@@ -1072,8 +1188,11 @@ def _parser() -> argparse.ArgumentParser:
         "and plots.",
         epilog="Controller specs: [LABEL=]NAME[:key=value,...] for registered controllers "
         "(e.g. baseline, nofat=baseline:fatigue=false, "
-        "wta=baseline:composition=winner_take_all) or [LABEL=]runs/<name>/ for a trained run. "
-        "The first controller is the reference of the paired differences.",
+        "wta=baseline:composition=winner_take_all), [LABEL=]runs/<name>/ for a trained run, or "
+        "[LABEL=]runs/<motivation run>+runs/<tactic run> for both learned pieces together. "
+        "The first controller is the reference of the paired differences. Run folders may be "
+        "evaluated on scenarios they were not trained on (--scenario hetero-6, --set "
+        "n_robots=6); a tactic run only on its own team size.",
     )
     p.add_argument("--scenario", default=None, help="scenario preset or YAML (default factory-4)")
     p.add_argument(
@@ -1093,7 +1212,8 @@ def _parser() -> argparse.ArgumentParser:
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="scenario override (repeatable), e.g. --set n_robots=6",
+        help="scenario override (repeatable, validated, recorded in the report), e.g. --set "
+        "n_robots=6 or --set docks.0.capacity=4",
     )
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     return p

@@ -21,6 +21,12 @@ remain):
   difference of two independent means would be.
 
 A difference whose CI excludes 0 is set in bold in ``report.md``.
+
+Controllers built from training runs (run folders written by ``hhamr train``) are described by
+:class:`RunInfo` (:func:`read_run_info`): the training cost (timesteps, wall seconds, command)
+and, when the evaluation scenario is not the training one, a ``generalisation:`` line in the
+setup; their held-out evaluations during training (``evaluations.npz``) give the "Learning
+curves" section and ``learning_curves.png`` (:func:`plot_learning_curves`).
 """
 
 from __future__ import annotations
@@ -29,7 +35,7 @@ import math
 import os
 import warnings
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Literal
 
@@ -42,17 +48,23 @@ __all__ = [
     "CONFIDENCE",
     "REPORT_METRICS",
     "ControllerInfo",
+    "LearningCurve",
     "MetricStats",
     "PairedDifference",
     "ReportMetric",
     "ReportSetup",
+    "RunInfo",
     "bootstrap_ci",
     "compute_stats",
     "iqm",
+    "load_learning_curve",
     "metric_values",
     "paired_difference",
+    "plot_learning_curves",
     "plot_metric",
+    "read_run_info",
     "render_report",
+    "scenario_differences",
     "write_plots",
 ]
 
@@ -607,6 +619,346 @@ def write_plots(
 
 
 # ----------------------------------------------------------------------------------------------
+# trained runs: training cost, generalisation and learning curves
+
+#: Scenario fields that do not change the world a run acts in (left out of the comparison of
+#: the training and evaluation scenarios): the name (compared on its own), the free text and
+#: the episode length (training and evaluation episodes may differ in length).
+_SCENARIO_IGNORED = frozenset({"name", "description", "version", "control.max_cycles"})
+
+
+@dataclass(frozen=True, slots=True)
+class LearningCurve:
+    """The periodic held-out evaluations of a training run (SB3 ``EvalCallback`` format).
+
+    Attributes:
+        timesteps: ``(n_evals,)`` training timesteps at each evaluation.
+        mean: ``(n_evals,)`` mean return over the evaluation episodes.
+        std: ``(n_evals,)`` standard deviation of the return over those episodes (population
+            standard deviation, ``ddof=0``; 0 for a single episode).
+        n_episodes: Evaluation episodes per evaluation.
+
+    """
+
+    timesteps: NDArray[np.int64]
+    mean: NDArray[np.float64]
+    std: NDArray[np.float64]
+    n_episodes: int
+
+    @property
+    def best(self) -> int:
+        """Index of the best evaluation (the first one if several tie)."""
+        return int(np.argmax(self.mean))
+
+
+def load_learning_curve(path: str | os.PathLike[str]) -> LearningCurve:
+    """Read an ``evaluations.npz`` (``timesteps``, ``results`` ``(n_evals, n_episodes)``).
+
+    Args:
+        path: The file.
+
+    Returns:
+        The :class:`LearningCurve` (mean and std over each evaluation's episodes).
+
+    Raises:
+        ValueError: If the file cannot be read, lacks ``timesteps`` or ``results``, their
+            shapes disagree, or it holds no evaluation.
+
+    """
+    try:
+        with np.load(path) as data:
+            arrays = {k: np.asarray(data[k]) for k in data.files}
+    except Exception as exc:  # a corrupt or foreign file: reported, not raised further up
+        raise ValueError(f"{path}: cannot read ({type(exc).__name__}: {exc})") from None
+    missing = [k for k in ("timesteps", "results") if k not in arrays]
+    if missing:
+        raise ValueError(f"{path}: missing {', '.join(missing)} (not an EvalCallback file)")
+    t = arrays["timesteps"].astype(np.int64).ravel()
+    r = arrays["results"].astype(np.float64)
+    if r.ndim == 1:
+        r = r[:, None]
+    if r.ndim != 2 or r.shape[0] != t.size:
+        raise ValueError(
+            f"{path}: results has shape {r.shape}, expected ({t.size}, n_episodes) for "
+            f"{t.size} timesteps"
+        )
+    if t.size == 0 or r.shape[1] == 0:
+        raise ValueError(f"{path}: no evaluation recorded")
+    return LearningCurve(t, r.mean(axis=1), r.std(axis=1), int(r.shape[1]))
+
+
+@dataclass(frozen=True, slots=True)
+class RunInfo:
+    """A training run behind a controller, as the report describes it.
+
+    Attributes:
+        folder: The run folder, as given.
+        controller: Label of the controller that uses it.
+        name: Run name (manifest ``name``, else the folder's name).
+        kind: ``motivation``, ``tactic`` or ``end-to-end``.
+        algo: Algorithm (``PPO``, ``MaskablePPO``).
+        timesteps: Training timesteps (manifest ``timesteps``).
+        wall_seconds: Wall-clock seconds of reinforcement learning (manifest ``wall_seconds``,
+            every resumed part summed).
+        imitation_seconds: Wall-clock seconds of the imitation warm start (manifest
+            ``imitation.wall_seconds``), None without one.
+        command: The training command (manifest ``command``).
+        seed: Training seed.
+        trained_on: Training scenario, e.g. ``factory-4 (4 robots)``.
+        generalisation: ``trained on X (N robots), evaluated on Y (M robots)`` when the
+            evaluation scenario differs from the training one, else None.
+        curve: The learning curve, None when ``evaluations.npz`` is missing or unreadable.
+        curve_note: Why there is no curve.
+
+    """
+
+    folder: str
+    controller: str
+    name: str
+    kind: str
+    algo: str
+    timesteps: int | None
+    wall_seconds: float
+    imitation_seconds: float | None
+    command: str
+    seed: int | None
+    trained_on: str
+    generalisation: str | None = None
+    curve: LearningCurve | None = None
+    curve_note: str = ""
+
+    @property
+    def cost(self) -> str:
+        """``3,006,464 timesteps, 523.2 s wall (+ 12.3 s imitation)``."""
+        steps = "? timesteps" if self.timesteps is None else f"{self.timesteps:,} timesteps"
+        text = f"{steps}, {_fmt(self.wall_seconds, '.1f')} s wall"
+        if self.imitation_seconds is not None:
+            text += f" (+ {_fmt(self.imitation_seconds, '.1f')} s imitation)"
+        return text
+
+
+def _leaves(value: Any, prefix: str = "") -> dict[str, Any]:
+    if isinstance(value, Mapping):
+        out: dict[str, Any] = {}
+        for k, v in value.items():
+            out.update(_leaves(v, f"{prefix}.{k}" if prefix else str(k)))
+        return out
+    return {prefix: value}
+
+
+def scenario_differences(trained: Mapping[str, Any], evaluated: Mapping[str, Any]) -> list[str]:
+    """Dotted fields where two scenarios (``Scenario.to_dict()`` data) differ.
+
+    Lists (docks, obstacles, ...) are compared whole; the name, description, version and
+    episode length are left out (:data:`_SCENARIO_IGNORED`).
+
+    Args:
+        trained: The training scenario (a run's ``scenario.yaml``).
+        evaluated: The evaluation scenario.
+
+    Returns:
+        The differing fields, sorted (``robots.count``, ``docks``, ...).
+
+    """
+    a, b = _leaves(trained), _leaves(evaluated)
+    keys = (a.keys() | b.keys()) - _SCENARIO_IGNORED
+    return sorted(k for k in keys if a.get(k) != b.get(k))
+
+
+def read_run_info(
+    folder: str | os.PathLike[str],
+    controller: str,
+    evaluated_on: Mapping[str, Any] | None = None,
+) -> RunInfo:
+    """Describe run folder ``folder`` (manifest, training scenario, ``evaluations.npz``).
+
+    Args:
+        folder: The run folder (``run.yaml``, ``scenario.yaml``, ``evaluations.npz``).
+        controller: Label of the controller that uses it.
+        evaluated_on: The evaluation scenario as ``Scenario.to_dict()`` data; when given and
+            different from the training scenario (another name, another number of robots, or
+            other settings, which are listed when the name is the same)
+            :attr:`RunInfo.generalisation` says so.
+
+    Returns:
+        The :class:`RunInfo`; a missing or unreadable ``evaluations.npz`` gives no curve and a
+        note, not an error.
+
+    """
+    import yaml
+
+    p = Path(folder)
+
+    def load(name: str) -> dict[str, Any]:
+        try:
+            doc = yaml.safe_load((p / name).read_text(encoding="utf-8"))
+        except (OSError, yaml.YAMLError):
+            return {}
+        return doc if isinstance(doc, dict) else {}
+
+    m = load("run.yaml")
+    sc = load("scenario.yaml")
+    robots = sc.get("robots") if isinstance(sc.get("robots"), dict) else {}
+    n_trained = robots.get("count") if isinstance(robots, dict) else None
+    name_trained = str(sc.get("name") or m.get("scenario") or "?")
+
+    def describe(name: str, n: Any) -> str:
+        return f"{name} ({n if isinstance(n, int) else '?'} robots)"
+
+    trained_on = describe(name_trained, n_trained)
+    generalisation = None
+    if evaluated_on is not None:
+        name_eval = str(evaluated_on.get("name", "?"))
+        n_eval = (evaluated_on.get("robots") or {}).get("count")
+        diffs = scenario_differences(sc, evaluated_on) if sc else []
+        if name_eval != name_trained or n_eval != n_trained or diffs:
+            generalisation = f"trained on {trained_on}, evaluated on {describe(name_eval, n_eval)}"
+            other = [d for d in diffs if d != "robots.count"]
+            if other and name_eval == name_trained:
+                shown = ", ".join(f"`{d}`" for d in other[:6])
+                more = f" and {len(other) - 6} more" if len(other) > 6 else ""
+                generalisation += f"; other settings differ: {shown}{more}"
+    imitation = m.get("imitation")
+    im_s = imitation.get("wall_seconds") if isinstance(imitation, dict) else None
+    curve: LearningCurve | None = None
+    note = ""
+    npz = p / "evaluations.npz"
+    if not npz.is_file():
+        note = "no evaluations.npz (the run made no periodic evaluation)"
+    else:
+        try:
+            curve = load_learning_curve(npz)
+        except ValueError as exc:
+            note = f"evaluations.npz unusable: {exc}"
+    steps = m.get("timesteps")
+    seed = m.get("seed")
+    return RunInfo(
+        folder=str(folder),
+        controller=controller,
+        name=str(m.get("name") or p.name),
+        kind=str(m.get("kind", "?")),
+        algo=str(m.get("algo", "?")),
+        timesteps=int(steps) if isinstance(steps, int) else None,
+        wall_seconds=float(m.get("wall_seconds", math.nan)),
+        imitation_seconds=float(im_s) if isinstance(im_s, int | float) else None,
+        command=str(m.get("command") or ""),
+        seed=int(seed) if isinstance(seed, int) else None,
+        trained_on=trained_on,
+        generalisation=generalisation,
+        curve=curve,
+        curve_note=note,
+    )
+
+
+def _unique_runs(runs: Sequence[RunInfo]) -> list[tuple[RunInfo, list[str]]]:
+    """Each run folder once (first occurrence), with the labels of every controller using it."""
+    out: dict[str, tuple[RunInfo, list[str]]] = {}
+    for r in runs:
+        key = str(Path(r.folder).expanduser().resolve())
+        if key in out:
+            if r.controller not in out[key][1]:
+                out[key][1].append(r.controller)
+        else:
+            out[key] = (r, [r.controller])
+    return list(out.values())
+
+
+def plot_learning_curves(
+    runs: Sequence[RunInfo], path: str | os.PathLike[str], *, dpi: int = 120
+) -> Path | None:
+    """Mean ± std of the held-out evaluation return against training timesteps, as a PNG.
+
+    One subplot per run kind (their returns are not on the same scale), one line per run
+    folder (the band is ± one standard deviation over the evaluation episodes).
+
+    Args:
+        runs: The runs (a folder used by several controllers is drawn once).
+        path: PNG file to write.
+        dpi: Resolution.
+
+    Returns:
+        The path written, or None when no run has a learning curve (nothing is written).
+
+    """
+    drawn = [(r, labels) for r, labels in _unique_runs(runs) if r.curve is not None]
+    if not drawn:
+        return None
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    kinds = list(dict.fromkeys(r.kind for r, _ in drawn))
+    fig, axes = plt.subplots(1, len(kinds), figsize=(5.5 * len(kinds), 3.8), squeeze=False)
+    for ax, kind in zip(axes[0], kinds, strict=True):
+        for i, (r, labels) in enumerate(x for x in drawn if x[0].kind == kind):
+            c = r.curve
+            assert c is not None
+            colour = f"C{i % 10}"
+            ax.plot(
+                c.timesteps, c.mean, marker="o", ms=4, color=colour,
+                label=f"{r.name} ({', '.join(labels)})",
+            )  # fmt: skip
+            ax.fill_between(c.timesteps, c.mean - c.std, c.mean + c.std, color=colour, alpha=0.2)
+            b = c.best
+            ax.plot(c.timesteps[b], c.mean[b], marker="*", ms=11, color=colour, zorder=4)
+        ax.set_title(f"{kind} runs: held-out evaluation return", fontsize=10)
+        ax.set_xlabel("training timesteps")
+        ax.set_ylabel("episode return (mean ± std)")
+        ax.grid(alpha=0.3)
+        ax.legend(loc="best", fontsize=8, framealpha=0.8)
+    fig.tight_layout()
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=dpi, format="png")
+    plt.close(fig)
+    return out
+
+
+def _learning_curve_lines(runs: Sequence[RunInfo], plot: str | None) -> list[str]:
+    lines = ["## Learning curves", ""]
+    lines += [
+        "Held-out evaluations made during training (the run folder's `evaluations.npz`, "
+        "Stable-Baselines3's `EvalCallback` format): the return of each evaluation episode "
+        "(seeds not used for training), mean ± std over the episodes against the training "
+        "timesteps. Timesteps are Stable-Baselines3's count over all slots: robot control "
+        "steps for motivation runs, coordinator decisions for tactic runs. The star marks the "
+        "best evaluation; wall seconds are the run's reinforcement learning (plus the "
+        "imitation warm start where there was one).",
+        "",
+    ]
+    if plot:
+        lines += [f"![Learning curves]({plot})", ""]
+    lines += [
+        "| run | controller | kind | algo | timesteps | wall s | first eval | last eval | "
+        "best eval (at timestep) | command |",
+        "|---|---|---|---|---:|---:|---:|---:|---:|---|",
+    ]
+    notes = []
+    for r, labels in _unique_runs(runs):
+        steps = "–" if r.timesteps is None else f"{r.timesteps:,}"
+        wall = _fmt(r.wall_seconds, ".1f")
+        if r.imitation_seconds is not None:
+            wall += f" + {_fmt(r.imitation_seconds, '.1f')} imitation"
+        c = r.curve
+        if c is None:
+            first = last = best = "–"
+            notes.append(f"- `{_cell(r.name)}` ({_cell(r.folder)}): {r.curve_note}")
+        else:
+            first, last = f"{c.mean[0]:.2f}", f"{c.mean[-1]:.2f}"
+            best = f"{c.mean[c.best]:.2f} ({int(c.timesteps[c.best]):,})"
+        command = f"`{_cell(r.command)}`" if r.command else "–"
+        lines.append(
+            f"| `{_cell(r.name)}` | {_cell(', '.join(labels))} | {r.kind} | {r.algo} | {steps} "
+            f"| {wall} | {first} | {last} | {best} | {command} |"
+        )
+    lines.append("")
+    if notes:
+        lines += ["No learning curve for:", "", *notes, ""]
+    return lines
+
+
+# ----------------------------------------------------------------------------------------------
 # report.md
 
 
@@ -619,6 +971,9 @@ class ControllerInfo:
         spec: What was asked for (``baseline:fatigue=false``, ``runs/motivation/``).
         wall_seconds: Wall-clock time of its batch of episodes (s).
         steps_per_second: Env steps per wall-clock second (all envs of the batch counted).
+        runs: The training runs behind it (one for a run folder, two for a combined
+            controller, none for a registered controller).
+        notes: Extra lines about it for the setup section.
 
     """
 
@@ -626,6 +981,8 @@ class ControllerInfo:
     spec: str
     wall_seconds: float = math.nan
     steps_per_second: float = math.nan
+    runs: tuple[RunInfo, ...] = ()
+    notes: tuple[str, ...] = ()
 
 
 @dataclass(slots=True)
@@ -700,19 +1057,25 @@ def render_report(
     stats: Mapping[str, Sequence[MetricStats]],
     plots: Mapping[str, str] | None = None,
     metrics: Sequence[ReportMetric] = REPORT_METRICS,
+    learning_curves: str | None = None,
 ) -> str:
     """The Markdown text of ``report.md``.
 
-    Sections: setup (scenario, seeds, minutes, commit, command, controllers and their cost),
-    a headline table (mean of every metric per controller), then per metric a table (n, mean
+    Sections: setup (scenario, seeds, minutes, commit, command, controllers and their cost;
+    for a controller built from training runs, each run's training cost and, when the
+    evaluation scenario differs from the training one, a ``generalisation:`` line), a
+    headline table (mean of every metric per controller), then per metric a table (n, mean
     and IQM with 95 % CIs, paired difference against the reference with its CI) and its plot,
-    and the statistical method.
+    the learning curves of the training runs (when a controller has any: a table and
+    ``learning_curves``), and the statistical method.
 
     Args:
         setup: What ran.
         stats: :func:`compute_stats` output.
         plots: ``{metric name: relative path of its PNG}``.
         metrics: Metrics to report, in order.
+        learning_curves: Relative path of the learning-curve PNG
+            (:func:`plot_learning_curves`), None if there is none.
 
     Returns:
         The Markdown document.
@@ -756,6 +1119,18 @@ def render_report(
         commit += " (with uncommitted changes)"
     lines.append(f"- Commit: `{commit}`")
     lines += [f"- {n}" for n in setup.notes]
+    for c in setup.controllers:
+        for r in c.runs:
+            lines.append(
+                f"- Training cost of `{_cell(c.label)}`: {r.kind} run `{_cell(r.name)}` "
+                f"({r.algo}, seed {r.seed if r.seed is not None else '?'}), {r.cost}"
+            )
+            if r.generalisation:
+                lines.append(
+                    f"- `{_cell(c.label)}`, run `{_cell(r.name)}`: generalisation: "
+                    f"{r.generalisation}"
+                )
+        lines += [f"- `{_cell(c.label)}`: {n}" for n in c.notes]
     lines += ["", "Command:", "", "```", setup.command, "```", ""]
     lines += [
         "| controller | spec | wall s | env steps / s |",
@@ -813,6 +1188,9 @@ def render_report(
         lines.append("")
         if m.name in plots:
             lines += [f"![{m.title}]({plots[m.name]})", ""]
+    runs = [replace(r, controller=c.label) for c in setup.controllers for r in c.runs]
+    if runs:
+        lines += _learning_curve_lines(runs, learning_curves)
     lines += [
         "## Method",
         "",

@@ -1,23 +1,33 @@
 """Controllers that run a trained policy inside (or instead of) the architecture.
 
-Built from a run folder by :func:`policies.registry.load_run`; every action is deterministic
-(the policy's mode), so the same seed gives the same episode.
+Built from a run folder by :func:`policies.registry.load_run` (two folders:
+:func:`policies.registry.load_combined`); every action is deterministic (the policy's mode),
+so the same seed gives the same episode.
 
 * :class:`LearnedMotivationController`: the baseline, with the policy giving the motivations
   (``motivation_override``) or the gains on the hand-crafted ones (``motivation_gain``), from
   the belief state of the same tick (:class:`~policies.learned.features.BeliefFeatures`).
 * :class:`LearnedTacticController`: the baseline, with the policy assigning the missions at
   every decision (``missions=``), masked by the tactic's resource restrictions.
+* :class:`LearnedCombinedController`: both learned pieces together, a motivation run's
+  policy giving the motivations and a tactic run's policy assigning the missions.
 * :class:`EndToEndController`: the policy drives its robot from the raw observation; the
   baseline drives the others (and treats that robot as failed).
 
 Each exposes the baseline's introspection (``diagnostics``, ``behaviour_names``, ``migrate``,
 ``start_trace``, ``trace_export``, ``system``, ``coordinator``) through :attr:`baseline`.
+
+**Generalisation.** A motivation policy is per robot and its belief-state observation depends
+only on the controller config (its submissions and missions; the site roles and rangefinder
+sectors are fixed), never on the scenario's robots, docks or robot types, so it runs on any
+team size and hall with the run's controller config. A tactic policy observes and assigns the
+whole team at once (per robot rows, per dock queue levels): it is fixed to the team size (and
+number of docks) it was trained with, and refuses another one with a message that says so.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -28,10 +38,18 @@ from numpy.typing import NDArray
 from policies.base import Controller
 from policies.learned.runs import RunFolderError, load_normalizer
 
-__all__ = ["EndToEndController", "LearnedMotivationController", "LearnedTacticController"]
+__all__ = [
+    "EndToEndController",
+    "LearnedCombinedController",
+    "LearnedMotivationController",
+    "LearnedPolicy",
+    "LearnedTacticController",
+    "learned_combined",
+]
 
 
 def _load_model(folder: Path, algo: str) -> Any:
+    cls: Any
     if algo == "MaskablePPO":
         from sb3_contrib import MaskablePPO as cls
     elif algo == "PPO":
@@ -41,18 +59,209 @@ def _load_model(folder: Path, algo: str) -> Any:
     return cls.load(str(folder / "model.zip"), device="cpu")
 
 
+class LearnedPolicy:
+    """The trained policy of a run folder: the model, its normalisation and env options.
+
+    Loaded once per run folder and shared by every controller a factory builds.
+
+    Args:
+        folder: The run folder.
+        model: The Stable-Baselines3 model (``predict``, ``observation_space``,
+            ``action_space``).
+        normalizer: ``VecNormalize`` statistics, or None.
+        env_kwargs: The env options it was trained with (manifest ``env_kwargs``).
+
+    """
+
+    def __init__(
+        self, folder: Path, model: Any, normalizer: Any, env_kwargs: Mapping[str, Any]
+    ) -> None:
+        self.folder = Path(folder)
+        self.model = model
+        self.normalizer = normalizer
+        self.env_kwargs = dict(env_kwargs)
+
+    @classmethod
+    def load(cls, folder: Path, manifest: Mapping[str, Any]) -> LearnedPolicy:
+        """Load the policy of run folder ``folder`` with manifest ``manifest``."""
+        model = _load_model(folder, str(manifest.get("algo", "PPO")))
+        normalizer = load_normalizer(folder) if manifest.get("normalize") else None
+        return cls(folder, model, normalizer, dict(manifest.get("env_kwargs") or {}))
+
+    @property
+    def masked(self) -> bool:
+        """Whether the model takes action masks (``MaskablePPO``)."""
+        return type(self.model).__name__ == "MaskablePPO"
+
+    def __call__(self, x: NDArray[np.float32], **kw: Any) -> NDArray[Any]:
+        """Deterministic actions for a batch of observations (normalised first if trained so)."""
+        if self.normalizer is not None:
+            x = self.normalizer.normalize_obs(x).astype(np.float32)
+        action, _ = self.model.predict(x, deterministic=True, **kw)
+        return np.asarray(action)
+
+    def check_space(self, what: str, got: tuple[int, ...], space: Any, ctrl: Any, why: str) -> None:
+        """Refuse a policy whose ``what`` space does not have the shape ``got``.
+
+        Args:
+            what: ``"observation"`` or ``"action"``.
+            got: The shape the controller and scenario give.
+            space: The policy's space.
+            ctrl: The controller (its scenario and team size go into the message).
+            why: What the shape depends on (for the message).
+
+        Raises:
+            RunFolderError: Naming the run, both shapes and what to change.
+
+        """
+        if tuple(space.shape) != tuple(got):
+            raise RunFolderError(
+                f"run {str(self.folder)!r}: its policy's {what} has shape {tuple(space.shape)}, "
+                f"but this scenario and controller give {tuple(got)} (scenario "
+                f"{ctrl.scenario.name!r}, {ctrl.n_robots} robots; the shape depends on {why}); "
+                "evaluate it on a scenario like the one it was trained on (scenario.yaml in the "
+                "run folder) or retrain"
+            )
+
+
+class _MotivationPolicy:
+    """The learned motivation functions of a baseline controller (``hhamr/Motivation-v0``).
+
+    After the baseline's ``perceive``, :meth:`__call__` runs the policy on every robot's
+    belief state (batched over ``n_envs x n_robots``) and returns the ``decide`` keywords.
+    """
+
+    def __init__(self, policy: LearnedPolicy, baseline: Any) -> None:
+        from policies.learned.features import BeliefFeatures
+        from policies.learned.motivation import motivation_action_space, parse_mode
+
+        self.policy = policy
+        self.baseline = baseline
+        kw = policy.env_kwargs
+        self.mode = parse_mode(kw.get("mode", "override"))
+        self.normalized = bool(kw.get("normalized_actions", True))
+        self.features = BeliefFeatures(baseline)
+        n_b = baseline.system.n_behaviours
+        why = "the controller config's submissions and missions, not on the scenario"
+        policy.check_space(
+            "observation", (self.features.dim,), policy.model.observation_space, baseline, why
+        )
+        why = "the controller config's behaviours"
+        policy.check_space("action", (n_b,), policy.model.action_space, baseline, why)
+        self._high = float(motivation_action_space(self.mode, n_b).high.max())
+
+    def __call__(self) -> dict[str, NDArray[np.float64]]:
+        """``decide`` keywords (``motivation_override`` or ``motivation_gain``) of this tick."""
+        from policies.learned.motivation import to_motivations
+
+        x = self.features()
+        e, r, d = x.shape
+        a = self.policy(x.reshape(e * r, d)).reshape(e, r, -1)
+        return to_motivations(self.mode, a, self._high, self.normalized)
+
+
+class _TacticPolicy:
+    """The learned group coordinator of a baseline controller (``hhamr/Tactic-v0``).
+
+    Follows the env's schedule: a decision right after each reset, then every
+    ``decision_period_s`` (or on the coordinator's events, at most ``max_interval_s``
+    apart), per env; a decision applies from the next step on; forbidden choices (the
+    tactic's resource restrictions) keep the robot's mission. An env reset on its own
+    (:meth:`reset_envs`) decides again at its next step. The observation includes the
+    hand-crafted coordinator's assignment when the run was trained with ``hint``.
+    """
+
+    def __init__(self, policy: LearnedPolicy, baseline: Any) -> None:
+        from policies.learned.tactic import TacticFeatures, TacticSchedule
+
+        self.policy = policy
+        self.baseline = baseline
+        kw = policy.env_kwargs
+        self.schedule = TacticSchedule.make(
+            kw.get("decision", "period"),
+            kw.get("decision_period_s", 5.0),
+            kw.get("max_interval_s", 30.0),
+            float(baseline.dt),
+        )
+        n_e, n_r = baseline.n_envs, baseline.n_robots
+        nvec = [int(n) for n in getattr(policy.model.action_space, "nvec", [])]
+        if len(nvec) != n_r:
+            raise RunFolderError(
+                f"run {str(policy.folder)!r}: a tactic policy is fixed to the team size it was "
+                f"trained with: it assigns missions to {len(nvec)} robots, but scenario "
+                f"{baseline.scenario.name!r} has {n_r}; evaluate it on a scenario with "
+                f"{len(nvec)} robots (e.g. --set n_robots={len(nvec)}) or train a tactic run "
+                f"for {n_r} robots"
+            )
+        self.features = TacticFeatures(_WarehouseView(baseline), hint=bool(kw.get("hint", False)))
+        why = "the team size, the docks and the controller config's missions and tactics"
+        policy.check_space(
+            "observation", (self.features.dim,), policy.model.observation_space, baseline, why
+        )
+        n_m = len(self.features.missions)
+        if nvec != [n_m] * n_r:
+            raise RunFolderError(
+                f"run {str(policy.folder)!r}: its policy chooses among {sorted(set(nvec))} "
+                f"missions per robot, the controller config has {n_m}; evaluate it with the "
+                "controller config it was trained with (controller/ in the run folder) or retrain"
+            )
+        self.missions = np.full((n_e, n_r), -1, dtype=np.int64)
+        self._since = np.zeros(n_e, dtype=np.int64)
+        self._fresh = True
+
+    def reset(self) -> None:
+        """All envs start new episodes (the first step decides)."""
+        self.missions[:] = -1
+        self._since[:] = 0
+        self._fresh = True
+
+    def reset_envs(self, mask: Any) -> None:
+        """The envs of ``mask`` start new episodes (they decide at their next step)."""
+        m = np.asarray(mask, dtype=bool)
+        self.missions[m] = -1
+        self._since[m] = 0
+
+    @property
+    def assignment(self) -> NDArray[np.int64] | None:
+        """``missions=`` for the baseline's ``perceive`` (None before the first decision)."""
+        return None if self._fresh else self.missions
+
+    def step(self) -> None:
+        """After the baseline's ``perceive``: decide in the envs where a decision is due."""
+        from policies.learned.tactic import DecisionMode, apply_assignment
+
+        n_e, n_r = self.missions.shape
+        due = (self._since == 0) | (self._since >= self.schedule.max_ticks)
+        if self.schedule.decision is DecisionMode.EVENTS and not self._fresh:
+            due |= self.schedule.event(self.baseline)
+        if due.any():
+            masks = self.features.action_masks()
+            kw = {"action_masks": masks.reshape(n_e, -1)} if self.policy.masked else {}
+            a = self.policy(self.features(), **kw).reshape(n_e, n_r)
+            missions, _ = apply_assignment(a, masks)
+            self.missions[due] = missions[due]
+            self._since[due] = 0
+        self._since += 1
+        self._fresh = False
+
+
+class _WarehouseView:
+    """What :class:`~policies.learned.tactic.TacticFeatures` reads, for a bare controller."""
+
+    def __init__(self, controller: Any) -> None:
+        self.controller = controller
+        self.scenario = controller.scenario
+        self.n_envs = controller.n_envs
+        self.n_robots = controller.n_robots
+
+
 class _Learned(Controller):
-    """Shared plumbing: a baseline controller, a policy, optional normalisation."""
+    """Shared plumbing: a baseline controller and the delegation of its lifecycle."""
 
     def __init__(
         self,
         scenario: Any,
         n_envs: int,
-        *,
-        model: Any,
-        normalizer: Any,
-        run: Path,
-        env_kwargs: dict[str, Any],
         config: str | Path | None = None,
         **overrides: Any,
     ) -> None:
@@ -60,50 +269,6 @@ class _Learned(Controller):
 
         self.baseline = BaselineController(scenario, n_envs, config, **overrides)
         super().__init__(self.baseline.scenario, n_envs)
-        self.model = model
-        self.normalizer = normalizer
-        self.run = run
-        self.env_kwargs = dict(env_kwargs)
-
-    @classmethod
-    def factory(cls, folder: Path, manifest: dict[str, Any]) -> Callable[..., Controller]:
-        """A factory ``(scenario, n_envs, **overrides)`` sharing one loaded policy."""
-        model = _load_model(folder, str(manifest.get("algo", "PPO")))
-        normalizer = load_normalizer(folder) if manifest.get("normalize") else None
-        env_kwargs = dict(manifest.get("env_kwargs") or {})
-        config = folder / "controller" / "baseline.yaml"
-
-        def make(scenario: Any, n_envs: int = 1, **overrides: Any) -> Controller:
-            return cls(
-                scenario,
-                n_envs,
-                model=model,
-                normalizer=normalizer,
-                run=folder,
-                env_kwargs=env_kwargs,
-                config=config,
-                **overrides,
-            )
-
-        make.__name__ = f"load_run({folder})"
-        return make
-
-    def _check_space(self, what: str, got: tuple[int, ...], space: Any) -> None:
-        if tuple(space.shape) != tuple(got):
-            raise RunFolderError(
-                f"run {str(self.run)!r}: its policy's {what} has shape {tuple(space.shape)}, but "
-                f"this scenario and controller give {tuple(got)} (scenario "
-                f"{self.scenario.name!r}, {self.n_robots} robots); evaluate it on a scenario "
-                "like the one it was trained on (scenario.yaml in the run folder) or retrain"
-            )
-
-    def _policy(self, x: NDArray[np.float32], **kw: Any) -> NDArray[Any]:
-        if self.normalizer is not None:
-            x = self.normalizer.normalize_obs(x).astype(np.float32)
-        action, _ = self.model.predict(x, deterministic=True, **kw)
-        return np.asarray(action)
-
-    # -- lifecycle, delegated ------------------------------------------------------------------
 
     def reset(self, obs, *, seed=None, start_pose=None):  # type: ignore[no-untyped-def]
         """Start new episodes in every env."""
@@ -123,126 +288,194 @@ class _Learned(Controller):
         return getattr(self.baseline, name)
 
 
-class LearnedMotivationController(_Learned):
+class _SinglePolicy(_Learned):
+    """A baseline controller with the policy of one run folder."""
+
+    def __init__(
+        self,
+        scenario: Any,
+        n_envs: int,
+        *,
+        policy: LearnedPolicy,
+        config: str | Path | None = None,
+        **overrides: Any,
+    ) -> None:
+        super().__init__(scenario, n_envs, config, **overrides)
+        self.policy = policy
+        self.model = policy.model
+        self.normalizer = policy.normalizer
+        self.run = policy.folder
+        self.env_kwargs = dict(policy.env_kwargs)
+
+    @classmethod
+    def factory(cls, folder: Path, manifest: dict[str, Any]) -> Callable[..., Controller]:
+        """A factory ``(scenario, n_envs, **overrides)`` sharing one loaded policy.
+
+        The controllers use the run's baseline controller config (``controller/baseline.yaml``);
+        the overrides are fields of it (``fatigue=False``, ...).
+        """
+        policy = LearnedPolicy.load(folder, manifest)
+        config = folder / "controller" / "baseline.yaml"
+
+        def make(scenario: Any, n_envs: int = 1, **overrides: Any) -> Controller:
+            return cls(scenario, n_envs, policy=policy, config=config, **overrides)
+
+        make.__name__ = f"load_run({folder})"
+        return make
+
+
+class LearnedMotivationController(_SinglePolicy):
     """The baseline architecture with learned motivation functions (``hhamr/Motivation-v0``).
 
     Per step: ``perceive`` (perception, localisation, coordination, percepts), the policy on
     every robot's belief state (batched over ``n_envs x n_robots``), then ``decide`` with the
-    policy's motivations (``mode: override``) or gains (``mode: residual``).
+    policy's motivations (``mode: override``) or gains (``mode: residual``). Runs on any team
+    size (see the module docstring).
     """
 
     name = "learned-motivation"
 
     def __init__(self, scenario: Any, n_envs: int = 1, **kwargs: Any) -> None:
-        from policies.learned.features import BeliefFeatures
-        from policies.learned.motivation import motivation_action_space, parse_mode
-
         super().__init__(scenario, n_envs, **kwargs)
-        self.mode = parse_mode(self.env_kwargs.get("mode", "override"))
-        self.normalized = bool(self.env_kwargs.get("normalized_actions", True))
-        self.features = BeliefFeatures(self.baseline)
-        self._check_space("observation", (self.features.dim,), self.model.observation_space)
-        self._check_space("action", (self.baseline.system.n_behaviours,), self.model.action_space)
-        native = motivation_action_space(self.mode, self.baseline.system.n_behaviours)
-        self._high = float(native.high.max())
+        self.learned_motivation = _MotivationPolicy(self.policy, self.baseline)
+        self.mode = self.learned_motivation.mode
+        self.normalized = self.learned_motivation.normalized
+        self.features = self.learned_motivation.features
 
     def act(self, obs, time=0.0):  # type: ignore[no-untyped-def]
         """One control step with the policy's motivations."""
-        from policies.learned.motivation import to_motivations
-
         self.baseline.perceive(obs)
-        x = self.features()
-        e, r, d = x.shape
-        a = self._policy(x.reshape(e * r, d)).reshape(e, r, -1)
-        return self.baseline.decide(**to_motivations(self.mode, a, self._high, self.normalized))
+        return self.baseline.decide(**self.learned_motivation())
 
 
-class LearnedTacticController(_Learned):
+class LearnedTacticController(_SinglePolicy):
     """The baseline architecture with a learned group coordinator (``hhamr/Tactic-v0``).
 
     Follows the env's schedule: a decision right after each reset, then every
     ``decision_period_s`` (or on the coordinator's events, at most ``max_interval_s``
     apart), per env; a decision applies from the next step on; forbidden choices (the
     tactic's resource restrictions) keep the robot's mission. An env reset on its own
-    (``reset_envs``) decides again at its next step.
+    (``reset_envs``) decides again at its next step. Fixed to the team size it was trained
+    with (see the module docstring).
     """
 
     name = "learned-tactic"
 
     def __init__(self, scenario: Any, n_envs: int = 1, **kwargs: Any) -> None:
-        from policies.learned.tactic import TacticFeatures, TacticSchedule
-
         super().__init__(scenario, n_envs, **kwargs)
-        kw = self.env_kwargs
-        self.schedule = TacticSchedule.make(
-            kw.get("decision", "period"),
-            kw.get("decision_period_s", 5.0),
-            kw.get("max_interval_s", 30.0),
-            float(self.baseline.dt),
-        )
-        self.features = TacticFeatures(
-            _WarehouseView(self.baseline), hint=bool(kw.get("hint", False))
-        )
-        self._check_space("observation", (self.features.dim,), self.model.observation_space)
-        n_m = len(self.features.missions)
-        if list(getattr(self.model.action_space, "nvec", [])) != [n_m] * self.n_robots:
-            raise RunFolderError(
-                f"run {str(self.run)!r}: its policy assigns missions to "
-                f"{len(getattr(self.model.action_space, 'nvec', []))} robots, this scenario has "
-                f"{self.n_robots} robots and {n_m} missions; evaluate it on the scenario it was "
-                "trained on or retrain"
-            )
-        self._missions = np.full((self.n_envs, self.n_robots), -1, dtype=np.int64)
-        self._since = np.zeros(self.n_envs, dtype=np.int64)
-        self._fresh = True
-        self._masked = type(self.model).__name__ == "MaskablePPO"
+        self.learned_tactic = _TacticPolicy(self.policy, self.baseline)
+        self.schedule = self.learned_tactic.schedule
+        self.features = self.learned_tactic.features
 
     def reset(self, obs, *, seed=None, start_pose=None):  # type: ignore[no-untyped-def]
         """Start new episodes in every env (the first step decides)."""
         super().reset(obs, seed=seed, start_pose=start_pose)
-        self._missions[:] = -1
-        self._since[:] = 0
-        self._fresh = True
+        self.learned_tactic.reset()
 
     def reset_envs(self, mask, obs, start_pose=None):  # type: ignore[no-untyped-def]
         """Start new episodes in the envs of ``mask`` (they decide at their next step)."""
         super().reset_envs(mask, obs, start_pose=start_pose)
-        m = np.asarray(mask, dtype=bool)
-        self._missions[m] = -1
-        self._since[m] = 0
+        self.learned_tactic.reset_envs(mask)
 
     def act(self, obs, time=0.0):  # type: ignore[no-untyped-def]
         """One control step; decide where due."""
-        from policies.learned.tactic import DecisionMode, apply_assignment
-
-        b = self.baseline
-        b.perceive(obs, missions=None if self._fresh else self._missions)
-        due = (self._since == 0) | (self._since >= self.schedule.max_ticks)
-        if self.schedule.decision is DecisionMode.EVENTS and not self._fresh:
-            due |= self.schedule.event(b)
-        if due.any():
-            masks = self.features.action_masks()
-            kw = {"action_masks": masks.reshape(self.n_envs, -1)} if self._masked else {}
-            a = self._policy(self.features(), **kw).reshape(self.n_envs, self.n_robots)
-            missions, _ = apply_assignment(a, masks)
-            self._missions[due] = missions[due]
-            self._since[due] = 0
-        self._since += 1
-        self._fresh = False
-        return b.decide()
+        self.baseline.perceive(obs, missions=self.learned_tactic.assignment)
+        self.learned_tactic.step()
+        return self.baseline.decide()
 
 
-class _WarehouseView:
-    """What :class:`~policies.learned.tactic.TacticFeatures` reads, for a bare controller."""
+class LearnedCombinedController(_Learned):
+    """Both learned pieces: learned motivations under a learned mission assignment.
 
-    def __init__(self, controller: Any) -> None:
-        self.controller = controller
-        self.scenario = controller.scenario
-        self.n_envs = controller.n_envs
-        self.n_robots = controller.n_robots
+    Per step: ``perceive`` with the missions of the tactic policy's last decision, the tactic
+    policy's decision where one is due (the schedule of :class:`LearnedTacticController`;
+    it applies from the next step on), then ``decide`` with the motivation policy's
+    motivations or gains on the belief state of the same tick (as
+    :class:`LearnedMotivationController`).
+
+    **Controller config.** One baseline controller runs both policies, built from the
+    *tactic* run's ``controller/baseline.yaml``: the tactic policy's observation and actions
+    (the coordination config's missions and tactics) are tied to it, while the motivation
+    policy only needs the same behaviours, submissions and missions, which is checked (a
+    mismatch is refused with a message). The motivation run's own controller config is not
+    used; :func:`policies.learned.runs.controller_config_differences` lists where it differs
+    (``hhamr eval`` notes it in the report).
+
+    Args:
+        scenario: Scenario name, path or object.
+        n_envs: Parallel envs.
+        motivation: The motivation run's policy.
+        tactic: The tactic run's policy.
+        config: Baseline controller config (the factory passes the tactic run's).
+        **overrides: Fields of the baseline config (``fatigue=False``, ...).
+
+    """
+
+    name = "learned-combined"
+
+    def __init__(
+        self,
+        scenario: Any,
+        n_envs: int = 1,
+        *,
+        motivation: LearnedPolicy,
+        tactic: LearnedPolicy,
+        config: str | Path | None = None,
+        **overrides: Any,
+    ) -> None:
+        super().__init__(scenario, n_envs, config, **overrides)
+        self.runs = (motivation.folder, tactic.folder)
+        self.learned_tactic = _TacticPolicy(tactic, self.baseline)
+        self.learned_motivation = _MotivationPolicy(motivation, self.baseline)
+
+    @classmethod
+    def factory(
+        cls,
+        motivation: tuple[Path, Mapping[str, Any]],
+        tactic: tuple[Path, Mapping[str, Any]],
+    ) -> Callable[..., Controller]:
+        """A factory ``(scenario, n_envs, **overrides)`` sharing the two loaded policies.
+
+        Args:
+            motivation: The motivation run's folder and manifest.
+            tactic: The tactic run's folder and manifest (its controller config is used).
+
+        """
+        m_policy = LearnedPolicy.load(*motivation)
+        t_policy = LearnedPolicy.load(*tactic)
+        config = tactic[0] / "controller" / "baseline.yaml"
+
+        def make(scenario: Any, n_envs: int = 1, **overrides: Any) -> Controller:
+            return cls(
+                scenario,
+                n_envs,
+                motivation=m_policy,
+                tactic=t_policy,
+                config=config,
+                **overrides,
+            )
+
+        make.__name__ = f"load_combined({motivation[0]}, {tactic[0]})"
+        return make
+
+    def reset(self, obs, *, seed=None, start_pose=None):  # type: ignore[no-untyped-def]
+        """Start new episodes in every env (the first step decides)."""
+        super().reset(obs, seed=seed, start_pose=start_pose)
+        self.learned_tactic.reset()
+
+    def reset_envs(self, mask, obs, start_pose=None):  # type: ignore[no-untyped-def]
+        """Start new episodes in the envs of ``mask`` (they decide at their next step)."""
+        super().reset_envs(mask, obs, start_pose=start_pose)
+        self.learned_tactic.reset_envs(mask)
+
+    def act(self, obs, time=0.0):  # type: ignore[no-untyped-def]
+        """One control step: learned missions, then learned motivations."""
+        self.baseline.perceive(obs, missions=self.learned_tactic.assignment)
+        self.learned_tactic.step()
+        return self.baseline.decide(**self.learned_motivation())
 
 
-class EndToEndController(_Learned):
+class EndToEndController(_SinglePolicy):
     """The end-to-end reference (``hhamr/SingleRobot-v0``): a policy drives one robot.
 
     The robot ``robot`` of the run's env config is driven by the policy from its raw
@@ -267,7 +500,13 @@ class EndToEndController(_Learned):
     def reset(self, obs, *, seed=None, start_pose=None):  # type: ignore[no-untyped-def]
         """Start new episodes; the driven robot is a failed robot for the baseline."""
         super().reset(obs, seed=seed, start_pose=start_pose)
-        self._check_space("observation", (obs.shape[-1],), self.model.observation_space)
+        self.policy.check_space(
+            "observation",
+            (obs.shape[-1],),
+            self.model.observation_space,
+            self,
+            "the robot type's sensors (the raw observation)",
+        )
         self.baseline.disable_robots(self._mask)
 
     def reset_envs(self, mask, obs, start_pose=None):  # type: ignore[no-untyped-def]
@@ -278,7 +517,7 @@ class EndToEndController(_Learned):
     def act(self, obs, time=0.0):  # type: ignore[no-untyped-def]
         """The baseline's actions, with the driven robot's from the policy."""
         out = np.array(self.baseline.act(obs), dtype=np.float32)
-        a = self._policy(np.asarray(obs[:, self.robot], dtype=np.float32))
+        a = self.policy(np.asarray(obs[:, self.robot], dtype=np.float32))
         out[:, self.robot] = np.clip(a.reshape(self.n_envs, 3), -1.0, 1.0)
         return out
 
@@ -290,7 +529,7 @@ def _from_run(kind: str, scenario: Any, n_envs: int, run: str | Path | None, **k
         raise RunFolderError(
             f"controller {kind!r} needs run=PATH, a run folder written by `hhamr train`"
         )
-    found = read_manifest(run).get("kind")
+    found = str(read_manifest(run).get("kind"))
     if found != _KIND_OF[kind]:
         raise RunFolderError(
             f"controller {kind!r} needs a {_KIND_OF[kind]} run, but {str(run)!r} is a "
@@ -320,6 +559,45 @@ def learned_tactic(
 ) -> Controller:
     """The learned-tactic controller of run folder ``run`` (registered factory)."""
     ctrl: Controller = _from_run("learned-tactic", scenario, n_envs, run, **overrides)
+    return ctrl
+
+
+def learned_combined(
+    scenario: Any,
+    n_envs: int = 1,
+    motivation: str | Path | None = None,
+    tactic: str | Path | None = None,
+    **overrides: Any,
+) -> Controller:
+    """The combined controller of a motivation run and a tactic run (registered factory).
+
+    Args:
+        scenario: Scenario name, path or object.
+        n_envs: Parallel envs.
+        motivation: The motivation run folder.
+        tactic: The tactic run folder (its controller config is used).
+        **overrides: Fields of the baseline config.
+
+    Raises:
+        RunFolderError: If a folder is missing or the two runs cannot be combined.
+
+    """
+    from policies.learned.runs import load_combined, read_manifest
+
+    for key, path in (("motivation", motivation), ("tactic", tactic)):
+        if not path:
+            raise RunFolderError(
+                f"controller 'learned-combined' needs motivation=PATH and tactic=PATH, two run "
+                f"folders written by `hhamr train`; {key}= is missing"
+            )
+        found = read_manifest(path).get("kind")
+        if found != key:
+            raise RunFolderError(
+                f"controller 'learned-combined': {key}={str(path)!r} is a {found} run; give a "
+                f"{key} run there"
+            )
+    assert motivation is not None and tactic is not None
+    ctrl: Controller = load_combined(motivation, tactic)(scenario, n_envs, **overrides)
     return ctrl
 
 

@@ -65,7 +65,7 @@ def test_bad_spec_syntax(text: str, match: str) -> None:
         (
             ["nope"],
             r"unknown controller 'nope'; registered controllers: baseline, end-to-end, idle, "
-            r"learned-motivation, learned-tactic, random",
+            r"learned-combined, learned-motivation, learned-tactic, random",
         ),
         (["idle:speed=1"], r"controller 'idle' has no option 'speed'; its options: none"),
         (["baseline:fatgue=false"], r"fatgue: Extra inputs.*fields: .*fatigue"),
@@ -302,3 +302,12 @@ def test_cli_bad_input_exits_2(tmp_path: Path, extra: list[str], match: str) -> 
     assert res.exit_code == 2, res.output
     assert match in " ".join(res.output.split())
     assert not out.exists()
+
+
+def test_preset_mapping_keeps_combined_runs() -> None:
+    spec = ev.PresetController(
+        label="both", controller="runs/m+runs/t", kwargs={"fatigue": False}
+    ).to_spec()
+    assert (spec.label, spec.run, spec.combined) == ("both", None, (Path("runs/m"), Path("runs/t")))
+    assert spec.spec == "runs/m+runs/t:fatigue=false" and dict(spec.kwargs) == {"fatigue": False}
+    assert parse_controller_spec(spec.spec).combined == spec.combined  # the spec round-trips

@@ -142,3 +142,128 @@ def test_render_report_tables(tmp_path) -> None:
     assert "![Deliveries per hour](deliveries_per_hour.png)" in text
     png = tmp_path / "deliveries_per_hour.png"
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+# ---------------------------------------------------------------------------------- runs
+
+
+def _run_folder(path, *, kind="motivation", scenario="tiny", robots=2, npz=True, imitation=None):
+    """A hand-made run folder: manifest, scenario and (optionally) evaluations.npz."""
+    import yaml
+
+    path.mkdir(parents=True)
+    manifest = {
+        "format": "hhamr-run",
+        "kind": kind,
+        "algo": "PPO",
+        "name": path.name,
+        "command": f"hhamr train {kind} --config configs/train/x.yaml --seed 3",
+        "seed": 3,
+        "timesteps": 1234567,
+        "wall_seconds": 61.25,
+        "scenario": scenario,
+    }
+    if imitation is not None:
+        manifest["imitation"] = {"wall_seconds": imitation}
+    (path / "run.yaml").write_text(yaml.safe_dump(manifest))
+    sc = {"name": scenario, "robots": {"count": robots}, "docks": [{"capacity": 8}]}
+    (path / "scenario.yaml").write_text(yaml.safe_dump(sc))
+    if npz:
+        # 3 evaluations x 2 episodes: means (1+3)/2 = 2, (2+2)/2 = 2, (5+1)/2 = 3;
+        # population std sqrt(((1-2)^2 + (3-2)^2)/2) = 1, 0, sqrt((2^2 + 2^2)/2) = 2
+        np.savez(
+            path / "evaluations.npz",
+            timesteps=np.array([10, 20, 30]),
+            results=np.array([[1.0, 3.0], [2.0, 2.0], [5.0, 1.0]]),
+            ep_lengths=np.full((3, 2), 50),
+        )
+    return path
+
+
+def test_learning_curve_by_hand(tmp_path) -> None:
+    folder = _run_folder(tmp_path / "m")
+    c = report.load_learning_curve(folder / "evaluations.npz")
+    np.testing.assert_array_equal(c.timesteps, [10, 20, 30])
+    np.testing.assert_allclose(c.mean, [2.0, 2.0, 3.0])
+    np.testing.assert_allclose(c.std, [1.0, 0.0, 2.0])
+    assert (c.n_episodes, c.best) == (2, 2)
+    np.savez(tmp_path / "bad.npz", timesteps=np.array([1, 2]), results=np.zeros((3, 2)))
+    with pytest.raises(ValueError, match=r"results has shape \(3, 2\), expected \(2, n_episodes"):
+        report.load_learning_curve(tmp_path / "bad.npz")
+    np.savez(tmp_path / "other.npz", x=np.zeros(2))
+    with pytest.raises(ValueError, match="missing timesteps, results"):
+        report.load_learning_curve(tmp_path / "other.npz")
+
+
+def test_read_run_info_cost_and_generalisation(tmp_path) -> None:
+    folder = _run_folder(tmp_path / "m", imitation=4.5)
+    same = {"name": "tiny", "robots": {"count": 2}, "docks": [{"capacity": 8}]}
+    info = report.read_run_info(folder, "learned", same)
+    assert (info.kind, info.algo, info.timesteps, info.seed) == ("motivation", "PPO", 1234567, 3)
+    assert info.cost == "1,234,567 timesteps, 61.2 s wall (+ 4.5 s imitation)"
+    assert info.trained_on == "tiny (2 robots)" and info.generalisation is None
+    more = {**same, "robots": {"count": 3}}
+    info = report.read_run_info(folder, "learned", more)
+    assert info.generalisation == "trained on tiny (2 robots), evaluated on tiny (3 robots)"
+    # same name and team, another dock capacity: the differing field is named
+    info = report.read_run_info(folder, "learned", {**same, "docks": [{"capacity": 4}]})
+    assert info.generalisation == (
+        "trained on tiny (2 robots), evaluated on tiny (2 robots); other settings differ: `docks`"
+    )
+    info = report.read_run_info(folder, "learned", {"name": "hetero-6", "robots": {"count": 6}})
+    assert info.generalisation == "trained on tiny (2 robots), evaluated on hetero-6 (6 robots)"
+    # the episode length and the description are not differences
+    assert (
+        report.scenario_differences(
+            {"name": "a", "control": {"max_cycles": 30, "dt": 0.1}, "description": "x"},
+            {"name": "b", "control": {"max_cycles": 3000, "dt": 0.1}},
+        )
+        == []
+    )
+    assert report.scenario_differences({"control": {"dt": 0.1}}, {"control": {"dt": 0.2}}) == [
+        "control.dt"
+    ]
+
+
+def test_report_learning_curves_section(tmp_path) -> None:
+    m = report.read_run_info(_run_folder(tmp_path / "mot"), "m")
+    t = report.read_run_info(_run_folder(tmp_path / "tac", kind="tactic", npz=False), "both")
+    m2 = report.read_run_info(tmp_path / "mot", "both")  # the same folder, another controller
+    assert t.curve is None and "no evaluations.npz" in t.curve_note
+    png = report.plot_learning_curves([m, t, m2], tmp_path / "lc.png")
+    assert png is not None and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert report.plot_learning_curves([t], tmp_path / "none.png") is None
+    assert not (tmp_path / "none.png").exists()
+    metric = report.REPORT_METRICS[0]
+    stats = compute_stats(_rows(), ["A", "B"], [metric], n_resamples=99)
+    setup = ReportSetup(
+        scenario="tiny",
+        n_robots=2,
+        seeds=4,
+        seed=0,
+        minutes=1.0,
+        steps=600,
+        dt=0.1,
+        controllers=[
+            ControllerInfo("A", "idle", runs=(m,)),
+            ControllerInfo("B", "x", runs=(t, m2)),
+        ],
+        command="hhamr eval",
+    )
+    text = render_report(setup, stats, {}, [metric], learning_curves="lc.png")
+    assert "## Learning curves" in text and "![Learning curves](lc.png)" in text
+    # the motivation folder appears once, used by both controllers; first 2.00, last 3.00,
+    # best 3.00 at timestep 30 (hand computation in _run_folder)
+    assert (
+        "| `mot` | A, B | motivation | PPO | 1,234,567 | 61.2 | 2.00 | 3.00 | 3.00 (30) | "
+        "`hhamr train motivation --config configs/train/x.yaml --seed 3` |"
+    ) in text
+    assert "| `tac` | B | tactic | PPO | 1,234,567 | 61.2 | – | – | – |" in text
+    assert "- `tac` (" in text and "no evaluations.npz" in text
+    assert (
+        "- Training cost of `B`: tactic run `tac` (PPO, seed 3), 1,234,567 timesteps, 61.2 s wall"
+        in text
+    )
+    # no runs: no section
+    setup.controllers = [ControllerInfo("A", "idle"), ControllerInfo("B", "random")]
+    assert "Learning curves" not in render_report(setup, stats, {}, [metric])
