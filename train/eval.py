@@ -15,7 +15,8 @@ or from a script::
 
 * ``NAME[:key=value,...]``: a controller of :mod:`policies.registry` with keyword overrides
   whose values are read as YAML (``baseline``, ``baseline:fatigue=false``,
-  ``baseline:composition=winner_take_all``, ``baseline:start_pose_std=[0.1,0.1,0.05]``);
+  ``baseline:composition=winner_take_all``, ``baseline:start_pose_std=[0.1,0.1,0.05]``,
+  ``learned-combined:motivation=runs/m,tactic=runs/t``);
 * a path to a run folder (``runs/<name>/``, anything with a ``/``), resolved by
   ``policies.registry.load_run(path)``, which returns a controller factory called as
   ``factory(scenario, n_envs, **overrides)`` like a registered controller. Without that hook
@@ -276,7 +277,9 @@ def parse_controller_spec(text: str) -> ControllerSpec:
         if not raw:
             raise EvalConfigError(f"controller spec {text!r}: nothing after the label {label!r}")
     spec = raw
-    if _looks_like_path(spec):
+    # a registered name may take run folders as values (learned-tactic:run=runs/t): only the
+    # part before the first ':' decides whether the spec is a path
+    if _looks_like_path(spec.partition(":")[0] if ":" in spec else spec):
         path, kwargs = spec, {}
         base, colon, tail = spec.rpartition(":")
         if colon and "=" in tail and "/" not in tail:
@@ -467,7 +470,8 @@ class PresetController(BaseModel):
 
     Attributes:
         label: Name in the report (default: the spec built from ``controller`` and ``kwargs``).
-        controller: Registered controller name or run folder.
+        controller: Registered controller name, run folder, or two run folders joined by ``+``
+            (a combined controller).
         kwargs: Keyword overrides of the controller (YAML values).
 
     """

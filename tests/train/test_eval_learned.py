@@ -41,9 +41,9 @@ def test_combined_controller_is_deterministic(runs) -> None:  # noqa: F811
     m, t = runs["motivation"], runs["tactic"]
     first = _episode_actions(load_combined(t, m), 7, 25)  # order of the folders is free
     again = _episode_actions(load_combined(m, t), 7, 25)
-    registered = _episode_actions(
-        lambda sc, n: make_controller("learned-combined", sc, n, motivation=m, tactic=t), 7, 25
-    )
+    plan = ev.plan_eval("tiny", [f"c=learned-combined:motivation={m},tactic={t}"], seeds=1)
+    kw = dict(plan.controllers[0].kwargs)
+    registered = _episode_actions(lambda sc, n: plan.factories[0](sc, n, **kw), 7, 25)
     for a, b, c in zip(first, again, registered, strict=True):
         np.testing.assert_array_equal(a, b)
         np.testing.assert_array_equal(a, c)
@@ -99,6 +99,13 @@ def test_parse_combined_spec() -> None:
     s = parse_controller_spec("runs/m/+runs/t/:fatigue=false")
     assert s.combined == (Path("runs/m"), Path("runs/t")) and dict(s.kwargs) == {"fatigue": False}
     assert parse_controller_spec("runs/m").run_folders == (Path("runs/m"),)
+    # a registered controller whose options are run folders is not a path
+    s = parse_controller_spec("c=learned-combined:motivation=runs/m,tactic=runs/t")
+    assert (s.name, s.run, dict(s.kwargs)) == (
+        "learned-combined",
+        None,
+        {"motivation": "runs/m", "tactic": "runs/t"},
+    )
     assert parse_controller_spec("baseline").run_folders == ()
     with pytest.raises(EvalConfigError, match=r"exactly two run folders with '\+', got 3"):
         parse_controller_spec("x=runs/a+runs/b+runs/c")
