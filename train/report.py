@@ -587,6 +587,13 @@ def plot_metric(
         bx.set_xlabel(f"difference to {ref}" + (f" ({metric.unit})" if metric.unit else ""))
         bx.set_title(f"paired difference vs {ref}, {CONFIDENCE:.0%} CI", fontsize=10)
         bx.grid(axis="x", alpha=0.3)
+    return _save(fig, path, dpi)
+
+
+def _save(fig: Any, path: str | os.PathLike[str], dpi: int) -> Path:
+    """Lay out, write as PNG and close a figure."""
+    import matplotlib.pyplot as plt
+
     fig.tight_layout()
     out = Path(path)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -907,12 +914,7 @@ def plot_learning_curves(
         ax.set_ylabel("episode return (mean ± std)")
         ax.grid(alpha=0.3)
         ax.legend(loc="best", fontsize=8, framealpha=0.8)
-    fig.tight_layout()
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=dpi, format="png")
-    plt.close(fig)
-    return out
+    return _save(fig, path, dpi)
 
 
 def _learning_curve_lines(runs: Sequence[RunInfo], plot: str | None) -> list[str]:

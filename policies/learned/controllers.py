@@ -256,7 +256,18 @@ class _WarehouseView:
 
 
 class _Learned(Controller):
-    """Shared plumbing: a baseline controller and the delegation of its lifecycle."""
+    """Shared plumbing: a baseline controller, the delegation of its lifecycle, the step.
+
+    A step is ``perceive`` (with the learned missions when there is a learned coordinator),
+    the learned coordinator's decision where due, then ``decide`` (with the learned
+    motivations when there are learned motivation functions); with neither it is the
+    baseline's step.
+    """
+
+    #: Learned motivation functions, if any.
+    learned_motivation: _MotivationPolicy | None = None
+    #: Learned group coordinator, if any.
+    learned_tactic: _TacticPolicy | None = None
 
     def __init__(
         self,
@@ -271,12 +282,24 @@ class _Learned(Controller):
         super().__init__(self.baseline.scenario, n_envs)
 
     def reset(self, obs, *, seed=None, start_pose=None):  # type: ignore[no-untyped-def]
-        """Start new episodes in every env."""
+        """Start new episodes in every env (a learned coordinator decides at the first step)."""
         self.baseline.reset(obs, seed=seed, start_pose=start_pose)
+        if self.learned_tactic is not None:
+            self.learned_tactic.reset()
 
     def reset_envs(self, mask, obs, start_pose=None):  # type: ignore[no-untyped-def]
-        """Start new episodes in the envs of ``mask``."""
+        """Start new episodes in the envs of ``mask`` (they decide again at their next step)."""
         self.baseline.reset_envs(mask, obs, start_pose=start_pose)
+        if self.learned_tactic is not None:
+            self.learned_tactic.reset_envs(mask)
+
+    def act(self, obs, time=0.0):  # type: ignore[no-untyped-def]
+        """One control step: learned missions where due, then the (learned) motivations."""
+        tactic, motivation = self.learned_tactic, self.learned_motivation
+        self.baseline.perceive(obs, missions=None if tactic is None else tactic.assignment)
+        if tactic is not None:
+            tactic.step()
+        return self.baseline.decide(**({} if motivation is None else motivation()))
 
     def diagnostics(self) -> dict[str, NDArray[Any]]:
         """The baseline's diagnostics."""
@@ -342,11 +365,6 @@ class LearnedMotivationController(_SinglePolicy):
         self.normalized = self.learned_motivation.normalized
         self.features = self.learned_motivation.features
 
-    def act(self, obs, time=0.0):  # type: ignore[no-untyped-def]
-        """One control step with the policy's motivations."""
-        self.baseline.perceive(obs)
-        return self.baseline.decide(**self.learned_motivation())
-
 
 class LearnedTacticController(_SinglePolicy):
     """The baseline architecture with a learned group coordinator (``hhamr/Tactic-v0``).
@@ -366,22 +384,6 @@ class LearnedTacticController(_SinglePolicy):
         self.learned_tactic = _TacticPolicy(self.policy, self.baseline)
         self.schedule = self.learned_tactic.schedule
         self.features = self.learned_tactic.features
-
-    def reset(self, obs, *, seed=None, start_pose=None):  # type: ignore[no-untyped-def]
-        """Start new episodes in every env (the first step decides)."""
-        super().reset(obs, seed=seed, start_pose=start_pose)
-        self.learned_tactic.reset()
-
-    def reset_envs(self, mask, obs, start_pose=None):  # type: ignore[no-untyped-def]
-        """Start new episodes in the envs of ``mask`` (they decide at their next step)."""
-        super().reset_envs(mask, obs, start_pose=start_pose)
-        self.learned_tactic.reset_envs(mask)
-
-    def act(self, obs, time=0.0):  # type: ignore[no-untyped-def]
-        """One control step; decide where due."""
-        self.baseline.perceive(obs, missions=self.learned_tactic.assignment)
-        self.learned_tactic.step()
-        return self.baseline.decide()
 
 
 class LearnedCombinedController(_Learned):
@@ -457,22 +459,6 @@ class LearnedCombinedController(_Learned):
 
         make.__name__ = f"load_combined({motivation[0]}, {tactic[0]})"
         return make
-
-    def reset(self, obs, *, seed=None, start_pose=None):  # type: ignore[no-untyped-def]
-        """Start new episodes in every env (the first step decides)."""
-        super().reset(obs, seed=seed, start_pose=start_pose)
-        self.learned_tactic.reset()
-
-    def reset_envs(self, mask, obs, start_pose=None):  # type: ignore[no-untyped-def]
-        """Start new episodes in the envs of ``mask`` (they decide at their next step)."""
-        super().reset_envs(mask, obs, start_pose=start_pose)
-        self.learned_tactic.reset_envs(mask)
-
-    def act(self, obs, time=0.0):  # type: ignore[no-untyped-def]
-        """One control step: learned missions, then learned motivations."""
-        self.baseline.perceive(obs, missions=self.learned_tactic.assignment)
-        self.learned_tactic.step()
-        return self.baseline.decide(**self.learned_motivation())
 
 
 class EndToEndController(_SinglePolicy):

@@ -116,10 +116,10 @@ def test_metric_values_rejects_inconsistent_rows() -> None:
     assert math.isnan(v["A"][0])
 
 
-def test_render_report_tables(tmp_path) -> None:
-    metric = report.REPORT_METRICS[0]
-    stats = compute_stats(_rows(), ["A", "B"], [metric], n_resamples=999)
-    setup = ReportSetup(
+def _setup(controllers: list[ControllerInfo], **kw: object) -> ReportSetup:
+    """A setup of 4 one-minute episodes on tiny (600 steps of 0.1 s)."""
+    base: dict[str, object] = {"command": "hhamr eval"}
+    return ReportSetup(
         scenario="tiny",
         n_robots=2,
         seeds=4,
@@ -127,7 +127,16 @@ def test_render_report_tables(tmp_path) -> None:
         minutes=1.0,
         steps=600,
         dt=0.1,
-        controllers=[ControllerInfo("A", "idle", 1.0, 1200.0), ControllerInfo("B", "random")],
+        controllers=controllers,
+        **{**base, **kw},  # type: ignore[arg-type]
+    )
+
+
+def test_render_report_tables(tmp_path) -> None:
+    metric = report.REPORT_METRICS[0]
+    stats = compute_stats(_rows(), ["A", "B"], [metric], n_resamples=999)
+    setup = _setup(
+        [ControllerInfo("A", "idle", 1.0, 1200.0), ControllerInfo("B", "random")],
         command="hhamr eval --scenario tiny --controllers A=idle B=random",
         commit="abc123",
         paired_check=True,
@@ -236,20 +245,7 @@ def test_report_learning_curves_section(tmp_path) -> None:
     assert not (tmp_path / "none.png").exists()
     metric = report.REPORT_METRICS[0]
     stats = compute_stats(_rows(), ["A", "B"], [metric], n_resamples=99)
-    setup = ReportSetup(
-        scenario="tiny",
-        n_robots=2,
-        seeds=4,
-        seed=0,
-        minutes=1.0,
-        steps=600,
-        dt=0.1,
-        controllers=[
-            ControllerInfo("A", "idle", runs=(m,)),
-            ControllerInfo("B", "x", runs=(t, m2)),
-        ],
-        command="hhamr eval",
-    )
+    setup = _setup([ControllerInfo("A", "idle", runs=(m,)), ControllerInfo("B", "x", runs=(t, m2))])
     text = render_report(setup, stats, {}, [metric], learning_curves="lc.png")
     assert "## Learning curves" in text and "![Learning curves](lc.png)" in text
     # the motivation folder appears once, used by both controllers; first 2.00, last 3.00,
