@@ -72,8 +72,10 @@ __all__ = [
     "check_config",
     "load_train_config",
     "make_vec_env",
+    "reference_evaluation",
     "resolve_config_path",
     "train",
+    "write_reference_evaluation",
 ]
 
 
@@ -589,6 +591,96 @@ def _last_eval(folder: Path) -> dict[str, Any] | None:
         }
 
 
+class _Reference:
+    """A policy-like object that plays the hand-crafted reference (for ``evaluate_policy``)."""
+
+    def __init__(self, act: Any) -> None:
+        self.act = act
+
+    def predict(
+        self, obs: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True
+    ) -> tuple[Any, None]:
+        return self.act(obs), None
+
+
+def reference_evaluation(kind: TrainKind | str, cfg: TrainConfig) -> dict[str, Any] | None:
+    """The hand-crafted reference's return on the held-out evaluation seeds.
+
+    The periodic evaluations (``evaluations.npz``) measure the learned policy's return; this
+    measures, on the same env, seeds and episodes, the return of what the learned piece
+    replaces, so that a learning curve can be read against it: for a residual motivation run
+    the gain 1 everywhere (the paper's motivation functions exactly), for a tactic run the
+    hand-crafted coordinator's assignment (:meth:`~policies.learned.vec.TacticVecEnv.
+    expert_actions`, applied at the run's decision times). None where there is no such
+    reference (override motivations, end-to-end) or the periodic evaluation is off.
+
+    Returns:
+        ``{"what", "mean_reward", "std_reward", "n_episodes", "mean_length"}`` or None.
+
+    """
+    from stable_baselines3.common.evaluation import evaluate_policy
+
+    kind = TrainKind(kind)
+    if cfg.eval.freq <= 0 or kind is TrainKind.END_TO_END:
+        return None
+    env = make_vec_env(kind, cfg, n_envs=cfg.eval.n_envs, max_cycles=cfg.eval.max_cycles)
+    n = int(env.num_envs)
+    if kind is TrainKind.MOTIVATION:
+        if str(env.mode) != "residual":
+            return None
+        what = "gain 1 on every hand-crafted motivation (the baseline)"
+        gain_one = 0.0 if env.normalized_actions else 1.0
+        shape = (n, int(env.action_space.shape[0]))
+        act = _Reference(lambda obs: np.full(shape, gain_one, dtype=np.float32))
+    else:
+        what = "the hand-crafted coordinator's assignment at the decision times"
+        act = _Reference(lambda obs: env.expert_actions())
+    env.seed(cfg.seed + cfg.eval.seed_offset)
+    rewards, lengths = evaluate_policy(
+        act,  # type: ignore[arg-type]
+        env,
+        n_eval_episodes=cfg.eval.n_episodes,
+        deterministic=True,
+        return_episode_rewards=True,
+    )
+    env.close()
+    r = np.asarray(rewards, dtype=np.float64)
+    return {
+        "what": what,
+        "mean_reward": round(float(r.mean()), 4),
+        "std_reward": round(float(r.std()), 4),
+        "n_episodes": len(r),
+        "mean_length": round(float(np.mean(lengths)), 1),
+    }
+
+
+def write_reference_evaluation(folder: str | Path) -> dict[str, Any] | None:
+    """Compute :func:`reference_evaluation` for a run folder and record it in its manifest.
+
+    Uses the run's own train.yaml, scenario.yaml and controller config (as ``--resume`` does).
+    """
+    from policies.learned.runs import read_manifest
+
+    folder = Path(folder)
+    manifest = read_manifest(folder)
+    cfg = load_train_config(folder / "train.yaml")
+    cfg.env.scenario = str(folder / "scenario.yaml")
+    cfg.env.scenario_overrides = {}
+    cfg.controller.config = str(folder / "controller" / "baseline.yaml")
+    cfg.controller.overrides = {}
+    ref = reference_evaluation(str(manifest["kind"]), cfg)
+    manifest["reference_eval"] = ref
+    path = folder / "run.yaml"
+    tmp = path.with_suffix(".yaml.tmp")
+    tmp.write_text(
+        "# hhamr training run (policies.learned.runs describes the folder)\n"
+        + yaml.safe_dump(manifest, sort_keys=False),
+        encoding="utf-8",
+    )
+    tmp.replace(path)
+    return ref
+
+
 class TrainResult:
     """What :func:`train` returns.
 
@@ -800,6 +892,8 @@ def train(
         encoding="utf-8",
     )
     venv.close()
+    ref = write_reference_evaluation(folder)
+    manifest["reference_eval"] = ref
     return TrainResult(folder, model, manifest)
 
 

@@ -225,3 +225,31 @@ def test_imitation_needs_an_expert(tmp_path):
     path.write_text(yaml.safe_dump(cfg))
     with pytest.raises(TrainConfigError, match="no expert to clone"):
         train("motivation", path, out=tmp_path / "runs")
+
+
+def test_reference_evaluation_is_recorded_on_the_held_out_seeds(runs):
+    from policies.learned.vec import MotivationVecEnv
+
+    m = read_manifest(runs["motivation"])
+    ref = m["reference_eval"]
+    cfg = load_train_config(runs["motivation"] / "train.yaml")
+    assert ref["n_episodes"] == cfg.eval.n_episodes
+    assert ref["mean_length"] == cfg.eval.max_cycles
+    # the same number by hand: gain 1 (normalised action 0) on the held-out seeds
+    env = MotivationVecEnv(
+        str(runs["motivation"] / "scenario.yaml"),
+        cfg.eval.n_envs,
+        mode="residual",
+        max_cycles=cfg.eval.max_cycles,
+        controller_config=str(runs["motivation"] / "controller" / "baseline.yaml"),
+    )
+    env.seed(cfg.seed + cfg.eval.seed_offset)
+    env.reset()
+    returns = []
+    while len(returns) < cfg.eval.n_episodes:
+        _, _, _, infos = env.step(np.zeros((env.num_envs, env.action_space.shape[0])))
+        returns += [i["episode"]["r"] for i in infos if "episode" in i]
+    assert ref["mean_reward"] == pytest.approx(np.mean(returns[: cfg.eval.n_episodes]), abs=1e-4)
+    assert read_manifest(runs["tactic"])["reference_eval"]["n_episodes"] >= 1
+    # the end-to-end reference has no hand-crafted counterpart inside its env
+    assert read_manifest(runs["end-to-end"])["reference_eval"] is None
