@@ -139,8 +139,10 @@ CSV_COLUMNS: tuple[str, ...] = (
     "episode",
     "seed",
     "deliveries_per_hour",
+    "dispatches_per_hour",
     "mean_delivery_time_s",
     "correct_deliveries",
+    "dispatches",
     "misdeliveries",
     "collisions",
     "battery_outs",
@@ -155,6 +157,9 @@ CSV_COLUMNS: tuple[str, ...] = (
     "sim_seconds",
     "world_digest",
 )
+
+#: Columns added after the first results were shipped: NaN when an older file lacks them.
+_LATER_COLUMNS: tuple[str, ...] = ("dispatches_per_hour", "dispatches")
 
 #: Steps between two progress-bar updates.
 _PROGRESS_EVERY = 100
@@ -840,6 +845,7 @@ def run_controller(
         digests[k].update(np.ascontiguousarray(phase[:, k]).tobytes())
         r = rec.results(k)
         delivered = int(m["deliveries"][k])
+        sim_s = float(m["sim_time"][k])
         rows.append(
             {
                 "controller": spec.label,
@@ -847,8 +853,12 @@ def run_controller(
                 "episode": k,
                 "seed": plan.seed,
                 "deliveries_per_hour": float(m["deliveries_per_hour"][k]),
+                "dispatches_per_hour": float(m["dispatches"][k]) * 3600.0 / sim_s
+                if sim_s > 0
+                else math.nan,
                 "mean_delivery_time_s": _nan_if(m["mean_delivery_time"][k], delivered == 0),
                 "correct_deliveries": delivered,
+                "dispatches": int(m["dispatches"][k]),
                 "misdeliveries": int(m["misdeliveries"][k]),
                 "collisions": int(m["collisions"][k]),
                 "battery_outs": int(m["battery_outs"][k]),
@@ -950,6 +960,7 @@ _INT_COLUMNS = {
     "episode",
     "seed",
     "correct_deliveries",
+    "dispatches",
     "misdeliveries",
     "collisions",
     "battery_outs",
@@ -974,7 +985,9 @@ def read_results_csv(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
     """
     with open(path, encoding="utf-8", newline="") as f:
         reader = csv.DictReader(f)
-        missing = [c for c in CSV_COLUMNS if c not in (reader.fieldnames or [])]
+        missing = [
+            c for c in CSV_COLUMNS if c not in (reader.fieldnames or []) and c not in _LATER_COLUMNS
+        ]
         if missing:
             raise ValueError(f"{path}: missing columns {missing}")
         out = []
@@ -989,6 +1002,8 @@ def read_results_csv(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
                     row[k] = int(v)
                 else:
                     row[k] = float(v)
+            for k in _LATER_COLUMNS:
+                row.setdefault(k, math.nan)
             out.append(row)
     return out
 

@@ -120,6 +120,17 @@ REPORT_METRICS: tuple[ReportMetric, ...] = (
         "deliv./h",
     ),
     ReportMetric(
+        "dispatches_per_hour",
+        "Dispatches per hour",
+        "1/h",
+        "higher",
+        ".1f",
+        "Freight handed over at a dispatch area (merchandise dispatch: relocated stock and "
+        "cross-docked freight) per simulated hour; the training reward counts a dispatch as "
+        "much as a delivery.",
+        "disp./h",
+    ),
+    ReportMetric(
         "mean_delivery_time_s",
         "Delivery time",
         "s",
