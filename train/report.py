@@ -727,6 +727,9 @@ class RunInfo:
             evaluation scenario differs from the training one, else None.
         curve: The learning curve, None when ``evaluations.npz`` is missing or unreadable.
         curve_note: Why there is no curve.
+        reference: The hand-crafted reference's return on the same held-out episodes
+            (manifest ``reference_eval.mean_reward``), None where the run has none.
+        reference_what: What the reference is (manifest ``reference_eval.what``).
 
     """
 
@@ -744,6 +747,8 @@ class RunInfo:
     generalisation: str | None = None
     curve: LearningCurve | None = None
     curve_note: str = ""
+    reference: float | None = None
+    reference_what: str = ""
 
     @property
     def cost(self) -> str:
@@ -850,6 +855,8 @@ def read_run_info(
             note = f"evaluations.npz unusable: {exc}"
     steps = m.get("timesteps")
     seed = m.get("seed")
+    ref = m.get("reference_eval")
+    ref_mean = ref.get("mean_reward") if isinstance(ref, dict) else None
     return RunInfo(
         folder=str(folder),
         controller=controller,
@@ -865,6 +872,8 @@ def read_run_info(
         generalisation=generalisation,
         curve=curve,
         curve_note=note,
+        reference=float(ref_mean) if isinstance(ref_mean, int | float) else None,
+        reference_what=str(ref.get("what", "")) if isinstance(ref, dict) else "",
     )
 
 
@@ -920,6 +929,11 @@ def plot_learning_curves(
             ax.fill_between(c.timesteps, c.mean - c.std, c.mean + c.std, color=colour, alpha=0.2)
             b = c.best
             ax.plot(c.timesteps[b], c.mean[b], marker="*", ms=11, color=colour, zorder=4)
+            if r.reference is not None:
+                ax.axhline(
+                    r.reference, color=colour, ls="--", lw=1.2,
+                    label=f"hand-crafted reference ({r.name})",
+                )  # fmt: skip
         ax.set_title(f"{kind} runs: held-out evaluation return", fontsize=10)
         ax.set_xlabel("training timesteps")
         ax.set_ylabel("episode return (mean ± std)")
@@ -936,16 +950,19 @@ def _learning_curve_lines(runs: Sequence[RunInfo], plot: str | None) -> list[str
         "(seeds not used for training), mean ± std over the episodes against the training "
         "timesteps. Timesteps are Stable-Baselines3's count over all slots: robot control "
         "steps for motivation runs, coordinator decisions for tactic runs. The star marks the "
-        "best evaluation; wall seconds are the run's reinforcement learning (plus the "
+        "best evaluation; the dashed line (and the reference column) is the return of what the "
+        "learned piece replaces on the same held-out episodes (the hand-crafted motivations "
+        "for a residual run, the hand-crafted coordinator for a tactic run); wall seconds are "
+        "the run's reinforcement learning (plus the "
         "imitation warm start where there was one).",
         "",
     ]
     if plot:
         lines += [f"![Learning curves]({plot})", ""]
     lines += [
-        "| run | controller | kind | algo | timesteps | wall s | first eval | last eval | "
-        "best eval (at timestep) | command |",
-        "|---|---|---|---|---:|---:|---:|---:|---:|---|",
+        "| run | controller | kind | algo | timesteps | wall s | hand-crafted reference | "
+        "first eval | last eval | best eval (at timestep) | command |",
+        "|---|---|---|---|---:|---:|---:|---:|---:|---:|---|",
     ]
     notes = []
     for r, labels in _unique_runs(runs):
@@ -961,9 +978,10 @@ def _learning_curve_lines(runs: Sequence[RunInfo], plot: str | None) -> list[str
             first, last = f"{c.mean[0]:.2f}", f"{c.mean[-1]:.2f}"
             best = f"{c.mean[c.best]:.2f} ({int(c.timesteps[c.best]):,})"
         command = f"`{_cell(r.command)}`" if r.command else "–"
+        ref = "–" if r.reference is None else f"{r.reference:.2f}"
         lines.append(
             f"| `{_cell(r.name)}` | {_cell(', '.join(labels))} | {r.kind} | {r.algo} | {steps} "
-            f"| {wall} | {first} | {last} | {best} | {command} |"
+            f"| {wall} | {ref} | {first} | {last} | {best} | {command} |"
         )
     lines.append("")
     if notes:

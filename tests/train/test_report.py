@@ -156,7 +156,9 @@ def test_render_report_tables(tmp_path) -> None:
 # ---------------------------------------------------------------------------------- runs
 
 
-def _run_folder(path, *, kind="motivation", scenario="tiny", robots=2, npz=True, imitation=None):
+def _run_folder(
+    path, *, kind="motivation", scenario="tiny", robots=2, npz=True, imitation=None, ref=None
+):
     """A hand-made run folder: manifest, scenario and (optionally) evaluations.npz."""
     import yaml
 
@@ -174,6 +176,8 @@ def _run_folder(path, *, kind="motivation", scenario="tiny", robots=2, npz=True,
     }
     if imitation is not None:
         manifest["imitation"] = {"wall_seconds": imitation}
+    if ref is not None:
+        manifest["reference_eval"] = {"what": "gain 1", "mean_reward": ref}
     (path / "run.yaml").write_text(yaml.safe_dump(manifest))
     sc = {"name": scenario, "robots": {"count": robots}, "docks": [{"capacity": 8}]}
     (path / "scenario.yaml").write_text(yaml.safe_dump(sc))
@@ -235,7 +239,8 @@ def test_read_run_info_cost_and_generalisation(tmp_path) -> None:
 
 
 def test_report_learning_curves_section(tmp_path) -> None:
-    m = report.read_run_info(_run_folder(tmp_path / "mot"), "m")
+    m = report.read_run_info(_run_folder(tmp_path / "mot", ref=2.5), "m")
+    assert m.reference == 2.5 and m.reference_what == "gain 1"
     t = report.read_run_info(_run_folder(tmp_path / "tac", kind="tactic", npz=False), "both")
     m2 = report.read_run_info(tmp_path / "mot", "both")  # the same folder, another controller
     assert t.curve is None and "no evaluations.npz" in t.curve_note
@@ -251,10 +256,10 @@ def test_report_learning_curves_section(tmp_path) -> None:
     # the motivation folder appears once, used by both controllers; first 2.00, last 3.00,
     # best 3.00 at timestep 30 (hand computation in _run_folder)
     assert (
-        "| `mot` | A, B | motivation | PPO | 1,234,567 | 61.2 | 2.00 | 3.00 | 3.00 (30) | "
+        "| `mot` | A, B | motivation | PPO | 1,234,567 | 61.2 | 2.50 | 2.00 | 3.00 | 3.00 (30) | "
         "`hhamr train motivation --config configs/train/x.yaml --seed 3` |"
     ) in text
-    assert "| `tac` | B | tactic | PPO | 1,234,567 | 61.2 | – | – | – |" in text
+    assert "| `tac` | B | tactic | PPO | 1,234,567 | 61.2 | – | – | – | – |" in text
     assert "- `tac` (" in text and "no evaluations.npz" in text
     assert (
         "- Training cost of `B`: tactic run `tac` (PPO, seed 3), 1,234,567 timesteps, 61.2 s wall"
