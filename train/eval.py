@@ -151,6 +151,7 @@ CSV_COLUMNS: tuple[str, ...] = (
     "stuck_fraction",
     "idle_fraction",
     "mission_swaps",
+    "handcrafted_agreement",
     "arrivals",
     "picks",
     "distance_m",
@@ -159,7 +160,7 @@ CSV_COLUMNS: tuple[str, ...] = (
 )
 
 #: Columns added after the first results were shipped: NaN when an older file lacks them.
-_LATER_COLUMNS: tuple[str, ...] = ("dispatches_per_hour", "dispatches")
+_LATER_COLUMNS: tuple[str, ...] = ("dispatches_per_hour", "dispatches", "handcrafted_agreement")
 
 #: Steps between two progress-bar updates.
 _PROGRESS_EVERY = 100
@@ -839,6 +840,7 @@ def run_controller(
     if advance is not None and pending:
         advance(pending)
     m = core.episode_metrics()
+    agreement = getattr(ctrl, "handcrafted_agreement", None)
     rows: list[dict[str, Any]] = []
     for k in range(e):
         digests[k].update(np.ascontiguousarray(arrivals[:, k]).tobytes())
@@ -867,6 +869,7 @@ def run_controller(
                 "stuck_fraction": r["stuck_fraction"],
                 "idle_fraction": r["idle_fraction"],
                 "mission_swaps": math.nan if r["mission_swaps"] is None else r["mission_swaps"],
+                "handcrafted_agreement": math.nan if agreement is None else float(agreement[k]),
                 "arrivals": int(m["arrivals"][k]),
                 "picks": int(m["picks"][k]),
                 "distance_m": float(m["distance"][k]),

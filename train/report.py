@@ -197,6 +197,16 @@ REPORT_METRICS: tuple[ReportMetric, ...] = (
         "Changes of assigned mission summed over robots (the first assignment is not a swap).",
         "swaps",
     ),
+    ReportMetric(
+        "handcrafted_agreement",
+        "Agreement with the hand-crafted coordinator",
+        "",
+        None,
+        ".3f",
+        "Learned coordinators only: the fraction of robot-decisions (live robots) in which the "
+        "learned mission assignment equals the hand-crafted one on the same tick.",
+        "agree",
+    ),
 )
 
 

@@ -208,18 +208,36 @@ class _TacticPolicy:
         self.missions = np.full((n_e, n_r), -1, dtype=np.int64)
         self._since = np.zeros(n_e, dtype=np.int64)
         self._fresh = True
+        self._agree = np.zeros(n_e, dtype=np.int64)
+        self._decisions = np.zeros(n_e, dtype=np.int64)
 
     def reset(self) -> None:
         """All envs start new episodes (the first step decides)."""
         self.missions[:] = -1
         self._since[:] = 0
         self._fresh = True
+        self._agree[:] = 0
+        self._decisions[:] = 0
 
     def reset_envs(self, mask: Any) -> None:
         """The envs of ``mask`` start new episodes (they decide at their next step)."""
         m = np.asarray(mask, dtype=bool)
         self.missions[m] = -1
         self._since[m] = 0
+        self._agree[m] = 0
+        self._decisions[m] = 0
+
+    @property
+    def agreement(self) -> NDArray[np.float64]:
+        """``(E,)`` fraction of this episode's robot-decisions equal to the hand-crafted one.
+
+        A robot-decision of a live robot counts as agreeing when the learned coordinator chose
+        what :meth:`~policies.learned.tactic.TacticFeatures.expert` gives on the same tick (the
+        hand-crafted coordinator's mission where feasible). NaN before the first decision.
+        """
+        with np.errstate(invalid="ignore", divide="ignore"):
+            out: NDArray[np.float64] = self._agree / self._decisions
+        return out
 
     @property
     def assignment(self) -> NDArray[np.int64] | None:
@@ -238,6 +256,9 @@ class _TacticPolicy:
             masks = self.features.action_masks()
             kw = {"action_masks": masks.reshape(n_e, -1)} if self.policy.masked else {}
             a = self.policy(self.features(), **kw).reshape(n_e, n_r)
+            live = self.baseline.alive & due[:, None]
+            self._agree += ((a == self.features.expert()) & live).sum(axis=1)
+            self._decisions += live.sum(axis=1)
             missions, _ = apply_assignment(a, masks)
             self.missions[due] = missions[due]
             self._since[due] = 0
@@ -304,6 +325,14 @@ class _Learned(Controller):
     def diagnostics(self) -> dict[str, NDArray[Any]]:
         """The baseline's diagnostics."""
         return self.baseline.diagnostics()
+
+    @property
+    def handcrafted_agreement(self) -> NDArray[np.float64] | None:
+        """``(E,)`` how often the learned coordinator chose the hand-crafted mission.
+
+        See :attr:`_TacticPolicy.agreement`; None without a learned coordinator.
+        """
+        return None if self.learned_tactic is None else self.learned_tactic.agreement
 
     def __getattr__(self, name: str) -> Any:
         if name in ("baseline", "__setstate__") or name.startswith("__"):

@@ -230,3 +230,43 @@ def test_missing_evaluations_is_noted_not_an_error(runs, tmp_path) -> None:  # n
     assert "## Learning curves" in text and "![Learning curves]" not in text
     # the run's name is its manifest's (the folder was copied)
     assert f"- `{runs['motivation'].name}` ({run}): no evaluations.npz" in text
+
+
+def test_handcrafted_agreement_counts_live_robot_decisions(runs) -> None:  # noqa: F811
+    from hhamr_env.warehouse.core import WarehouseCore
+    from policies.learned.warehouse import controller_seed
+
+    core = WarehouseCore("tiny", n_envs=2, seed=3, auto_reset=False, max_cycles=40)
+    ctrl = load_run(runs["tactic"])(core.scenario, 2)
+    tac = ctrl.learned_tactic
+    n_m = len(tac.features.missions)
+    # a coordinator that always copies the hand-crafted assignment agrees on every decision;
+    # one that always picks mission 0 agrees exactly where the expert picks mission 0
+    chosen = {"copy": 0, "zero": 0}
+    for mode in ("copy", "zero"):
+        obs = core.reset(3)
+        ctrl.reset(obs, seed=controller_seed(3), start_pose=np.array(core.start_pose_estimate))
+        expected_agree = np.zeros(2)
+        expected_n = np.zeros(2)
+
+        def policy(x, _mode=mode, **kw):
+            e = tac.features.expert()
+            a = e if _mode == "copy" else np.zeros_like(e)
+            live = ctrl.baseline.alive
+            expected_agree[:] += ((a == e) & live).sum(axis=1)
+            expected_n[:] += live.sum(axis=1)
+            return a.reshape(2, -1)
+
+        tac.policy = policy
+        tac.policy.masked = False  # type: ignore[attr-defined]
+        for t in range(12):
+            obs = core.step(ctrl.act(obs, t * core.dt)).obs
+        got = ctrl.handcrafted_agreement
+        np.testing.assert_allclose(got, expected_agree / expected_n)
+        chosen[mode] = int(expected_n.sum())
+        if mode == "copy":
+            np.testing.assert_array_equal(got, [1.0, 1.0])
+    assert chosen["copy"] > 0 and n_m > 1
+    # the baseline has no learned coordinator: no agreement column
+    assert make_controller("baseline", "tiny", 1).__class__.__name__ == "BaselineController"
+    assert getattr(make_controller("baseline", "tiny", 1), "handcrafted_agreement", None) is None
