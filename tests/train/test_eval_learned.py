@@ -249,12 +249,12 @@ def test_handcrafted_agreement_counts_live_robot_decisions(runs) -> None:  # noq
         expected_agree = np.zeros(2)
         expected_n = np.zeros(2)
 
-        def policy(x, _mode=mode, **kw):
+        def policy(x, _mode=mode, _agree=expected_agree, _n=expected_n, **kw):
             e = tac.features.expert()
             a = e if _mode == "copy" else np.zeros_like(e)
             live = ctrl.baseline.alive
-            expected_agree[:] += ((a == e) & live).sum(axis=1)
-            expected_n[:] += live.sum(axis=1)
+            _agree += ((a == e) & live).sum(axis=1)
+            _n += live.sum(axis=1)
             return a.reshape(2, -1)
 
         tac.policy = policy
