@@ -1,7 +1,7 @@
 # The end-to-end reference on factory-4: robot 0 under direct velocity control from its raw
 # observation (no architecture), robots 1-3 run the baseline. 8 warehouses, one slot each.
-# Budget: about 30 minutes on 2 CPU cores (about 4k steps/s measured on a shared 2-core
-# machine).
+# Budget: about 30 minutes on one of 2 CPU cores alone (about 4k steps/s); seed 0 took 2556 s
+# sharing the 2 cores with two other trainings.
 #
 #   hhamr train end-to-end --config configs/train/end-to-end-factory-4.yaml --seed 0
 kind: end-to-end

@@ -1,8 +1,8 @@
 # Learned motivations on factory-4, residual form (a gain in [0, 2] on the paper's hand-crafted
 # motivation functions; gain 1 is the baseline), parameter sharing over 8 warehouses x 4 robots
-# = 32 slots. Budget: about 25 minutes on one of 2 CPU cores (about 5.7k robot steps/s measured
-# with a tactic training on the other core; run.yaml records the wall time); evaluation on
-# held-out seeds every 500k steps.
+# = 32 slots. Budget: about 23 minutes on one of 2 CPU cores (seeds 0 and 1: 1372 s and 1325 s,
+# about 6k robot steps/s, each sharing the 2 cores with two other trainings; run.yaml records
+# the wall time); evaluation on held-out seeds every 500k steps.
 #
 #   hhamr train motivation --config configs/train/motivation-factory-4.yaml --seed 0
 kind: motivation

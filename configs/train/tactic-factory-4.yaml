@@ -3,8 +3,9 @@
 # 8 warehouses, one slot each. The coordinator observes the hand-crafted coordinator's
 # assignment (hint) and starts by cloning it (imitation: 16k decisions), then PPO improves on
 # it with a small step size so that the first updates do not undo the clone.
-# Budget: about 30 minutes on one of 2 CPU cores (about 75 decisions/s measured with a
-# motivation training on the other core: each decision is 50 control steps of 8 warehouses).
+# Budget: about 30 minutes on one of 2 CPU cores (seeds 0 and 1: 1863 s and 1387 s of PPO plus
+# about 3 minutes of imitation, sharing the 2 cores with other trainings: each decision is 50
+# control steps of 8 warehouses).
 #
 #   hhamr train tactic --config configs/train/tactic-factory-4.yaml --seed 0
 kind: tactic
