@@ -1057,7 +1057,8 @@ def write_outputs(
     plan = result.plan
     folder = Path(out) if out is not None else plan.out
     labels = [s.label for s in plan.controllers]
-    stats = report.compute_stats(result.rows, labels)
+    metrics = report.measured_metrics(result.rows, labels)
+    stats = report.compute_stats(result.rows, labels, metrics)
     commit, dirty = _git_commit(Path(__file__).resolve().parent)
     evaluated_on = plan.scenario.to_dict()
     setup = report.ReportSetup(
@@ -1093,13 +1094,14 @@ def write_outputs(
     stage = Path(tempfile.mkdtemp(prefix=f".{folder.name}.", dir=folder.parent))
     try:
         write_results_csv(stage / "results.csv", result.rows)
-        pngs = report.write_plots(stats, stage)
+        pngs = report.write_plots(stats, stage, metrics)
         runs = [r for c in setup.controllers for r in c.runs]
         curves = report.plot_learning_curves(runs, stage / "learning_curves.png") if runs else None
         text = report.render_report(
             setup,
             stats,
             {k: p.name for k, p in pngs.items()},
+            metrics,
             learning_curves=curves.name if curves is not None else None,
         )
         (stage / "report.md").write_text(text, encoding="utf-8")
@@ -1299,7 +1301,7 @@ def _summary_table(result: EvalResult, transpose: bool) -> Any:
     from train import report
 
     labels = [s.label for s in result.plan.controllers]
-    metrics = list(report.REPORT_METRICS)
+    metrics = report.measured_metrics(result.rows, labels)
     cells: dict[tuple[str, str], str] = {}
     for m in metrics:
         values = report.metric_values(result.rows, m.name, labels)

@@ -58,6 +58,7 @@ __all__ = [
     "compute_stats",
     "iqm",
     "load_learning_curve",
+    "measured_metrics",
     "metric_values",
     "paired_difference",
     "plot_learning_curves",
@@ -100,6 +101,7 @@ class ReportMetric:
     fmt: str
     doc: str
     short: str = ""
+    optional: bool = False
 
     @property
     def heading(self) -> str:
@@ -206,6 +208,7 @@ REPORT_METRICS: tuple[ReportMetric, ...] = (
         "Learned coordinators only: the fraction of robot-decisions (live robots) in which the "
         "learned mission assignment equals the hand-crafted one on the same tick.",
         "agree",
+        optional=True,
     ),
 )
 
@@ -446,6 +449,26 @@ def metric_values(
         v = r.get(metric)
         out[c][index[e]] = math.nan if v is None or v == "" else float(v)
     return out
+
+
+def measured_metrics(
+    rows: Sequence[Mapping[str, Any]],
+    controllers: Sequence[str],
+    metrics: Sequence[ReportMetric] = REPORT_METRICS,
+) -> list[ReportMetric]:
+    """The metrics to report: all but the optional ones no controller measured.
+
+    An optional metric (:attr:`ReportMetric.optional`) exists only for some kinds of
+    controllers (the agreement with the hand-crafted coordinator needs a learned one); a
+    report of controllers that have none leaves it out. The other metrics are always
+    reported, with a dash where a controller has no value.
+    """
+    return [
+        m
+        for m in metrics
+        if not m.optional
+        or any(np.isfinite(v).any() for v in metric_values(rows, m.name, controllers).values())
+    ]
 
 
 def compute_stats(

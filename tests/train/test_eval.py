@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -188,9 +189,13 @@ def test_evaluate_writes_complete_report(tmp_path: Path) -> None:
     out = tmp_path / "eval"
     result = ev.evaluate("tiny", ["idle", "rnd=random"], seeds=2, minutes=0.3, out=out)
     names = sorted(p.name for p in out.iterdir())
-    assert names == sorted(["results.csv", "report.md", *(f"{m.name}.png" for m in ev_metrics())])
-    assert sorted(p.name for p in result.files) == names
     rows = ev.read_results_csv(out / "results.csv")
+    # idle and random controllers have no learned coordinator: no agreement section
+    measured = [m for m in ev_metrics() if m.name != "handcrafted_agreement"]
+    assert all(math.isnan(r["handcrafted_agreement"]) for r in rows)
+    assert names == sorted(["results.csv", "report.md", *(f"{m.name}.png" for m in measured)])
+    assert "Agreement with the hand-crafted" not in (out / "report.md").read_text()
+    assert sorted(p.name for p in result.files) == names
     assert [(r["controller"], r["episode"]) for r in rows] == [
         ("idle", 0),
         ("idle", 1),
@@ -207,7 +212,7 @@ def test_evaluate_writes_complete_report(tmp_path: Path) -> None:
     assert "| rnd | `random` |" in text
     assert "## Collisions (↓)" in text and "Δ mean vs idle" in text
     assert "Episode length: 0.3 simulated minutes (180 steps of 0.1 s)" in text
-    for m in ev_metrics():
+    for m in measured:
         assert f"]({m.name}.png)" in text
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # staging removed
 

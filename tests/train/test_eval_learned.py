@@ -206,7 +206,7 @@ def test_motivation_run_on_another_team_size(runs, tmp_path) -> None:  # noqa: F
     from train.report import REPORT_METRICS
 
     expected = {"results.csv", "report.md", "learning_curves.png"}
-    expected |= {f"{m.name}.png" for m in REPORT_METRICS}
+    expected |= {f"{m.name}.png" for m in REPORT_METRICS if not m.optional}
     assert {p.name for p in out.iterdir()} == expected
     text = (out / "report.md").read_text()
     assert (
