@@ -6,10 +6,10 @@ algo: PPO
 policy: MlpPolicy
 name: motivation-factory-4-s0
 command: hhamr train motivation --config configs/train/motivation-factory-4.yaml --seed
-  0 --timesteps 3000000 --no-progress --out runs
+  0 --no-progress
 seed: 0
-timesteps: 3006464
-wall_seconds: 523.24
+timesteps: 8003584
+wall_seconds: 1371.56
 scenario: factory-4
 n_envs: 8
 slots: 32
@@ -18,11 +18,11 @@ env_kwargs:
   normalized_actions: true
 normalize: true
 last_eval:
-  timesteps: 3000000
-  mean_reward: 10.399999999999999
-  best_timesteps: 3000000
-  best_mean_reward: 10.399999999999999
-  evaluations: 6
+  timesteps: 8000000
+  mean_reward: 9.5
+  best_timesteps: 4500000
+  best_mean_reward: 10.6125
+  evaluations: 16
 versions:
   python: 3.11.7
   hhamr: 0.1.0
@@ -31,11 +31,17 @@ versions:
   stable-baselines3: 2.9.2
   sb3-contrib: 2.9.2
   gymnasium: 1.4.0
-git_commit: e5661ab2b0ada112b8c488e355a1f91fd5092657
+git_commit: ab033e533591d5b6b32f8889cef6f01efd554e66
 history:
 - command: hhamr train motivation --config configs/train/motivation-factory-4.yaml
-    --seed 0 --timesteps 3000000 --no-progress --out runs
+    --seed 0 --no-progress
   seed: 0
-  timesteps: 3000000
-  wall_seconds: 523.24
-  finished: '2026-12-13T21:14:54+00:00'
+  timesteps: 8000000
+  wall_seconds: 1371.56
+  finished: '2026-12-13T21:58:26+00:00'
+reference_eval:
+  what: gain 1 on every hand-crafted motivation (the baseline)
+  mean_reward: 7.1875
+  std_reward: 1.2908
+  n_episodes: 8
+  mean_length: 3000.0

@@ -4,7 +4,7 @@ name: null
 description: null
 algo: PPO
 policy: MlpPolicy
-n_timesteps: 3000000
+n_timesteps: 8000000
 seed: 0
 device: cpu
 torch_threads: 1

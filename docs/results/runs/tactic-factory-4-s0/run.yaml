@@ -6,23 +6,30 @@ algo: MaskablePPO
 policy: MlpPolicy
 name: tactic-factory-4-s0
 command: hhamr train tactic --config configs/train/tactic-factory-4.yaml --seed 0
-  --timesteps 40000 --no-progress --out runs
+  --no-progress
 seed: 0
-timesteps: 40448
-wall_seconds: 558.65
+timesteps: 100352
+wall_seconds: 1862.59
 scenario: factory-4
 n_envs: 8
 slots: 8
 env_kwargs:
   decision: period
   decision_period_s: 5.0
+  hint: true
 normalize: true
 last_eval:
-  timesteps: 40000
-  mean_reward: 8.49375
-  best_timesteps: 30000
-  best_mean_reward: 8.65625
-  evaluations: 4
+  timesteps: 100000
+  mean_reward: 7.7875
+  best_timesteps: 10000
+  best_mean_reward: 9.174999999999999
+  evaluations: 10
+imitation:
+  steps: 16000
+  epochs: 10
+  accuracy: 1.0
+  nll: 0.0047
+  wall_seconds: 188.67
 versions:
   python: 3.11.7
   hhamr: 0.1.0
@@ -31,11 +38,17 @@ versions:
   stable-baselines3: 2.9.2
   sb3-contrib: 2.9.2
   gymnasium: 1.4.0
-git_commit: e5661ab2b0ada112b8c488e355a1f91fd5092657
+git_commit: 4b21d98009565abf8b381c9a636d86410637b38a
 history:
 - command: hhamr train tactic --config configs/train/tactic-factory-4.yaml --seed
-    0 --timesteps 40000 --no-progress --out runs
+    0 --no-progress
   seed: 0
-  timesteps: 40000
-  wall_seconds: 558.65
-  finished: '2026-12-13T21:15:30+00:00'
+  timesteps: 100000
+  wall_seconds: 1862.59
+  finished: '2026-12-13T22:13:05+00:00'
+reference_eval:
+  what: the hand-crafted coordinator's assignment at the decision times
+  mean_reward: 9.175
+  std_reward: 3.6517
+  n_episodes: 4
+  mean_length: 60.0

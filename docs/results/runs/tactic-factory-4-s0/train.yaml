@@ -4,7 +4,7 @@ name: null
 description: null
 algo: MaskablePPO
 policy: MlpPolicy
-n_timesteps: 40000
+n_timesteps: 100000
 seed: 0
 device: cpu
 torch_threads: 1
@@ -15,6 +15,7 @@ env:
   kwargs:
     decision: period
     decision_period_s: 5.0
+    hint: true
   scenario_overrides: {}
 controller:
   config: null
@@ -26,11 +27,12 @@ normalize:
 hyperparameters:
   n_steps: 64
   batch_size: 128
-  n_epochs: 10
-  learning_rate: 0.0003
+  n_epochs: 5
+  learning_rate: 0.0001
   gamma: 0.95
   gae_lambda: 0.95
-  ent_coef: 0.01
+  clip_range: 0.1
+  ent_coef: 0.001
   policy_kwargs:
     net_arch:
     - 64
@@ -45,3 +47,9 @@ eval:
   deterministic: true
 checkpoint:
   freq: 50000
+imitation:
+  steps: 16000
+  epochs: 10
+  batch_size: 256
+  learning_rate: 0.001
+  fit_value: true

@@ -1,0 +1,47 @@
+# hhamr training run (policies.learned.runs describes the folder)
+format: hhamr-run
+version: 1
+kind: motivation
+algo: PPO
+policy: MlpPolicy
+name: motivation-factory-4-s1
+command: hhamr train motivation --config configs/train/motivation-factory-4.yaml --seed
+  1 --no-progress
+seed: 1
+timesteps: 8003584
+wall_seconds: 1324.92
+scenario: factory-4
+n_envs: 8
+slots: 32
+env_kwargs:
+  mode: residual
+  normalized_actions: true
+normalize: true
+last_eval:
+  timesteps: 8000000
+  mean_reward: 6.237500000000001
+  best_timesteps: 3500000
+  best_mean_reward: 8.750000000000002
+  evaluations: 16
+versions:
+  python: 3.11.7
+  hhamr: 0.1.0
+  numpy: 2.4.6
+  torch: 2.13.0+cpu
+  stable-baselines3: 2.9.2
+  sb3-contrib: 2.9.2
+  gymnasium: 1.4.0
+git_commit: c91348fe475db5fd137ec161fe2bf9f4a5fca569
+history:
+- command: hhamr train motivation --config configs/train/motivation-factory-4.yaml
+    --seed 1 --no-progress
+  seed: 1
+  timesteps: 8000000
+  wall_seconds: 1324.92
+  finished: '2026-12-13T22:40:43+00:00'
+reference_eval:
+  what: gain 1 on every hand-crafted motivation (the baseline)
+  mean_reward: 7.9375
+  std_reward: 2.3092
+  n_episodes: 8
+  mean_length: 3000.0
