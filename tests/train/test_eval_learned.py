@@ -270,3 +270,15 @@ def test_handcrafted_agreement_counts_live_robot_decisions(runs) -> None:  # noq
     # the baseline has no learned coordinator: no agreement column
     assert make_controller("baseline", "tiny", 1).__class__.__name__ == "BaselineController"
     assert getattr(make_controller("baseline", "tiny", 1), "handcrafted_agreement", None) is None
+
+
+def test_tactic_deviations_add_up(runs) -> None:  # noqa: F811
+    from train.tactic_deviations import deviations
+
+    res = deviations(runs["tactic"], minutes=0.5, n_envs=2, seed=4)
+    assert res["decisions"] > 0 and 0.0 <= res["agreement"] <= 1.0
+    # every live robot-decision either agrees or is one counted deviation
+    off = sum(n for *_, n in res["deviations"])
+    assert off == round(res["decisions"] * (1.0 - res["agreement"]))
+    with pytest.raises(RunFolderError, match="give a tactic run folder"):
+        deviations(runs["motivation"], minutes=0.1)
