@@ -1011,6 +1011,18 @@ def read_results_csv(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
     return out
 
 
+#: Paths (from the repository root) whose uncommitted changes mark a report's commit as dirty.
+_RESULT_INPUTS = (
+    "hhamr_arch",
+    "hhamr_env",
+    "policies",
+    "train",
+    "configs",
+    "pyproject.toml",
+    "docs/results/runs",
+)
+
+
 def _git_commit(where: Path) -> tuple[str | None, bool]:
     try:
         head = subprocess.run(
@@ -1020,8 +1032,11 @@ def _git_commit(where: Path) -> tuple[str | None, bool]:
             timeout=10,
             check=True,
         ).stdout.strip()
+        # only what can change the numbers: code, configs and shipped run folders (regenerating
+        # a committed report overwrites its own files, which must not count as a change)
         status = subprocess.run(
-            ["git", "-C", str(where), "status", "--porcelain", "--untracked-files=no"],
+            ["git", "-C", str(where), "status", "--porcelain", "--untracked-files=no", "--"]
+            + [f":/{p}" for p in _RESULT_INPUTS],
             capture_output=True,
             text=True,
             timeout=10,

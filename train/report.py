@@ -1180,7 +1180,7 @@ def render_report(
         lines.append(f"- Preset: `{setup.preset}`")
     commit = setup.commit or "not in a git checkout"
     if setup.commit and setup.dirty:
-        commit += " (with uncommitted changes)"
+        commit += " (with uncommitted changes to code, configs or run folders)"
     lines.append(f"- Commit: `{commit}`")
     lines += [f"- {n}" for n in setup.notes]
     for c in setup.controllers:
