@@ -12,7 +12,7 @@ from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test
 import policies.learned as learned
 from policies.learned.parallel import MotivationParallelEnv, env, parallel_env
 from policies.learned.vec import MotivationVecEnv
-from policies.learned.warehouse import controller_seed
+from tests.policies.test_learned_envs import _baseline_poses
 
 #: Battery override of tiny that empties batteries within tens of steps: the charge starts at
 #: 0.05 to 0.5 units of 100, and an idle robot drains 0.03 units/s * 0.1 s = 0.003 per step.
@@ -82,22 +82,6 @@ def test_spaces_are_motivation_env_rows(mode):
     assert par.observation_space("robot_0") is not par.observation_space("robot_1")
     norm = parallel_env("tiny", mode=mode, normalized_actions=True).action_space("robot_1")
     assert (norm.low.min(), norm.high.max()) == (-1.0, 1.0)
-
-
-def _baseline_poses(seed: int, steps: int) -> list[np.ndarray]:
-    """True poses of tiny run by the hand-crafted controller alone (seeded as the envs)."""
-    from hhamr_env.warehouse.core import WarehouseCore
-    from policies.baseline import BaselineController
-
-    core = WarehouseCore("tiny", n_envs=1, max_cycles=50, auto_reset=False)
-    ctrl = BaselineController(core.scenario, 1)
-    obs = core.reset(seed)
-    ctrl.reset(obs, seed=controller_seed(seed), start_pose=np.array(core.start_pose_estimate))
-    poses = []
-    for _ in range(steps):
-        obs = core.step(ctrl.act(obs)).obs
-        poses.append(np.array(core.true_pose))
-    return poses
 
 
 @pytest.mark.parametrize(("normalized", "neutral"), [(True, 0.0), (False, 1.0)])
