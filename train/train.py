@@ -881,6 +881,7 @@ def train(
         "env_kwargs": env_kwargs,
         "normalize": norm is not None,
         "last_eval": _last_eval(folder),
+        "reference_eval": reference_evaluation(kind, cfg),
         **({"imitation": imitation} if imitation else {}),
         "versions": _versions(),
         "git_commit": _git_commit(),
@@ -892,8 +893,6 @@ def train(
         encoding="utf-8",
     )
     venv.close()
-    ref = write_reference_evaluation(folder)
-    manifest["reference_eval"] = ref
     return TrainResult(folder, model, manifest)
 
 
