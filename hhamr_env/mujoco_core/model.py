@@ -1,0 +1,445 @@
+"""Build the MuJoCo model of a warehouse scenario with :class:`mujoco.MjSpec` (no XML).
+
+What is built (our choice throughout; the paper's robots are real Kertrolbot and Yair robots,
+ROBOT2013 section 5, not a model):
+
+* A floor plane, the four hall walls, and every rectangle and circle of the 2D core's static
+  geometry (interior walls, shelves, dock, box and dispatch bodies, pillars) as static boxes
+  and cylinders :data:`WALL_HEIGHT` tall, so that both backends collide with the same shapes.
+* Chargers and landmarks as visual sites (no collision).
+* Per robot a differential-drive body on a free joint: a cylinder chassis of the type's
+  radius, two wheels on hinge joints driven by velocity actuators with torque limits, and two
+  frictionless spherical casters (front and back). Mass, inertia and wheel geometry come from
+  :data:`ROBOT_BODY_DEFAULTS` (the robot-type schema has no such fields yet).
+* One rangefinder per IR or laser ray on a site just outside the chassis, pointing along the
+  ray (its data spec ``intprm[0]`` set to 1, distance, as MuJoCo 4 requires), and one
+  joint-position sensor per wheel (the encoders odometry is computed from).
+* A freight pool: one freight body per robot, parked off-stage with gravity compensation and
+  no collisions, and a weld equality robot -> freight (inactive) whose relative pose is the
+  freight's place on the robot's deck. Gripping places the freight there and activates the
+  weld in that env's ``MjData.eq_active``; dropping deactivates it and parks the body.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from hhamr_env.warehouse.scenario import Scenario
+from hhamr_env.warehouse.world import CoreParams
+
+__all__ = [
+    "FREIGHT_MASS",
+    "ROBOT_BODY_DEFAULTS",
+    "TIMESTEP",
+    "WALL_HEIGHT",
+    "BodyDefaults",
+    "WarehouseModel",
+    "build_model",
+]
+
+#: Height of walls and obstacles (m); rays and chassis are well below it.
+WALL_HEIGHT = 0.5
+#: Physics timestep (s). Our choice: 5 ms keeps the stiff wheel velocity servos and contacts
+#: stable with the implicit-fast integrator; with the scenario's 0.1 s control period that
+#: is 20 physics substeps per control tick.
+TIMESTEP = 0.005
+#: Mass of one freight item (kg). Our choice until freight types carry a mass.
+FREIGHT_MASS = 1.0
+#: Contact bit of the floor and the running gear (wheels, casters).
+_FLOOR_BIT = 1
+#: Contact bit of chassis and static obstacles (what the bumper feels).
+_BODY_BIT = 2
+#: Geom group of static obstacles (the landmark occlusion rays look at this group only).
+STATIC_GROUP = 0
+#: Geom group of robots.
+ROBOT_GROUP = 1
+
+
+@dataclass(frozen=True, slots=True)
+class BodyDefaults:
+    """Rigid-body parameters of a robot type (our defaults until the schema has them).
+
+    Args:
+        mass: Chassis mass (kg); inertia follows from a solid cylinder of the type's radius.
+        wheel_radius: Wheel radius (m).
+        wheel_mass: Mass of one wheel (kg).
+        chassis_height: Height of the chassis cylinder (m).
+        wheel_torque: Torque limit of one wheel motor (N m).
+        wheel_kv: Velocity gain of a wheel servo (N m per rad/s).
+        wheel_friction: Sliding friction coefficient of the wheel tyres.
+
+    """
+
+    mass: float
+    wheel_radius: float
+    wheel_mass: float
+    chassis_height: float
+    wheel_torque: float
+    wheel_kv: float
+    wheel_friction: float = 1.0
+
+
+#: Per robot type name. Our choice, sized from the paper's robots (ROBOT2013 section 5: the
+#: small Kertrolbot and the larger Yair): the torque limits allow about 3x the type's
+#: ``max_accel`` on flat floor, so the acceleration limit, not the motor, shapes a ramp. Types
+#: not listed get :func:`_defaults_for_radius`.
+ROBOT_BODY_DEFAULTS: dict[str, BodyDefaults] = {
+    "kertrolbot": BodyDefaults(
+        mass=4.0,
+        wheel_radius=0.035,
+        wheel_mass=0.1,
+        chassis_height=0.08,
+        wheel_torque=0.4,
+        wheel_kv=0.5,
+    ),
+    "yair": BodyDefaults(
+        mass=25.0,
+        wheel_radius=0.07,
+        wheel_mass=0.5,
+        chassis_height=0.2,
+        wheel_torque=5.0,
+        wheel_kv=5.0,
+    ),
+}
+
+
+def _defaults_for_radius(radius: float) -> BodyDefaults:
+    """Scale the Kertrolbot defaults to another radius (mass with the footprint area)."""
+    k = radius / 0.15
+    return BodyDefaults(
+        mass=4.0 * k * k,
+        wheel_radius=0.035 * k,
+        wheel_mass=0.1 * k * k,
+        chassis_height=0.08 * k,
+        wheel_torque=0.4 * k**3,
+        wheel_kv=0.5 * k**3,
+    )
+
+
+@dataclass(frozen=True)
+class WarehouseModel:
+    """A compiled warehouse model and the indices the core reads it through.
+
+    Args:
+        model: The compiled :class:`mujoco.MjModel`.
+        robot_qpos: ``(n_robots,)`` qpos address of each robot's free joint.
+        robot_dof: ``(n_robots,)`` dof address of each robot's free joint.
+        wheel_qpos: ``(n_robots, 2)`` qpos address of the left and right wheel joints.
+        freight_qpos: ``(n_robots,)`` qpos address of each pool freight's free joint.
+        freight_dof: ``(n_robots,)`` dof address of each pool freight's free joint.
+        actuator: ``(n_robots, 2)`` actuator index of the left and right wheel.
+        ray_adr: ``(n_robots, max_rays)`` sensordata address of each ray (-1: none).
+        chassis_geom: ``(n_robots,)`` geom id of each chassis.
+        geom_robot: ``(ngeom,)`` robot index of each geom's chassis, -1 for other geoms.
+        weld: ``(n_robots,)`` equality index of each robot's gripper weld.
+        axle_height: ``(n_robots,)`` height of each robot's body origin (m).
+        half_track: ``(n_robots,)`` half the wheel separation (m).
+        wheel_radius: ``(n_robots,)`` wheel radius (m).
+        deck: ``(n_robots, 3)`` freight position in the robot frame when gripped.
+        park: ``(n_robots, 3)`` off-stage position of each pool freight.
+        ray_height: ``(n_robots,)`` height of each robot's rays (m).
+
+    """
+
+    model: mujoco.MjModel
+    robot_qpos: NDArray[np.int64]
+    robot_dof: NDArray[np.int64]
+    wheel_qpos: NDArray[np.int64]
+    freight_qpos: NDArray[np.int64]
+    freight_dof: NDArray[np.int64]
+    actuator: NDArray[np.int64]
+    ray_adr: NDArray[np.int64]
+    chassis_geom: NDArray[np.int64]
+    geom_robot: NDArray[np.int64]
+    weld: NDArray[np.int64]
+    axle_height: NDArray[np.float64]
+    half_track: NDArray[np.float64]
+    wheel_radius: NDArray[np.float64]
+    deck: NDArray[np.float64]
+    park: NDArray[np.float64]
+    ray_height: NDArray[np.float64]
+
+
+def _yaw_quat(a: float) -> list[float]:
+    return [math.cos(a / 2), 0.0, 0.0, math.sin(a / 2)]
+
+
+def _ray_quat(a: float) -> list[float]:
+    """Quaternion turning a site's +z (the rangefinder axis) to the horizontal direction ``a``."""
+    # q = yaw(a) * pitch(+90 deg): +z -> +x, then +x -> (cos a, sin a, 0)
+    c, s = math.cos(a / 2), math.sin(a / 2)
+    r = math.sqrt(0.5)
+    return [c * r, -s * r, c * r, s * r]
+
+
+def body_defaults(type_name: str, radius: float) -> BodyDefaults:
+    """Return the rigid-body defaults of a robot type (table entry or scaled from its radius)."""
+    return ROBOT_BODY_DEFAULTS.get(type_name) or _defaults_for_radius(radius)
+
+
+def build_model(sc: Scenario, params: CoreParams, width: float, height: float) -> WarehouseModel:
+    """Build and compile the MuJoCo model of a scenario.
+
+    Args:
+        sc: The validated scenario.
+        params: Its 2D core parameters (:func:`hhamr_env.warehouse.world.build_params`): the
+            static shapes, rays, chargers and landmarks are read from there so that both
+            backends see the same world.
+        width: Hall width (m).
+        height: Hall depth (m).
+
+    Returns:
+        The compiled model and its index tables.
+
+    """
+    spec = mujoco.MjSpec()
+    spec.modelname = sc.name if hasattr(sc, "name") else "warehouse"
+    spec.option.timestep = TIMESTEP
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    wb = spec.worldbody
+    geom = mujoco.mjtGeom
+    wb.add_geom(
+        name="floor",
+        type=geom.mjGEOM_PLANE,
+        size=[width, height, 0.1],
+        pos=[width / 2, height / 2, 0.0],
+        contype=_FLOOR_BIT,
+        conaffinity=_FLOOR_BIT,
+        group=STATIC_GROUP,
+    )
+    hz = WALL_HEIGHT / 2
+    t = 0.05
+    walls = [
+        (width / 2, -t, width / 2 + t, t),
+        (width / 2, height + t, width / 2 + t, t),
+        (-t, height / 2, t, height / 2 + t),
+        (width + t, height / 2, t, height / 2 + t),
+    ]
+    for k, (cx, cy, hx, hy) in enumerate(walls):
+        wb.add_geom(
+            name=f"hall_wall_{k}",
+            type=geom.mjGEOM_BOX,
+            size=[hx, hy, hz],
+            pos=[cx, cy, hz],
+            contype=_BODY_BIT,
+            conaffinity=_BODY_BIT,
+            group=STATIC_GROUP,
+        )
+    for k, (x0, y0, x1, y1) in enumerate(params.rects.tolist()):
+        wb.add_geom(
+            name=f"rect_{k}",
+            type=geom.mjGEOM_BOX,
+            size=[(x1 - x0) / 2, (y1 - y0) / 2, hz],
+            pos=[(x0 + x1) / 2, (y0 + y1) / 2, hz],
+            contype=_BODY_BIT,
+            conaffinity=_BODY_BIT,
+            group=STATIC_GROUP,
+        )
+    for k, (cx, cy, r) in enumerate(params.circles.tolist()):
+        wb.add_geom(
+            name=f"circle_{k}",
+            type=geom.mjGEOM_CYLINDER,
+            size=[r, hz, 0.0],
+            pos=[cx, cy, hz],
+            contype=_BODY_BIT,
+            conaffinity=_BODY_BIT,
+            group=STATIC_GROUP,
+        )
+    site = mujoco.mjtGeom
+    for k, (cx, cy, r) in enumerate(params.chargers.tolist()):
+        wb.add_site(
+            name=f"charger_{k}",
+            type=site.mjGEOM_CYLINDER,
+            size=[r, 0.001, 0.0],
+            pos=[cx, cy, 0.001],
+            rgba=[0.2, 0.8, 0.2, 0.5],
+        )
+    for lid, lx, ly in params.landmarks.tolist():
+        wb.add_site(
+            name=f"landmark_{int(lid)}",
+            type=site.mjGEOM_SPHERE,
+            size=[0.05, 0.0, 0.0],
+            pos=[lx, ly, WALL_HEIGHT],
+            rgba=[0.9, 0.6, 0.1, 1.0],
+        )
+
+    n = sc.robots.count
+    team = sc.robot_types_of_team()
+    max_rays = params.ray_angle.shape[1]
+    axle = np.zeros(n)
+    half_track = np.zeros(n)
+    wheel_r = np.zeros(n)
+    deck = np.zeros((n, 3))
+    park = np.zeros((n, 3))
+    ray_h = np.zeros(n)
+    ray_names: list[list[str]] = []
+    for i, tname in enumerate(team):
+        ti = int(params.robot_type[i])
+        rt = sc.robot_types[tname]
+        r = rt.radius
+        bd = body_defaults(tname, r)
+        rw = bd.wheel_radius
+        hc = bd.chassis_height / 2
+        axle[i] = rw
+        ww = 0.2 * rw  # wheel half-width (its footprint inside the chassis)
+        half_track[i] = r - ww - 0.01 * r
+        wheel_r[i] = rw
+        chassis_z = 0.01 + hc  # chassis bottom 1 cm above the axle
+        ray_h[i] = rw + chassis_z
+        deck[i] = [0.0, 0.0, chassis_z + hc + 0.05]
+        park[i] = [-5.0 - i, -5.0, 1.0]
+        body = wb.add_body(name=f"robot_{i}", pos=[1.0 + i, 1.0, rw])
+        body.add_freejoint(name=f"robot_{i}_root")
+        body.add_geom(
+            name=f"robot_{i}_chassis",
+            type=geom.mjGEOM_CYLINDER,
+            size=[r, hc, 0.0],
+            pos=[0.0, 0.0, chassis_z],
+            mass=bd.mass,
+            contype=_BODY_BIT,
+            conaffinity=_BODY_BIT,
+            margin=sc.control.contact_margin,
+            gap=sc.control.contact_margin,
+            group=ROBOT_GROUP,
+            rgba=[0.2, 0.4, 0.9, 1.0],
+        )
+        for side, sy in (("left", 1.0), ("right", -1.0)):
+            wheel = body.add_body(name=f"robot_{i}_{side}_wheel", pos=[0.0, sy * half_track[i], 0])
+            wheel.add_joint(
+                name=f"robot_{i}_{side}_axle", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 1, 0]
+            )
+            # a sphere tyre: one contact point on the floor instead of a cylinder's rim of
+            # three or four (our choice for speed; on a flat floor it rolls the same)
+            wheel.add_geom(
+                type=geom.mjGEOM_SPHERE,
+                size=[rw, 0.0, 0.0],
+                mass=bd.wheel_mass,
+                friction=[bd.wheel_friction, 0.005, 0.0001],
+                contype=_FLOOR_BIT,
+                conaffinity=_FLOOR_BIT,
+                condim=3,
+                group=ROBOT_GROUP,
+            )
+        rc = rw / 2
+        for sx in (0.7, -0.7):
+            body.add_geom(
+                type=geom.mjGEOM_SPHERE,
+                size=[rc, 0.0, 0.0],
+                pos=[sx * r, 0.0, -rw + rc],
+                mass=0.01,
+                condim=1,  # frictionless ball caster
+                priority=1,  # its condim wins over the floor's
+                contype=_FLOOR_BIT,
+                conaffinity=_FLOOR_BIT,
+                group=ROBOT_GROUP,
+            )
+        names: list[str] = []
+        for k in range(int(params.n_rays[ti])):
+            a = float(params.ray_angle[ti, k])
+            sname = f"robot_{i}_ray_{k}"
+            body.add_site(
+                name=sname,
+                pos=[(r + 1e-4) * math.cos(a), (r + 1e-4) * math.sin(a), chassis_z],
+                quat=_ray_quat(a),
+            )
+            sen = spec.add_sensor(
+                name=sname,
+                type=mujoco.mjtSensor.mjSENS_RANGEFINDER,
+                objtype=mujoco.mjtObj.mjOBJ_SITE,
+                objname=sname,
+            )
+            sen.intprm[0] = 1  # data spec: distance (MuJoCo 4 refuses 0)
+            names.append(sname)
+        ray_names.append(names)
+        for side in ("left", "right"):
+            act = spec.add_actuator(
+                name=f"robot_{i}_{side}_motor",
+                trntype=mujoco.mjtTrn.mjTRN_JOINT,
+                target=f"robot_{i}_{side}_axle",
+            )
+            act.set_to_velocity(kv=bd.wheel_kv)
+            act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
+            act.forcerange = [-bd.wheel_torque, bd.wheel_torque]
+            spec.add_sensor(
+                name=f"robot_{i}_{side}_encoder",
+                type=mujoco.mjtSensor.mjSENS_JOINTPOS,
+                objtype=mujoco.mjtObj.mjOBJ_JOINT,
+                objname=f"robot_{i}_{side}_axle",
+            )
+    for i in range(n):
+        fb = wb.add_body(name=f"freight_{i}", pos=park[i].tolist(), gravcomp=1.0)
+        fb.add_freejoint(name=f"freight_{i}_root")
+        fb.add_geom(
+            type=geom.mjGEOM_BOX,
+            size=[0.05, 0.05, 0.05],
+            mass=FREIGHT_MASS,
+            contype=0,
+            conaffinity=0,
+            group=ROBOT_GROUP,
+            rgba=[0.8, 0.5, 0.2, 1.0],
+        )
+        eq = spec.add_equality(
+            name=f"grip_{i}",
+            type=mujoco.mjtEq.mjEQ_WELD,
+            objtype=mujoco.mjtObj.mjOBJ_BODY,
+            name1=f"robot_{i}",
+            name2=f"freight_{i}",
+            active=False,
+        )
+        # data: anchor (3), relpose pos (3) and quat (4) of body2 in body1's frame, torquescale.
+        # An explicit relpose: an all-zero quaternion would make the compiler take the
+        # model-definition poses, and activating the weld would pull the freight there.
+        data = np.zeros(12)
+        data[3:6] = deck[i]
+        data[6] = 1.0
+        data[10] = 1.0
+        eq.data = data
+    m = spec.compile()
+    jid = mujoco.mj_name2id
+    J = mujoco.mjtObj.mjOBJ_JOINT
+    robot_qpos = np.array([m.jnt_qposadr[jid(m, J, f"robot_{i}_root")] for i in range(n)])
+    robot_dof = np.array([m.jnt_dofadr[jid(m, J, f"robot_{i}_root")] for i in range(n)])
+    freight_qpos = np.array([m.jnt_qposadr[jid(m, J, f"freight_{i}_root")] for i in range(n)])
+    freight_dof = np.array([m.jnt_dofadr[jid(m, J, f"freight_{i}_root")] for i in range(n)])
+    wheel_qpos = np.array(
+        [
+            [m.jnt_qposadr[jid(m, J, f"robot_{i}_{s}_axle")] for s in ("left", "right")]
+            for i in range(n)
+        ]
+    )
+    A = mujoco.mjtObj.mjOBJ_ACTUATOR
+    actuator = np.array(
+        [[jid(m, A, f"robot_{i}_{s}_motor") for s in ("left", "right")] for i in range(n)]
+    )
+    ray_adr = np.full((n, max_rays), -1, dtype=np.int64)
+    for i, names in enumerate(ray_names):
+        for k, sname in enumerate(names):
+            ray_adr[i, k] = m.sensor_adr[jid(m, mujoco.mjtObj.mjOBJ_SENSOR, sname)]
+    chassis = np.array([jid(m, mujoco.mjtObj.mjOBJ_GEOM, f"robot_{i}_chassis") for i in range(n)])
+    geom_robot = np.full(m.ngeom, -1, dtype=np.int64)
+    geom_robot[chassis] = np.arange(n)
+    weld = np.array([jid(m, mujoco.mjtObj.mjOBJ_EQUALITY, f"grip_{i}") for i in range(n)])
+    return WarehouseModel(
+        model=m,
+        robot_qpos=robot_qpos.astype(np.int64),
+        robot_dof=robot_dof.astype(np.int64),
+        wheel_qpos=wheel_qpos.astype(np.int64),
+        freight_qpos=freight_qpos.astype(np.int64),
+        freight_dof=freight_dof.astype(np.int64),
+        actuator=actuator.astype(np.int64),
+        ray_adr=ray_adr,
+        chassis_geom=chassis.astype(np.int64),
+        geom_robot=geom_robot,
+        weld=weld.astype(np.int64),
+        axle_height=axle,
+        half_track=half_track,
+        wheel_radius=wheel_r,
+        deck=deck,
+        park=park,
+        ray_height=ray_h,
+    )
