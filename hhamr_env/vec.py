@@ -15,7 +15,6 @@ Stable-Baselines3 (and so torch); ``import hhamr_env`` does not, and
 
 from __future__ import annotations
 
-import time
 from collections.abc import Sequence
 from typing import Any
 
@@ -23,13 +22,9 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
-from stable_baselines3.common.vec_env.base_vec_env import (
-    VecEnv,
-    VecEnvIndices,
-    VecEnvObs,
-    VecEnvStepReturn,
-)
+from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs, VecEnvStepReturn
 
+from hhamr_env.vecbase import RobotSlotsVecEnv
 from hhamr_env.warehouse.core import WarehouseCore
 from hhamr_env.warehouse.env import ACTION_EXPECTED
 from hhamr_env.warehouse.generator import WorldGenerator
@@ -39,7 +34,7 @@ from hhamr_env.warehouse.scenario import Scenario
 __all__ = ["WarehouseVecEnv"]
 
 
-class WarehouseVecEnv(VecEnv):
+class WarehouseVecEnv(RobotSlotsVecEnv):
     """Every robot of ``n_envs`` warehouses as one slot of a Stable-Baselines3 ``VecEnv``.
 
     **Slots.** ``num_envs = n_envs * n_robots``; slot ``k`` is robot ``k % n_robots`` of env
@@ -156,23 +151,13 @@ class WarehouseVecEnv(VecEnv):
         self.metadata = meta
         self._obs_dim = self.core.obs_dim
         self._actions: NDArray[np.float64] = np.zeros((self.n_envs, self.n_robots, 3))
-        self._dead = np.zeros(n_slots, dtype=np.bool_)
-        self._ret = np.zeros(n_slots)
-        self._len = np.zeros(n_slots, dtype=np.int64)
-        self._t0 = time.perf_counter()
-        self._needs_reset = True
+        self._init_book(n_slots)
 
     # -- slots -----------------------------------------------------------------------------------
 
     def slot(self, env: int, robot: int) -> int:
         """Return the slot index of ``robot`` in ``env``."""
         return int(env) * self.n_robots + int(robot)
-
-    @property
-    def slot_active(self) -> NDArray[np.bool_]:
-        """``(num_envs,)`` False for slots in the absorbing out-of-battery state (a copy)."""
-        active: NDArray[np.bool_] = ~self._dead
-        return active
 
     # -- VecEnv API ------------------------------------------------------------------------------
 
@@ -183,15 +168,8 @@ class WarehouseVecEnv(VecEnv):
             ``(num_envs, obs_dim)`` float32 first observations.
 
         """
-        seed = self._seeds[0] if self._seeds else None
-        obs = self.core.reset(None if seed is None else int(seed))
-        self._reset_seeds()
-        self._reset_options()
-        self.reset_infos = [{} for _ in range(self.num_envs)]
-        self._dead[:] = False
-        self._ret[:] = 0.0
-        self._len[:] = 0
-        self._needs_reset = False
+        obs = self.core.reset(self._pending_seed())
+        self._begin_episodes()
         return obs.reshape(self.num_envs, self._obs_dim)
 
     def step_async(self, actions: NDArray[Any]) -> None:
@@ -239,62 +217,14 @@ class WarehouseVecEnv(VecEnv):
             RuntimeError: If :meth:`reset` was never called.
 
         """
-        if self._needs_reset:
-            raise RuntimeError("WarehouseVecEnv.step() called before reset(); call reset() first")
-        n_slots, n = self.num_envs, self.n_robots
+        self._check_reset()
         res = self.core.step(self._actions)
-        obs = res.obs.reshape(n_slots, self._obs_dim)
-        was_dead = self._dead.copy()
-        alive_before = ~was_dead
-        rewards = np.where(was_dead, 0.0, res.rewards.reshape(n_slots))
-        self._ret += rewards
-        self._len += alive_before
-        out_now = res.terminated.reshape(n_slots)
-        newly_dead = out_now & alive_before
-        env_done = np.repeat(res.done, n)
-        dones = newly_dead | env_done
-        infos: list[dict[str, Any]] = [{} for _ in range(n_slots)]
-        if was_dead.any():
-            for k in np.flatnonzero(was_dead).tolist():
-                infos[k]["masked"] = True
-        if dones.any():
-            truncated = np.repeat(res.truncated, n) & ~out_now
-            final = (
-                res.final_obs.reshape(n_slots, self._obs_dim) if res.final_obs is not None else obs
-            )
-            elapsed = round(time.perf_counter() - self._t0, 6)
-            team: dict[int, dict[str, Any]] = {}
-            if res.episode is not None:
-                ep = res.episode
-                for e in np.flatnonzero(res.done).tolist():
-                    team[e] = {k: v[e].item() for k, v in ep.items() if v.ndim == 1}
-            ret, length = self._ret.tolist(), self._len.tolist()
-            for k in np.flatnonzero(dones).tolist():
-                info = infos[k]
-                e = k // n
-                info["terminal_observation"] = final[k].copy() if env_done[k] else obs[k].copy()
-                info["TimeLimit.truncated"] = bool(truncated[k])
-                if not was_dead[k]:
-                    info["episode"] = {"r": ret[k], "l": length[k], "t": elapsed}
-                if e in team:
-                    info["warehouse"] = dict(team[e])
-            self._ret[dones] = 0.0
-            self._len[dones] = 0
-            self._dead |= newly_dead
-            self._dead[env_done] = False
+        obs = res.obs.reshape(self.num_envs, self._obs_dim)
+        final = obs if res.final_obs is None else res.final_obs.reshape(obs.shape)
+        rewards, dones, infos = self._robot_slots_step(
+            res.rewards, res.terminated, res.done, res.truncated, obs, final, res.episode
+        )
         return obs, rewards.astype(np.float32), dones, infos
-
-    def seed(self, seed: int | None = None) -> Sequence[int | None]:
-        """Store the seeds ``seed + k`` of every slot for the next :meth:`reset` (SB3 2.x).
-
-        Args:
-            seed: Base seed; None draws one from numpy's global generator, as SB3 does.
-
-        Returns:
-            The per-slot seeds; the batch's generator is seeded with the first.
-
-        """
-        return super().seed(seed)
 
     def close(self) -> None:
         """Close the renderer, if any."""
@@ -353,51 +283,3 @@ class WarehouseVecEnv(VecEnv):
             frames.append(r.frame())
         r.env_index = self.render_env
         return [frames[k // self.n_robots] for k in range(self.num_envs)]
-
-    # -- attribute access (the batch is one object) ---------------------------------------------
-
-    def _indices(self, indices: VecEnvIndices) -> list[int]:
-        idx = list(self._get_indices(indices))
-        bad = [i for i in idx if not 0 <= int(i) < self.num_envs]
-        if bad:
-            raise IndexError(f"slot indices {bad} are outside [0, {self.num_envs})")
-        return idx
-
-    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
-        """Return ``attr_name`` of the batch, once per requested slot."""
-        value = getattr(self, attr_name)
-        return [value for _ in self._indices(indices)]
-
-    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
-        """Set ``attr_name`` on the batch (shared by every slot; ``indices`` is checked only)."""
-        self._indices(indices)
-        setattr(self, attr_name, value)
-
-    def env_method(
-        self,
-        method_name: str,
-        *method_args: Any,
-        indices: VecEnvIndices = None,
-        **method_kwargs: Any,
-    ) -> list[Any]:
-        """Call ``method_name`` of the batch once; return its result once per requested slot."""
-        idx = self._indices(indices)
-        result = getattr(self, method_name)(*method_args, **method_kwargs)
-        return [result for _ in idx]
-
-    def env_is_wrapped(
-        self,
-        wrapper_class: type[gymnasium.Wrapper[Any, Any, Any, Any]],
-        indices: VecEnvIndices = None,
-    ) -> list[bool]:
-        """Report whether the slots are wrapped with ``wrapper_class``.
-
-        True only for SB3's ``Monitor``: the slots write Monitor-style ``info["episode"]``
-        entries at the end of each real episode (not at the end of an absorbing segment), so
-        ``evaluate_policy`` counts episodes from them, as it does for Atari's life-loss dones.
-        False for any other wrapper.
-        """
-        from stable_baselines3.common.monitor import Monitor
-
-        wrapped = wrapper_class is Monitor
-        return [wrapped for _ in self._indices(indices)]

@@ -488,7 +488,7 @@ def _callbacks(cfg: TrainConfig, kind: TrainKind, folder: Path, slots: int, venv
             base = MaskableEvalCallback
         eval_seed = cfg.seed + cfg.eval.seed_offset
 
-        class HeldOutEval(base):  # type: ignore[misc, valid-type]
+        class HeldOutEval(base):
             """Evaluate on the same held-out seeds every time."""
 
             def _on_step(self) -> bool:
@@ -631,7 +631,7 @@ def reference_evaluation(kind: TrainKind | str, cfg: TrainConfig) -> dict[str, A
         act = _Reference(lambda obs: env.expert_actions())
     env.seed(cfg.seed + cfg.eval.seed_offset)
     rewards, lengths = evaluate_policy(
-        act,  # type: ignore[arg-type]
+        act,
         env,
         n_eval_episodes=cfg.eval.n_episodes,
         deterministic=True,
@@ -869,8 +869,9 @@ def train(
     inner = venv.venv if isinstance(venv, VecNormalize) else venv
     if hasattr(inner, "normalized_actions"):
         env_kwargs["normalized_actions"] = bool(inner.normalized_actions)
-    if isinstance(getattr(inner, "hint", None), bool):
-        env_kwargs["hint"] = bool(inner.hint)
+    hint = getattr(inner, "hint", None)
+    if isinstance(hint, bool):
+        env_kwargs["hint"] = hint
     manifest = {
         "format": "hhamr-run",
         "version": FORMAT_VERSION,

@@ -29,13 +29,16 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from policies.base import Controller
 from policies.learned.runs import RunFolderError
+
+if TYPE_CHECKING:
+    from policies.learned.motivation import MotivationArgs
 
 __all__ = [
     "EndToEndController",
@@ -192,7 +195,7 @@ class _MotivationPolicy:
         policy.check_space("action", (n_b,), policy.model.action_space, baseline, why)
         self._high = float(motivation_action_space(self.mode, n_b).high.max())
 
-    def __call__(self) -> dict[str, NDArray[np.float64]]:
+    def __call__(self) -> MotivationArgs:
         """``decide`` keywords (``motivation_override`` or ``motivation_gain``) of this tick."""
         from policies.learned.motivation import to_motivations
 
@@ -356,7 +359,7 @@ class _Learned(Controller):
         if self.learned_tactic is not None:
             self.learned_tactic.reset_envs(mask)
 
-    def act(self, obs, time=0.0):  # type: ignore[no-untyped-def]
+    def act(self, obs):  # type: ignore[no-untyped-def]
         """One control step: learned missions where due, then the (learned) motivations."""
         tactic, motivation = self.learned_tactic, self.learned_motivation
         self.baseline.perceive(obs, missions=None if tactic is None else tactic.assignment)
@@ -577,7 +580,7 @@ class EndToEndController(_SinglePolicy):
         super().reset_envs(mask, obs, start_pose=start_pose)
         self.baseline.disable_robots(self._mask & np.asarray(mask, dtype=bool)[:, None])
 
-    def act(self, obs, time=0.0):  # type: ignore[no-untyped-def]
+    def act(self, obs):  # type: ignore[no-untyped-def]
         """The baseline's actions, with the driven robot's from the policy."""
         out = np.array(self.baseline.act(obs), dtype=np.float32)
         a = self.policy(np.asarray(obs[:, self.robot], dtype=np.float32))

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from enum import StrEnum
 from pathlib import Path
-from typing import Any
+from typing import Any, TypedDict
 
 import gymnasium
 import numpy as np
@@ -64,9 +64,16 @@ def motivation_action_space(mode: MotivationMode, n_behaviours: int) -> spaces.B
     return spaces.Box(0.0, high, shape=(n_behaviours,), dtype=np.float32)
 
 
+class MotivationArgs(TypedDict, total=False):
+    """The keyword arguments of :meth:`ControlledWarehouse.tick` that carry motivations."""
+
+    motivation_override: NDArray[np.float64]
+    motivation_gain: NDArray[np.float64]
+
+
 def to_motivations(
     mode: MotivationMode, actions: NDArray[Any], high: float, normalized: bool = False
-) -> dict[str, NDArray[np.float64]]:
+) -> MotivationArgs:
     """Keyword arguments of :meth:`ControlledWarehouse.tick` for ``(E, R, B)`` actions.
 
     Args:

@@ -32,6 +32,7 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs, VecEnvStepReturn
 
+from hhamr_env.vecbase import BatchVecEnv, RobotSlotsVecEnv, team_metrics
 from policies.learned.features import BeliefFeatures
 from policies.learned.motivation import motivation_action_space, parse_mode, to_motivations
 from policies.learned.tactic import (
@@ -40,19 +41,12 @@ from policies.learned.tactic import (
     TacticSchedule,
     apply_assignment,
 )
-from policies.learned.vecbase import BatchVecEnv
 from policies.learned.warehouse import ControlledWarehouse
 
 __all__ = ["MotivationVecEnv", "SingleRobotVecEnv", "TacticVecEnv"]
 
 
-def _team(ep: dict[str, NDArray[Any]] | None, envs: list[int]) -> dict[int, dict[str, Any]]:
-    if ep is None:
-        return {}
-    return {e: {k: v[e].item() for k, v in ep.items() if v.ndim == 1} for e in envs}
-
-
-class MotivationVecEnv(BatchVecEnv):
+class MotivationVecEnv(RobotSlotsVecEnv):
     """Learned motivations with parameter sharing: every robot of ``n_envs`` warehouses a slot.
 
     Slot ``k`` is robot ``k % n_robots`` of warehouse ``k // n_robots``. Observation
@@ -122,7 +116,6 @@ class MotivationVecEnv(BatchVecEnv):
         n = self.n_envs * self.n_robots
         super().__init__(n, obs_space, act_space)
         self._init_book(n)
-        self._dead = np.zeros(n, dtype=bool)
         self._actions = np.zeros((self.n_envs, self.n_robots, wh.n_behaviours))
         self._obs = np.zeros((n, self.features.dim), dtype=np.float32)
 
@@ -131,19 +124,10 @@ class MotivationVecEnv(BatchVecEnv):
         """The behaviours, in action order."""
         return tuple(self.warehouse.controller.behaviour_names)
 
-    @property
-    def slot_active(self) -> NDArray[np.bool_]:
-        """``(num_envs,)`` False for slots in the absorbing out-of-battery state."""
-        active: NDArray[np.bool_] = ~self._dead
-        return active
-
     def reset(self) -> VecEnvObs:
         """Reset every warehouse; return ``(num_envs, D)`` observations."""
         self.warehouse.reset(self._pending_seed())
-        self._dead[:] = False
-        self._ret[:] = 0.0
-        self._len[:] = 0
-        self._needs_reset = False
+        self._begin_episodes()
         self._obs = self.features().reshape(self.num_envs, -1)
         return self._obs.copy()
 
@@ -165,35 +149,15 @@ class MotivationVecEnv(BatchVecEnv):
     def step_wait(self) -> VecEnvStepReturn:
         """Run one control step of every warehouse (see the class docstring)."""
         self._check_reset()
-        n_slots, n = self.num_envs, self.n_robots
+        n_slots = self.num_envs
         last = self._obs
         res = self.warehouse.tick(
             **to_motivations(self.mode, self._actions, self._high, self.normalized_actions)
         )
         obs = self.features().reshape(n_slots, -1)
-        was_dead = self._dead.copy()
-        rewards = np.where(was_dead, 0.0, res.rewards.reshape(n_slots))
-        self._ret += rewards
-        self._len += ~was_dead
-        out_now = res.terminated.reshape(n_slots)
-        newly_dead = out_now & ~was_dead
-        env_done = np.repeat(res.done, n)
-        dones = newly_dead | env_done
-        infos: list[dict[str, Any]] = [{} for _ in range(n_slots)]
-        for k in np.flatnonzero(was_dead).tolist():
-            infos[k]["masked"] = True
-        if dones.any():
-            self._end_episodes(
-                infos,
-                dones,
-                np.where(env_done[:, None], last, obs),
-                np.repeat(res.truncated, n) & ~out_now,
-                _team(res.episode, np.flatnonzero(res.done).tolist()),
-                slots_per_warehouse=n,
-                counted=~was_dead,
-            )
-            self._dead |= newly_dead
-            self._dead[env_done] = False
+        rewards, dones, infos = self._robot_slots_step(
+            res.rewards, res.terminated, res.done, res.truncated, obs, last, res.episode
+        )
         self._obs = obs
         return obs.copy(), rewards.astype(np.float32), dones, infos
 
@@ -285,9 +249,7 @@ class TacticVecEnv(BatchVecEnv):
     def reset(self) -> VecEnvObs:
         """Reset every warehouse; return the first decision's observations."""
         self.warehouse.reset(self._pending_seed())
-        self._ret[:] = 0.0
-        self._len[:] = 0
-        self._needs_reset = False
+        self._begin_episodes()
         self._obs = self.features()
         return self._obs.copy()
 
@@ -329,7 +291,7 @@ class TacticVecEnv(BatchVecEnv):
         self._len += 1
         dones = res.done.copy()
         infos: list[dict[str, Any]] = [{"infeasible": int(b)} for b in bad]
-        team = _team(res.episode, np.flatnonzero(dones).tolist())
+        team = team_metrics(res.episode, np.flatnonzero(dones).tolist())
         self._end_episodes(infos, dones, last, res.truncated, team)
         self._obs = obs
         return obs.copy(), rewards.astype(np.float32), dones, infos
@@ -398,9 +360,7 @@ class SingleRobotVecEnv(BatchVecEnv):
     def reset(self) -> VecEnvObs:
         """Reset every warehouse; return the robot's first observations."""
         obs = self.warehouse.reset(self._pending_seed())
-        self._ret[:] = 0.0
-        self._len[:] = 0
-        self._needs_reset = False
+        self._begin_episodes()
         return obs[:, self.robot].copy()
 
     def step_async(self, actions: NDArray[Any]) -> None:
@@ -435,6 +395,6 @@ class SingleRobotVecEnv(BatchVecEnv):
             if res.done.any():
                 assert res.final_obs is not None
                 terminal[res.done] = res.final_obs[res.done, i]
-            team = _team(res.episode, np.flatnonzero(res.done).tolist())
+            team = team_metrics(res.episode, np.flatnonzero(res.done).tolist())
             self._end_episodes(infos, dones, terminal, res.truncated & ~out_now, team)
         return obs, rewards.astype(np.float32), dones, infos
