@@ -456,7 +456,7 @@ def measured_metrics(
     controllers: Sequence[str],
     metrics: Sequence[ReportMetric] = REPORT_METRICS,
 ) -> list[ReportMetric]:
-    """The metrics to report: all but the optional ones no controller measured.
+    """Return the metrics to report: all but the optional ones no controller measured.
 
     An optional metric (:attr:`ReportMetric.optional`) exists only for some kinds of
     controllers (the agreement with the hand-crafted coordinator needs a learned one); a
@@ -1133,7 +1133,7 @@ def render_report(
     metrics: Sequence[ReportMetric] = REPORT_METRICS,
     learning_curves: str | None = None,
 ) -> str:
-    """The Markdown text of ``report.md``.
+    """Return the Markdown text of ``report.md``.
 
     Sections: setup (scenario, seeds, minutes, commit, command, controllers and their cost;
     for a controller built from training runs, each run's training cost and, when the

@@ -186,7 +186,7 @@ class TrainConfig(StrictFiniteMutableModel):
 
 
 def resolve_config_path(path: str | Path) -> Path:
-    """A train config path, or the name of a shipped one (``tiny-motivation``).
+    """Return a train config path, or the name of a shipped one (``tiny-motivation``).
 
     Raises:
         TrainConfigError: If neither exists (lists the shipped configs).
@@ -598,7 +598,7 @@ class _Reference:
 
 
 def reference_evaluation(kind: TrainKind | str, cfg: TrainConfig) -> dict[str, Any] | None:
-    """The hand-crafted reference's return on the held-out evaluation seeds.
+    """Return the hand-crafted reference's return on the held-out evaluation seeds.
 
     The periodic evaluations (``evaluations.npz``) measure the learned policy's return; this
     measures, on the same env, seeds and episodes, the return of what the learned piece
@@ -908,7 +908,7 @@ def train(
 
 
 def _resume_normalization(folder: Path, venv: Any) -> Any:
-    """A ``VecNormalize`` with the run's settings and statistics (from the safe files)."""
+    """Return a ``VecNormalize`` with the run's settings and statistics (from the safe files)."""
     from stable_baselines3.common.vec_env import VecNormalize
 
     from policies.learned.runfiles import ObsNormalizer, read_policy_description, space_from_doc
@@ -1015,5 +1015,5 @@ def _python_call(
 
 
 def main_command() -> str:
-    """The command line of this process (for the manifest)."""
+    """Return the command line of this process (for the manifest)."""
     return shlex.join(["hhamr", *sys.argv[1:]])

@@ -265,7 +265,7 @@ class _TacticPolicy:
         self._decisions[:] = 0
 
     def reset_envs(self, mask: Any) -> None:
-        """The envs of ``mask`` start new episodes (they decide at their next step)."""
+        """Start new episodes in the envs of ``mask`` (they decide at their next step)."""
         m = np.asarray(mask, dtype=bool)
         self.missions[m] = -1
         self._since[m] = 0
@@ -368,7 +368,7 @@ class _Learned(Controller):
         return self.baseline.decide(**({} if motivation is None else motivation()))
 
     def diagnostics(self) -> dict[str, NDArray[Any]]:
-        """The baseline's diagnostics."""
+        """Return the baseline's diagnostics."""
         return self.baseline.diagnostics()
 
     @property
@@ -408,7 +408,7 @@ class _SinglePolicy(_Learned):
     def factory(
         cls, folder: Path, manifest: dict[str, Any], *, trust: bool = False
     ) -> Callable[..., Controller]:
-        """A factory ``(scenario, n_envs, **overrides)`` sharing one loaded policy.
+        """Return a factory ``(scenario, n_envs, **overrides)`` sharing one loaded policy.
 
         The controllers use the run's baseline controller config (``controller/baseline.yaml``);
         the overrides are fields of it (``fatigue=False``, ...). ``trust``: see
@@ -515,7 +515,7 @@ class LearnedCombinedController(_Learned):
         *,
         trust: bool = False,
     ) -> Callable[..., Controller]:
-        """A factory ``(scenario, n_envs, **overrides)`` sharing the two loaded policies.
+        """Return a factory ``(scenario, n_envs, **overrides)`` sharing the two loaded policies.
 
         Args:
             motivation: The motivation run's folder and manifest.
@@ -581,7 +581,7 @@ class EndToEndController(_SinglePolicy):
         self.baseline.disable_robots(self._mask & np.asarray(mask, dtype=bool)[:, None])
 
     def act(self, obs):  # type: ignore[no-untyped-def]
-        """The baseline's actions, with the driven robot's from the policy."""
+        """Return the baseline's actions, with the driven robot's from the policy."""
         out = np.array(self.baseline.act(obs), dtype=np.float32)
         a = self.policy(np.asarray(obs[:, self.robot], dtype=np.float32))
         out[:, self.robot] = np.clip(a.reshape(self.n_envs, 3), -1.0, 1.0)
@@ -621,7 +621,7 @@ def learned_motivation(
     trust: bool = False,
     **overrides: Any,
 ) -> Controller:
-    """The learned-motivation controller of run folder ``run`` (registered factory).
+    """Return the learned-motivation controller of run folder ``run`` (registered factory).
 
     ``trust=True`` loads an old-format folder with SB3's pickle-based load (see
     :func:`policies.learned.runs.load_run`); the same holds for the other registered factories.
@@ -637,7 +637,7 @@ def learned_tactic(
     trust: bool = False,
     **overrides: Any,
 ) -> Controller:
-    """The learned-tactic controller of run folder ``run`` (registered factory)."""
+    """Return the learned-tactic controller of run folder ``run`` (registered factory)."""
     ctrl: Controller = _from_run("learned-tactic", scenario, n_envs, run, trust, **overrides)
     return ctrl
 
@@ -650,7 +650,7 @@ def learned_combined(
     trust: bool = False,
     **overrides: Any,
 ) -> Controller:
-    """The combined controller of a motivation run and a tactic run (registered factory).
+    """Return the combined controller of a motivation run and a tactic run (registered factory).
 
     Args:
         scenario: Scenario name, path or object.
@@ -692,13 +692,13 @@ def end_to_end(
     trust: bool = False,
     **overrides: Any,
 ) -> Controller:
-    """The end-to-end controller of run folder ``run`` (registered factory)."""
+    """Return the end-to-end controller of run folder ``run`` (registered factory)."""
     ctrl: Controller = _from_run("end-to-end", scenario, n_envs, run, trust, **overrides)
     return ctrl
 
 
 def run_summary(folder: str | Path) -> dict[str, Any]:
-    """The manifest of a run folder (for reports): kind, algo, timesteps, seed, command."""
+    """Return the manifest of a run folder (for reports): kind, algo, timesteps, seed, command."""
     from policies.learned.runs import read_yaml
 
     doc = read_yaml(Path(folder) / "run.yaml", "run manifest")

@@ -301,7 +301,7 @@ class MotivationEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.float32]]):
         return res
 
     def episode_metrics(self, res: TickResult | None = None) -> dict[str, NDArray[Any]]:
-        """The warehouse's episode metrics (team entries 0-d, per-robot entries ``(R,)``).
+        """Return the warehouse's episode metrics (team entries 0-d, per-robot entries ``(R,)``).
 
         Args:
             res: The result of the step that ended the episode (its end-of-episode metrics);

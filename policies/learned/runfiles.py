@@ -170,7 +170,7 @@ def _plain(x: Any) -> Any:
 
 
 def space_to_doc(space: Any) -> dict[str, Any]:
-    """A gymnasium ``Box``, ``Discrete`` or ``MultiDiscrete`` as plain data.
+    """Return a gymnasium ``Box``, ``Discrete`` or ``MultiDiscrete`` as plain data.
 
     Box bounds are one number when they are all the same, else a list; floats are written
     exactly (a float32 converts to a Python float and back without loss).
@@ -222,7 +222,7 @@ def _int_list(v: Any, where: str, *, positive: bool = False) -> list[int]:
 
 
 def space_from_doc(doc: Any, where: str) -> Any:
-    """The gymnasium space described by ``doc`` (:func:`space_to_doc`).
+    """Return the gymnasium space described by ``doc`` (:func:`space_to_doc`).
 
     Raises:
         ValueError: Naming ``where`` (the field) and what is wrong.
@@ -271,7 +271,7 @@ def space_from_doc(doc: Any, where: str) -> Any:
 
 
 def describe_policy(model: Any, normalizer: Any = None) -> dict[str, Any]:
-    """The ``policy.yaml`` document of a trained SB3 model (and its ``VecNormalize``).
+    """Return the ``policy.yaml`` document of a trained SB3 model (and its ``VecNormalize``).
 
     Args:
         model: A ``PPO`` or ``MaskablePPO`` model with an ``MlpPolicy``.
@@ -342,7 +342,7 @@ def _is_class(obj: Any, target: str) -> bool:
 
 
 def normalization_arrays(normalizer: Any) -> dict[str, NDArray[np.float64]]:
-    """The statistics of a ``VecNormalize`` as the arrays of ``normalization.npz``."""
+    """Return the statistics of a ``VecNormalize`` as the arrays of ``normalization.npz``."""
     out: dict[str, NDArray[np.float64]] = {}
     for prefix, rms in (("obs", normalizer.obs_rms), ("ret", normalizer.ret_rms)):
         out[f"{prefix}_mean"] = np.asarray(rms.mean, dtype=np.float64)
@@ -491,7 +491,7 @@ def _check_normalization_doc(norm: Any) -> None:
 
 
 def read_weights(folder: str | Path, entry: str = WEIGHTS_ENTRY) -> dict[str, Any]:
-    """The ``state_dict`` stored as ``entry`` of the folder's ``model.zip``.
+    """Return the ``state_dict`` stored as ``entry`` of the folder's ``model.zip``.
 
     Read with ``torch.load(weights_only=True)``: only tensors and plain containers are built,
     whatever the file holds; ``model.zip``'s ``data`` entry is not read.
@@ -568,7 +568,7 @@ class SafePolicy:
         deterministic: bool = False,
         action_masks: NDArray[Any] | None = None,
     ) -> tuple[NDArray[Any], Any]:
-        """The policy's actions (as ``model.predict``: SB3 models delegate to the policy)."""
+        """Return the policy's actions (as ``model.predict``: SB3 models delegate to the policy)."""
         if self.algo == "MaskablePPO":
             out: tuple[NDArray[Any], Any] = self.policy.predict(
                 observation, state, episode_start, deterministic, action_masks=action_masks
@@ -581,7 +581,10 @@ class SafePolicy:
 
 
 def build_policy(doc: Mapping[str, Any], folder: str | Path) -> Any:
-    """The SB3 policy module of a checked description (random weights; see :func:`load_policy`)."""
+    """Return the SB3 policy module of a checked description (random weights).
+
+    The weights are loaded by :func:`load_policy`.
+    """
     import importlib
 
     algo = str(doc["algo"])
@@ -604,7 +607,7 @@ def build_policy(doc: Mapping[str, Any], folder: str | Path) -> Any:
 
 
 def load_policy(folder: str | Path, doc: Mapping[str, Any] | None = None) -> SafePolicy:
-    """The policy of a run folder in the safe format, without unpickling anything.
+    """Return the policy of a run folder in the safe format, without unpickling anything.
 
     Raises:
         RunFolderError: If ``policy.yaml`` or the weights are unusable or do not match.

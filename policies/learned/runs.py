@@ -114,7 +114,7 @@ class TrustedRunFolderWarning(UserWarning):
 
 
 def read_yaml(path: Path, what: str) -> Any:
-    """A YAML file of a run folder, read with the project's safe loader.
+    """Return a YAML file of a run folder, read with the project's safe loader.
 
     Uses :func:`hhamr_arch.yamlio.load_yaml` (duplicate keys refused, file and line named)
     where it is available, else ``yaml.safe_load``.
@@ -151,7 +151,7 @@ def is_legacy(manifest: dict[str, Any]) -> bool:
 
 
 def digested_files(folder: str | Path) -> list[str]:
-    """The files of a run folder whose digests the manifest records (relative, sorted)."""
+    """Return the files of a run folder whose digests the manifest records (relative, sorted)."""
     from policies.learned.runfiles import NORMALIZATION_FILE, POLICY_FILE
 
     folder = Path(folder)
@@ -341,7 +341,7 @@ def unpickle_normalizer(folder: Path) -> Any:
 
 
 def load_normalizer(folder: str | Path, *, trust: bool = False) -> Any:
-    """The run's observation normalisation (for ``normalize_obs``), or None if not used.
+    """Return the run's observation normalisation (for ``normalize_obs``), or None if not used.
 
     A folder in the current format gives an
     :class:`~policies.learned.runfiles.ObsNormalizer` read from ``normalization.npz``; an
@@ -421,7 +421,7 @@ class TrainingScenario:
 
 
 def training_scenario(path: str | Path, manifest: dict[str, Any] | None = None) -> TrainingScenario:
-    """The scenario run folder ``path`` was trained on (its ``scenario.yaml`` and manifest).
+    """Return the scenario run folder ``path`` was trained on (its ``scenario.yaml`` and manifest).
 
     Args:
         path: The run folder.

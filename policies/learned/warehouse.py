@@ -204,6 +204,7 @@ class ControlledWarehouse:
             missions: ``(E, R)`` missions for the *next* perception (``-1`` keeps).
             robot_actions: ``(mask (E, R), actions (E, R, 3))``: replace the architecture's
                 actions of the robots in ``mask`` (direct control, the end-to-end reference).
+
         Returns:
             The step's :class:`TickResult`.
 
@@ -243,5 +244,5 @@ class ControlledWarehouse:
             self.controller.disable_robots(envs[:, None] & self.uncontrolled[None, :])
 
     def episode_metrics(self) -> dict[str, NDArray[Any]]:
-        """The core's running episode metrics of every env."""
+        """Return the core's running episode metrics of every env."""
         return self.core.episode_metrics()
