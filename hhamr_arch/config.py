@@ -7,7 +7,7 @@ behaviour logic, transition conditions and accomplishment functions, registered 
 :data:`hhamr_arch.fusion.COMPOSITION_FUNCTIONS`). Layout::
 
     name: example                    # optional
-    imports: [hhamr_arch.examples]   # modules that register the behaviours/conditions used
+    imports: [hhamr_arch.basic_behaviours]   # modules that register the behaviours/conditions used
     variables: {v: 0.0, w: 0.0, grip: 0.0}   # actuator variables and their default value
     initial_mission: freight_reception       # optional, default: the first mission
     behaviours:                      # instances: the order is the global behaviour index
@@ -69,7 +69,7 @@ from collections.abc import Callable, Collection, Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import ConfigDict, Field, ValidationError, field_validator
 
 from hhamr_arch.behaviour import BEHAVIOURS, Behaviour, make_behaviour, register_behaviour
 from hhamr_arch.conditions import CONDITIONS, bind_condition, register_condition
@@ -77,7 +77,6 @@ from hhamr_arch.errors import (
     Issue,
     SpecError,
     issues_from_validation_error,
-    loc_to_path,
     nonfinite_issues,
 )
 from hhamr_arch.fatigue import FatigueParams
@@ -251,56 +250,6 @@ class ControllerConfig(_Strict):
     missions: dict[str, MissionEntry]
 
 
-_ALLOWED: dict[type[BaseModel], list[str]] = {}
-
-
-def _fields(model: type[BaseModel]) -> list[str]:
-    if model not in _ALLOWED:
-        _ALLOWED[model] = [f.alias or n for n, f in model.model_fields.items()]
-    return _ALLOWED[model]
-
-
-def _allowed_fields_for(err: ValidationError) -> dict[str, list[str]]:
-    # Map the parent path of every unknown field to the fields allowed there.
-    out: dict[str, list[str]] = {}
-    for e in err.errors():
-        if e["type"] != "extra_forbidden":
-            continue
-        loc = list(e["loc"][:-1])
-        model = _model_at(loc)
-        if model is not None:
-            out[loc_to_path(loc)] = _fields(model)
-    return out
-
-
-def _model_at(loc: list[int | str]) -> type[BaseModel] | None:
-    # The schema is fixed, so the model at a location is found from the field names.
-    n = len(loc)
-    if n == 0:
-        return ControllerConfig
-    section = loc[0]
-    if section == "behaviours":
-        if n == 2:
-            return BehaviourEntry
-        if n == 3 and loc[2] == "fatigue":
-            return FatigueParams
-    if section == "submissions":
-        if n == 2:
-            return SubmissionEntry
-        if n == 3 and loc[2] == "accomplishment":
-            return AccomplishmentEntry
-        if n == 4 and loc[2] == "fatigue":
-            return FatigueParams
-    if section == "missions":
-        if n == 2:
-            return MissionEntry
-        if n == 4 and loc[2] == "states":
-            return StateEntry
-        if n == 4 and loc[2] == "transitions":
-            return TransitionEntry
-    return None
-
-
 def _read_yaml(path: Path) -> Any:
     return load_yaml(path, what="controller config")
 
@@ -334,7 +283,7 @@ def parse_controller_config(data: Any, source: str = "<controller>") -> Controll
         return ControllerConfig.model_validate(data)
     except ValidationError as err:
         raise SpecError(
-            issues_from_validation_error(err, "", _allowed_fields_for(err)), source=source
+            issues_from_validation_error(err, model=ControllerConfig), source=source
         ) from None
 
 

@@ -17,10 +17,10 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal
 
-if TYPE_CHECKING:  # only an annotation: keeps this module (and hhamr_arch.yamlio) light
-    from pydantic import ValidationError
+if TYPE_CHECKING:  # only annotations: keeps this module (and hhamr_arch.yamlio) light
+    from pydantic import BaseModel, ValidationError
 
 __all__ = [
     "Issue",
@@ -170,36 +170,168 @@ def issues_from_validation_error(
     err: ValidationError,
     prefix: str = "",
     allowed_fields: Mapping[str, Sequence[str]] | None = None,
+    *,
+    model: type[BaseModel] | None = None,
+    path_of: Callable[[Sequence[int | str]], str] = loc_to_path,
+    bound_notes: Mapping[str, str] | None = None,
 ) -> list[Issue]:
-    """Translate a pydantic validation error into issues with YAML field paths.
+    """Translate a pydantic validation error into issues: field path, what is wrong, what to do.
+
+    The project's one translator, used by every loader (controller, coordination, scenario,
+    localiser, occupancy and behaviour parameters). Each pydantic error becomes one
+    :class:`Issue`:
+
+    * an unknown field: ``unknown field 'x'; allowed fields are [...]`` (the allowed fields come
+      from ``allowed_fields`` or, when it has no entry, from walking ``model``);
+    * a missing field: ``required field is missing``;
+    * a NaN or infinity: ``must be a finite number, NaN and infinity are not allowed (got nan)``;
+    * anything else: pydantic's message without its ``Value error,`` prefix, followed by the
+      offending value (``(got 5000)``; mappings are not shown, long values are cut at 80
+      characters) and, for a bound, the reason for the bound from ``bound_notes``.
+
+    *Our choice*: validator wrappers (``function-after[...]``) and the tags pydantic adds for a
+    discriminated union (``obstacles.0.rect.size``) are not fields and are left out of the path;
+    a "too short" error on a list whose item is reported invalid on its own is dropped, being a
+    consequence of it.
 
     Args:
         err: The pydantic error.
-        prefix: Path to prepend to every location.
-        allowed_fields: Optional map from a location path (without ``prefix``) to the fields
-            allowed there, used to say which fields exist when an unknown one was given. The
-            key ``""`` is the model root.
+        prefix: Path to prepend to every location (e.g. the YAML section).
+        allowed_fields: Optional map from a location path (without ``prefix``, as ``path_of``
+            renders it) to the fields allowed there; the key ``""`` is the model root.
+        model: The model that was validated; walked to list the allowed fields where
+            ``allowed_fields`` has no entry, and to recognise union tags.
+        path_of: Renders a location as a field path; the YAML notation ``a.b[2].c`` by default
+            (scenario files use their override notation ``a.b.2.c``).
+        bound_notes: Optional map from a field path without list indices (``hall.size``) to
+            why its upper bound is what it is, appended to a "less than" error.
 
     Returns:
-        One issue per pydantic error, located at the field it concerns.
+        One issue per problem, located at the field it concerns.
 
     """
     issues: list[Issue] = []
-    for e in err.errors():
-        loc = [p for p in e["loc"] if not (isinstance(p, str) and p.startswith("function-"))]
-        path = loc_to_path(loc)
-        msg = e["msg"]
-        if e["type"] == "extra_forbidden":
-            parent = loc_to_path(loc[:-1])
-            allowed = (allowed_fields or {}).get(parent)
+    errors = err.errors()
+    locs = [tuple(e["loc"]) for e in errors]
+    for e in errors:
+        raw = tuple(e["loc"])
+        if e["type"] == "too_short" and any(
+            len(o) > len(raw) and o[: len(raw)] == raw for o in locs
+        ):
+            continue  # consequence of an invalid item reported on its own
+        loc, parent_model = _field_loc(model, raw)
+        path = path_of(loc)
+        msg: str = e["msg"]
+        if msg.startswith("Value error, "):
+            msg = msg[len("Value error, ") :]
+        kind = e["type"]
+        if kind == "missing":
+            msg = "required field is missing"
+        elif kind == "extra_forbidden":
+            allowed = (allowed_fields or {}).get(path_of(loc[:-1]))
+            if allowed is None and parent_model is not None:
+                allowed = [f.alias or n for n, f in parent_model.model_fields.items()]
             msg = f"unknown field '{loc[-1]}'"
             if allowed is not None:
                 msg += f"; allowed fields are {sorted(allowed)}"
-        elif e["type"] == "missing":
-            msg = "required field is missing"
-        full = join_path(prefix, path) if prefix else path
-        issues.append(Issue(full, msg))
+        elif kind == "finite_number":
+            msg = f"must be a finite number, NaN and infinity are not allowed (got {e['input']!r})"
+        else:
+            if "input" in e and not isinstance(e["input"], Mapping):
+                shown = repr(e["input"])
+                msg += f" (got {shown[:77] + '...' if len(shown) > 80 else shown})"
+            note = (bound_notes or {}).get(".".join(str(p) for p in loc if isinstance(p, str)))
+            if note and kind in ("less_than_equal", "less_than"):
+                msg += f"; {note}"
+        issues.append(Issue(join_path(prefix, path) if prefix else path, msg))
     return issues
+
+
+def _field_loc(
+    model: type[BaseModel] | None, loc: Sequence[int | str]
+) -> tuple[list[int | str], type[BaseModel] | None]:
+    """Drop the non-field parts of a pydantic location; find the model holding its last part.
+
+    Returns:
+        The location of fields and list indices only, and the model of which its last part is
+        a field (``None`` where the schema is not a model there or ``model`` is not given).
+
+    """
+    parts = [p for p in loc if not (isinstance(p, str) and p.startswith("function-"))]
+    out: list[int | str] = []
+    ann: object = model
+    parent: type[BaseModel] | None = None
+    for part in parts:
+        tagged = _union_member_tagged(ann, part)
+        if tagged is not None:  # a discriminated union's tag: not a field
+            ann = tagged
+            continue
+        parent = _as_model(ann)
+        out.append(part)
+        ann = _step(ann, part)
+    return out, parent
+
+
+def _is_model(ann: object) -> bool:
+    # duck-typed so that this module needs no pydantic import at run time
+    return isinstance(ann, type) and hasattr(ann, "model_fields") and hasattr(ann, "model_validate")
+
+
+def _unwrap(ann: object) -> object:
+    # ``Annotated[T, ...]`` -> ``T``
+    return ann.__origin__ if hasattr(ann, "__metadata__") else ann  # type: ignore[attr-defined]
+
+
+def _as_model(ann: object) -> type[BaseModel] | None:
+    ann = _unwrap(ann)
+    if _is_model(ann):
+        return ann  # type: ignore[return-value]
+    args = [a for a in getattr(ann, "__args__", ()) or () if a is not type(None)]
+    if len(args) == 1 and getattr(ann, "__origin__", None) not in (dict, tuple, list):
+        return _as_model(args[0])
+    return None
+
+
+def _union_member_tagged(ann: object, part: int | str) -> type[BaseModel] | None:
+    """Return the member of a union of models whose ``Literal`` tag equals ``part``, if any."""
+    ann = _unwrap(ann)
+    if not isinstance(part, str) or _as_model(ann) is not None:
+        return None
+    for arg in getattr(ann, "__args__", ()) or ():
+        member = _as_model(arg)
+        if member is None or part in member.model_fields:
+            continue
+        for info in member.model_fields.values():
+            if getattr(info.annotation, "__origin__", None) is Literal and part in getattr(
+                info.annotation, "__args__", ()
+            ):
+                return member
+    return None
+
+
+def _step(ann: object, part: int | str) -> object:
+    """Return the annotation one location part below ``ann`` (``None`` where unknown)."""
+    ann = _unwrap(ann)
+    model = _as_model(ann)
+    if model is not None and isinstance(part, str):
+        info = model.model_fields.get(part)
+        return None if info is None else info.annotation
+    origin = getattr(ann, "__origin__", None)
+    args: tuple[object, ...] = tuple(getattr(ann, "__args__", ()) or ())
+    if origin is dict and len(args) == 2:
+        return args[1]
+    if origin is tuple and len(args) == 2 and args[1] is Ellipsis:
+        return args[0]
+    if origin is tuple and isinstance(part, int) and part < len(args):
+        return args[part]
+    if origin is list and args:
+        return args[0]
+    # A union of alternatives (e.g. ``PlanStateSpec | str``): follow the model alternative.
+    for arg in args:
+        sub = _step(arg, part) if _as_model(arg) is not None else None
+        if sub is not None:
+            return sub
+    return None
 
 
 def nonfinite_issues(

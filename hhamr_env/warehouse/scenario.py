@@ -16,7 +16,7 @@ units (the battery capacity defines the scale; observations report the fraction 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
@@ -30,6 +30,7 @@ from pydantic import (
     model_validator,
 )
 
+from hhamr_arch.errors import issues_from_validation_error
 from hhamr_arch.yamlio import YamlError, load_yaml
 from hhamr_env.warehouse.types import Resource, RobotKind
 
@@ -1114,36 +1115,6 @@ def _apply_override(data: dict[str, Any], key: str, value: Any) -> None:
         raise ScenarioError(f"override {key!r}: cannot set a field inside a plain value")
 
 
-def _allowed_fields(model: type[BaseModel], loc: tuple[Any, ...]) -> list[str] | None:
-    """Walk ``loc`` through the model's fields; return the allowed field names at its parent."""
-    current: Any = model
-    for part in loc[:-1]:
-        if isinstance(part, int):
-            continue
-        fields = getattr(current, "model_fields", None)
-        if fields is None or part not in fields:
-            if isinstance(current, type) and issubclass(current, BaseModel):
-                return None
-            # dict[str, Model]: keys are free, the value is the model
-            continue
-        ann = fields[part].annotation
-        current = _model_in(ann)
-        if current is None:
-            return None
-    fields = getattr(current, "model_fields", None)
-    return sorted(fields) if fields else None
-
-
-def _model_in(ann: Any) -> type[BaseModel] | None:
-    if isinstance(ann, type) and issubclass(ann, BaseModel):
-        return ann
-    for arg in getattr(ann, "__args__", ()) or ():
-        found = _model_in(arg)
-        if found is not None:
-            return found
-    return None
-
-
 #: Why the library-wide upper bounds are what they are, added to "too large" errors.
 _BOUND_NOTES: dict[str, str] = {
     "hall.size": f"hall sides are limited to {MAX_HALL_SIZE:g} m (1 km); use metres",
@@ -1157,38 +1128,24 @@ _BOUND_NOTES: dict[str, str] = {
 def format_validation_error(
     exc: ValidationError, source: str, overrides: Mapping[str, Any] | None = None
 ) -> str:
-    """Render a pydantic error as one line per problem: ``field.path: message``."""
+    """Render a pydantic error as one line per problem: ``field.path: message``.
+
+    The messages are those of the project's one translator
+    (:func:`hhamr_arch.errors.issues_from_validation_error`); paths are written in the override
+    notation (``docks.0.capacity``) that :func:`load_scenario` accepts.
+    """
     head = f"invalid scenario {source!r}"
     if overrides:
         head += " with overrides " + ", ".join(f"{k}={v!r}" for k, v in overrides.items())
-    lines = [head + ":"]
-    for err in exc.errors():
-        loc = tuple(err.get("loc", ()))
-        # Discriminated unions add the tag to the path; drop it for readability.
-        path = ".".join(str(p) for p in loc if p not in ("rect", "circle"))
-        msg = err.get("msg", "invalid")
-        if msg.startswith("Value error, "):
-            msg = msg[len("Value error, ") :]
-        if not path:
-            # Cross-reference checks name their own field path at the start of the message.
-            lines.append(f"  - {msg}")
-            continue
-        if err.get("type") == "extra_forbidden":
-            allowed = _allowed_fields(Scenario, loc)
-            msg = "unknown field" + (f"; allowed fields here: {allowed}" if allowed else "")
-        elif err.get("type") == "missing":
-            msg = "required field is missing"
-        elif err.get("type") == "finite_number":
-            got = err.get("input")
-            msg = f"must be a finite number, NaN and infinity are not allowed (got {got!r})"
-        else:
-            if "input" in err and not isinstance(err["input"], (dict, list)):
-                msg += f" (got {err['input']!r})"
-            note = _BOUND_NOTES.get(".".join(str(p) for p in loc if not isinstance(p, int)))
-            if note and err.get("type") in ("less_than_equal", "less_than"):
-                msg += f"; {note}"
-        lines.append(f"  - {path}: {msg}")
-    return "\n".join(lines)
+    issues = issues_from_validation_error(
+        exc, model=Scenario, path_of=_dotted, bound_notes=_BOUND_NOTES
+    )
+    # cross-reference checks (no path) name their own field path at the start of the message
+    return "\n".join([head + ":"] + [f"  - {issue}" for issue in issues])
+
+
+def _dotted(loc: Sequence[int | str]) -> str:
+    return ".".join(str(p) for p in loc)
 
 
 def load_scenario(name_or_path: str | Path | Scenario = "factory-4", **overrides: Any) -> Scenario:

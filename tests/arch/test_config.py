@@ -14,7 +14,7 @@ import yaml
 
 from hhamr_arch.config import load_controller, load_controller_config
 from hhamr_arch.errors import SpecError
-from hhamr_arch.examples import example_controller_path
+from hhamr_arch.demo import example_controller_path
 from tests.arch import stubs  # noqa: F401  (registers the stub behaviours)
 
 BASE: dict[str, Any] = {
@@ -268,7 +268,7 @@ CASES: list[tuple[str, Any, str]] = [
                 fatigue={"a": {"rise_time": 2.0, "fatigue_time": 1.0}}
             )
         ),
-        r"submissions\.s1\.fatigue\.a: Value error, fatigue_time \(1\.0\) must be >= rise_time "
+        r"submissions\.s1\.fatigue\.a: fatigue_time \(1\.0\) must be >= rise_time "
         r"\(2\.0\)",
     ),
     (

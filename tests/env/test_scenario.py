@@ -99,8 +99,8 @@ def test_override_errors_name_field_and_allowed() -> None:
         ({"dispatch.0.name": "box_A"}, r"dispatch.0.name: 'box_A' already used by boxes.0"),
         (
             {"dispatch.0.colour": "red"},
-            r"dispatch.0.colour: unknown field; allowed fields here: \['body', 'drop_point', "
-            r"'facing_deg', 'name'\]",
+            r"dispatch.0.colour: unknown field 'colour'; allowed fields are "
+            r"\['body', 'drop_point', 'facing_deg', 'name'\]",
         ),
         ({"dispatch.0.facing_deg": None}, r"dispatch.0.facing_deg: Input should be a valid number"),
         ({"rewards.dispatch": "lots"}, r"rewards.dispatch: Input should be a valid number"),

@@ -115,7 +115,9 @@ def test_planner_values_that_cannot_work_are_config_errors(tmp_path: Path) -> No
     f, text = _build_with(
         tmp_path / "a", "baseline.yaml", _once("lookahead: 1.0", "lookahead: 1e300")
     )
-    assert text == f"{f}: planner.lookahead: Input should be less than or equal to 1000"
+    assert text == (
+        f"{f}: planner.lookahead: Input should be less than or equal to 1000 (got '1e300')"
+    )
     f, text = _build_with(tmp_path / "b", "baseline.yaml", _once("margin: 0.04", "margin: 5.0"))
     assert text.startswith(f"{f}: planner: no free cell is left after inflating the map")
     edit = _once("staging_distance: 0.3", "staging_distance: 50.0")
