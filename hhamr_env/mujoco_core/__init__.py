@@ -8,6 +8,7 @@ See docs/mujoco.md for what is modelled and what differs from the 2D core.
 
 from __future__ import annotations
 
+from hhamr_env.mujoco_core.core import MujocoCore
 from hhamr_env.mujoco_core.model import ROBOT_BODY_DEFAULTS, BodyDefaults, build_model
 
-__all__ = ["ROBOT_BODY_DEFAULTS", "BodyDefaults", "build_model"]
+__all__ = ["ROBOT_BODY_DEFAULTS", "BodyDefaults", "MujocoCore", "build_model"]

@@ -34,6 +34,7 @@ from hhamr_env.warehouse.world import CoreParams
 
 __all__ = [
     "FREIGHT_MASS",
+    "RAY_OFFSET",
     "ROBOT_BODY_DEFAULTS",
     "TIMESTEP",
     "WALL_HEIGHT",
@@ -50,6 +51,9 @@ WALL_HEIGHT = 0.5
 TIMESTEP = 0.005
 #: Mass of one freight item (kg). Our choice until freight types carry a mass.
 FREIGHT_MASS = 1.0
+#: Rangefinder sites sit this far outside the chassis (m) so that a ray never starts inside
+#: it; the core adds it back, so that readings are from the body surface as in the 2D core.
+RAY_OFFSET = 1e-4
 #: Contact bit of the floor and the running gear (wheels, casters).
 _FLOOR_BIT = 1
 #: Contact bit of chassis and static obstacles (what the bumper feels).
@@ -344,7 +348,7 @@ def build_model(sc: Scenario, params: CoreParams, width: float, height: float) -
             sname = f"robot_{i}_ray_{k}"
             body.add_site(
                 name=sname,
-                pos=[(r + 1e-4) * math.cos(a), (r + 1e-4) * math.sin(a), chassis_z],
+                pos=[(r + RAY_OFFSET) * math.cos(a), (r + RAY_OFFSET) * math.sin(a), chassis_z],
                 quat=_ray_quat(a),
             )
             sen = spec.add_sensor(

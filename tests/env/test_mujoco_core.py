@@ -1,0 +1,146 @@
+"""The MuJoCo core behind the batched-core protocol: API checks, determinism, parity with 2D.
+
+Episodes are short (tens of control steps, 20 physics substeps each) so that the file runs in
+a few seconds.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+from pettingzoo.test import parallel_api_test
+
+from hhamr_env.mujoco_core import MujocoCore, build_model
+from hhamr_env.warehouse.core import WarehouseCore
+from hhamr_env.warehouse.env import WarehouseParallelEnv
+from hhamr_env.warehouse.protocol import BatchedCore
+from hhamr_env.warehouse.scenario import load_scenario
+from hhamr_env.warehouse.world import build_map, build_params
+from tests.env.helpers import FixedWorld
+
+#: Four robots side by side in the free lane along the bottom wall of factory-4, heading east.
+LANE = [(1.0, 0.9, 0.0), (2.0, 0.9, 0.0), (3.0, 0.9, 0.0), (4.0, 0.9, 0.0)]
+
+
+def _rollout(core: BatchedCore, steps: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    obs = [core.reset(seed=seed)]
+    rew = []
+    for _ in range(steps):
+        res = core.step(rng.uniform(-1, 1, (core.n_envs, core.n_robots, 3)))
+        obs.append(res.obs)
+        rew.append(res.rewards)
+    return np.stack(obs), np.stack(rew)
+
+
+def test_mujoco_core_satisfies_the_protocol_and_builds_every_rangefinder() -> None:
+    core = MujocoCore("factory-4", 2, seed=0)
+    assert isinstance(core, BatchedCore)
+    sc = load_scenario("hetero-6")
+    wmap = build_map(sc)
+    wm = build_model(sc, build_params(sc, wmap), wmap.width, wmap.height)
+    n_rays = sum(
+        (s.ir_ring.count if s.ir_ring else 0) + (s.laser.count if s.laser else 0)
+        for s in (sc.robot_types[t] for t in sc.robot_types_of_team())
+    )
+    rf = wm.model.sensor_type == mujoco.mjtSensor.mjSENS_RANGEFINDER
+    assert rf.sum() == n_rays and (wm.model.sensor_intprm[rf, 0] == 1).all()
+
+
+def test_parallel_env_on_the_mujoco_core_passes_pettingzoo_parallel_api_test() -> None:
+    penv = WarehouseParallelEnv("factory-4", max_cycles=15, core_factory=MujocoCore)
+    assert isinstance(penv.core, MujocoCore)
+    parallel_api_test(penv, num_cycles=20)
+
+
+def test_same_seed_gives_identical_trajectories_and_the_2d_core_s_first_world() -> None:
+    a_obs, a_rew = _rollout(MujocoCore("factory-4", 2, max_cycles=40), 12, seed=3)
+    b_obs, b_rew = _rollout(MujocoCore("factory-4", 2, max_cycles=40), 12, seed=3)
+    assert np.array_equal(a_obs, b_obs) and np.array_equal(a_rew, b_rew)
+    c_obs, _ = _rollout(MujocoCore("factory-4", 2, max_cycles=40), 12, seed=4)
+    assert not np.array_equal(a_obs[1:], c_obs[1:])
+    # one seed, one world: the first observation (rays, landmarks, noise) equals the 2D core's
+    two_d = WarehouseCore("factory-4", 2).reset(seed=3)
+    assert np.allclose(a_obs[0], two_d, atol=1e-5)
+
+
+def test_random_run_keeps_freight_conserved_finite_and_in_bounds() -> None:
+    core = MujocoCore("factory-4", 2, max_cycles=25)
+    core.reset(seed=5)
+    rng = np.random.default_rng(5)
+    lo, hi = core.layout.low, core.layout.high
+    for _ in range(40):  # crosses an auto-reset
+        res = core.step(rng.uniform(-1, 1, (2, core.n_robots, 3)))
+        assert np.isfinite(res.obs).all() and np.isfinite(res.rewards).all()
+        assert ((res.obs >= lo - 1e-6) & (res.obs <= hi + 1e-6)).all()
+        b = core.freight_balance()
+        kept = b["waiting"] + b["carried"] + b["in_boxes"] + b["dispatched"] + b["misdelivered"]
+        assert np.array_equal(b["arrived"], kept)
+        assert np.isfinite(core.state()).all() and core.state().shape == (2, core.state_dim)
+
+
+def test_pick_welds_the_freight_to_the_deck_and_a_drop_parks_it() -> None:
+    # robot 0 at the dock's pick point, robot 1 at box 0's drop point (the box holds 2 items)
+    world = FixedWorld(
+        [(0.8, 4.0, 180.0), (9.2, 1.5, 0.0), (3.0, 0.9, 0.0), (4.0, 0.9, 0.0)],
+        queue=[[0]],
+        max_queue=8,
+        stock=[[2, 0, 0], [0, 0, 0], [0, 0, 0]],
+    )
+    core = MujocoCore("factory-4", 1, generator=world, max_cycles=50)
+    core.reset(seed=0)
+    grip = np.zeros((1, 4, 3))
+    grip[0, :2, 2] = 1.0
+    res = core.step(grip)
+    assert res.events.picked[0, 0] == 1 and res.events.retrieved[0, 1] == 1
+    dat, wm = core.datas[0], core.wm
+    assert dat.eq_active[wm.weld[:2]].all() and not dat.eq_active[wm.weld[2:]].any()
+    back = np.zeros((1, 4, 3))
+    back[0, 0] = [-1.0, 0.0, 1.0]  # robot 0 backs out with its freight
+    back[0, 1, 2] = -1.0  # robot 1 opens at the box: the item goes back in (a relocation)
+    res = core.step(back)
+    assert res.events.delivered[0, 1] == 1 and core.load[0, 1] == -1
+    assert not dat.eq_active[wm.weld[1]]
+    f1 = wm.freight_qpos[1]
+    assert np.allclose(dat.qpos[f1 : f1 + 3], wm.park[1])
+    for _ in range(10):
+        core.step(back)
+    # the welded freight rides on robot 0's deck (within 1 cm)
+    a, f0 = wm.robot_qpos[0], wm.freight_qpos[0]
+    deck = np.zeros(3)
+    mujoco.mju_rotVecQuat(deck, wm.deck[0], dat.qpos[a + 3 : a + 7])
+    assert np.linalg.norm(dat.qpos[f0 : f0 + 3] - (dat.qpos[a : a + 3] + deck)) < 0.01
+    assert core.load[0, 0] == 0 and core.true_pose[0, 0, 0] > 0.9
+    assert core.freight_balance()["carried"][0] == 1
+
+
+@pytest.mark.parametrize(("v", "w"), [(1.0, 0.0), (0.0, 1.0)])
+def test_straight_line_and_turn_in_place_match_the_2d_core(v: float, w: float) -> None:
+    """3 s of motion and 1 s of braking end within 1 cm and 3 deg of the 2D core's pose.
+
+    Both cores ramp the command through the same acceleration limits. Braking to a stop
+    cancels the wheel servos' lag (it delays the start and the stop alike), which left alone
+    is ~19 ms, i.e. ~8 mm at 0.4 m/s and ~2.7 deg at 2.5 rad/s. What remains is the tyres'
+    creep under the compliant contacts while accelerating: ~2 mm on the straight, ~1.6 deg
+    after 7.5 rad of turning on the spot (measured), hence 1 cm and 3 deg.
+    """
+    cores = [
+        cls("factory-4", 1, generator=FixedWorld(LANE, max_queue=8), max_cycles=100)
+        for cls in (WarehouseCore, MujocoCore)
+    ]
+    go = np.zeros((1, 4, 3))
+    go[..., 0], go[..., 1] = v, w
+    for c in cores:
+        c.reset(seed=0)
+        for k in range(40):
+            c.step(go if k < 30 else np.zeros_like(go))
+    p2, pm = cores[0].true_pose[0], cores[1].true_pose[0]
+    assert np.abs(pm[:, :2] - p2[:, :2]).max() < 0.01
+    dth = np.abs(np.remainder(pm[:, 2] - p2[:, 2] + math.pi, 2 * math.pi) - math.pi)
+    assert dth.max() < math.radians(3.0)
+    start = np.array(LANE)
+    moved = np.abs(p2[:, 0] - start[:, 0]).max() + np.abs(p2[:, 2] - start[:, 2]).max()
+    assert moved > 0.5  # the scripted motion really happened
