@@ -1,20 +1,7 @@
-"""YAML presets shipped with hhamr (scenarios, controllers, training, evaluation).
+"""YAML presets shipped with hhamr: scenarios, controllers, training and evaluation presets.
 
-The folder is a package only so that the YAML files install with the wheel;
-use :func:`config_path` to find a shipped file.
+The folder installs as the data package ``hhamr_configs`` (``setup.py`` maps it; no generic
+top-level ``configs`` module lands in site-packages). Find a shipped file with
+:func:`hhamr_arch.util.shipped.shipped_yaml` (a name or a path, with an error listing the
+shipped names) or :func:`hhamr_arch.util.shipped.shipped_path`.
 """
-
-from __future__ import annotations
-
-from importlib.resources import files
-from pathlib import Path
-
-
-def config_root() -> Path:
-    """Return the folder holding the shipped YAML presets."""
-    return Path(str(files(__name__)))
-
-
-def config_path(*parts: str) -> Path:
-    """Return the path of a shipped preset, e.g. ``config_path("scenarios", "factory-4.yaml")``."""
-    return config_root().joinpath(*parts)

@@ -267,9 +267,9 @@ def example_controller_path(name: str = "patrol") -> Path:
         The YAML path.
 
     """
-    import configs
+    from hhamr_arch.util.shipped import shipped_path
 
-    return Path(configs.__file__).parent / "controllers" / "examples" / f"{name}.yaml"
+    return shipped_path("controllers", "examples", f"{name}.yaml")
 
 
 def _percepts(

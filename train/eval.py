@@ -568,20 +568,9 @@ def resolve_preset_path(path: str | os.PathLike[str]) -> Path:
         EvalConfigError: If neither exists (the message lists the shipped presets).
 
     """
-    from configs import config_path
+    from hhamr_arch.util.shipped import shipped_yaml
 
-    p = Path(path)
-    if p.is_file():
-        return p
-    name = p.name if p.suffix in (".yaml", ".yml") else f"{p.name}.yaml"
-    shipped = config_path("eval", name)
-    if shipped.is_file():
-        return shipped
-    known = sorted(q.stem for q in config_path("eval").glob("*.yaml"))
-    raise EvalConfigError(
-        f"preset file {str(path)!r} not found; shipped presets: {', '.join(known) or 'none'} "
-        f"(configs/eval/)"
-    )
+    return shipped_yaml(Path(path), "eval", what="eval preset", error=EvalConfigError)
 
 
 def load_preset(path: str | os.PathLike[str]) -> EvalPreset:

@@ -192,19 +192,9 @@ def resolve_config_path(path: str | Path) -> Path:
         TrainConfigError: If neither exists (lists the shipped configs).
 
     """
-    from configs import config_path
+    from hhamr_arch.util.shipped import shipped_yaml
 
-    p = Path(path)
-    if p.is_file():
-        return p
-    shipped = config_path("train", p.name if p.suffix else f"{p.name}.yaml")
-    if shipped.is_file():
-        return shipped
-    names = sorted(q.stem for q in config_path("train").glob("*.yaml"))
-    raise TrainConfigError(
-        f"train config {str(path)!r} not found; give a YAML path or a shipped config: "
-        f"{', '.join(names)}"
-    )
+    return shipped_yaml(path, "train", what="train config", error=TrainConfigError)
 
 
 def load_train_config(path: str | Path) -> TrainConfig:
@@ -527,11 +517,11 @@ def _callbacks(cfg: TrainConfig, kind: TrainKind, folder: Path, slots: int, venv
 
 def _copy_controller_config(cfg: TrainConfig, dest: Path) -> None:
     """Copy the baseline controller config (and the files it names) into ``dest``."""
-    from configs import config_path
+    from hhamr_arch.util.shipped import shipped_path
     from policies.baseline.controller import BaselineConfig
 
     src = Path(cfg.controller.config) if cfg.controller.config else None
-    src = src or config_path("controllers", "baseline.yaml")
+    src = src or shipped_path("controllers", "baseline.yaml")
     from hhamr_arch.yamlio import load_yaml
 
     data = dict(load_yaml(src, what="controller config", mapping=True))

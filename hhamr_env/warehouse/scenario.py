@@ -31,6 +31,7 @@ from pydantic import (
 )
 
 from hhamr_arch.errors import issues_from_validation_error
+from hhamr_arch.util.shipped import shipped_names, shipped_path, shipped_yaml
 from hhamr_arch.yamlio import YamlError, load_yaml
 from hhamr_env.warehouse.types import Resource, RobotKind
 
@@ -1049,14 +1050,12 @@ ALIASES: dict[str, str] = {
 
 def scenario_dir() -> Path:
     """Return the folder of the shipped scenario presets (``configs/scenarios``)."""
-    from configs import config_path
-
-    return config_path("scenarios")
+    return shipped_path("scenarios")
 
 
 def scenarios() -> list[str]:
     """Return the names of the shipped scenario presets, sorted."""
-    return sorted(p.stem for p in scenario_dir().glob("*.yaml"))
+    return shipped_names("scenarios")
 
 
 def scenario_path(name_or_path: str | Path) -> Path:
@@ -1069,18 +1068,7 @@ def scenario_path(name_or_path: str | Path) -> Path:
         ScenarioError: If it is neither a known preset nor an existing file.
 
     """
-    p = Path(name_or_path)
-    if p.suffix in (".yaml", ".yml") or p.exists():
-        if not p.exists():
-            raise ScenarioError(f"scenario file {str(p)!r} does not exist")
-        return p
-    candidate = scenario_dir() / f"{name_or_path}.yaml"
-    if candidate.exists():
-        return candidate
-    raise ScenarioError(
-        f"unknown scenario {str(name_or_path)!r}; known scenarios: {scenarios()} "
-        "(or pass the path of a .yaml file)"
-    )
+    return shipped_yaml(name_or_path, "scenarios", error=ScenarioError)
 
 
 def _apply_override(data: dict[str, Any], key: str, value: Any) -> None:

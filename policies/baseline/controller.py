@@ -45,7 +45,6 @@ import numpy as np
 from numpy.typing import NDArray
 from pydantic import Field, ValidationError
 
-from configs import config_path
 from hhamr_arch.config import build_behaviour_system, parse_controller_config
 from hhamr_arch.coordination import (
     N_MESSAGE_FIELDS,
@@ -61,6 +60,7 @@ from hhamr_arch.modules import MapGeometry, OccupancyGrid, SitePlanner, make_loc
 from hhamr_arch.modules.localisation import SensorNoise
 from hhamr_arch.util.arrays import FloatArray
 from hhamr_arch.util.models import StrictFiniteMutableModel
+from hhamr_arch.util.shipped import shipped_path
 from hhamr_arch.yamlio import load_yaml
 from policies.base import Controller
 from policies.baseline.perception import (
@@ -159,7 +159,7 @@ def load_baseline_config(
         SpecError: Naming the file and the field when the config is invalid.
 
     """
-    p = Path(path) if path is not None else config_path("controllers", "baseline.yaml")
+    p = Path(path) if path is not None else shipped_path("controllers", "baseline.yaml")
     data = dict(load_yaml(p, what="controller config", mapping=True))
     data.update(overrides)
     issues = nonfinite_issues(data)
@@ -317,7 +317,7 @@ class BaselineController(Controller):
         super().__init__(sc, n_envs)
         cfg, folder = load_baseline_config(config, **overrides)
         cfg_file = str(
-            config if config is not None else config_path("controllers", "baseline.yaml")
+            config if config is not None else shipped_path("controllers", "baseline.yaml")
         )
         self.config = cfg
         self.dt = float(sc.control.dt)

@@ -125,9 +125,9 @@ def test_shipped_files_read_exactly_as_with_yaml_safe_load() -> None:
     # trajectories on the shipped configs stay the same
     import yaml
 
-    from configs import config_path
+    from hhamr_arch.util.shipped import shipped_path
 
-    files = sorted(Path(config_path("scenarios")).parent.rglob("*.yaml"))
+    files = sorted(Path(shipped_path("scenarios")).parent.rglob("*.yaml"))
     assert len(files) > 10
     for f in files:
         assert load_yaml(f, allow_empty=True) == yaml.safe_load(f.read_text(encoding="utf-8")), f

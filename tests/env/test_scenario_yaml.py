@@ -7,12 +7,12 @@ from pathlib import Path
 import pytest
 
 import hhamr_env
-from configs import config_path
+from hhamr_arch.util.shipped import shipped_path
 from hhamr_env.warehouse.scenario import ScenarioError
 
 
 def test_a_second_robots_block_is_refused_with_its_line(tmp_path: Path) -> None:
-    text = (config_path("scenarios") / "tiny.yaml").read_text()
+    text = (shipped_path("scenarios") / "tiny.yaml").read_text()
     first = next(i for i, ln in enumerate(text.splitlines(), 1) if ln.startswith("robots:"))
     p = tmp_path / "two-teams.yaml"
     p.write_text(text + "\nrobots: {count: 1}\n")

@@ -22,12 +22,12 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import hhamr_env
-from configs import config_path
 from hhamr_arch.errors import SpecError
+from hhamr_arch.util.shipped import shipped_path
 from policies.baseline import BaselineController
 from policies.baseline.perception import PERCEPT_NAMES, SITE_ROLES
 
-CONTROLLERS = config_path("controllers")
+CONTROLLERS = shipped_path("controllers")
 SCENARIO = hhamr_env.load_scenario("tiny")
 
 

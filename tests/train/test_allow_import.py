@@ -10,8 +10,8 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-from configs import config_path
 from hhamr_arch import config as config_mod
+from hhamr_arch.util.shipped import shipped_path
 from train.cli import app
 
 FIXTURE = "tests.arch.fixture_imports"
@@ -23,7 +23,7 @@ def controller(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     monkeypatch.delenv(config_mod.ALLOW_IMPORTS_ENV, raising=False)
     sys.modules.pop(FIXTURE, None)
     folder = tmp_path / "controllers"
-    shutil.copytree(config_path("controllers"), folder)
+    shutil.copytree(shipped_path("controllers"), folder)
     beh = folder / "baseline" / "behaviours.yaml"
     old = "imports: [hhamr_arch.examples, policies.baseline.behaviours]"
     assert old in beh.read_text()

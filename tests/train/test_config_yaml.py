@@ -6,13 +6,13 @@ from pathlib import Path
 
 import pytest
 
-from configs import config_path
+from hhamr_arch.util.shipped import shipped_path
 from train.eval import EvalConfigError, load_preset
 from train.train import TrainConfigError, load_train_config
 
 
 def _train_text() -> str:
-    return (config_path("train") / "tiny-motivation.yaml").read_text()
+    return (shipped_path("train") / "tiny-motivation.yaml").read_text()
 
 
 def test_train_config_duplicate_key_is_refused_with_line(tmp_path: Path) -> None:
@@ -25,7 +25,7 @@ def test_train_config_duplicate_key_is_refused_with_line(tmp_path: Path) -> None
 
 
 def test_train_config_refuses_non_finite_numbers(tmp_path: Path) -> None:
-    load_train_config(config_path("train") / "tiny-motivation.yaml")  # the shipped one is fine
+    load_train_config(shipped_path("train") / "tiny-motivation.yaml")  # the shipped one is fine
     p = tmp_path / "t.yaml"
     text = _train_text()
     assert "\nseed: " in text
@@ -37,7 +37,7 @@ def test_train_config_refuses_non_finite_numbers(tmp_path: Path) -> None:
 def test_train_schema_refuses_inf_from_python() -> None:
     from train.train import TrainConfig
 
-    cfg = load_train_config(config_path("train") / "tiny-motivation.yaml")
+    cfg = load_train_config(shipped_path("train") / "tiny-motivation.yaml")
     data = cfg.model_dump()
     section = next(
         k
@@ -51,7 +51,7 @@ def test_train_schema_refuses_inf_from_python() -> None:
 
 
 def test_eval_preset_duplicate_key_and_non_finite(tmp_path: Path) -> None:
-    shipped = config_path("eval") / "ablations.yaml"
+    shipped = shipped_path("eval") / "ablations.yaml"
     load_preset(shipped)
     p = tmp_path / "e.yaml"
     p.write_text(shipped.read_text() + "\ncontrollers: []\n")

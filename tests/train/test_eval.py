@@ -143,7 +143,7 @@ def test_bad_presets_name_the_field(tmp_path: Path, doc: object, match: str) -> 
 
 
 def test_missing_preset_lists_shipped_ones() -> None:
-    with pytest.raises(EvalConfigError, match=r"shipped presets: .*ablations"):
+    with pytest.raises(EvalConfigError, match=r"known eval presets: .*ablations"):
         ev.load_preset("no-such-preset.yaml")
 
 

@@ -120,9 +120,9 @@ def test_eval_with_baseline_and_a_run_folder_writes_a_report(runs, tmp_path):
 
 
 def _write(tmp_path: Path, **changes) -> Path:
-    from configs import config_path
+    from hhamr_arch.util.shipped import shipped_path
 
-    base = yaml.safe_load(config_path("train", "tiny-motivation.yaml").read_text())
+    base = yaml.safe_load(shipped_path("train", "tiny-motivation.yaml").read_text())
     for k, v in changes.items():
         base[k] = v
     p = tmp_path / "bad.yaml"

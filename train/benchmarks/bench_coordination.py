@@ -30,7 +30,6 @@ from collections.abc import Callable
 
 import numpy as np
 
-from configs import config_path
 from hhamr_arch.coordination import (
     N_MESSAGE_FIELDS,
     CommunicationChannel,
@@ -39,8 +38,9 @@ from hhamr_arch.coordination import (
     load_coordination_config,
     make_messages,
 )
+from hhamr_arch.util.shipped import shipped_path
 
-CONFIG = config_path("controllers", "coordination")
+CONFIG = shipped_path("controllers", "coordination")
 TEAM = [RobotSpec("kertrolbot", ("gripper", "rangefinder"))] * 4
 DT = 0.1
 
