@@ -69,14 +69,14 @@ class Controller(ABC):
         self.reset(obs, start_pose=start_pose)
 
     @abstractmethod
-    def act(
-        self, obs: NDArray[np.float32], time: float | NDArray[np.float64]
-    ) -> NDArray[np.float32]:
+    def act(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:
         """Return ``(n_envs, n_robots, 3)`` actions in ``[-1, 1]`` for the observations.
+
+        A controller that needs the time keeps its own clock (one control period per call,
+        reset by :meth:`reset`), as :class:`~policies.baseline.BaselineController` does.
 
         Args:
             obs: ``(n_envs, n_robots, obs_dim)`` observations.
-            time: Simulation time in seconds (scalar, or ``(n_envs,)`` per env).
 
         """
 
@@ -102,7 +102,7 @@ class RandomController(Controller):
     def reset_envs(self, mask, obs, start_pose=None):  # type: ignore[no-untyped-def]
         """Nothing to do: the controller keeps no per-env state."""
 
-    def act(self, obs, time):  # type: ignore[no-untyped-def]
+    def act(self, obs):  # type: ignore[no-untyped-def]
         """Draw actions uniformly in ``[-1, 1]``."""
         return self._rng.uniform(-1.0, 1.0, size=(*obs.shape[:2], 3)).astype(np.float32)
 
@@ -118,7 +118,7 @@ class IdleController(Controller):
     def reset_envs(self, mask, obs, start_pose=None):  # type: ignore[no-untyped-def]
         """Nothing to reset."""
 
-    def act(self, obs, time):  # type: ignore[no-untyped-def]
+    def act(self, obs):  # type: ignore[no-untyped-def]
         """Zero velocities, gripper open."""
         a = np.zeros((*obs.shape[:2], 3), dtype=np.float32)
         a[..., 2] = -1.0

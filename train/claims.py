@@ -115,12 +115,10 @@ def run_condition(
     reception = ctl.system.mission_id["freight_reception"]
     rec_before = np.zeros(seeds, dtype=np.int64)
     rec_after = np.zeros(seeds, dtype=np.int64)
-    nav = np.array([n.startswith("go_to_") for n in ctl.system.submission_names])
+    nav = ctl.navigating_submissions
     window = round(60.0 / core.dt)
     # no progress: path length left to the active site role vs 10 s earlier
-    role_of = [
-        n[len("go_to_") :] if n.startswith("go_to_") else "" for n in ctl.system.submission_names
-    ]
+    role_of = [site or "" for site in ctl.submission_sites]
     lag = round(10.0 / core.dt)
     hist_d = np.full((lag, seeds, core.n_robots), np.nan)
     hist_s = np.full((lag, seeds, core.n_robots), -1, dtype=np.int64)
@@ -144,7 +142,7 @@ def run_condition(
                 fail_at[now] = t
         pose = core.true_pose.copy()
         alive = core.alive.copy()
-        action = ctl.act(obs, t * core.dt)
+        action = ctl.act(obs)
         rec.before_step(pose, alive, ctl.diagnostics())
         sub = ctl.system.sub
         remaining = np.full((seeds, core.n_robots), np.nan)

@@ -472,7 +472,7 @@ def _resolve(spec: ControllerSpec, scenario: Any, trust: bool = False) -> Callab
     try:
         obs = core.reset(seed=0)
         ctrl.reset(obs, seed=controller_seed(0), start_pose=core.start_pose_estimate.copy())
-        core.step(ctrl.act(obs, 0.0))
+        core.step(ctrl.act(obs))
     except Exception as exc:
         raise EvalConfigError(
             f"controller spec {spec.label!r}: {spec.spec!r} fails on its first step: "
@@ -844,12 +844,11 @@ def run_controller(
     # freight offered at each dock per step: admitted into the queue + rejected (queue full)
     arrivals = np.zeros((steps, e, core.n_docks), dtype=np.int64)
     phase = np.zeros((steps, e), dtype=np.int64)
-    dt = core.dt
     true_pose, alive, velocity = core.true_pose, core.alive, core.velocity
     t0 = time.perf_counter()
     pending = 0
     for t in range(steps):
-        action = ctrl.act(obs, t * dt)
+        action = ctrl.act(obs)
         rec.before_step(true_pose, alive, ctrl.diagnostics())
         res = core.step(action)
         obs = res.obs

@@ -127,7 +127,7 @@ class ConditionResult:
 
 
 def _variant_kwargs(variant: str, tmp: Path) -> dict[str, Any]:
-    """Controller keyword arguments of a variant (BaselineConfig overrides)."""
+    """Return the controller keyword arguments of a variant (BaselineConfig overrides)."""
     from hhamr_arch.yamlio import load_yaml
     from policies.baseline.controller import load_baseline_config
 
@@ -202,7 +202,7 @@ def run_condition(
     ctl.reset(obs, seed=seed, start_pose=core.start_pose_estimate.copy())
     rec = MetricsRecorder(episodes, core.n_robots, core.dt, max_steps=steps)
     rec.reset()
-    nav = np.array([n.startswith("go_to_") for n in ctl.system.submission_names])
+    nav = ctl.navigating_submissions
     half = steps // 2
     killed = np.zeros(episodes, dtype=bool)
     killed_at = np.full(episodes, math.nan)
@@ -223,7 +223,7 @@ def run_condition(
             alive[killed, kill_robot] = False
         bat = np.where(alive, core.battery_fraction, np.inf).min(axis=1)
         np.minimum(lowest, bat, out=lowest)
-        action = ctl.act(obs, t * core.dt)
+        action = ctl.act(obs)
         rec.before_step(core.true_pose.copy(), core.alive.copy(), ctl.diagnostics())
         res = core.step(action)
         obs = res.obs
@@ -270,7 +270,7 @@ def _summary(r: ConditionResult) -> dict[str, Any]:
 
 
 def markdown_table(results: Sequence[ConditionResult], command: str) -> str:
-    """The fault-tolerance table in markdown."""
+    """Render the fault-tolerance table in markdown."""
     rows = [_summary(r) for r in results]
     n = rows[0]["episodes"] if rows else 0
     minutes = rows[0]["minutes"] if rows else 0

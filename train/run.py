@@ -13,7 +13,7 @@ auto-reset) reset with seed ``seed + i``, and a freshly built controller seeded 
 start pose the fleet manager gives each robot). So an episode's result does not depend on how
 many episodes were asked for or which came before it (a migration or any state a controller
 keeps across resets cannot leak): episode 2 of a run from seed 0 is episode 1 of a run from
-seed 1. Per step the loop does ``actions = controller.act(obs, t)``, ``core.step(actions)``
+seed 1. Per step the loop does ``actions = controller.act(obs)``, ``core.step(actions)``
 and copies a few arrays for the metrics (:mod:`train.metrics`).
 
 Optional hooks, all duck-typed so that any :class:`~policies.base.Controller` works:
@@ -827,7 +827,7 @@ def _episode(
         while next_kill < len(failures) and now >= failures[next_kill].time - 1e-9:
             _kill(core, ctrl, failures[next_kill].robot)
             next_kill += 1
-        actions = act(obs, now)
+        actions = act(obs)
         before(true_pose, alive, diagnostics())
         res = step(actions)
         obs = res.obs

@@ -2,7 +2,7 @@
 
 Displacement to site (``seek_goal``), environment object collision avoiding
 (``avoid_obstacle``), ``wander``, ``stop`` and ``set_gripper`` come from
-:mod:`hhamr_arch.examples`; this module adds the non-goal-oriented landmark following of
+:mod:`hhamr_arch.basic_behaviours`; this module adds the non-goal-oriented landmark following of
 paper section 3.5 and the docking behaviours the submissions of section 5.4 need (heading
 alignment, the final approach to a pick or drop point, backing out).
 
@@ -25,7 +25,7 @@ import numpy as np
 from pydantic import Field
 
 from hhamr_arch.behaviour import Behaviour, TickContext, register_behaviour
-from hhamr_arch.examples import AvoidObstacle
+from hhamr_arch.basic_behaviours import AvoidObstacle, ConstantMotivation
 from hhamr_arch.util.arrays import FloatArray
 from hhamr_arch.util.models import StrictModel
 
@@ -204,15 +204,11 @@ class BackOutParams(StrictModel):
 
 
 @register_behaviour("back_out")
-class BackOut(Behaviour):
+class BackOut(ConstantMotivation):
     """Reverse straight out of a dock or a box ("go out of the loading dock", paper 5.4)."""
 
     variables = ("v", "w")
     Params = BackOutParams
-
-    def motivation(self, percepts: Percepts, ctx: TickContext) -> float:
-        """Return the constant motivation."""
-        return float(self.params.motivation)
 
     def contributions(self, percepts: Percepts, ctx: TickContext) -> dict[str, float]:
         """Reverse at constant speed, no turn."""
@@ -228,6 +224,6 @@ class CautiousAvoidance(AvoidObstacle):
     """
 
     def contributions(self, percepts: Percepts, ctx: TickContext) -> dict[str, FloatArray]:
-        """The avoidance turn of ``avoid_obstacle`` with half its forward speed."""
+        """Return the avoidance turn of ``avoid_obstacle`` with half its forward speed."""
         out = super().contributions(percepts, ctx)
         return {"v": 0.5 * np.asarray(out["v"]), "w": out["w"]}

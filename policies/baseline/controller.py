@@ -38,6 +38,7 @@ from __future__ import annotations
 import copy
 import math
 import time as _time
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
@@ -105,6 +106,103 @@ class PlannerConfig(StrictFiniteMutableModel):
     lookahead: float = Field(default=1.0, gt=0.0, le=1000.0)
 
 
+class RolesConfig(StrictFiniteMutableModel):
+    """Which names of the behaviours file play which part in the controller (``roles:``).
+
+    The controller's code reads missions, submissions and behaviours only through these
+    roles, so a behaviours file may name them as it likes; every name is checked against the
+    behaviours file when the controller is built (an unknown one is an error naming the
+    controller file, the field and the names the behaviours file has). *Our choice*: the
+    defaults are the names of the shipped ``baseline/behaviours.yaml``, so a controller file
+    written before the roles existed runs as it did.
+
+    Attributes:
+        navigation: Submission -> the site role (:data:`~policies.baseline.perception.SITE_ROLES`)
+            it drives to. A robot in one of these submissions is *navigating* (diagnostic
+            ``navigating``; the stuck and no-progress metrics read the role's
+            ``<role>_distance``).
+        relocation_mission: The relocating-objects mission (paper 5.3): while no robot runs it
+            or a ``relocation_submissions`` state, the stock and dispatch percepts are not
+            computed (constant zeros). None: the behaviours file has no such mission.
+        relocation_submissions: Submissions that read the stock / dispatch percepts in any
+            mission (relocation and cross-docking).
+        landmark_following: Behaviour instances that the ablation switch
+            ``landmark_following: false`` silences (paper 3.5's landmark following).
+
+    """
+
+    navigation: dict[str, str] = Field(
+        default_factory=lambda: {
+            "go_to_dock": "dock",
+            "go_to_box": "box",
+            "go_to_charger": "charger",
+            "go_to_stock": "stock",
+            "go_to_dispatch": "dispatch",
+            "go_to_parking": "parking",
+        }
+    )
+    relocation_mission: str | None = "relocating_objects"
+    relocation_submissions: tuple[str, ...] = (
+        "go_to_stock",
+        "wait_for_stock",
+        "adjust_stock",
+        "pick_from_box",
+        "exit_stock",
+        "go_to_dispatch",
+        "hand_over",
+        "exit_dispatch",
+    )
+    landmark_following: tuple[str, ...] = ("landmarks",)
+
+    def issues(
+        self, missions: Iterable[str], submissions: Iterable[str], behaviours: Iterable[str]
+    ) -> list[Issue]:
+        """Check every name against the behaviours file's; return one issue per unknown name.
+
+        Args:
+            missions: The behaviours file's mission names.
+            submissions: Its submission names.
+            behaviours: Its behaviour instance names.
+
+        """
+        mis, subs, behs = sorted(missions), sorted(submissions), sorted(behaviours)
+        out: list[Issue] = []
+        for sub, role in self.navigation.items():
+            if sub not in subs:
+                out.append(
+                    Issue(
+                        f"roles.navigation.{sub}",
+                        f"unknown submission '{sub}'; submissions are {subs}",
+                    )
+                )
+            if role not in SITE_ROLES:
+                out.append(
+                    Issue(
+                        f"roles.navigation.{sub}",
+                        f"unknown site role '{role}'; site roles are {list(SITE_ROLES)}",
+                    )
+                )
+        if self.relocation_mission is not None and self.relocation_mission not in mis:
+            out.append(
+                Issue(
+                    "roles.relocation_mission",
+                    f"unknown mission '{self.relocation_mission}'; missions are {mis} "
+                    "(null: the behaviours file has no relocation mission)",
+                )
+            )
+        named = (
+            ("relocation_submissions", self.relocation_submissions, subs, "submission"),
+            ("landmark_following", self.landmark_following, behs, "behaviour"),
+        )
+        for field, names, known, what in named:
+            out += [
+                Issue(f"roles.{field}[{i}]", f"unknown {what} '{n}'; {what}s are {known}")
+                for i, n in enumerate(names)
+                if n not in known
+            ]
+        return out
+
+
 class BaselineConfig(StrictFiniteMutableModel):
     """The baseline controller's configuration (``configs/controllers/baseline.yaml``).
 
@@ -128,6 +226,8 @@ class BaselineConfig(StrictFiniteMutableModel):
             while the dock is busy (percept ``dock_blocked``).
         busy_radius: See ``dock_states`` (m).
         message_timeout_s: Messages older than this are ignored for ``dock_busy`` (s).
+        roles: Which missions, submissions and behaviours of the behaviours file play which
+            part in the controller (:class:`RolesConfig`).
 
     """
 
@@ -144,6 +244,7 @@ class BaselineConfig(StrictFiniteMutableModel):
     queue_radius: float = Field(default=1.5, gt=0.0)
     busy_radius: float = Field(default=1.0, gt=0.0)
     message_timeout_s: float = Field(default=2.0, gt=0.0)
+    roles: RolesConfig = RolesConfig()
 
 
 def load_baseline_config(
@@ -171,6 +272,7 @@ def load_baseline_config(
         allowed = {
             "": list(BaselineConfig.model_fields),
             "planner": list(PlannerConfig.model_fields),
+            "roles": list(RolesConfig.model_fields),
         }
         raise SpecError(issues_from_validation_error(exc, "", allowed), source=str(p)) from None
     return cfg, p.parent
@@ -472,13 +574,17 @@ class BaselineController(Controller):
         )
         # the controller reads only the fused outputs: skip the hooks of idle behaviours
         self.system.skip_idle_behaviours = True
-        self._lm_index = self.system.behaviour_index.get("landmarks")
+        roles = cfg.roles
+        unknown_roles = roles.issues(
+            self.system.mission_names, self.system.submission_names, self.system.behaviour_names
+        )
+        if unknown_roles:
+            raise SpecError(unknown_roles, source=cfg_file)
         self._gain: FloatArray | None = None
         if not cfg.landmark_following:
             self._gain = np.ones((e, r, self.system.n_behaviours))
-            for name, b in zip(self.system.behaviour_names, self.system.behaviours, strict=True):
-                if b.name == "landmark_following":
-                    self._gain[..., self.system.behaviour_index[name]] = 0.0
+            for name in roles.landmark_following:
+                self._gain[..., self.system.behaviour_index[name]] = 0.0
 
         # ---- group coordination and communication
         co_path = folder / cfg.coordination
@@ -515,8 +621,12 @@ class BaselineController(Controller):
         self._pose = np.zeros((e, r, 3))
         self._unc = np.zeros((e, r))
         self._navigating = np.zeros((e, r), dtype=bool)
-        nav = [s for s in self.system.submission_names if s.startswith("go_to_")]
-        self._nav_sub = np.array([s in nav for s in self.system.submission_names])
+        #: Per submission (in ``system.submission_names`` order), the site role it drives to
+        #: (``roles.navigation``), or None.
+        self.submission_sites: tuple[str | None, ...] = tuple(
+            roles.navigation.get(s) for s in self.system.submission_names
+        )
+        self._nav_sub = np.array([site is not None for site in self.submission_sites])
         subs = sorted(self.system.submission_names)
         unknown = [
             Issue(f"dock_states[{i}]", f"unknown submission '{n}'; submissions are {subs}")
@@ -538,18 +648,13 @@ class BaselineController(Controller):
         self._migrator: Any = None
         # every percept a tick produces, known before the first tick (a migration may use any)
         self._percept_keys: frozenset[str] = PERCEPT_NAMES
-        self._relocating = self.system.mission_id.get("relocating_objects")
+        self._relocating = (
+            None
+            if roles.relocation_mission is None
+            else self.system.mission_id[roles.relocation_mission]
+        )
         # submissions that read the stock / dispatch percepts (relocation and cross-docking)
-        reloc_subs = {
-            "go_to_stock",
-            "wait_for_stock",
-            "adjust_stock",
-            "pick_from_box",
-            "exit_stock",
-            "go_to_dispatch",
-            "hand_over",
-            "exit_dispatch",
-        }
+        reloc_subs = set(roles.relocation_submissions)
         self._reloc_sub = np.array(
             [n in reloc_subs for n in self.system.submission_names] + [False], dtype=bool
         )
@@ -926,7 +1031,6 @@ class BaselineController(Controller):
     def act(
         self,
         obs: NDArray[np.float32],
-        time: float | FloatArray = 0.0,
         *,
         motivation_override: FloatArray | None = None,
         motivation_gain: FloatArray | None = None,
@@ -935,11 +1039,11 @@ class BaselineController(Controller):
         """Run one control step of the whole architecture; return ``(E, R, 3)`` actions.
 
         The same as :meth:`perceive` followed by :meth:`decide` (learned policies call the two
-        halves themselves, to choose motivations from the percepts of the same tick).
+        halves themselves, to choose motivations from the percepts of the same tick). The
+        controller keeps its own simulation clock: ``dt`` per call, zeroed by :meth:`reset`.
 
         Args:
             obs: ``(E, R, obs_dim)`` observations.
-            time: Ignored (the controller keeps its own simulation clock, ``dt`` per call).
             motivation_override: ``(E, R, n_behaviours)`` motivations in ``[0, 1]`` replacing
                 the hand-crafted ones (learned motivations; behaviour order:
                 :attr:`behaviour_names`).
@@ -1189,6 +1293,15 @@ class BaselineController(Controller):
         return [self._trace.save(out / "trace.npz")]
 
     # ------------------------------------------------------------------ introspection
+
+    @property
+    def navigating_submissions(self) -> NDArray[np.bool_]:
+        """``(n_submissions,)`` submissions that drive to a site (``roles.navigation``).
+
+        Indexed like ``system.sub``; see :attr:`submission_sites` for the site role of each.
+        """
+        out: NDArray[np.bool_] = self._nav_sub.copy()
+        return out
 
     def diagnostics(self) -> dict[str, NDArray[Any]]:
         """Pose estimate and uncertainty, mission, submission, navigating flag, swaps."""

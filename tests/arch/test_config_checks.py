@@ -76,7 +76,7 @@ def test_untrusted_import_is_refused_and_not_executed(tmp_path: Path) -> None:
 
 def test_project_modules_are_trusted(tmp_path: Path) -> None:
     doc = copy.deepcopy(BASE)
-    doc["imports"] = ["hhamr_arch.examples"]
+    doc["imports"] = ["hhamr_arch.basic_behaviours"]
     assert load_controller(_write(tmp_path, doc)).n_behaviours == 2
 
 
@@ -224,7 +224,7 @@ def test_unknown_percepts_are_refused_at_build_naming_the_field() -> None:
 
 
 def test_unknown_site_is_named_with_the_sites() -> None:
-    import hhamr_arch.examples  # noqa: F401  (registers seek_goal)
+    import hhamr_arch.basic_behaviours  # noqa: F401  (registers seek_goal)
 
     doc = {
         "variables": {"v": 0.0, "w": 0.0},

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from hhamr_arch.behaviour import make_behaviour
-from hhamr_arch.examples import run_demo
+from hhamr_arch.demo import run_demo
 from hhamr_arch.fatigue import FatigueParams
 from hhamr_arch.hfsm import TransitionSpec
 from hhamr_arch.individual import BehaviourSystem

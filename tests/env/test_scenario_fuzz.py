@@ -22,6 +22,7 @@ from hypothesis import strategies as st
 
 from hhamr_env import ScenarioError, load_scenario
 from hhamr_env.warehouse.core import WarehouseCore
+from tests.fuzz import node_paths
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "configs" / "scenarios"
 BASES = ("tiny", "factory-4", "hetero-6")
@@ -29,19 +30,8 @@ OPS = ("delete", "type", "nan", "inf", "-inf", "huge", "big", "negative", "zero"
 TYPE_SWAPS: tuple[Any, ...] = ("x", [], {}, None, True, [1, 2], {"a": 1})
 
 
-def _paths(node: Any, prefix: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
-    out: list[tuple[Any, ...]] = [prefix] if prefix else []
-    if isinstance(node, dict):
-        for k, v in node.items():
-            out += _paths(v, (*prefix, k))
-    elif isinstance(node, list):
-        for i, v in enumerate(node):
-            out += _paths(v, (*prefix, i))
-    return out
-
-
 DATA = {name: yaml.safe_load((SCENARIOS / f"{name}.yaml").read_text("utf-8")) for name in BASES}
-PATHS = {name: _paths(data) for name, data in DATA.items()}
+PATHS = {name: node_paths(data) for name, data in DATA.items()}
 
 
 def _numeric(value: Any, op: str) -> Any:

@@ -61,7 +61,7 @@ def test_baseline_picks_and_delivers_on_the_tiny_scenario_and_stays_localised():
     core, ctl, obs = _episode("tiny", steps, seed=3)
     err = []
     for _ in range(steps):
-        a = ctl.act(obs, 0.0)
+        a = ctl.act(obs)
         assert a.shape == (1, 2, 3) and np.all(np.isfinite(a)) and np.all(np.abs(a) <= 1.0)
         obs = core.step(a).obs
         pe = ctl.diagnostics()["pose_estimate"]
@@ -78,7 +78,7 @@ def test_same_seed_gives_identical_actions_and_batches_are_independent_of_size()
         core, ctl, obs = _episode("tiny", 60, seed=seed, n_envs=n_envs)
         out = []
         for _ in range(60):
-            a = ctl.act(obs, 0.0)
+            a = ctl.act(obs)
             out.append(a.copy())
             obs = core.step(a).obs
         return np.stack(out)
@@ -92,7 +92,7 @@ def test_same_seed_gives_identical_actions_and_batches_are_independent_of_size()
 def test_reset_envs_restarts_only_the_masked_envs():
     core, ctl, obs = _episode("tiny", 100, n_envs=2)
     for _ in range(40):
-        obs = core.step(ctl.act(obs, 0.0)).obs
+        obs = core.step(ctl.act(obs)).obs
     before = ctl.system.sub.copy()
     first = ctl.system.submission_index["go_to_dock"]
     mask = np.array([True, False])
@@ -105,7 +105,7 @@ def test_reset_envs_restarts_only_the_masked_envs():
 def test_ablation_switches_reach_the_behaviour_system():
     core, ctl, obs = _episode("tiny", 10, landmark_following=False, fatigue=False)
     for _ in range(5):
-        obs = core.step(ctl.act(obs, 0.0)).obs
+        obs = core.step(ctl.act(obs)).obs
     info = ctl.system.info
     k = ctl.system.behaviour_index["landmarks"]
     assert np.all(info.motivation[..., k] == 0.0)

@@ -7,7 +7,6 @@ and the fuzz test mutates the shipped controller files to make sure nothing else
 
 from __future__ import annotations
 
-import copy
 import math
 import shutil
 import tempfile
@@ -26,6 +25,7 @@ from hhamr_arch.errors import SpecError
 from hhamr_arch.util.shipped import shipped_path
 from policies.baseline import BaselineController
 from policies.baseline.perception import PERCEPT_NAMES, SITE_ROLES
+from tests.fuzz import mutated_documents
 
 CONTROLLERS = shipped_path("controllers")
 SCENARIO = hhamr_env.load_scenario("tiny")
@@ -173,6 +173,68 @@ def test_unknown_dock_state_names_the_config_file(tmp_path: Path) -> None:
     )
 
 
+@pytest.mark.parametrize(
+    ("old", "new", "message"),
+    [
+        (
+            "go_to_box: box,",
+            "go_to_bax: box,",
+            "roles.navigation.go_to_bax: unknown submission 'go_to_bax'; submissions are ['",
+        ),
+        (
+            "go_to_box: box,",
+            "go_to_box: boxes,",
+            "roles.navigation.go_to_box: unknown site role 'boxes'; site roles are ['box', ",
+        ),
+        (
+            "relocation_mission: relocating_objects",
+            "relocation_mission: relocation",
+            "roles.relocation_mission: unknown mission 'relocation'; missions are ['",
+        ),
+        (
+            "exit_stock, go_to_dispatch,",
+            "exit_stok, go_to_dispatch,",
+            "roles.relocation_submissions[4]: unknown submission 'exit_stok'; submissions are ['",
+        ),
+        (
+            "landmark_following: [landmarks]",
+            "landmark_following: [landmark]",
+            "roles.landmark_following[0]: unknown behaviour 'landmark'; behaviours are ['",
+        ),
+        (
+            "relocation_mission: relocating_objects",
+            "relocation_mission: relocating_objects\n  site: dock",
+            "roles.site: unknown field 'site'; allowed fields are ['landmark_following', ",
+        ),
+    ],
+)
+def test_unknown_role_names_the_config_file_and_field(
+    tmp_path: Path, old: str, new: str, message: str
+) -> None:
+    f, text = _build_with(tmp_path, "baseline.yaml", _once(old, new))
+    assert text.startswith(f"{f}: {message}")
+
+
+def test_roles_are_read_from_the_config() -> None:
+    ctl = BaselineController(SCENARIO, 1)
+    names = ctl.system.submission_names
+    sites = dict(zip(names, ctl.submission_sites, strict=True))
+    assert sites["go_to_box"] == "box" and sites["go_to_parking"] == "parking"
+    assert sites["wait_for_box"] is None
+    assert ctl.navigating_submissions.tolist() == [s is not None for s in ctl.submission_sites]
+    bare = BaselineController(
+        SCENARIO,
+        1,
+        roles={"navigation": {"go_to_box": "box"}, "relocation_mission": None},
+        landmark_following=False,
+    )
+    assert [n for n, s in zip(names, bare.submission_sites, strict=True) if s] == ["go_to_box"]
+    assert bare._relocating is None
+    assert bare._gain is not None
+    off = bare._gain[0, 0] == 0.0
+    assert [n for n, z in zip(bare.behaviour_names, off, strict=True) if z] == ["landmarks"]
+
+
 @pytest.mark.parametrize("fast", [True, False])
 def test_declared_percepts_are_exactly_what_a_tick_produces(fast: bool) -> None:
     core = hhamr_env.WarehouseCore(SCENARIO, n_envs=1, seed=0, auto_reset=False, max_cycles=5)
@@ -209,54 +271,8 @@ ODD_VALUES: list[Any] = [
 ]
 
 
-def _paths(node: Any, prefix: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
-    out = [prefix] if prefix else []
-    if isinstance(node, dict):
-        for k, v in node.items():
-            out += _paths(v, (*prefix, k))
-    elif isinstance(node, list):
-        for i, v in enumerate(node):
-            out += _paths(v, (*prefix, i))
-    return out
-
-
-PATHS = {name: _paths(doc) for name, doc in DOCS.items()}
-
-
-def _get(doc: Any, path: tuple[Any, ...]) -> Any:
-    for k in path:
-        doc = doc[k]
-    return doc
-
-
-def _strings(doc: Any) -> list[str]:
-    return sorted({s for p in _paths(doc) if isinstance(s := _get(doc, p), str)})
-
-
-@st.composite
-def mutations(draw: st.DrawFn) -> tuple[str, dict[str, Any]]:
-    name = draw(st.sampled_from(FILES))
-    doc = copy.deepcopy(DOCS[name])
-    for _ in range(draw(st.integers(1, 3))):
-        paths = _paths(doc)
-        if not paths:
-            break
-        path = draw(st.sampled_from(paths))
-        parent = _get(doc, path[:-1])
-        key = path[-1]
-        op = draw(st.sampled_from(["delete", "value", "rename", "swap"]))
-        current = parent[key]
-        if op == "delete":
-            del parent[key]
-        elif op == "value":
-            parent[key] = draw(st.sampled_from(ODD_VALUES))
-        elif op == "rename" and isinstance(current, str):
-            parent[key] = current + draw(st.sampled_from(["_x", "s", ""]))[:2]
-        elif op == "rename" and isinstance(parent, dict):
-            parent[f"{key}_x"] = parent.pop(key)
-        else:  # swap a reference for another name of the same file
-            parent[key] = draw(st.sampled_from(_strings(DOCS[name])))
-    return name, doc
+def mutations() -> st.SearchStrategy[tuple[str, dict[str, Any]]]:
+    return mutated_documents(DOCS, ["delete", "value", "rename", "swap"], ODD_VALUES)
 
 
 @settings(
@@ -291,24 +307,8 @@ OTHER_FILES = {
 OTHER_DOCS = {n: yaml.safe_load((CONTROLLERS / n).read_text()) for n in OTHER_FILES}
 
 
-@st.composite
-def other_mutations(draw: st.DrawFn) -> tuple[str, dict[str, Any]]:
-    name = draw(st.sampled_from(sorted(OTHER_FILES)))
-    doc = copy.deepcopy(OTHER_DOCS[name])
-    for _ in range(draw(st.integers(1, 3))):
-        paths = _paths(doc)
-        if not paths:
-            break
-        path = draw(st.sampled_from(paths))
-        parent = _get(doc, path[:-1])
-        op = draw(st.sampled_from(["delete", "value", "swap"]))
-        if op == "delete":
-            del parent[path[-1]]
-        elif op == "value":
-            parent[path[-1]] = draw(st.sampled_from(ODD_VALUES))
-        else:
-            parent[path[-1]] = draw(st.sampled_from(_strings(OTHER_DOCS[name])))
-    return name, doc
+def other_mutations() -> st.SearchStrategy[tuple[str, dict[str, Any]]]:
+    return mutated_documents(OTHER_DOCS, ["delete", "value", "swap"], ODD_VALUES)
 
 
 @settings(max_examples=25, deadline=None, derandomize=True)

@@ -34,8 +34,8 @@ def test_fast_and_reference_controllers_act_identically(scenario, n_envs, steps)
     core, fast, ref, obs = _pair(scenario, n_envs, seed=4)
     resets = 0
     for _ in range(steps):
-        a = fast.act(obs, 0.0)
-        np.testing.assert_array_equal(a, ref.act(obs, 0.0))
+        a = fast.act(obs)
+        np.testing.assert_array_equal(a, ref.act(obs))
         np.testing.assert_array_equal(fast.system.sub, ref.system.sub)
         np.testing.assert_array_equal(fast.diagnostics()["pose_estimate"], ref._pose)
         res = core.step(a)
@@ -66,14 +66,14 @@ def test_perception_decoder_equals_reference_on_episode_observations():
                 np.testing.assert_array_equal(x, y)
         ir = p.ray_count == 8
         assert np.all(a.ranges[:, ir, 8:] == p.max_range[ir][None, :, None])
-        obs = core.step(fast.act(obs, 0.0)).obs
+        obs = core.step(fast.act(obs)).obs
 
 
 def test_site_percepts_equal_reference_for_perturbed_poses():
     core, ctl, _, obs = _pair("factory-4", 2, seed=2)
     rng = np.random.default_rng(0)
     for k in range(60):
-        action = ctl.act(obs, 0.0)
+        action = ctl.act(obs)
         raw = ctl.perception(obs)
         # pose errors up to ~1 m (some robots projected off obstacles by the planner)
         pose = ctl._pose + rng.normal(0.0, 0.4, ctl._pose.shape) * (k % 3 > 0)
@@ -103,7 +103,7 @@ def test_timings_cover_act_and_are_off_by_default():
 
     t0 = time.perf_counter()
     for _ in range(20):
-        obs = core.step(ctl.act(obs, 0.0)).obs
+        obs = core.step(ctl.act(obs)).obs
     wall = (time.perf_counter() - t0) / 20
     tm = ctl.timings
     assert tuple(tm) == TIMING_SECTIONS

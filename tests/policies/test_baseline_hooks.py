@@ -19,7 +19,7 @@ def _setup(steps: int = 200):
 def test_migrating_the_displacement_behaviour_mid_episode_changes_the_next_ticks_only():
     core, ctl, obs = _setup()
     for _ in range(20):
-        obs = core.step(ctl.act(obs, 0.0)).obs
+        obs = core.step(ctl.act(obs)).obs
     sub_before = ctl.system.sub.copy()
     rec = ctl.migrate("go_dock", "tests.policies.migration_fixture:StandStill")
     assert rec is not None
@@ -27,7 +27,7 @@ def test_migrating_the_displacement_behaviour_mid_episode_changes_the_next_ticks
         "StandStill"
     )
     np.testing.assert_array_equal(ctl.system.sub, sub_before)  # mission state untouched
-    ctl.act(obs, 0.0)
+    ctl.act(obs)
     k = ctl.system.behaviour_index["go_dock"]
     info = ctl.system.info
     active = info.active[..., k]
@@ -38,14 +38,14 @@ def test_migrating_the_displacement_behaviour_mid_episode_changes_the_next_ticks
 
 def test_a_bad_migration_is_refused_and_the_old_behaviour_keeps_running():
     core, ctl, obs = _setup()
-    obs = core.step(ctl.act(obs, 0.0)).obs
+    obs = core.step(ctl.act(obs)).obs
     old = ctl.system.behaviours[ctl.system.behaviour_index["avoid"]]
     with pytest.raises(MigrationError, match="no_such_module"):
         ctl.migrate("avoid", "no_such_module:Thing")
     with pytest.raises(MigrationError):
         ctl.migrate("avoid", "tests.policies.migration_fixture:Gripper")
     assert ctl.system.behaviours[ctl.system.behaviour_index["avoid"]] is old
-    a = ctl.act(obs, 0.0)
+    a = ctl.act(obs)
     assert np.all(np.isfinite(a))
 
 
@@ -56,7 +56,7 @@ def test_trace_export_writes_a_loadable_trace(tmp_path):
     ctl.start_trace([0, 1])
     ctl.reset(obs, seed=2, start_pose=core.start_pose_estimate.copy())
     for _ in range(30):
-        obs = core.step(ctl.act(obs, 0.0)).obs
+        obs = core.step(ctl.act(obs)).obs
     paths = ctl.trace_export(tmp_path)
     assert len(paths) == 1 and paths[0].exists()
     data = TraceData.load(paths[0])
@@ -88,7 +88,7 @@ def test_with_no_arrivals_the_plan_dispatches_stored_freight():
     relocating = ctl.system.mission_id["relocating_objects"]
     seen = False
     for _ in range(steps):
-        obs = core.step(ctl.act(obs, 0.0)).obs
+        obs = core.step(ctl.act(obs)).obs
         seen |= bool(np.any(ctl.system.mission == relocating))
     m = core.episode_metrics()
     assert seen
@@ -102,15 +102,15 @@ def test_motivation_override_and_mission_override_reach_the_layers():
     ov = np.zeros((1, 2, b))
     k = ctl.system.behaviour_index["hold"]
     ov[..., k] = 1.0  # only "hold" is motivated where it is active
-    obs = core.step(ctl.act(obs, 0.0, motivation_override=ov)).obs
+    obs = core.step(ctl.act(obs, motivation_override=ov)).obs
     info = ctl.system.info
     np.testing.assert_array_equal(info.motivation[..., k][info.active[..., k]], 1.0)
     others = np.ones(b, dtype=bool)
     others[k] = False
     assert np.all(info.motivation[..., others] == 0.0)
     charging = ctl.coord_missions.index("battery_charging")
-    ctl.act(obs, 0.0, missions=np.array([[charging, -1]]))
+    ctl.act(obs, missions=np.array([[charging, -1]]))
     assert ctl.system.mission[0, 0] == ctl.system.mission_id["battery_charging"]
     assert "loc_uncertainty" in ctl.last_percepts
     with pytest.raises(ValueError, match="mission indices"):
-        ctl.act(obs, 0.0, missions=np.array([[99, -1]]))
+        ctl.act(obs, missions=np.array([[99, -1]]))

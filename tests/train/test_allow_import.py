@@ -25,7 +25,7 @@ def controller(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     folder = tmp_path / "controllers"
     shutil.copytree(shipped_path("controllers"), folder)
     beh = folder / "baseline" / "behaviours.yaml"
-    old = "imports: [hhamr_arch.examples, policies.baseline.behaviours]"
+    old = "imports: [hhamr_arch.basic_behaviours, policies.baseline.behaviours]"
     assert old in beh.read_text()
     beh.write_text(beh.read_text().replace(old, old[:-1] + f", {FIXTURE}]"))
     return folder / "baseline.yaml"

@@ -67,13 +67,13 @@ def test_run_set_overrides_the_scenario(tmp_path: Path) -> None:
         (["--set", "n_robots"], "KEY=VALUE"),
         (["--set", "battery.nope=3"], "nope"),
         (["--migrate", "avoid"], "BEHAVIOUR=module:Class@TIME"),
-        (["--migrate", "avoid=hhamr_arch.examples:Wander@soon"], "not a number of seconds"),
+        (["--migrate", "avoid=hhamr_arch.basic_behaviours:Wander@soon"], "not a number of seconds"),
         (["--migrate", "avoid=collections:Nope@3"], "has no attribute 'Nope'"),
         (
-            ["--migrate", "avoid=hhamr_arch.examples:Wander@1"],
+            ["--migrate", "avoid=hhamr_arch.basic_behaviours:Wander@1"],
             "does not support behaviour migration",
         ),
-        (["--migrate", "avoid=hhamr_arch.examples:Wander@3"], "not before the episode end"),
+        (["--migrate", "avoid=hhamr_arch.basic_behaviours:Wander@3"], "not before the episode end"),
         (["--video", "x.avi"], "must end in .mp4 or .gif"),
     ],
 )

@@ -267,7 +267,7 @@ def test_run_folder_hook(tmp_path: Path, monkeypatch) -> None:
         plan_eval("tiny", [f"{tmp_path}/runs/missing/"], seeds=1)
 
     class Broken(IdleController):
-        def act(self, obs, time):
+        def act(self, obs):
             raise RuntimeError("policy weights missing")
 
     monkeypatch.setattr(registry, "load_run", lambda path: Broken)

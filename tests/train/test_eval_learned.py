@@ -34,7 +34,7 @@ def _first_step(factory, seed: int = 5):
     ctrl = factory(core.scenario, 2)
     obs = core.reset(seed)
     ctrl.reset(obs, seed=controller_seed(seed), start_pose=np.array(core.start_pose_estimate))
-    return ctrl, ctrl.act(obs, 0.0)
+    return ctrl, ctrl.act(obs)
 
 
 def test_combined_controller_is_deterministic(runs) -> None:
@@ -263,8 +263,8 @@ def test_handcrafted_agreement_counts_live_robot_decisions(runs) -> None:
 
         tac.policy = policy
         tac.policy.masked = False  # type: ignore[attr-defined]
-        for t in range(12):
-            obs = core.step(ctrl.act(obs, t * core.dt)).obs
+        for _ in range(12):
+            obs = core.step(ctrl.act(obs)).obs
         got = ctrl.handcrafted_agreement
         np.testing.assert_allclose(got, expected_agree / expected_n)
         chosen[mode] = int(expected_n.sum())

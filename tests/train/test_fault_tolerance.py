@@ -87,9 +87,9 @@ def test_run_episodes_kills_the_robot_at_the_given_time() -> None:
     acts = [0]
 
     class Recording(BaselineController):
-        def act(self, obs, t, **kw):  # type: ignore[no-untyped-def]
+        def act(self, obs, **kw):  # type: ignore[no-untyped-def]
             acts[0] += 1
-            return super().act(obs, t, **kw)
+            return super().act(obs, **kw)
 
         def disable_robots(self, mask):  # type: ignore[no-untyped-def]
             calls.append((acts[0], mask[0].tolist()))

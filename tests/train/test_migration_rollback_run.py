@@ -52,7 +52,7 @@ def test_run_finishes_reports_the_rollback_and_matches_the_run_without_migration
     assert len(lines) == 1, printed
     assert re.fullmatch(
         rf"episode 0: migrated behaviour 'avoid' \({FIXTURE}\.{cls}\) failed at t = 5\.1 s "
-        rf"\(tick 51\): {re.escape(message)}; rolled back to hhamr_arch\.examples\.AvoidObstacle "
+        rf"\(tick 51\): {re.escape(message)}; rolled back to hhamr_arch\.basic_behaviours\.AvoidObstacle "
         r"for every robot",
         lines[0],
     ), lines[0]
@@ -81,7 +81,7 @@ def test_trajectory_after_the_rollback_is_the_one_without_migration() -> None:
         for n in range(80):
             if migrate and n == 40:
                 ctl.migrate("avoid", f"{FIXTURE}:RaisesInTick")
-            obs = core.step(ctl.act(obs, n * core.dt)).obs
+            obs = core.step(ctl.act(obs)).obs
             out.append(core.true_pose.copy())
         if migrate:
             assert len(ctl.system.rollbacks) == 1 and ctl.system.migrated == ()

@@ -170,7 +170,7 @@ def test_savefig_atomic_writes_a_complete_png(tmp_path: Path) -> None:
 
 
 def test_trace_save_is_atomic(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    from hhamr_arch.examples import run_demo
+    from hhamr_arch.demo import run_demo
     from hhamr_arch.trace import Trace, TraceData
 
     trace = Trace(robots=[(0, 0)])

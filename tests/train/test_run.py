@@ -54,8 +54,9 @@ class Scripted(Controller):
         self.resets.append({"seed": seed, "start_pose": start_pose, "obs_shape": obs.shape})
         self.times.clear()
 
-    def act(self, obs, time):  # type: ignore[no-untyped-def]
-        self.times.append(float(time))
+    def act(self, obs):  # type: ignore[no-untyped-def]
+        # its own clock, as every controller keeps: one control period per call
+        self.times.append(len(self.times) * float(self.scenario.control.dt))
         a = np.zeros((*obs.shape[:2], 3), dtype=np.float32)
         a[..., 0] = 0.5
         return a
@@ -150,7 +151,7 @@ def test_controller_gets_derived_seed_and_start_pose() -> None:
         assert r["obs_shape"][:2] == (1, 2)
         if r["start_pose"] is not None:
             assert r["start_pose"].shape == (1, 2, 3)
-        # times handed to act: 0, dt, 2 dt, ...
+        # one act per control cycle, on a clock zeroed by the reset: 0, dt, 2 dt, ...
         assert ctrl.times == pytest.approx([0.1 * i for i in range(CYCLES)])
     assert ms[0].controller == "scripted"
     assert controller_seed(1) != controller_seed(2)
@@ -163,10 +164,10 @@ def test_migration_is_applied_at_its_time() -> None:
         made.append(Scripted(scenario, n_envs))
         return made[-1]
 
-    ms = run(factory, episodes=2, migrations=["go_to=hhamr_arch.examples:Wander@2.5"])
+    ms = run(factory, episodes=2, migrations=["go_to=hhamr_arch.basic_behaviours:Wander@2.5"])
     # t = 2.5 s is step 25 (dt 0.1): applied before the 26th act, in every episode
     for ctrl in made:
-        assert ctrl.migrations == [("go_to", "hhamr_arch.examples:Wander", 25)]
+        assert ctrl.migrations == [("go_to", "hhamr_arch.basic_behaviours:Wander", 25)]
     for m in ms:
         (log,) = m.migrations
         assert log["applied_at"] == pytest.approx(2.5) and log["error"] is None
@@ -177,7 +178,7 @@ def test_refused_migration_keeps_running_and_is_logged() -> None:
     with pytest.warns(RuntimeWarning, match="old behaviour kept"):
         (m,) = run(
             lambda sc, n: Scripted(sc, n, fail_migration=True),
-            migrations=[MigrationSpec("avoid", "hhamr_arch.examples:Wander", 1.0)],
+            migrations=[MigrationSpec("avoid", "hhamr_arch.basic_behaviours:Wander", 1.0)],
             notes=notes,
         )
     assert m.steps == CYCLES
@@ -195,11 +196,14 @@ def test_refused_migration_keeps_running_and_is_logged() -> None:
         ({"seed": -1}, "seed must be a non-negative integer"),
         ({"video": "out.avi"}, r"must end in \.mp4 or \.gif"),
         ({"trace": "t", "trace_robots": [5]}, r"trace robots \[5\] out of range"),
-        ({"migrations": ["go_to=hhamr_arch.examples:Wander@60"]}, "not before the episode end"),
+        (
+            {"migrations": ["go_to=hhamr_arch.basic_behaviours:Wander@60"]},
+            "not before the episode end",
+        ),
         ({"migrations": ["go_to=collections:Nope@1"]}, "has no attribute 'Nope'"),
         ({"migrations": ["go_to=no_such_module_x:A@1"]}, "cannot import module"),
         ({"migrations": ["go_to=collections:OrderedDict@1"]}, "not a subclass of"),
-        ({"migrations": ["fly=hhamr_arch.examples:Wander@1"]}, "has no behaviour 'fly'"),
+        ({"migrations": ["fly=hhamr_arch.basic_behaviours:Wander@1"]}, "has no behaviour 'fly'"),
     ],
 )
 def test_bad_arguments_fail_before_running(
@@ -216,7 +220,7 @@ def test_bad_arguments_fail_before_running(
 
 def test_migration_needs_a_controller_that_migrates() -> None:
     with pytest.raises(RunConfigError, match="does not support behaviour migration"):
-        run("idle", migrations=["avoid=hhamr_arch.examples:Wander@1"])
+        run("idle", migrations=["avoid=hhamr_arch.basic_behaviours:Wander@1"])
 
 
 def test_trace_hooks_first_episode_only(tmp_path: Path) -> None:
@@ -288,7 +292,7 @@ def test_trace_pictures_with_the_real_modules(tmp_path: Path) -> None:
     # our own modules: missing is an error, not a skip
     import hhamr_arch.diagrams
     import hhamr_arch.plotting  # noqa: F401
-    from hhamr_arch.examples import run_demo
+    from hhamr_arch.demo import run_demo
     from hhamr_arch.trace import Trace
 
     path = tmp_path / "demo.trace.npz"

@@ -50,7 +50,7 @@ def _episode_actions(factory, seed: int, steps: int) -> list[np.ndarray]:
     ctrl.reset(obs, seed=controller_seed(seed), start_pose=np.array(core.start_pose_estimate))
     out = []
     for _ in range(steps):
-        a = ctrl.act(obs, 0.0)
+        a = ctrl.act(obs)
         out.append(a)
         obs = core.step(a).obs
     return out

@@ -13,7 +13,7 @@ description: >
   Displacement to site, collision avoidance and landmark following fused by a composition
   table in every navigation submission; heading alignment and a slow approach fused for
   docking; fatigue gets robots out of non-progressing displacements.
-imports: [hhamr_arch.examples, policies.baseline.behaviours]
+imports: [hhamr_arch.basic_behaviours, policies.baseline.behaviours]
 variables: {v: 0.0, w: 0.0, grip: 0.0}
 initial_mission: freight_reception
 

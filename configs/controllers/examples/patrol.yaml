@@ -1,12 +1,12 @@
 # Example controller: a robot patrols between two sites, a and b, with a wall in the way.
-# Used by the hhamr_arch tests and by `python -m hhamr_arch.examples` (run_demo).
+# Used by the hhamr_arch tests and by `python -m hhamr_arch.demo` (run_demo).
 name: patrol
 description: >
   Two submissions (go to a, go to b) of three basic behaviours each (displacement to site,
   collision avoidance, wandering), fused with a composition table, run in a loop by the
   mission "patrol". The displacement behaviour fatigues when it does not reach its site,
   which gets the robot around the wall (paper, Figure 4).
-imports: [hhamr_arch.examples]
+imports: [hhamr_arch.basic_behaviours]
 variables: {v: 0.0, w: 0.0}
 initial_mission: patrol
 
