@@ -192,6 +192,9 @@ class MujocoCore:
         self._obs = np.zeros((e, n, self.obs_dim), dtype=np.float32)
         self._normals = np.zeros((e, n, p.n_noise), dtype=np.float32)
         self._rates_dt = p.dock_rates * self.dt
+        # gripper points at docks, boxes, dispatch points; robots on a charger (see _update_at)
+        self._on_charger = np.zeros((e, n), dtype=np.bool_)
+        self._at: tuple[BoolArray, BoolArray, BoolArray] = (self._on_charger,) * 3
         self._rng = np.random.default_rng(seed)
         self._needs_reset = True
         col = {c: _ro(self._ev[:, :, k]) for c, k in _EV.items()}
@@ -300,6 +303,7 @@ class MujocoCore:
             self._sense(dat)
             self._raw[e] = dat.sensordata[self._ray_adr] + RAY_OFFSET
         self._rng.standard_normal(dtype=np.float32, out=self._normals)
+        self._update_at()
         self._observe(mask)
 
     # ------------------------------------------------------------------------------------------
@@ -346,6 +350,7 @@ class MujocoCore:
         pose0 = self._pose.copy()
         own = np.zeros((self.n_envs, self.n_robots))
         self._physics(a, act)
+        self._update_at()
         # -- collisions, distance
         moved = np.hypot(self._pose[..., 0] - pose0[..., 0], self._pose[..., 1] - pose0[..., 1])
         moved *= act[:, None]
@@ -487,6 +492,26 @@ class MujocoCore:
         d2 = (gx[:, None] - pts[None, :, 0]) ** 2 + (gy[:, None] - pts[None, :, 1]) ** 2
         return (d2 <= tol * tol) & (np.abs(wrap_angle(th[:, None] - face[None, :])) <= htol)
 
+    def _update_at(self) -> None:
+        """Which robots' gripper points are at each dock, box and dispatch point, facing it.
+
+        ``(n_envs, n_robots, n_points)`` each, from the current poses (the gripper rules and
+        the contact sensors read the same table, as the 2D core tests the same condition).
+        """
+        p = self.params
+        th = self._pose[..., 2].ravel()
+        gx = self._pose[..., 0].ravel() + np.tile(self._radius, self.n_envs) * np.cos(th)
+        gy = self._pose[..., 1].ravel() + np.tile(self._radius, self.n_envs) * np.sin(th)
+        shp = (self.n_envs, self.n_robots, -1)
+        ch = p.chargers
+        d2 = (self._pose[..., 0, None] - ch[:, 0]) ** 2 + (self._pose[..., 1, None] - ch[:, 1]) ** 2
+        self._on_charger = np.asarray((d2 <= ch[:, 2] ** 2).any(axis=-1), dtype=np.bool_)
+        self._at = (
+            self._facing(gx, gy, th, p.dock_pick, p.dock_facing).reshape(shp),
+            self._facing(gx, gy, th, p.box_drop, p.box_facing).reshape(shp),
+            self._facing(gx, gy, th, p.disp_drop, p.disp_facing).reshape(shp),
+        )
+
     def _gripper_pass(
         self, a: FloatArray, act: BoolArray, own: FloatArray
     ) -> tuple[IntArray, IntArray]:
@@ -498,17 +523,22 @@ class MujocoCore:
         t_next = (self._t + 1) * self.dt
         ev = self._ev
         rw = self.scenario.rewards
-        for i in range(self.n_robots):
-            ok = act & self._alive[:, i]
-            th = self._pose[:, i, 2]
-            gx = self._pose[:, i, 0] + self._radius[i] * np.cos(th)
-            gy = self._pose[:, i, 1] + self._radius[i] * np.sin(th)
-            closed = a[:, i, 2] > 0.0
-            empty = ok & (self._load[:, i] < 0)
-            self._gripper[empty, i] = closed[empty]
-            self._gripper[ok & ~empty, i] = True
+        dock_all, box_all, disp_all = self._at
+        closed_all = a[..., 2] > 0.0
+        ok_all = act[:, None] & self._alive
+        empty_all = ok_all & (self._load < 0)
+        self._gripper[empty_all] = closed_all[empty_all]
+        self._gripper[ok_all & ~empty_all] = True
+        # only robots at a pick or drop point can change anything
+        near_box = box_all.any(axis=-1)
+        maybe = empty_all & closed_all & (dock_all.any(axis=-1) | near_box)
+        maybe |= ok_all & ~empty_all & ~closed_all & (near_box | disp_all.any(axis=-1))
+        for i in np.flatnonzero(maybe.any(axis=0)).tolist():
+            ok = ok_all[:, i]
+            closed = closed_all[:, i]
+            empty = empty_all[:, i]
             # -- pick at a dock
-            at_dock = self._facing(gx, gy, th, p.dock_pick, p.dock_facing) & (self._queue_len > 0)
+            at_dock = dock_all[:, i] & (self._queue_len > 0)
             pick = empty & closed & at_dock.any(axis=1)
             if pick.any():
                 ee = e_all[pick]
@@ -526,7 +556,7 @@ class MujocoCore:
                 self._rst[ee, i, _R["picks"]] += 1
                 own[ee, i] += rw.pickup
             # -- take from a pickable box (the first box the gripper is at; an empty one: none)
-            at_box = self._facing(gx, gy, th, p.box_drop, p.box_facing)
+            at_box = box_all[:, i]
             first_box = (
                 at_box.argmax(axis=1) if at_box.shape[1] else np.zeros(self.n_envs, np.int64)
             )
@@ -570,7 +600,7 @@ class MujocoCore:
                 self._cnt[em, _C["misdeliveries"]] += 1
                 own[em, i] += rw.misdelivery
                 self._release(ee, i)
-            at_disp = self._facing(gx, gy, th, p.disp_drop, p.disp_facing).any(axis=1)
+            at_disp = disp_all[:, i].any(axis=1)
             send = drop & ~any_box & at_disp
             if send.any():
                 ee = e_all[send]
@@ -621,15 +651,7 @@ class MujocoCore:
         ok = act[:, None] & self._alive
         drain = bat.drain_per_second * dt + bat.drain_per_metre * moved
         drain = drain + np.where(self._load >= 0, bat.drain_carrying_per_second * dt, 0.0)
-        ch = self.params.chargers
-        if ch.shape[0]:
-            d2 = (self._pose[..., 0, None] - ch[:, 0]) ** 2 + (
-                self._pose[..., 1, None] - ch[:, 1]
-            ) ** 2
-            on = (d2 <= ch[:, 2] ** 2).any(axis=-1)
-        else:
-            on = np.zeros_like(ok)
-        gain = np.where(on, bat.charge_rate * dt, 0.0)
+        gain = np.where(self._on_charger, bat.charge_rate * dt, 0.0)
         old = self._battery
         new = np.minimum(old - drain + gain, bat.capacity)
         out = ok & (new <= 0.0)
@@ -760,21 +782,10 @@ class MujocoCore:
         # -- contact sensors
         pose = self._pose[envs]
         th = pose[..., 2]
-        rad = self._radius
-        gx = (pose[..., 0] + rad * np.cos(th)).ravel()
-        gy = (pose[..., 1] + rad * np.sin(th)).ravel()
-        shp = o.shape[:2]
         c = lay["contacts"].start
-        o[..., c] = self._facing(gx, gy, th.ravel(), p.dock_pick, p.dock_facing).any(1).reshape(shp)
-        o[..., c + 1] = (
-            self._facing(gx, gy, th.ravel(), p.box_drop, p.box_facing).any(1).reshape(shp)
-        )
-        ch = p.chargers
-        d2 = (pose[..., 0, None] - ch[:, 0]) ** 2 + (pose[..., 1, None] - ch[:, 1]) ** 2
-        o[..., c + 2] = (d2 <= ch[:, 2] ** 2).any(axis=-1)
-        o[..., c + 3] = self._contact[envs]
-        o[..., c + 4] = (
-            self._facing(gx, gy, th.ravel(), p.disp_drop, p.disp_facing).any(1).reshape(shp)
+        dock_at, box_at, disp_at = (t[envs].any(axis=-1) for t in self._at)
+        o[..., c : c + 5] = np.stack(
+            [dock_at, box_at, self._on_charger[envs], self._contact[envs], disp_at], axis=-1
         )
         # -- broadcasts
         ql = self._queue_len[envs]

@@ -144,3 +144,38 @@ def test_straight_line_and_turn_in_place_match_the_2d_core(v: float, w: float) -
     start = np.array(LANE)
     moved = np.abs(p2[:, 0] - start[:, 0]).max() + np.abs(p2[:, 2] - start[:, 2]).max()
     assert moved > 0.5  # the scripted motion really happened
+
+
+def test_task_rules_match_the_2d_core_step_for_step_when_robots_stand_still() -> None:
+    """Picks, retrievals, drops, battery, arrivals, rewards and observations, both cores.
+
+    The robots do not drive, so the physics cannot make the cores differ: what is compared is
+    the warehouse task on top (same seed, same random draws). Observations agree to 1 mm (the
+    robots settle on their wheels by less than that; odometry reads the encoders).
+    """
+    world = FixedWorld(
+        [(0.8, 4.0, 180.0), (9.2, 1.5, 0.0), (3.0, 0.9, 0.0), (4.0, 0.9, 0.0)],
+        queue=[[0, 1]],
+        max_queue=8,
+        stock=[[2, 0, 0], [0, 0, 0], [0, 0, 0]],
+    )
+    cores = [
+        cls("factory-4", 1, generator=world, max_cycles=30) for cls in (WarehouseCore, MujocoCore)
+    ]
+    obs = [c.reset(seed=7) for c in cores]
+    grip = np.zeros((30, 1, 4, 3))
+    grip[2:, 0, 0, 2] = 1.0  # robot 0 picks at the dock and holds
+    grip[3:6, 0, 1, 2] = 1.0  # robot 1 takes from the box ...
+    grip[6:, 0, 1, 2] = -1.0  # ... and drops it back
+    for k in range(30):
+        res = [c.step(grip[k]) for c in cores]
+        assert np.array_equal(res[0].rewards, res[1].rewards), k
+        assert np.array_equal(cores[0].event_table, cores[1].event_table), k
+        assert np.array_equal(cores[0].dock_event_table, cores[1].dock_event_table), k
+        assert np.allclose(res[0].obs, res[1].obs, atol=1e-3), k
+        assert np.allclose(cores[0].state(), cores[1].state(), atol=1e-3), k
+    assert res[1].done[0] and res[1].episode is not None and res[0].episode is not None
+    for key in ("picks", "retrievals", "deliveries", "relocations", "arrivals", "rejected"):
+        assert np.array_equal(res[0].episode[key], res[1].episode[key]), key
+    assert res[1].episode["picks"][0] == 1 and res[1].episode["relocations"][0] == 1
+    assert obs[0].shape == obs[1].shape
