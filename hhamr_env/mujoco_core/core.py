@@ -715,16 +715,22 @@ class MujocoCore:
         vis = (d2 <= lm.range**2) & (d2 >= 1e-18)
         vis &= dx * ch[..., None] + dy * sh[..., None] >= cos_half * dist
         if lm.occlusion:
+            # one mj_multiRay per robot: all its candidate landmarks from one point
             pnt = np.zeros(3)
-            vec = np.zeros(3)
-            gid = np.zeros(1, dtype=np.int32)
-            for a, i, j in zip(*np.nonzero(vis), strict=True):
-                dat = self.datas[envs[a]]
+            for a, i in zip(*np.nonzero(vis.any(axis=-1)), strict=True):
+                js = np.flatnonzero(vis[a, i])
+                r = dist[a, i, js]
+                vec = np.zeros((js.size, 3))
+                vec[:, 0] = dx[a, i, js] / r
+                vec[:, 1] = dy[a, i, js] / r
+                hit = np.zeros(js.size)
+                gid = np.zeros(js.size, dtype=np.int32)
                 pnt[:] = [pose[a, i, 0], pose[a, i, 1], self.wm.ray_height[i]]
-                vec[:] = [dx[a, i, j] / dist[a, i, j], dy[a, i, j] / dist[a, i, j], 0.0]
-                hit = mujoco.mj_ray(self.model, dat, pnt, vec, _STATIC_ONLY, True, -1, gid)
-                if 0.0 <= hit < dist[a, i, j] - 0.01:
-                    vis[a, i, j] = False
+                mujoco.mj_multiRay(
+                    self.model, self.datas[envs[a]], pnt, vec.ravel(), _STATIC_ONLY, True, -1,
+                    gid, hit, None, js.size, lm.range,
+                )  # fmt: skip
+                vis[a, i, js] = ~((hit >= 0.0) & (hit < r - 0.01))
         key = np.where(vis, dist, np.inf)
         if key.shape[-1] < k:  # fewer landmarks than slots: pad with never-found ones
             pad = np.full((*key.shape[:-1], k - key.shape[-1]), np.inf)

@@ -11,11 +11,14 @@ import math
 import mujoco
 import numpy as np
 import pytest
-from pettingzoo.test import parallel_api_test
+from gymnasium.utils.env_checker import check_env
+from pettingzoo.test import api_test, parallel_api_test
 
+from hhamr_env.gym_env import WarehouseSingleEnv
 from hhamr_env.mujoco_core import MujocoCore, build_model
+from hhamr_env.vec import WarehouseVecEnv
 from hhamr_env.warehouse.core import WarehouseCore
-from hhamr_env.warehouse.env import WarehouseParallelEnv
+from hhamr_env.warehouse.env import WarehouseParallelEnv, env
 from hhamr_env.warehouse.protocol import BatchedCore
 from hhamr_env.warehouse.scenario import load_scenario
 from hhamr_env.warehouse.world import build_map, build_params
@@ -54,6 +57,20 @@ def test_parallel_env_on_the_mujoco_core_passes_pettingzoo_parallel_api_test() -
     penv = WarehouseParallelEnv("factory-4", max_cycles=15, core_factory=MujocoCore)
     assert isinstance(penv.core, MujocoCore)
     parallel_api_test(penv, num_cycles=20)
+
+
+def test_aec_gym_and_vec_env_run_on_the_mujoco_core() -> None:
+    api_test(env("factory-4", max_cycles=10, core_factory=MujocoCore), num_cycles=15)
+    check_env(
+        WarehouseSingleEnv("factory-4", robot=1, max_cycles=8, core_factory=MujocoCore),
+        skip_render_check=True,
+    )
+    venv = WarehouseVecEnv("factory-4", 2, max_cycles=5, core_factory=MujocoCore)
+    venv.reset()
+    for _ in range(5):
+        venv.step_async(np.zeros((venv.num_envs, 3), np.float32))
+        _, _, dones, infos = venv.step_wait()
+    assert dones.all() and all(i["TimeLimit.truncated"] for i in infos)
 
 
 def test_same_seed_gives_identical_trajectories_and_the_2d_core_s_first_world() -> None:
