@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hhamr_arch.modules import localisation as loc_mod
 from hhamr_arch.modules.localisation import EKFLocaliser, LandmarkDetections, make_localiser
+from hhamr_arch.modules.localisation import common as loc_common
 from tests.arch.modules.sim import LANDMARKS, simulate
 from tests.arch.modules.test_localisation import INIT_STD, LM, ODO
 
 pytestmark = pytest.mark.skipif(
-    loc_mod._kernels() is None, reason="numba JIT disabled: only the numpy path exists"
+    loc_common._kernels() is None, reason="numba JIT disabled: only the numpy path exists"
 )
 
 

@@ -1,4 +1,4 @@
-"""Compiled (numba) kernels of the extended Kalman filter in :mod:`.localisation`.
+"""Compiled (numba) kernels of the extended Kalman filter in :mod:`.ekf`.
 
 For a handful of robots the numpy EKF is dominated by the fixed cost of its ~150 small array
 operations per tick; these kernels do the same arithmetic in one loop over the robots. They
@@ -10,8 +10,8 @@ The bearing of every landmark, ``atan2(dy, dx)``, is not computed here: numpy's 
 and the C library's differ in the last bit for some inputs, so the filter computes it with
 numpy between :func:`joint_update_prepare` and :func:`joint_update_apply`.
 
-This module imports numba; :mod:`.localisation` imports it only when a filter first runs the
-compiled path.
+This module imports numba; the package imports it only when a filter first runs the compiled
+path.
 """
 
 from __future__ import annotations
