@@ -24,8 +24,8 @@ from typing import Any
 import numpy as np
 from pydantic import Field
 
-from hhamr_arch.behaviour import Behaviour, TickContext, register_behaviour
 from hhamr_arch.basic_behaviours import AvoidObstacle, ConstantMotivation
+from hhamr_arch.behaviour import Behaviour, TickContext, register_behaviour
 from hhamr_arch.util.arrays import FloatArray
 from hhamr_arch.util.models import StrictModel
 

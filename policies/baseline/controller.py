@@ -37,7 +37,6 @@ from __future__ import annotations
 
 import copy
 import math
-import time as _time
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
@@ -57,25 +56,32 @@ from hhamr_arch.coordination import (
 )
 from hhamr_arch.coordination.tactics import RobotSpec
 from hhamr_arch.errors import Issue, SpecError, issues_from_validation_error, nonfinite_issues
-from hhamr_arch.modules import MapGeometry, OccupancyGrid, SitePlanner, make_localiser, wrap_angle
+from hhamr_arch.modules import MapGeometry, OccupancyGrid, SitePlanner, make_localiser
 from hhamr_arch.modules.localisation import SensorNoise
 from hhamr_arch.util.arrays import FloatArray
 from hhamr_arch.util.models import StrictFiniteMutableModel
 from hhamr_arch.util.shipped import shipped_path
+from hhamr_arch.util.timing import SectionTimer
 from hhamr_arch.yamlio import load_yaml
 from policies.base import Controller
 from policies.baseline.perception import (
     PERCEPT_NAMES,
     SITE_ROLES,
     Perception,
-    SitePercepts,
+    RawPercepts,
     compiled,
     njit,
 )
+from policies.baseline.sites import SiteGeometry, SitePerceptBuilder
 
-__all__ = ["TIMING_SECTIONS", "Actuation", "BaselineConfig", "BaselineController"]
-
-ROLES = ("dock", "box", "charger", "parking")
+__all__ = [
+    "TIMING_SECTIONS",
+    "Actuation",
+    "BaselineConfig",
+    "BaselineController",
+    "MessagePacker",
+    "RolesConfig",
+]
 
 #: Sections of :meth:`BaselineController.act` timed by :meth:`BaselineController.enable_timings`.
 TIMING_SECTIONS = (
@@ -366,6 +372,124 @@ def _messages(
         waiting[e] = most
 
 
+class MessagePacker:
+    """What every robot broadcasts each tick, and the freight waiting that the plan reads.
+
+    Packs each robot's pose estimate, its uncertainty, battery, mission, submission, load and
+    liveness into the message rows of :func:`hhamr_arch.coordination.make_messages` (the
+    specification: :meth:`reference`), and returns which robots are alive (battery left, not
+    failed) and each env's most freight waiting at one dock as its robots see it (the plan's
+    arrival level). While :attr:`fast` is on, one compiled loop does the same.
+
+    Args:
+        dock_capacity: ``(D,)`` queue capacity of each dock (the broadcast level is a fill
+            fraction).
+
+    """
+
+    _FIELDS = np.array(
+        [
+            int(f)
+            for f in (
+                MessageField.X,
+                MessageField.Y,
+                MessageField.THETA,
+                MessageField.POS_STD,
+                MessageField.HEADING_STD,
+                MessageField.BATTERY,
+                MessageField.MISSION,
+                MessageField.STATE,
+                MessageField.LOAD,
+                MessageField.ALIVE,
+                MessageField.TIMESTAMP,
+            )
+        ],
+        dtype=np.int64,
+    )
+
+    def __init__(self, dock_capacity: FloatArray) -> None:
+        self.dock_capacity = np.asarray(dock_capacity, dtype=np.float64)
+        self.fast = compiled()
+
+    def __call__(
+        self,
+        pose: FloatArray,
+        unc: FloatArray,
+        cov: FloatArray,
+        raw: RawPercepts,
+        failed: NDArray[np.bool_],
+        mission: NDArray[np.int64],
+        state: NDArray[np.int64],
+        t: float,
+    ) -> tuple[FloatArray, NDArray[np.bool_], FloatArray]:
+        """Return ``(messages (E, R, F), alive (E, R), waiting (E,))``.
+
+        Args:
+            pose: ``(E, R, 3)`` pose estimates.
+            unc: ``(E, R)`` position uncertainty (m).
+            cov: ``(E, R, 3, 3)`` pose covariance.
+            raw: This tick's decoded observation (battery, load, dock levels).
+            failed: ``(E, R)`` robots failed by an experiment.
+            mission: ``(E, R)`` the coordinator's mission of each robot.
+            state: ``(E, R)`` each robot's submission.
+            t: Controller time (s), the messages' timestamp.
+
+        """
+        if not self.fast:
+            return self.reference(pose, unc, cov, raw, failed, mission, state, t)
+        e, r = pose.shape[:2]
+        msgs = np.empty((e, r, N_MESSAGE_FIELDS))
+        alive = np.empty((e, r), dtype=bool)
+        waiting = np.empty(e)
+        _messages(
+            pose,
+            unc,
+            cov,
+            raw.battery,
+            failed,
+            mission,
+            state,
+            raw.load,
+            t,
+            raw.dock_level,
+            self.dock_capacity,
+            self._FIELDS,
+            msgs,
+            alive,
+            waiting,
+        )
+        return msgs, alive, waiting
+
+    def reference(
+        self,
+        pose: FloatArray,
+        unc: FloatArray,
+        cov: FloatArray,
+        raw: RawPercepts,
+        failed: NDArray[np.bool_],
+        mission: NDArray[np.int64],
+        state: NDArray[np.int64],
+        t: float,
+    ) -> tuple[FloatArray, NDArray[np.bool_], FloatArray]:
+        """Numpy version of :meth:`__call__` (the specification of the compiled loop)."""
+        alive = (raw.battery > 0.0) & ~failed
+        msgs = make_messages(
+            x=pose[..., 0],
+            y=pose[..., 1],
+            theta=pose[..., 2],
+            pos_std=unc,
+            heading_std=np.sqrt(np.maximum(cov[..., 2, 2], 0.0)),
+            battery=raw.battery,
+            mission=mission,
+            state=state,
+            load=(raw.load >= 0).astype(np.float64),
+            alive=alive,
+            timestamp=t,
+        )
+        waiting = (raw.dock_level * self.dock_capacity).sum(axis=-1).max(axis=-1)
+        return msgs, alive, waiting
+
+
 @njit
 def _wanted(
     coord: NDArray[np.int64],
@@ -381,6 +505,38 @@ def _wanted(
             wanted[e, r] = m
             changes |= m != current[e, r]
     return changes
+
+
+def _perception(layout: Any, specs: list[Any], wmap: Any) -> Perception:
+    """Build the perception module for robots of these types (their range-sensor geometry).
+
+    Each robot reads its laser if its type has one, else its IR ring: rays spread evenly over
+    a full circle, or over the field of view from its right edge to its left one.
+    """
+    has_laser = np.array([s.laser is not None for s in specs])
+    sensors = [s.laser if s.laser is not None else s.ir_ring for s in specs]
+    n_rays = max(int(s.count) for s in sensors if s is not None)
+    angles = np.zeros((len(specs), n_rays))
+    max_range = np.zeros(len(specs))
+    for i, s in enumerate(sensors):
+        if s is None:
+            continue
+        k = np.arange(n_rays)
+        if s.fov_deg >= 360.0:
+            a = k * (2 * math.pi / s.count)
+        else:
+            fov = math.radians(s.fov_deg)
+            a = -fov / 2 + k * fov / max(s.count - 1, 1)
+        angles[i] = np.where(k < s.count, a, 0.0)
+        max_range[i] = s.range
+    return Perception(
+        layout,
+        angles,
+        has_laser,
+        max_range,
+        np.array([lm.id for lm in wmap.landmarks], dtype=np.int64),
+        ray_count=np.array([0 if s is None else int(s.count) for s in sensors]),
+    )
 
 
 def _map_geometry(wmap: Any) -> MapGeometry:
@@ -430,30 +586,7 @@ class BaselineController(Controller):
         types = [sc.robots.types[i % len(sc.robots.types)] for i in range(r)]
         specs = [sc.robot_types[t] for t in types]
         self.radius = np.array([s.radius for s in specs])
-        has_laser = np.array([s.laser is not None for s in specs])
-        sensors = [s.laser if s.laser is not None else s.ir_ring for s in specs]
-        n_rays = max(int(s.count) for s in sensors if s is not None)
-        angles = np.zeros((r, n_rays))
-        max_range = np.zeros(r)
-        for i, s in enumerate(sensors):
-            if s is None:
-                continue
-            k = np.arange(n_rays)
-            if s.fov_deg >= 360.0:
-                a = k * (2 * math.pi / s.count)
-            else:
-                fov = math.radians(s.fov_deg)
-                a = -fov / 2 + k * fov / max(s.count - 1, 1)
-            angles[i] = np.where(k < s.count, a, 0.0)
-            max_range[i] = s.range
-        self.perception = Perception(
-            self._layout(sc),
-            angles,
-            has_laser,
-            max_range,
-            np.array([lm.id for lm in wmap.landmarks], dtype=np.int64),
-            ray_count=np.array([0 if s is None else int(s.count) for s in sensors]),
-        )
+        self.perception = _perception(self._layout(sc), specs, wmap)
         self.actuation = Actuation(
             np.array([s.max_speed for s in specs]), np.array([s.max_turn_rate for s in specs])
         )
@@ -469,67 +602,12 @@ class BaselineController(Controller):
         except ValueError as err:  # e.g. no free cell left: a config error, named as one
             raise SpecError(Issue("planner", str(err)), source=cfg_file) from None
         self.grid = grid
-        rmax = float(self.radius.max())
-        sites: dict[str, tuple[float, float]] = {}
-        self._dock_goal = np.zeros((len(wmap.docks), 2))
-        self._dock_facing = np.array([d.facing for d in wmap.docks])
-        for d in wmap.docks:
-            u = np.array([math.cos(d.facing), math.sin(d.facing)])
-            sites[f"dock:{d.name}"] = tuple(
-                np.array(d.pick_point) - (rmax + cfg.staging_distance) * u
-            )
-        self._box_facing = np.array([b.facing for b in wmap.boxes])
-        for b in wmap.boxes:
-            u = np.array([math.cos(b.facing), math.sin(b.facing)])
-            sites[f"box:{b.name}"] = tuple(
-                np.array(b.drop_point) - (rmax + cfg.staging_distance) * u
-            )
-        for c in wmap.chargers:
-            sites[f"charger:{c.name}"] = (c.x, c.y)
-        self._n_docks, self._n_boxes = len(wmap.docks), len(wmap.boxes)
-        self._n_chargers = len(wmap.chargers)
-        # dispatch areas come last, so dock / box / charger site ids are unchanged
-        dispatch = tuple(getattr(wmap, "dispatch", ()))
-        for a in dispatch:
-            u = np.array([math.cos(a.facing), math.sin(a.facing)])
-            sites[f"dispatch:{a.name}"] = tuple(
-                np.array(a.drop_point) - (rmax + cfg.staging_distance) * u
-            )
+        self.sites = sites = SiteGeometry.from_map(wmap, self.radius, cfg.staging_distance)
         try:
-            self.planner = SitePlanner.cached(grid, sites, lookahead=pc.lookahead)
+            self.planner = SitePlanner.cached(grid, sites.staging, lookahead=pc.lookahead)
         except ValueError as err:  # e.g. a staging point outside the hall
             msg = f"cannot plan paths to the sites: {err}; check staging_distance and planner"
             raise SpecError(Issue("staging_distance", msg), source=cfg_file) from None
-        self._site_xy = self.planner.site_xy
-        # goal centres per robot: pick / drop point minus the robot's own radius along facing
-        pick = np.array([d.pick_point for d in wmap.docks]).reshape(-1, 2)
-        drop = np.array([b.drop_point for b in wmap.boxes]).reshape(-1, 2)
-        ud = np.stack([np.cos(self._dock_facing), np.sin(self._dock_facing)], -1).reshape(-1, 2)
-        ub = np.stack([np.cos(self._box_facing), np.sin(self._box_facing)], -1).reshape(-1, 2)
-        self._dock_goal = pick[None] - self.radius[:, None, None] * ud[None]  # (R, D, 2)
-        self._box_goal = drop[None] - self.radius[:, None, None] * ub[None]  # (R, B, 2)
-        self._charger_xy = np.array([[c.x, c.y] for c in wmap.chargers]).reshape(-1, 2)
-        n_types = len(wmap.freight_types)
-        self._box_of_type = np.zeros(n_types, dtype=np.int64)
-        for b in wmap.boxes:
-            for t in b.accepts:
-                self._box_of_type[t] = b.index
-        # relocation (paper 5.3): pickable boxes hold stock, dispatch areas take it out
-        self._pickable = np.array([b.pickable for b in wmap.boxes], dtype=bool)
-        self._n_dispatch = len(dispatch)
-        self._dispatch_site0 = self._n_docks + self._n_boxes + self._n_chargers
-        self._dispatch_facing = np.array([a.facing for a in dispatch], dtype=np.float64)
-        dp = np.array([a.drop_point for a in dispatch], dtype=np.float64).reshape(-1, 2)
-        ua = np.stack([np.cos(self._dispatch_facing), np.sin(self._dispatch_facing)], -1).reshape(
-            -1, 2
-        )
-        self._dispatch_goal = dp[None] - self.radius[:, None, None] * ua[None]  # (R, A, 2)
-        layout = self.perception.layout
-        names = layout.names()  # type: ignore[attr-defined]
-        self._stock_slice = layout["box_stock"].slice if "box_stock" in names else None  # type: ignore[index]
-        contacts = layout["contacts"]  # type: ignore[index]
-        self._dispatch_contact = contacts.start + 4 if contacts.size > 4 else None
-        self._landmark_xy = np.array([[lm.x, lm.y] for lm in wmap.landmarks]).reshape(-1, 2)
         # the robots' sensor noise (known a priori, like their geometry): a localisation config
         # with a noise_reference follows it, one without keeps its own noise
         odo, lms = sc.sensors.odometry, sc.sensors.landmarks
@@ -546,7 +624,7 @@ class BaselineController(Controller):
         try:
             self.localiser = make_localiser(
                 cfg.localisation,
-                self._landmark_xy,
+                sites.landmark_xy,
                 free_space=grid,
                 sensor_noise=sensor_noise,
                 source=cfg_file,
@@ -607,9 +685,8 @@ class BaselineController(Controller):
         ]
         self.coordinator = build_group_coordinator(ccfg, robots, n_envs=e, source=str(co_path))
         # the charging rule's uncertainty reserve counts the way to the nearest charger
-        self.coordinator.assigner.set_charger_sites(self._charger_xy)
+        self.coordinator.assigner.set_charger_sites(sites.charger_xy)
         self.channel = CommunicationChannel.from_config(ccfg.communication, e, r)
-        self._dock_capacity = np.array([d.capacity for d in wmap.docks], dtype=np.float64)
 
         # ---- per-robot bookkeeping
         self._parking = np.zeros((e, r, 2))
@@ -658,49 +735,24 @@ class BaselineController(Controller):
         self._reloc_sub = np.array(
             [n in reloc_subs for n in self.system.submission_names] + [False], dtype=bool
         )
-        self._reloc_idle: dict[str, Any] | None = None
-        self._timeout_ticks = max(1, round(cfg.message_timeout_s / self.dt))
         self._trace: Any = None
-        # compiled percepts (same values as _site/_obstacle/_landmark_percepts, which specify
-        # them); set `fast = False` to run the numpy reference code instead
-        self.fast = (
-            compiled() and self._n_chargers > 0 and len(wmap.landmarks) > 0 and self._n_docks < 8
+        layout = self.perception.layout
+        contacts = layout["contacts"]
+        self.site_percepts = SitePerceptBuilder(
+            sites,
+            self.planner,
+            self._dock_state,
+            timeout_ticks=max(1, round(cfg.message_timeout_s / self.dt)),
+            busy_radius=cfg.busy_radius,
+            queue_radius=cfg.queue_radius,
+            stock_slice=(layout["box_stock"].slice if "box_stock" in layout.names() else None),
+            dispatch_contact=contacts.start + 4 if contacts.size > 4 else None,
         )
-        fields = (
-            MessageField.X,
-            MessageField.Y,
-            MessageField.THETA,
-            MessageField.POS_STD,
-            MessageField.HEADING_STD,
-            MessageField.BATTERY,
-            MessageField.MISSION,
-            MessageField.STATE,
-            MessageField.LOAD,
-            MessageField.ALIVE,
-            MessageField.TIMESTAMP,
-        )
-        self._message_fields = np.array([int(f) for f in fields], dtype=np.int64)
-        self._timings: dict[str, float] | None = None
-        self._timed_steps = 0
-        self._site_fast = (
-            SitePercepts(
-                self.planner,
-                self._dock_goal,
-                self._box_goal,
-                self._dock_facing,
-                self._box_facing,
-                self._charger_xy,
-                self._box_of_type,
-                self._landmark_xy,
-                self._dock_state,
-                self._timeout_ticks,
-                cfg.busy_radius,
-                cfg.queue_radius,
-                (MessageField.X, MessageField.Y, MessageField.STATE),
-            )
-            if self.fast
-            else None
-        )
+        self.messages = MessagePacker(sites.dock_capacity)
+        # the compiled glue (message packing, mission map) runs with the compiled percepts
+        self.fast = self.site_percepts.fast
+        self.messages.fast = self.fast
+        self._timer = SectionTimer(TIMING_SECTIONS)
 
     # ------------------------------------------------------------------ construction helpers
 
@@ -800,182 +852,6 @@ class BaselineController(Controller):
 
     # ------------------------------------------------------------------ the control step
 
-    def _site_percepts(self, raw: Any, pose: FloatArray) -> dict[str, Any]:
-        """Site percepts, numpy reference code.
-
-        :class:`~policies.baseline.perception.SitePercepts` computes this method's,
-        ``_obstacle_percepts``' and ``_landmark_percepts``' percepts in one compiled loop: a
-        change here needs the same change there (``tests/policies/test_baseline_fast.py``
-        checks that both agree exactly).
-        """
-        e, r = self.n_envs, self.n_robots
-        th = pose[..., 2]
-        xy = pose[..., :2]
-        p: dict[str, Any] = {}
-        # choose the dock with the most freight waiting (ties: the first)
-        dock = raw.dock_level.argmax(axis=-1) if self._n_docks > 1 else np.zeros((e, r), np.int64)
-        head = np.take_along_axis(raw.dock_head, dock[..., None], -1)[..., 0]
-        ftype = np.where(raw.load >= 0, raw.load, np.maximum(head, 0))
-        box = self._box_of_type[ftype]
-        if self._n_chargers:
-            dc = np.linalg.norm(xy[..., None, :] - self._charger_xy, axis=-1)
-            charger = dc.argmin(axis=-1)
-        else:
-            charger = np.zeros((e, r), np.int64)
-        ridx = np.arange(r)[None, :]
-        goals = {
-            "dock": (dock, self._dock_goal[ridx, dock], self._dock_facing[dock]),
-            "box": (self._n_docks + box, self._box_goal[ridx, box], self._box_facing[box]),
-            "charger": (
-                self._n_docks + self._n_boxes + charger,
-                self._charger_xy[charger] if self._n_chargers else xy,
-                None,
-            ),
-        }
-        for role, (site, goal, facing) in goals.items():
-            self._role_percepts(p, role, site, goal, facing, xy, th)
-        p["charger_distance"] = p["charger_goal_distance"]
-        p["dock_busy"] = self._dock_busy(self._site_xy[dock])
-        p["dock_blocked"] = p["dock_busy"] & (p["dock_distance"] < self.config.queue_radius)
-        # parking: straight line to the start position (open floor in every preset)
-        g = self._parking - xy
-        p["parking_distance"] = np.hypot(g[..., 0], g[..., 1])
-        p["parking_bearing"] = wrap_angle(np.arctan2(g[..., 1], g[..., 0]) - th)
-        return p
-
-    def _relocation_percepts(self, obs: NDArray[np.float32], pose: FloatArray) -> dict[str, Any]:
-        """Percepts of the relocating-objects mission: the ``stock`` and ``dispatch`` roles.
-
-        ``stock`` is the pickable box with the most stock (from the boxes' broadcast
-        ``box_stock``; ties to the first), ``stock_available`` whether any pickable box holds
-        freight; ``dispatch`` the nearest dispatch area; ``at_dispatch`` the contact flag. When
-        no robot runs the mission or a submission that reads them (cross-docking) the percepts
-        are constant zeros (nothing reads them).
-        """
-        e, r = self.n_envs, self.n_robots
-        if (
-            self._relocating is None
-            or self._stock_slice is None
-            or self._n_dispatch == 0
-            or not (
-                np.any(self.system.mission == self._relocating)
-                or np.any(self._reloc_sub[self.system.sub])
-            )
-        ):
-            if self._reloc_idle is None:
-                z = np.zeros((e, r))
-                zb = np.zeros((e, r), dtype=bool)
-                self._reloc_idle = {
-                    **{
-                        f"{role}_{k}": z
-                        for role in ("stock", "dispatch")
-                        for k in (
-                            "bearing",
-                            "distance",
-                            "goal_bearing",
-                            "goal_distance",
-                            "heading_error",
-                            "heading_abs_error",
-                        )
-                    },
-                    "stock_available": zb,
-                    "at_dispatch": zb,
-                }
-            return self._reloc_idle
-        xy, th = pose[..., :2], pose[..., 2]
-        stock = np.where(self._pickable, obs[..., self._stock_slice], -1.0)
-        box = stock.argmax(axis=-1)
-        available = np.take_along_axis(stock, box[..., None], -1)[..., 0] > 0.0
-        ridx = np.arange(r)[None, :]
-        if self._n_dispatch > 1:
-            d = xy[..., None, :] - self._dispatch_goal[None]
-            area = np.hypot(d[..., 0], d[..., 1]).argmin(axis=-1)
-        else:
-            area = np.zeros((e, r), dtype=np.int64)
-        p: dict[str, Any] = {"stock_available": available}
-        roles = {
-            "stock": (self._n_docks + box, self._box_goal[ridx, box], self._box_facing[box]),
-            "dispatch": (
-                self._dispatch_site0 + area,
-                self._dispatch_goal[ridx, area],
-                self._dispatch_facing[area],
-            ),
-        }
-        for role, (site, goal, facing) in roles.items():
-            self._role_percepts(p, role, site, goal, facing, xy, th)
-        p["at_dispatch"] = obs[..., self._dispatch_contact] > 0.5
-        return p
-
-    def _box_full(self, obs: NDArray[np.float32], load: NDArray[np.int64]) -> NDArray[np.bool_]:
-        """Whether the box that accepts a robot's freight is full (from the boxes' broadcast).
-
-        A full box refuses drops; a robot waits for a relocating teammate to make room instead
-        of blocking the box's drop point. False for empty robots and scenarios without stock.
-        """
-        if self._stock_slice is None:
-            return np.zeros(load.shape, dtype=bool)
-        box = self._box_of_type[np.maximum(load, 0)]
-        level = np.take_along_axis(obs[..., self._stock_slice], box[..., None], -1)[..., 0]
-        return (level >= 0.999) & (load >= 0)
-
-    def _role_percepts(
-        self,
-        p: dict[str, Any],
-        role: str,
-        site: NDArray[np.int64],
-        goal: FloatArray,
-        facing: FloatArray | None,
-        xy: FloatArray,
-        th: FloatArray,
-    ) -> None:
-        """Add one site role's percepts to ``p`` (see :mod:`policies.baseline.behaviours`)."""
-        wp = self.planner.next_waypoint(xy, site)
-        d = wp.waypoints - xy
-        p[f"{role}_bearing"] = wrap_angle(np.arctan2(d[..., 1], d[..., 0]) - th)
-        p[f"{role}_distance"] = np.where(wp.reachable, wp.remaining, 0.0)
-        g = goal - xy
-        p[f"{role}_goal_distance"] = np.hypot(g[..., 0], g[..., 1])
-        p[f"{role}_goal_bearing"] = wrap_angle(np.arctan2(g[..., 1], g[..., 0]) - th)
-        if facing is not None:
-            err = wrap_angle(facing - th)
-            p[f"{role}_heading_error"] = err
-            p[f"{role}_heading_abs_error"] = np.abs(err)
-
-    def _dock_busy(self, staging: FloatArray) -> NDArray[np.bool_]:
-        """Whether another robot reports occupying the dock a robot is heading for.
-
-        Uses only what each robot received (its inbox): other robots' reported state and
-        position, fresher than ``message_timeout_s``.
-        """
-        inbox = self._inbox
-        msg = inbox.messages  # (E, receiver, sender, F)
-        state = msg[..., MessageField.STATE]
-        st = np.where(np.isfinite(state), state, -1).astype(np.int64)
-        occupying = self._dock_state[st] & inbox.known
-        occupying &= (inbox.tick - inbox.sent_tick) <= self._timeout_ticks
-        occupying &= ~np.eye(self.n_robots, dtype=bool)
-        sx = msg[..., MessageField.X] - staging[..., 0:1]
-        sy = msg[..., MessageField.Y] - staging[..., 1:2]
-        near = sx * sx + sy * sy < self.config.busy_radius**2
-        return np.any(occupying & near, axis=-1)
-
-    def _obstacle_percepts(self, raw: Any) -> dict[str, Any]:
-        rng = raw.ranges
-        k = rng.argmin(axis=-1)
-        dmin = np.take_along_axis(rng, k[..., None], -1)[..., 0]
-        bearing = np.take_along_axis(raw.ray_angles, k[..., None], -1)[..., 0]
-        return {"obstacle_distance": dmin, "obstacle_bearing": wrap_angle(bearing)}
-
-    def _landmark_percepts(self, pose: FloatArray) -> dict[str, Any]:
-        d = self._landmark_xy[None, None] - pose[..., None, :2]  # (E, R, L, 2)
-        dist = np.hypot(d[..., 0], d[..., 1])
-        k = dist.argmin(axis=-1)
-        dk = np.take_along_axis(d, k[..., None, None], -2)[..., 0, :]
-        return {
-            "landmark_distance": np.take_along_axis(dist, k[..., None], -1)[..., 0],
-            "landmark_bearing": wrap_angle(np.arctan2(dk[..., 1], dk[..., 0]) - pose[..., 2]),
-        }
-
     def set_fast_paths(self, enabled: bool = True) -> None:
         """Switch the compiled percepts, EKF and glue code and the idle-hook skipping on or off.
 
@@ -988,7 +864,8 @@ class BaselineController(Controller):
 
         """
         on = bool(enabled)
-        self.fast = on and self._site_fast is not None
+        self.site_percepts.fast = on and self.site_percepts.compiled is not None
+        self.fast = self.messages.fast = self.site_percepts.fast
         self.perception.fast = on and compiled()
         self.actuation.fast = on and compiled()
         self.localiser.fast = on
@@ -1003,8 +880,7 @@ class BaselineController(Controller):
             enabled: Start (and zero) the timers, or stop them.
 
         """
-        self._timings = dict.fromkeys(TIMING_SECTIONS, 0.0) if enabled else None
-        self._timed_steps = 0
+        self._timer.enable(enabled)
 
     @property
     def alive(self) -> NDArray[np.bool_]:
@@ -1023,10 +899,7 @@ class BaselineController(Controller):
         ``behaviours`` (the behaviour system's tick: transitions, hooks, fatigue, fusion),
         ``actuation``. Empty when timings are off.
         """
-        if self._timings is None:
-            return {}
-        n = max(self._timed_steps, 1)
-        return {k: v / n for k, v in self._timings.items()}
+        return self._timer.means()
 
     def act(
         self,
@@ -1072,70 +945,62 @@ class BaselineController(Controller):
             missions: See :meth:`act`.
 
         """
-        tm = self._timings
-        if tm is not None:
-            self._timed_steps += 1
-            t0 = _time.perf_counter()
-        self._time += self.dt
+        timer = self._timer
+        timer.step()
+        with timer.section("perception"):
+            self._time += self.dt
+            raw = self.last_raw = self.perception(obs)
+        with timer.section("localisation"):  # global modelling
+            self.localiser.predict(raw.odometry)
+            self.localiser.update(raw.landmarks)
+            pose, cov = self.localiser.estimate()
+            self._pose = pose
+            self._unc = unc = self.localiser.uncertainty()
+        with timer.section("coordination"):
+            inbox = self._coordinate(raw, pose, cov, unc, missions)
+        with timer.section("planning"):  # percepts for the behaviours
+            percepts: dict[str, Any] = {
+                "loc_uncertainty": unc,
+                "battery": raw.battery,
+                "on_charger": raw.on_charger,
+                "at_dock": raw.at_dock,
+                "at_box": raw.at_box,
+            }
+            sp = self.site_percepts
+            percepts.update(sp(raw, pose, self._parking, inbox))
+            relocating = self._relocating is not None and bool(
+                np.any(self.system.mission == self._relocating)
+                or np.any(self._reloc_sub[self.system.sub])
+            )
+            percepts.update(sp.relocation_percepts(obs, pose, relocating))
+            percepts["box_full"] = sp.box_full(obs, raw.load)
+            if len(percepts) != len(self._percept_keys):
+                self._percept_keys = frozenset(percepts)
+        self.last_percepts = percepts
+        return percepts
+
+    def _coordinate(
+        self,
+        raw: RawPercepts,
+        pose: FloatArray,
+        cov: FloatArray,
+        unc: FloatArray,
+        missions: NDArray[np.int64] | None,
+    ) -> Any:
+        """Communication and group coordination: broadcast, receive, assign; return the inbox."""
         t = self._time
-        raw = self.perception(obs)
-        self.last_raw = raw
-        if tm is not None:
-            t1 = _time.perf_counter()
-            tm["perception"] += t1 - t0
-            t0 = t1
-        # global modelling: localisation
-        self.localiser.predict(raw.odometry)
-        self.localiser.update(raw.landmarks)
-        pose, cov = self.localiser.estimate()
-        unc = self.localiser.uncertainty()
-        self._pose, self._unc = pose, unc
-        if tm is not None:
-            t1 = _time.perf_counter()
-            tm["localisation"] += t1 - t0
-            t0 = t1
-        # communication and group coordination
-        if self.fast:
-            e, r = self.n_envs, self.n_robots
-            msgs = np.empty((e, r, N_MESSAGE_FIELDS))
-            alive = np.empty((e, r), dtype=bool)
-            waiting = np.empty(e)
-            _messages(
-                pose,
-                unc,
-                cov,
-                raw.battery,
-                self._failed,
-                self.coordinator.mission,
-                self.system.sub,
-                raw.load,
-                t,
-                raw.dock_level,
-                self._dock_capacity,
-                self._message_fields,
-                msgs,
-                alive,
-                waiting,
-            )
-        else:
-            alive = (raw.battery > 0.0) & ~self._failed
-            msgs = make_messages(
-                x=pose[..., 0],
-                y=pose[..., 1],
-                theta=pose[..., 2],
-                pos_std=unc,
-                heading_std=np.sqrt(np.maximum(cov[..., 2, 2], 0.0)),
-                battery=raw.battery,
-                mission=self.coordinator.mission,
-                state=self.system.sub,
-                load=(raw.load >= 0).astype(np.float64),
-                alive=alive,
-                timestamp=t,
-            )
-            waiting = (raw.dock_level * self._dock_capacity).sum(axis=-1).max(axis=-1)
+        msgs, alive, waiting = self.messages(
+            pose,
+            unc,
+            cov,
+            raw,
+            self._failed,
+            self.coordinator.mission,
+            self.system.sub,
+            t,
+        )
         self._alive = alive
-        inbox = self.channel.step(msgs)
-        self._inbox = inbox
+        inbox = self._inbox = self.channel.step(msgs)
         result = self.coordinator.coordinate(inbox, arrival_level=waiting, time=t)
         self.last_coordination = result
         coord_mission = np.asarray(result.mission)
@@ -1166,36 +1031,7 @@ class BaselineController(Controller):
         changed = self.system.mission != self._last
         self._swaps += changed
         self._last[...] = self.system.mission
-        if tm is not None:
-            t1 = _time.perf_counter()
-            tm["coordination"] += t1 - t0
-            t0 = t1
-        # percepts for the behaviours
-        percepts: dict[str, Any] = {
-            "loc_uncertainty": unc,
-            "battery": raw.battery,
-            "on_charger": raw.on_charger,
-            "at_dock": raw.at_dock,
-            "at_box": raw.at_box,
-        }
-        if self.fast and self._site_fast is not None:
-            percepts.update(self._site_fast(raw, pose, self._parking, inbox))
-        else:
-            percepts["loaded"] = (raw.load >= 0).astype(np.float64)
-            percepts["unloaded"] = (raw.load < 0).astype(np.float64)
-            percepts.update(self._site_percepts(raw, pose))
-            percepts.update(self._obstacle_percepts(raw))
-            percepts.update(self._landmark_percepts(pose))
-        percepts.update(self._relocation_percepts(obs, pose))
-        percepts["box_full"] = self._box_full(obs, raw.load)
-        if len(percepts) != len(self._percept_keys):
-            self._percept_keys = frozenset(percepts)
-        if tm is not None:
-            t1 = _time.perf_counter()
-            tm["planning"] += t1 - t0
-            t0 = t1
-        self.last_percepts = percepts
-        return percepts
+        return inbox
 
     def decide(
         self,
@@ -1212,36 +1048,27 @@ class BaselineController(Controller):
             motivation_gain: See :meth:`act`.
 
         """
-        tm = self._timings
-        if tm is not None:
-            t0 = _time.perf_counter()
-        percepts = self.last_percepts
-        t = self._time
-        alive = self._alive
-        gain = self._gain
-        if motivation_gain is not None:
-            g = np.asarray(motivation_gain, dtype=np.float64)
-            gain = g if gain is None else g * gain
-        if motivation_override is not None and self._gain is not None:
-            motivation_override = np.asarray(motivation_override, dtype=np.float64) * (
-                self._gain > 0
+        timer = self._timer
+        with timer.section("behaviours"):
+            gain = self._gain
+            if motivation_gain is not None:
+                g = np.asarray(motivation_gain, dtype=np.float64)
+                gain = g if gain is None else g * gain
+            if motivation_override is not None and self._gain is not None:
+                motivation_override = np.asarray(motivation_override, dtype=np.float64) * (
+                    self._gain > 0
+                )
+            out = self.system.tick(
+                self.last_percepts,
+                self._time,
+                motivation_override=motivation_override,
+                motivation_gain=None if motivation_override is not None else gain,
+                enabled=self._alive,
             )
-        out = self.system.tick(
-            percepts,
-            t,
-            motivation_override=motivation_override,
-            motivation_gain=None if motivation_override is not None else gain,
-            enabled=alive,
-        )
-        if tm is not None:
-            t1 = _time.perf_counter()
-            tm["behaviours"] += t1 - t0
-            t0 = t1
-        f = out.outputs
-        self._navigating = self._nav_sub[self.system.sub] & alive
-        action = self.actuation(f["v"], f["w"], f["grip"])
-        if tm is not None:
-            tm["actuation"] += _time.perf_counter() - t0
+        with timer.section("actuation"):
+            f = out.outputs
+            self._navigating = self._nav_sub[self.system.sub] & self._alive
+            action = self.actuation(f["v"], f["w"], f["grip"])
         return action
 
     # ------------------------------------------------------------------ migration and tracing

@@ -121,14 +121,14 @@ class RawPercepts:
     landmarks: LandmarkDetections
     odometry: FloatArray
     battery: FloatArray
-    load: NDArray[np.int64]
-    gripper_closed: NDArray[np.bool_]
-    at_dock: NDArray[np.bool_]
-    at_box: NDArray[np.bool_]
-    on_charger: NDArray[np.bool_]
-    bumper: NDArray[np.bool_]
+    load: IntArray
+    gripper_closed: BoolArray
+    at_dock: BoolArray
+    at_box: BoolArray
+    on_charger: BoolArray
+    bumper: BoolArray
     dock_level: FloatArray
-    dock_head: NDArray[np.int64]
+    dock_head: IntArray
 
 
 @njit
@@ -224,15 +224,15 @@ class Perception:
 
     def __init__(
         self,
-        layout: object,
+        layout: Any,
         ray_angles: FloatArray,
-        has_laser: NDArray[np.bool_],
+        has_laser: BoolArray,
         max_range: FloatArray,
-        landmark_ids: NDArray[np.int64],
-        ray_count: NDArray[np.int64] | None = None,
+        landmark_ids: IntArray,
+        ray_count: IntArray | None = None,
     ) -> None:
         self.layout = layout
-        get = layout.__getitem__  # type: ignore[attr-defined]
+        get = layout.__getitem__
         self._ir = get("ir_ranges").slice
         self._laser = get("laser_ranges").slice
         self._lm = get("landmarks").slice

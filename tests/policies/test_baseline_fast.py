@@ -77,21 +77,29 @@ def test_site_percepts_equal_reference_for_perturbed_poses():
         raw = ctl.perception(obs)
         # pose errors up to ~1 m (some robots projected off obstacles by the planner)
         pose = ctl._pose + rng.normal(0.0, 0.4, ctl._pose.shape) * (k % 3 > 0)
-        ref = {
-            "loaded": (raw.load >= 0).astype(np.float64),
-            "unloaded": (raw.load < 0).astype(np.float64),
-        }
-        ref.update(ctl._site_percepts(raw, pose))
-        ref.update(ctl._obstacle_percepts(raw))
-        ref.update(ctl._landmark_percepts(pose))
-        got = ctl._site_fast(raw, pose, ctl._parking, ctl._inbox)
+        sp = ctl.site_percepts
+        assert sp.fast and sp.compiled is not None
+        ref = sp.reference(raw, pose, ctl._parking, ctl._inbox)
+        got = sp.compiled(raw, pose, ctl._parking, ctl._inbox)
         assert set(got) == set(ref), (
             "SitePercepts (policies/baseline/perception.py) must compute the percepts of "
-            f"BaselineController._site_percepts & co.: differing {sorted(set(got) ^ set(ref))}"
+            f"SitePerceptBuilder.reference: differing {sorted(set(got) ^ set(ref))}"
         )
         for name, val in ref.items():
             assert got[name].dtype == val.dtype, name
             np.testing.assert_array_equal(got[name], val, err_msg=name)
+        # the messages every robot broadcasts: compiled packing against make_messages
+        cov = np.broadcast_to(np.eye(3) * 0.01 * (k + 1), (*pose.shape[:2], 3, 3)).copy()
+        state = (ctl._failed, ctl.coordinator.mission, ctl.system.sub, 0.1 * k)
+        packer = ctl.messages
+        assert packer.fast
+        got_m, ref_m = (
+            packer(pose, ctl._unc, cov, raw, *state),
+            packer.reference(pose, ctl._unc, cov, raw, *state),
+        )
+        for x, y in zip(got_m, ref_m, strict=True):
+            assert x.dtype == y.dtype
+            np.testing.assert_array_equal(x, y)
         obs = core.step(action).obs
 
 
