@@ -7,7 +7,9 @@ array with leading axes ``(n_envs, n_robots)``.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from hhamr_arch.util.lazy import lazy_exports
 
 # The public names are imported on first use (PEP 562), so that importing one light module,
 # e.g. ``hhamr_arch.yamlio`` from ``hhamr_env``, does not pull in the whole architecture.
@@ -33,65 +35,38 @@ if TYPE_CHECKING:
     from hhamr_arch.submission import ACCOMPLISHMENTS, Submission, register_accomplishment
     from hhamr_arch.trace import Trace, TraceData
 
-_LAZY: dict[str, str] = {
-    "BEHAVIOURS": "hhamr_arch.behaviour",
-    "Behaviour": "hhamr_arch.behaviour",
-    "TickContext": "hhamr_arch.behaviour",
-    "register_behaviour": "hhamr_arch.behaviour",
-    "CONDITIONS": "hhamr_arch.conditions",
-    "ConditionContext": "hhamr_arch.conditions",
-    "register_condition": "hhamr_arch.conditions",
-    "load_controller": "hhamr_arch.config",
-    "load_controller_config": "hhamr_arch.config",
-    "Issue": "hhamr_arch.errors",
-    "SpecError": "hhamr_arch.errors",
-    "FatigueParams": "hhamr_arch.fatigue",
-    "fatigue_factor": "hhamr_arch.fatigue",
-    "COMPOSITION_FUNCTIONS": "hhamr_arch.fusion",
-    "clipped_weighted_sum": "hhamr_arch.fusion",
-    "composition_table_fusion": "hhamr_arch.fusion",
-    "get_composition": "hhamr_arch.fusion",
-    "softmax_weighted": "hhamr_arch.fusion",
-    "validate_composition_table": "hhamr_arch.fusion",
-    "weighted_mean": "hhamr_arch.fusion",
-    "winner_take_all": "hhamr_arch.fusion",
-    "HierarchicalStateMachine": "hhamr_arch.hfsm",
-    "MachineSpec": "hhamr_arch.hfsm",
-    "StateSpec": "hhamr_arch.hfsm",
-    "TransitionSpec": "hhamr_arch.hfsm",
-    "BehaviourSystem": "hhamr_arch.individual",
-    "IndividualLayer": "hhamr_arch.individual",
-    "StepInfo": "hhamr_arch.individual",
-    "TickResult": "hhamr_arch.individual",
-    "Mission": "hhamr_arch.mission",
-    "MissionState": "hhamr_arch.mission",
-    "ACCOMPLISHMENTS": "hhamr_arch.submission",
-    "Submission": "hhamr_arch.submission",
-    "register_accomplishment": "hhamr_arch.submission",
-    "Trace": "hhamr_arch.trace",
-    "TraceData": "hhamr_arch.trace",
-}
-
-
-def __getattr__(name: str) -> Any:
-    import importlib
-
-    module = _LAZY.get(name)
-    if module is None:
-        try:
-            return importlib.import_module(f"{__name__}.{name}")
-        except ModuleNotFoundError as err:
-            if err.name != f"{__name__}.{name}":
-                raise
-            raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_LAZY))
-
+__getattr__, __dir__ = lazy_exports(
+    __name__,
+    globals(),
+    {
+        "hhamr_arch.behaviour": ("BEHAVIOURS", "Behaviour", "TickContext", "register_behaviour"),
+        "hhamr_arch.conditions": ("CONDITIONS", "ConditionContext", "register_condition"),
+        "hhamr_arch.config": ("load_controller", "load_controller_config"),
+        "hhamr_arch.errors": ("Issue", "SpecError"),
+        "hhamr_arch.fatigue": ("FatigueParams", "fatigue_factor"),
+        "hhamr_arch.fusion": (
+            "COMPOSITION_FUNCTIONS",
+            "clipped_weighted_sum",
+            "composition_table_fusion",
+            "get_composition",
+            "softmax_weighted",
+            "validate_composition_table",
+            "weighted_mean",
+            "winner_take_all",
+        ),
+        "hhamr_arch.hfsm": (
+            "HierarchicalStateMachine",
+            "MachineSpec",
+            "StateSpec",
+            "TransitionSpec",
+        ),
+        "hhamr_arch.individual": ("BehaviourSystem", "IndividualLayer", "StepInfo", "TickResult"),
+        "hhamr_arch.mission": ("Mission", "MissionState"),
+        "hhamr_arch.submission": ("ACCOMPLISHMENTS", "Submission", "register_accomplishment"),
+        "hhamr_arch.trace": ("Trace", "TraceData"),
+    },
+    submodules=True,
+)
 
 __version__ = "0.1.0"
 

@@ -12,107 +12,61 @@ torch. Importing it registers ``hhamr/Warehouse-v0`` with PettingZoo's registry:
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
+from hhamr_arch.util.lazy import lazy_exports
 from hhamr_env.registration import WAREHOUSE_V0, make, register_with_pettingzoo
+from hhamr_env.warehouse import types as _types
 from hhamr_env.warehouse.scenario import Scenario, ScenarioError, load_scenario, scenarios
-from hhamr_env.warehouse.types import (
-    Box,
-    Charger,
-    Circle,
-    Dispatch,
-    Dock,
-    Landmark,
-    ObsMode,
-    Phase,
-    Rect,
-    Resource,
-    RobotKind,
-    StepEvents,
-    WarehouseMap,
-)
+
+# The domain types (UnloadBox, Charger, Rect, WarehouseMap, ...): every name of the types module.
+from hhamr_env.warehouse.types import *  # noqa: F403
 
 if TYPE_CHECKING:
+    from hhamr_env.gym_env import WarehouseSingleEnv
+    from hhamr_env.render import Renderer, record_video
+    from hhamr_env.vec import WarehouseVecEnv
     from hhamr_env.warehouse.core import StepResult, WarehouseCore
     from hhamr_env.warehouse.env import WarehouseParallelEnv, env, parallel_env
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "WAREHOUSE_SINGLE_V0",
     "WAREHOUSE_V0",
-    "Box",
-    "Charger",
-    "Circle",
-    "Dispatch",
-    "Dock",
-    "Landmark",
-    "ObsMode",
-    "Phase",
-    "Rect",
-    "Resource",
-    "RobotKind",
+    "Renderer",
     "Scenario",
     "ScenarioError",
-    "StepEvents",
     "StepResult",
     "WarehouseCore",
-    "WarehouseMap",
     "WarehouseParallelEnv",
+    "WarehouseSingleEnv",
+    "WarehouseVecEnv",
     "env",
     "load_scenario",
     "make",
     "parallel_env",
+    "record_video",
     "scenarios",
+    *_types.__all__,
 ]
 
-# The core (numba kernels) and the PettingZoo classes load on first use, so that importing the
-# package stays light.
-_LAZY = {
-    "WarehouseCore": "hhamr_env.warehouse.core",
-    "StepResult": "hhamr_env.warehouse.core",
-    "WarehouseParallelEnv": "hhamr_env.warehouse.env",
-    "parallel_env": "hhamr_env.warehouse.env",
-    "env": "hhamr_env.warehouse.env",
-}
-
-
-def __getattr__(name: str) -> Any:
-    """Load the heavy parts of the public API on first access."""
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module 'hhamr_env' has no attribute {name!r}")
-    import importlib
-
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
-
+# The core (numba kernels), the PettingZoo classes, the Gymnasium single-robot view, the
+# Stable-Baselines3 VecEnv (it imports torch, only when first read) and rendering load on first
+# use, so that importing the package stays light.
+__getattr__, __dir__ = lazy_exports(
+    __name__,
+    globals(),
+    {
+        "hhamr_env.warehouse.core": ("WarehouseCore", "StepResult"),
+        "hhamr_env.warehouse.env": ("WarehouseParallelEnv", "parallel_env", "env"),
+        "hhamr_env.gym_env": ("WarehouseSingleEnv",),
+        "hhamr_env.vec": ("WarehouseVecEnv",),
+        "hhamr_env.render": ("Renderer", "record_video"),
+    },
+)
 
 register_with_pettingzoo()
-
-# -- Gymnasium single-robot view, Stable-Baselines3 VecEnv and rendering --------------------------
-# ``WarehouseVecEnv`` imports Stable-Baselines3 (and torch) when first accessed, never before.
-
-if TYPE_CHECKING:
-    from hhamr_env.gym_env import WAREHOUSE_SINGLE_V0, WarehouseSingleEnv
-    from hhamr_env.render import Renderer, record_video
-    from hhamr_env.vec import WarehouseVecEnv
-
-_LAZY.update(
-    {
-        "WarehouseSingleEnv": "hhamr_env.gym_env",
-        "WarehouseVecEnv": "hhamr_env.vec",
-        "Renderer": "hhamr_env.render",
-        "record_video": "hhamr_env.render",
-    }
-)
-__all__ += [
-    "WAREHOUSE_SINGLE_V0",
-    "Renderer",
-    "WarehouseSingleEnv",
-    "WarehouseVecEnv",
-    "record_video",
-]
 
 #: Gymnasium id of the single-robot view (:class:`hhamr_env.gym_env.WarehouseSingleEnv`).
 WAREHOUSE_SINGLE_V0 = "hhamr/WarehouseSingle-v0"

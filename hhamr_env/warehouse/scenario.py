@@ -22,8 +22,6 @@ from typing import Annotated, Any, Literal
 
 import yaml
 from pydantic import (
-    BaseModel,
-    ConfigDict,
     Field,
     ValidationError,
     field_validator,
@@ -31,6 +29,7 @@ from pydantic import (
 )
 
 from hhamr_arch.errors import issues_from_validation_error
+from hhamr_arch.util.models import StrictFiniteModel
 from hhamr_arch.util.shipped import shipped_names, shipped_path, shipped_yaml
 from hhamr_arch.yamlio import YamlError, load_yaml
 from hhamr_env.warehouse.types import Resource, RobotKind
@@ -102,16 +101,15 @@ NonNeg = Annotated[float, Field(ge=0.0, le=MAX_MAGNITUDE)]
 Reward = Annotated[float, Field(ge=-MAX_MAGNITUDE, le=MAX_MAGNITUDE)]
 
 
-class _Model(BaseModel):
+class _Model(StrictFiniteModel):
     """Base of every scenario model: unknown fields refused, immutable, finite numbers only.
 
     ``allow_inf_nan=False`` refuses NaN and infinity in every float field (and in floats inside
     tuples and mappings), wherever the value comes from: the file, an override
     (``load_scenario(..., **{"battery.capacity": float("inf")})``, ``--set``) or a direct
-    ``Scenario(...)`` call.
+    ``Scenario(...)`` call. The configuration is that of
+    :class:`hhamr_arch.util.models.StrictFiniteModel`.
     """
-
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -20,8 +20,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from hhamr_arch.util.arrays import read_only
+
 __all__ = [
-    "Box",
     "Charger",
     "Circle",
     "Dispatch",
@@ -33,6 +34,7 @@ __all__ = [
     "Resource",
     "RobotKind",
     "StepEvents",
+    "UnloadBox",
     "WarehouseMap",
 ]
 
@@ -148,7 +150,7 @@ class Dock:
 
 
 @dataclass(frozen=True, slots=True)
-class Box:
+class UnloadBox:
     """An unload box: freight dropped here is delivered if the box accepts its type.
 
     A delivered freight joins the box's stock (counted per freight type); a full box refuses
@@ -237,12 +239,6 @@ class Landmark:
     y: float
 
 
-def _ro(a: NDArray[Any]) -> NDArray[Any]:
-    a = np.ascontiguousarray(a)
-    a.setflags(write=False)
-    return a
-
-
 @dataclass(frozen=True)
 class WarehouseMap:
     """The static geometry of a hall, simulator-free: a controller may use it as its prior map.
@@ -271,7 +267,7 @@ class WarehouseMap:
     rects: tuple[Rect, ...]
     circles: tuple[Circle, ...]
     docks: tuple[Dock, ...]
-    boxes: tuple[Box, ...]
+    boxes: tuple[UnloadBox, ...]
     chargers: tuple[Charger, ...]
     landmarks: tuple[Landmark, ...]
     freight_types: tuple[str, ...]
@@ -293,7 +289,7 @@ class WarehouseMap:
                 [[c.x, c.y, c.radius] for c in self.chargers], dtype=np.float64
             ).reshape(-1, 3),
         }
-        self._arrays.update({k: _ro(v) for k, v in arrays.items()})
+        self._arrays.update({k: read_only(v) for k, v in arrays.items()})
 
     @property
     def rect_array(self) -> NDArray[np.float64]:

@@ -15,17 +15,18 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.linalg import expm
 
+from hhamr_arch.util.arrays import read_only
 from hhamr_env.warehouse import _kernels as K
 from hhamr_env.warehouse.layout import ObservationLayout, StateLayout
 from hhamr_env.warehouse.scenario import PHASE_NAMES, Scenario, ScenarioError
 from hhamr_env.warehouse.types import (
-    Box,
     Charger,
     Circle,
     Dispatch,
     Dock,
     Landmark,
     Rect,
+    UnloadBox,
     WarehouseMap,
 )
 
@@ -74,12 +75,12 @@ def build_map(sc: Scenario) -> WarehouseMap:
                 rate_scale=d.rate_scale,
             )
         )
-    boxes: list[Box] = []
+    boxes: list[UnloadBox] = []
     for k, b in enumerate(sc.boxes):
         if b.body is not None:
             rects.append(Rect(b.name, *b.body.bounds()))
         boxes.append(
-            Box(
+            UnloadBox(
                 name=b.name,
                 index=k,
                 drop_point=(float(b.drop_point[0]), float(b.drop_point[1])),
@@ -343,12 +344,6 @@ def _phase_chain(sc: Scenario, dt: float) -> tuple[NDArray[np.float64], NDArray[
     return cum, stationary
 
 
-def _ro(a: NDArray[Any]) -> NDArray[Any]:
-    a = np.ascontiguousarray(a)
-    a.setflags(write=False)
-    return a
-
-
 def build_params(sc: Scenario, wmap: WarehouseMap) -> CoreParams:
     """Compile the kernel parameters of a scenario and check its geometry.
 
@@ -524,40 +519,40 @@ def build_params(sc: Scenario, wmap: WarehouseMap) -> CoreParams:
     phase_cum, stationary = _phase_chain(sc, dt)
 
     return CoreParams(
-        fp=_ro(fp),
-        ip=_ro(ip),
-        robot_type=_ro(robot_type),
-        rp=_ro(rp),
-        n_rays=_ro(n_rays),
-        ray_angle=_ro(ray_angle),
-        ray_cos=_ro(np.cos(ray_angle)),
-        ray_sin=_ro(np.sin(ray_angle)),
-        ray_range=_ro(ray_range),
-        ray_noise=_ro(ray_noise),
-        ray_slot=_ro(ray_slot),
-        rects=_ro(wmap.rect_array.copy()),
-        circles=_ro(wmap.circle_array.copy()),
-        landmarks=_ro(wmap.landmark_array.copy()),
-        chargers=_ro(wmap.charger_array.copy()),
-        dock_pick=_ro(np.array([d.pick_point for d in wmap.docks], dtype=np.float64)),
-        dock_facing=_ro(np.array([d.facing for d in wmap.docks], dtype=np.float64)),
-        dock_cap=_ro(np.array([d.capacity for d in wmap.docks], dtype=np.int64)),
-        dock_cum=_ro(dock_cum),
-        dock_rates=_ro(rates),
-        box_drop=_ro(np.array([b.drop_point for b in wmap.boxes], dtype=np.float64)),
-        box_facing=_ro(np.array([b.facing for b in wmap.boxes], dtype=np.float64)),
-        box_accepts=_ro(box_accepts),
-        box_cap=_ro(np.array([b.capacity for b in wmap.boxes], dtype=np.int64)),
-        box_pickable=_ro(np.array([b.pickable for b in wmap.boxes], dtype=np.bool_)),
-        box_initial=_ro(np.array([b.initial_stock for b in sc.boxes], dtype=np.int64)),
-        disp_drop=_ro(
+        fp=read_only(fp),
+        ip=read_only(ip),
+        robot_type=read_only(robot_type),
+        rp=read_only(rp),
+        n_rays=read_only(n_rays),
+        ray_angle=read_only(ray_angle),
+        ray_cos=read_only(np.cos(ray_angle)),
+        ray_sin=read_only(np.sin(ray_angle)),
+        ray_range=read_only(ray_range),
+        ray_noise=read_only(ray_noise),
+        ray_slot=read_only(ray_slot),
+        rects=read_only(wmap.rect_array.copy()),
+        circles=read_only(wmap.circle_array.copy()),
+        landmarks=read_only(wmap.landmark_array.copy()),
+        chargers=read_only(wmap.charger_array.copy()),
+        dock_pick=read_only(np.array([d.pick_point for d in wmap.docks], dtype=np.float64)),
+        dock_facing=read_only(np.array([d.facing for d in wmap.docks], dtype=np.float64)),
+        dock_cap=read_only(np.array([d.capacity for d in wmap.docks], dtype=np.int64)),
+        dock_cum=read_only(dock_cum),
+        dock_rates=read_only(rates),
+        box_drop=read_only(np.array([b.drop_point for b in wmap.boxes], dtype=np.float64)),
+        box_facing=read_only(np.array([b.facing for b in wmap.boxes], dtype=np.float64)),
+        box_accepts=read_only(box_accepts),
+        box_cap=read_only(np.array([b.capacity for b in wmap.boxes], dtype=np.int64)),
+        box_pickable=read_only(np.array([b.pickable for b in wmap.boxes], dtype=np.bool_)),
+        box_initial=read_only(np.array([b.initial_stock for b in sc.boxes], dtype=np.int64)),
+        disp_drop=read_only(
             np.array([a.drop_point for a in wmap.dispatch], dtype=np.float64).reshape(-1, 2)
         ),
-        disp_facing=_ro(np.array([a.facing for a in wmap.dispatch], dtype=np.float64)),
-        phase_cum=_ro(phase_cum),
-        phase_stationary=_ro(stationary),
-        obs_lo=_ro(layout.low.astype(np.float64)),
-        obs_hi=_ro(layout.high.astype(np.float64)),
+        disp_facing=read_only(np.array([a.facing for a in wmap.dispatch], dtype=np.float64)),
+        phase_cum=read_only(phase_cum),
+        phase_stationary=read_only(stationary),
+        obs_lo=read_only(layout.low.astype(np.float64)),
+        obs_hi=read_only(layout.high.astype(np.float64)),
         n_noise=n_noise,
         layout=layout,
         state_layout=StateLayout(sc.robots.count, n_f, n_d, len(wmap.boxes)),

@@ -25,10 +25,9 @@ turns a trained run back into a :class:`~policies.base.Controller`
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
-
 import gymnasium
+
+from hhamr_arch.util.lazy import lazy_exports
 
 __all__ = [
     "ENV_IDS",
@@ -63,26 +62,17 @@ PETTINGZOO_ENV_IDS: dict[str, tuple[str, str]] = {
     MOTIVATION_V0: ("policies.learned.parallel:parallel_env", "policies.learned.parallel:env"),
 }
 
-_LAZY = {
-    "MotivationEnv": "policies.learned.motivation",
-    "MotivationParallelEnv": "policies.learned.parallel",
-    "parallel_env": "policies.learned.parallel",
-    "env": "policies.learned.parallel",
-    "TacticEnv": "policies.learned.tactic",
-    "SingleRobotEnv": "policies.learned.single_robot",
-    "MotivationVecEnv": "policies.learned.vec",
-    "TacticVecEnv": "policies.learned.vec",
-    "SingleRobotVecEnv": "policies.learned.vec",
-}
-
-
-def __getattr__(name: str) -> Any:
-    module = _LAZY.get(name)
-    if module is None:
-        raise AttributeError(f"module 'policies.learned' has no attribute {name!r}")
-    value = getattr(importlib.import_module(module), name)
-    globals()[name] = value
-    return value
+__getattr__, __dir__ = lazy_exports(
+    __name__,
+    globals(),
+    {
+        "policies.learned.motivation": ("MotivationEnv",),
+        "policies.learned.parallel": ("MotivationParallelEnv", "parallel_env", "env"),
+        "policies.learned.tactic": ("TacticEnv",),
+        "policies.learned.single_robot": ("SingleRobotEnv",),
+        "policies.learned.vec": ("MotivationVecEnv", "TacticVecEnv", "SingleRobotVecEnv"),
+    },
+)
 
 
 for _id, _entry in ENV_IDS.items():
