@@ -17,7 +17,7 @@ from gymnasium import spaces
 from numpy.typing import ArrayLike, NDArray
 
 from hhamr_env.warehouse.core import WarehouseCore
-from hhamr_env.warehouse.env import ACTION_EXPECTED, action_problem
+from hhamr_env.warehouse.env import ACTION_EXPECTED, action_problem, check_scenario_overrides
 from hhamr_env.warehouse.generator import WorldGenerator
 from hhamr_env.warehouse.protocol import BatchedCore, CoreFactory
 from hhamr_env.warehouse.scenario import Scenario
@@ -182,6 +182,7 @@ class WarehouseSingleEnv(gymnasium.Env[Any, Any]):
             raise ValueError(
                 f"obs_mode must be one of {[m.value for m in ObsMode]}, got {obs_mode!r}"
             ) from None
+        check_scenario_overrides(overrides, type(self).__name__)
         self.core: BatchedCore = core_factory(
             scenario,
             1,

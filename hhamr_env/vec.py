@@ -26,7 +26,7 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs, VecEnvStepR
 
 from hhamr_env.vecbase import RobotSlotsVecEnv
 from hhamr_env.warehouse.core import WarehouseCore
-from hhamr_env.warehouse.env import ACTION_EXPECTED
+from hhamr_env.warehouse.env import ACTION_EXPECTED, check_scenario_overrides
 from hhamr_env.warehouse.generator import WorldGenerator
 from hhamr_env.warehouse.protocol import BatchedCore, CoreFactory
 from hhamr_env.warehouse.scenario import Scenario
@@ -123,6 +123,7 @@ class WarehouseVecEnv(RobotSlotsVecEnv):
             raise ValueError(
                 f"render_mode must be None, 'rgb_array' or 'human', got {render_mode!r}"
             )
+        check_scenario_overrides(overrides, type(self).__name__)
         self.core: BatchedCore = core_factory(
             scenario,
             n_envs,

@@ -17,7 +17,14 @@ from hhamr_env.warehouse.protocol import EVENT_COLUMNS, BatchedCore, CoreFactory
 from hhamr_env.warehouse.scenario import Scenario
 from hhamr_env.warehouse.types import ObsMode
 
-__all__ = ["ACTION_EXPECTED", "WarehouseParallelEnv", "action_problem", "env", "parallel_env"]
+__all__ = [
+    "ACTION_EXPECTED",
+    "WarehouseParallelEnv",
+    "action_problem",
+    "check_scenario_overrides",
+    "env",
+    "parallel_env",
+]
 
 RENDER_MODES = ("human", "rgb_array")
 
@@ -38,20 +45,60 @@ _EV_RETRIEVED = EVENT_COLUMNS.index("retrieved")
 _EV_DISPATCHED = EVENT_COLUMNS.index("dispatched")
 
 
-def action_problem(action: Any) -> str | None:
-    """Say what is wrong with one robot's action, or return None if it is valid.
+#: Keywords of a core's constructor that are not scenario overrides (the wrappers set them).
+CORE_KEYWORDS = ("seed", "auto_reset", "n_envs")
 
-    Valid: shape ``(3,)``, real numbers (float, integer or bool dtype; complex, object and
-    string dtypes are refused), all finite. Values outside [-1, 1] are valid: the core clips
-    them. A scalar is refused rather than broadcast to the three components, and ``None``
-    is refused (our choice: a silent NaN or zero action hides a bug in the caller).
+
+def check_scenario_overrides(overrides: Mapping[str, Any], owner: str) -> None:
+    """Refuse keyword arguments that are core arguments, not scenario overrides.
+
+    The wrappers pass their ``**overrides`` on to the core's constructor, which also takes
+    ``seed``, ``auto_reset`` and ``n_envs``; without this check ``parallel_env(..., seed=3)``
+    would silently seed the core at construction instead of failing (our choice: everything
+    random flows from ``reset(seed=...)``). Unknown names are refused by the scenario loader,
+    which lists the allowed fields.
 
     Args:
-        action: One robot's action (array or sequence).
+        overrides: The keyword arguments meant as scenario overrides.
+        owner: The constructor's name, for the message.
+
+    Raises:
+        TypeError: For a core keyword among ``overrides``.
+
+    """
+    bad = [k for k in overrides if k in CORE_KEYWORDS]
+    if not bad:
+        return
+    key = bad[0]
+    how = "pass the seed to reset(seed=...)" if key == "seed" else f"{owner} sets it; leave it out"
+    raise TypeError(
+        f"{owner}() got {key}={overrides[key]!r}, which is not a scenario override: {how}. "
+        "Scenario overrides are scenario field paths such as n_robots=6 or "
+        "battery__capacity=100"
+    )
+
+
+def action_problem(
+    action: Any, shape: tuple[int, ...] = _SHAPE, *, integer: bool = False
+) -> str | None:
+    """Say what is wrong with one action, or return None if it is valid.
+
+    Valid: shape ``shape`` (one robot's ``(3,)`` by default), real numbers (float, integer or
+    bool dtype; complex, object and string dtypes are refused), all finite; with ``integer``
+    (indices such as mission choices), integer dtype only. Values outside the action space's
+    bounds are valid here: the core clips velocity actions, and index ranges are checked by
+    their user. A scalar is refused rather than broadcast, and ``None`` is refused (our choice:
+    a silent NaN or zero action hides a bug in the caller). The Gymnasium, PettingZoo and
+    VecEnv forms of ``hhamr_env`` and of ``policies.learned`` all check actions with it.
+
+    Args:
+        action: One action (array or sequence).
+        shape: The shape the action must have.
+        integer: Require an integer dtype.
 
     Returns:
         A phrase such as ``"has shape (2,)"`` (completed by the caller with the agent and
-        :data:`ACTION_EXPECTED`), or None.
+        what is expected, e.g. :data:`ACTION_EXPECTED`), or None.
 
     """
     if action is None:
@@ -63,13 +110,16 @@ def action_problem(action: Any) -> str | None:
             arr = np.asarray(action)
         except (ValueError, TypeError) as exc:
             return f"cannot be read as an array ({type(exc).__name__}: {exc})"
+    if integer and arr.dtype.kind not in "iu":
+        return f"has dtype {arr.dtype} ({type(action).__name__}); actions must be integers"
     if arr.dtype.kind not in "biuf":
         return f"has dtype {arr.dtype} ({type(action).__name__}); actions must be real numbers"
-    if arr.shape != (3,):
-        if arr.ndim == 0:
-            return f"is a scalar ({action!r}); a scalar is not broadcast to the three components"
+    if arr.shape != shape:
+        if arr.ndim == 0 and shape != ():
+            parts = "the three components" if shape == _SHAPE else f"shape {shape}"
+            return f"is a scalar ({action!r}); a scalar is not broadcast to {parts}"
         return f"has shape {arr.shape}"
-    if not np.isfinite(arr).all():
+    if not integer and not np.isfinite(arr).all():
         return f"is not finite ({arr.tolist()}); NaN and infinity are refused"
     return None
 
@@ -230,6 +280,7 @@ class WarehouseParallelEnv(ParallelEnv[str, Any, NDArray[np.float32]]):
                 f"obs_mode must be one of {[m.value for m in ObsMode]}, got {obs_mode!r}"
             ) from None
         self.render_mode = render_mode
+        check_scenario_overrides(overrides, type(self).__name__)
         self.core: BatchedCore = core_factory(
             scenario, 1, max_cycles=max_cycles, auto_reset=False, **overrides
         )

@@ -22,6 +22,7 @@ from gymnasium import spaces
 from numpy.typing import ArrayLike, NDArray
 
 from hhamr_env.render.lazy import LazyRenderer
+from hhamr_env.warehouse.env import action_problem, check_scenario_overrides
 from policies.learned.features import BeliefFeatures
 from policies.learned.warehouse import ControlledWarehouse, TickResult
 
@@ -198,6 +199,7 @@ class MotivationEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.float32]]):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.mode = parse_mode(mode)
+        check_scenario_overrides(scenario_overrides, type(self).__name__)
         self.warehouse = ControlledWarehouse(
             scenario,
             1,
@@ -255,7 +257,7 @@ class MotivationEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.float32]]):
 
         Raises:
             RuntimeError: After the episode ended (call :meth:`reset`).
-            ValueError: For an action of the wrong shape.
+            ValueError: For an invalid action (see :meth:`tick`).
 
         """
         res = self.tick(action)
@@ -284,17 +286,21 @@ class MotivationEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.float32]]):
 
         Raises:
             RuntimeError: After the episode ended (call :meth:`reset`).
-            ValueError: For an action of the wrong shape.
+            ValueError: For an action of the wrong shape, ``None``, not real numbers
+                (complex, object or string dtype), NaN or infinity
+                (:func:`hhamr_env.warehouse.env.action_problem`).
 
         """
         if self._needs_reset:
             raise RuntimeError("step() after the episode ended (or before reset()); call reset()")
-        a = np.asarray(action, dtype=np.float64)
-        if a.shape != self.action_space.shape:
+        shape = tuple(self.action_space.shape or ())
+        problem = action_problem(action, shape)
+        if problem is not None:
             raise ValueError(
-                f"action must have shape {self.action_space.shape} (n_robots, n_behaviours), "
-                f"got {a.shape}; behaviours are {list(self.behaviour_names)}"
+                f"action must have shape {shape} (n_robots, n_behaviours) of finite real "
+                f"numbers; it {problem}; behaviours are {list(self.behaviour_names)}"
             )
+        a = np.asarray(action, dtype=np.float64)
         res = self.warehouse.tick(**to_motivations(self.mode, a[None], self._high, normalized))
         if res.done[0]:
             self._needs_reset = True

@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 from pettingzoo import AECEnv, ParallelEnv
 from pettingzoo.utils.conversions import parallel_to_aec
 
+from hhamr_env.warehouse.env import action_problem, check_scenario_overrides
 from policies.learned.motivation import (
     MOTIVATION_V0,
     MotivationEnv,
@@ -116,6 +117,7 @@ class MotivationParallelEnv(ParallelEnv[str, NDArray[np.float32], NDArray[np.flo
         render_mode: str | None = None,
         **scenario_overrides: Any,
     ) -> None:
+        check_scenario_overrides(scenario_overrides, type(self).__name__)
         self.env = MotivationEnv(
             scenario,
             mode=mode,
@@ -243,7 +245,8 @@ class MotivationParallelEnv(ParallelEnv[str, NDArray[np.float32], NDArray[np.flo
             live before the step.
 
         Raises:
-            RuntimeError: If there are no live agents (call :meth:`reset`).
+            ValueError: For an action of the wrong shape, ``None``, not real numbers, NaN or
+                infinity.
             KeyError: For an unknown agent name.
             ValueError: For an action of the wrong shape.
 
@@ -262,13 +265,13 @@ class MotivationParallelEnv(ParallelEnv[str, NDArray[np.float32], NDArray[np.flo
                 raise KeyError(f"unknown agent {agent!r}; agents: {self.possible_agents}")
             if agent not in live:
                 continue
-            row = np.asarray(a, dtype=np.float64)
-            if row.shape != (b,):
+            problem = action_problem(a, (b,))
+            if problem is not None:
                 raise ValueError(
-                    f"action of {agent} must have shape ({b},) (one entry per behaviour: "
-                    f"{list(self.behaviour_names)}), got {row.shape}"
+                    f"action of {agent} must have shape ({b},) of finite real numbers (one "
+                    f"entry per behaviour: {list(self.behaviour_names)}); it {problem}"
                 )
-            act[i] = row
+            act[i] = np.asarray(a, dtype=np.float64)
         res = self.env.tick(act, normalized=self.normalized_actions)
         feats = self.features()[0]
         rew = res.rewards[0].tolist()

@@ -21,6 +21,7 @@ from gymnasium import spaces
 from numpy.typing import ArrayLike, NDArray
 
 from hhamr_env.render.lazy import LazyRenderer
+from hhamr_env.warehouse.env import action_problem, check_scenario_overrides
 from policies.learned.warehouse import ControlledWarehouse
 
 __all__ = [
@@ -337,6 +338,7 @@ class TacticEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.int64]]):
     ) -> None:
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        check_scenario_overrides(scenario_overrides, type(self).__name__)
         self.warehouse = ControlledWarehouse(
             scenario,
             1,
@@ -392,12 +394,19 @@ class TacticEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.int64]]):
         """Assign the missions and run the robots until the next decision.
 
         Raises:
-            RuntimeError: After the episode ended (call :meth:`reset`).
+            ValueError: For an action of the wrong shape, not integers, or out of range.
             ValueError: For an action of the wrong shape or out of range.
 
         """
         if self._needs_reset:
             raise RuntimeError("step() after the episode ended (or before reset()); call reset()")
+        shape = tuple(self.action_space.shape or ())
+        problem = action_problem(action, shape, integer=True)
+        if problem is not None:
+            raise ValueError(
+                f"action must have shape {shape} (one mission index per "
+                f"robot, missions {list(self.mission_names)}); it {problem}"
+            )
         missions, bad = apply_assignment(
             np.asarray(action).reshape(1, -1), self.features.action_masks()
         )

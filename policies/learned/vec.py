@@ -33,6 +33,7 @@ from numpy.typing import NDArray
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs, VecEnvStepReturn
 
 from hhamr_env.vecbase import BatchVecEnv, RobotSlotsVecEnv, team_metrics
+from hhamr_env.warehouse.env import action_problem, check_scenario_overrides
 from policies.learned.features import BeliefFeatures
 from policies.learned.motivation import motivation_action_space, parse_mode, to_motivations
 from policies.learned.tactic import (
@@ -44,6 +45,39 @@ from policies.learned.tactic import (
 from policies.learned.warehouse import ControlledWarehouse
 
 __all__ = ["MotivationVecEnv", "SingleRobotVecEnv", "TacticVecEnv"]
+
+
+def _check_values(actions: Any, *, integer: bool = False) -> None:
+    """Refuse ``None``, non-real (or, with ``integer``, non-integer) and non-finite actions."""
+    problem = action_problem(actions, np.shape(actions), integer=integer)
+    if problem is not None:
+        raise ValueError(f"actions {problem}")
+
+
+def _warehouse(
+    venv: BatchVecEnv,
+    scenario: Any,
+    n_envs: int,
+    seed: int | None,
+    max_cycles: int | None,
+    controller_config: str | Path | None,
+    controller_overrides: dict[str, Any] | None,
+    scenario_overrides: dict[str, Any],
+    uncontrolled: tuple[int, ...] = (),
+) -> ControlledWarehouse:
+    """Build the auto-resetting batch of a VecEnv (scenario overrides checked first)."""
+    check_scenario_overrides(scenario_overrides, type(venv).__name__)
+    return ControlledWarehouse(
+        scenario,
+        n_envs,
+        seed=seed,
+        max_cycles=max_cycles,
+        auto_reset=True,
+        controller_config=controller_config,
+        controller_overrides=controller_overrides,
+        scenario_overrides=scenario_overrides,
+        uncontrolled=uncontrolled,
+    )
 
 
 class MotivationVecEnv(RobotSlotsVecEnv):
@@ -95,15 +129,15 @@ class MotivationVecEnv(RobotSlotsVecEnv):
     ) -> None:
         self.mode = parse_mode(mode)
         self.normalized_actions = bool(normalized_actions)
-        self.warehouse = ControlledWarehouse(
+        self.warehouse = _warehouse(
+            self,
             scenario,
             n_envs,
-            seed=seed,
-            max_cycles=max_cycles,
-            auto_reset=True,
-            controller_config=controller_config,
-            controller_overrides=controller_overrides,
-            scenario_overrides=scenario_overrides,
+            seed,
+            max_cycles,
+            controller_config,
+            controller_overrides,
+            scenario_overrides,
         )
         wh = self.warehouse
         self.n_envs, self.n_robots = wh.n_envs, wh.n_robots
@@ -135,9 +169,11 @@ class MotivationVecEnv(RobotSlotsVecEnv):
         """Store ``(num_envs, B)`` actions.
 
         Raises:
-            ValueError: For the wrong number of entries.
+            ValueError: For the wrong number of entries, or entries that are not finite real
+                numbers (integers for mission choices).
 
         """
+        _check_values(actions)
         a = np.asarray(actions, dtype=np.float64)
         if a.size != self._actions.size:
             raise ValueError(
@@ -205,15 +241,15 @@ class TacticVecEnv(BatchVecEnv):
         hint: bool = True,
         **scenario_overrides: Any,
     ) -> None:
-        self.warehouse = ControlledWarehouse(
+        self.warehouse = _warehouse(
+            self,
             scenario,
             n_envs,
-            seed=seed,
-            max_cycles=max_cycles,
-            auto_reset=True,
-            controller_config=controller_config,
-            controller_overrides=controller_overrides,
-            scenario_overrides=scenario_overrides,
+            seed,
+            max_cycles,
+            controller_config,
+            controller_overrides,
+            scenario_overrides,
         )
         wh = self.warehouse
         self.schedule = TacticSchedule.make(decision, decision_period_s, max_interval_s, wh.dt)
@@ -257,9 +293,11 @@ class TacticVecEnv(BatchVecEnv):
         """Store ``(num_envs, n_robots)`` mission choices.
 
         Raises:
-            ValueError: For the wrong number of entries.
+            ValueError: For the wrong number of entries, or entries that are not finite real
+                numbers (integers for mission choices).
 
         """
+        _check_values(actions, integer=True)
         a = np.asarray(actions, dtype=np.int64)
         if a.size != self._actions.size:
             raise ValueError(
@@ -334,15 +372,15 @@ class SingleRobotVecEnv(BatchVecEnv):
         controller_overrides: dict[str, Any] | None = None,
         **scenario_overrides: Any,
     ) -> None:
-        self.warehouse = ControlledWarehouse(
+        self.warehouse = _warehouse(
+            self,
             scenario,
             n_envs,
-            seed=seed,
-            max_cycles=max_cycles,
-            auto_reset=True,
-            controller_config=controller_config,
-            controller_overrides=controller_overrides,
-            scenario_overrides=scenario_overrides,
+            seed,
+            max_cycles,
+            controller_config,
+            controller_overrides,
+            scenario_overrides,
             uncontrolled=(int(robot),),
         )
         wh = self.warehouse
@@ -367,9 +405,11 @@ class SingleRobotVecEnv(BatchVecEnv):
         """Store ``(num_envs, 3)`` velocity commands.
 
         Raises:
-            ValueError: For the wrong number of entries.
+            ValueError: For the wrong number of entries, or entries that are not finite real
+                numbers (integers for mission choices).
 
         """
+        _check_values(actions)
         a = np.asarray(actions, dtype=np.float64)
         if a.size != self.num_envs * 3:
             raise ValueError(

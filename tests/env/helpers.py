@@ -166,3 +166,15 @@ def goto(pose: np.ndarray, target: tuple[float, float], heading: float) -> tuple
         return v, float(np.clip(2.0 * err, -1, 1))
     err = math.remainder(heading - th, 2 * math.pi)
     return 0.0, float(np.clip(1.5 * err, -1, 1))
+
+
+def low_battery(core: Any, robot: int, charge: float) -> None:
+    """Make every reset of ``core`` start ``robot`` (in every env) with ``charge`` battery units."""
+    base = core.generator
+
+    def gen(rng: np.random.Generator, n: int) -> InitialWorld:
+        world: InitialWorld = base(rng, n)
+        world.battery[:, robot] = charge
+        return world
+
+    core.generator = gen

@@ -9,18 +9,7 @@ from gymnasium.utils.env_checker import check_env as gym_check_env
 
 import hhamr_env
 from hhamr_env.gym_env import RandomTeammates, WarehouseSingleEnv
-
-
-def _low_battery(env: WarehouseSingleEnv, robot: int, charge: float) -> None:
-    """Make every reset start ``robot`` with ``charge`` battery units."""
-    base = env.core.generator
-
-    def gen(rng: np.random.Generator, n: int):  # type: ignore[no-untyped-def]
-        world = base(rng, n)
-        world.battery[:, robot] = charge
-        return world
-
-    env.core.generator = gen
+from tests.env.helpers import low_battery
 
 
 def test_registered_on_import_and_made_by_gymnasium() -> None:
@@ -108,7 +97,7 @@ def test_truncation_at_the_time_limit() -> None:
 
 def test_termination_when_the_controlled_robot_runs_out() -> None:
     env = WarehouseSingleEnv("tiny", robot=1, max_cycles=200)
-    _low_battery(env, robot=1, charge=0.1)
+    low_battery(env.core, robot=1, charge=0.1)
     env.reset(seed=0)
     # standing still drains 0.03 units/s: 0.1 units last 3.33 s, i.e. the 34th step at 10 Hz
     steps, terminated = 0, False
@@ -171,3 +160,19 @@ def test_render_highlights_the_controlled_robot() -> None:
     cx, cy = cv.to_pixel((x, y))
     d = np.hypot(cols + 0.5 - cx, rows + 0.5 - cy)
     assert d.max() <= 0.15 * r.scale + 4.0
+
+
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda: WarehouseSingleEnv("tiny", seed=3),
+        lambda: hhamr_env.parallel_env("tiny", seed=3),
+        lambda: hhamr_env.parallel_env("tiny", n_envs=2),
+    ],
+)
+def test_core_keywords_are_not_scenario_overrides(make) -> None:  # type: ignore[no-untyped-def]
+    # the core's constructor takes seed=: passed through **overrides it would seed it silently
+    with pytest.raises(TypeError, match=r"\(\) got (seed=3|n_envs=2), which is not a scenario"):
+        make()
+    with pytest.raises(TypeError, match=r"pass the seed to reset\(seed=\.\.\.\)"):
+        WarehouseSingleEnv("tiny", seed=3)

@@ -11,20 +11,9 @@ import pytest
 
 import hhamr_env
 from hhamr_env.vec import WarehouseVecEnv
+from tests.env.helpers import low_battery
 
 TIME = -1  # the last observation entry is t / max_cycles
-
-
-def _low_battery(venv: WarehouseVecEnv, robot: int, charge: float) -> None:
-    """Make every reset start ``robot`` (in every env) with ``charge`` battery units."""
-    base = venv.core.generator
-
-    def gen(rng: np.random.Generator, n: int):  # type: ignore[no-untyped-def]
-        world = base(rng, n)
-        world.battery[:, robot] = charge
-        return world
-
-    venv.core.generator = gen
 
 
 def test_import_does_not_load_torch_or_sb3() -> None:
@@ -80,7 +69,7 @@ def test_auto_reset_and_time_limit_truncation() -> None:
 
 def test_battery_out_slot_is_done_once_then_absorbing() -> None:
     venv = WarehouseVecEnv("tiny", n_envs=2, max_cycles=50)
-    _low_battery(venv, robot=0, charge=0.1)
+    low_battery(venv.core, robot=0, charge=0.1)
     venv.seed(1)
     venv.reset()
     zero = np.zeros((4, 3))
@@ -122,7 +111,7 @@ def test_evaluate_policy_counts_real_episodes_only() -> None:
             return np.zeros((obs.shape[0], 3), dtype=np.float32), None
 
     venv = WarehouseVecEnv("tiny", n_envs=2, max_cycles=50, seed=0)
-    _low_battery(venv, robot=0, charge=0.1)
+    low_battery(venv.core, robot=0, charge=0.1)
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # no "not wrapped with a Monitor" warning
         rewards, lengths = evaluate_policy(

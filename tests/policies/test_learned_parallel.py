@@ -199,3 +199,57 @@ def test_render_rgb_array():
     assert frame is not None and frame.ndim == 3 and frame.shape[2] == 3
     assert frame.dtype == np.uint8
     par.close()
+
+
+@pytest.mark.parametrize(
+    ("make", "owner"),
+    [
+        (lambda: parallel_env("tiny", seed=3), "MotivationParallelEnv"),
+        (lambda: learned.MotivationEnv("tiny", seed=3), "MotivationEnv"),
+        (lambda: learned.TacticEnv("tiny", seed=3), "TacticEnv"),
+        (lambda: learned.SingleRobotEnv("tiny", seed=3), "SingleRobotEnv"),
+        (lambda: MotivationVecEnv("tiny", auto_reset=False), "MotivationVecEnv"),
+    ],
+)
+def test_seed_is_not_a_scenario_override(make, owner):
+    # the core also takes seed=: passed through **overrides it would seed it silently
+    with pytest.raises(TypeError, match=rf"^{owner}\(\) got .*not a scenario override"):
+        make()
+
+
+@pytest.mark.parametrize(
+    ("action", "problem"),
+    [
+        (None, "is None"),
+        (np.zeros(21, dtype=complex), "dtype complex128"),
+        (np.full(21, np.nan), "not finite"),
+        ("abc", "dtype <U3"),
+        (0.5, "is a scalar"),
+    ],
+)
+def test_bad_actions_are_refused_as_in_hhamr_env(action, problem):
+    par = parallel_env("tiny")
+    par.reset(seed=0)
+    with pytest.raises(ValueError, match=rf"action of robot_0 must have shape \(21,\).*{problem}"):
+        par.step({"robot_0": action, "robot_1": np.zeros(21)})
+    env = learned.MotivationEnv("tiny")
+    env.reset(seed=0)
+    both = action if np.ndim(action) == 0 else np.broadcast_to(action, (2, 21))
+    with pytest.raises(ValueError, match=rf"action must have shape \(2, 21\).*{problem}"):
+        env.step(both)
+    if problem == "is a scalar":
+        return  # the VecEnv reports the number of entries instead
+    venv = MotivationVecEnv("tiny", n_envs=1)
+    venv.reset()
+    with pytest.raises(ValueError, match=f"actions .*{problem}"):
+        venv.step(both)
+
+
+def test_tactic_actions_must_be_mission_indices():
+    env = learned.TacticEnv("tiny")
+    env.reset(seed=0)
+    for action, problem in [(None, "is None"), (np.zeros(2), "must be integers")]:
+        with pytest.raises(ValueError, match=rf"one mission index per robot.*{problem}"):
+            env.step(action)
+    _, _, _, _, info = env.step(np.zeros(2, dtype=np.int64))  # still accepted
+    assert info["ticks"] >= 1
