@@ -196,3 +196,29 @@ def test_task_rules_match_the_2d_core_step_for_step_when_robots_stand_still() ->
         assert np.array_equal(res[0].episode[key], res[1].episode[key]), key
     assert res[1].episode["picks"][0] == 1 and res[1].episode["relocations"][0] == 1
     assert obs[0].shape == obs[1].shape
+
+
+def test_pushing_against_a_wall_stops_at_it_and_counts_one_collision_per_robot() -> None:
+    """3 s at full speed into the bottom wall: both cores stop the robots at it (2 mm apart).
+
+    The MuJoCo robots stop 1.8 mm short of the 2D core's exact contact (the chassis' contact
+    margin of 2 mm and the compliant contact), so the tolerance is 5 mm; both count one contact
+    onset per robot and report the bumper pressed at the end.
+    """
+    wall = [(x, 0.9, -90.0) for x in (1.0, 2.0, 3.0, 4.0)]
+    cores = [
+        cls("factory-4", 1, generator=FixedWorld(wall, max_queue=8), max_cycles=100)
+        for cls in (WarehouseCore, MujocoCore)
+    ]
+    push = np.zeros((1, 4, 3))
+    push[..., 0] = 1.0
+    onsets = []
+    for c in cores:
+        c.reset(seed=0)
+        n = 0
+        for _ in range(30):
+            n += int(c.step(push).events.collisions.sum())
+        onsets.append(n)
+        assert c.event_table[0, :, 5].all()  # in_contact
+    assert onsets == [4, 4]
+    assert np.abs(cores[1].true_pose[0, :, 1] - cores[0].true_pose[0, :, 1]).max() < 0.005
