@@ -75,6 +75,63 @@ def compose_odometry(pose: npt.ArrayLike, odometry: npt.ArrayLike) -> FloatArray
     return out
 
 
+def information_posterior(
+    pxx: Any,
+    pxy: Any,
+    pxt: Any,
+    pyy: Any,
+    pyt: Any,
+    ptt: Any,
+    a_xx: Any,
+    a_xy: Any,
+    a_xt: Any,
+    a_yy: Any,
+    a_yt: Any,
+    a_tt: Any,
+) -> tuple[Any, Any, Any, Any, Any, Any, Any, Any, Any]:
+    """Return the posterior covariance ``P⁺ = (I + P A)⁻¹ P`` of an information-form update.
+
+    ``P`` is a symmetric 3x3 covariance given by its six unique entries and ``A`` the
+    symmetric information ``Σ Hᵀ R⁻¹ H`` of the accepted detections; the nine entries of
+    ``P⁺`` are returned row by row, not symmetrised (the mean update uses the exact rows).
+    Written once, element by element, for the numpy EKF (arrays of any shape) and for its
+    compiled kernel (:mod:`.kernels` compiles this very function for floats), so that both
+    paths do the same operations in the same order.
+    """
+    # M = I + P A (3 x 3, not symmetric).
+    m00 = 1.0 + pxx * a_xx + pxy * a_xy + pxt * a_xt
+    m01 = pxx * a_xy + pxy * a_yy + pxt * a_yt
+    m02 = pxx * a_xt + pxy * a_yt + pxt * a_tt
+    m10 = pxy * a_xx + pyy * a_xy + pyt * a_xt
+    m11 = 1.0 + pxy * a_xy + pyy * a_yy + pyt * a_yt
+    m12 = pxy * a_xt + pyy * a_yt + pyt * a_tt
+    m20 = pxt * a_xx + pyt * a_xy + ptt * a_xt
+    m21 = pxt * a_xy + pyt * a_yy + ptt * a_yt
+    m22 = 1.0 + pxt * a_xt + pyt * a_yt + ptt * a_tt
+    # M⁻¹ by the adjugate.
+    c00 = m11 * m22 - m12 * m21
+    c01 = m02 * m21 - m01 * m22
+    c02 = m01 * m12 - m02 * m11
+    c10 = m12 * m20 - m10 * m22
+    c11 = m00 * m22 - m02 * m20
+    c12 = m02 * m10 - m00 * m12
+    c20 = m10 * m21 - m11 * m20
+    c21 = m01 * m20 - m00 * m21
+    c22 = m00 * m11 - m01 * m10
+    inv_det = 1.0 / (m00 * c00 + m01 * c10 + m02 * c20)
+    # P⁺ = M⁻¹ P, symmetrised.
+    n_xx = (c00 * pxx + c01 * pxy + c02 * pxt) * inv_det
+    n_xy = (c00 * pxy + c01 * pyy + c02 * pyt) * inv_det
+    n_xt = (c00 * pxt + c01 * pyt + c02 * ptt) * inv_det
+    n_yx = (c10 * pxx + c11 * pxy + c12 * pxt) * inv_det
+    n_yy = (c10 * pxy + c11 * pyy + c12 * pyt) * inv_det
+    n_yt = (c10 * pxt + c11 * pyt + c12 * ptt) * inv_det
+    n_tx = (c20 * pxx + c21 * pxy + c22 * pxt) * inv_det
+    n_ty = (c20 * pxy + c21 * pyy + c22 * pyt) * inv_det
+    n_tt = (c20 * pxt + c21 * pyt + c22 * ptt) * inv_det
+    return n_xx, n_xy, n_xt, n_yx, n_yy, n_yt, n_tx, n_ty, n_tt
+
+
 # --------------------------------------------------------------------------------------------
 # Noise models and inputs
 # --------------------------------------------------------------------------------------------

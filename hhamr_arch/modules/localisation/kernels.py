@@ -20,12 +20,16 @@ import math
 
 import numpy as np
 
+from hhamr_arch.modules.localisation.common import information_posterior
 from hhamr_arch.util.arrays import BoolArray, FloatArray, IntArray
 from hhamr_arch.util.jit import njit as _njit
 
 _TWO_PI = 2.0 * math.pi
 _INV_TWO_PI = 1.0 / _TWO_PI
 _MIN_VAR = 1e-12
+
+# the one (I + P A)⁻¹ P of the numpy EKF, compiled
+_information_posterior = _njit(information_posterior)
 
 
 @_njit
@@ -279,34 +283,9 @@ def joint_update_apply(
             g_t = -g_t
             pxx, pxy, pxt = cov[0, e, r], cov[1, e, r], cov[2, e, r]
             pyy, pyt, ptt = cov[3, e, r], cov[4, e, r], cov[5, e, r]
-            m00 = 1.0 + pxx * a_xx + pxy * a_xy + pxt * a_xt
-            m01 = pxx * a_xy + pxy * a_yy + pxt * a_yt
-            m02 = pxx * a_xt + pxy * a_yt + pxt * a_tt
-            m10 = pxy * a_xx + pyy * a_xy + pyt * a_xt
-            m11 = 1.0 + pxy * a_xy + pyy * a_yy + pyt * a_yt
-            m12 = pxy * a_xt + pyy * a_yt + pyt * a_tt
-            m20 = pxt * a_xx + pyt * a_xy + ptt * a_xt
-            m21 = pxt * a_xy + pyt * a_yy + ptt * a_yt
-            m22 = 1.0 + pxt * a_xt + pyt * a_yt + ptt * a_tt
-            c00 = m11 * m22 - m12 * m21
-            c01 = m02 * m21 - m01 * m22
-            c02 = m01 * m12 - m02 * m11
-            c10 = m12 * m20 - m10 * m22
-            c11 = m00 * m22 - m02 * m20
-            c12 = m02 * m10 - m00 * m12
-            c20 = m10 * m21 - m11 * m20
-            c21 = m01 * m20 - m00 * m21
-            c22 = m00 * m11 - m01 * m10
-            inv_det = 1.0 / (m00 * c00 + m01 * c10 + m02 * c20)
-            n_xx = (c00 * pxx + c01 * pxy + c02 * pxt) * inv_det
-            n_xy = (c00 * pxy + c01 * pyy + c02 * pyt) * inv_det
-            n_xt = (c00 * pxt + c01 * pyt + c02 * ptt) * inv_det
-            n_yx = (c10 * pxx + c11 * pxy + c12 * pxt) * inv_det
-            n_yy = (c10 * pxy + c11 * pyy + c12 * pyt) * inv_det
-            n_yt = (c10 * pxt + c11 * pyt + c12 * ptt) * inv_det
-            n_tx = (c20 * pxx + c21 * pxy + c22 * pxt) * inv_det
-            n_ty = (c20 * pxy + c21 * pyy + c22 * pyt) * inv_det
-            n_tt = (c20 * pxt + c21 * pyt + c22 * ptt) * inv_det
+            n_xx, n_xy, n_xt, n_yx, n_yy, n_yt, n_tx, n_ty, n_tt = _information_posterior(
+                pxx, pxy, pxt, pyy, pyt, ptt, a_xx, a_xy, a_xt, a_yy, a_yt, a_tt
+            )
             cov[0, e, r] = _floor_var(n_xx)
             cov[1, e, r] = 0.5 * (n_xy + n_yx)
             cov[2, e, r] = 0.5 * (n_xt + n_tx)
