@@ -39,7 +39,7 @@ import copy
 import math
 from collections.abc import Iterable
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -58,7 +58,7 @@ from hhamr_arch.coordination.tactics import RobotSpec
 from hhamr_arch.errors import Issue, SpecError, issues_from_validation_error, nonfinite_issues
 from hhamr_arch.modules import MapGeometry, OccupancyGrid, SitePlanner, make_localiser
 from hhamr_arch.modules.localisation import SensorNoise
-from hhamr_arch.util.arrays import FloatArray
+from hhamr_arch.util.arrays import BoolArray, FloatArray, IntArray
 from hhamr_arch.util.models import StrictFiniteMutableModel
 from hhamr_arch.util.shipped import shipped_path
 from hhamr_arch.util.timing import SectionTimer
@@ -80,6 +80,7 @@ __all__ = [
     "BaselineConfig",
     "BaselineController",
     "MessagePacker",
+    "RobotReport",
     "RolesConfig",
 ]
 
@@ -372,6 +373,31 @@ def _messages(
         waiting[e] = most
 
 
+class RobotReport(NamedTuple):
+    """What the messages of one tick are made of (arrays ``(E, R, ...)``).
+
+    Attributes:
+        pose: ``(E, R, 3)`` pose estimates.
+        unc: ``(E, R)`` position uncertainty (m).
+        cov: ``(E, R, 3, 3)`` pose covariance.
+        raw: The tick's decoded observation (battery, load, dock levels).
+        failed: ``(E, R)`` robots failed by an experiment.
+        mission: ``(E, R)`` the coordinator's mission of each robot.
+        state: ``(E, R)`` each robot's submission.
+        time: Controller time (s), the messages' timestamp.
+
+    """
+
+    pose: FloatArray
+    unc: FloatArray
+    cov: FloatArray
+    raw: RawPercepts
+    failed: BoolArray
+    mission: IntArray
+    state: IntArray
+    time: float
+
+
 class MessagePacker:
     """What every robot broadcasts each tick, and the freight waiting that the plan reads.
 
@@ -411,32 +437,11 @@ class MessagePacker:
         self.dock_capacity = np.asarray(dock_capacity, dtype=np.float64)
         self.fast = compiled()
 
-    def __call__(
-        self,
-        pose: FloatArray,
-        unc: FloatArray,
-        cov: FloatArray,
-        raw: RawPercepts,
-        failed: NDArray[np.bool_],
-        mission: NDArray[np.int64],
-        state: NDArray[np.int64],
-        t: float,
-    ) -> tuple[FloatArray, NDArray[np.bool_], FloatArray]:
-        """Return ``(messages (E, R, F), alive (E, R), waiting (E,))``.
-
-        Args:
-            pose: ``(E, R, 3)`` pose estimates.
-            unc: ``(E, R)`` position uncertainty (m).
-            cov: ``(E, R, 3, 3)`` pose covariance.
-            raw: This tick's decoded observation (battery, load, dock levels).
-            failed: ``(E, R)`` robots failed by an experiment.
-            mission: ``(E, R)`` the coordinator's mission of each robot.
-            state: ``(E, R)`` each robot's submission.
-            t: Controller time (s), the messages' timestamp.
-
-        """
+    def __call__(self, report: RobotReport) -> tuple[FloatArray, BoolArray, FloatArray]:
+        """Return ``(messages (E, R, F), alive (E, R), waiting (E,))``."""
         if not self.fast:
-            return self.reference(pose, unc, cov, raw, failed, mission, state, t)
+            return self.reference(report)
+        pose, unc, cov, raw, failed, mission, state, t = report
         e, r = pose.shape[:2]
         msgs = np.empty((e, r, N_MESSAGE_FIELDS))
         alive = np.empty((e, r), dtype=bool)
@@ -460,18 +465,9 @@ class MessagePacker:
         )
         return msgs, alive, waiting
 
-    def reference(
-        self,
-        pose: FloatArray,
-        unc: FloatArray,
-        cov: FloatArray,
-        raw: RawPercepts,
-        failed: NDArray[np.bool_],
-        mission: NDArray[np.int64],
-        state: NDArray[np.int64],
-        t: float,
-    ) -> tuple[FloatArray, NDArray[np.bool_], FloatArray]:
+    def reference(self, report: RobotReport) -> tuple[FloatArray, BoolArray, FloatArray]:
         """Numpy version of :meth:`__call__` (the specification of the compiled loop)."""
+        pose, unc, cov, raw, failed, mission, state, t = report
         alive = (raw.battery > 0.0) & ~failed
         msgs = make_messages(
             x=pose[..., 0],
@@ -989,16 +985,10 @@ class BaselineController(Controller):
     ) -> Any:
         """Communication and group coordination: broadcast, receive, assign; return the inbox."""
         t = self._time
-        msgs, alive, waiting = self.messages(
-            pose,
-            unc,
-            cov,
-            raw,
-            self._failed,
-            self.coordinator.mission,
-            self.system.sub,
-            t,
+        report = RobotReport(
+            pose, unc, cov, raw, self._failed, self.coordinator.mission, self.system.sub, t
         )
+        msgs, alive, waiting = self.messages(report)
         self._alive = alive
         inbox = self._inbox = self.channel.step(msgs)
         result = self.coordinator.coordinate(inbox, arrival_level=waiting, time=t)

@@ -456,6 +456,36 @@ def _waypoint(x: float, y: float, s: int, plan: tuple[Any, ...]) -> tuple[float,
 
 
 @njit
+def _faced_site(
+    x: float,
+    y: float,
+    th: float,
+    site: int,
+    goal: FloatArray,
+    facing: float,
+    plan: tuple[Any, ...],
+    row: int,
+    vrow: int,
+    e: int,
+    r: int,
+    out: FloatArray,
+    vec_x: FloatArray,
+    vec_y: FloatArray,
+) -> None:  # pragma: no cover - compiled
+    # one robot's percepts of a site with a facing (dock, box): rows row..row+3 of out
+    # (distance, goal distance, heading error and its absolute value), rows vrow, vrow + 1 of
+    # the bearing vectors (next waypoint, goal centre)
+    wx, wy, dist = _waypoint(x, y, site, plan)
+    vec_x[vrow, e, r], vec_y[vrow, e, r] = wx - x, wy - y
+    out[row, e, r] = dist
+    gx, gy = goal[0] - x, goal[1] - y
+    out[row + 1, e, r] = np.hypot(gx, gy)
+    vec_x[vrow + 1, e, r], vec_y[vrow + 1, e, r] = gx, gy
+    err = _wrap(facing - th)
+    out[row + 2, e, r], out[row + 3, e, r] = err, abs(err)
+
+
+@njit
 def _site_kernel(
     pose: FloatArray,
     load: IntArray,
@@ -514,26 +544,16 @@ def _site_kernel(
                 dc = np.sqrt(cx * cx + cy * cy)
                 if dc < best:
                     best, charger = dc, c
-            # dock: planner, goal centre, facing
-            wx, wy, dist = _waypoint(x, y, dock, plan)
-            vec_x[0, e, r], vec_y[0, e, r] = wx - x, wy - y
-            out[0, e, r] = dist
-            gx, gy = dock_goal[r, dock, 0] - x, dock_goal[r, dock, 1] - y
-            out[1, e, r] = np.hypot(gx, gy)
-            vec_x[1, e, r], vec_y[1, e, r] = gx, gy
-            err = _wrap(dock_facing[dock] - th)
-            out[2, e, r], out[3, e, r] = err, abs(err)
-            # box
-            wx, wy, dist = _waypoint(x, y, n_docks + box, plan)
-            vec_x[2, e, r], vec_y[2, e, r] = wx - x, wy - y
-            out[4, e, r] = dist
-            gx, gy = box_goal[r, box, 0] - x, box_goal[r, box, 1] - y
-            out[5, e, r] = np.hypot(gx, gy)
-            vec_x[3, e, r], vec_y[3, e, r] = gx, gy
-            err = _wrap(box_facing[box] - th)
-            out[6, e, r], out[7, e, r] = err, abs(err)
+            # dock and box: planner, goal centre, facing
+            goal = dock_goal[r, dock]
+            _faced_site(
+                x, y, th, dock, goal, dock_facing[dock], plan, 0, 0, e, r, out, vec_x, vec_y
+            )
+            goal = box_goal[r, box]
+            site = n_docks + box
+            _faced_site(x, y, th, site, goal, box_facing[box], plan, 4, 2, e, r, out, vec_x, vec_y)
             # charger (its distance percept is the straight-line one)
-            wx, wy, dist = _waypoint(x, y, n_docks + n_boxes + charger, plan)
+            wx, wy, _ = _waypoint(x, y, n_docks + n_boxes + charger, plan)
             vec_x[4, e, r], vec_y[4, e, r] = wx - x, wy - y
             gx, gy = charger_xy[charger, 0] - x, charger_xy[charger, 1] - y
             out[8, e, r] = np.hypot(gx, gy)

@@ -74,6 +74,10 @@ class SiteGeometry:
         box_of_type: ``(T,)`` the box that accepts each freight type (the last one listed).
         pickable: ``(B,)`` boxes that hold stock a relocating robot may pick.
         dock_capacity: ``(D,)`` queue capacity of each dock (freight).
+        n_docks: Number of docks ``D``.
+        n_boxes: Number of boxes ``B``.
+        n_chargers: Number of chargers ``C``.
+        n_dispatch: Number of dispatch areas ``A``.
 
     """
 
@@ -89,6 +93,10 @@ class SiteGeometry:
     box_of_type: IntArray
     pickable: BoolArray
     dock_capacity: FloatArray
+    n_docks: int
+    n_boxes: int
+    n_chargers: int
+    n_dispatch: int
 
     @classmethod
     def from_map(cls, wmap: Any, radius: FloatArray, staging_distance: float) -> SiteGeometry:
@@ -144,27 +152,11 @@ class SiteGeometry:
             box_of_type=box_of_type,
             pickable=np.array([b.pickable for b in wmap.boxes], dtype=bool),
             dock_capacity=np.array([d.capacity for d in wmap.docks], dtype=np.float64),
+            n_docks=len(wmap.docks),
+            n_boxes=len(wmap.boxes),
+            n_chargers=len(wmap.chargers),
+            n_dispatch=len(dispatch),
         )
-
-    @property
-    def n_docks(self) -> int:
-        """Number of docks."""
-        return len(self.dock_facing)
-
-    @property
-    def n_boxes(self) -> int:
-        """Number of boxes."""
-        return len(self.box_facing)
-
-    @property
-    def n_chargers(self) -> int:
-        """Number of chargers."""
-        return len(self.charger_xy)
-
-    @property
-    def n_dispatch(self) -> int:
-        """Number of dispatch areas."""
-        return len(self.dispatch_facing)
 
     @property
     def dispatch_site0(self) -> int:

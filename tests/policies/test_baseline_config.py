@@ -235,6 +235,20 @@ def test_roles_are_read_from_the_config() -> None:
     assert [n for n, z in zip(bare.behaviour_names, off, strict=True) if z] == ["landmarks"]
 
 
+def test_a_run_folder_written_before_roles_and_the_rename_still_builds() -> None:
+    # its behaviours file imports hhamr_arch.examples (the old name of basic_behaviours) and
+    # its baseline.yaml has no roles: section; the run folder records their checksums
+    root = Path(__file__).resolve().parents[2] / "docs" / "results" / "runs"
+    folder = root / "motivation-factory-4-s0" / "controller"
+    assert "hhamr_arch.examples" in (folder / "baseline" / "behaviours.yaml").read_text()
+    assert "roles:" not in (folder / "baseline.yaml").read_text()
+    old = BaselineController(SCENARIO, 1, config=folder / "baseline.yaml")
+    new = BaselineController(SCENARIO, 1)
+    assert old.submission_sites == new.submission_sites
+    assert old._relocating == new._relocating
+    assert type(old.system.behaviours[0]) is type(new.system.behaviours[0])
+
+
 @pytest.mark.parametrize("fast", [True, False])
 def test_declared_percepts_are_exactly_what_a_tick_produces(fast: bool) -> None:
     core = hhamr_env.WarehouseCore(SCENARIO, n_envs=1, seed=0, auto_reset=False, max_cycles=5)

@@ -9,7 +9,7 @@ import pytest
 
 import hhamr_env
 from policies.baseline import BaselineController
-from policies.baseline.controller import TIMING_SECTIONS
+from policies.baseline.controller import TIMING_SECTIONS, RobotReport
 from policies.baseline.perception import compiled
 
 pytestmark = pytest.mark.skipif(not compiled(), reason="numba JIT disabled: no compiled paths")
@@ -90,14 +90,11 @@ def test_site_percepts_equal_reference_for_perturbed_poses():
             np.testing.assert_array_equal(got[name], val, err_msg=name)
         # the messages every robot broadcasts: compiled packing against make_messages
         cov = np.broadcast_to(np.eye(3) * 0.01 * (k + 1), (*pose.shape[:2], 3, 3)).copy()
-        state = (ctl._failed, ctl.coordinator.mission, ctl.system.sub, 0.1 * k)
-        packer = ctl.messages
-        assert packer.fast
-        got_m, ref_m = (
-            packer(pose, ctl._unc, cov, raw, *state),
-            packer.reference(pose, ctl._unc, cov, raw, *state),
+        report = RobotReport(
+            pose, ctl._unc, cov, raw, ctl._failed, ctl.coordinator.mission, ctl.system.sub, 0.1 * k
         )
-        for x, y in zip(got_m, ref_m, strict=True):
+        assert ctl.messages.fast
+        for x, y in zip(ctl.messages(report), ctl.messages.reference(report), strict=True):
             assert x.dtype == y.dtype
             np.testing.assert_array_equal(x, y)
         obs = core.step(action).obs
