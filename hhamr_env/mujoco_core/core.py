@@ -49,29 +49,13 @@ __all__ = ["MujocoCore"]
 
 _EV = {name: k for k, name in enumerate(EVENT_COLUMNS)}
 #: Per-env counters (:meth:`MujocoCore.episode_metrics` names them).
-_COUNTERS = (
-    "arrivals",
-    "rejected",
-    "picks",
-    "deliveries",
-    "misdeliveries",
-    "collisions",
-    "battery_outs",
-    "retrievals",
-    "dispatches",
-    "relocations",
+_COUNTERS = tuple(
+    "arrivals rejected picks deliveries misdeliveries collisions battery_outs retrievals "
+    "dispatches relocations".split()
 )
 _C = {name: k for k, name in enumerate(_COUNTERS)}
 #: Per-robot statistics, as ``robot_<name>`` metrics.
-_ROBOT_STATS = (
-    "distance",
-    "collisions",
-    "deliveries",
-    "return",
-    "picks",
-    "retrievals",
-    "dispatches",
-)
+_ROBOT_STATS = tuple("distance collisions deliveries return picks retrievals dispatches".split())
 _R = {name: k for k, name in enumerate(_ROBOT_STATS)}
 _STATIC_ONLY = np.array([1 if g == STATIC_GROUP else 0 for g in range(6)], dtype=np.uint8)
 

@@ -93,36 +93,19 @@ class BodyDefaults:
 #: ``max_accel`` on flat floor, so the acceleration limit, not the motor, shapes a ramp. Types
 #: not listed get :func:`_defaults_for_radius`.
 ROBOT_BODY_DEFAULTS: dict[str, BodyDefaults] = {
-    "kertrolbot": BodyDefaults(
-        mass=4.0,
-        wheel_radius=0.035,
-        wheel_mass=0.1,
-        chassis_height=0.08,
-        wheel_torque=0.4,
-        wheel_kv=0.5,
-    ),
-    "yair": BodyDefaults(
-        mass=25.0,
-        wheel_radius=0.07,
-        wheel_mass=0.5,
-        chassis_height=0.2,
-        wheel_torque=5.0,
-        wheel_kv=5.0,
-    ),
+    # type: mass (kg), wheel radius (m), wheel mass (kg), chassis height (m), torque (N m), kv
+    "kertrolbot": BodyDefaults(4.0, 0.035, 0.1, 0.08, 0.4, 0.5),
+    "yair": BodyDefaults(25.0, 0.07, 0.5, 0.2, 5.0, 5.0),
 }
 
 
 def _defaults_for_radius(radius: float) -> BodyDefaults:
     """Scale the Kertrolbot defaults to another radius (mass with the footprint area)."""
-    k = radius / 0.15
+    kb, k = ROBOT_BODY_DEFAULTS["kertrolbot"], radius / 0.15
     return BodyDefaults(
-        mass=4.0 * k * k,
-        wheel_radius=0.035 * k,
-        wheel_mass=0.1 * k * k,
-        chassis_height=0.08 * k,
-        wheel_torque=0.4 * k**3,
-        wheel_kv=0.5 * k**3,
-    )
+        kb.mass * k**2, kb.wheel_radius * k, kb.wheel_mass * k**2, kb.chassis_height * k,
+        kb.wheel_torque * k**3, kb.wheel_kv * k**3,
+    )  # fmt: skip
 
 
 @dataclass(frozen=True)

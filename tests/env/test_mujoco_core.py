@@ -67,9 +67,9 @@ def test_aec_gym_and_vec_env_run_on_the_mujoco_core() -> None:
     )
     venv = WarehouseVecEnv("factory-4", 2, max_cycles=5, core_factory=MujocoCore)
     venv.reset()
-    for _ in range(5):
-        venv.step_async(np.zeros((venv.num_envs, 3), np.float32))
-        _, _, dones, infos = venv.step_wait()
+    zeros = np.zeros((venv.num_envs, 3), np.float32)
+    *_, (_, _, dones, infos) = (venv.step(zeros) for _ in range(5))
+    # the fifth step truncates every slot (the time limit), as on the 2D core
     assert dones.all() and all(i["TimeLimit.truncated"] for i in infos)
 
 

@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import json
 import time
-from collections.abc import Callable
 from typing import Any
 
 import mujoco
@@ -28,16 +27,7 @@ from mujoco import rollout
 
 from hhamr_env.mujoco_core import MujocoCore
 from hhamr_env.warehouse.core import WarehouseCore
-
-
-def best_time(fn: Callable[[], None], repeat: int) -> float:
-    """Return the best wall time of ``repeat`` calls of ``fn`` (s)."""
-    best = float("inf")
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
+from train.benchmarks.bench_env_core import best_time
 
 
 def bench_core(core: Any, steps: int, repeat: int) -> float:
