@@ -8,27 +8,8 @@ increments, landmark detections, a map description) with leading axes ``(n_envs,
 
 from __future__ import annotations
 
-from hhamr_arch.modules.localisation import (
-    EKFConfig,
-    EKFLocaliser,
-    FreeSpace,
-    LandmarkDetections,
-    LandmarkNoise,
-    Localiser,
-    LocaliserConfigBase,
-    OdometryNoise,
-    ParticleFilterConfig,
-    ParticleFilterLocaliser,
-    UKFConfig,
-    UKFLocaliser,
-    available_localisers,
-    compose_odometry,
-    make_localiser,
-    parse_localiser_config,
-    register_localiser,
-    systematic_resample,
-    wrap_angle,
-)
+from hhamr_arch.modules import localisation
+from hhamr_arch.modules.localisation import *  # noqa: F403 - its __all__, re-exported below
 from hhamr_arch.modules.occupancy import Circle, MapGeometry, OccupancyGrid, Rectangle
 from hhamr_arch.modules.planning import (
     SitePlanner,
@@ -39,30 +20,12 @@ from hhamr_arch.modules.planning import (
 
 __all__ = [
     "Circle",
-    "EKFConfig",
-    "EKFLocaliser",
-    "FreeSpace",
-    "LandmarkDetections",
-    "LandmarkNoise",
-    "Localiser",
-    "LocaliserConfigBase",
     "MapGeometry",
     "OccupancyGrid",
-    "OdometryNoise",
-    "ParticleFilterConfig",
-    "ParticleFilterLocaliser",
     "Rectangle",
     "SitePlanner",
-    "UKFConfig",
-    "UKFLocaliser",
     "UnreachableSiteError",
     "Waypoints",
-    "available_localisers",
-    "compose_odometry",
-    "make_localiser",
     "octile_distance",
-    "parse_localiser_config",
-    "register_localiser",
-    "systematic_resample",
-    "wrap_angle",
 ]
+__all__ += localisation.__all__

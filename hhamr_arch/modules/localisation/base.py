@@ -8,14 +8,8 @@ from typing import ClassVar
 import numpy as np
 import numpy.typing as npt
 
-from hhamr_arch.modules.localisation.common import (
-    FreeSpace,
-    LandmarkDetections,
-    _kernels,
-)
-from hhamr_arch.modules.localisation.config import (
-    LocaliserConfigBase,
-)
+from hhamr_arch.modules.localisation.common import FreeSpace, LandmarkDetections, _kernels
+from hhamr_arch.modules.localisation.config import LocaliserConfigBase
 from hhamr_arch.util.angles import wrap_angle
 from hhamr_arch.util.arrays import BoolArray, FloatArray, IntArray
 
@@ -82,6 +76,15 @@ class Localiser(abc.ABC):
         self._shape: tuple[int, int] | None = None
         self._env_index: IntArray = np.zeros((1, 1), dtype=np.int64)
         self._rng: np.random.Generator | None = None
+        self._setup()
+
+    def _setup(self) -> None:
+        """Check and prepare what a filter derives from its config; run last by ``__init__``.
+
+        A filter overrides this hook instead of the constructor, so that every filter is built
+        with the same arguments. Raise ``ValueError`` for a config the filter cannot run with.
+        """
+        return None
 
     # -- public API --------------------------------------------------------------------------
 

@@ -75,6 +75,24 @@ def compose_odometry(pose: npt.ArrayLike, odometry: npt.ArrayLike) -> FloatArray
     return out
 
 
+def range_bearing_jacobian(dx: Any, dy: Any, q: Any) -> tuple[Any, Any, Any, Any, Any]:
+    """Return the predicted range and the Jacobian of range and bearing to a landmark.
+
+    ``(dx, dy)`` is the landmark minus the robot position and ``q = dx² + dy²`` (> 0). The
+    measurement rows are ``H = [[h00, h01, 0], [h10, h11, -1]]`` over ``(x, y, theta)``.
+    Written once, element by element, for the numpy EKF and for its compiled kernel, like
+    :func:`information_posterior`.
+
+    Returns:
+        ``(range, h00, h01, h10, h11)``.
+
+    """
+    rng_hat = np.sqrt(q)
+    inv_r = 1.0 / rng_hat
+    inv_q = 1.0 / q
+    return rng_hat, -dx * inv_r, -dy * inv_r, dy * inv_q, -dx * inv_q
+
+
 def information_posterior(
     pxx: Any,
     pxy: Any,

@@ -11,22 +11,14 @@ from hhamr_arch.modules.localisation.common import (
     LandmarkDetections,
     _kernels,
     information_posterior,
+    range_bearing_jacobian,
 )
-from hhamr_arch.modules.localisation.config import (
-    EKFConfig,
-    register_localiser,
-)
-from hhamr_arch.modules.localisation.gaussian import (
-    _TT,
-    _XT,
-    _XX,
-    _XY,
-    _YT,
-    _YY,
-    _GaussianLocaliser,
-)
+from hhamr_arch.modules.localisation.config import EKFConfig, register_localiser
+from hhamr_arch.modules.localisation.gaussian import COV_ENTRIES, _GaussianLocaliser
 from hhamr_arch.util.angles import wrap_angle
 from hhamr_arch.util.arrays import FloatArray
+
+_XX, _XY, _XT, _YY, _YT, _TT = COV_ENTRIES
 
 
 @register_localiser("ekf")
@@ -52,10 +44,8 @@ class EKFLocaliser(_GaussianLocaliser):
     covariance update ``P - K S Kᵀ`` symmetrised. Either way all robots are updated at once
     and covariance diagonals are floored at 1e-12.
 
-    Args:
-        landmarks: Landmark map, ``(L, 2)`` or ``(E, L, 2)``.
-        config: :class:`EKFConfig` (defaults when ``None``).
-        free_space: Ignored (accepted for a uniform constructor).
+    Built as every :class:`Localiser` is, from a :class:`EKFConfig` (defaults when ``None``);
+    ``free_space`` is not used.
 
     """
 
@@ -142,15 +132,9 @@ class EKFLocaliser(_GaussianLocaliser):
         q = dx * dx + dy * dy
         valid &= q >= cfg.min_range * cfg.min_range
         q = np.where(valid, q, 1.0)
-        rng_hat = np.sqrt(q)
+        rng_hat, h00, h01, h10, h11 = range_bearing_jacobian(dx, dy, q)
         nu_r = z_r - rng_hat
         nu_b = wrap_angle(det.bearings - np.arctan2(dy, dx) + mean[2][..., None])
-        inv_r = 1.0 / rng_hat
-        inv_q = 1.0 / q
-        h00 = -dx * inv_r
-        h01 = -dy * inv_r
-        h10 = dy * inv_q
-        h11 = -dx * inv_q
         pxx, pxy, pxt, pyy, pyt, ptt = (c[..., None] for c in p)
         # Gate on S = H P Hᵀ + R at the prior (U = P Hᵀ as in the sequential update).
         ux0 = pxx * h00 + pxy * h01
@@ -187,7 +171,7 @@ class EKFLocaliser(_GaussianLocaliser):
         g_y = np.sum(ar * h01 + bb * h11, axis=-1)
         g_t = -np.sum(bb, axis=-1)
         n_xx, n_xy, n_xt, n_yx, n_yy, n_yt, n_tx, n_ty, n_tt = information_posterior(
-            *p, a_xx, a_xy, a_xt, a_yy, a_yt, a_tt
+            p[_XX], p[_XY], p[_XT], p[_YY], p[_YT], p[_TT], a_xx, a_xy, a_xt, a_yy, a_yt, a_tt
         )
         p_new = np.stack(
             [
@@ -258,16 +242,10 @@ class EKFLocaliser(_GaussianLocaliser):
             q = dx * dx + dy * dy
             valid &= q >= min_range * min_range
             q = np.where(valid, q, 1.0)
-            rng_hat = np.sqrt(q)
+            # H = [[h00, h01, 0], [h10, h11, -1]]
+            rng_hat, h00, h01, h10, h11 = range_bearing_jacobian(dx, dy, q)
             nu_r = z_r - rng_hat
             nu_b = wrap_angle(detections.bearings[..., k] - np.arctan2(dy, dx) + mean[2])
-            # H = [[h00, h01, 0], [h10, h11, -1]]
-            inv_r = 1.0 / rng_hat
-            inv_q = 1.0 / q
-            h00 = -dx * inv_r
-            h01 = -dy * inv_r
-            h10 = dy * inv_q
-            h11 = -dx * inv_q
             pxx, pxy, pxt, pyy, pyt, ptt = p
             # U = P Hᵀ
             ux0 = pxx * h00 + pxy * h01

@@ -5,20 +5,15 @@ from __future__ import annotations
 import numpy as np
 
 from hhamr_arch.modules.localisation.base import Localiser
-from hhamr_arch.modules.localisation.common import (
-    _MIN_VAR,
-    LandmarkDetections,
-    _kernels,
-)
-from hhamr_arch.modules.localisation.config import (
-    EKFConfig,
-    UKFConfig,
-)
+from hhamr_arch.modules.localisation.common import _MIN_VAR, LandmarkDetections, _kernels
+from hhamr_arch.modules.localisation.config import EKFConfig, UKFConfig
 from hhamr_arch.util.angles import wrap_angle
 from hhamr_arch.util.arrays import BoolArray, FloatArray
 
 # Unique entries of a symmetric 3x3 covariance, stored as rows of a (6, E, R) array.
-_XX, _XY, _XT, _YY, _YT, _TT = range(6)
+COV_ENTRIES = (0, 1, 2, 3, 4, 5)
+"""Rows ``xx, xy, xt, yy, yt, tt`` of the packed covariance."""
+_XX, _XY, _XT, _YY, _YT, _TT = COV_ENTRIES
 _SYM_INDEX = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
 
 

@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from hhamr_arch.modules.localisation.common import information_posterior
+from hhamr_arch.modules.localisation.common import information_posterior, range_bearing_jacobian
 from hhamr_arch.util.arrays import BoolArray, FloatArray, IntArray
 from hhamr_arch.util.jit import njit as _njit
 
@@ -30,6 +30,7 @@ _MIN_VAR = 1e-12
 
 # the one (I + P A)⁻¹ P of the numpy EKF, compiled
 _information_posterior = _njit(information_posterior)
+_range_bearing_jacobian = _njit(range_bearing_jacobian)
 
 
 @_njit
@@ -161,34 +162,24 @@ def joint_update_prepare(
 def _slot(
     mean: FloatArray,
     cov: FloatArray,
-    e: int,
-    r: int,
-    k: int,
-    valid: BoolArray,
-    dx: FloatArray,
-    dy: FloatArray,
-    atan: FloatArray,
-    ranges: FloatArray,
-    bearings: FloatArray,
-    range_std: float,
-    range_std_per_m: float,
-    var_b: float,
+    at: tuple[int, int, int],
+    slots: tuple[BoolArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray],
+    noise: tuple[float, float, float],
 ) -> tuple[float, float, float, float, float, float, float, float]:
-    # innovation, Jacobian, gate distance and range variance of one slot
+    # innovation, Jacobian, gate distance and range variance of slot ``at = (e, r, k)``;
+    # ``slots`` holds the arguments valid..bearings and ``noise`` range_std..var_b of
+    # joint_update_apply
+    e, r, k = at
+    valid, dx, dy, atan, ranges, bearings = slots
+    range_std, range_std_per_m, var_b = noise
     ddx, ddy = dx[e, r, k], dy[e, r, k]
     q = ddx * ddx + ddy * ddy
     if not valid[e, r, k]:
         q = 1.0
-    rng_hat = np.sqrt(q)
+    rng_hat, h00, h01, h10, h11 = _range_bearing_jacobian(ddx, ddy, q)
     z_r = ranges[e, r, k]
     nu_r = z_r - rng_hat
     nu_b = _wrap(bearings[e, r, k] - atan[e, r, k] + mean[2, e, r])
-    inv_r = 1.0 / rng_hat
-    inv_q = 1.0 / q
-    h00 = -ddx * inv_r
-    h01 = -ddy * inv_r
-    h10 = ddy * inv_q
-    h11 = -ddx * inv_q
     pxx, pxy, pxt = cov[0, e, r], cov[1, e, r], cov[2, e, r]
     pyy, pyt, ptt = cov[3, e, r], cov[4, e, r], cov[5, e, r]
     ux0 = pxx * h00 + pxy * h01
@@ -229,15 +220,14 @@ def joint_update_apply(
     Mirrors the rest of ``EKFLocaliser._update_joint``, including its exit when no slot of
     the batch is accepted.
     """
+    slots = (valid, dx, dy, atan, ranges, bearings)
+    noise = (range_std, range_std_per_m, var_b)
     n_envs, n_robots, n_slots = valid.shape
     any_accept = False
     for e in range(n_envs):
         for r in range(n_robots):
             for k in range(n_slots):
-                d2 = _slot(
-                    mean, cov, e, r, k, valid, dx, dy, atan, ranges, bearings, range_std,
-                    range_std_per_m, var_b,
-                )[6]  # fmt: skip
+                d2 = _slot(mean, cov, (e, r, k), slots, noise)[6]
                 acc = valid[e, r, k] and (d2 <= gate if use_gate else True)
                 accepted[e, r, k] = acc
                 rejected[e, r, k] = valid[e, r, k] and not acc
@@ -249,10 +239,7 @@ def joint_update_apply(
         for r in range(n_robots):
             a_xx = a_xy = a_xt = a_yy = a_yt = a_tt = g_x = g_y = g_t = 0.0
             for k in range(n_slots):
-                nu_r, nu_b, h00, h01, h10, h11, _, var_r = _slot(
-                    mean, cov, e, r, k, valid, dx, dy, atan, ranges, bearings, range_std,
-                    range_std_per_m, var_b,
-                )  # fmt: skip
+                nu_r, nu_b, h00, h01, h10, h11, _, var_r = _slot(mean, cov, (e, r, k), slots, noise)
                 acc = 1.0 if accepted[e, r, k] else 0.0
                 a = acc / var_r
                 b = acc * inv_var_b

@@ -8,16 +8,8 @@ import numpy as np
 import numpy.typing as npt
 
 from hhamr_arch.modules.localisation.base import Localiser
-from hhamr_arch.modules.localisation.common import (
-    _TWO_PI,
-    FreeSpace,
-    LandmarkDetections,
-)
-from hhamr_arch.modules.localisation.config import (
-    LocaliserConfigBase,
-    ParticleFilterConfig,
-    register_localiser,
-)
+from hhamr_arch.modules.localisation.common import _TWO_PI, LandmarkDetections
+from hhamr_arch.modules.localisation.config import ParticleFilterConfig, register_localiser
 from hhamr_arch.modules.localisation.gaussian import _SYM_INDEX
 from hhamr_arch.util.angles import wrap_angle
 from hhamr_arch.util.arrays import BoolArray, FloatArray, IntArray
@@ -113,14 +105,8 @@ class ParticleFilterLocaliser(Localiser):
     config_type = ParticleFilterConfig
     config: ParticleFilterConfig
 
-    def __init__(
-        self,
-        landmarks: npt.ArrayLike,
-        config: LocaliserConfigBase | None = None,
-        *,
-        free_space: FreeSpace | None = None,
-    ) -> None:
-        super().__init__(landmarks, config, free_space=free_space)
+    def _setup(self) -> None:
+        free_space = self.free_space
         if self.config.init == "global" and free_space is None:
             raise ValueError(
                 "particle filter with init='global' needs free_space (e.g. the OccupancyGrid "

@@ -5,29 +5,14 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import numpy.typing as npt
 
-from hhamr_arch.modules.localisation.common import (
-    _MIN_VAR,
-    FreeSpace,
-    LandmarkDetections,
-)
-from hhamr_arch.modules.localisation.config import (
-    LocaliserConfigBase,
-    UKFConfig,
-    register_localiser,
-)
-from hhamr_arch.modules.localisation.gaussian import (
-    _TT,
-    _XT,
-    _XX,
-    _XY,
-    _YT,
-    _YY,
-    _GaussianLocaliser,
-)
+from hhamr_arch.modules.localisation.common import _MIN_VAR, LandmarkDetections
+from hhamr_arch.modules.localisation.config import UKFConfig, register_localiser
+from hhamr_arch.modules.localisation.gaussian import COV_ENTRIES, _GaussianLocaliser
 from hhamr_arch.util.angles import wrap_angle
 from hhamr_arch.util.arrays import FloatArray
+
+_XX, _XY, _XT, _YY, _YT, _TT = COV_ENTRIES
 
 
 def _cholesky3(p: FloatArray) -> tuple[FloatArray, ...]:
@@ -71,24 +56,15 @@ class UKFLocaliser(_GaussianLocaliser):
     :attr:`last_accepted` / :attr:`last_rejected` and the covariance update are those of
     :class:`EKFLocaliser`. About 3-5 times the cost of the EKF per tick.
 
-    Args:
-        landmarks: Landmark map, ``(L, 2)`` or ``(E, L, 2)``.
-        config: :class:`UKFConfig` (defaults when ``None``).
-        free_space: Ignored (accepted for a uniform constructor).
+    Built as every :class:`Localiser` is, from a :class:`UKFConfig` (defaults when ``None``);
+    ``free_space`` is not used.
 
     """
 
     config_type = UKFConfig
     config: UKFConfig
 
-    def __init__(
-        self,
-        landmarks: npt.ArrayLike,
-        config: LocaliserConfigBase | None = None,
-        *,
-        free_space: FreeSpace | None = None,
-    ) -> None:
-        super().__init__(landmarks, config, free_space=free_space)
+    def _setup(self) -> None:
         cfg = self.config
         self._pred_weights = _ut_weights(6, cfg.alpha, cfg.beta, cfg.kappa)
         self._upd_weights = _ut_weights(3, cfg.alpha, cfg.beta, cfg.kappa)
