@@ -133,16 +133,11 @@ class Canvas:
         A disc smaller than a pixel still paints the pixel that contains its centre.
         """
         r = max(float(radius), 0.0)
-        r0, r1 = int(np.floor(row - r)), int(np.ceil(row + r)) + 1
-        c0, c1 = int(np.floor(col - r)), int(np.ceil(col + r)) + 1
-        rr0, rr1 = max(r0, 0), min(r1, self.height)
-        cc0, cc1 = max(c0, 0), min(c1, self.width)
-        if rr0 >= rr1 or cc0 >= cc1:
+        found = self._squared_distances(col, row, r)
+        if found is None:
             return
-        ys = np.arange(rr0, rr1, dtype=np.float64) + 0.5 - row
-        xs = np.arange(cc0, cc1, dtype=np.float64) + 0.5 - col
-        mask = ys[:, None] ** 2 + xs[None, :] ** 2 <= r * r
-        self.image[rr0:rr1, cc0:cc1][mask] = colour
+        window, d2 = found
+        self.image[window][d2 <= r * r] = colour
         pr, pc = int(np.floor(row)), int(np.floor(col))
         if r < 0.75 and 0 <= pr < self.height and 0 <= pc < self.width:
             self.image[pr, pc] = colour
@@ -153,17 +148,29 @@ class Canvas:
         """Paint the annulus of pixel centres between ``radius - width`` and ``radius`` px."""
         r = max(float(radius), 0.0)
         inner = max(r - float(width), 0.0)
+        found = self._squared_distances(col, row, r)
+        if found is None:
+            return
+        window, d2 = found
+        self.image[window][(d2 <= r * r) & (d2 > inner * inner)] = colour
+
+    def _squared_distances(
+        self, col: float, row: float, r: float
+    ) -> tuple[tuple[slice, slice], NDArray[np.float64]] | None:
+        """Return the window of a circle of ``r`` px at ``(col, row)`` and squared distances.
+
+        The window is clipped to the image; the distances are those of its pixel centres to
+        ``(col, row)``. None when the window is off the image.
+        """
         r0, r1 = int(np.floor(row - r)), int(np.ceil(row + r)) + 1
         c0, c1 = int(np.floor(col - r)), int(np.ceil(col + r)) + 1
         rr0, rr1 = max(r0, 0), min(r1, self.height)
         cc0, cc1 = max(c0, 0), min(c1, self.width)
         if rr0 >= rr1 or cc0 >= cc1:
-            return
+            return None
         ys = np.arange(rr0, rr1, dtype=np.float64) + 0.5 - row
         xs = np.arange(cc0, cc1, dtype=np.float64) + 0.5 - col
-        d2 = ys[:, None] ** 2 + xs[None, :] ** 2
-        mask = (d2 <= r * r) & (d2 > inner * inner)
-        self.image[rr0:rr1, cc0:cc1][mask] = colour
+        return (slice(rr0, rr1), slice(cc0, cc1)), ys[:, None] ** 2 + xs[None, :] ** 2
 
     def segments_px(
         self,

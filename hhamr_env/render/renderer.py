@@ -61,38 +61,24 @@ __all__ = [
 #: the status line; draws in world coordinates (e.g. a pose estimate, a path, a waypoint).
 OverlayFn = Callable[[Canvas, int], None]
 
-#: Colours of freight types, by type index (cycled beyond 8 types).
-FREIGHT_COLOURS: NDArray[np.uint8] = np.array(
-    [
-        (214, 39, 40),  # A red
-        (31, 119, 180),  # B blue
-        (44, 160, 44),  # C green
-        (255, 127, 14),  # D orange
-        (148, 103, 189),  # E purple
-        (23, 190, 207),  # F cyan
-        (140, 86, 75),  # G brown
-        (227, 119, 194),  # H pink
-    ],
-    dtype=np.uint8,
+
+def _palette(hex_codes: str) -> NDArray[np.uint8]:
+    """Return an ``(n, 3)`` uint8 RGB table of space-separated ``rrggbb`` codes."""
+    rgb = [[int(code[i : i + 2], 16) for i in (0, 2, 4)] for code in hex_codes.split()]
+    return np.array(rgb, dtype=np.uint8)
+
+
+#: Colours of freight types, by type index (cycled beyond 8 types): matplotlib's ``tab10`` red,
+#: blue, green, orange, purple, cyan, brown and pink.
+FREIGHT_COLOURS: NDArray[np.uint8] = _palette(
+    "d62728 1f77b4 2ca02c ff7f0e 9467bd 17becf 8c564b e377c2"
 )
 
-#: Colours of robots, by robot index (cycled); chosen apart from the hall's own colours.
-ROBOT_COLOURS: NDArray[np.uint8] = np.array(
-    [
-        (0, 150, 136),
-        (63, 81, 181),
-        (233, 30, 99),
-        (205, 220, 57),
-        (121, 85, 72),
-        (0, 188, 212),
-        (156, 39, 176),
-        (255, 152, 0),
-        (96, 125, 139),
-        (76, 175, 80),
-        (244, 67, 54),
-        (3, 169, 244),
-    ],
-    dtype=np.uint8,
+#: Colours of robots, by robot index (cycled); chosen apart from the hall's own colours: Material
+#: Design's 500 shades of teal, indigo, pink, lime, brown, cyan, purple, orange, blue grey, green,
+#: red and light blue.
+ROBOT_COLOURS: NDArray[np.uint8] = _palette(
+    "009688 3f51b5 e91e63 cddc39 795548 00bcd4 9c27b0 ff9800 607d8b 4caf50 f44336 03a9f4"
 )
 
 FLOOR = as_colour((246, 245, 240))

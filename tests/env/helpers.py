@@ -178,3 +178,50 @@ def low_battery(core: Any, robot: int, charge: float) -> None:
         return world
 
     core.generator = gen
+
+
+def tiny_core(
+    poses: list[tuple[float, float, float]], max_cycles: int | None = None, **world: Any
+) -> WarehouseCore:
+    """A reset one-env core on :func:`quiet_tiny` with the robots at ``poses``.
+
+    ``world`` goes to :class:`FixedWorld` (``battery=``, ``queue=``, ``stock=``).
+    """
+    limit = {} if max_cycles is None else {"max_cycles": max_cycles}
+    core = WarehouseCore(quiet_tiny(), 1, seed=0, generator=FixedWorld(poses, **world), **limit)
+    core.reset()
+    return core
+
+
+#: One leg of a scripted drive: target (m), heading there (rad), gripper command once settled,
+#: and when the leg is done (``done(step_result, core)``).
+Leg = tuple[tuple[float, float], float, float, Any]
+
+
+def drive_robot_0(core: WarehouseCore, legs: list[Leg], steps: int = 600) -> np.ndarray:
+    """Drive robot 0 of a two-robot core through ``legs`` with :func:`goto`; robot 1 stays put.
+
+    On the way the gripper is open until the first leg is done and closed after it (carrying);
+    once settled at a leg's target and heading, it takes the leg's command.
+
+    Returns:
+        The summed rewards ``(2,)``.
+
+    Raises:
+        AssertionError: If the last leg is not done within ``steps`` steps.
+
+    """
+    stage, total = 0, np.zeros(2)
+    for _ in range(steps):
+        target, heading, grip, done = legs[stage]
+        pose = core.true_pose[0, 0]
+        v, w = goto(pose, target, heading)
+        settled = v == 0.0 and abs(math.remainder(heading - pose[2], 2 * math.pi)) < 0.05
+        g = grip if settled else (1.0 if stage > 0 else -1.0)
+        res = core.step(np.array([[[v, w, g], [0.0, 0.0, 0.0]]]))
+        total += res.rewards[0]
+        if done(res, core):
+            stage += 1
+            if stage == len(legs):
+                return total
+    raise AssertionError(f"robot 0 stopped in leg {stage} of {len(legs)}")

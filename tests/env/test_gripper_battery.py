@@ -3,13 +3,21 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import pytest
 
 import hhamr_env
 from hhamr_env.warehouse.core import WarehouseCore
-from tests.env.helpers import FixedWorld, goto, pick_drop_scenario, quiet_tiny, turn_to
+from tests.env.helpers import (
+    FixedWorld,
+    drive_robot_0,
+    pick_drop_scenario,
+    quiet_tiny,
+    tiny_core,
+    turn_to,
+)
 
 # Robot 0 starts at the pick pose: centre (1.15, 2.0), heading 180 deg, gripper at (1.0, 2.0).
 AT_PICK = (1.15, 2.0, 180.0)
@@ -124,13 +132,7 @@ def test_battery_runs_out_robot_stops_and_is_removed() -> None:
 
 
 def test_every_robot_out_of_battery_ends_the_episode() -> None:
-    core = WarehouseCore(
-        quiet_tiny(),
-        1,
-        seed=0,
-        generator=FixedWorld([(1.0, 3.0, 0.0), (1.5, 1.2, 0.0)], battery=[0.001, 0.002]),
-    )
-    core.reset()
+    core = tiny_core([(1.0, 3.0, 0.0), (1.5, 1.2, 0.0)], battery=[0.001, 0.002])
     res = core.step(np.zeros((1, 2, 3)))
     assert res.terminated.all() and res.done[0] and not res.truncated[0]
     assert res.episode is not None and res.episode["battery_outs"][0] == 2
@@ -138,13 +140,7 @@ def test_every_robot_out_of_battery_ends_the_episode() -> None:
 
 def test_battery_drain_and_charging_by_hand() -> None:
     # robot 0 on the charger (centre (2.5, 0.4), radius 0.3), robot 1 drives at 0.1 m/s.
-    core = WarehouseCore(
-        quiet_tiny(),
-        1,
-        seed=0,
-        generator=FixedWorld([(2.5, 0.45, 0.0), (1.0, 3.0, 0.0)], battery=[50.0, 50.0]),
-    )
-    core.reset()
+    core = tiny_core([(2.5, 0.45, 0.0), (1.0, 3.0, 0.0)], battery=[50.0, 50.0])
     core.step(np.array([[[0, 0, 0], [1, 0, 0]]], dtype=np.float64))
     # charging: 50 - 0.003 + 0.5 * 0.1 = 50.047
     assert core.battery[0, 0] == pytest.approx(50.047)
@@ -156,39 +152,26 @@ def test_battery_drain_and_charging_by_hand() -> None:
     assert core.battery[0, 0] == 100.0  # capped at capacity
 
 
+def _near(target: tuple[float, float]) -> Any:
+    """Done when robot 0 is within 5 cm of ``target``."""
+    return lambda _res, core: math.dist(core.true_pose[0, 0, :2], target) < 0.05
+
+
 def test_drive_pick_drive_drop_in_tiny() -> None:
     # tiny: dock pick point (0.55, 2.0) facing west, box_A drop point (4.45, 1.0) facing east;
     # a kertrolbot (r = 0.15) picks with its centre at (0.70, 2.0) and drops at (4.30, 1.0).
-    core = WarehouseCore(
-        quiet_tiny(),
-        1,
-        seed=0,
-        max_cycles=1000,
-        generator=FixedWorld([(1.2, 1.0, 0.0), (2.0, 3.4, 0.0)], queue=[[0]]),
+    core = tiny_core([(1.2, 1.0, 0.0), (2.0, 3.4, 0.0)], max_cycles=1000, queue=[[0]])
+    total = drive_robot_0(
+        core,
+        [
+            # to the dock, facing it, then close the gripper
+            ((0.70, 2.0), math.pi, 1.0, lambda res, _: res.events.picked[0, 0]),
+            # around the pillar, carrying
+            ((1.5, 1.0), 0.0, 1.0, _near((1.5, 1.0))),
+            # to box A, facing it, then open
+            ((4.30, 1.0), 0.0, -1.0, lambda res, _: res.events.delivered[0, 0]),
+        ],
     )
-    core.reset()
-    plan = [
-        ((0.70, 2.0), math.pi, 1.0),  # to the dock, facing it, then close the gripper
-        ((1.5, 1.0), 0.0, 1.0),  # around the pillar, carrying
-        ((4.30, 1.0), 0.0, -1.0),  # to box A, facing it, then open
-    ]
-    stage, total = 0, np.zeros(2)
-    for _ in range(600):
-        target, heading, grip = plan[stage]
-        pose = core.true_pose[0, 0]
-        v, w = goto(pose, target, heading)
-        settled = v == 0.0 and abs(math.remainder(heading - pose[2], 2 * math.pi)) < 0.05
-        g = grip if (settled or stage == 1) else (1.0 if stage > 0 else -1.0)
-        res = core.step(np.array([[[v, w, g], [0.0, 0.0, 0.0]]]))
-        total += res.rewards[0]
-        if stage == 0 and res.events.picked[0, 0]:
-            stage = 1
-        elif stage == 1 and math.dist(core.true_pose[0, 0, :2], target) < 0.05:
-            stage = 2
-        elif stage == 2 and res.events.delivered[0, 0]:
-            break
-    else:
-        raise AssertionError(f"no delivery; stopped in stage {stage}")
     assert core.episode_metrics()["deliveries"][0] == 1
     assert core.collisions[0, 0] == 0
     np.testing.assert_allclose(total, [1.0, 1.0])  # team reward, no penalties

@@ -9,7 +9,7 @@ import pytest
 
 import hhamr_env
 from hhamr_env.warehouse.core import WarehouseCore
-from tests.env.helpers import FixedWorld, goto, pick_drop_scenario, quiet_tiny, turn_to
+from tests.env.helpers import FixedWorld, drive_robot_0, pick_drop_scenario, tiny_core, turn_to
 
 # pick_drop_scenario: robot 0 with its centre at (1.15, 2.0) reaches the dock pick point
 # (heading 180 deg), the drop point of box 0 (heading 0) and, with dispatch=True, the dispatch
@@ -218,30 +218,14 @@ def test_drive_pick_drive_dispatch_in_tiny() -> None:
     # tiny: dock pick point (0.55, 2.0) facing west; dispatch drop point (1.5, 0.45) facing
     # south in front of its body (x in [1.1, 1.9], y in [0, 0.3]); a kertrolbot (r = 0.15)
     # picks with its centre at (0.70, 2.0) and hands over with its centre at (1.5, 0.60).
-    core = WarehouseCore(
-        quiet_tiny(),
-        1,
-        seed=0,
-        max_cycles=1000,
-        generator=FixedWorld([(1.2, 1.6, 180.0), (2.0, 3.4, 0.0)], queue=[[1]]),
+    core = tiny_core([(1.2, 1.6, 180.0), (2.0, 3.4, 0.0)], max_cycles=1000, queue=[[1]])
+    total = drive_robot_0(
+        core,
+        [
+            ((0.70, 2.0), math.pi, 1.0, lambda res, _: res.events.picked[0, 0]),
+            ((1.5, 0.60), -math.pi / 2, -1.0, lambda res, _: res.events.dispatched[0, 0]),
+        ],
     )
-    core.reset()
-    plan = [((0.70, 2.0), math.pi, 1.0), ((1.5, 0.60), -math.pi / 2, -1.0)]
-    stage, total = 0, np.zeros(2)
-    for _ in range(600):
-        target, heading, grip = plan[stage]
-        pose = core.true_pose[0, 0]
-        v, w = goto(pose, target, heading)
-        settled = v == 0.0 and abs(math.remainder(heading - pose[2], 2 * math.pi)) < 0.05
-        g = grip if settled else (1.0 if stage == 1 else -1.0)
-        res = core.step(np.array([[[v, w, g], [0.0, 0.0, 0.0]]]))
-        total += res.rewards[0]
-        if stage == 0 and res.events.picked[0, 0]:
-            stage = 1
-        elif stage == 1 and res.events.dispatched[0, 0]:
-            break
-    else:
-        raise AssertionError(f"no dispatch; stopped in stage {stage}")
     ep = core.episode_metrics()
     assert ep["dispatches"][0] == 1 and ep["deliveries"][0] == 0 and core.collisions[0, 0] == 0
     np.testing.assert_allclose(total, [1.0, 1.0])  # the team dispatch reward, no penalties

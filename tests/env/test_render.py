@@ -42,12 +42,17 @@ class _Scripted:
 POSES = [(2.0, 3.0, 0.0), (5.0, 3.5, np.pi / 2), (2.0, 5.0, np.pi), (4.5, 4.5, -np.pi / 2)]
 
 
-@pytest.fixture(scope="module")
-def factory_core() -> hhamr_env.WarehouseCore:
+def _scripted_core(queue: list[int]) -> hhamr_env.WarehouseCore:
+    """factory-4 with the robots at POSES and ``queue`` waiting at the dock, reset."""
     core = hhamr_env.WarehouseCore("factory-4", 1, seed=0)
-    core.generator = _Scripted(POSES, queue=[0, 2, 2], cap=8)
+    core.generator = _Scripted(POSES, queue=queue, cap=8)
     core.reset(0)
     return core
+
+
+@pytest.fixture(scope="module")
+def factory_core() -> hhamr_env.WarehouseCore:
+    return _scripted_core([0, 2, 2])
 
 
 def test_pettingzoo_render_test_rgb_array() -> None:
@@ -108,9 +113,7 @@ def test_robot_colour_where_the_robot_is(factory_core: hhamr_env.WarehouseCore) 
 
 
 def test_robot_colour_follows_the_robot() -> None:
-    core = hhamr_env.WarehouseCore("factory-4", 1, seed=0)
-    core.generator = _Scripted(POSES, queue=[], cap=8)
-    core.reset(0)
+    core = _scripted_core([])
     r = Renderer(core)
     before = r.render()
     act = np.zeros((1, 4, 3))
@@ -154,9 +157,7 @@ def test_static_hall_and_dock_queue(factory_core: hhamr_env.WarehouseCore) -> No
 
 
 def test_dispatch_area_and_box_stock_label() -> None:
-    core = hhamr_env.WarehouseCore("factory-4", 1, seed=0)
-    core.generator = _Scripted(POSES, queue=[], cap=8)
-    core.reset(0)
+    core = _scripted_core([])
     r = Renderer(core)
     empty = r.render()
     assert empty is not None
