@@ -265,6 +265,16 @@ def build_model(sc: Scenario, params: CoreParams, width: float, height: float) -
     park = np.zeros((n, 3))
     ray_h = np.zeros(n)
     ray_names: list[list[str]] = []
+    # All rays at one height inside every team member's chassis, so that a tall robot's laser
+    # sees a small robot as the 2D core's rays do (our choice; with no common band, each
+    # robot's rays run at its own chassis' mid-height).
+    spans = []
+    for tname in team:
+        bd0 = body_defaults(tname, sc.robot_types[tname].radius)
+        bottom = bd0.wheel_radius + 0.01
+        spans.append((bottom, bottom + bd0.chassis_height))
+    lo, hi = max(b for b, _ in spans), min(t for _, t in spans)
+    common = (lo + hi) / 2 if lo < hi else None
     for i, tname in enumerate(team):
         ti = int(params.robot_type[i])
         rt = sc.robot_types[tname]
@@ -273,11 +283,14 @@ def build_model(sc: Scenario, params: CoreParams, width: float, height: float) -
         rw = bd.wheel_radius
         hc = bd.chassis_height / 2
         axle[i] = rw
-        ww = 0.2 * rw  # wheel half-width (its footprint inside the chassis)
-        half_track[i] = r - ww - 0.01 * r
+        # A sphere tyre of radius rw reaches out of the chassis footprint by up to rw; it
+        # never touches walls (floor contact bit only) and is transparent (alpha 0), which
+        # rangefinders and mj_ray skip, so rays see the chassis disc as in 2D. The track is
+        # that of a thin wheel just inside the chassis (the wheel's half-width 0.2 rw).
+        half_track[i] = r - 0.2 * rw - 0.01 * r
         wheel_r[i] = rw
         chassis_z = 0.01 + hc  # chassis bottom 1 cm above the axle
-        ray_h[i] = rw + chassis_z
+        ray_h[i] = rw + chassis_z if common is None else common
         deck[i] = [0.0, 0.0, chassis_z + hc + 0.05]
         park[i] = [-5.0 - i, -5.0, 1.0]
         body = wb.add_body(name=f"robot_{i}", pos=[1.0 + i, 1.0, rw])
@@ -306,6 +319,7 @@ def build_model(sc: Scenario, params: CoreParams, width: float, height: float) -
                 type=geom.mjGEOM_SPHERE,
                 size=[rw, 0.0, 0.0],
                 mass=bd.wheel_mass,
+                rgba=[0.1, 0.1, 0.1, 0.0],
                 friction=[bd.wheel_friction, 0.005, 0.0001],
                 contype=_FLOOR_BIT,
                 conaffinity=_FLOOR_BIT,
@@ -331,7 +345,7 @@ def build_model(sc: Scenario, params: CoreParams, width: float, height: float) -
             sname = f"robot_{i}_ray_{k}"
             body.add_site(
                 name=sname,
-                pos=[(r + RAY_OFFSET) * math.cos(a), (r + RAY_OFFSET) * math.sin(a), chassis_z],
+                pos=[(r + RAY_OFFSET) * math.cos(a), (r + RAY_OFFSET) * math.sin(a), ray_h[i] - rw],
                 quat=_ray_quat(a),
             )
             sen = spec.add_sensor(

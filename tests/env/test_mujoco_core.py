@@ -84,6 +84,13 @@ def test_same_seed_gives_identical_trajectories_and_the_2d_core_s_first_world() 
     assert np.allclose(a_obs[0], two_d, atol=1e-5)
 
 
+@pytest.mark.parametrize("scenario", ["hetero-6", "hall-32"])
+def test_mixed_teams_see_the_2d_core_s_first_observation(scenario: str) -> None:
+    """Kertrolbots' IR rings and Yairs' lasers at one ray height see each other as in 2D."""
+    first = MujocoCore(scenario, 1).reset(seed=2)
+    assert np.allclose(first, WarehouseCore(scenario, 1).reset(seed=2), atol=1e-5)
+
+
 def test_random_run_keeps_freight_conserved_finite_and_in_bounds() -> None:
     core = MujocoCore("factory-4", 2, max_cycles=25)
     core.reset(seed=5)
