@@ -33,9 +33,7 @@ true``, and the command exits with 130.
 
 from __future__ import annotations
 
-import argparse
-import math
-import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -43,6 +41,7 @@ from typing import Any
 import numpy as np
 
 from train.metrics import MetricsRecorder
+from train.rollout import RolloutHook, rollout_steps, run_to_end
 
 CONDITIONS: dict[str, dict[str, Any]] = {
     "baseline": {},
@@ -76,6 +75,104 @@ class ConditionResult:
     wall_s: float = 0.0
 
 
+class _Claims(RolloutHook):
+    """The claims' statistics of one condition, gathered step by step; injects the failure.
+
+    ``failing``: robot 0 of each env fails at the first step after ``half`` at which it runs a
+    navigating submission (see the module docstring).
+    """
+
+    def __init__(self, core: Any, ctl: Any, name: str, steps: int, progress: bool) -> None:
+        seeds = core.n_envs
+        self.core, self.ctl, self.name, self.steps, self.progress = core, ctl, name, steps, progress
+        self.charging = ctl.system.mission_id["battery_charging"]
+        self.quarter = np.zeros((seeds, 4), dtype=np.int64)
+        self.weakest = np.zeros(seeds)
+        self.assigned = np.zeros(seeds, dtype=np.int64)
+        self.prev_mission = ctl.system.mission.copy()
+        self.failing = name == "robot-failure"
+        self.half = steps // 2
+        self.failed = np.zeros(seeds, dtype=bool)
+        self.fail_at = np.full(seeds, -1, dtype=np.int64)
+        self.delivered_at_fail = np.zeros(seeds)
+        self.dispatched_at_fail = np.zeros(seeds)
+        self.swaps_after = np.zeros(seeds, dtype=np.int64)
+        self.reception = ctl.system.mission_id["freight_reception"]
+        self.rec_before = np.zeros(seeds, dtype=np.int64)
+        self.rec_after = np.zeros(seeds, dtype=np.int64)
+        self.nav = ctl.navigating_submissions
+        self.window = round(60.0 / core.dt)
+        # no progress: path length left to the active site role vs 10 s earlier
+        self.role_of = [site or "" for site in ctl.submission_sites]
+        self.lag = lag = round(10.0 / core.dt)
+        self.hist_d = np.full((lag, seeds, core.n_robots), np.nan)
+        self.hist_s = np.full((lag, seeds, core.n_robots), -1, dtype=np.int64)
+        self.driving = np.zeros(seeds)
+        self.no_progress = np.zeros(seeds)
+        self.alive = core.alive.copy()
+
+    def before_act(self, t: int) -> None:
+        """Fail robot 0 where it is due (its env's deliveries and reception staff noted)."""
+        if not (self.failing and t >= self.half):
+            return
+        core, ctl = self.core, self.ctl
+        now = ~self.failed & self.nav[ctl.system.sub[:, 0]]
+        if now.any():
+            mask = np.zeros((core.n_envs, core.n_robots), dtype=bool)
+            mask[now, 0] = True
+            survivors = core.alive & ~mask
+            on_reception = (ctl.system.mission == self.reception) & survivors
+            self.rec_before[now] = on_reception.sum(axis=1)[now]
+            em = core.episode_metrics()
+            self.delivered_at_fail[now] = em["deliveries"][now]
+            self.dispatched_at_fail[now] = em["dispatches"][now]
+            core.disable_robots(mask)
+            ctl.disable_robots(mask)
+            self.failed |= now
+            self.fail_at[now] = t
+
+    def after_act(self, t: int, action: Any) -> None:
+        """Compare each driving robot's path length left with 10 s earlier (no progress)."""
+        ctl, core = self.ctl, self.core
+        self.alive = alive = core.alive.copy()
+        sub = ctl.system.sub
+        remaining = np.full((core.n_envs, core.n_robots), np.nan)
+        for g, role in enumerate(self.role_of):
+            if role and f"{role}_distance" in ctl.last_percepts:
+                here = sub == g
+                if here.any():
+                    remaining[here] = np.asarray(ctl.last_percepts[f"{role}_distance"])[here]
+        k = t % self.lag
+        if t >= self.lag:
+            same = (self.hist_s[k] == sub) & np.isfinite(remaining) & alive
+            self.driving += same.sum(axis=1)
+            self.no_progress += (same & (self.hist_d[k] - remaining < 0.2)).sum(axis=1)
+        self.hist_d[k] = remaining
+        self.hist_s[k] = sub
+
+    def after_step(self, t: int, res: Any) -> None:
+        """Count deliveries per quarter, charging assignments and the swaps after a failure."""
+        core, steps, alive = self.core, self.steps, self.alive
+        self.quarter[:, min(4 * t // steps, 3)] += np.asarray(res.events.delivered).sum(axis=1)
+        mission = self.ctl.system.mission
+        new_charge = (mission == self.charging) & (self.prev_mission != self.charging) & alive
+        if new_charge.any():
+            bat = np.where(alive, core.battery_fraction, np.inf)
+            is_min = bat <= bat.min(axis=1, keepdims=True) + 1e-9
+            self.weakest += (new_charge & is_min).sum(axis=1)
+            self.assigned += new_charge.sum(axis=1)
+        if self.failing:
+            failed, fail_at = self.failed, self.fail_at
+            in_window = failed & (t < fail_at + self.window)
+            swaps = ((mission != self.prev_mission) & core.alive).sum(axis=1)
+            self.swaps_after += swaps * in_window
+            ends = failed & (t == fail_at + self.window)
+            self.rec_after[ends] = ((mission == self.reception) & core.alive).sum(axis=1)[ends]
+        self.prev_mission = mission.copy()
+        if self.progress and t % max(1, steps // 20) == 0:
+            print(f"  {self.name}: {100 * t // steps:3d} %", end="\r", flush=True)
+
+
 def run_condition(
     name: str,
     scenario: str,
@@ -100,84 +197,13 @@ def run_condition(
     ctl.reset(obs, seed=seed, start_pose=core.start_pose_estimate.copy())
     rec = MetricsRecorder(seeds, core.n_robots, core.dt, max_steps=steps)
     rec.reset()
-    charging = ctl.system.mission_id["battery_charging"]
-    quarter = np.zeros((seeds, 4), dtype=np.int64)
-    weakest = np.zeros(seeds)
-    assigned = np.zeros(seeds, dtype=np.int64)
-    prev_mission = ctl.system.mission.copy()
-    failing = name == "robot-failure"
-    half = steps // 2
-    failed = np.zeros(seeds, dtype=bool)
-    fail_at = np.full(seeds, -1, dtype=np.int64)
-    delivered_at_fail = np.zeros(seeds)
-    dispatched_at_fail = np.zeros(seeds)
-    swaps_after = np.zeros(seeds, dtype=np.int64)
-    reception = ctl.system.mission_id["freight_reception"]
-    rec_before = np.zeros(seeds, dtype=np.int64)
-    rec_after = np.zeros(seeds, dtype=np.int64)
-    nav = ctl.navigating_submissions
-    window = round(60.0 / core.dt)
-    # no progress: path length left to the active site role vs 10 s earlier
-    role_of = [site or "" for site in ctl.submission_sites]
-    lag = round(10.0 / core.dt)
-    hist_d = np.full((lag, seeds, core.n_robots), np.nan)
-    hist_s = np.full((lag, seeds, core.n_robots), -1, dtype=np.int64)
-    driving = np.zeros(seeds)
-    no_progress = np.zeros(seeds)
-    t0 = time.perf_counter()
-    for t in range(steps):
-        if failing and t >= half:
-            now = ~failed & nav[ctl.system.sub[:, 0]]
-            if now.any():
-                mask = np.zeros((seeds, core.n_robots), dtype=bool)
-                mask[now, 0] = True
-                survivors = core.alive & ~mask
-                rec_before[now] = ((ctl.system.mission == reception) & survivors).sum(axis=1)[now]
-                em = core.episode_metrics()
-                delivered_at_fail[now] = em["deliveries"][now]
-                dispatched_at_fail[now] = em["dispatches"][now]
-                core.disable_robots(mask)
-                ctl.disable_robots(mask)
-                failed |= now
-                fail_at[now] = t
-        pose = core.true_pose.copy()
-        alive = core.alive.copy()
-        action = ctl.act(obs)
-        rec.before_step(pose, alive, ctl.diagnostics())
-        sub = ctl.system.sub
-        remaining = np.full((seeds, core.n_robots), np.nan)
-        for g, role in enumerate(role_of):
-            if role and f"{role}_distance" in ctl.last_percepts:
-                here = sub == g
-                if here.any():
-                    remaining[here] = np.asarray(ctl.last_percepts[f"{role}_distance"])[here]
-        k = t % lag
-        if t >= lag:
-            same = (hist_s[k] == sub) & np.isfinite(remaining) & alive
-            driving += same.sum(axis=1)
-            no_progress += (same & (hist_d[k] - remaining < 0.2)).sum(axis=1)
-        hist_d[k] = remaining
-        hist_s[k] = sub
-        res = core.step(action)
-        obs = res.obs
-        rec.after_step(core.velocity, core.alive)
-        quarter[:, min(4 * t // steps, 3)] += np.asarray(res.events.delivered).sum(axis=1)
-        mission = ctl.system.mission
-        new_charge = (mission == charging) & (prev_mission != charging) & alive
-        if new_charge.any():
-            bat = np.where(alive, core.battery_fraction, np.inf)
-            is_min = bat <= bat.min(axis=1, keepdims=True) + 1e-9
-            weakest += (new_charge & is_min).sum(axis=1)
-            assigned += new_charge.sum(axis=1)
-        if failing:
-            in_window = failed & (t < fail_at + window)
-            swaps_after += (((mission != prev_mission) & core.alive).sum(axis=1)) * in_window
-            ends = failed & (t == fail_at + window)
-            rec_after[ends] = ((mission == reception) & core.alive).sum(axis=1)[ends]
-        prev_mission = mission.copy()
-        if progress and t % max(1, steps // 20) == 0:
-            print(f"  {name}: {100 * t // steps:3d} %", end="\r", flush=True)
-    wall = time.perf_counter() - t0
+    h = _Claims(core, ctl, name, steps, progress)
+    wall = run_to_end(rollout_steps(core, ctl, obs, steps, rec, [h])).wall_seconds
+    quarter, weakest, assigned = h.quarter, h.weakest, h.assigned
+    failing, failed, fail_at = h.failing, h.failed, h.fail_at
+    delivered_at_fail, dispatched_at_fail = h.delivered_at_fail, h.dispatched_at_fail
+    driving, no_progress = h.driving, h.no_progress
+    swaps_after, rec_before, rec_after = h.swaps_after, h.rec_before, h.rec_after
     m = core.episode_metrics()
     hours = steps * core.dt / 3600.0
     out = ConditionResult(
@@ -210,6 +236,43 @@ def run_condition(
     return out
 
 
+#: The rows of the printed table, in order: :class:`ConditionResult` field -> label.
+TABLE_ROWS: dict[str, str] = {
+    "deliveries_per_hour": "deliveries / h",
+    "dispatches_per_hour": "dispatches / h",
+    "quarter_deliveries": "min deliveries in a quarter",
+    "battery_outs": "battery run-outs (total)",
+    "collisions": "collisions",
+    "pose_rmse_m": "localisation RMSE m",
+    "stuck_fraction": "stuck fraction",
+    "no_progress_fraction": "no-progress fraction (10 s)",
+    "weakest_to_charge": "charging -> weakest robot",
+    "charge_assignments": "charging assignments",
+    "before_failure_per_hour": "deliveries / h before failure",
+    "after_failure_per_hour": "deliveries / h after failure",
+    "dispatches_after_failure_per_hour": "dispatches / h after failure",
+    "reassigned_after_failure": "swaps within 60 s of failure",
+    "reception_before_failure": "survivors on reception before",
+    "reception_after_failure": "survivors on reception 60 s after",
+    "wall_s": "wall s",
+}
+
+
+def _cell(r: ConditionResult, key: str) -> str:
+    """Format one cell: mean ± std over the episodes.
+
+    The exceptions: the smallest quarter, the total of the run-outs, the wall seconds.
+    """
+    value = getattr(r, key)
+    if key == "quarter_deliveries":
+        return str(int(np.min(value)))
+    if key == "battery_outs":
+        return str(int(np.sum(value)))
+    if key == "wall_s":
+        return f"{value:.0f}"
+    return _ms(value)
+
+
 def _ms(values: list[float] | None) -> str:
     if not values:
         return "-"
@@ -220,101 +283,44 @@ def _ms(values: list[float] | None) -> str:
     return f"{a.mean():.3g} ± {a.std(ddof=1) if a.size > 1 else 0.0:.2g}"
 
 
-def _int_at_least(minimum: int) -> Any:
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(
-                f"must be an integer >= {minimum}, got {text!r}"
-            ) from None
-        if value < minimum:
-            raise argparse.ArgumentTypeError(f"must be an integer >= {minimum}, got {text!r}")
-        return value
+def run_claims(
+    scenario: str,
+    seeds: int,
+    minutes: float,
+    seed: int,
+    conditions: Sequence[str],
+    json_path: Path | None,
+    overrides: dict[str, Any],
+    settings: dict[str, Any],
+) -> None:
+    """``hhamr claims`` once its options are checked: run, print the table, write the JSON.
 
-    return parse
+    Exits with 130 after a Ctrl-C, once the finished conditions are written.
 
+    Args:
+        scenario: ``--scenario``.
+        seeds: ``--seeds``.
+        minutes: ``--minutes``.
+        seed: ``--seed``.
+        conditions: ``--conditions``.
+        json_path: ``--json`` (already checked).
+        overrides: The ``--set`` overrides, parsed.
+        settings: The options as given, recorded as ``"args"`` in the JSON.
 
-def _positive_minutes(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"must be a finite number of minutes > 0, got {text!r}")
-    return value
-
-
-def main(argv: list[str] | None = None) -> None:
-    """Parse arguments, run the conditions, print the table and write the JSON.
-
-    Exits with 2 (argparse's usage error, naming the option) for a bad argument, before
-    anything runs, and with 130 after a Ctrl-C, once the finished conditions are written.
     """
     from rich.console import Console
     from rich.table import Table
     from rich.text import Text
 
-    import hhamr_env
-    from train.outputs import (
-        EXIT_INTERRUPTED,
-        OutputError,
-        check_output_file,
-        print_text,
-        watch_interrupts,
-        write_json_atomic,
-    )
-    from train.run import parse_override
+    from train.outputs import EXIT_INTERRUPTED, print_text, watch_interrupts, write_json_atomic
 
-    p = argparse.ArgumentParser(prog="hhamr claims", description=__doc__.split("\n\n")[0])
-    p.add_argument("--scenario", default="factory-4")
-    p.add_argument(
-        "--seeds", type=_int_at_least(1), default=10, help="episodes per condition (>= 1)"
-    )
-    p.add_argument(
-        "--minutes", type=_positive_minutes, default=60.0, help="simulated minutes per episode"
-    )
-    p.add_argument("--seed", type=_int_at_least(0), default=0, help="seed (>= 0)")
-    p.add_argument("--conditions", nargs="+", default=list(CONDITIONS), choices=list(CONDITIONS))
-    p.add_argument("--json", type=Path, default=None, help="write the results here")
-    p.add_argument(
-        "--set",
-        action="append",
-        default=[],
-        metavar="KEY=VALUE",
-        help="scenario override, e.g. --set sensors.landmarks.range=2.0 (repeatable)",
-    )
-    args = p.parse_args(argv)
-    overrides: dict[str, Any] = {}
-    for item in args.set:
-        try:
-            key, value = parse_override(item)
-        except ValueError as exc:
-            p.error(f"argument --set: {exc}")
-        overrides[key] = value
-    try:
-        probe = hhamr_env.load_scenario(args.scenario, **overrides)
-    except ValueError as exc:
-        p.error(f"argument --scenario/--set: {exc}")
-    if round(args.minutes * 60.0 / probe.control.dt) < 1:
-        p.error(
-            f"argument --minutes: {args.minutes:g} min is less than one control step "
-            f"({probe.control.dt:g} s)"
-        )
-    if args.json is not None:
-        try:
-            check_output_file(args.json, "--json")
-        except OutputError as exc:
-            p.error(str(exc))
     results: list[ConditionResult] = []
     interrupted = False
     with watch_interrupts() as sigint:
         try:
-            for c in args.conditions:
+            for c in conditions:
                 results.append(
-                    run_condition(
-                        c, args.scenario, args.seeds, args.minutes, args.seed, overrides=overrides
-                    )
+                    run_condition(c, scenario, seeds, minutes, seed, overrides=overrides)
                 )
                 if sigint.hit:  # a Ctrl-C that some library turned into a caught error
                     raise KeyboardInterrupt
@@ -325,51 +331,28 @@ def main(argv: list[str] | None = None) -> None:
     out = Console()
     if interrupted:
         print()  # past the progress line
-    title = f"claims on {args.scenario}: {args.seeds} episodes x {args.minutes:g} min"
+    title = f"claims on {scenario}: {seeds} episodes x {minutes:g} min"
     table = Table(title=Text(title))
     table.add_column("metric")
     for r in results:
         table.add_column(r.name, justify="right")
-    rows: list[tuple[str, Any]] = [
-        ("deliveries / h", lambda r: _ms(r.deliveries_per_hour)),
-        ("dispatches / h", lambda r: _ms(r.dispatches_per_hour)),
-        ("min deliveries in a quarter", lambda r: str(int(np.min(r.quarter_deliveries)))),
-        ("battery run-outs (total)", lambda r: str(int(np.sum(r.battery_outs)))),
-        ("collisions", lambda r: _ms(r.collisions)),
-        ("localisation RMSE m", lambda r: _ms(r.pose_rmse_m)),
-        ("stuck fraction", lambda r: _ms(r.stuck_fraction)),
-        ("no-progress fraction (10 s)", lambda r: _ms(r.no_progress_fraction)),
-        ("charging -> weakest robot", lambda r: _ms(r.weakest_to_charge)),
-        ("charging assignments", lambda r: _ms(r.charge_assignments)),
-        ("deliveries / h before failure", lambda r: _ms(r.before_failure_per_hour)),
-        ("deliveries / h after failure", lambda r: _ms(r.after_failure_per_hour)),
-        ("dispatches / h after failure", lambda r: _ms(r.dispatches_after_failure_per_hour)),
-        ("swaps within 60 s of failure", lambda r: _ms(r.reassigned_after_failure)),
-        ("survivors on reception before", lambda r: _ms(r.reception_before_failure)),
-        ("survivors on reception 60 s after", lambda r: _ms(r.reception_after_failure)),
-        ("wall s", lambda r: f"{r.wall_s:.0f}"),
-    ]
     if results:
-        for label, fn in rows:
-            table.add_row(label, *[fn(r) for r in results])
+        for key, label in TABLE_ROWS.items():
+            table.add_row(label, *[_cell(r, key) for r in results])
         out.print(table)
-    done = f"{len(results)} of {len(args.conditions)} conditions"
+    done = f"{len(results)} of {len(conditions)} conditions"
     if interrupted:
         print_text(out, f"interrupted (Ctrl-C) after {done}")
-    if args.json is not None and results:
+    if json_path is not None and results:
         payload = {
-            "args": vars(args) | {"json": str(args.json)},
+            "args": settings,
             "interrupted": interrupted,
             "results": [r.__dict__ for r in results],
         }
-        write_json_atomic(args.json, payload, indent=2, allow_nan=True)
+        write_json_atomic(json_path, payload, indent=2, allow_nan=True)
         what = f"the {done}, marked as interrupted," if interrupted else "results"
-        print_text(out, f"{what} written to {args.json}")
-    elif args.json is not None:
-        print_text(out, f"no condition finished: nothing written to {args.json}")
+        print_text(out, f"{what} written to {json_path}")
+    elif json_path is not None:
+        print_text(out, f"no condition finished: nothing written to {json_path}")
     if interrupted:
         raise SystemExit(EXIT_INTERRUPTED)
-
-
-if __name__ == "__main__":
-    main()

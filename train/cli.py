@@ -12,13 +12,13 @@ configuration error (nothing ran), 130 Ctrl-C (what finished was written, see ``
 
 from __future__ import annotations
 
-import importlib
-import runpy
-import sys
+import math
+import shlex
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
+from typer.core import TyperCommand
 
 app = typer.Typer(
     name="hhamr",
@@ -29,7 +29,6 @@ app = typer.Typer(
     rich_markup_mode=None,
 )
 
-#: The benchmarks ``hhamr bench NAME`` knows, and the module that holds each one.
 #: Help of ``--allow-import`` (``hhamr run``, ``hhamr train``; ``hhamr eval`` has the same).
 ALLOW_IMPORT_HELP = (
     "module a controller file's imports: may import besides the project's own and installed "
@@ -49,16 +48,6 @@ def _allow_imports(modules: list[str] | None) -> None:
         raise typer.BadParameter(str(exc), param_hint="--allow-import") from None
 
 
-BENCHMARKS: dict[str, str] = {
-    "arch": "train.benchmarks.bench_arch",
-    "env": "train.benchmarks.bench_env",
-    "env-core": "train.benchmarks.bench_env_core",
-    "localisation": "train.benchmarks.bench_localisation",
-    "coordination": "train.benchmarks.bench_coordination",
-    "baseline": "train.benchmarks.bench_baseline",
-}
-
-
 @app.command()
 def scenarios() -> None:
     """List the shipped warehouse scenarios."""
@@ -68,36 +57,140 @@ def scenarios() -> None:
         typer.echo(name)
 
 
-@app.command(
-    context_settings={"allow_extra_args": True, "ignore_unknown_options": True},
-    add_help_option=False,
+def _check_json(path: Path | None) -> Path | None:
+    """Check a ``--json`` output before anything runs (:func:`train.outputs.check_output_file`)."""
+    if path is not None:
+        from train.outputs import OutputError, check_output_file
+
+        try:
+            check_output_file(path, "--json")
+        except OutputError as exc:
+            raise typer.BadParameter(str(exc), param_hint="--json") from None
+    return path
+
+
+def _sizes(text: str | None, option: str) -> tuple[int, ...] | None:
+    """Read ``--sizes`` / ``--change-sizes`` (comma-separated env counts), or None."""
+    if text is None:
+        return None
+    from train.benchmarks.bench_baseline import parse_sizes
+
+    try:
+        return parse_sizes(text)
+    except ValueError as exc:
+        raise typer.BadParameter(str(exc), param_hint=option) from None
+
+
+bench = typer.Typer(
+    name="bench",
+    help="Run a benchmark: arch, env, env-core, localisation, coordination or baseline.",
+    no_args_is_help=True,
+    rich_markup_mode=None,
 )
-def bench(
-    ctx: typer.Context,
-    name: Annotated[str, typer.Argument(help=f"one of: {', '.join(BENCHMARKS)}")],
+app.add_typer(bench)
+
+JsonOption = Annotated[
+    Path | None, typer.Option("--json", callback=_check_json, help="also write the results here")
+]
+QuickOption = Annotated[bool, typer.Option("--quick", help="short smoke run (about 20 s)")]
+SecondsOption = Annotated[float, typer.Option(help="length of one timed run")]
+RepeatOption = Annotated[int, typer.Option(help="timed runs per figure (best kept)")]
+ProfileOption = Annotated[bool, typer.Option("--profile", help="cProfile the PettingZoo loop")]
+
+
+def _text(path: Path | None) -> str | None:
+    return None if path is None else str(path)
+
+
+@bench.command("arch")
+def bench_arch(
+    repeats: Annotated[int, typer.Option(help="timed batches per case")] = 10,
+    ticks: Annotated[int, typer.Option(help="ticks per batch (1 x 4 case)")] = 300,
 ) -> None:
-    """Run a benchmark: arch, env, localisation, coordination or baseline (NAME --help)."""
-    if name not in BENCHMARKS:
-        raise typer.BadParameter(
-            f"unknown benchmark {name!r}; choose one of: {', '.join(BENCHMARKS)}",
-            param_hint="NAME",
-        )
-    module_name = BENCHMARKS[name]
-    try:
-        module = importlib.import_module(module_name)
-    except ModuleNotFoundError as exc:
-        typer.echo(f"benchmark {name!r} is not available: {exc}", err=True)
-        raise typer.Exit(2) from exc
-    argv = [module_name, *ctx.args]
-    old_argv = sys.argv
-    try:
-        sys.argv = argv
-        if hasattr(module, "main"):
-            module.main()
-        else:
-            runpy.run_path(str(Path(module.__file__ or "")), run_name="__main__")
-    finally:
-        sys.argv = old_argv
+    """Time the architecture's tick: behaviours, fusion, fatigue and transitions, batched."""
+    from train.benchmarks import bench_arch as b
+
+    b.main(repeats=repeats, ticks=ticks)
+
+
+@bench.command("env")
+def bench_env(
+    quick: QuickOption = False,
+    seconds: SecondsOption = 1.0,
+    repeat: RepeatOption = 3,
+    json_path: JsonOption = None,
+    profile: ProfileOption = False,
+) -> None:
+    """Time the warehouse side by side with RWARE and MPE2, random actions."""
+    from train.benchmarks import bench_env as b
+
+    b.main(quick=quick, seconds=seconds, repeat=repeat, json=_text(json_path), profile=profile)
+
+
+@bench.command("env-core")
+def bench_env_core(
+    n_envs: Annotated[int, typer.Option(help="envs of the batched core")] = 1024,
+    steps: Annotated[int, typer.Option(help="steps per timed run")] = 50,
+    repeat: Annotated[int, typer.Option(help="timed runs per figure (best kept)")] = 5,
+    json_path: JsonOption = None,
+) -> None:
+    """Time the warehouse core quickly (not the full ``hhamr bench env`` comparison)."""
+    from train.benchmarks import bench_env_core as b
+
+    b.main(n_envs=n_envs, steps=steps, repeat=repeat, json=_text(json_path))
+
+
+@bench.command("localisation")
+def bench_localisation(
+    ticks: Annotated[int, typer.Option(help="ticks per filter")] = 40,
+    particles: Annotated[int, typer.Option(help="particles of the particle filter")] = 200,
+) -> None:
+    """Time the localisation filters (EKF, UKF, particle) against a per-robot loop EKF."""
+    from train.benchmarks import bench_localisation as b
+
+    b.main(ticks=ticks, particles=particles)
+
+
+@bench.command("coordination")
+def bench_coordination(
+    ticks: Annotated[int, typer.Option(help="ticks per measurement")] = 400,
+) -> None:
+    """Time communication and group coordination, seconds per tick."""
+    from train.benchmarks import bench_coordination as b
+
+    b.main(ticks=ticks)
+
+
+@bench.command("baseline")
+def bench_baseline(
+    quick: QuickOption = False,
+    seconds: SecondsOption = 1.0,
+    repeat: RepeatOption = 3,
+    json_path: JsonOption = None,
+    profile: ProfileOption = False,
+    sizes: Annotated[
+        str | None, typer.Option(metavar="N,N,...", help="batch sizes (default 1,16,64,256)")
+    ] = None,
+    change_sizes: Annotated[
+        str | None, typer.Option(metavar="N,N,...", help="sizes of the change table (1,256)")
+    ] = None,
+    split_envs: Annotated[int, typer.Option(help="batch of the time split")] = 256,
+    split_steps: Annotated[int | None, typer.Option(help="steps timed for the split")] = None,
+) -> None:
+    """Time the baseline controller in the loop: its rate, batch sizes and time split."""
+    from train.benchmarks import bench_baseline as b
+
+    b.main(
+        quick=quick,
+        seconds=seconds,
+        repeat=repeat,
+        json=_text(json_path),
+        profile=profile,
+        sizes=_sizes(sizes, "--sizes"),
+        change_sizes=_sizes(change_sizes, "--change-sizes"),
+        split_envs=split_envs,
+        split_steps=split_steps,
+    )
 
 
 @app.command()
@@ -265,27 +358,209 @@ def run(
         raise typer.Exit(EXIT_INTERRUPTED)
 
 
-@app.command(
-    context_settings={"allow_extra_args": True, "ignore_unknown_options": True},
-    add_help_option=False,
-)
-def claims(ctx: typer.Context) -> None:
-    """Measure the paper's claims about the baseline (``hhamr claims --help`` for options)."""
-    from train.claims import main as claims_main
+class _SeveralValues(TyperCommand):
+    """A command whose list options take several values after one flag, as argparse's ``+``.
 
-    claims_main(list(ctx.args))
+    ``--controllers a b c`` reads as ``--controllers a --controllers b --controllers c`` (click
+    options take one value each; the repeated form works too). The values run up to the next
+    word that starts with ``-``. The arguments as typed are kept in ``ctx.meta["argv"]``
+    (``hhamr eval`` records its command line in the report).
+    """
+
+    several: tuple[str, ...] = ()
+
+    # typer passes its own Context, a subclass of the (vendored) click one the base names
+    def parse_args(self, ctx: typer.Context, args: list[str]) -> list[str]:  # type: ignore[override]
+        """Repeat the flag before each value of an option in :attr:`several`, then parse."""
+        ctx.meta["argv"] = list(args)
+        spread: list[str] = []
+        flag: str | None = None  # the option whose values these are
+        own = False  # whether the next value is the flag's own (needs no repeated flag)
+        for arg in args:
+            if arg.startswith("-"):
+                name, eq, _ = arg.partition("=")
+                flag = name if name in self.several else None
+                own = flag is not None and not eq
+                spread.append(arg)
+            elif flag is not None and not own:
+                spread += [flag, arg]
+            else:
+                spread.append(arg)
+                own = False
+        return super().parse_args(ctx, spread)
+
+
+def _several(*options: str) -> type[TyperCommand]:
+    """Return a :class:`_SeveralValues` command class for ``options``."""
+    return type("SeveralValues", (_SeveralValues,), {"several": options})
+
+
+#: The conditions of ``hhamr claims`` (:data:`train.claims.CONDITIONS`; a test keeps them equal).
+CLAIMS_CONDITIONS = ("baseline", "no-landmark-following", "no-fatigue", "robot-failure")
+
+
+def _positive_minutes(value: float) -> float:
+    if not (math.isfinite(value) and value > 0):
+        raise typer.BadParameter(f"must be a finite number of minutes > 0, got {value!r}")
+    return value
+
+
+def _conditions(values: list[str] | None) -> list[str] | None:
+    bad = [v for v in values or [] if v not in CLAIMS_CONDITIONS]
+    if bad:
+        raise typer.BadParameter(
+            f"invalid choice {', '.join(map(repr, bad))} (choose from "
+            f"{', '.join(CLAIMS_CONDITIONS)})"
+        )
+    return values
+
+
+def _overrides(items: list[str] | None) -> dict[str, Any]:
+    """Parse ``--set KEY=VALUE`` items (:func:`train.run.parse_overrides`)."""
+    from train.run import parse_overrides
+
+    try:
+        return parse_overrides(items or [])
+    except ValueError as exc:
+        raise typer.BadParameter(str(exc), param_hint="--set") from None
+
+
+@app.command(cls=_several("--conditions"))
+def claims(
+    scenario: Annotated[
+        str, typer.Option(help="scenario preset (see `hhamr scenarios`) or YAML path")
+    ] = "factory-4",
+    seeds: Annotated[int, typer.Option(min=1, help="episodes per condition (>= 1)")] = 10,
+    minutes: Annotated[
+        float, typer.Option(callback=_positive_minutes, help="simulated minutes per episode")
+    ] = 60.0,
+    seed: Annotated[int, typer.Option(min=0, help="seed (>= 0)")] = 0,
+    conditions: Annotated[
+        list[str] | None,
+        typer.Option(
+            callback=_conditions,
+            metavar="CONDITION ...",
+            help=f"conditions to run, of: {', '.join(CLAIMS_CONDITIONS)} (default: all)",
+        ),
+    ] = None,
+    json_path: Annotated[Path | None, typer.Option("--json", help="write the results here")] = None,
+    set_: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--set",
+            metavar="KEY=VALUE",
+            help="scenario override, e.g. --set sensors.landmarks.range=2.0 (repeatable)",
+        ),
+    ] = None,
+) -> None:
+    """Measure the paper's claims about the baseline (docs/baseline.md).
+
+    Ctrl-C stops the run: the conditions that finished are printed and written to --json marked
+    as interrupted, and the command exits with 130.
+    """
+    import hhamr_env
+    from train.claims import run_claims
+
+    overrides = _overrides(set_)
+    try:
+        probe = hhamr_env.load_scenario(scenario, **overrides)
+    except ValueError as exc:
+        raise typer.BadParameter(str(exc), param_hint="--scenario/--set") from None
+    if round(minutes * 60.0 / probe.control.dt) < 1:
+        raise typer.BadParameter(
+            f"{minutes:g} min is less than one control step ({probe.control.dt:g} s)",
+            param_hint="--minutes",
+        )
+    _check_json(json_path)
+    chosen = list(conditions or CLAIMS_CONDITIONS)
+    settings = {
+        "scenario": scenario,
+        "seeds": seeds,
+        "minutes": minutes,
+        "seed": seed,
+        "conditions": chosen,
+        "json": str(json_path),
+        "set": list(set_ or []),
+    }
+    run_claims(scenario, seeds, minutes, seed, chosen, json_path, overrides, settings)
 
 
 @app.command(
     "eval",
-    context_settings={"allow_extra_args": True, "ignore_unknown_options": True},
-    add_help_option=False,
+    cls=_several("--controllers"),
+    epilog="Controller specs: [LABEL=]NAME[:key=value,...] for registered controllers "
+    "(e.g. baseline, nofat=baseline:fatigue=false, "
+    "wta=baseline:composition=winner_take_all), [LABEL=]runs/<name>/ for a trained run, or "
+    "[LABEL=]runs/<motivation run>+runs/<tactic run> for both learned pieces together. "
+    "The first controller is the reference of the paired differences. Run folders may be "
+    "evaluated on scenarios they were not trained on (--scenario hetero-6, --set "
+    "n_robots=6); a tactic run only on its own team size.",
 )
-def eval_(ctx: typer.Context) -> None:
-    """Compare controllers on the same seeds: results.csv, report.md, plots (``--help``)."""
-    from train.eval import main as eval_main
+def eval_(
+    ctx: typer.Context,
+    scenario: Annotated[
+        str | None, typer.Option(help="scenario preset or YAML (default factory-4)")
+    ] = None,
+    controllers: Annotated[
+        list[str] | None,
+        typer.Option(metavar="SPEC ...", help="controllers to compare (several after one flag)"),
+    ] = None,
+    seeds: Annotated[int | None, typer.Option(help="episodes per controller (default 20)")] = None,
+    minutes: Annotated[
+        float | None, typer.Option(help="simulated minutes per episode (default: the scenario's)")
+    ] = None,
+    seed: Annotated[int | None, typer.Option(help="batch seed (default 0)")] = None,
+    out: Annotated[
+        Path | None, typer.Option(help="output folder (default out/eval-<scenario>)")
+    ] = None,
+    preset: Annotated[
+        str | None, typer.Option(help="preset YAML, e.g. configs/eval/ablations.yaml")
+    ] = None,
+    set_: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--set",
+            metavar="KEY=VALUE",
+            help="scenario override (repeatable, validated, recorded in the report), e.g. --set "
+            "n_robots=6 or --set docks.0.capacity=4",
+        ),
+    ] = None,
+    progress: Annotated[bool, typer.Option(help="show a progress bar")] = True,
+    allow_import: Annotated[
+        list[str] | None,
+        typer.Option("--allow-import", metavar="MODULE", help=ALLOW_IMPORT_HELP),
+    ] = None,
+    trust_run_folder: Annotated[
+        bool,
+        typer.Option(
+            "--trust-run-folder",
+            help="load run folders of the old format with Stable-Baselines3's pickle-based "
+            "load, which runs any code their pickles carry (only for folders you trust; convert "
+            "them once with hhamr convert-run instead)",
+        ),
+    ] = False,
+) -> None:
+    """Compare controllers on the same seeds and write results.csv, report.md and plots.
 
-    eval_main(list(ctx.args))
+    Exits with 2 for a bad spec, preset, scenario or output folder, before anything runs, and
+    with 130 after a Ctrl-C, once what finished is written.
+    """
+    from train.evaluation.command import run_command
+
+    _allow_imports(allow_import)
+    run_command(
+        scenario,
+        list(controllers or []),
+        seeds=seeds,
+        minutes=minutes,
+        seed=seed,
+        out=out,
+        preset=preset,
+        overrides=_overrides(set_),
+        progress=progress,
+        trust_run_folders=trust_run_folder,
+        command="hhamr eval " + shlex.join(ctx.meta.get("argv", [])),
+    )
 
 
 @app.command("convert-run")

@@ -64,7 +64,7 @@ class ConversionResult:
 
 
 def _training_config(folder: Path) -> Any:
-    """The run's train config, on its own scenario and controller copies."""
+    """Read the run's train config, on its own scenario and controller copies."""
     from train.train import load_train_config
 
     cfg = load_train_config(folder / "train.yaml")
@@ -295,7 +295,7 @@ def _write_manifest(folder: Path, manifest: dict[str, Any]) -> None:
 
 
 def main(folders: Sequence[Path], *, remove_pickles: bool = False, force: bool = False) -> int:
-    """The command: convert each folder, print one line each; return the exit status."""
+    """Convert each folder, print one line each and return the exit status (the command)."""
     import shlex
     import sys
 

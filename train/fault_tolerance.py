@@ -301,16 +301,16 @@ def write_outputs(out: Path, results: Sequence[ConditionResult], args: dict[str,
     if not args.get("complete", True):
         table += "\n(partial: the run is still going or was stopped)\n"
     write_text_atomic(out / "fault-tolerance.md", table)
+    rows = [_summary(r) for r in results]
     payload = {
         "args": {k: v for k, v in args.items() if k != "argv"},
         "command": command.strip(),
         "commit": git_commit()[0],
-        "summary": [_summary(r) for r in results],
+        "summary": rows,
         "results": [asdict(r) for r in results],
     }
     write_text_atomic(out / "fault-tolerance.json", json.dumps(payload, indent=2) + "\n")
     buf = io.StringIO()
-    rows = payload["summary"]
     writer = csv.DictWriter(buf, fieldnames=list(rows[0]) if rows else ["condition"])
     writer.writeheader()
     writer.writerows(rows)

@@ -27,7 +27,7 @@ __all__ = ["clone_expert", "expert_of"]
 
 
 def expert_of(venv: Any) -> Any:
-    """The innermost VecEnv of ``venv`` if it has ``expert_actions()``, else None."""
+    """Return the innermost VecEnv of ``venv`` if it has ``expert_actions()``, else None."""
     inner = venv
     while inner is not None:
         if callable(getattr(inner, "expert_actions", None)):
@@ -39,7 +39,7 @@ def expert_of(venv: Any) -> Any:
 def _discounted(
     rewards: np.ndarray, dones: np.ndarray, gamma: float
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Returns ``(T, N)`` of each step and whether they are complete (no cut-off tail).
+    """Return ``(T, N)`` of each step and whether they are complete (no cut-off tail).
 
     A step's return is complete when an episode end (done) lies after it, or when the rest of
     the collection is long enough that the missing tail weighs under ``gamma ** h`` with

@@ -396,7 +396,7 @@ class MetricsRecorder:
         return ok if ok.any() else None
 
     def results(self, env: int = 0) -> dict[str, Any]:
-        """The recorded metrics of one env.
+        """Return the recorded metrics of one env.
 
         Args:
             env: Env index in the batch.

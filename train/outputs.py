@@ -1,4 +1,4 @@
-"""Output safety for the ``hhamr`` commands: outputs checked first, files written atomically.
+r"""Output safety for the ``hhamr`` commands: outputs checked first, files written atomically.
 
 Three promises, shared by ``hhamr run``, ``eval``, ``claims``, ``train`` and the benchmarks:
 
@@ -13,7 +13,7 @@ Three promises, shared by ``hhamr run``, ``eval``, ``claims``, ``train`` and the
   will say (``os.access`` ignores read-only mounts, quotas and, for root, permissions).
 * **Atomic files.** :func:`atomic_path` yields a temporary file in the same folder as the final
   file (same suffix, so writers that choose a format by extension work), and when the block
-  succeeds ``fsync``\\ s it and renames it onto the final name with :func:`os.replace`; on any
+  succeeds ``fsync``\ s it and renames it onto the final name with :func:`os.replace`; on any
   exception, ``KeyboardInterrupt`` included, the temporary file is removed and the final name is
   left as it was. So a file at its final name is always complete. :func:`write_text_atomic`,
   :func:`write_json_atomic`, :func:`write_csv_atomic`, :func:`write_yaml_atomic` and
@@ -87,7 +87,7 @@ def _os_reason(exc: OSError) -> str:
 
 
 def _existing_ancestor(folder: Path) -> Path:
-    """The nearest folder at or above ``folder`` that exists (may be a file: the caller checks)."""
+    """Return the nearest folder at or above ``folder`` that exists (a file: the caller checks)."""
     p = folder
     while not p.exists() and p != p.parent:
         p = p.parent
@@ -222,7 +222,7 @@ def write_csv_atomic(
     rows: Iterable[Mapping[str, Any]],
     fieldnames: Sequence[str],
 ) -> Path:
-    """Write dict rows as CSV (``\\n`` line ends, missing keys empty) atomically."""
+    r"""Write dict rows as CSV (``\n`` line ends, missing keys empty) atomically."""
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=list(fieldnames), lineterminator="\n")
     w.writeheader()

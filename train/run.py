@@ -20,9 +20,9 @@ Optional hooks, all duck-typed so that any :class:`~policies.base.Controller` wo
 
 * ``controller.start_trace(robots)``: called before the first episode when a trace is asked
   for, so the controller can start recording;
-* ``controller.trace_export(dir, robots)``: called after the first episode; afterwards, if
-  :mod:`hhamr_arch.plotting` / :mod:`hhamr_arch.diagrams` are installed, the paper's Figure 3/4
-  plots and the mission diagrams are written next to the trace (:func:`write_trace_pictures`);
+* ``controller.trace_export(dir, robots)``: called after the first episode; afterwards the
+  paper's Figure 3/4 plots (:mod:`hhamr_arch.plotting`) and the mission diagrams
+  (:mod:`hhamr_arch.diagrams`) are written next to the trace (:func:`write_trace_pictures`);
 * ``controller.migrate(behaviour, target)``: behaviour migration (paper 6.2) at a simulated
   time, from ``--migrate BEHAVIOUR=module:Class@TIME``; if the controller lists its behaviours in
   ``behaviour_names``, unknown names are refused before anything runs. A migration the
@@ -48,10 +48,8 @@ exits with 130.
 from __future__ import annotations
 
 import contextlib
-import importlib
 import math
 import os
-import time as _time
 import warnings
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
@@ -70,6 +68,7 @@ from train.outputs import (
     watch_interrupts,
     write_json_atomic,
 )
+from train.rollout import ProgressHook, RolloutHook, RolloutResult, rollout_steps
 
 __all__ = [
     "MigrationSpec",
@@ -124,13 +123,6 @@ class RunInterrupted(KeyboardInterrupt):
 
 # ----------------------------------------------------------------------------------------------
 # small parsers (shared with the CLI)
-
-
-def _optional_module(name: str) -> Any:
-    try:
-        return importlib.import_module(name)
-    except ImportError:
-        return None
 
 
 def controller_seed(seed: int) -> int:
@@ -304,7 +296,7 @@ def parse_kill(spec: str) -> RobotFailure:
 
 
 def _overlay_estimates(ctrl: Any, colours: Any) -> Callable[[Any, int], None]:
-    """A renderer overlay: each robot's pose estimate, if the controller reports it.
+    """Draw each robot's pose estimate, if the controller reports it (a renderer overlay).
 
     Drawn as a ring with a heading tick in the robot's own colour, so the gap between a robot
     and its ring is its localisation error.
@@ -328,21 +320,14 @@ class _Video:
     """Frames of env 0 for :func:`hhamr_env.render.record_video`, written atomically."""
 
     def __init__(self, core: Any, ctrl: Any, path: Path, fps: float, stride: int) -> None:
-        try:
-            render = importlib.import_module("hhamr_env.render")
-            self.record_video = render.record_video
-            renderer_cls = render.Renderer
-        except (ImportError, AttributeError) as exc:
-            raise RunConfigError(
-                "writing a video needs hhamr_env.render (Renderer, record_video), which is not "
-                f"available: {exc}"
-            ) from exc
+        from hhamr_env.render import ROBOT_COLOURS, Renderer, record_video
+
+        self.record_video = record_video
         self.path = path
         self.fps = fps
         self.stride = max(1, int(stride))
-        colours = getattr(render, "ROBOT_COLOURS", [(255, 0, 255)])
-        self.renderer = renderer_cls(
-            core, render_mode="rgb_array", overlay=_overlay_estimates(ctrl, colours)
+        self.renderer = Renderer(
+            core, render_mode="rgb_array", overlay=_overlay_estimates(ctrl, ROBOT_COLOURS)
         )
         self.frames = 0
 
@@ -386,7 +371,7 @@ def write_trace_pictures(
 ) -> list[str]:
     """Write the Figure 3/4 plots and the mission and plan diagrams of an exported trace.
 
-    Each part is optional and skipped with a note when its module is missing:
+    Each part is written with its module:
 
     * plots, with :mod:`hhamr_arch.plotting`: ``write_trace_plots(trace, dir, robots=...)``
       for every trace file (``exported``, what ``trace_export`` returned, or every ``*.npz``
@@ -415,10 +400,9 @@ def write_trace_pictures(
     traces = _trace_files(out, exported)
     if not traces:
         notes.append(f"no trace file (*.npz) in {out}: plots and mission diagrams skipped")
-    plotting = _optional_module("hhamr_arch.plotting")
-    if plotting is None:
-        notes.append("plots skipped: hhamr_arch.plotting is not available")
-    for tr in traces if plotting is not None else []:
+    from hhamr_arch import diagrams, plotting
+
+    for tr in traces:
         try:
             files = plotting.write_trace_plots(tr, out, robots=list(robots))
             notes.append(f"plots of {tr.name}: {len(files)} files in {out}")
@@ -431,10 +415,6 @@ def write_trace_pictures(
             notes.append(f"diagrams written to {out}")
         except Exception as exc:
             notes.append(f"diagrams failed: {type(exc).__name__}: {exc}")
-        return notes
-    diagrams = _optional_module("hhamr_arch.diagrams")
-    if diagrams is None:
-        notes.append("diagrams skipped: hhamr_arch.diagrams is not available")
         return notes
     written: list[str] = []
     jobs: list[tuple[Any, str, Any]] = []
@@ -580,7 +560,7 @@ def run_episodes(
         RunConfigError: For a bad argument, an unknown scenario / override / controller, a
             bad migration (syntax, unknown target, unknown behaviour, time after the episode
             end, or a controller without ``migrate``), a video or trace path that cannot be
-            written (checked by writing a probe file) or no renderer for a video; raised before
+            written (checked by writing a probe file); raised before
             any episode runs.
         RunInterrupted: On Ctrl-C, with the metrics of the episodes that finished. A video or
             trace that was being written is not left behind half-written (the trace of an
@@ -787,11 +767,6 @@ def _episode(
     Leaves ``out["timing"] = (steps, wall seconds, env-steps/s)`` and ``out["migrations"]``
     (the migration log) when it is exhausted.
     """
-    dt = core.dt
-    steps_max = core.max_cycles
-    true_pose = core.true_pose
-    alive = core.alive
-    velocity = core.velocity
     log: list[dict[str, Any]] = [
         {
             "behaviour": s.behaviour,
@@ -802,55 +777,61 @@ def _episode(
         }
         for s in specs
     ]
-    next_mig = 0
-    next_time = specs[0].time if specs else math.inf
-    next_kill = 0
     rollbacks_before = len(_rollbacks(ctrl))
-    act = ctrl.act
-    diagnostics = ctrl.diagnostics
-    before = recorder.before_step
-    after = recorder.after_step
-    step = core.step
+    steps_max = core.max_cycles
+    hooks = [
+        _Interventions(core, ctrl, specs, log, failures, notes),
+        ProgressHook(bar.advance, steps_max, _PROGRESS_EVERY),
+    ]
     render = vid.renderer.render if vid is not None else None
     stride = vid.stride if vid is not None else 1
     if render is not None:
         yield render()
-    t0 = t1 = _time.perf_counter()
-    n = 0
-    pending = 0
-    while n < steps_max:
-        now = n * dt
-        while now >= next_time - 1e-9:
-            _migrate(ctrl, specs[next_mig], log[next_mig], now, notes)
-            next_mig += 1
-            next_time = specs[next_mig].time if next_mig < len(specs) else math.inf
-        while next_kill < len(failures) and now >= failures[next_kill].time - 1e-9:
-            _kill(core, ctrl, failures[next_kill].robot)
-            next_kill += 1
-        actions = act(obs)
-        before(true_pose, alive, diagnostics())
-        res = step(actions)
-        obs = res.obs
-        after(velocity, alive)
-        n += 1
+    loop = rollout_steps(core, ctrl, obs, steps_max, recorder, hooks, stop_when_done=True)
+    while True:
+        try:
+            n = next(loop)
+        except StopIteration as stop:
+            done: RolloutResult = stop.value
+            break
         if render is not None and n % stride == 0:
             yield render()
-        pending += 1
-        if pending >= _PROGRESS_EVERY:
-            bar.advance(pending)
-            pending = 0
-        if n == 1:
-            t1 = _time.perf_counter()
-        if res.done[0]:
-            break
-    t_end = _time.perf_counter()
-    wall = t_end - t0
-    # The rate leaves out the first step, which may include JIT compilation (env, controller).
-    rate = (n - 1) / (t_end - t1) if n > 1 and t_end > t1 else (n / wall if wall > 0 else math.nan)
-    bar.advance(pending + (steps_max - n))
-    out["timing"] = (n, wall, rate)
+    out["timing"] = (done.steps, done.wall_seconds, done.steps_per_second)
     out["migrations"] = log
     out["rollbacks"] = list(_rollbacks(ctrl)[rollbacks_before:])
+
+
+class _Interventions(RolloutHook):
+    """Behaviour migrations and robot failures at their times, before the controller acts."""
+
+    def __init__(
+        self,
+        core: Any,
+        ctrl: Any,
+        specs: Sequence[MigrationSpec],
+        log: list[dict[str, Any]],
+        failures: Sequence[RobotFailure],
+        notes: list[str] | None,
+    ) -> None:
+        self.core, self.ctrl, self.specs, self.log = core, ctrl, specs, log
+        self.failures, self.notes = failures, notes
+        self.dt = core.dt
+        self.next_mig = 0
+        self.next_time = specs[0].time if specs else math.inf
+        self.next_kill = 0
+
+    def before_act(self, t: int) -> None:
+        """Apply what is due at ``t * dt`` seconds: migrations first, then failures."""
+        now = t * self.dt
+        specs, failures = self.specs, self.failures
+        while now >= self.next_time - 1e-9:
+            i = self.next_mig
+            _migrate(self.ctrl, specs[i], self.log[i], now, self.notes)
+            self.next_mig = i + 1
+            self.next_time = specs[i + 1].time if i + 1 < len(specs) else math.inf
+        while self.next_kill < len(failures) and now >= failures[self.next_kill].time - 1e-9:
+            _kill(self.core, self.ctrl, failures[self.next_kill].robot)
+            self.next_kill += 1
 
 
 def _kill(core: Any, ctrl: Any, robot: int) -> None:
@@ -864,7 +845,7 @@ def _kill(core: Any, ctrl: Any, robot: int) -> None:
 
 
 def _rollbacks(ctrl: Any) -> list[Any]:
-    """The controller's migration rollbacks so far (``ctrl.system.rollbacks``), or none."""
+    """Return the controller's migration rollbacks so far (``ctrl.system.rollbacks``), or none."""
     found = getattr(getattr(ctrl, "system", None), "rollbacks", None)
     return found if isinstance(found, list) else []
 
@@ -903,7 +884,7 @@ def metrics_table(
     *,
     transpose: bool = False,
 ) -> Any:
-    """A rich table of the metrics of each episode, with a mean ± std summary.
+    """Build a rich table of the metrics of each episode, with a mean ± std summary.
 
     Args:
         results: Episode records.

@@ -20,9 +20,10 @@ import argparse
 import collections
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
+from numpy.typing import NDArray
 
 __all__ = ["deviations", "main"]
 
@@ -82,7 +83,7 @@ def deviations(
     for _ in range(steps):
         masks = env.action_masks()
         kw_mask = {"action_masks": masks} if policy.masked else {}
-        a = np.asarray(policy(obs, **kw_mask)).reshape(n_envs, -1)
+        a = np.asarray(policy(cast("NDArray[np.float32]", obs), **kw_mask)).reshape(n_envs, -1)
         e = env.expert_actions()
         live = env.warehouse.controller.alive
         battery = np.asarray(env.warehouse.controller.last_percepts["battery"])

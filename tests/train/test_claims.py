@@ -3,8 +3,10 @@ from __future__ import annotations
 import json
 
 import numpy as np
+from typer.testing import CliRunner
 
-from train.claims import main, run_condition
+from train.claims import CONDITIONS, run_condition
+from train.cli import CLAIMS_CONDITIONS, app
 
 
 def test_failure_condition_disables_robot_zero_and_reports_before_and_after():
@@ -17,20 +19,22 @@ def test_failure_condition_disables_robot_zero_and_reports_before_and_after():
 
 def test_claims_cli_writes_json(tmp_path):
     out = tmp_path / "c.json"
-    main(
-        [
-            "--scenario",
-            "tiny",
-            "--seeds",
-            "2",
-            "--minutes",
-            "0.3",
-            "--conditions",
-            "baseline",
-            "no-fatigue",
-            "--json",
-            str(out),
-        ]
-    )
+    args = ["claims", "--scenario", "tiny", "--seeds", "2", "--minutes", "0.3"]
+    args += ["--conditions", "baseline", "no-fatigue", "--json", str(out)]
+    res = CliRunner().invoke(app, args)
+    assert res.exit_code == 0, res.output
     data = json.loads(out.read_text())
     assert [r["name"] for r in data["results"]] == ["baseline", "no-fatigue"]
+    assert data["args"] == {
+        "scenario": "tiny",
+        "seeds": 2,
+        "minutes": 0.3,
+        "seed": 0,
+        "conditions": ["baseline", "no-fatigue"],
+        "json": str(out),
+        "set": [],
+    }
+
+
+def test_the_cli_offers_every_condition():
+    assert list(CLAIMS_CONDITIONS) == list(CONDITIONS)

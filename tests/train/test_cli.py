@@ -1,4 +1,4 @@
-"""The ``hhamr run`` command, through typer's CliRunner."""
+"""The ``hhamr`` commands through typer's CliRunner: ``run``, and every command's bad input."""
 
 from __future__ import annotations
 
@@ -59,29 +59,61 @@ def test_run_set_overrides_the_scenario(tmp_path: Path) -> None:
     assert doc["settings"]["overrides"] == {"n_robots": 3, "control.dt": 0.2}
 
 
-@pytest.mark.parametrize(
-    ("args", "message"),
-    [
-        (["--scenario", "nope"], "unknown scenario 'nope'"),
-        (["--controller", "nope"], "unknown controller 'nope'"),
-        (["--set", "n_robots"], "KEY=VALUE"),
-        (["--set", "battery.nope=3"], "nope"),
-        (["--migrate", "avoid"], "BEHAVIOUR=module:Class@TIME"),
-        (["--migrate", "avoid=hhamr_arch.basic_behaviours:Wander@soon"], "not a number of seconds"),
-        (["--migrate", "avoid=collections:Nope@3"], "has no attribute 'Nope'"),
-        (
-            ["--migrate", "avoid=hhamr_arch.basic_behaviours:Wander@1"],
-            "does not support behaviour migration",
-        ),
-        (["--migrate", "avoid=hhamr_arch.basic_behaviours:Wander@3"], "not before the episode end"),
-        (["--video", "x.avi"], "must end in .mp4 or .gif"),
-    ],
-)
-def test_bad_arguments_exit_2_and_keep_files(args: list[str], message: str, tmp_path: Path) -> None:
+#: What each command gets before the bad arguments: a tiny scenario, outputs into ``tmp_path``.
+BASE_ARGS: dict[str, list[str]] = {
+    "run": ["--scenario", "tiny", "--controller", "random", "--max-cycles", "20", "--json"],
+    "eval": ["--scenario", "tiny", "--no-progress", "--out"],
+    "claims": ["--scenario", "tiny", "--json"],
+}
+
+BAD_ARGUMENTS: list[tuple[str, list[str], str]] = [
+    ("run", ["--scenario", "nope"], "unknown scenario 'nope'"),
+    ("run", ["--controller", "nope"], "unknown controller 'nope'"),
+    ("run", ["--set", "n_robots"], "KEY=VALUE"),
+    ("run", ["--set", "battery.nope=3"], "nope"),
+    ("run", ["--migrate", "avoid"], "BEHAVIOUR=module:Class@TIME"),
+    ("run", ["--migrate", "avoid=hhamr_arch.basic_behaviours:Wander@soon"], "not a number of"),
+    ("run", ["--migrate", "avoid=collections:Nope@3"], "has no attribute 'Nope'"),
+    (
+        "run",
+        ["--migrate", "avoid=hhamr_arch.basic_behaviours:Wander@1"],
+        "does not support behaviour migration",
+    ),
+    ("run", ["--migrate", "avoid=hhamr_arch.basic_behaviours:Wander@3"], "not before the episode"),
+    ("run", ["--video", "x.avi"], "must end in .mp4 or .gif"),
+    ("eval", ["--controllers", "nope"], "unknown controller 'nope'"),
+    ("eval", ["--controllers", "baseline:fatigue=perhaps"], "valid boolean"),
+    ("eval", ["--controllers", "runs/x/"], "run folder 'runs/x' does not exist"),
+    ("eval", ["--preset", "missing.yaml"], "eval preset file 'missing.yaml' does not exist"),
+    ("eval", ["--controllers", "idle", "--set", "novalue"], "must look like KEY=VALUE"),
+    ("eval", ["--controllers", "idle", "--seeds", "many"], "Input should be a valid integer"),
+    ("claims", ["--seeds", "0"], "Invalid value for '--seeds': Input should be greater than or"),
+    ("claims", ["--seeds", "-2"], "Invalid value for '--seeds': Input should be greater than or"),
+    ("claims", ["--seeds", "1.5"], "Invalid value for '--seeds': Input should be a valid integer"),
+    ("claims", ["--seed", "-1"], "Invalid value for '--seed': Input should be greater than or"),
+    ("claims", ["--minutes", "0"], "'--minutes': must be a finite number of minutes > 0, got 0.0"),
+    ("claims", ["--minutes", "inf"], "'--minutes': must be a finite number of minutes > 0, got"),
+    ("claims", ["--minutes", "0.0001"], "--minutes: 0.0001 min is less than one control step"),
+    ("claims", ["--scenario", "nope"], "--scenario/--set: unknown scenario 'nope'"),
+    ("claims", ["--set", "n_robots"], "--set: scenario override 'n_robots' must look like"),
+    ("claims", ["--conditions", "nope"], "invalid choice 'nope' (choose from baseline, no-"),
+]
+
+
+@pytest.mark.parametrize(("command", "args", "message"), BAD_ARGUMENTS)
+def test_bad_arguments_exit_2_and_keep_files(
+    command: str, args: list[str], message: str, tmp_path: Path
+) -> None:
+    """A bad argument is a usage error (exit 2, one message, no traceback); nothing is written."""
     out = tmp_path / "f.json"
     out.write_text("previous results")
-    base = ["--scenario", "tiny", "--controller", "random", "--max-cycles", "20"]
-    res = invoke(*base, *args, "--json", str(out), "--no-progress")
+    target = out if command != "eval" else tmp_path / "eval"
+    res = runner.invoke(
+        app,
+        [command, *BASE_ARGS[command], str(target), *args],
+        terminal_width=200,
+        env={"COLUMNS": "200"},
+    )
     assert res.exit_code == 2, res.output
     assert message in flat(res.output)
     assert "Traceback" not in res.output

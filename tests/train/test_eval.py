@@ -228,8 +228,6 @@ def ev_metrics():  # the metrics of the report
 
 
 def test_failed_rendering_leaves_outputs_untouched(tmp_path: Path, monkeypatch) -> None:
-    from train import report
-
     out = tmp_path / "eval"
     out.mkdir()
     (out / "report.md").write_text("old report")
@@ -239,7 +237,7 @@ def test_failed_rendering_leaves_outputs_untouched(tmp_path: Path, monkeypatch) 
     def broken(*args, **kwargs):
         raise RuntimeError("disk full")
 
-    monkeypatch.setattr(report, "plot_metric", broken)
+    monkeypatch.setattr("train.reporting.plots.plot_metric", broken)
     with pytest.raises(RuntimeError, match="disk full"):
         ev.write_outputs(result)
     assert sorted(p.name for p in out.iterdir()) == ["report.md"]
@@ -292,26 +290,6 @@ def test_cli_eval_runs(tmp_path: Path) -> None:
     assert "hhamr eval --scenario tiny --controllers idle random --seeds 2" in text
     assert "(3 robots), overrides: `n_robots=3`" in text
     assert len(ev.read_results_csv(out / "results.csv")) == 4
-
-
-@pytest.mark.parametrize(
-    ("extra", "match"),
-    [
-        (["--controllers", "nope"], "unknown controller 'nope'"),
-        (["--controllers", "baseline:fatigue=perhaps"], "valid boolean"),
-        (["--controllers", "runs/x/"], "run folder 'runs/x' does not exist"),
-        (["--preset", "missing.yaml"], "preset file 'missing.yaml' not found"),
-        (["--controllers", "idle", "--set", "novalue"], "must look like KEY=VALUE"),
-        (["--controllers", "idle", "--seeds", "many"], "invalid int value"),
-    ],
-)
-def test_cli_bad_input_exits_2(tmp_path: Path, extra: list[str], match: str) -> None:
-    out = tmp_path / "cli"
-    args = ["eval", "--scenario", "tiny", "--out", str(out), "--no-progress", *extra]
-    res = CliRunner().invoke(app, args)
-    assert res.exit_code == 2, res.output
-    assert match in " ".join(res.output.split())
-    assert not out.exists()
 
 
 def test_preset_mapping_keeps_combined_runs() -> None:

@@ -261,11 +261,12 @@ def test_run_errors_are_printed_verbatim(monkeypatch: pytest.MonkeyPatch) -> Non
 
 def test_eval_and_train_errors_are_printed_verbatim(monkeypatch: pytest.MonkeyPatch) -> None:
     import train.eval as ev
+    import train.evaluation.command as command
 
     def refuse(*a: Any, **kw: Any) -> Any:
         raise ev.EvalConfigError(TRICKY)
 
-    monkeypatch.setattr(ev, "plan_eval", refuse)
+    monkeypatch.setattr(command, "plan_eval", refuse)
     res = invoke("eval", "--controllers", "idle")
     assert res.exit_code == 2 and f"error: {TRICKY}" in res.output
 
@@ -328,11 +329,12 @@ def test_eval_and_claims_check_outputs_first(
 ) -> None:
     import train.claims as claims
     import train.eval as ev
+    import train.evaluation.running as running
 
     def ran(*a: Any, **kw: Any) -> Any:
         raise AssertionError("ran before the outputs were checked")
 
-    monkeypatch.setattr(ev, "run_controller", ran)
+    monkeypatch.setattr(running, "run_controller", ran)
     monkeypatch.setattr(claims, "run_condition", ran)
     blocker = tmp_path / "f"
     blocker.write_text("keep")
@@ -341,31 +343,6 @@ def test_eval_and_claims_check_outputs_first(
     res = invoke("claims", "--scenario", "tiny", "--json", str(blocker / "c.json"))
     assert res.exit_code == 2 and "--json" in res.output and "is a file, not a folder" in res.output
     assert blocker.read_text() == "keep"
-
-
-@pytest.mark.parametrize(
-    ("args", "message"),
-    [
-        (["--seeds", "0"], "argument --seeds: must be an integer >= 1, got '0'"),
-        (["--seeds", "-2"], "argument --seeds: must be an integer >= 1, got '-2'"),
-        (["--seeds", "1.5"], "argument --seeds: must be an integer >= 1, got '1.5'"),
-        (["--seed", "-1"], "argument --seed: must be an integer >= 0, got '-1'"),
-        (["--minutes", "0"], "argument --minutes: must be a finite number of minutes > 0"),
-        (["--minutes", "inf"], "argument --minutes: must be a finite number of minutes > 0"),
-        (["--scenario", "nope"], "unknown scenario 'nope'"),
-        (["--set", "n_robots"], "argument --set: scenario override 'n_robots' must look like"),
-    ],
-)
-def test_claims_bad_numbers_are_usage_errors(
-    args: list[str], message: str, capsys: pytest.CaptureFixture[str]
-) -> None:
-    from train.claims import main
-
-    with pytest.raises(SystemExit) as info:
-        main(["--scenario", "tiny", *args])
-    assert info.value.code == 2
-    err = capsys.readouterr().err
-    assert message in err and "Traceback" not in err
 
 
 def test_train_checks_out_first(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -399,18 +376,29 @@ def _interrupt_on_call(monkeypatch: pytest.MonkeyPatch, module: Any, name: str, 
     monkeypatch.setattr(module, name, wrapper)
 
 
+def invoke_interrupted(
+    monkeypatch: pytest.MonkeyPatch, target: tuple[Any, str, int], *args: str
+) -> Any:
+    """Invoke the command ``args`` with a Ctrl-C at call ``n`` of ``module.name``; it exits 130.
+
+    ``target`` is ``(module, name, n)`` (see :func:`_interrupt_on_call`).
+    """
+    _interrupt_on_call(monkeypatch, *target)
+    res = invoke(*args)
+    assert res.exit_code == EXIT_INTERRUPTED, res.output
+    return res
+
+
 def test_run_ctrl_c_writes_finished_episodes(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     import train.run as runner
 
-    _interrupt_on_call(monkeypatch, runner, "_episode", 2)
     out = tmp_path / "m.json"
-    res = invoke(
-        "run", "--scenario", "tiny", "--controller", "random", "--episodes", "5",
-        "--max-cycles", "10", "--no-progress", "--json", str(out),
+    res = invoke_interrupted(
+        monkeypatch, (runner, "_episode", 2), "run", "--scenario", "tiny", "--controller",
+        "random", "--episodes", "5", "--max-cycles", "10", "--no-progress", "--json", str(out),
     )  # fmt: skip
-    assert res.exit_code == EXIT_INTERRUPTED, res.output
     doc = json.loads(out.read_text())
     assert doc["interrupted"] is True and doc["episodes_done"] == 2
     assert [e["episode"] for e in doc["episodes"]] == [0, 1] and doc["settings"]["episodes"] == 5
@@ -419,9 +407,11 @@ def test_run_ctrl_c_writes_finished_episodes(
     assert f"metrics of the 2 finished episodes (of 5) written to {out}" in text
     # nothing finished: nothing written, an older file is kept
     out.write_text("older")
-    _interrupt_on_call(monkeypatch, runner, "_episode", 0)
-    res = invoke("run", "--scenario", "tiny", "--controller", "random", "--json", str(out))
-    assert res.exit_code == EXIT_INTERRUPTED and out.read_text() == "older"
+    res = invoke_interrupted(
+        monkeypatch, (runner, "_episode", 0), "run", "--scenario", "tiny", "--controller",
+        "random", "--json", str(out),
+    )  # fmt: skip
+    assert out.read_text() == "older"
     assert "no episode finished: nothing written" in flat(res.output)
 
 
@@ -429,14 +419,14 @@ def test_eval_ctrl_c_writes_finished_controllers(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     import train.eval as ev
+    import train.evaluation.running as running
 
-    _interrupt_on_call(monkeypatch, ev, "run_controller", 1)
     out = tmp_path / "eval"
-    res = invoke(
-        "eval", "--scenario", "tiny", "--controllers", "idle", "random", "--seeds", "2",
-        "--minutes", "0.05", "--out", str(out), "--no-progress",
+    res = invoke_interrupted(
+        monkeypatch, (running, "run_controller", 1), "eval", "--scenario", "tiny",
+        "--controllers", "idle", "random", "--seeds", "2", "--minutes", "0.05", "--out",
+        str(out), "--no-progress",
     )  # fmt: skip
-    assert res.exit_code == EXIT_INTERRUPTED, res.output
     rows = ev.read_results_csv(out / "results.csv")
     assert [r["controller"] for r in rows] == ["idle", "idle"]
     report = (out / "report.md").read_text()
@@ -450,24 +440,22 @@ def test_claims_ctrl_c_writes_finished_conditions(
 ) -> None:
     import train.claims as claims
 
-    _interrupt_on_call(monkeypatch, claims, "run_condition", 1)
     out = tmp_path / "c.json"
-    with pytest.raises(SystemExit) as info:
-        claims.main(
-            ["--scenario", "tiny", "--seeds", "1", "--minutes", "0.02", "--conditions",
-             "baseline", "no-fatigue", "--json", str(out)]
-        )  # fmt: skip
-    assert info.value.code == EXIT_INTERRUPTED
+    invoke_interrupted(
+        monkeypatch, (claims, "run_condition", 1), "claims", "--scenario", "tiny", "--seeds",
+        "1", "--minutes", "0.02", "--conditions", "baseline", "no-fatigue", "--json", str(out),
+    )  # fmt: skip
     doc = json.loads(out.read_text())
     assert doc["interrupted"] is True and [r["name"] for r in doc["results"]] == ["baseline"]
 
 
 def test_evaluate_writes_what_finished_then_reraises(monkeypatch: pytest.MonkeyPatch) -> None:
     import train.eval as ev
+    import train.evaluation.running as running
 
     written: list[Any] = []
     monkeypatch.setattr(ev, "write_outputs", lambda result, command=None: written.append(result))
-    _interrupt_on_call(monkeypatch, ev, "run_controller", 1)
+    _interrupt_on_call(monkeypatch, running, "run_controller", 1)
     with pytest.raises(ev.EvalInterrupted) as info:
         ev.evaluate("tiny", ["idle", "random"], seeds=1, minutes=0.02, out="unused")
     assert isinstance(info.value, KeyboardInterrupt)
@@ -475,7 +463,8 @@ def test_evaluate_writes_what_finished_then_reraises(monkeypatch: pytest.MonkeyP
         "idle"
     ]
     assert written == [info.value.result]
-    _interrupt_on_call(monkeypatch, ev, "run_controller", 0)  # nothing finished: nothing written
+    # nothing finished: nothing written
+    _interrupt_on_call(monkeypatch, running, "run_controller", 0)
     with pytest.raises(ev.EvalInterrupted):
         ev.evaluate("tiny", ["idle"], seeds=1, minutes=0.02, out="unused")
     assert len(written) == 1

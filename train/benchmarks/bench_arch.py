@@ -30,8 +30,9 @@ import os
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-import argparse  # noqa: E402
 import time  # noqa: E402
+from collections.abc import Mapping  # noqa: E402
+from typing import Any  # noqa: E402
 
 import numpy as np  # noqa: E402
 from pydantic import BaseModel, ConfigDict  # noqa: E402
@@ -45,8 +46,13 @@ from hhamr_arch.submission import Submission  # noqa: E402
 
 N_BEHAVIOURS = 6
 
+#: Precomputed percepts: motivations, contributions and flags, each ``(n_envs, n_robots)``.
+Percepts = dict[str, Any]
+
 
 class TrivialParams(BaseModel):
+    """Parameters of :class:`Trivial`: which precomputed motivation it reads."""
+
     model_config = ConfigDict(extra="forbid")
     k: int = 0
 
@@ -58,21 +64,25 @@ class Trivial(Behaviour):
     variables = ("v", "w", "grip")
     Params = TrivialParams
 
-    def motivation(self, percepts, ctx: TickContext):
+    def motivation(self, percepts: Mapping[str, Any], ctx: TickContext) -> Any:
+        """Read motivation ``m<k>``."""
         return percepts[f"m{self.params.k}"]
 
-    def contributions(self, percepts, ctx: TickContext):
+    def contributions(self, percepts: Mapping[str, Any], ctx: TickContext) -> Any:
+        """Read the contributions from ``c`` and ``g``."""
         c = percepts["c"]
         return {"v": c, "w": -c, "grip": percepts["g"]}
 
-    def accomplished(self, percepts, ctx: TickContext):
+    def accomplished(self, percepts: Mapping[str, Any], ctx: TickContext) -> Any:
+        """Read ``done`` (behaviour 0 only)."""
         return percepts["done"] if self.params.k == 0 else None
 
 
 def build(n_envs: int, n_robots: int) -> BehaviourSystem:
+    """Build the benchmark's system: six trivial behaviours, four submissions, one mission."""
     behaviours = [Trivial({"k": k}, name=f"b{k}") for k in range(N_BEHAVIOURS)]
     fat = FatigueParams(rise_time=0.3, fatigue_time=3.0, fall_time=1.0, block_time=1.0)
-    names = [b.instance_name for b in behaviours]
+    names = [b.name for b in behaviours]
     table = np.ones((5, 5))
     table[1, 0] = table[0, 1] = 0.0
     table[2, 0] = 0.5
@@ -113,12 +123,13 @@ def build(n_envs: int, n_robots: int) -> BehaviourSystem:
     return system
 
 
-def percept_pool(n_envs: int, n_robots: int, size: int, seed: int = 0) -> list[dict]:
+def percept_pool(n_envs: int, n_robots: int, size: int, seed: int = 0) -> list[Percepts]:
+    """Draw ``size`` percept dicts ahead of timing, so that drawing them is not measured."""
     rng = np.random.default_rng(seed)
     shape = (n_envs, n_robots)
-    pool = []
+    pool: list[Percepts] = []
     for _ in range(size):
-        p = {f"m{k}": rng.random(shape) for k in range(N_BEHAVIOURS)}
+        p: Percepts = {f"m{k}": rng.random(shape) for k in range(N_BEHAVIOURS)}
         p["c"] = rng.normal(size=shape)
         p["g"] = rng.random(shape)
         p["x"] = rng.random(shape)
@@ -128,7 +139,8 @@ def percept_pool(n_envs: int, n_robots: int, size: int, seed: int = 0) -> list[d
     return pool
 
 
-def time_ticks(system: BehaviourSystem, pool: list[dict], ticks: int, dt: float) -> float:
+def time_ticks(system: BehaviourSystem, pool: list[Percepts], ticks: int, dt: float) -> float:
+    """Return the seconds per whole tick of ``system``."""
     t0 = time.perf_counter()
     t = system.time
     for k in range(ticks):
@@ -137,7 +149,8 @@ def time_ticks(system: BehaviourSystem, pool: list[dict], ticks: int, dt: float)
     return (time.perf_counter() - t0) / ticks
 
 
-def time_hooks(system: BehaviourSystem, pool: list[dict], ticks: int, dt: float) -> float:
+def time_hooks(system: BehaviourSystem, pool: list[Percepts], ticks: int, dt: float) -> float:
+    """Return the seconds per tick spent in the behaviours' own hooks (user code)."""
     ctx = TickContext(system.time, dt, system.shape, 0)
     behaviours = system.behaviours
     t0 = time.perf_counter()
@@ -170,6 +183,7 @@ def reference_op_us(shape: tuple[int, ...], calls: int = 2000) -> float:
 
 
 def measure(n_envs: int, n_robots: int, ticks: int, repeats: int) -> dict[str, float]:
+    """Time one case: best of ``repeats`` batches of ``ticks`` ticks."""
     system = build(n_envs, n_robots)
     pool = percept_pool(n_envs, n_robots, 64)
     dt = 0.1
@@ -199,18 +213,15 @@ def measure(n_envs: int, n_robots: int, ticks: int, repeats: int) -> dict[str, f
     }
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=10, help="timed batches per case")
-    parser.add_argument("--ticks", type=int, default=300, help="ticks per batch (1 x 4 case)")
-    args = parser.parse_args()
+def main(repeats: int = 10, ticks: int = 300) -> None:
+    """Run the benchmark and print its table (``hhamr bench arch``)."""
     rows = [
-        ("1024 envs x 4 robots", measure(1024, 4, max(args.ticks // 10, 10), args.repeats)),
-        ("1 env x 4 robots", measure(1, 4, args.ticks, args.repeats)),
+        ("1024 envs x 4 robots", measure(1024, 4, max(ticks // 10, 10), repeats)),
+        ("1 env x 4 robots", measure(1, 4, ticks, repeats)),
     ]
     print(
         f"hhamr_arch benchmark: {N_BEHAVIOURS} behaviours x 3 variables, 4 submissions, "
-        f"best of {args.repeats} batches, single thread"
+        f"best of {repeats} batches, single thread"
     )
     head = (
         f"{'case':<22} {'tick (us)':>10} {'hooks (us)':>11} {'arch (us)':>10} "
@@ -234,7 +245,3 @@ def main() -> None:
     ok2 = small["tick_us"] < 100.0
     print(f"target >= 2,000,000 arch robot-ticks/s at 1024 x 4: {'met' if ok1 else 'NOT met'}")
     print(f"target < 100 us per tick at 1 x 4 (whole tick): {'met' if ok2 else 'NOT met'}")
-
-
-if __name__ == "__main__":
-    main()

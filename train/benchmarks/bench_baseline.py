@@ -29,7 +29,6 @@ Each throughput figure is the best of ``--repeat`` timed runs of about ``--secon
 
 from __future__ import annotations
 
-import argparse
 import cProfile
 import io
 import platform
@@ -95,6 +94,7 @@ class PettingZooLoop:
         self.reset()
 
     def reset(self) -> None:
+        """Reset the env and the controller (a new episode)."""
         obs, infos = self.env.reset(seed=self.episodes)
         self.last.update(obs)
         if self.ctrl is not None:
@@ -216,7 +216,8 @@ def _set_changes(ctrl: Any, on: set[str]) -> None:
     ctrl.set_fast_paths(False)
     ctrl.perception.fast = "perception" in on and compiled()
     ctrl.localiser.fast = "localisation" in on
-    ctrl.fast = "controller" in on and ctrl._site_fast is not None
+    glue = "controller" in on and ctrl.site_percepts.compiled is not None
+    ctrl.site_percepts.fast = ctrl.fast = ctrl.messages.fast = glue
     ctrl.system.skip_idle_behaviours = "skip" in on
     ctrl.actuation.fast = "actuation" in on and compiled()
 
@@ -303,7 +304,7 @@ def time_split(loop: PettingZooLoop | CoreLoop, steps: int) -> dict[str, float]:
 
 
 def profile_pettingzoo(steps: int) -> str:
-    """cProfile of the PettingZoo loop with the baseline (top functions by own time)."""
+    """Profile the PettingZoo loop with the baseline (cProfile, top functions by own time)."""
     loop = PettingZooLoop()
     for k in range(50):
         loop.step(k)
@@ -325,54 +326,36 @@ def _fmt(x: float) -> str:
     return f"{x:,.0f}"
 
 
-def _sizes(text: str) -> tuple[int, ...]:
+def parse_sizes(text: str) -> tuple[int, ...]:
+    """Read comma-separated env counts (``1,16,64``); a ValueError says what is wrong."""
     try:
         sizes = tuple(int(x) for x in text.split(",") if x.strip())
     except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"expected comma-separated env counts, got {text!r}"
-        ) from None
+        raise ValueError(f"expected comma-separated env counts, got {text!r}") from None
     if not sizes or min(sizes) < 1:
-        raise argparse.ArgumentTypeError(f"env counts must be positive integers, got {text!r}")
+        raise ValueError(f"env counts must be positive integers, got {text!r}")
     return sizes
 
 
-def main(argv: list[str] | None = None) -> None:
-    """Run the benchmark (``hhamr bench baseline -- --help`` for the options).
-
-    Args:
-        argv: Command-line arguments (default ``sys.argv[1:]``).
-
-    """
-    ap = argparse.ArgumentParser(
-        prog="hhamr bench baseline", description=(__doc__ or "").splitlines()[0]
-    )
-    ap.add_argument("--quick", action="store_true", help="short smoke run (about 20 s)")
-    ap.add_argument("--seconds", type=float, default=1.0, help="length of one timed run")
-    ap.add_argument("--repeat", type=int, default=3, help="timed runs per figure (best kept)")
-    ap.add_argument("--json", type=str, default=None, help="also write the results here")
-    ap.add_argument("--profile", action="store_true", help="cProfile the PettingZoo loop")
-    ap.add_argument("--sizes", type=_sizes, default=None, help="batch sizes (default 1,16,64,256)")
-    ap.add_argument(
-        "--change-sizes", type=_sizes, default=None, help="sizes of the change table (1,256)"
-    )
-    ap.add_argument("--split-envs", type=int, default=256, help="batch of the time split")
-    ap.add_argument("--split-steps", type=int, default=None, help="steps timed for the split")
-    args = ap.parse_args(argv)
-    if args.json:  # outputs first: a path that cannot be written fails before the timings
-        from train.outputs import OutputError, check_output_file
-
-        try:
-            check_output_file(args.json, "--json")
-        except OutputError as exc:
-            ap.error(str(exc))
-    if args.quick:
-        args.seconds, args.repeat = 0.2, 1
-    sec, rep = args.seconds, args.repeat
-    sizes = args.sizes or ((1, 16, 256) if args.quick else (1, 16, 64, 256))
-    change_sizes = args.change_sizes or ((1, 64) if args.quick else (1, 256))
-    split_n = max(1, args.split_envs)
-    split_steps = args.split_steps or (300 if args.quick else 2000)
+def main(
+    quick: bool = False,
+    seconds: float = 1.0,
+    repeat: int = 3,
+    json: str | None = None,
+    profile: bool = False,
+    sizes: tuple[int, ...] | None = None,
+    change_sizes: tuple[int, ...] | None = None,
+    split_envs: int = 256,
+    split_steps: int | None = None,
+) -> None:
+    """Run the benchmark and print its tables (``hhamr bench baseline``; ``json`` checked)."""
+    if quick:
+        seconds, repeat = 0.2, 1
+    sec, rep = seconds, repeat
+    sizes = sizes or ((1, 16, 256) if quick else (1, 16, 64, 256))
+    change_sizes = change_sizes or ((1, 64) if quick else (1, 256))
+    split_n = max(1, split_envs)
+    split_steps = split_steps or (300 if quick else 2000)
 
     from rich.console import Console
     from rich.table import Table
@@ -486,15 +469,11 @@ def main(argv: list[str] | None = None) -> None:
         )
     console.print(t3)
 
-    if args.profile:
-        res["profile"] = profile_pettingzoo(500 if args.quick else 3000)
+    if profile:
+        res["profile"] = profile_pettingzoo(500 if quick else 3000)
         console.print(res["profile"], highlight=False, soft_wrap=True)
-    if args.json:
+    if json:
         from train.outputs import write_json_atomic
 
-        write_json_atomic(args.json, res, indent=2, default=float, allow_nan=True)
-        console.print(f"results written to {args.json}", markup=False, highlight=False)
-
-
-if __name__ == "__main__":
-    main()
+        write_json_atomic(json, res, indent=2, default=float, allow_nan=True)
+        console.print(f"results written to {json}", markup=False, highlight=False)

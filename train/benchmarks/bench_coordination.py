@@ -24,7 +24,6 @@ Run: ``python benchmarks/bench_coordination.py [--ticks N]``
 
 from __future__ import annotations
 
-import argparse
 import time
 from collections.abc import Callable
 
@@ -57,6 +56,7 @@ def per_call(fn: Callable[[int], object], ticks: int, repeats: int = 5) -> float
 
 
 def bench(n_envs: int, ticks: int) -> dict[str, float]:
+    """Time the channel, the coordinator and both together at ``n_envs`` envs of 4 robots."""
     r = len(TEAM)
     rng = np.random.default_rng(0)
     res: dict[str, float] = {}
@@ -137,13 +137,11 @@ def _bench_config(
     res[f"coord-decide-{tag}"] = per_call(lambda k: deciding(k + 1), n, repeats=3)
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--ticks", type=int, default=400, help="ticks per measurement")
-    args = ap.parse_args()
+def main(ticks: int = 400) -> None:
+    """Run the benchmark and print its table (``hhamr bench coordination``)."""
     print("Communication + group coordination, seconds per tick (median of repeats)")
     print(f"{'case':<26}{'1 env x 4':>14}{'ratio':>8}{'256 env x 4':>14}{'ratio':>8}")
-    results = {e: bench(e, args.ticks) for e in (1, 256)}
+    results = {e: bench(e, ticks) for e in (1, 256)}
     for key in results[1]:
         if key == "decisions-while-idle":
             continue
@@ -162,7 +160,3 @@ def main() -> None:
         "assignment decisions during the idle measurements (must be 0): "
         f"{int(results[1]['decisions-while-idle'])} / {int(results[256]['decisions-while-idle'])}"
     )
-
-
-if __name__ == "__main__":
-    main()

@@ -24,7 +24,6 @@ sampling is not measured. Each figure is the best of ``--repeat`` timed runs of 
 
 from __future__ import annotations
 
-import argparse
 import cProfile
 import io
 import pstats
@@ -57,11 +56,23 @@ def timed(step: Callable[[int], None], seconds: float, repeat: int) -> float:
     return best
 
 
+def time_parallel(env: Any, dicts: list[dict[str, Any]], seconds: float, repeat: int) -> float:
+    """Best seconds per step of a PettingZoo parallel env stepped with ``dicts`` (resets in)."""
+
+    def step(k: int) -> None:
+        if not env.agents:
+            env.reset()
+        env.step(dicts[k % BUFFER])
+
+    return timed(step, seconds, repeat)
+
+
 # ----------------------------------------------------------------------------------------------
 # our envs
 
 
 def bench_pettingzoo(seconds: float, repeat: int) -> dict[str, Any]:
+    """Time factory-4 through the PettingZoo parallel API, one env, random actions."""
     import hhamr_env
 
     env = hhamr_env.parallel_env("factory-4")
@@ -69,19 +80,14 @@ def bench_pettingzoo(seconds: float, repeat: int) -> dict[str, Any]:
     agents = env.possible_agents
     acts = np.random.default_rng(1).uniform(-1, 1, (BUFFER, len(agents), 3)).astype(np.float32)
     dicts = [{a: acts[k, i] for i, a in enumerate(agents)} for k in range(BUFFER)]
-
-    def step(k: int) -> None:
-        if not env.agents:
-            env.reset()
-        env.step(dicts[k % BUFFER])
-
-    t = timed(step, seconds, repeat)
+    t = time_parallel(env, dicts, seconds, repeat)
     return {"name": "hhamr factory-4 (PettingZoo parallel)", "env_steps_per_s": 1.0 / t}
 
 
 def bench_core(
     scenario: str, n_envs: int, seconds: float, repeat: int, **overrides: Any
 ) -> dict[str, Any]:
+    """Time the batched core of ``scenario`` at ``n_envs`` envs, random actions."""
     from hhamr_env import WarehouseCore
 
     core = WarehouseCore(scenario, n_envs, seed=0, **overrides)
@@ -102,7 +108,7 @@ def bench_core(
 
 
 def bench_vecenv(n_envs: int, seconds: float, repeat: int) -> dict[str, Any]:
-    """The VecEnv and a bare core of the same size, timed in alternation (same machine state)."""
+    """Time the VecEnv and a bare core of the same size in alternation (same machine state)."""
     from hhamr_env import WarehouseCore
     from hhamr_env.vec import WarehouseVecEnv
 
@@ -133,6 +139,7 @@ def bench_vecenv(n_envs: int, seconds: float, repeat: int) -> dict[str, Any]:
 
 
 def bench_gym_single(seconds: float, repeat: int) -> dict[str, Any]:
+    """Time the Gymnasium single-robot view of factory-4 (zero-action teammates)."""
     from hhamr_env.gym_env import WarehouseSingleEnv
 
     env = WarehouseSingleEnv("factory-4", robot=0)
@@ -149,6 +156,7 @@ def bench_gym_single(seconds: float, repeat: int) -> dict[str, Any]:
 
 
 def bench_render(scenario: str, show_rays: bool, seconds: float, repeat: int) -> dict[str, Any]:
+    """Time one ``rgb_array`` frame of ``scenario`` (with the range rays if ``show_rays``)."""
     from hhamr_env import WarehouseCore
     from hhamr_env.render import Renderer
 
@@ -171,6 +179,7 @@ def bench_render(scenario: str, show_rays: bool, seconds: float, repeat: int) ->
 
 
 def bench_rware(seconds: float, repeat: int) -> dict[str, Any] | str:
+    """Time RWARE ``rware-small-4ag-v2``, random actions (or say why it cannot run)."""
     try:
         import gymnasium
         import rware  # noqa: F401 - registers the ids
@@ -192,6 +201,7 @@ def bench_rware(seconds: float, repeat: int) -> dict[str, Any] | str:
 
 
 def bench_mpe2(seconds: float, repeat: int) -> dict[str, Any] | str:
+    """Time MPE2 ``simple_spread_v3`` with 4 agents, random actions (or say why not)."""
     try:
         from mpe2 import simple_spread_v3
     except ImportError as exc:
@@ -201,13 +211,7 @@ def bench_mpe2(seconds: float, repeat: int) -> dict[str, Any] | str:
     agents = list(env.possible_agents)
     raw = np.random.default_rng(7).integers(0, 5, (BUFFER, len(agents)))
     dicts = [{a: int(raw[k, i]) for i, a in enumerate(agents)} for k in range(BUFFER)]
-
-    def step(k: int) -> None:
-        if not env.agents:
-            env.reset()
-        env.step(dicts[k % BUFFER])
-
-    t = timed(step, seconds, repeat)
+    t = time_parallel(env, dicts, seconds, repeat)
     return {"name": "MPE2 simple_spread_v3 N=4 (PettingZoo parallel)", "env_steps_per_s": 1.0 / t}
 
 
@@ -240,35 +244,26 @@ def _profile_pettingzoo(steps: int = 20000) -> str:
     return out.getvalue()
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(
-        prog="hhamr bench env", description=(__doc__ or "").splitlines()[0]
-    )
-    ap.add_argument("--quick", action="store_true", help="short smoke run (about 15 s)")
-    ap.add_argument("--seconds", type=float, default=1.0, help="length of one timed run")
-    ap.add_argument("--repeat", type=int, default=3, help="timed runs per figure (best kept)")
-    ap.add_argument("--json", type=str, default=None, help="also write the results here")
-    ap.add_argument("--profile", action="store_true", help="cProfile the PettingZoo loop")
-    args = ap.parse_args()
-    if args.json:  # outputs first: a path that cannot be written fails before the timings
-        from train.outputs import OutputError, check_output_file
-
-        try:
-            check_output_file(args.json, "--json")
-        except OutputError as exc:
-            ap.error(str(exc))
-    if args.quick:
-        args.seconds, args.repeat = 0.15, 1
-    sec, rep = args.seconds, args.repeat
+def main(
+    quick: bool = False,
+    seconds: float = 1.0,
+    repeat: int = 3,
+    json: str | None = None,
+    profile: bool = False,
+) -> None:
+    """Run the benchmark and print its tables (``hhamr bench env``; ``json`` already checked)."""
+    if quick:
+        seconds, repeat = 0.15, 1
+    sec, rep = seconds, repeat
 
     from rich.console import Console
     from rich.table import Table
 
-    from hhamr_env.warehouse import _kernels as K
+    from hhamr_arch.util.jit import compiled
 
     console = Console()
     console.print(
-        f"[bold]hhamr bench env[/bold]  kernels: {'numba' if K.HAVE_NUMBA else 'pure Python'}, "
+        f"[bold]hhamr bench env[/bold]  kernels: {'numba' if compiled() else 'numpy'}, "
         f"best of {rep} x {sec:g} s"
     )
     res: dict[str, Any] = {}
@@ -292,7 +287,7 @@ def main() -> None:
             t1.add_row(r["name"], _fmt(r["env_steps_per_s"]), f"{ratio:.1f}x", ">= 5x")
     console.print(t1)
 
-    sizes = (1, 64, 256) if args.quick else (1, 64, 256, 1024)
+    sizes = (1, 64, 256) if quick else (1, 64, 256, 1024)
     with console.status("batched core..."):
         res["core"] = [bench_core("factory-4", n, sec, rep) for n in sizes]
     t2 = Table(title="Batched core, factory-4 (IR range sensors and collisions on)")
@@ -312,7 +307,7 @@ def main() -> None:
         )
     console.print(t2)
 
-    counts = (4, 16, 64) if args.quick else (4, 8, 16, 32, 64)
+    counts = (4, 16, 64) if quick else (4, 8, 16, 32, 64)
     with console.status("robot-count scaling..."):
         res["scaling"] = [
             bench_core("hall-32", max(1, 512 // n), sec, rep, n_robots=n) for n in counts
@@ -334,7 +329,7 @@ def main() -> None:
     console.print(t3)
 
     with console.status("SB3 VecEnv, Gymnasium view, rendering..."):
-        n_vec = 64 if args.quick else 256
+        n_vec = 64 if quick else 256
         res["vecenv"] = bench_vecenv(n_vec, sec, rep)
         res["gym_single"] = bench_gym_single(sec, rep)
         res["render"] = [
@@ -366,15 +361,11 @@ def main() -> None:
         )
     console.print(t4)
 
-    if args.profile:
+    if profile:
         console.print("[bold]cProfile, PettingZoo parallel loop on factory-4 (tottime)[/bold]")
-        console.print(_profile_pettingzoo(2000 if args.quick else 20000), markup=False)
-    if args.json:
+        console.print(_profile_pettingzoo(2000 if quick else 20000), markup=False)
+    if json:
         from train.outputs import write_json_atomic
 
-        write_json_atomic(args.json, res, indent=2, allow_nan=True)
-        console.print(f"results written to {args.json}", markup=False, highlight=False)
-
-
-if __name__ == "__main__":
-    main()
+        write_json_atomic(json, res, indent=2, allow_nan=True)
+        console.print(f"results written to {json}", markup=False, highlight=False)

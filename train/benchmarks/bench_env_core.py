@@ -17,19 +17,20 @@ measured in this same run.
 
 from __future__ import annotations
 
-import argparse
 import time
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
 import hhamr_env
-from hhamr_env.warehouse import _kernels as K
+from hhamr_arch.util.jit import compiled
 from hhamr_env.warehouse.core import WarehouseCore
 from hhamr_env.warehouse.sensors import cast_rays
 
 
 def best_time(fn: Callable[[], None], repeat: int) -> float:
+    """Return the best wall time of ``repeat`` calls of ``fn``."""
     best = float("inf")
     for _ in range(repeat):
         t0 = time.perf_counter()
@@ -38,7 +39,10 @@ def best_time(fn: Callable[[], None], repeat: int) -> float:
     return best
 
 
-def bench_core(scenario: str, n_envs: int, steps: int, repeat: int, **overrides) -> dict:
+def bench_core(
+    scenario: str, n_envs: int, steps: int, repeat: int, **overrides: Any
+) -> dict[str, Any]:
+    """Time ``steps`` steps of the batched core of ``scenario`` at ``n_envs`` envs."""
     core = WarehouseCore(scenario, n_envs, seed=0, **overrides)
     core.reset()
     rng = np.random.default_rng(1)
@@ -61,7 +65,8 @@ def bench_core(scenario: str, n_envs: int, steps: int, repeat: int, **overrides)
     }
 
 
-def bench_pettingzoo(steps: int, repeat: int) -> dict:
+def bench_pettingzoo(steps: int, repeat: int) -> dict[str, Any]:
+    """Time ``steps`` steps of factory-4 through the PettingZoo parallel API."""
     env = hhamr_env.parallel_env("factory-4", max_cycles=10**7)
     env.reset(seed=0)
     agents = env.possible_agents
@@ -79,7 +84,8 @@ def bench_pettingzoo(steps: int, repeat: int) -> dict:
     return {"us_per_step": t * 1e6, "env_steps_per_s": 1.0 / t}
 
 
-def bench_numpy_rays(n_envs: int, repeat: int, calls: int = 1) -> dict:
+def bench_numpy_rays(n_envs: int, repeat: int, calls: int = 1) -> dict[str, Any]:
+    """Time the numpy reference ray caster alone on an ``n_envs`` batch."""
     core = WarehouseCore("factory-4", n_envs, seed=0)
     core.reset()
     pose = core.true_pose.reshape(-1, 3).copy()
@@ -99,45 +105,32 @@ def bench_numpy_rays(n_envs: int, repeat: int, calls: int = 1) -> dict:
     return {"n_envs": n_envs, "us_per_call": t * 1e6, "env_steps_per_s_upper_bound": n_envs / t}
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--n-envs", type=int, default=1024)
-    ap.add_argument("--steps", type=int, default=50)
-    ap.add_argument("--repeat", type=int, default=5)
-    ap.add_argument("--json", type=str, default=None)
-    args = ap.parse_args()
-    if args.json:  # outputs first: a path that cannot be written fails before the timings
-        from train.outputs import OutputError, check_output_file
-
-        try:
-            check_output_file(args.json, "--json")
-        except OutputError as exc:
-            ap.error(str(exc))
-
-    print(f"kernels: {'numba' if K.HAVE_NUMBA else 'pure Python (install numba!)'}")
-    results: dict = {}
-    core = bench_core("factory-4", args.n_envs, args.steps, args.repeat)
+def main(n_envs: int = 1024, steps: int = 50, repeat: int = 5, json: str | None = None) -> None:
+    """Run the timings and print them (``hhamr bench env-core``; ``json`` already checked)."""
+    print(f"kernels: {'numba' if compiled() else 'numpy (NUMBA_DISABLE_JIT is set)'}")
+    results: dict[str, Any] = {}
+    core = bench_core("factory-4", n_envs, steps, repeat)
     results["core_factory4"] = core
     print(
-        f"core factory-4 x{args.n_envs}: {core['us_per_step']:.0f} us/step, "
+        f"core factory-4 x{n_envs}: {core['us_per_step']:.0f} us/step, "
         f"{core['env_steps_per_s']:,.0f} env-steps/s (target 250,000)"
     )
-    single = bench_core("factory-4", 1, args.steps * 20, args.repeat)
+    single = bench_core("factory-4", 1, steps * 20, repeat)
     results["core_factory4_single"] = single
     print(f"core factory-4 x1: {single['us_per_step']:.1f} us/step")
-    pz = bench_pettingzoo(args.steps * 40, args.repeat)
+    pz = bench_pettingzoo(steps * 40, repeat)
     results["pettingzoo_factory4"] = pz
     print(
         f"PettingZoo parallel factory-4: {pz['us_per_step']:.1f} us/step, "
         f"{pz['env_steps_per_s']:,.0f} env-steps/s (target 10,000)"
     )
-    npr = bench_numpy_rays(args.n_envs, args.repeat)
+    npr = bench_numpy_rays(n_envs, repeat)
     results["numpy_rays_factory4"] = npr
     print(
-        f"numpy reference ray casting only, x{args.n_envs}: {npr['us_per_call']:.0f} us "
+        f"numpy reference ray casting only, x{n_envs}: {npr['us_per_call']:.0f} us "
         f"= {npr['us_per_call'] / core['us_per_step']:.2f}x the whole compiled step"
     )
-    npr1 = bench_numpy_rays(1, args.repeat, calls=200)
+    npr1 = bench_numpy_rays(1, repeat, calls=200)
     results["numpy_rays_factory4_single"] = npr1
     print(
         f"numpy reference ray casting only, x1: {npr1['us_per_call']:.0f} us "
@@ -146,22 +139,18 @@ def main() -> None:
     scaling = []
     base = None
     for n in (4, 8, 16, 32, 64):
-        n_envs = max(1, 512 // n)
-        r = bench_core("hall-32", n_envs, args.steps, args.repeat, n_robots=n)
+        hall_envs = max(1, 512 // n)
+        r = bench_core("hall-32", hall_envs, steps, repeat, n_robots=n)
         base = base or r["ns_per_robot_step"]
         r["ratio_to_4"] = r["ns_per_robot_step"] / base
         scaling.append(r)
         print(
-            f"hall-32 with {n:2d} robots x{n_envs:3d} envs: "
+            f"hall-32 with {n:2d} robots x{hall_envs:3d} envs: "
             f"{r['ns_per_robot_step']:.0f} ns/robot-step "
             f"({r['ratio_to_4']:.2f}x of 4 robots; target <= 2)"
         )
     results["scaling_hall32"] = scaling
-    if args.json:
+    if json:
         from train.outputs import write_json_atomic
 
-        write_json_atomic(args.json, results, indent=2, allow_nan=True)
-
-
-if __name__ == "__main__":
-    main()
+        write_json_atomic(json, results, indent=2, allow_nan=True)

@@ -17,9 +17,9 @@ Usage::
 
 from __future__ import annotations
 
-import argparse
 import math
 import time
+from typing import Any
 
 import numpy as np
 
@@ -41,7 +41,9 @@ N_SLOTS = 4
 MAX_RANGE = 2.5
 
 
-def make_inputs(n_envs: int, n_robots: int, n_ticks: int, seed: int = 0):
+def make_inputs(
+    n_envs: int, n_robots: int, n_ticks: int, seed: int = 0
+) -> tuple[np.ndarray, list[np.ndarray], list[LandmarkDetections], float]:
     """Random-walk robots in a 20 m hall, noisy odometry, range/bearing to nearby landmarks."""
     rng = np.random.default_rng(seed)
     odo_noise, lm_noise = OdometryNoise(), LandmarkNoise()
@@ -88,10 +90,12 @@ class LoopEKF:
         self.cfg = config
 
     def reset(self, pose: np.ndarray, std: np.ndarray) -> None:
+        """Start every robot at ``pose`` with standard deviations ``std``."""
         self.x = pose.reshape(-1, 3).copy()
         self.P = np.array([np.diag(np.maximum(std**2, 1e-12))] * len(self.x))
 
     def tick(self, odometry: np.ndarray, det: LandmarkDetections) -> None:
+        """Predict with ``odometry`` and update with ``det``, robot by robot."""
         u_all = odometry.reshape(-1, 3)
         ids, ranges, bearings = (
             a.reshape(-1, a.shape[-1]) for a in (det.ids, det.ranges, det.bearings)
@@ -128,7 +132,14 @@ class LoopEKF:
                 P[:] = 0.5 * (P + P.T)
 
 
-def time_filter(name: str, cfg: dict, start, odometry, detections) -> tuple[float, np.ndarray]:
+def time_filter(
+    name: str,
+    cfg: dict[str, Any],
+    start: np.ndarray,
+    odometry: list[np.ndarray],
+    detections: list[LandmarkDetections],
+) -> tuple[float, np.ndarray]:
+    """Return a filter's seconds per tick over the inputs, and its final estimate."""
     loc = make_localiser(cfg, LANDMARKS)
     loc.reset(start, [0.05, 0.05, 0.02], np.random.default_rng(0))
     loc.step(odometry[0], detections[0])  # warm-up
@@ -139,18 +150,14 @@ def time_filter(name: str, cfg: dict, start, odometry, detections) -> tuple[floa
     return dt / (len(odometry) - 1), loc.estimate()[0]
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--ticks", type=int, default=40)
-    parser.add_argument("--particles", type=int, default=200)
-    args = parser.parse_args()
-
+def main(ticks: int = 40, particles: int = 200) -> None:
+    """Run the benchmark and print its table (``hhamr bench localisation``)."""
     print(f"{'config':<14}{'filter':<18}{'ms/tick':>10}{'robot-ticks/s':>16}{'x baseline':>12}")
     for n_envs, n_robots in ((1, 4), (256, 4)):
         n = n_envs * n_robots
-        start, odometry, detections, used = make_inputs(n_envs, n_robots, args.ticks)
+        start, odometry, detections, used = make_inputs(n_envs, n_robots, ticks)
         # Baseline: per-robot loop EKF, on a subset of ticks for the big batch.
-        base_ticks = args.ticks if n <= 16 else 4
+        base_ticks = ticks if n <= 16 else 4
         ref = LoopEKF(EKFConfig())
         ref.reset(start, np.array([0.05, 0.05, 0.02]))
         ref.tick(odometry[0], detections[0])
@@ -174,7 +181,7 @@ def main() -> None:
             ("ekf (joint)", {"method": "ekf"}),
             ("ekf sequential", {"method": "ekf", "update": "sequential"}),
             ("ukf", {"method": "ukf"}),
-            (f"particle N={args.particles}", {"method": "particle", "n_particles": args.particles}),
+            (f"particle N={particles}", {"method": "particle", "n_particles": particles}),
         ):
             per_tick, _ = time_filter(name, cfg, start, odometry, detections)
             print(
@@ -190,10 +197,10 @@ def main() -> None:
     geo = MapGeometry(
         width=HALL,
         height=HALL,
-        rectangles=[
+        rectangles=(
             Rectangle(x_min=6, y_min=0, x_max=6.3, y_max=14),
             Rectangle(x_min=13, y_min=6, x_max=13.3, y_max=20),
-        ],
+        ),
     )
     t0 = time.perf_counter()
     grid = OccupancyGrid(geo, resolution=0.1, robot_radius=0.3)
@@ -218,7 +225,3 @@ def main() -> None:
         f"\nplanner: {grid.shape[0]}x{grid.shape[1]} cells, {len(sites)} sites, "
         f"build {build:.2f} s; query 256x4 {q * 1e6:.0f} us = {1024 / q:,.0f} robot-queries/s"
     )
-
-
-if __name__ == "__main__":
-    main()

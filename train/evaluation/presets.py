@@ -1,0 +1,149 @@
+"""Evaluation presets (``configs/eval/*.yaml``, ``hhamr eval --preset``)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import Field, ValidationError
+
+from hhamr_arch.util.models import StrictFiniteMutableModel
+from train.evaluation.spec import ControllerSpec, EvalConfigError, parse_controller_spec
+
+# ----------------------------------------------------------------------------------------------
+# presets
+
+
+def _yaml_inline(value: Any) -> str:
+    """Write a value as one line of YAML (``false``, ``[0.1, 0.2]``, ``softmax``)."""
+    text = yaml.safe_dump(value, default_flow_style=True, width=10_000).strip()
+    return text.removesuffix("...").strip()
+
+
+class PresetController(StrictFiniteMutableModel):
+    """A controller of a preset, as a mapping (the other form is a CLI spec string).
+
+    Attributes:
+        label: Name in the report (default: the spec built from ``controller`` and ``kwargs``).
+        controller: Registered controller name, run folder, or two run folders joined by ``+``
+            (a combined controller).
+        kwargs: Keyword overrides of the controller (YAML values).
+
+    """
+
+    label: str | None = None
+    controller: str = Field(min_length=1)
+    kwargs: dict[str, Any] = Field(default_factory=dict)
+
+    def to_spec(self) -> ControllerSpec:
+        """Return the equivalent :class:`ControllerSpec`."""
+        text = self.controller
+        if self.kwargs:
+            text += ":" + ",".join(f"{k}={_yaml_inline(v)}" for k, v in self.kwargs.items())
+        base = parse_controller_spec(self.controller)
+        return ControllerSpec(
+            self.label or text,
+            text,
+            name=base.name,
+            run=base.run,
+            kwargs={**base.kwargs, **self.kwargs},
+            combined=base.combined,
+        )
+
+
+class EvalPreset(StrictFiniteMutableModel):
+    """An evaluation preset (``configs/eval/*.yaml``).
+
+    Attributes:
+        description: What the comparison is about (shown at the top of the report).
+        scenario: Scenario preset or YAML path (the command line's ``--scenario`` wins).
+        seeds: Episodes per controller.
+        minutes: Simulated minutes per episode.
+        seed: Batch seed.
+        overrides: Scenario overrides ``{key: value}`` (like ``--set``; the command line's win).
+        controllers: Controllers, the reference first: CLI spec strings (``label=spec``) or
+            mappings with ``label``, ``controller`` and ``kwargs``.
+
+    """
+
+    description: str = ""
+    scenario: str | None = None
+    seeds: int | None = Field(default=None, ge=1)
+    minutes: float | None = Field(default=None, gt=0.0)
+    seed: int | None = Field(default=None, ge=0)
+    overrides: dict[str, Any] = Field(default_factory=dict)
+    controllers: list[str | PresetController] = Field(min_length=1)
+
+    def controller_specs(self, source: str = "preset") -> list[ControllerSpec]:
+        """Return the controllers as :class:`ControllerSpec` (syntax checked).
+
+        Raises:
+            EvalConfigError: Naming the preset and the entry when an entry is malformed.
+
+        """
+        out = []
+        for i, c in enumerate(self.controllers):
+            try:
+                out.append(parse_controller_spec(c) if isinstance(c, str) else c.to_spec())
+            except EvalConfigError as exc:
+                raise EvalConfigError(f"{source}: controllers[{i}]: {exc}") from None
+        return out
+
+
+def resolve_preset_path(path: str | os.PathLike[str]) -> Path:
+    """Find a preset: the path as given, else a shipped one (``ablations`` or ``ablations.yaml``).
+
+    Raises:
+        EvalConfigError: If neither exists (the message lists the shipped presets).
+
+    """
+    from hhamr_arch.util.shipped import shipped_yaml
+
+    return shipped_yaml(Path(path), "eval", what="eval preset", error=EvalConfigError)
+
+
+def load_preset(path: str | os.PathLike[str]) -> EvalPreset:
+    """Load and validate a preset.
+
+    Args:
+        path: YAML file, or the name of a shipped preset.
+
+    Returns:
+        The validated preset.
+
+    Raises:
+        EvalConfigError: Naming the file and the field when the preset is invalid.
+
+    """
+    p = resolve_preset_path(path)
+    from hhamr_arch.errors import nonfinite_issues
+    from hhamr_arch.yamlio import YamlError, load_yaml
+
+    try:  # the project's one YAML reader: duplicate keys refused, line and column named
+        data = load_yaml(p, what="eval preset", allow_empty=True)
+    except YamlError as exc:
+        raise EvalConfigError(str(exc)) from None
+    if bad := nonfinite_issues(data):
+        raise EvalConfigError("\n".join(f"{p}: {issue}" for issue in bad))
+    if not isinstance(data, dict):
+        raise EvalConfigError(
+            f"preset {p}: must be a mapping with a 'controllers' list (fields: "
+            f"{', '.join(EvalPreset.model_fields)})"
+        )
+    try:
+        preset = EvalPreset.model_validate(data)
+    except ValidationError as exc:
+        msgs = []
+        for e in exc.errors():
+            loc = ".".join(str(x) for x in e["loc"] if x not in ("str", "PresetController"))
+            msgs.append(f"{loc or '(top)'}: {e['msg']}")
+        allowed = ", ".join(EvalPreset.model_fields)
+        ctl = ", ".join(PresetController.model_fields)
+        raise EvalConfigError(
+            f"preset {p}: {'; '.join(dict.fromkeys(msgs))} (preset fields: {allowed}; a "
+            f"controller is a spec string 'label=name:key=value' or a mapping with {ctl})"
+        ) from None
+    preset.controller_specs(str(p))
+    return preset
