@@ -576,10 +576,9 @@ class BaselineController(Controller):
         self.config = cfg
         self.dt = float(sc.control.dt)
         self.map = wmap = build_map(sc)
-        e, r = self.n_envs, self.n_robots
 
-        # ---- the robots' types: geometry, limits, sensors (known a priori)
-        types = [sc.robots.types[i % len(sc.robots.types)] for i in range(r)]
+        # the robots' types: geometry, limits, sensors (known a priori)
+        types = [sc.robots.types[i % len(sc.robots.types)] for i in range(self.n_robots)]
         specs = [sc.robot_types[t] for t in types]
         self.radius = np.array([s.radius for s in specs])
         self.perception = _perception(self._layout(sc), specs, wmap)
@@ -587,7 +586,17 @@ class BaselineController(Controller):
             np.array([s.max_speed for s in specs]), np.array([s.max_turn_rate for s in specs])
         )
 
-        # ---- global modelling: map, planner to the sites, localiser
+        # then the modules in the order of the module docstring; a config error names its file
+        self._init_modelling(cfg, cfg_file)
+        beh_path = self._init_behaviours(cfg, folder, cfg_file)
+        self._init_coordination(cfg, folder, beh_path, types, specs)
+        self._init_bookkeeping(cfg, cfg_file)
+
+    # ------------------------------------------------------------------ construction steps
+
+    def _init_modelling(self, cfg: BaselineConfig, cfg_file: str) -> None:
+        """Global modelling: occupancy grid, sites and their planner, localiser."""
+        sc, wmap = self.scenario, self.map
         pc = cfg.planner
         try:
             grid = OccupancyGrid(
@@ -630,7 +639,9 @@ class BaselineController(Controller):
                 [i.prefixed("localisation") for i in err.issues], source=cfg_file
             ) from None
 
-        # ---- individual behaviour layer
+    def _init_behaviours(self, cfg: BaselineConfig, folder: Path, cfg_file: str) -> Path:
+        """Individual behaviour layer: the behaviours file, ablations, roles; return its path."""
+        e, r = self.n_envs, self.n_robots
         beh_path = folder / cfg.behaviours
         doc = load_yaml(beh_path, what="behaviours file", mapping=True)
         bcfg = parse_controller_config(doc, source=str(beh_path))  # the file as written
@@ -659,8 +670,14 @@ class BaselineController(Controller):
             self._gain = np.ones((e, r, self.system.n_behaviours))
             for name in roles.landmark_following:
                 self._gain[..., self.system.behaviour_index[name]] = 0.0
+        return beh_path
 
-        # ---- group coordination and communication
+    def _init_coordination(
+        self, cfg: BaselineConfig, folder: Path, beh_path: Path, types: list[str], specs: list[Any]
+    ) -> None:
+        """Group coordination and communication: the coordination file, coordinator, channel."""
+        e, r = self.n_envs, self.n_robots
+        sites = self.sites
         co_path = folder / cfg.coordination
         ccfg = load_coordination_config(co_path)
         self.coord_missions = tuple(ccfg.missions)
@@ -684,7 +701,10 @@ class BaselineController(Controller):
         self.coordinator.assigner.set_charger_sites(sites.charger_xy)
         self.channel = CommunicationChannel.from_config(ccfg.communication, e, r)
 
-        # ---- per-robot bookkeeping
+    def _init_bookkeeping(self, cfg: BaselineConfig, cfg_file: str) -> None:
+        """Per-robot state, the roles' tables, the percept builders and the timer."""
+        e, r = self.n_envs, self.n_robots
+        roles, sites = cfg.roles, self.sites
         self._parking = np.zeros((e, r, 2))
         self._time = 0.0
         self._swaps = np.zeros((e, r), dtype=np.int64)
