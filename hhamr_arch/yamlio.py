@@ -89,6 +89,19 @@ def _mark(m: Any) -> str:
     return f"line {m.line + 1}, column {m.column + 1}"
 
 
+def _construct_key(loader: SafeUniqueLoader, node: yaml.MappingNode, key_node: yaml.Node) -> Any:
+    # a mapping key, refused unless it is a plain (hashable) value
+    key = loader.construct_object(key_node, deep=True)
+    if not isinstance(key, Hashable):
+        raise yaml.constructor.ConstructorError(
+            "in this mapping",
+            node.start_mark,
+            f"found a key that is a {type(key).__name__}; keys must be plain values",
+            key_node.start_mark,
+        )
+    return key
+
+
 def _construct_mapping(loader: SafeUniqueLoader, node: yaml.MappingNode) -> dict[Any, Any]:
     # Check the keys written in this mapping itself first: keys brought in by a merge key
     # (``<<``) may legitimately be overridden, so duplicates are looked for before merging.
@@ -96,14 +109,7 @@ def _construct_mapping(loader: SafeUniqueLoader, node: yaml.MappingNode) -> dict
     for key_node, _ in node.value:
         if key_node.tag == "tag:yaml.org,2002:merge":
             continue
-        key = loader.construct_object(key_node, deep=True)
-        if not isinstance(key, Hashable):
-            raise yaml.constructor.ConstructorError(
-                "in this mapping",
-                node.start_mark,
-                f"found a key that is a {type(key).__name__}; keys must be plain values",
-                key_node.start_mark,
-            )
+        key = _construct_key(loader, node, key_node)
         if key in seen:
             raise yaml.constructor.ConstructorError(
                 None,
@@ -115,14 +121,7 @@ def _construct_mapping(loader: SafeUniqueLoader, node: yaml.MappingNode) -> dict
     loader.flatten_mapping(node)
     out: dict[Any, Any] = {}
     for key_node, value_node in node.value:
-        key = loader.construct_object(key_node, deep=True)
-        if not isinstance(key, Hashable):
-            raise yaml.constructor.ConstructorError(
-                "in this mapping",
-                node.start_mark,
-                f"found a key that is a {type(key).__name__}; keys must be plain values",
-                key_node.start_mark,
-            )
+        key = _construct_key(loader, node, key_node)
         out[key] = loader.construct_object(value_node, deep=True)
     return out
 

@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import ClassVar, TypedDict, Unpack
 
 import numpy as np
 import numpy.typing as npt
@@ -38,7 +38,15 @@ from scipy.sparse import csgraph
 from hhamr_arch.modules.occupancy import OccupancyGrid
 from hhamr_arch.util.arrays import BoolArray, FloatArray, IntArray
 
-__all__ = ["SitePlanner", "UnreachableSiteError", "Waypoints", "octile_distance"]
+
+class PlannerOptions(TypedDict, total=False):
+    """Keyword options of :class:`SitePlanner` (for :meth:`SitePlanner.cached`)."""
+
+    lookahead: float
+    require_connected: bool
+
+
+__all__ = ["PlannerOptions", "SitePlanner", "UnreachableSiteError", "Waypoints", "octile_distance"]
 
 
 NO_SITE = -1
@@ -278,9 +286,7 @@ class SitePlanner:
         cls,
         grid: OccupancyGrid,
         sites: Mapping[str, Sequence[float]],
-        *,
-        lookahead: float = 1.0,
-        require_connected: bool = True,
+        **options: Unpack[PlannerOptions],
     ) -> SitePlanner:
         """Return a planner for this map and these sites, building it only the first time.
 
@@ -292,20 +298,21 @@ class SitePlanner:
         Args:
             grid: The inflated occupancy grid.
             sites: Site name -> ``(x, y)``.
-            lookahead: See :class:`SitePlanner`.
-            require_connected: See :class:`SitePlanner`.
+            **options: ``lookahead`` and ``require_connected``, see :class:`SitePlanner`.
 
         Returns:
             The shared planner (treat it as read-only).
 
         """
+        lookahead = float(options.get("lookahead", 1.0))
+        require_connected = bool(options.get("require_connected", True))
         key = (
             grid.geometry,
             grid.resolution,
             grid.robot_radius,
             tuple((name, tuple(float(v) for v in pos)) for name, pos in sites.items()),
-            float(lookahead),
-            bool(require_connected),
+            lookahead,
+            require_connected,
         )
         planner = cls._CACHE.get(key)
         if planner is None:
