@@ -8,8 +8,9 @@ side by side on the batched core (one env per episode) for each condition:
 * ``no-fatigue`` — every fatigue factor disabled (paper 3.2, Figure 4);
 * ``robot-failure`` — robot 0 fails (``WarehouseCore.disable_robots``; its controller falls
   silent on the channel) at the first step after half time at which it is driving between sites
-  (a ``go_to_*`` submission): a robot failing inside the only dock's pick point would block every
-  delivery, which no reassignment can repair, and that is not what the claim is about.
+  (a submission of the baseline config's ``roles.navigation``): a robot failing inside the only
+  dock's pick point would block every delivery, which no reassignment can repair, and that is
+  not what the claim is about.
 
 Per condition it reports mean ± std over the episodes of: deliveries per simulated hour, the
 deliveries in each quarter of the episode (steady delivery means every quarter has some),

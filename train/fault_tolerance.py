@@ -12,9 +12,9 @@ drawn from one batch generator seeded with ``--seed``) for each fault condition:
   ``loss_probability`` set to 0.3 instead of the configured value);
 * ``all`` -- both of the above, and robot 0 fails (``WarehouseCore.disable_robots`` and the
   controller's ``disable_robots``: it stops where it is and falls silent on the channel) at the
-  first step at or after half time at which it is driving between sites (a ``go_to_*``
-  submission). As in ``hhamr claims``: a robot failing inside the only dock's pick point would
-  block every delivery, which is not what this measures.
+  first step at or after half time at which it is driving between sites (a submission of the
+  baseline config's ``roles.navigation``). As in ``hhamr claims``: a robot failing inside the
+  only dock's pick point would block every delivery, which is not what this measures.
 
 and for each controller variant:
 
