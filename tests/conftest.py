@@ -8,12 +8,17 @@
   reproduction blob printed on failure. ``HYPOTHESIS_PROFILE=<name>`` picks another
   registered profile.
 - **Fixtures** that several test modules repeat: ``runs``, one tiny run folder per learned
-  entry point (trained once per session, read only by the tests).
+  entry point (trained once per session, read only by the tests); ``modules_imported_by``,
+  what a piece of code imports in a fresh interpreter (for the import-layering tests).
 """
 
 from __future__ import annotations
 
+import ast
 import os
+import subprocess
+import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -35,3 +40,18 @@ def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
 
     out = tmp_path_factory.mktemp("runs")
     return {kind: train(kind, cfg, out=out).folder for kind, cfg in KINDS.items()}
+
+
+@pytest.fixture
+def modules_imported_by() -> Callable[[str], set[str]]:
+    """Return a function that runs Python ``code`` in a fresh interpreter and returns the names
+    in its ``sys.modules`` afterwards."""
+
+    def run(code: str) -> set[str]:
+        script = f"{code}\nimport sys\nprint(sorted(sys.modules))\n"
+        out = subprocess.run(
+            [sys.executable, "-c", script], capture_output=True, text=True, check=True
+        )
+        return set(ast.literal_eval(out.stdout.strip().splitlines()[-1]))
+
+    return run

@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -109,15 +108,12 @@ def test_deep_nesting_is_a_clean_error() -> None:
         loads_yaml("[" * 100_000 + "]" * 100_000, "deep.yaml")
 
 
-def test_importing_the_loader_stays_light() -> None:
+def test_importing_the_loader_stays_light(modules_imported_by: Callable[[str], set[str]]) -> None:
     # hhamr_env imports it: it must not pull in numpy, pydantic or the architecture
-    code = (
-        "import sys, hhamr_arch.yamlio; "
-        "heavy = [m for m in ('numpy', 'pydantic', 'hhamr_arch.config', 'hhamr_arch.behaviour') "
-        "if m in sys.modules]; print(heavy)"
-    )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "[]"
+    loaded = modules_imported_by("import hhamr_arch.yamlio")
+    assert "hhamr_arch.yamlio" in loaded
+    heavy = {"numpy", "pydantic", "hhamr_arch.config", "hhamr_arch.behaviour"} & loaded
+    assert not heavy, f"importing hhamr_arch.yamlio imported {sorted(heavy)}"
 
 
 def test_shipped_files_read_exactly_as_with_yaml_safe_load() -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -46,18 +47,12 @@ def test_syntax_error_and_empty_scenario(tmp_path: Path) -> None:
         hhamr_env.load_scenario(p)
 
 
-def test_hhamr_env_takes_only_the_yaml_loader_from_hhamr_arch() -> None:
-    import ast
-    import subprocess
-    import sys
-
-    code = (
-        "import sys, hhamr_env\n"
-        "hhamr_env.load_scenario('tiny'); hhamr_env.parallel_env('tiny').reset(seed=0)\n"
-        "print(sorted(m for m in sys.modules if m.startswith('hhamr_arch')))\n"
-    )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    loaded = set(ast.literal_eval(out.stdout.strip()))
+def test_hhamr_env_takes_only_the_yaml_loader_from_hhamr_arch(
+    modules_imported_by: Callable[[str], set[str]],
+) -> None:
+    code = "import hhamr_env; hhamr_env.load_scenario('tiny')\n"
+    code += "hhamr_env.parallel_env('tiny').reset(seed=0)"
+    loaded = {m for m in modules_imported_by(code) if m.startswith("hhamr_arch")}
     # the loader, its errors and the simulator-free utilities; no architecture module
     allowed = {"hhamr_arch", "hhamr_arch.errors", "hhamr_arch.yamlio"}
     extra = {m for m in loaded - allowed if not m.startswith("hhamr_arch.util")}

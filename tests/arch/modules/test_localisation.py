@@ -84,15 +84,24 @@ def test_compose_odometry_by_hand():
     np.testing.assert_allclose(out, [0.5, 3.0, math.pi / 2 + 0.25], atol=1e-12)
 
 
-def test_odometry_noise_stds_by_hand():
-    noise = OdometryNoise(
-        forward_std_per_m=0.1,
-        lateral_std_per_m=0.05,
-        heading_std_per_m=0.02,
-        heading_std_per_rad=0.5,
-        translation_std_floor=0.001,
-        heading_std_floor=0.002,
+def odometry_noise(
+    per_m: tuple[float, float, float],
+    per_rad: float = 0.0,
+    floors: tuple[float, float] = (0.0, 0.0),
+) -> OdometryNoise:
+    """Noise of ``(forward, lateral, heading)`` std per metre, heading std per radian, floors."""
+    return OdometryNoise(
+        forward_std_per_m=per_m[0],
+        lateral_std_per_m=per_m[1],
+        heading_std_per_m=per_m[2],
+        heading_std_per_rad=per_rad,
+        translation_std_floor=floors[0],
+        heading_std_floor=floors[1],
     )
+
+
+def test_odometry_noise_stds_by_hand():
+    noise = odometry_noise((0.1, 0.05, 0.02), 0.5, (0.001, 0.002))
     # d = hypot(0.3, 0.4) = 0.5; forward 0.001 + 0.05; lateral 0.001 + 0.025;
     # heading 0.002 + 0.02 * 0.5 + 0.5 * 0.2 = 0.112
     np.testing.assert_allclose(noise.stds([0.3, 0.4, -0.2]), [0.051, 0.026, 0.112])
@@ -138,14 +147,7 @@ def test_ekf_single_predict_by_hand():
     # F P Fᵀ: xx 0.04 + a² 0.01 = 0.05, xt = a 0.01 = -0.01, yy 0.04, tt 0.01.
     # Noise stds: forward 0.1, lateral 0.05, heading 0.02 (0.02 rad/m * 1 m); floors 0.
     # Rotated by pi/2: G Q Gᵀ adds xx += lateral² = 0.0025, yy += forward² = 0.01, tt += 0.0004.
-    noise = OdometryNoise(
-        forward_std_per_m=0.1,
-        lateral_std_per_m=0.05,
-        heading_std_per_m=0.02,
-        heading_std_per_rad=0.0,
-        translation_std_floor=0.0,
-        heading_std_floor=0.0,
-    )
+    noise = odometry_noise((0.1, 0.05, 0.02))
     ekf = EKFLocaliser(LANDMARKS, EKFConfig(odometry_noise=noise))
     ekf.reset(np.array([[[1.0, 2.0, math.pi / 2]]]), [0.2, 0.2, 0.1], np.random.default_rng(0))
     ekf.predict(np.array([[[1.0, 0.0, 0.0]]]))
