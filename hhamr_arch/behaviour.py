@@ -75,8 +75,9 @@ __all__ = [
 ]
 
 Percepts = Mapping[str, Any]
+ArrayT = TypeVar("ArrayT", bound=np.ndarray)
 
-_SEALED = ("tick", "active", "activated_at", "index", "rng", "_bind", "time_active")
+_SEALED = ("tick", "active", "activated_at", "index", "rng", "_bind", "_bound", "time_active")
 
 
 class BehaviourError(RuntimeError):
@@ -127,20 +128,21 @@ class Behaviour:
     Args:
         params: Parameters (a mapping validated against ``Params``, or a ``Params``
             instance); ``None`` for the defaults.
-        name: Instance name (the key under ``behaviours:`` in YAML); defaults to the
-            registered type name.
+        name: Instance name (the key under ``behaviours:`` in YAML; py_trees' convention:
+            ``name`` is the instance's); defaults to the registered type name.
 
     Raises:
         SpecError: If the parameters are invalid (issues located under ``params``).
 
     Attributes:
-        name: Registered type name (class attribute, set by :func:`register_behaviour`).
-        instance_name: Name of this instance in its behaviour system.
+        type_name: Registered type name (class attribute, set by
+            :func:`register_behaviour`; the ``type:`` of a behaviour entry in YAML).
+        name: Name of this instance in its behaviour system.
         params: The validated parameters (``None`` without a ``Params`` model).
 
     """
 
-    name: ClassVar[str] = ""
+    type_name: ClassVar[str] = ""
     variables: ClassVar[tuple[str, ...]] = ()
     requires: ClassVar[tuple[str, ...]] = ()
     Params: ClassVar[type[BaseModel] | None] = None
@@ -157,7 +159,7 @@ class Behaviour:
                 )
 
     def __init__(self, params: Mapping[str, Any] | BaseModel | None = None, *, name: str = ""):
-        self.instance_name = name or type(self).name or type(self).__name__
+        self.name: str = name or type(self).type_name or type(self).__name__
         self.params: Any = self._validate_params(params)
         self._index = -1
         self._active: BoolArray | None = None
@@ -177,7 +179,7 @@ class Behaviour:
                 raise SpecError(
                     Issue(
                         "params",
-                        f"behaviour '{cls.name or cls.__name__}' takes no parameters, got "
+                        f"behaviour '{cls.type_name or cls.__name__}' takes no parameters, got "
                         f"{sorted(dict(params))}",
                     )
                 )
@@ -281,9 +283,7 @@ class Behaviour:
             RuntimeError: If the behaviour is not part of a behaviour system yet.
 
         """
-        if self._active is None:
-            raise RuntimeError(f"behaviour '{self.instance_name}' is not bound to a system")
-        return self._active
+        return self._bound(self._active)
 
     @final
     @property
@@ -296,9 +296,14 @@ class Behaviour:
             RuntimeError: If the behaviour is not part of a behaviour system yet.
 
         """
-        if self._activated_at is None:
-            raise RuntimeError(f"behaviour '{self.instance_name}' is not bound to a system")
-        return self._activated_at
+        return self._bound(self._activated_at)
+
+    @final
+    def _bound(self, array: ArrayT | None) -> ArrayT:
+        """Return ``array``, a view the system bound; raise if the behaviour is not bound."""
+        if array is None:
+            raise RuntimeError(f"behaviour '{self.name}' is not bound to a system")
+        return array
 
     @final
     def time_active(self, time: float) -> FloatArray:
@@ -323,7 +328,7 @@ class Behaviour:
 
         """
         if self._rng is None:
-            raise RuntimeError(f"behaviour '{self.instance_name}' has not been reset yet")
+            raise RuntimeError(f"behaviour '{self.name}' has not been reset yet")
         return self._rng
 
     @final
@@ -388,19 +393,19 @@ class Behaviour:
                 contribution_out[row] = val
         except KeyError as err:
             raise BehaviourError(
-                f"behaviour '{self.instance_name}' ({type(self).__name__}): contributions() "
+                f"behaviour '{self.name}' ({type(self).__name__}): contributions() "
                 f"did not return declared variable {err}; it returned {sorted(contribs)}, "
                 f"declared variables are {list(self.variables)}"
             ) from None
         except TypeError:
             raise BehaviourError(
-                f"behaviour '{self.instance_name}' ({type(self).__name__}): contributions() "
+                f"behaviour '{self.name}' ({type(self).__name__}): contributions() "
                 f"must return a mapping variable -> array, got {type(contribs).__name__}"
             ) from None
         if len(contribs) != len(self._var_slots):
             extra = sorted(set(contribs) - set(self.variables))
             raise BehaviourError(
-                f"behaviour '{self.instance_name}' ({type(self).__name__}): contributions() "
+                f"behaviour '{self.name}' ({type(self).__name__}): contributions() "
                 f"returned undeclared variables {extra}; declared variables are "
                 f"{list(self.variables)} (add them to `variables`)"
             )
@@ -426,7 +431,7 @@ class Behaviour:
         if not ok:
             got = type(value).__name__ if dtype is None else f"dtype {dtype}"
             raise BehaviourError(
-                f"behaviour '{self.instance_name}' ({type(self).__name__}): {what} returned "
+                f"behaviour '{self.name}' ({type(self).__name__}): {what} returned "
                 f"{got}; expected real numbers (float, int or bool), an (n_envs, n_robots) "
                 "array or a scalar"
             )
@@ -434,12 +439,12 @@ class Behaviour:
     def _shape_error(self, what: str, value: Any, shape: tuple[int, int]) -> None:
         got = getattr(value, "shape", None)
         raise BehaviourError(
-            f"behaviour '{self.instance_name}' ({type(self).__name__}): {what} returned "
+            f"behaviour '{self.name}' ({type(self).__name__}): {what} returned "
             f"shape {got}, expected (n_envs, n_robots) = {shape} or a scalar"
         )
 
     def __repr__(self) -> str:
-        return f"{type(self).__name__}(name={self.instance_name!r}, params={self.params!r})"
+        return f"{type(self).__name__}(name={self.name!r}, params={self.params!r})"
 
 
 BEHAVIOURS: Registry[type[Behaviour]] = Registry("behaviour")
@@ -486,7 +491,7 @@ def register_behaviour(
         registry: Registry to add to (default :data:`BEHAVIOURS`).
 
     Returns:
-        A decorator that checks the class declarations, sets ``cls.name`` and registers it.
+        A decorator that checks the class declarations, sets ``cls.type_name`` and registers it.
 
     Raises:
         TypeError: If the class does not declare valid ``variables``/``requires``/``Params``
@@ -497,7 +502,7 @@ def register_behaviour(
 
     def deco(cls: BehaviourT) -> BehaviourT:
         _check_class(cls, name)
-        cls.name = name
+        cls.type_name = name
         reg.add(name, cls, replace=replace)
         return cls
 

@@ -32,6 +32,7 @@ candidates for that comparison.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -48,6 +49,8 @@ from hhamr_arch.util.models import StrictModel
 __all__ = [
     "COMPOSITION_FUNCTIONS",
     "CompositionFunction",
+    "FusionWorkspace",
+    "TableFusion",
     "clipped_weighted_sum",
     "composition_coefficients",
     "composition_table_fusion",
@@ -194,6 +197,9 @@ def composition_table_fusion(
     ``default``. **Tie rule:** equal top motivations are resolved in favour of the lowest
     behaviour index (the behaviour declared first).
 
+    This is the trailing-axis form of :class:`TableFusion`, the one implementation of
+    eq. (3) (the behaviour system runs the same code on its behaviour-major buffers).
+
     Args:
         motivation: Motivations, shape ``(..., B)``, non-negative.
         contribution: Contributions to one variable, broadcastable with ``motivation``.
@@ -214,8 +220,150 @@ def composition_table_fusion(
         1.0
 
     """
-    coef = composition_coefficients(motivation, table, eligible)
-    return weighted_mean(coef * np.asarray(motivation), contribution, participates, default=default)
+    m = np.asarray(motivation, dtype=np.float64)
+    tab = np.asarray(table, dtype=np.float64)
+    j = most_motivated(m, eligible)
+    w = _weights(m, participates)
+    c = np.asarray(contribution, dtype=np.float64)
+    lead = np.broadcast_shapes(w.shape[:-1], c.shape[:-1], tab.shape[:-2])
+    nb = w.shape[-1]
+    n = math.prod(lead)
+    # behaviour-major, one slot (table) per element: columns[i, k, j] = table_k[i, j]
+    columns = np.broadcast_to(tab, (*lead, nb, nb)).reshape(n, nb, nb).transpose(1, 0, 2)
+    w_bm = np.broadcast_to(w, (*lead, nb)).reshape(n, nb).T
+    # a behaviour that takes no part cannot leak a non-finite contribution into the sum
+    c_bm = np.where(w_bm > 0.0, np.broadcast_to(c, (*lead, nb)).reshape(n, nb).T, 0.0)
+    fusion = TableFusion(columns, np.ones((1, nb)), np.zeros(1), trivial=False)
+    work = fusion.workspace((n,))
+    out = np.empty((1, n))
+    fusion.fuse(
+        np.ascontiguousarray(w_bm),
+        c_bm[:, None, :],
+        np.arange(n),
+        np.broadcast_to(j, lead).reshape(n),
+        out,
+        work,
+    )
+    res = out[0].reshape(lead)
+    ok = work.ok[0].reshape(lead)
+    return res if ok.all() else np.where(ok, res, default)
+
+
+@dataclass(frozen=True)
+class FusionWorkspace:
+    """Buffers of :meth:`TableFusion.fuse` for one batch shape ``S`` (reused every tick).
+
+    Attributes:
+        wc: ``(B, V, *S)`` weighted contributions.
+        num: ``(V, *S)`` numerators.
+        den: ``(V, *S)`` denominators.
+        ok: ``(V, *S)`` where the denominator is positive.
+
+    """
+
+    wc: FloatArray
+    num: FloatArray
+    den: FloatArray
+    ok: NDArray[np.bool_]
+
+
+class TableFusion:
+    """Equation (3) (and eq. (1), its all-ones-table case) for behaviour-major arrays.
+
+    The one implementation of eq. (3): :func:`composition_table_fusion` calls it on
+    trailing-axis inputs, and :class:`hhamr_arch.individual.BehaviourSystem` on its
+    ``(B, n_envs, n_robots)`` buffers, with one table per submission ("slot") and every
+    actuator variable fused in one reduction. For robot ``k`` in slot ``g_k`` with most
+    motivated behaviour ``j_k``, the weight of behaviour ``i`` is
+    ``w_i = BM_i * columns[i, g_k, j_k]`` and variable ``v`` is
+    ``sum_i w_i BC_iv / sum_i w_i p_vi`` (``p``: participation), or ``default_v`` where that
+    denominator is not positive.
+
+    Our choice (speed, measured by ``hhamr bench arch``): the layout is behaviour-major so
+    that behaviours write contiguous rows and the gather of the coefficients is one fancy
+    index; the denominator of every variable is one matrix product with the participation.
+    Contributions of behaviours that do not take part must be 0 and every contribution
+    finite (the behaviour system guarantees both; :func:`composition_table_fusion` zeroes
+    them).
+
+    Args:
+        columns: ``(B, G, B)`` with ``columns[i, g, j] = table_g[i, j]`` (0 for behaviours
+            outside slot ``g``).
+        participation_t: ``(V, B)`` 1.0 where behaviour ``i`` contributes to variable ``v``.
+        default: ``(V,)`` output where no participating behaviour has positive weight.
+        trivial: Every table is all ones over its members (eq. 1): skip the coefficients
+            (the weights of behaviours outside a slot must then be 0 already).
+
+    """
+
+    def __init__(
+        self,
+        columns: ArrayLike,
+        participation_t: ArrayLike,
+        default: ArrayLike,
+        *,
+        trivial: bool,
+    ):
+        self.columns = np.asarray(columns, dtype=np.float64)
+        self.participation_t = np.asarray(participation_t, dtype=np.float64)
+        self.default = np.asarray(default, dtype=np.float64)
+        self.trivial = trivial
+
+    def workspace(self, shape: tuple[int, ...]) -> FusionWorkspace:
+        """Allocate the buffers of :meth:`fuse` for batch shape ``shape``.
+
+        Args:
+            shape: The batch shape ``S``, e.g. ``(n_envs, n_robots)``.
+
+        Returns:
+            The buffers.
+
+        """
+        nb, nv = self.columns.shape[0], self.participation_t.shape[0]
+        return FusionWorkspace(
+            wc=np.zeros((nb, nv, *shape)),
+            num=np.zeros((nv, *shape)),
+            den=np.zeros((nv, *shape)),
+            ok=np.zeros((nv, *shape), dtype=bool),
+        )
+
+    def fuse(
+        self,
+        motivation: FloatArray,
+        contribution: FloatArray,
+        slot: NDArray[np.integer[Any]],
+        most: NDArray[np.integer[Any]],
+        out: FloatArray,
+        work: FusionWorkspace,
+    ) -> FloatArray:
+        """Fuse every variable of every element of the batch (eq. 3).
+
+        Args:
+            motivation: ``(B, *S)`` motivations (effective: x fatigue x active).
+            contribution: ``(B, V, *S)`` contributions (0 where a behaviour takes no part).
+            slot: ``(*S)`` table (submission) of each element.
+            most: ``(*S)`` most motivated behaviour of each element (column ``j`` of eq. 3).
+            out: ``(V, *S)`` receives the fused values.
+            work: Buffers from :meth:`workspace` for this shape.
+
+        Returns:
+            ``out``.
+
+        """
+        nb = motivation.shape[0]
+        if self.trivial:
+            w = motivation
+        else:
+            coef = self.columns[:, slot, most]  # (B, *S)
+            w = np.multiply(motivation, coef, out=coef)
+        wc = np.multiply(w[:, None], contribution, out=work.wc)
+        num = np.add.reduce(wc, axis=0, out=work.num)
+        den = np.matmul(self.participation_t, w.reshape(nb, -1)).reshape(work.den.shape)
+        ok = np.greater(den, 0.0, out=work.ok)
+        np.divide(num, den, out=out, where=ok)
+        if np.count_nonzero(ok) != ok.size:
+            np.copyto(out, self.default.reshape(-1, *([1] * (out.ndim - 1))), where=~ok)
+        return out
 
 
 def winner_take_all(

@@ -27,6 +27,16 @@ changing a robot's mission restarts it at that mission's initial state. One call
 It returns the fused actuator variables ``{var: (n_envs, n_robots)}`` and a
 :class:`StepInfo` (active state path, fired transitions, motivations, fatigue, ...).
 
+**Structure and runtime.** What does not change while the system runs — names, indices,
+participation, each submission's behaviours, fatigue parameters and composition table, the
+state machine's node maps, the percept requirements — is validated and compiled once by
+:func:`hhamr_arch.structure.compile_structure` into :attr:`BehaviourSystem.structure`, a
+read-only :class:`~hhamr_arch.structure.SystemStructure` without batch shape. The
+``BehaviourSystem`` is the runtime around it: the buffers, the fatigue clocks, the state
+machine's per-robot state, the tick and migration. Step 7 for ``weighted_mean`` and
+``composition_table`` submissions is :class:`hhamr_arch.fusion.TableFusion`, the same code as
+:func:`hhamr_arch.fusion.composition_table_fusion`.
+
 **Failing behaviours.** A hook of a behaviour that raises is an error naming the behaviour
 and the hook (:class:`~hhamr_arch.behaviour.BehaviourError`; a missing percept is a
 ``KeyError`` naming it), except for a behaviour installed by migration
@@ -57,27 +67,24 @@ import math
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, fields
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from hhamr_arch.behaviour import Behaviour, BehaviourError, TickContext
 from hhamr_arch.conditions import Condition
-from hhamr_arch.errors import Issue, SpecError
-from hhamr_arch.fatigue import NO_FATIGUE, FatigueClock
+from hhamr_arch.fatigue import FatigueClock
 from hhamr_arch.fusion import COMPOSITION_FUNCTIONS
-from hhamr_arch.hfsm import HierarchicalStateMachine, MachineSpec, StateSpec
+from hhamr_arch.hfsm import HierarchicalStateMachine
 from hhamr_arch.migration import MigrationRollback, MigrationRollbackWarning
-from hhamr_arch.mission import Mission, build_machine_specs
+from hhamr_arch.mission import Mission
 from hhamr_arch.registry import Registry
+from hhamr_arch.structure import SystemStructure, compile_structure
 from hhamr_arch.submission import AccomplishmentContext, Submission
 from hhamr_arch.util.arrays import BoolArray, FloatArray, IntArray
 
 __all__ = ["BehaviourSystem", "IndividualLayer", "StepInfo", "TickResult"]
-
-
-_FAST_KINDS = ("weighted_mean", "composition_table")
 
 
 @dataclass
@@ -196,13 +203,27 @@ def _hook_failure(b: Behaviour, exc: BaseException, percepts: Mapping[str, Any])
         key = exc.args[0] if exc.args else None
         if isinstance(key, str) and key not in percepts:
             return KeyError(
-                f"behaviour '{b.instance_name}' ({type(b).__name__}) needs percept "
+                f"behaviour '{b.name}' ({type(b).__name__}) needs percept "
                 f"'{key}', which is missing; percepts given are {sorted(percepts)}"
             )
     return BehaviourError(
-        f"behaviour '{b.instance_name}' ({type(b).__name__}): {_failed_hook(b, exc)} raised "
+        f"behaviour '{b.name}' ({type(b).__name__}): {_failed_hook(b, exc)} raised "
         f"{type(exc).__name__}: {exc}"
     )
+
+
+def _raise_hook_failure(
+    b: Behaviour, exc: Exception, percepts: Mapping[str, Any], *, tick: bool = True
+) -> NoReturn:
+    """Raise the error naming the behaviour for ``exc``, raised by one of ``b``'s hooks.
+
+    A missing percept in a tick (``tick``) is a ``KeyError`` naming it, not chained to the
+    hook's own; any other failure is chained to what the hook raised.
+    """
+    err = _hook_failure(b, exc, percepts)
+    if err is exc:
+        raise exc
+    raise err from (None if tick and isinstance(err, KeyError) else exc)
 
 
 def _ro(a: NDArray[Any]) -> NDArray[Any]:
@@ -218,7 +239,7 @@ class BehaviourSystem:
     :mod:`hhamr_arch.config`); see the module docstring for what a tick does.
 
     Args:
-        behaviours: Behaviour instances (their ``instance_name`` must be unique); their
+        behaviours: Behaviour instances (their ``name`` must be unique); their
             order is the global behaviour index.
         submissions: Submissions referring to the behaviours by instance name.
         missions: Missions referring to the submissions (and to each other for nesting).
@@ -284,92 +305,49 @@ class BehaviourSystem:
         self.shape: tuple[int, int] = (self.n_envs, self.n_robots)
         self.check_values = check_values
         self.skip_idle_behaviours = False
-        issues: list[Issue] = []
-
-        # ---- behaviours and variables
+        self.structure: SystemStructure = compile_structure(
+            behaviours,
+            submissions,
+            missions,
+            variables=variables,
+            initial_mission=initial_mission,
+            conditions=conditions,
+        )
+        st = self.structure
         self.behaviours: tuple[Behaviour, ...] = tuple(behaviours)
-        self.behaviour_names: tuple[str, ...] = tuple(b.instance_name for b in self.behaviours)
-        self.behaviour_index = {n: i for i, n in enumerate(self.behaviour_names)}
-        for i, b in enumerate(self.behaviours):
-            if not isinstance(b, Behaviour):
-                issues.append(Issue(f"behaviours[{i}]", f"not a Behaviour: {b!r}"))
-            elif self.behaviour_index[b.instance_name] != i:
-                issues.append(Issue(f"behaviours.{b.instance_name}", "duplicate behaviour name"))
-        if not self.behaviours:
-            issues.append(Issue("behaviours", "a behaviour system needs at least one behaviour"))
-        if variables is None:
-            var_names: list[str] = []
-            for b in self.behaviours:
-                var_names += [v for v in b.variables if v not in var_names]
-            defaults = dict.fromkeys(var_names, 0.0)
-        elif isinstance(variables, Mapping):
-            defaults = {str(k): float(v) for k, v in variables.items()}
-        else:
-            defaults = dict.fromkeys(variables, 0.0)
-        self.variable_defaults: dict[str, float] = defaults
-        self.variable_names: tuple[str, ...] = tuple(defaults)
-        self.variable_index = {v: i for i, v in enumerate(self.variable_names)}
-        for b in self.behaviours:
-            for v in b.variables:
-                if v not in self.variable_index:
-                    issues.append(
-                        Issue(
-                            f"behaviours.{b.instance_name}",
-                            f"contributes to variable '{v}', which is not an actuator "
-                            f"variable of this controller; variables are "
-                            f"{list(self.variable_names)}",
-                        )
-                    )
-
-        # ---- submissions
-        self.submissions: tuple[Submission, ...] = tuple(submissions)
-        self.submission_names = tuple(s.name for s in self.submissions)
-        self.submission_index = {n: i for i, n in enumerate(self.submission_names)}
-        for i, s in enumerate(self.submissions):
-            if self.submission_index[s.name] != i:
-                issues.append(Issue(f"submissions.{s.name}", "duplicate submission name"))
-            for k, bn in enumerate(s.behaviours):
-                if bn not in self.behaviour_index:
-                    issues.append(
-                        Issue(
-                            f"submissions.{s.name}.behaviours[{k}]",
-                            f"unknown behaviour '{bn}'; behaviours are "
-                            f"{list(self.behaviour_names)}",
-                        )
-                    )
-
-        # ---- missions
-        self.missions: tuple[Mission, ...] = tuple(missions)
-        self.mission_names = tuple(m.name for m in self.missions)
-        self.mission_id = {n: i for i, n in enumerate(self.mission_names)}
-        if not self.missions:
-            issues.append(Issue("missions", "a behaviour system needs at least one mission"))
-        for i, m in enumerate(self.missions):
-            if self.mission_id[m.name] != i:
-                issues.append(Issue(f"missions.{m.name}", "duplicate mission name"))
-        if initial_mission is not None and initial_mission not in self.mission_id:
-            issues.append(
-                Issue(
-                    "initial_mission",
-                    f"unknown mission '{initial_mission}'; missions are {list(self.mission_names)}",
-                )
-            )
-        if issues:
-            raise SpecError(issues)
-        specs = build_machine_specs(
-            {m.name: m for m in self.missions}, list(self.submission_names), conditions
-        )
-        init = initial_mission or self.mission_names[0]
-        root = MachineSpec(
-            name="",
-            states=tuple(StateSpec(n, machine=specs[n]) for n in self.mission_names),
-            initial=init,
-            external_entry=True,
-        )
-        self.machine = HierarchicalStateMachine(root, self.shape, conditions=conditions)
-        self.initial_mission = self.mission_id[init]
-        self._compile_tables()
-        self._compile_requirements()
+        self.behaviour_names = st.behaviour_names
+        self.behaviour_index = st.behaviour_index
+        self.variable_defaults = st.variable_defaults
+        self.variable_names = st.variable_names
+        self.variable_index = st.variable_index
+        self.submissions = st.submissions
+        self.submission_names = st.submission_names
+        self.submission_index = st.submission_index
+        self.missions = st.missions
+        self.mission_names = st.mission_names
+        self.mission_id = st.mission_id
+        self.initial_mission = st.initial_mission
+        self.n_behaviours, self.n_variables = st.n_behaviours, st.n_variables
+        self.n_submissions = st.n_submissions
+        self.participation: BoolArray = st.participation
+        self.submission_behaviours: BoolArray = st.submission_behaviours
+        self.machine = HierarchicalStateMachine(st.root, self.shape, conditions=conditions)
+        # hot-path tables, bound once (read-only arrays of the structure)
+        self._sub_active_t = st.sub_active_t
+        self._sub_fatigue = st.sub_fatigue
+        self._sub_fatigue_table = st.sub_fatigue_table
+        self._leaf_sub = st.leaf_sub
+        self._node_mission = st.node_mission
+        self._mission_node = st.mission_node
+        self._sub_kind = st.sub_kind
+        self._kinds = st.kinds
+        self._table = st.table_fusion
+        self._defaults = st.defaults
+        self._acc_fns = st.acc_fns
+        self._acc_const = st.acc_const
+        self._on_activate = [
+            type(b).on_activate is not Behaviour.on_activate for b in self.behaviours
+        ]
         self._allocate()
         self._rng: np.random.Generator | None = None
         self._trace: Any = None
@@ -381,101 +359,18 @@ class BehaviourSystem:
         self._resets = 0
         self.reset(0)
 
-    # ------------------------------------------------------------------ compilation
+    # ------------------------------------------------------------------ structure
 
-    def _compile_tables(self) -> None:
-        nb, nv, ng = len(self.behaviours), len(self.variable_names), len(self.submissions)
-        self.n_behaviours, self.n_variables, self.n_submissions = nb, nv, ng
-        part = np.zeros((nb, nv), dtype=bool)
-        for i, b in enumerate(self.behaviours):
-            for v in b.variables:
-                part[i, self.variable_index[v]] = True
-        self.participation: BoolArray = part
-        self._part_t = part.T.astype(np.float64)  # (V, B)
-        self._defaults = np.array([self.variable_defaults[v] for v in self.variable_names])
-        sub_active = np.zeros((ng, nb), dtype=bool)
-        fat = np.empty((4, nb, ng), dtype=np.float64)
-        fat[:] = NO_FATIGUE.as_array()[:, None, None]
-        cols = np.zeros((nb, ng, nb), dtype=np.float64)  # cols[i, g, j] = table_g[i, j]
-        kinds: list[tuple[str, tuple[tuple[str, Any], ...]]] = []
-        sub_kind = np.zeros(ng, dtype=np.int64)
-        self._nontrivial_table = False
-        for g, s in enumerate(self.submissions):
-            idx = [self.behaviour_index[b] for b in s.behaviours]
-            sub_active[g, idx] = True
-            for bn in s.behaviours:
-                fat[:, self.behaviour_index[bn], g] = s.fatigue_of(bn).as_array()
-            tab = s.table_array if s.uses_table else np.ones((len(idx), len(idx)))
-            if s.uses_table and not np.all(tab == 1.0):
-                self._nontrivial_table = True
-            cols[np.ix_(idx, [g], idx)] = tab[:, None, :]
-            if s.composition in _FAST_KINDS:
-                key: tuple[str, tuple[tuple[str, Any], ...]] = ("table", ())
-            else:
-                params = tuple(sorted(s.composition_model.model_dump().items()))
-                key = (s.composition, params)
-            if key not in kinds:
-                kinds.append(key)
-            sub_kind[g] = kinds.index(key)
-        self._sub_active_t = np.ascontiguousarray(sub_active.T)  # (B, G)
-        self.submission_behaviours: BoolArray = sub_active
-        self._sub_fatigue = fat
-        self._sub_fatigue_table = FatigueClock.derived_table(fat)  # (7, B, G)
-        self._cols = cols
-        self._kinds = kinds
-        self._sub_kind = sub_kind
-        n = self.machine.n_nodes
-        leaf_sub = np.full(n, -1, dtype=np.int64)
-        for node in range(n):
-            payload = self.machine.node_payload[node]
-            if self.machine.node_is_leaf[node]:
-                leaf_sub[node] = self.submission_index[payload]
-        self._leaf_sub = leaf_sub
-        node_mission = np.full(n + 1, -1, dtype=np.int64)
-        self._mission_node = np.zeros(len(self.missions), dtype=np.int64)
-        for mi, name in enumerate(self.mission_names):
-            top = self.machine.node_index(name)
-            self._mission_node[mi] = top
-        for node in range(n):
-            top = self.machine.ancestors(node)[0]
-            node_mission[node] = self.mission_id[self.machine.node_names[top]]
-        self._node_mission = node_mission
-        self._acc_fns = [s.accomplishment_fn for s in self.submissions]
-        self._acc_const = [
-            fn is not None and fn.name == "constant" and float(fn.params.level) == 0.0  # type: ignore[union-attr]
-            for fn in self._acc_fns
-        ]
-        self._on_activate = [
-            type(b).on_activate is not Behaviour.on_activate for b in self.behaviours
-        ]
+    @property
+    def percept_names(self) -> tuple[str, ...]:
+        """Every percept the system reads (union of the missions' global requirements)."""
+        return self.structure.requirements.percept_names
 
-    def _compile_requirements(self) -> None:
-        breq = [b.requirements() for b in self.behaviours]
-        sreq = []
-        for s in self.submissions:
-            r: set[str] = set(s.accomplishment_requirements)
-            for b in s.behaviours:
-                r |= breq[self.behaviour_index[b]]
-            sreq.append(frozenset(r))
-        self._submission_requirements = tuple(sreq)
-        m = self.machine
-        glob: dict[str, set[str]] = {n: set() for n in self.mission_names}
-        for node in range(m.n_nodes):
-            mission = self.mission_names[self._node_mission[node]]
-            if m.node_is_leaf[node]:
-                glob[mission] |= sreq[self._leaf_sub[node]]
-        for t in m.transitions:
-            glob[self.mission_names[self._node_mission[t.source]]] |= t.requirements
-        self._global_requirements = {k: frozenset(v) for k, v in glob.items()}
-        names = sorted(set().union(*self._global_requirements.values()))
-        self.percept_names: tuple[str, ...] = tuple(names)
-        pidx = {p: i for i, p in enumerate(names)}
-        mask = np.zeros((m.n_nodes, len(names)), dtype=bool)
-        for node in range(m.n_nodes):
-            if m.node_is_leaf[node]:
-                req = sreq[self._leaf_sub[node]] | m.requirements_of_node(node)
-                mask[node, [pidx[p] for p in req]] = True
-        self._leaf_requirements = mask
+    def _recompile_requirements(self) -> None:
+        """Derive the requirements again from the behaviours (after a migration)."""
+        self.structure = self.structure.with_requirements(
+            [b.requirements() for b in self.behaviours]
+        )
 
     def _allocate(self) -> None:
         nb, nv = self.n_behaviours, self.n_variables
@@ -490,10 +385,7 @@ class BehaviourSystem:
         self._acc_flags = np.zeros((nb, e, r), dtype=bool)
         self._active = np.zeros((nb, e, r), dtype=bool)
         self._out = np.zeros((nv, e, r))
-        self._wc = np.zeros((nb, nv, e, r))
-        self._num = np.zeros((nv, e, r))
-        self._den = np.zeros((nv, e, r))
-        self._ok = np.zeros((nv, e, r), dtype=bool)
+        self._work = self._table.workspace((e, r))
         self._acc = np.zeros((e, r))
         self._jmax = np.zeros((e, r), dtype=np.int64)
         self.sub = np.zeros((e, r), dtype=np.int64)
@@ -566,7 +458,7 @@ class BehaviourSystem:
             missions) and every transition of the mission.
 
         """
-        return self._global_requirements[self.mission_names[self.mission_index(mission)]]
+        return self.structure.requirements.mission[self.mission_names[self.mission_index(mission)]]
 
     def submission_requirements(self, submission: str) -> frozenset[str]:
         """Return the percepts read by a submission's behaviours and accomplishment function.
@@ -578,7 +470,7 @@ class BehaviourSystem:
             Percept names.
 
         """
-        return self._submission_requirements[self.submission_index[submission]]
+        return self.structure.requirements.submission[self.submission_index[submission]]
 
     def actual_requirements_mask(self) -> BoolArray:
         """Return every robot's actual requirements (paper 3.4) as a mask over percepts.
@@ -589,7 +481,7 @@ class BehaviourSystem:
             active path.
 
         """
-        return self._leaf_requirements[self.machine.leaf]
+        return self.structure.requirements.leaf_mask[self.machine.leaf]
 
     def actual_requirements(self, env: int, robot: int) -> frozenset[str]:
         """Return one robot's actual requirements (paper 3.4).
@@ -602,7 +494,7 @@ class BehaviourSystem:
             Percept names.
 
         """
-        row = self._leaf_requirements[self.machine.leaf[env, robot]]
+        row = self.structure.requirements.leaf_mask[self.machine.leaf[env, robot]]
         return frozenset(p for p, on in zip(self.percept_names, row, strict=True) if on)
 
     def active_state_path(self, env: int, robot: int) -> list[str]:
@@ -752,10 +644,7 @@ class BehaviourSystem:
                         b.on_activate(new[i], ctx)
                     except Exception as exc:
                         if i not in self._previous:
-                            err = _hook_failure(b, exc, {})
-                            if err is exc:
-                                raise
-                            raise err from exc
+                            _raise_hook_failure(b, exc, {}, tick=False)
                         # the rollback calls the restored one's on_activate for these robots
                         self._roll_back(i, "on_activate()", f"{type(exc).__name__}: {exc}", ctx)
 
@@ -912,10 +801,7 @@ class BehaviourSystem:
             try:
                 b.tick(percepts, ctx, m_row, c_rows, a_row)
             except Exception as exc:
-                err = _hook_failure(b, exc, percepts)
-                if err is exc:
-                    raise
-                raise err from (None if isinstance(err, KeyError) else exc)
+                _raise_hook_failure(b, exc, percepts)
         if self.check_values:
             self._check(m_raw, contrib)
 
@@ -944,7 +830,7 @@ class BehaviourSystem:
                 row = m_raw[i]
                 if not (row.min() >= 0.0 and row.max() <= 1.0):
                     raise ValueError(
-                        f"behaviour '{b.instance_name}' ({type(b).__name__}): motivation() "
+                        f"behaviour '{b.name}' ({type(b).__name__}): motivation() "
                         f"returned values outside [0, 1] (min {row.min()}, max {row.max()}); "
                         "motivations must be in [0, 1]"
                     )
@@ -952,7 +838,7 @@ class BehaviourSystem:
             for i, b in enumerate(self.behaviours):
                 if not np.isfinite(contrib[i]).all():
                     raise ValueError(
-                        f"behaviour '{b.instance_name}' ({type(b).__name__}): contributions() "
+                        f"behaviour '{b.name}' ({type(b).__name__}): contributions() "
                         "returned non-finite values; contributions must be finite for every "
                         "robot (use 0 where undefined)"
                     )
@@ -1000,20 +886,8 @@ class BehaviourSystem:
 
     def _fuse_kind(self, k: int, m_eff: FloatArray, contrib: FloatArray, out: FloatArray) -> None:
         name, params = self._kinds[k]
-        nb = self.n_behaviours
-        if name == "table":
-            if self._nontrivial_table:
-                coef = self._cols[:, self.sub, self._jmax]  # (B, E, R)
-                w = np.multiply(m_eff, coef, out=coef)
-            else:
-                w = m_eff
-            wc = np.multiply(w[:, None], contrib, out=self._wc)
-            num = np.add.reduce(wc, axis=0, out=self._num)
-            den = np.matmul(self._part_t, w.reshape(nb, -1)).reshape(self._den.shape)
-            ok = np.greater(den, 0.0, out=self._ok)
-            np.divide(num, den, out=out, where=ok)
-            if np.count_nonzero(ok) != ok.size:
-                np.copyto(out, self._defaults[:, None, None], where=~ok)
+        if name == "table":  # eq. (3), eq. (1) as its all-ones case: hhamr_arch.fusion
+            self._table.fuse(m_eff, contrib, self.sub, self._jmax, out, self._work)
             return
         fn = COMPOSITION_FUNCTIONS.get(name)
         m = np.moveaxis(m_eff, 0, -1)[..., None, :]  # (E, R, 1, B)
@@ -1091,7 +965,7 @@ class BehaviourSystem:
             )
         rng = old._rng
         rng_state = copy.deepcopy(rng.bit_generator.state) if rng is not None else None
-        behaviour.instance_name = name
+        behaviour.name = name
         behaviour._strict = True
         self._acc_flags[i] = False
         self._contrib[i] = 0.0
@@ -1130,7 +1004,7 @@ class BehaviourSystem:
             stack.pop()
             if not stack:
                 del self._previous[i]
-            self._event("migration_undone", old.instance_name, {"behaviour": old.instance_name})
+            self._event("migration_undone", old.name, {"behaviour": old.name})
 
     def _event(self, kind: str, behaviour: str, detail: Mapping[str, Any]) -> None:
         on_event = getattr(self._trace, "on_event", None)
@@ -1189,10 +1063,7 @@ class BehaviourSystem:
         try:
             b.tick(percepts, ctx, m_row, c_rows, a_row)
         except Exception as exc:
-            err = _hook_failure(b, exc, percepts)
-            if err is exc:
-                raise
-            raise err from (None if isinstance(err, KeyError) else exc)
+            _raise_hook_failure(b, exc, percepts)
 
     def _roll_back(self, i: int, hook: str, error: str, ctx: TickContext) -> Behaviour:
         """Put back the implementation migrated behaviour ``i`` replaced; record the event."""
@@ -1202,7 +1073,7 @@ class BehaviourSystem:
             del self._previous[i]
         failed = self.behaviours[i]
         old = prev.behaviour
-        old.instance_name = failed.instance_name
+        old.name = failed.name
         old._bind(i, self._active[i], self.clock.activated_at[i], self.variable_index)
         bs = list(self.behaviours)
         bs[i] = old
@@ -1212,7 +1083,7 @@ class BehaviourSystem:
         self._contrib[i] = 0.0
         self._m_raw[i] = 0.0
         event = MigrationRollback(
-            behaviour=old.instance_name,
+            behaviour=old.name,
             failed_class=_class_text(type(failed)),
             restored_class=_class_text(type(old)),
             target=prev.target,

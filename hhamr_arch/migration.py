@@ -293,7 +293,7 @@ def load_behaviour_class(target: Target, *, reload: bool = False) -> type[Behavi
             f"it is a {what}, not a subclass of hhamr_arch.behaviour.Behaviour", target=text
         )
     try:
-        _check_class(obj, obj.name or obj.__name__)
+        _check_class(obj, obj.type_name or obj.__name__)
     except TypeError as exc:
         raise MigrationError(str(exc), target=text) from None
     return obj
@@ -529,7 +529,7 @@ def _swap(system: BehaviourSystem, name: str, new: Behaviour, record: MigrationR
     on_activate = system._on_activate[i]
     rng = old._rng
     rng_state = copy.deepcopy(rng.bit_generator.state) if rng is not None else None
-    old_name = old.instance_name
+    old_name = old.name
     stage = "replace_behaviour() (setup() / on_activate() of the new behaviour)"
     try:
         system.replace_behaviour(name, new, target=record.target)
@@ -538,19 +538,19 @@ def _swap(system: BehaviourSystem, name: str, new: Behaviour, record: MigrationR
             setter(state)
             record.state_handed_over = True
         stage = "recomputing the requirements (requirements() of the new behaviour)"
-        system._compile_requirements()
+        system._recompile_requirements()
     except Exception as exc:
         behaviours = list(system.behaviours)
         behaviours[i] = old
         system.behaviours = tuple(behaviours)
-        old.instance_name = old_name
+        old.name = old_name
         system._acc_flags[i] = flags
         system._contrib[i] = contrib
         system._on_activate[i] = on_activate
         if rng is not None and rng_state is not None:
             rng.bit_generator.state = rng_state
         system._forget_replacement(i, old)
-        system._compile_requirements()
+        system._recompile_requirements()
         raise MigrationError(
             f"{stage} raised {type(exc).__name__}: {exc}; the old behaviour was restored",
             behaviour=name,

@@ -434,7 +434,9 @@ class Trace:
             "format_version": np.int64(FORMAT_VERSION),
             "robots": robots,
             "behaviour_names": np.asarray(system.behaviour_names, dtype=np.str_),
-            "behaviour_types": np.asarray([type(b).name for b in system.behaviours], dtype=np.str_),
+            "behaviour_types": np.asarray(
+                [type(b).type_name for b in system.behaviours], dtype=np.str_
+            ),
             "variable_names": np.asarray(system.variable_names, dtype=np.str_),
             "submission_names": np.asarray(system.submission_names, dtype=np.str_),
             "submission_behaviours": system.submission_behaviours.copy(),

@@ -8,11 +8,15 @@ allowed.
 
 from __future__ import annotations
 
+from typing import Any, TypeVar
+
 from pydantic import BaseModel, ValidationError
 
 from hhamr_arch.errors import Issue, SpecError, issues_from_validation_error
 
-__all__ = ["CoordinationConfigError", "validation_issues"]
+__all__ = ["CoordinationConfigError", "validate_section", "validation_issues"]
+
+ModelT = TypeVar("ModelT", bound=BaseModel)
 
 
 class CoordinationConfigError(SpecError):
@@ -37,3 +41,27 @@ def validation_issues(
 
     """
     return issues_from_validation_error(exc, prefix, model=model)
+
+
+def validate_section(model: type[ModelT], data: Any, *, source: str, prefix: str = "") -> ModelT:
+    """Validate a parsed YAML section against its model.
+
+    Args:
+        model: The section's pydantic model.
+        data: The parsed section.
+        source: File name for error messages.
+        prefix: YAML path of the section.
+
+    Returns:
+        The validated model.
+
+    Raises:
+        CoordinationConfigError: Naming the file and each invalid field.
+
+    """
+    try:
+        return model.model_validate(data)
+    except ValidationError as exc:
+        raise CoordinationConfigError(
+            validation_issues(exc, model, prefix), source=source
+        ) from None

@@ -41,10 +41,10 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
-from pydantic import ConfigDict, Field, ValidationError
+from pydantic import ConfigDict, Field
 
 from hhamr_arch.conditions import Condition, ConditionContext, register_condition
-from hhamr_arch.coordination.errors import CoordinationConfigError, validation_issues
+from hhamr_arch.coordination.errors import CoordinationConfigError, validate_section
 from hhamr_arch.errors import Issue, SpecError
 from hhamr_arch.hfsm import HierarchicalStateMachine, MachineSpec, StateSpec, TransitionSpec
 from hhamr_arch.registry import Registry
@@ -288,12 +288,7 @@ class Plan:
             CoordinationConfigError: Naming the file and each invalid field.
 
         """
-        try:
-            spec = PlanSpec.model_validate(data)
-        except ValidationError as exc:
-            raise CoordinationConfigError(
-                validation_issues(exc, PlanSpec, prefix), source=source
-            ) from None
+        spec = validate_section(PlanSpec, data, source=source, prefix=prefix)
         return cls(spec, n_envs, tactic_names, source=source, prefix=prefix)
 
     @property

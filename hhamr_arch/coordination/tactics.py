@@ -33,9 +33,9 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from pydantic import Field, ValidationError, field_validator
+from pydantic import Field, field_validator
 
-from hhamr_arch.coordination.errors import CoordinationConfigError, validation_issues
+from hhamr_arch.coordination.errors import CoordinationConfigError, validate_section
 from hhamr_arch.errors import Issue
 from hhamr_arch.util.arrays import BoolArray, FloatArray, IntArray
 from hhamr_arch.util.models import StrictModel
@@ -366,13 +366,7 @@ class TacticSet:
             CoordinationConfigError: Naming the file and each invalid field.
 
         """
-        try:
-            spec = TacticSetSpec.model_validate(data)
-        except ValidationError as exc:
-            raise CoordinationConfigError(
-                validation_issues(exc, TacticSetSpec), source=source
-            ) from None
-        return cls(spec, source)
+        return cls(validate_section(TacticSetSpec, data, source=source), source)
 
     def mission_index(self, name: str) -> int:
         """Index of a mission in the catalogue.

@@ -8,7 +8,15 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict
 
-from hhamr_arch.behaviour import Behaviour, register_behaviour
+from hhamr_arch.behaviour import Behaviour, make_behaviour, register_behaviour
+from hhamr_arch.fatigue import FatigueParams
+from hhamr_arch.hfsm import TransitionSpec
+from hhamr_arch.individual import BehaviourSystem
+from hhamr_arch.mission import Mission, MissionState
+from hhamr_arch.submission import Submission
+
+#: rise 1 s, fall starts at 4 s, falls to 0 over 2 s, blocked 1 s (cycle 7 s)
+FAT = FatigueParams(rise_time=1.0, fatigue_time=4.0, fall_time=2.0, block_time=1.0)
 
 
 class StubParams(BaseModel):
@@ -69,59 +77,72 @@ class StubGrip(Behaviour):
         return {"grip": self.params.value}
 
 
-@register_behaviour("stub_bad_shape", replace=True)
-class StubBadShape(Behaviour):
-    variables = ("v",)
+class ConstantV(Behaviour):
+    """Base of the one-variable stubs and fixtures (not registered): motivation 1, ``v = 0``."""
 
-    def motivation(self, percepts, ctx):
-        return np.ones((ctx.shape[0], ctx.shape[1] + 1))
-
-    def contributions(self, percepts, ctx):
-        return {"v": 0.0}
-
-
-@register_behaviour("stub_too_motivated", replace=True)
-class StubTooMotivated(Behaviour):
-    variables = ("v",)
-
-    def motivation(self, percepts, ctx):
-        return 1.5
-
-    def contributions(self, percepts, ctx):
-        return {"v": 0.0}
-
-
-@register_behaviour("stub_extra_variable", replace=True)
-class StubExtraVariable(Behaviour):
     variables = ("v",)
 
     def motivation(self, percepts, ctx):
         return 1.0
 
+    def contributions(self, percepts, ctx):
+        return dict.fromkeys(self.variables, 0.0)
+
+
+class ConstantVW(ConstantV):
+    """Base of the (v, w) fixtures (not registered): motivation 1, ``v = w = 0``."""
+
+    variables = ("v", "w")
+
+
+@register_behaviour("stub_bad_shape", replace=True)
+class StubBadShape(ConstantV):
+    def motivation(self, percepts, ctx):
+        return np.ones((ctx.shape[0], ctx.shape[1] + 1))
+
+
+@register_behaviour("stub_too_motivated", replace=True)
+class StubTooMotivated(ConstantV):
+    def motivation(self, percepts, ctx):
+        return 1.5
+
+
+@register_behaviour("stub_extra_variable", replace=True)
+class StubExtraVariable(ConstantV):
     def contributions(self, percepts, ctx):
         return {"v": 0.0, "w": 1.0}
 
 
 @register_behaviour("stub_needs_percept", replace=True)
-class StubNeedsPercept(Behaviour):
-    variables = ("v",)
+class StubNeedsPercept(ConstantV):
     requires = ("range",)
 
     def motivation(self, percepts, ctx):
         return percepts["range"]
 
-    def contributions(self, percepts, ctx):
-        return {"v": 0.0}
-
 
 @register_behaviour("stub_random", replace=True)
-class StubRandom(Behaviour):
+class StubRandom(ConstantV):
     """Random contribution from the behaviour's own generator."""
-
-    variables = ("v",)
-
-    def motivation(self, percepts, ctx):
-        return 1.0
 
     def contributions(self, percepts, ctx):
         return {"v": self.rng.normal(size=ctx.shape)}
+
+
+def fatiguing_pair(
+    first: Behaviour | None = None, *, n_envs: int = 2, n_robots: int = 3, **kw: Any
+) -> BehaviourSystem:
+    """a (fatigues in s1) and b fused by eq. (1) in state x; x -> y after 6 s (y: b only).
+
+    ``first`` replaces ``a`` (named as it likes); ``kw`` go to :class:`BehaviourSystem`.
+    """
+    a = first or make_behaviour("stub_vw", {"motivation": 1.0, "v": 1.0}, name="a")
+    b = make_behaviour("stub_vw", {"motivation": 0.5, "v": -1.0, "w": 0.5}, name="b")
+    subs = [Submission("s1", [a.name, "b"], fatigue={a.name: FAT}), Submission("s2", ["b"])]
+    m = Mission(
+        "m",
+        [MissionState("x", submission="s1"), MissionState("y", submission="s2")],
+        "x",
+        [TransitionSpec("x", "y", "after", {"duration": 6.0})],
+    )
+    return BehaviourSystem([a, b], subs, [m], n_envs=n_envs, n_robots=n_robots, **kw)

@@ -59,16 +59,17 @@ def test_flat_loop_tick_by_tick() -> None:
     assert m.time_in_state(1.5)[0, 1] == pytest.approx(0.3)
 
 
+def abc_machine(*transitions: TransitionSpec, n: int = 1) -> HierarchicalStateMachine:
+    """A flat machine of states a, b, c (initial a) with these transitions, for n slots, reset."""
+    spec = MachineSpec("abc", (StateSpec("a"), StateSpec("b"), StateSpec("c")), "a", transitions)
+    m = HierarchicalStateMachine(spec, n)
+    m.reset()
+    return m
+
+
 def test_at_most_one_transition_per_tick_no_chaining() -> None:
     # a -> b (always), b -> c (always): from a it takes two ticks to reach c
-    spec = MachineSpec(
-        "chain",
-        (StateSpec("a"), StateSpec("b"), StateSpec("c")),
-        "a",
-        (TransitionSpec("a", "b"), TransitionSpec("b", "c")),
-    )
-    m = HierarchicalStateMachine(spec, 2)
-    m.reset()
+    m = abc_machine(TransitionSpec("a", "b"), TransitionSpec("b", "c"), n=2)
     m.step({}, 0.0)
     assert [m.node_paths[i] for i in m.leaf] == ["b", "b"]
     m.step({}, 0.1)
@@ -77,14 +78,7 @@ def test_at_most_one_transition_per_tick_no_chaining() -> None:
 
 def test_priority_declaration_order_within_a_state() -> None:
     # both true: the first declared (a -> b) wins
-    spec = MachineSpec(
-        "p",
-        (StateSpec("a"), StateSpec("b"), StateSpec("c")),
-        "a",
-        (TransitionSpec("a", "b"), TransitionSpec("a", "c")),
-    )
-    m = HierarchicalStateMachine(spec, 1)
-    m.reset()
+    m = abc_machine(TransitionSpec("a", "b"), TransitionSpec("a", "c"))
     r = m.step({}, 0.0)
     assert m.node_paths[int(m.leaf[0])] == "b"
     assert int(r.fired[0]) == 0

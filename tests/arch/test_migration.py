@@ -9,9 +9,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hhamr_arch.behaviour import Behaviour, make_behaviour
-from hhamr_arch.fatigue import FatigueParams
-from hhamr_arch.hfsm import TransitionSpec
 from hhamr_arch.individual import BehaviourSystem
 from hhamr_arch.migration import (
     ENTRY_POINT_GROUP,
@@ -21,31 +18,15 @@ from hhamr_arch.migration import (
     load_behaviour_class,
     migrate_behaviour,
 )
-from hhamr_arch.mission import Mission, MissionState
-from hhamr_arch.submission import Submission
-from tests.arch import stubs  # noqa: F401  (registers stub_vw)
+from tests.arch import stubs
 from tests.arch.fixtures_migration import behaviours_v2 as v2
 
 E, R = 2, 3
 FIXTURES = Path(__file__).parent / "fixtures_migration"
 MOD = "tests.arch.fixtures_migration.behaviours_v2"
-# rise 1 s, fall starts at 4 s, falls to 0 over 2 s, blocked 1 s (cycle 7 s)
-FAT = FatigueParams(rise_time=1.0, fatigue_time=4.0, fall_time=2.0, block_time=1.0)
 
 
-def build(first: Behaviour | None = None) -> BehaviourSystem:
-    """a (fatigues in s1) and b fused by eq. (1) in state x; x -> y after 6 s (y: b only)."""
-    a = first or make_behaviour("stub_vw", {"motivation": 1.0, "v": 1.0}, name="a")
-    b = make_behaviour("stub_vw", {"motivation": 0.5, "v": -1.0, "w": 0.5}, name="b")
-    subs = [Submission("s1", [a.instance_name, "b"], fatigue={a.instance_name: FAT})]
-    subs.append(Submission("s2", ["b"]))
-    m = Mission(
-        "m",
-        [MissionState("x", submission="s1"), MissionState("y", submission="s2")],
-        "x",
-        [TransitionSpec("x", "y", "after", {"duration": 6.0})],
-    )
-    return BehaviourSystem([a, b], subs, [m], n_envs=E, n_robots=R)
+build = stubs.fatiguing_pair
 
 
 def times(t0: float, t1: float) -> list[float]:
@@ -73,7 +54,7 @@ def test_swap_mid_run_changes_outputs_from_next_tick_and_keeps_fatigue_and_missi
     assert rec.old_class == "tests.arch.stubs.StubVW"
     assert rec.new_class == f"{MOD}.ScaledVW"
     new = sys.behaviours[0]
-    assert isinstance(new, v2.ScaledVW) and new.instance_name == "a"
+    assert isinstance(new, v2.ScaledVW) and new.name == "a"
     assert new.params.v == 1.0 and new.params.gain == 2.0
     # t = 2.5: a fully risen (rise 1 s, activated at 0), not fatigued: weights a 1, b 0.5
     # new: v = (1 * 2.0 + 0.5 * -1) / 1.5 = 1.0 (old: (1 - 0.5) / 1.5 = 1/3), w = 0.25/1.5
@@ -193,7 +174,7 @@ def test_failing_set_state_restores_the_old_behaviour_and_its_generator() -> Non
     rng_state = old.rng.bit_generator.state
     with pytest.raises(MigrationError, match=r"set_state\(\) of the new behaviour raised "):
         migrate_behaviour(sys, "a", v2.BadSetState)
-    assert sys.behaviours[0] is old and old.instance_name == "a"
+    assert sys.behaviours[0] is old and old.name == "a"
     assert old.rng.bit_generator.state == rng_state  # BadSetState.setup drew from it
     np.testing.assert_array_equal(old.count, full(3.0))
     for t in times(1.5, 3.0):

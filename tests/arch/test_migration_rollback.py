@@ -9,10 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hhamr_arch.behaviour import BehaviourError, make_behaviour
+from hhamr_arch.behaviour import BehaviourError
 from hhamr_arch.examples import Wander
-from hhamr_arch.fatigue import FatigueParams
-from hhamr_arch.hfsm import TransitionSpec
 from hhamr_arch.individual import BehaviourSystem
 from hhamr_arch.migration import (
     BehaviourMigrator,
@@ -22,27 +20,14 @@ from hhamr_arch.migration import (
 from hhamr_arch.mission import Mission, MissionState
 from hhamr_arch.submission import Submission
 from hhamr_arch.trace import Trace, TraceData
-from tests.arch import stubs  # noqa: F401  (registers stub_vw)
+from tests.arch import stubs
 from tests.arch.fixtures_migration import failing
 
 E, R = 2, 3
 MOD = "tests.arch.fixtures_migration.failing"
-FAT = FatigueParams(rise_time=1.0, fatigue_time=4.0, fall_time=2.0, block_time=1.0)
 
 
-def build(first=None, **kw) -> BehaviourSystem:  # type: ignore[no-untyped-def]
-    """a (fatigues in s1) and b fused by eq. (1) in state x; x -> y after 6 s (y: b only)."""
-    a = first or make_behaviour("stub_vw", {"motivation": 1.0, "v": 1.0}, name="a")
-    b = make_behaviour("stub_vw", {"motivation": 0.5, "v": -1.0, "w": 0.5}, name="b")
-    subs = [Submission("s1", [a.instance_name, "b"], fatigue={a.instance_name: FAT})]
-    subs.append(Submission("s2", ["b"]))
-    m = Mission(
-        "m",
-        [MissionState("x", submission="s1"), MissionState("y", submission="s2")],
-        "x",
-        [TransitionSpec("x", "y", "after", {"duration": 6.0})],
-    )
-    return BehaviourSystem([a, b], subs, [m], n_envs=E, n_robots=R, **kw)
+build = stubs.fatiguing_pair
 
 
 def outputs(system: BehaviourSystem, t: float, percepts: dict | None = None) -> np.ndarray:

@@ -113,6 +113,19 @@ def test_accomplishment_restarts_the_fall_clock() -> None:
     assert out.outputs["v"][0, 1] == pytest.approx(-1.0)  # blocked
 
 
+def go_dock(after: float) -> Mission:
+    """go -> dock when accomplished (level 1), dock -> go ``after`` seconds later."""
+    return Mission(
+        "m",
+        [MissionState("go", submission="go"), MissionState("dock", submission="dock")],
+        "go",
+        [
+            TransitionSpec("go", "dock", "accomplished", {"level": 1.0}),
+            TransitionSpec("dock", "go", "after", {"duration": after}),
+        ],
+    )
+
+
 def two_state_system(**kw) -> BehaviourSystem:
     # go: a + b ; dock: b + c.  go -> dock when accomplished (progress percept >= 1);
     # dock -> go after 1 s (a loop)
@@ -125,16 +138,7 @@ def two_state_system(**kw) -> BehaviourSystem:
         ),
         Submission("dock", ["b", "c"], fatigue={"b": FAT, "c": FAT}),
     ]
-    mission = Mission(
-        "m",
-        [MissionState("go", submission="go"), MissionState("dock", submission="dock")],
-        "go",
-        [
-            TransitionSpec("go", "dock", "accomplished", {"level": 1.0}),
-            TransitionSpec("dock", "go", "after", {"duration": 1.0}),
-        ],
-    )
-    return BehaviourSystem([a, b, c], subs, [mission], n_envs=E, n_robots=R, **kw)
+    return BehaviourSystem([a, b, c], subs, [go_dock(1.0)], n_envs=E, n_robots=R, **kw)
 
 
 def test_transitions_activation_and_clocks_tick_by_tick() -> None:
@@ -321,16 +325,7 @@ def two_state_system_sized(e: int, r: int) -> BehaviourSystem:
         ),
         Submission("dock", ["b", "c"], composition="composition_table", table=[[1, 0.5], [0, 1]]),
     ]
-    mission = Mission(
-        "m",
-        [MissionState("go", submission="go"), MissionState("dock", submission="dock")],
-        "go",
-        [
-            TransitionSpec("go", "dock", "accomplished", {"level": 1.0}),
-            TransitionSpec("dock", "go", "after", {"duration": 0.6}),
-        ],
-    )
-    return BehaviourSystem([a, b, c], subs, [mission], n_envs=e, n_robots=r)
+    return BehaviourSystem([a, b, c], subs, [go_dock(0.6)], n_envs=e, n_robots=r)
 
 
 @pytest.mark.parametrize("composition", ["winner_take_all", "clipped_weighted_sum", "softmax"])
@@ -454,7 +449,7 @@ def test_reset_seed_reproducible_and_replace_behaviour() -> None:
     sys = one_state([a], Submission("s", ["a"], fatigue={"a": FAT}))
     sys.tick({}, 0.5)
     old = sys.replace_behaviour("a", vw("other", motivation=1.0, v=-2.0))
-    assert old is a and sys.behaviours[0].instance_name == "a"
+    assert old is a and sys.behaviours[0].name == "a"
     out = sys.tick({}, 1.0)
     assert out.outputs["v"][0, 0] == -2.0
     assert sys.clock.activated_at[0, 0, 0] == 0.0
@@ -479,3 +474,30 @@ def test_assign_with_restart_mask() -> None:
     )
     assert changed.tolist() == [[False, True, False]]
     assert [sys.active_state_path(0, j)[-1] for j in range(3)] == ["y", "x", "y"]
+
+
+def test_name_is_the_instance_and_type_name_the_registered_type() -> None:
+    """py_trees' convention: ``name`` names the instance; the registered type is ``type_name``."""
+    a = make_behaviour("stub_vw", name="left")
+    b = make_behaviour("stub_vw")
+    assert (a.name, a.type_name, type(a).type_name) == ("left", "stub_vw", "stub_vw")
+    assert b.name == "stub_vw"  # default: the registered type name
+    assert not hasattr(a, "instance_name")
+    assert one_state([a], Submission("s", ["left"])).behaviour_names == ("left",)
+
+
+def test_compiled_structure_is_read_only_and_shared_by_the_runtime() -> None:
+    """The structure is validated and compiled once; the runtime cannot change it."""
+    a, b = vw("a", motivation=0.8, v=1.0), vw("b", motivation=0.4, v=-1.0)
+    sub = Submission("s", ["a", "b"], composition="composition_table", table=[[1, 0], [1, 1]])
+    sys = one_state([a, b], sub)
+    st = sys.structure
+    assert st.behaviour_names == sys.behaviour_names == ("a", "b")
+    np.testing.assert_array_equal(st.table_fusion.columns[:, 0, :], [[1, 0], [1, 1]])
+    for arr in (st.participation, st.table_fusion.columns, st.leaf_sub, st.sub_fatigue):
+        with pytest.raises(ValueError, match="read-only"):
+            arr.flat[0] = 0
+    with pytest.raises(TypeError):
+        st.behaviour_index["c"] = 2  # type: ignore[index]
+    with pytest.raises(AttributeError):
+        st.behaviour_names = ("x",)  # type: ignore[misc]

@@ -1,12 +1,13 @@
 """What the behaviour system fuses equals the pure functions of :mod:`hhamr_arch.fusion`.
 
-``BehaviourSystem`` does not call ``fusion.composition_table_fusion`` for ``weighted_mean`` and
-``composition_table`` submissions: it runs its own compiled table path (per-submission columns
-gathered once, one reduction for every variable). These properties check that path, and the
-generic path of every other registered composition function, against the pure functions for
-random non-symmetric tables, random motivations and contributions, with robots spread over two
-submissions of different compositions, with and without ``skip_idle_behaviours`` (the
-baseline runs with it on).
+For ``weighted_mean`` and ``composition_table`` submissions ``BehaviourSystem`` runs
+``fusion.TableFusion`` on the per-submission columns its compiled structure gathered once
+(``hhamr_arch.structure``); the pure ``composition_table_fusion`` runs the same class on the raw
+table. So these properties check what the system compiles (a table transposed where the columns
+are built fails them), and the generic path of every other registered composition function,
+against the pure functions for random non-symmetric tables, random motivations and
+contributions, with robots spread over two submissions of different compositions, with and
+without ``skip_idle_behaviours`` (the baseline runs with it on).
 """
 
 from __future__ import annotations

@@ -10,34 +10,19 @@ REC, STD, DIS = 0, 1, 2  # indices of Plan.tactic_names below (declaration order
 
 
 def plan_dict(dwell: float = 0.0) -> dict:
+    # (from, to, condition, threshold of the level)
+    edges = [
+        ("standard_movement", "merchandise_reception", "level_above", 6),
+        ("merchandise_reception", "standard_movement", "level_below", 3),
+        ("standard_movement", "merchandise_dispatch", "level_below", 0),
+        ("merchandise_dispatch", "standard_movement", "level_above", 1),
+    ]
     return {
         "initial": "standard_movement",
         "states": list(TACTICS),
         "transitions": [
-            {
-                "from": "standard_movement",
-                "to": "merchandise_reception",
-                "condition": "level_above",
-                "params": {"threshold": 6, "min_dwell": dwell},
-            },
-            {
-                "from": "merchandise_reception",
-                "to": "standard_movement",
-                "condition": "level_below",
-                "params": {"threshold": 3, "min_dwell": dwell},
-            },
-            {
-                "from": "standard_movement",
-                "to": "merchandise_dispatch",
-                "condition": "level_below",
-                "params": {"threshold": 0, "min_dwell": dwell},
-            },
-            {
-                "from": "merchandise_dispatch",
-                "to": "standard_movement",
-                "condition": "level_above",
-                "params": {"threshold": 1, "min_dwell": dwell},
-            },
+            {"from": f, "to": t, "condition": c, "params": {"threshold": k, "min_dwell": dwell}}
+            for f, t, c, k in edges
         ],
     }
 

@@ -9,6 +9,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from hhamr_arch.behaviour import Behaviour
+from tests.arch.stubs import ConstantV, ConstantVW
 
 
 class ScaledParams(BaseModel):
@@ -34,26 +35,14 @@ class ScaledVW(Behaviour):
         return {"v": self.params.gain * self.params.v, "w": self.params.gain * self.params.w}
 
 
-class OnlyV(Behaviour):
+class OnlyV(ConstantV):
     """Contributes to ``v`` only: not a valid replacement for a (v, w) behaviour."""
 
-    variables = ("v",)
 
-    def motivation(self, percepts, ctx):
-        return 1.0
-
-    def contributions(self, percepts, ctx):
-        return {"v": 0.0}
-
-
-class NeedsLidar(Behaviour):
+class NeedsLidar(ConstantVW):
     """Reads a percept that the test systems do not provide."""
 
-    variables = ("v", "w")
     requires = ("lidar",)
-
-    def motivation(self, percepts, ctx):
-        return 1.0
 
     def contributions(self, percepts, ctx):
         return {"v": percepts["lidar"], "w": 0.0}
@@ -69,19 +58,14 @@ def helper_function() -> None:
     """A function, not a class."""
 
 
-class Counter(Behaviour):
+class Counter(ConstantVW):
     """Counts the ticks each robot has had it active; contributes ``v = count``.
 
     User state handed over by ``get_state`` / ``set_state``.
     """
 
-    variables = ("v", "w")
-
     def setup(self, shape, rng):
         self.count = np.zeros(shape)
-
-    def motivation(self, percepts, ctx):
-        return 1.0
 
     def contributions(self, percepts, ctx):
         self.count += self.active
@@ -102,13 +86,8 @@ class CounterV2(Counter):
         return {"v": -self.count, "w": 0.0}
 
 
-class StatelessV2(Behaviour):
+class StatelessV2(ConstantVW):
     """No ``set_state``: the state of a Counter cannot be handed to it."""
-
-    variables = ("v", "w")
-
-    def motivation(self, percepts, ctx):
-        return 1.0
 
     def contributions(self, percepts, ctx):
         return {"v": 7.0, "w": 0.0}

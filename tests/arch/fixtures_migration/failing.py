@@ -9,15 +9,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from hhamr_arch.behaviour import Behaviour
+from tests.arch.stubs import ConstantVW
 
 
-class _VW(Behaviour):
-    variables = ("v", "w")
-
-    def motivation(self, percepts, ctx):
-        return 1.0
-
+class _VW(ConstantVW):
     def contributions(self, percepts, ctx):
         return {"v": 9.0, "w": 9.0}
 
