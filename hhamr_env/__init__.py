@@ -19,7 +19,7 @@ from hhamr_env.registration import WAREHOUSE_V0, make, register_with_pettingzoo
 from hhamr_env.warehouse import types as _types
 from hhamr_env.warehouse.scenario import Scenario, ScenarioError, load_scenario, scenarios
 
-# The domain types (UnloadBox, Charger, Rect, WarehouseMap, ...): every name of the types module.
+# The domain types (UnloadBox, Rectangle, WarehouseMap, ...): every name of the types module.
 from hhamr_env.warehouse.types import *  # noqa: F403
 
 if TYPE_CHECKING:

@@ -33,38 +33,13 @@ from scipy import ndimage
 
 from hhamr_arch.errors import SpecError, issues_from_validation_error
 from hhamr_arch.util.arrays import BoolArray, FloatArray, IntArray
+from hhamr_arch.util.geometry import Rectangle
 from hhamr_arch.util.models import StrictModel
 
 __all__ = ["Circle", "MapGeometry", "OccupancyGrid", "Rectangle"]
 
 
 _EPS = 1e-9
-
-
-class Rectangle(StrictModel):
-    """Axis-aligned rectangular obstacle (a wall, a shelf, a dock structure).
-
-    Args:
-        x_min: Left edge (m).
-        y_min: Bottom edge (m).
-        x_max: Right edge (m); must exceed ``x_min``.
-        y_max: Top edge (m); must exceed ``y_min``.
-
-    """
-
-    x_min: float
-    y_min: float
-    x_max: float
-    y_max: float
-
-    @model_validator(mode="after")
-    def _check_extent(self) -> Rectangle:
-        if not (self.x_max > self.x_min and self.y_max > self.y_min):
-            raise ValueError(
-                f"rectangle must have x_max > x_min and y_max > y_min; got x in "
-                f"[{self.x_min}, {self.x_max}], y in [{self.y_min}, {self.y_max}]"
-            )
-        return self
 
 
 class Circle(StrictModel):

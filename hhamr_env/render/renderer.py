@@ -293,26 +293,24 @@ class Renderer:
         dispatch_names = {a.name for a in m.dispatch}
         for r in m.rects:
             if r.name in dock_names:
-                cv.rect(r.xmin, r.ymin, r.xmax, r.ymax, fill=DOCK, outline=DOCK_EDGE)
+                cv.rect(*r.bounds(), fill=DOCK, outline=DOCK_EDGE)
             elif r.name in dispatch_names:
-                cv.rect(r.xmin, r.ymin, r.xmax, r.ymax, fill=DISPATCH, outline=DISPATCH_EDGE)
-                bw = (r.xmax - r.xmin) * self.scale
-                bh = (r.ymax - r.ymin) * self.scale
+                cv.rect(*r.bounds(), fill=DISPATCH, outline=DISPATCH_EDGE)
+                bw = (r.x_max - r.x_min) * self.scale
+                bh = (r.y_max - r.y_min) * self.scale
                 if 3 * (GLYPH_WIDTH + 1) <= bw - 2 and bh >= 8:
-                    cv.text((r.xmin + r.xmax) / 2, (r.ymin + r.ymax) / 2, "OUT", WHITE)
+                    cv.text((r.x_min + r.x_max) / 2, (r.y_min + r.y_max) / 2, "OUT", WHITE)
             elif r.name in box_by_name:
                 box = box_by_name[r.name]
                 base = freight_colour(box.accepts[0]) if box.accepts else LIGHT
-                cv.rect(
-                    r.xmin, r.ymin, r.xmax, r.ymax, fill=_tint(base, 0.55), outline=base, width=2
-                )
+                cv.rect(*r.bounds(), fill=_tint(base, 0.55), outline=base, width=2)
                 label = ",".join(m.freight_types[t] for t in box.accepts)
-                bw = (r.xmax - r.xmin) * self.scale
-                bh = (r.ymax - r.ymin) * self.scale
+                bw = (r.x_max - r.x_min) * self.scale
+                bh = (r.y_max - r.y_min) * self.scale
                 scale = 2 if (6 * len(label) * 2 <= bw - 2 and 16 <= bh) else 1
-                cv.text((r.xmin + r.xmax) / 2, (r.ymin + r.ymax) / 2, label, INK, scale=scale)
+                cv.text((r.x_min + r.x_max) / 2, (r.y_min + r.y_max) / 2, label, INK, scale=scale)
             else:
-                cv.rect(r.xmin, r.ymin, r.xmax, r.ymax, fill=SHELF, outline=SHELF_EDGE)
+                cv.rect(*r.bounds(), fill=SHELF, outline=SHELF_EDGE)
         rect_names = {r.name for r in m.rects}
         for a in m.dispatch:
             if a.name not in rect_names:
@@ -360,7 +358,7 @@ class Renderer:
                 x0 = x1 = dock.pick_point[0]
                 y0 = y1 = dock.pick_point[1]
             else:
-                x0, y0, x1, y1 = body.xmin, body.ymin, body.xmax, body.ymax
+                x0, y0, x1, y1 = body.bounds()
             # queue squares along the long axis of the body, head first
             c0, r1 = cv.to_pixel((x0, y0))
             c1, r0 = cv.to_pixel((x1, y1))
@@ -402,8 +400,8 @@ class Renderer:
                 col, row = cv.to_pixel(box.drop_point)
                 cv.text_px(col, row - 8, label, INK, anchor="bottom")
                 continue
-            c0, r0 = cv.to_pixel((body.xmin, body.ymax))
-            c1, _ = cv.to_pixel((body.xmax, body.ymax))
+            c0, r0 = cv.to_pixel((body.x_min, body.y_max))
+            c1, _ = cv.to_pixel((body.x_max, body.y_max))
             # above the body, kept inside the frame (boxes often stand against a wall)
             left = c1 - width if (c0 + c1) / 2 > self.width / 2 else c0
             left = min(max(left, 1.0), self.width - width - 1.0)

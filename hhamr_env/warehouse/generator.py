@@ -85,8 +85,8 @@ def static_clearance(
     """
     best = np.minimum(np.minimum(x, y), np.minimum(wmap.width - x, wmap.height - y))
     for r in wmap.rects:
-        dx = np.maximum(np.maximum(r.xmin - x, x - r.xmax), 0.0)
-        dy = np.maximum(np.maximum(r.ymin - y, y - r.ymax), 0.0)
+        dx = np.maximum(np.maximum(r.x_min - x, x - r.x_max), 0.0)
+        dy = np.maximum(np.maximum(r.y_min - y, y - r.y_max), 0.0)
         d = np.hypot(dx, dy)
         d = np.where((dx == 0.0) & (dy == 0.0), -1.0, d)
         best = np.minimum(best, d)

@@ -252,7 +252,10 @@ class RobotsSpec(_Model):
 
 
 class RectSpec(_Model):
-    """An axis-aligned rectangle (shelf, dock body, box body).
+    """An axis-aligned rectangle (shelf, dock body, box body) as a scenario file writes it.
+
+    The file format gives centre and size; the map holds the rectangle as the project's one
+    rectangle type, :class:`hhamr_arch.util.geometry.Rectangle` (``Rectangle.from_bounds``).
 
     Args:
         kind: Always ``rect``.

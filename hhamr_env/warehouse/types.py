@@ -21,6 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hhamr_arch.util.arrays import read_only
+from hhamr_arch.util.geometry import Rectangle
 
 __all__ = [
     "Charger",
@@ -30,7 +31,7 @@ __all__ = [
     "Landmark",
     "ObsMode",
     "Phase",
-    "Rect",
+    "Rectangle",
     "Resource",
     "RobotKind",
     "StepEvents",
@@ -78,26 +79,6 @@ class ObsMode(StrEnum):
 
     FLAT = "flat"
     DICT = "dict"
-
-
-@dataclass(frozen=True, slots=True)
-class Rect:
-    """An axis-aligned rectangular obstacle (wall, shelf, dock or box body).
-
-    Args:
-        name: Obstacle name from the scenario.
-        xmin: Left edge (m).
-        ymin: Bottom edge (m).
-        xmax: Right edge (m).
-        ymax: Top edge (m).
-
-    """
-
-    name: str
-    xmin: float
-    ymin: float
-    xmax: float
-    ymax: float
 
 
 @dataclass(frozen=True, slots=True)
@@ -264,7 +245,7 @@ class WarehouseMap:
 
     width: float
     height: float
-    rects: tuple[Rect, ...]
+    rects: tuple[Rectangle, ...]
     circles: tuple[Circle, ...]
     docks: tuple[Dock, ...]
     boxes: tuple[UnloadBox, ...]
@@ -277,7 +258,7 @@ class WarehouseMap:
     def __post_init__(self) -> None:
         arrays = {
             "rects": np.array(
-                [[r.xmin, r.ymin, r.xmax, r.ymax] for r in self.rects], dtype=np.float64
+                [[r.x_min, r.y_min, r.x_max, r.y_max] for r in self.rects], dtype=np.float64
             ).reshape(-1, 4),
             "circles": np.array(
                 [[c.x, c.y, c.radius] for c in self.circles], dtype=np.float64
@@ -341,8 +322,8 @@ class WarehouseMap:
         occ = (gx < inflate) | (gy < inflate)
         occ |= (gx > self.width - inflate) | (gy > self.height - inflate)
         for r in self.rects:
-            dx = np.maximum(np.maximum(r.xmin - gx, gx - r.xmax), 0.0)
-            dy = np.maximum(np.maximum(r.ymin - gy, gy - r.ymax), 0.0)
+            dx = np.maximum(np.maximum(r.x_min - gx, gx - r.x_max), 0.0)
+            dy = np.maximum(np.maximum(r.y_min - gy, gy - r.y_max), 0.0)
             occ |= dx * dx + dy * dy <= inflate * inflate
         for c in self.circles:
             occ |= np.hypot(gx - c.x, gy - c.y) <= c.radius + inflate
@@ -355,7 +336,7 @@ class WarehouseMap:
             "height": self.height,
             "freight_types": list(self.freight_types),
             "rects": [
-                {"name": r.name, "xmin": r.xmin, "ymin": r.ymin, "xmax": r.xmax, "ymax": r.ymax}
+                {"name": r.name, "xmin": r.x_min, "ymin": r.y_min, "xmax": r.x_max, "ymax": r.y_max}
                 for r in self.rects
             ],
             "circles": [

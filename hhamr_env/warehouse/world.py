@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 from scipy.linalg import expm
 
 from hhamr_arch.util.arrays import read_only
+from hhamr_arch.util.geometry import Rectangle
 from hhamr_env.warehouse import _kernels as K
 from hhamr_env.warehouse.layout import ObservationLayout, StateLayout
 from hhamr_env.warehouse.scenario import PHASE_NAMES, Scenario, ScenarioError
@@ -25,7 +26,6 @@ from hhamr_env.warehouse.types import (
     Dispatch,
     Dock,
     Landmark,
-    Rect,
     UnloadBox,
     WarehouseMap,
 )
@@ -45,13 +45,13 @@ def build_map(sc: Scenario) -> WarehouseMap:
 
     """
     types = list(sc.freight.types)
-    rects: list[Rect] = []
+    rects: list[Rectangle] = []
     for k, wall in enumerate(sc.hall.walls):
-        rects.append(Rect(f"wall_{k}", *wall.bounds()))
+        rects.append(Rectangle.from_bounds(wall.bounds(), f"wall_{k}"))
     circles: list[Circle] = []
     for k, ob in enumerate(sc.obstacles):
         if ob.kind == "rect":
-            rects.append(Rect(ob.name or f"obstacle_{k}", *ob.bounds()))
+            rects.append(Rectangle.from_bounds(ob.bounds(), ob.name or f"obstacle_{k}"))
         else:
             circles.append(
                 Circle(ob.name or f"obstacle_{k}", ob.center[0], ob.center[1], ob.radius)
@@ -59,7 +59,7 @@ def build_map(sc: Scenario) -> WarehouseMap:
     docks: list[Dock] = []
     for k, d in enumerate(sc.docks):
         if d.body is not None:
-            rects.append(Rect(d.name, *d.body.bounds()))
+            rects.append(Rectangle.from_bounds(d.body.bounds(), d.name))
         ftypes = d.freight_types if d.freight_types is not None else tuple(types)
         weights = d.freight_weights if d.freight_weights is not None else (1.0,) * len(ftypes)
         total = float(sum(weights))
@@ -78,7 +78,7 @@ def build_map(sc: Scenario) -> WarehouseMap:
     boxes: list[UnloadBox] = []
     for k, b in enumerate(sc.boxes):
         if b.body is not None:
-            rects.append(Rect(b.name, *b.body.bounds()))
+            rects.append(Rectangle.from_bounds(b.body.bounds(), b.name))
         boxes.append(
             UnloadBox(
                 name=b.name,
@@ -93,7 +93,7 @@ def build_map(sc: Scenario) -> WarehouseMap:
     dispatch: list[Dispatch] = []
     for k, a in enumerate(sc.dispatch):
         if a.body is not None:
-            rects.append(Rect(a.name, *a.body.bounds()))
+            rects.append(Rectangle.from_bounds(a.body.bounds(), a.name))
         dispatch.append(
             Dispatch(
                 name=a.name,
@@ -124,8 +124,8 @@ def clearance(wmap: WarehouseMap, x: float, y: float) -> float:
     """Return the distance from a point to the nearest obstacle or hall wall (negative inside)."""
     best = min(x, y, wmap.width - x, wmap.height - y)
     for r in wmap.rects:
-        dx = max(r.xmin - x, 0.0, x - r.xmax)
-        dy = max(r.ymin - y, 0.0, y - r.ymax)
+        dx = max(r.x_min - x, 0.0, x - r.x_max)
+        dy = max(r.y_min - y, 0.0, y - r.y_max)
         if dx == 0.0 and dy == 0.0:
             return -1.0
         best = min(best, math.hypot(dx, dy))

@@ -536,12 +536,9 @@ def _perception(layout: Any, specs: list[Any], wmap: Any) -> Perception:
 
 
 def _map_geometry(wmap: Any) -> MapGeometry:
-    rects = [
-        {"x_min": r.xmin, "y_min": r.ymin, "x_max": r.xmax, "y_max": r.ymax} for r in wmap.rects
-    ]
     circles = [{"x": c.x, "y": c.y, "radius": c.radius} for c in wmap.circles]
     return MapGeometry.from_mapping(
-        {"width": wmap.width, "height": wmap.height, "rectangles": rects, "circles": circles}
+        {"width": wmap.width, "height": wmap.height, "rectangles": wmap.rects, "circles": circles}
     )
 
 

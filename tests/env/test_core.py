@@ -220,7 +220,7 @@ def test_map_is_simulator_free_data() -> None:
     ]
     # the dispatch body is an obstacle: centre (5.0, 7.85), size (1.2, 0.3)
     body = next(r for r in m.rects if r.name == "dispatch")
-    assert (body.xmin, body.ymin, body.xmax, body.ymax) == pytest.approx((4.4, 7.7, 5.6, 8.0))
+    assert (body.x_min, body.y_min, body.x_max, body.y_max) == pytest.approx((4.4, 7.7, 5.6, 8.0))
     assert m.freight_types == ("A", "B", "C")
     assert len(m.landmarks) == 10 and m.landmark_array.shape == (10, 3)
     grid = m.occupancy_grid(resolution=0.1)

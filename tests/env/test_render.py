@@ -146,8 +146,8 @@ def test_static_hall_and_dock_queue(factory_core: hhamr_env.WarehouseCore) -> No
     # dock queue [A, C, C]: body 0.6 x 1.2 m = 33.5 x 66.9 px, capacity 8 -> pitch 66.9 / 8 =
     # 8.36 px, squares of int(0.75 * 8.36) = 6 px, i.e. 36 px per waiting freight
     dock = next(x for x in factory_core.map.rects if x.name == "loading_dock")
-    r0, c0 = cv.pixel_of(dock.xmin, dock.ymax)
-    r1, c1 = cv.pixel_of(dock.xmax, dock.ymin)
+    r0, c0 = cv.pixel_of(dock.x_min, dock.y_max)
+    r1, c1 = cv.pixel_of(dock.x_max, dock.y_min)
     body = frame[r0:r1, c0:c1]
     assert np.all(body == DOCK, axis=2).sum() > 1000
     for t, count in ((0, 1), (1, 0), (2, 2)):
