@@ -35,12 +35,12 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-from pydantic import Field, ValidationError
+from pydantic import Field
 
 from hhamr_arch.coordination.assignment import ASSIGNERS, ChargingRule
 from hhamr_arch.coordination.communication import CommunicationConfig
 from hhamr_arch.coordination.coordinator import CoordinationScheme, GroupCoordinator
-from hhamr_arch.coordination.errors import CoordinationConfigError, validation_issues
+from hhamr_arch.coordination.errors import CoordinationConfigError, validate_section
 from hhamr_arch.coordination.plan import Plan, PlanSpec
 from hhamr_arch.coordination.tactics import (
     RobotCapabilities,
@@ -114,25 +114,16 @@ class CoordinationConfig(StrictFiniteModel):
             The compiled tactics.
 
         """
-        try:
-            spec = TacticSetSpec(
-                missions=self.missions,
-                robot_types=self.robot_types,
-                resources=self.resources,
-                tactics=self.tactics,
-            )
-        except ValidationError as exc:  # e.g. a name listed twice in `missions`
-            raise CoordinationConfigError(
-                validation_issues(exc, TacticSetSpec, prefix), source=source
-            ) from None
+        # the tactics part of this config, checked as a tactic set (e.g. a name listed twice)
+        data = self.model_dump(include={"missions", "robot_types", "resources"})
+        data["tactics"] = self.tactics
+        spec = validate_section(TacticSetSpec, data, source=source, prefix=prefix)
         return TacticSet(spec, source, prefix)
 
     def assigner_params(self, source: str = "<config>", prefix: str = "") -> ChargingRule:
         """Validate the assigner's parameters against its kind's model.
 
-        Args:
-            source: File name for error messages.
-            prefix: YAML path of this configuration inside the file.
+        ``source`` and ``prefix`` place the errors in their file as for :meth:`tactic_set`.
 
         Returns:
             The validated parameters.
@@ -153,12 +144,7 @@ class CoordinationConfig(StrictFiniteModel):
                 source=source,
             )
         model = ASSIGNERS.get(a.assigner).params_model
-        try:
-            params = model.model_validate(a.params)
-        except ValidationError as exc:
-            raise CoordinationConfigError(
-                validation_issues(exc, model, f"{pre}assignment.params"), source=source
-            ) from None
+        params = validate_section(model, a.params, source=source, prefix=f"{pre}assignment.params")
         if params.charging_mission not in self.missions:
             raise CoordinationConfigError(
                 Issue(
@@ -196,12 +182,7 @@ def coordination_config_from_dict(
     nonfinite = nonfinite_issues(data, prefix, hints={"range_m": "use null for an unlimited range"})
     if nonfinite:
         raise CoordinationConfigError(nonfinite, source=source)
-    try:
-        cfg = CoordinationConfig.model_validate(data)
-    except ValidationError as exc:
-        raise CoordinationConfigError(
-            validation_issues(exc, CoordinationConfig, prefix), source=source
-        ) from None
+    cfg = validate_section(CoordinationConfig, data, source=source, prefix=prefix)
     tactics = cfg.tactic_set(source, prefix)
     Plan(
         cfg.plan,
