@@ -104,6 +104,26 @@ def test_random_run_keeps_freight_conserved_finite_and_in_bounds() -> None:
         kept = b["waiting"] + b["carried"] + b["in_boxes"] + b["dispatched"] + b["misdelivered"]
         assert np.array_equal(b["arrived"], kept)
         assert np.isfinite(core.state()).all() and core.state().shape == (2, core.state_dim)
+        cap = core.scenario.battery.capacity
+        assert ((core.battery >= 0.0) & (core.battery <= cap)).all()
+        # inside the hall: no robot through a wall beyond 5 mm of contact compliance
+        xy = core.true_pose[..., :2]
+        r = np.full(core.n_robots, core.scenario.robot_types["kertrolbot"].radius)
+        assert (xy >= r[:, None] - 0.005).all()
+        assert (xy <= np.array([core.map.width, core.map.height]) - r[:, None] + 0.005).all()
+
+
+def test_bad_actions_and_step_before_reset_are_refused_with_what_to_do() -> None:
+    core = MujocoCore("factory-4", 1)
+    with pytest.raises(RuntimeError, match="call reset\\(\\) first"):
+        core.step(np.zeros((1, 4, 3)))
+    core.reset(seed=0)
+    with pytest.raises(ValueError, match=r"shape \(n_envs, n_robots, 3\) = \(1, 4, 3\)"):
+        core.step(np.zeros((1, 3, 3)))
+    with pytest.raises(ValueError, match="NaN or infinity"):
+        core.step(np.full((1, 4, 3), np.nan))
+    with pytest.raises(ValueError, match="n_envs must be a positive integer"):
+        MujocoCore("factory-4", 0)
 
 
 def test_pick_welds_the_freight_to_the_deck_and_a_drop_parks_it() -> None:
