@@ -7,8 +7,20 @@ microseconds per single-env step, far above the 100 us target; at 1024 envs the 
 the (envs, robots, rays, shapes) broadcasts cost more than a loop that keeps everything in
 registers (``hhamr bench env-core`` measures both: the numpy ray caster in
 :mod:`hhamr_env.warehouse.sensors` alone is slower than this whole step). So every per-step
-kernel is one ``numba.njit(cache=True)`` function looping over envs and robots; without numba
-the same code runs as plain Python (correct, but slow: install numba).
+kernel is compiled with :func:`hhamr_arch.util.jit.njit` and loops over envs and robots.
+With numba's JIT disabled (``NUMBA_DISABLE_JIT=1``) the same functions run as plain Python,
+line by line: that path is for debugging a kernel and for tests that check the compiled path
+against it; it is far too slow for training or evaluation.
+
+State and parameters travel as three named tuples of arrays (numba compiles each into a
+struct): :class:`WarehouseState` (the mutable per-env and per-robot state, owned by the
+core), :class:`KernelStatics` (the scenario's parameters, read-only) and
+:class:`KernelScratch` (work arrays). A step is a thin :func:`step_kernel` that calls the
+named stages in order, each a function of ``(ws, ks, sc, ...)`` looping over the active envs:
+:func:`_accelerate` and :func:`_integrate` (drive), :func:`_contacts`, :func:`_odometry`,
+:func:`_gripper`, :func:`_battery`, :func:`_arrivals`, :func:`_rewards` and
+:func:`_observe_envs`. Our choice: passing the tuples by name means two same-typed arrays can
+no longer be swapped by position.
 
 The kernels only read the random numbers they are given (drawn by the core from its
 ``numpy.random.Generator``), so results are bit-identical for the same seed and actions.
@@ -66,6 +78,116 @@ class KernelStatics(NamedTuple):
     phase_cum: NDArray[np.float64]
     obs_lo: NDArray[np.float64]
     obs_hi: NDArray[np.float64]
+
+
+class WarehouseState(NamedTuple):
+    """The mutable state of a batched core, one named array each (allocated once per core).
+
+    Passed to every kernel as one argument, like :class:`KernelStatics`; the core writes into
+    these arrays (a reset assigns into them, never rebinds them), so views handed out stay
+    valid. Our choice. Shapes use ``E`` envs, ``N`` robots per env, ``D`` docks, ``B`` boxes,
+    ``F`` freight types, ``Q`` the largest dock capacity, ``R`` the most rays of a type,
+    ``Z`` the standard normals per robot and step, ``O`` the observation size.
+
+    Attributes:
+        pose: ``(E, N, 3)`` float64 true x (m), y (m), heading (rad, in [-pi, pi)).
+        start_est: ``(E, N, 3)`` float64 noisy start pose handed out at the last reset.
+        vel: ``(E, N, 2)`` float64 linear (m/s) and angular (rad/s) velocity.
+        battery: ``(E, N)`` float64 charge (battery units).
+        load: ``(E, N)`` int64 carried freight type, -1 when empty.
+        load_time: ``(E, N)`` float64 arrival time (s) of the carried freight.
+        load_box: ``(E, N)`` int64 box the carried freight came from, -1 (dock or empty).
+        gripper: ``(E, N)`` bool gripper closed.
+        alive: ``(E, N)`` bool battery left and not disabled.
+        contact: ``(E, N)`` bool the robot touches something (bumper).
+        order: ``(E, N)`` int64 robot indices sorted by x (broad phase, kept between steps).
+        hcs: ``(E, N, 2)`` float64 cached (cos, sin) of each heading.
+        odo: ``(E, N, 3)`` float64 last noisy odometry increment (robot frame).
+        queue: ``(E, D, Q)`` int64 freight types waiting at each dock, head first, -1 empty.
+        queue_time: ``(E, D, Q)`` float64 arrival time (s) of each waiting freight.
+        queue_len: ``(E, D)`` int64 freight waiting at each dock.
+        stock: ``(E, B, F)`` int64 freight stored in each box, per type.
+        phase: ``(E,)`` int64 arrival phase.
+        t: ``(E,)`` int64 steps since the episode started.
+        cnt: ``(E, N_CNT)`` int64 episode counters (``C_*`` columns).
+        fst: ``(E, N_FST)`` float64 episode statistics (``S_*`` columns).
+        rst: ``(E, N, N_RST)`` float64 per-robot episode statistics (``RS_*`` columns).
+        active: ``(E,)`` bool envs that a step advances.
+        rewards: ``(E, N)`` float64 rewards of the last step.
+        ev: ``(E, N, N_EV)`` int64 per-robot events of the last step (``EV_*`` columns).
+        env_ev: ``(E, D, 2)`` int64 arrivals and rejected arrivals of the last step.
+        obs: ``(E, N, O)`` float32 observations.
+        ranges: ``(E, N, R)`` float64 last range readings (m).
+        truncated: ``(E,)`` bool the last step reached the time limit.
+        done: ``(E,)`` bool the episode ended on the last step.
+        normals: ``(E, N, Z)`` float32 the standard normals of the last step or reset.
+
+    """
+
+    pose: NDArray[np.float64]
+    start_est: NDArray[np.float64]
+    vel: NDArray[np.float64]
+    battery: NDArray[np.float64]
+    load: NDArray[np.int64]
+    load_time: NDArray[np.float64]
+    load_box: NDArray[np.int64]
+    gripper: NDArray[np.bool_]
+    alive: NDArray[np.bool_]
+    contact: NDArray[np.bool_]
+    order: NDArray[np.int64]
+    hcs: NDArray[np.float64]
+    odo: NDArray[np.float64]
+    queue: NDArray[np.int64]
+    queue_time: NDArray[np.float64]
+    queue_len: NDArray[np.int64]
+    stock: NDArray[np.int64]
+    phase: NDArray[np.int64]
+    t: NDArray[np.int64]
+    cnt: NDArray[np.int64]
+    fst: NDArray[np.float64]
+    rst: NDArray[np.float64]
+    active: NDArray[np.bool_]
+    rewards: NDArray[np.float64]
+    ev: NDArray[np.int64]
+    env_ev: NDArray[np.int64]
+    obs: NDArray[np.float32]
+    ranges: NDArray[np.float64]
+    truncated: NDArray[np.bool_]
+    done: NDArray[np.bool_]
+    normals: NDArray[np.float32]
+
+
+class KernelScratch(NamedTuple):
+    """Work arrays of the kernels (see :func:`make_scratch`); nothing in them outlives a call.
+
+    Per env and robot ``(E, N)``: start pose ``x0``/``y0``/``th0``, ``blocked``, ``was_alive``
+    and own reward ``own``; per env ``(E,)``: first deliveries of dock freight ``n_deliv`` and
+    dispatches ``n_sent`` (the team rewards); per robot of the env being resolved: pushes
+    ``px``/``py`` and ``touch``. Observation: candidate
+    rectangles, circles and robots (``rect_c``, ``circ_c``, ``rob_c``), the sorted landmark
+    detections (``best_d``, ``best_l``, ``best_b``), each robot's ``rank`` in the x order and
+    each box's fill fraction ``box_frac``.
+    """
+
+    x0: NDArray[np.float64]
+    y0: NDArray[np.float64]
+    th0: NDArray[np.float64]
+    px: NDArray[np.float64]
+    py: NDArray[np.float64]
+    blocked: NDArray[np.bool_]
+    touch: NDArray[np.bool_]
+    was_alive: NDArray[np.bool_]
+    own: NDArray[np.float64]
+    n_deliv: NDArray[np.int64]
+    n_sent: NDArray[np.int64]
+    rect_c: NDArray[np.int64]
+    circ_c: NDArray[np.int64]
+    rob_c: NDArray[np.int64]
+    best_d: NDArray[np.float64]
+    best_l: NDArray[np.int64]
+    best_b: NDArray[np.float64]
+    rank: NDArray[np.int64]
+    box_frac: NDArray[np.float64]
 
 
 # Float parameter indices (fp vector).
@@ -288,1035 +410,954 @@ def _sort_by_x(pose: Any, e: int, order: Any) -> None:
 
 @njit
 def _observe_envs(
+    ws: WarehouseState,
+    ks: KernelStatics,
+    sc: KernelScratch,
     mask: Any,
-    pose: Any,
-    vel: Any,
-    battery: Any,
-    load: Any,
-    gripper: Any,
-    alive: Any,
-    contact: Any,
-    order: Any,
-    hcs: Any,
-    odo: Any,
-    queue: Any,
-    queue_len: Any,
-    stock: Any,
-    t: Any,
     max_cycles: int,
-    normals: Any,
-    obs: Any,
-    ranges: Any,
-    robot_type: Any,
-    rp: Any,
-    n_rays: Any,
-    ray_cos: Any,
-    ray_sin: Any,
-    ray_range: Any,
-    ray_noise: Any,
-    ray_slot: Any,
-    fp: Any,
-    ip: Any,
-    rects: Any,
-    circles: Any,
-    landmarks: Any,
-    chargers: Any,
-    dock_pick: Any,
-    dock_facing: Any,
-    dock_cap: Any,
-    box_drop: Any,
-    box_facing: Any,
-    box_cap: Any,
-    disp_drop: Any,
-    disp_facing: Any,
-    obs_lo: Any,
-    obs_hi: Any,
-    rect_c: Any,
-    circ_c: Any,
-    rob_c: Any,
-    best_d: Any,
-    best_l: Any,
-    best_b: Any,
-    rank: Any,
-    box_frac: Any,
     fresh: bool,
 ) -> None:
-    """Write the observation of every robot of every env with ``mask[e]`` (and the ray readings).
+    """Observe stage: write the observation of every robot of every env with ``mask[e]``.
 
-    ``rect_c`` ... ``box_frac`` are scratch arrays (see :func:`_scratch`).
+    Also writes the range readings ``ws.ranges`` and sorts ``ws.order``. ``ws.hcs[e, i]``
+    caches (cos, sin) of each heading: computed here when ``fresh`` (after a reset),
+    otherwise already updated by the step kernel.
     """
-    for e in range(pose.shape[0]):
-        if mask[e]:
-            _observe_one(
-                e, pose, battery, load, gripper, contact, order, hcs, odo, queue, queue_len,
-                stock, t, max_cycles, normals, obs, ranges, robot_type, rp, n_rays, ray_cos,
-                ray_sin, ray_range, ray_noise, ray_slot, fp, ip, rects, circles, landmarks,
-                chargers, dock_pick, dock_facing, dock_cap, box_drop, box_facing, box_cap,
-                disp_drop, disp_facing, obs_lo, obs_hi, rect_c, circ_c, rob_c, best_d, best_l,
-                best_b, rank, box_frac, fresh,
-            )  # fmt: skip
-
-
-@njit
-def _observe_one(
-    e: int,
-    pose: Any,
-    battery: Any,
-    load: Any,
-    gripper: Any,
-    contact: Any,
-    order: Any,
-    hcs: Any,
-    odo: Any,
-    queue: Any,
-    queue_len: Any,
-    stock: Any,
-    t: Any,
-    max_cycles: int,
-    normals: Any,
-    obs: Any,
-    ranges: Any,
-    robot_type: Any,
-    rp: Any,
-    n_rays: Any,
-    ray_cos: Any,
-    ray_sin: Any,
-    ray_range: Any,
-    ray_noise: Any,
-    ray_slot: Any,
-    fp: Any,
-    ip: Any,
-    rects: Any,
-    circles: Any,
-    landmarks: Any,
-    chargers: Any,
-    dock_pick: Any,
-    dock_facing: Any,
-    dock_cap: Any,
-    box_drop: Any,
-    box_facing: Any,
-    box_cap: Any,
-    disp_drop: Any,
-    disp_facing: Any,
-    obs_lo: Any,
-    obs_hi: Any,
-    rect_c: Any,
-    circ_c: Any,
-    rob_c: Any,
-    best_d: Any,
-    best_l: Any,
-    best_b: Any,
-    rank: Any,
-    box_frac: Any,
-    fresh: bool,
-) -> None:
-    """Observe the robots of env ``e``.
-
-    ``hcs[e, i]`` caches (cos, sin) of each heading: computed here when ``fresh`` (after a
-    reset), otherwise already updated by the step kernel.
-    """
-    n = pose.shape[1]
-    _sort_by_x(pose, e, order)
-    r_big = 0.0
-    for a in range(n):
-        rank[order[e, a]] = a
-        r_big = max(r_big, rp[robot_type[a], R_RADIUS])
-    n_rect = rects.shape[0]
-    n_circ = circles.shape[0]
-    n_lm = landmarks.shape[0]
-    w = fp[F_WIDTH]
-    h = fp[F_HEIGHT]
-    k_slots = ip[I_K]
-    n_f = ip[I_F]
-    n_d = ip[I_D]
-    pos_tol = fp[F_POS_TOL]
-    head_tol = fp[F_HEAD_TOL]
-    n_box = box_drop.shape[0]
-    for b in range(n_box):
-        total = 0
-        for f in range(n_f):
-            total += stock[e, b, f]
-        box_frac[b] = total / box_cap[b]
-    for i in range(n):
-        # Entries a robot's type never writes (the other type's ray slots, the true pose when
-        # disabled) stay 0 from allocation; the variable-content groups are cleared here.
-        for k in range(4 * k_slots):
-            obs[e, i, ip[I_LM] + k] = 0.0
-        for k in range(n_f):
-            obs[e, i, ip[I_LOAD] + k] = 0.0
-        for k in range(n_d * n_f):
-            obs[e, i, ip[I_DHEAD] + k] = 0.0
-        ti = robot_type[i]
-        rad = rp[ti, R_RADIUS]
-        x = pose[e, i, 0]
-        y = pose[e, i, 1]
-        th = pose[e, i, 2]
-        reach = rp[ti, R_REACH]
-        # -- candidate shapes within sensor reach
-        nr = 0
-        for m in range(n_rect):
-            if _point_rect_dist(x, y, rects[m, 0], rects[m, 1], rects[m, 2], rects[m, 3]) <= reach:
-                rect_c[nr] = m
-                nr += 1
-        nc = 0
-        for m in range(n_circ):
-            ddx = circles[m, 0] - x
-            ddy = circles[m, 1] - y
-            if math.sqrt(ddx * ddx + ddy * ddy) - circles[m, 2] <= reach:
-                circ_c[nc] = m
-                nc += 1
-        nb = 0
-        lim = reach + r_big
-        a = rank[i]
-        b = a + 1
-        while b < n:
-            j = order[e, b]
-            ddx = pose[e, j, 0] - x
-            if ddx > lim:
-                break
-            ddy = pose[e, j, 1] - y
-            if math.sqrt(ddx * ddx + ddy * ddy) - rp[robot_type[j], R_RADIUS] <= reach:
-                rob_c[nb] = j
-                nb += 1
-            b += 1
-        b = a - 1
-        while b >= 0:
-            j = order[e, b]
-            ddx = pose[e, j, 0] - x
-            if -ddx > lim:
-                break
-            ddy = pose[e, j, 1] - y
-            if math.sqrt(ddx * ddx + ddy * ddy) - rp[robot_type[j], R_RADIUS] <= reach:
-                rob_c[nb] = j
-                nb += 1
-            b -= 1
-        # -- range sensors
-        if fresh:
-            hcs[e, i, 0] = math.cos(th)
-            hcs[e, i, 1] = math.sin(th)
-        ch = hcs[e, i, 0]
-        sh = hcs[e, i, 1]
-        for k in range(n_rays[ti]):
-            ca = ray_cos[ti, k]
-            sa = ray_sin[ti, k]
-            dx = ch * ca - sh * sa
-            dy = sh * ca + ch * sa
-            best = _ray_bounds(x, y, dx, dy, w, h)
-            for q in range(nr):
-                m = rect_c[q]
-                best = min(
-                    best,
-                    _ray_rect(x, y, dx, dy, rects[m, 0], rects[m, 1], rects[m, 2], rects[m, 3]),
-                )
-            for q in range(nc):
-                m = circ_c[q]
-                best = min(
-                    best, _ray_circle(x, y, dx, dy, circles[m, 0], circles[m, 1], circles[m, 2])
-                )
-            for q in range(nb):
-                j = rob_c[q]
-                best = min(
-                    best,
-                    _ray_circle(
-                        x, y, dx, dy, pose[e, j, 0], pose[e, j, 1], rp[robot_type[j], R_RADIUS]
-                    ),
-                )
-            rng_max = ray_range[ti, k]
-            reading = max(best - rad, 0.0)
-            if reading < rng_max:
-                reading = reading + ray_noise[ti, k] * normals[e, i, k]
-                reading = min(max(reading, 0.0), rng_max)
-            else:
-                reading = rng_max
-            ranges[e, i, k] = reading
-            obs[e, i, ray_slot[ti, k]] = reading
-        if rp[ti, R_HAS_IR] > 0.0:
-            obs[e, i, ip[I_IR_VALID]] = 1.0
-        if rp[ti, R_HAS_LASER] > 0.0:
-            obs[e, i, ip[I_LASER_VALID]] = 1.0
-        # -- landmarks: the k nearest detections, nearest first
-        nfound = 0
-        lm_range = fp[F_LM_RANGE]
-        cos_half = math.cos(fp[F_LM_HALF_FOV]) if fp[F_LM_HALF_FOV] < math.pi else -2.0
-        for lidx in range(n_lm):
-            lx = landmarks[lidx, 1]
-            ly = landmarks[lidx, 2]
-            ddx = lx - x
-            ddy = ly - y
-            d2 = ddx * ddx + ddy * ddy
-            if d2 > lm_range * lm_range or d2 < 1e-18:
-                continue
-            dist = math.sqrt(d2)
-            if (ddx * ch + ddy * sh) < cos_half * dist:
-                continue
-            if fp[F_LM_OCCL] > 0.0:
-                ux = ddx / dist
-                uy = ddy / dist
-                bx0 = min(x, lx)
-                bx1 = max(x, lx)
-                by0 = min(y, ly)
-                by1 = max(y, ly)
-                hidden = False
-                for m in range(n_rect):
-                    # cheap reject: the segment's bounding box misses the rectangle
-                    if (
-                        rects[m, 0] > bx1
-                        or rects[m, 2] < bx0
-                        or rects[m, 1] > by1
-                        or rects[m, 3] < by0
-                    ):
-                        continue
-                    hit = _ray_rect(
-                        x, y, ux, uy, rects[m, 0], rects[m, 1], rects[m, 2], rects[m, 3]
+    n = ws.pose.shape[1]
+    n_rect = ks.rects.shape[0]
+    n_circ = ks.circles.shape[0]
+    n_lm = ks.landmarks.shape[0]
+    w = ks.fp[F_WIDTH]
+    h = ks.fp[F_HEIGHT]
+    k_slots = ks.ip[I_K]
+    n_f = ks.ip[I_F]
+    n_d = ks.ip[I_D]
+    pos_tol = ks.fp[F_POS_TOL]
+    head_tol = ks.fp[F_HEAD_TOL]
+    n_box = ks.box_drop.shape[0]
+    for e in range(ws.pose.shape[0]):
+        if not mask[e]:
+            continue
+        _sort_by_x(ws.pose, e, ws.order)
+        r_big = 0.0
+        for a in range(n):
+            sc.rank[ws.order[e, a]] = a
+            r_big = max(r_big, ks.rp[ks.robot_type[a], R_RADIUS])
+        for b in range(n_box):
+            total = 0
+            for f in range(n_f):
+                total += ws.stock[e, b, f]
+            sc.box_frac[b] = total / ks.box_cap[b]
+        for i in range(n):
+            # Entries a robot's type never writes (the other type's ray slots, the true pose when
+            # disabled) stay 0 from allocation; the variable-content groups are cleared here.
+            for k in range(4 * k_slots):
+                ws.obs[e, i, ks.ip[I_LM] + k] = 0.0
+            for k in range(n_f):
+                ws.obs[e, i, ks.ip[I_LOAD] + k] = 0.0
+            for k in range(n_d * n_f):
+                ws.obs[e, i, ks.ip[I_DHEAD] + k] = 0.0
+            ti = ks.robot_type[i]
+            rad = ks.rp[ti, R_RADIUS]
+            x = ws.pose[e, i, 0]
+            y = ws.pose[e, i, 1]
+            th = ws.pose[e, i, 2]
+            reach = ks.rp[ti, R_REACH]
+            # -- candidate shapes within sensor reach
+            nr = 0
+            for m in range(n_rect):
+                if (
+                    _point_rect_dist(
+                        x, y, ks.rects[m, 0], ks.rects[m, 1], ks.rects[m, 2], ks.rects[m, 3]
                     )
-                    if hit < dist - 0.01:
-                        hidden = True
-                        break
-                if not hidden:
-                    for m in range(n_circ):
-                        cr = circles[m, 2]
+                    <= reach
+                ):
+                    sc.rect_c[nr] = m
+                    nr += 1
+            nc = 0
+            for m in range(n_circ):
+                ddx = ks.circles[m, 0] - x
+                ddy = ks.circles[m, 1] - y
+                if math.sqrt(ddx * ddx + ddy * ddy) - ks.circles[m, 2] <= reach:
+                    sc.circ_c[nc] = m
+                    nc += 1
+            nb = 0
+            lim = reach + r_big
+            a = sc.rank[i]
+            b = a + 1
+            while b < n:
+                j = ws.order[e, b]
+                ddx = ws.pose[e, j, 0] - x
+                if ddx > lim:
+                    break
+                ddy = ws.pose[e, j, 1] - y
+                if math.sqrt(ddx * ddx + ddy * ddy) - ks.rp[ks.robot_type[j], R_RADIUS] <= reach:
+                    sc.rob_c[nb] = j
+                    nb += 1
+                b += 1
+            b = a - 1
+            while b >= 0:
+                j = ws.order[e, b]
+                ddx = ws.pose[e, j, 0] - x
+                if -ddx > lim:
+                    break
+                ddy = ws.pose[e, j, 1] - y
+                if math.sqrt(ddx * ddx + ddy * ddy) - ks.rp[ks.robot_type[j], R_RADIUS] <= reach:
+                    sc.rob_c[nb] = j
+                    nb += 1
+                b -= 1
+            # -- range sensors
+            if fresh:
+                ws.hcs[e, i, 0] = math.cos(th)
+                ws.hcs[e, i, 1] = math.sin(th)
+            ch = ws.hcs[e, i, 0]
+            sh = ws.hcs[e, i, 1]
+            for k in range(ks.n_rays[ti]):
+                ca = ks.ray_cos[ti, k]
+                sa = ks.ray_sin[ti, k]
+                dx = ch * ca - sh * sa
+                dy = sh * ca + ch * sa
+                best = _ray_bounds(x, y, dx, dy, w, h)
+                for q in range(nr):
+                    m = sc.rect_c[q]
+                    best = min(
+                        best,
+                        _ray_rect(
+                            x,
+                            y,
+                            dx,
+                            dy,
+                            ks.rects[m, 0],
+                            ks.rects[m, 1],
+                            ks.rects[m, 2],
+                            ks.rects[m, 3],
+                        ),
+                    )
+                for q in range(nc):
+                    m = sc.circ_c[q]
+                    best = min(
+                        best,
+                        _ray_circle(
+                            x, y, dx, dy, ks.circles[m, 0], ks.circles[m, 1], ks.circles[m, 2]
+                        ),
+                    )
+                for q in range(nb):
+                    j = sc.rob_c[q]
+                    best = min(
+                        best,
+                        _ray_circle(
+                            x,
+                            y,
+                            dx,
+                            dy,
+                            ws.pose[e, j, 0],
+                            ws.pose[e, j, 1],
+                            ks.rp[ks.robot_type[j], R_RADIUS],
+                        ),
+                    )
+                rng_max = ks.ray_range[ti, k]
+                reading = max(best - rad, 0.0)
+                if reading < rng_max:
+                    reading = reading + ks.ray_noise[ti, k] * ws.normals[e, i, k]
+                    reading = min(max(reading, 0.0), rng_max)
+                else:
+                    reading = rng_max
+                ws.ranges[e, i, k] = reading
+                ws.obs[e, i, ks.ray_slot[ti, k]] = reading
+            if ks.rp[ti, R_HAS_IR] > 0.0:
+                ws.obs[e, i, ks.ip[I_IR_VALID]] = 1.0
+            if ks.rp[ti, R_HAS_LASER] > 0.0:
+                ws.obs[e, i, ks.ip[I_LASER_VALID]] = 1.0
+            # -- landmarks: the k nearest detections, nearest first
+            nfound = 0
+            lm_range = ks.fp[F_LM_RANGE]
+            cos_half = math.cos(ks.fp[F_LM_HALF_FOV]) if ks.fp[F_LM_HALF_FOV] < math.pi else -2.0
+            for lidx in range(n_lm):
+                lx = ks.landmarks[lidx, 1]
+                ly = ks.landmarks[lidx, 2]
+                ddx = lx - x
+                ddy = ly - y
+                d2 = ddx * ddx + ddy * ddy
+                if d2 > lm_range * lm_range or d2 < 1e-18:
+                    continue
+                dist = math.sqrt(d2)
+                if (ddx * ch + ddy * sh) < cos_half * dist:
+                    continue
+                if ks.fp[F_LM_OCCL] > 0.0:
+                    ux = ddx / dist
+                    uy = ddy / dist
+                    bx0 = min(x, lx)
+                    bx1 = max(x, lx)
+                    by0 = min(y, ly)
+                    by1 = max(y, ly)
+                    hidden = False
+                    for m in range(n_rect):
+                        # cheap reject: the segment's bounding box misses the rectangle
                         if (
-                            circles[m, 0] - cr > bx1
-                            or circles[m, 0] + cr < bx0
-                            or circles[m, 1] - cr > by1
-                            or circles[m, 1] + cr < by0
+                            ks.rects[m, 0] > bx1
+                            or ks.rects[m, 2] < bx0
+                            or ks.rects[m, 1] > by1
+                            or ks.rects[m, 3] < by0
                         ):
                             continue
-                        if (
-                            _ray_circle(x, y, ux, uy, circles[m, 0], circles[m, 1], cr)
-                            < dist - 0.01
-                        ):
+                        hit = _ray_rect(
+                            x,
+                            y,
+                            ux,
+                            uy,
+                            ks.rects[m, 0],
+                            ks.rects[m, 1],
+                            ks.rects[m, 2],
+                            ks.rects[m, 3],
+                        )
+                        if hit < dist - 0.01:
                             hidden = True
                             break
-                if hidden:
+                    if not hidden:
+                        for m in range(n_circ):
+                            cr = ks.circles[m, 2]
+                            if (
+                                ks.circles[m, 0] - cr > bx1
+                                or ks.circles[m, 0] + cr < bx0
+                                or ks.circles[m, 1] - cr > by1
+                                or ks.circles[m, 1] + cr < by0
+                            ):
+                                continue
+                            if (
+                                _ray_circle(x, y, ux, uy, ks.circles[m, 0], ks.circles[m, 1], cr)
+                                < dist - 0.01
+                            ):
+                                hidden = True
+                                break
+                    if hidden:
+                        continue
+                bearing = wrap_angle(math.atan2(ddy, ddx) - th)
+                # insertion into the sorted top-k
+                if nfound < k_slots:
+                    pos = nfound
+                    nfound += 1
+                elif dist < sc.best_d[k_slots - 1]:
+                    pos = k_slots - 1
+                else:
                     continue
-            bearing = wrap_angle(math.atan2(ddy, ddx) - th)
-            # insertion into the sorted top-k
-            if nfound < k_slots:
-                pos = nfound
-                nfound += 1
-            elif dist < best_d[k_slots - 1]:
-                pos = k_slots - 1
-            else:
-                continue
-            while pos > 0 and best_d[pos - 1] > dist:
-                best_d[pos] = best_d[pos - 1]
-                best_l[pos] = best_l[pos - 1]
-                best_b[pos] = best_b[pos - 1]
-                pos -= 1
-            best_d[pos] = dist
-            best_l[pos] = lidx
-            best_b[pos] = bearing
-        base = ip[I_LM]
-        nz = ip[I_NOISE_LM]
-        for s in range(nfound):
-            dist = best_d[s]
-            sr = fp[F_LM_RSTD] + fp[F_LM_RSTD_PM] * dist
-            obs[e, i, base + 4 * s] = 1.0
-            obs[e, i, base + 4 * s + 1] = landmarks[best_l[s], 0]
-            obs[e, i, base + 4 * s + 2] = min(
-                max(dist + sr * normals[e, i, nz + 2 * s], 0.0), lm_range
-            )
-            obs[e, i, base + 4 * s + 3] = wrap_angle(
-                best_b[s] + fp[F_LM_BSTD] * normals[e, i, nz + 2 * s + 1]
-            )
-        # -- proprioception (odometry is the only unbounded entry: clip it to its bounds)
-        for k in range(3):
-            j = ip[I_ODO] + k
-            obs[e, i, j] = min(max(odo[e, i, k], obs_lo[j]), obs_hi[j])
-        obs[e, i, ip[I_BAT]] = battery[e, i] / fp[F_BAT_CAP]
-        obs[e, i, ip[I_GRIP]] = 1.0 if gripper[e, i] else 0.0
-        obs[e, i, ip[I_CONTACT]] = 0.0
-        obs[e, i, ip[I_CONTACT] + 1] = 0.0
-        obs[e, i, ip[I_CONTACT] + 2] = 0.0
-        obs[e, i, ip[I_CONTACT] + 4] = 0.0
-        if load[e, i] >= 0:
-            obs[e, i, ip[I_LOAD] + load[e, i]] = 1.0
-        # -- contact sensors
-        gx = x + rad * ch
-        gy = y + rad * sh
-        for d in range(dock_pick.shape[0]):
-            ddx = gx - dock_pick[d, 0]
-            ddy = gy - dock_pick[d, 1]
-            if (
-                ddx * ddx + ddy * ddy <= pos_tol * pos_tol
-                and abs(wrap_angle(th - dock_facing[d])) <= head_tol
-            ):
-                obs[e, i, ip[I_CONTACT]] = 1.0
-                break
-        for b in range(box_drop.shape[0]):
-            ddx = gx - box_drop[b, 0]
-            ddy = gy - box_drop[b, 1]
-            if (
-                ddx * ddx + ddy * ddy <= pos_tol * pos_tol
-                and abs(wrap_angle(th - box_facing[b])) <= head_tol
-            ):
-                obs[e, i, ip[I_CONTACT] + 1] = 1.0
-                break
-        for c in range(chargers.shape[0]):
-            ddx = x - chargers[c, 0]
-            ddy = y - chargers[c, 1]
-            if ddx * ddx + ddy * ddy <= chargers[c, 2] * chargers[c, 2]:
-                obs[e, i, ip[I_CONTACT] + 2] = 1.0
-                break
-        obs[e, i, ip[I_CONTACT] + 3] = 1.0 if contact[e, i] else 0.0
-        for b in range(disp_drop.shape[0]):
-            ddx = gx - disp_drop[b, 0]
-            ddy = gy - disp_drop[b, 1]
-            if (
-                ddx * ddx + ddy * ddy <= pos_tol * pos_tol
-                and abs(wrap_angle(th - disp_facing[b])) <= head_tol
-            ):
-                obs[e, i, ip[I_CONTACT] + 4] = 1.0
-                break
-        # -- dock and box broadcast
-        for d in range(n_d):
-            obs[e, i, ip[I_DLEVEL] + d] = queue_len[e, d] / dock_cap[d]
-            if queue_len[e, d] > 0:
-                obs[e, i, ip[I_DHEAD] + d * n_f + queue[e, d, 0]] = 1.0
-        for b in range(n_box):
-            obs[e, i, ip[I_BSTOCK] + b] = box_frac[b]
-        obs[e, i, ip[I_TYPE] + ti] = 1.0
-        if fp[F_TRUE_POSE] > 0.0:
-            obs[e, i, ip[I_POSE]] = 1.0
-            obs[e, i, ip[I_POSE] + 1] = x
-            obs[e, i, ip[I_POSE] + 2] = y
-            obs[e, i, ip[I_POSE] + 3] = ch
-            obs[e, i, ip[I_POSE] + 4] = sh
-        obs[e, i, ip[I_TIME]] = min(t[e] / max_cycles, 1.0)
+                while pos > 0 and sc.best_d[pos - 1] > dist:
+                    sc.best_d[pos] = sc.best_d[pos - 1]
+                    sc.best_l[pos] = sc.best_l[pos - 1]
+                    sc.best_b[pos] = sc.best_b[pos - 1]
+                    pos -= 1
+                sc.best_d[pos] = dist
+                sc.best_l[pos] = lidx
+                sc.best_b[pos] = bearing
+            base = ks.ip[I_LM]
+            nz = ks.ip[I_NOISE_LM]
+            for s in range(nfound):
+                dist = sc.best_d[s]
+                sr = ks.fp[F_LM_RSTD] + ks.fp[F_LM_RSTD_PM] * dist
+                ws.obs[e, i, base + 4 * s] = 1.0
+                ws.obs[e, i, base + 4 * s + 1] = ks.landmarks[sc.best_l[s], 0]
+                ws.obs[e, i, base + 4 * s + 2] = min(
+                    max(dist + sr * ws.normals[e, i, nz + 2 * s], 0.0), lm_range
+                )
+                ws.obs[e, i, base + 4 * s + 3] = wrap_angle(
+                    sc.best_b[s] + ks.fp[F_LM_BSTD] * ws.normals[e, i, nz + 2 * s + 1]
+                )
+            # -- proprioception (odometry is the only unbounded entry: clip it to its bounds)
+            for k in range(3):
+                j = ks.ip[I_ODO] + k
+                ws.obs[e, i, j] = min(max(ws.odo[e, i, k], ks.obs_lo[j]), ks.obs_hi[j])
+            ws.obs[e, i, ks.ip[I_BAT]] = ws.battery[e, i] / ks.fp[F_BAT_CAP]
+            ws.obs[e, i, ks.ip[I_GRIP]] = 1.0 if ws.gripper[e, i] else 0.0
+            ws.obs[e, i, ks.ip[I_CONTACT]] = 0.0
+            ws.obs[e, i, ks.ip[I_CONTACT] + 1] = 0.0
+            ws.obs[e, i, ks.ip[I_CONTACT] + 2] = 0.0
+            ws.obs[e, i, ks.ip[I_CONTACT] + 4] = 0.0
+            if ws.load[e, i] >= 0:
+                ws.obs[e, i, ks.ip[I_LOAD] + ws.load[e, i]] = 1.0
+            # -- contact sensors
+            gx = x + rad * ch
+            gy = y + rad * sh
+            for d in range(ks.dock_pick.shape[0]):
+                ddx = gx - ks.dock_pick[d, 0]
+                ddy = gy - ks.dock_pick[d, 1]
+                if (
+                    ddx * ddx + ddy * ddy <= pos_tol * pos_tol
+                    and abs(wrap_angle(th - ks.dock_facing[d])) <= head_tol
+                ):
+                    ws.obs[e, i, ks.ip[I_CONTACT]] = 1.0
+                    break
+            for b in range(ks.box_drop.shape[0]):
+                ddx = gx - ks.box_drop[b, 0]
+                ddy = gy - ks.box_drop[b, 1]
+                if (
+                    ddx * ddx + ddy * ddy <= pos_tol * pos_tol
+                    and abs(wrap_angle(th - ks.box_facing[b])) <= head_tol
+                ):
+                    ws.obs[e, i, ks.ip[I_CONTACT] + 1] = 1.0
+                    break
+            for c in range(ks.chargers.shape[0]):
+                ddx = x - ks.chargers[c, 0]
+                ddy = y - ks.chargers[c, 1]
+                if ddx * ddx + ddy * ddy <= ks.chargers[c, 2] * ks.chargers[c, 2]:
+                    ws.obs[e, i, ks.ip[I_CONTACT] + 2] = 1.0
+                    break
+            ws.obs[e, i, ks.ip[I_CONTACT] + 3] = 1.0 if ws.contact[e, i] else 0.0
+            for b in range(ks.disp_drop.shape[0]):
+                ddx = gx - ks.disp_drop[b, 0]
+                ddy = gy - ks.disp_drop[b, 1]
+                if (
+                    ddx * ddx + ddy * ddy <= pos_tol * pos_tol
+                    and abs(wrap_angle(th - ks.disp_facing[b])) <= head_tol
+                ):
+                    ws.obs[e, i, ks.ip[I_CONTACT] + 4] = 1.0
+                    break
+            # -- dock and box broadcast
+            for d in range(n_d):
+                ws.obs[e, i, ks.ip[I_DLEVEL] + d] = ws.queue_len[e, d] / ks.dock_cap[d]
+                if ws.queue_len[e, d] > 0:
+                    ws.obs[e, i, ks.ip[I_DHEAD] + d * n_f + ws.queue[e, d, 0]] = 1.0
+            for b in range(n_box):
+                ws.obs[e, i, ks.ip[I_BSTOCK] + b] = sc.box_frac[b]
+            ws.obs[e, i, ks.ip[I_TYPE] + ti] = 1.0
+            if ks.fp[F_TRUE_POSE] > 0.0:
+                ws.obs[e, i, ks.ip[I_POSE]] = 1.0
+                ws.obs[e, i, ks.ip[I_POSE] + 1] = x
+                ws.obs[e, i, ks.ip[I_POSE] + 2] = y
+                ws.obs[e, i, ks.ip[I_POSE] + 3] = ch
+                ws.obs[e, i, ks.ip[I_POSE] + 4] = sh
+            ws.obs[e, i, ks.ip[I_TIME]] = min(ws.t[e] / max_cycles, 1.0)
 
 
-@njit
-def _scratch(n: int, n_rect: int, n_circ: int, k_slots: int, n_box: int) -> Any:
-    """Allocate the observation scratch arrays once per kernel call."""
-    return (
-        np.empty(max(n_rect, 1), dtype=np.int64),
-        np.empty(max(n_circ, 1), dtype=np.int64),
-        np.empty(max(n, 1), dtype=np.int64),
-        np.empty(k_slots, dtype=np.float64),
-        np.empty(k_slots, dtype=np.int64),
-        np.empty(k_slots, dtype=np.float64),
-        np.empty(max(n, 1), dtype=np.int64),
-        np.empty(max(n_box, 1), dtype=np.float64),
+def make_scratch(ks: KernelStatics, n_envs: int, n_robots: int) -> KernelScratch:
+    """Allocate the kernels' scratch arrays once per core (their contents never outlive a call)."""
+    n = max(n_robots, 1)
+    per_env = (n_envs, n)
+    return KernelScratch(
+        x0=np.empty(per_env),
+        y0=np.empty(per_env),
+        th0=np.empty(per_env),
+        px=np.empty(n),
+        py=np.empty(n),
+        blocked=np.empty(per_env, dtype=np.bool_),
+        touch=np.empty(n, dtype=np.bool_),
+        was_alive=np.empty(per_env, dtype=np.bool_),
+        own=np.empty(per_env),
+        n_deliv=np.empty(n_envs, dtype=np.int64),
+        n_sent=np.empty(n_envs, dtype=np.int64),
+        rect_c=np.empty(max(ks.rects.shape[0], 1), dtype=np.int64),
+        circ_c=np.empty(max(ks.circles.shape[0], 1), dtype=np.int64),
+        rob_c=np.empty(n, dtype=np.int64),
+        best_d=np.empty(int(ks.ip[I_K])),
+        best_l=np.empty(int(ks.ip[I_K]), dtype=np.int64),
+        best_b=np.empty(int(ks.ip[I_K])),
+        rank=np.empty(n, dtype=np.int64),
+        box_frac=np.empty(max(ks.box_drop.shape[0], 1)),
     )
 
 
 @njit
 def observe_kernel(
-    mask: Any,
-    pose: Any,
-    vel: Any,
-    battery: Any,
-    load: Any,
-    gripper: Any,
-    alive: Any,
-    contact: Any,
-    order: Any,
-    hcs: Any,
-    odo: Any,
-    queue: Any,
-    queue_len: Any,
-    stock: Any,
-    t: Any,
-    max_cycles: int,
-    normals: Any,
-    obs: Any,
-    ranges: Any,
-    st: KernelStatics,
+    ws: WarehouseState, ks: KernelStatics, sc: KernelScratch, mask: Any, max_cycles: int
 ) -> None:
     """Observe every env whose ``mask`` entry is True (used after resets)."""
-    robot_type = st.robot_type
-    rp = st.rp
-    n_rays = st.n_rays
-    ray_cos = st.ray_cos
-    ray_sin = st.ray_sin
-    ray_range = st.ray_range
-    ray_noise = st.ray_noise
-    ray_slot = st.ray_slot
-    fp = st.fp
-    ip = st.ip
-    rects = st.rects
-    circles = st.circles
-    landmarks = st.landmarks
-    chargers = st.chargers
-    dock_pick = st.dock_pick
-    dock_facing = st.dock_facing
-    dock_cap = st.dock_cap
-    box_drop = st.box_drop
-    box_facing = st.box_facing
-    box_cap = st.box_cap
-    disp_drop = st.disp_drop
-    disp_facing = st.disp_facing
-    obs_lo = st.obs_lo
-    obs_hi = st.obs_hi
-    rect_c, circ_c, rob_c, best_d, best_l, best_b, rank, box_frac = _scratch(
-        pose.shape[1], rects.shape[0], circles.shape[0], ip[I_K], box_drop.shape[0]
-    )
-    _observe_envs(
-        mask, pose, vel, battery, load, gripper, alive, contact, order, hcs, odo, queue,
-        queue_len, stock, t, max_cycles, normals, obs, ranges, robot_type, rp, n_rays, ray_cos,
-        ray_sin, ray_range, ray_noise, ray_slot, fp, ip, rects, circles, landmarks, chargers,
-        dock_pick, dock_facing, dock_cap, box_drop, box_facing, box_cap, disp_drop,
-        disp_facing, obs_lo, obs_hi, rect_c, circ_c, rob_c, best_d, best_l, best_b, rank,
-        box_frac, True,
-    )  # fmt: skip
+    _observe_envs(ws, ks, sc, mask, max_cycles, True)
 
 
 @njit
-def step_kernel(
-    active: Any,
-    actions: Any,
-    normals: Any,
-    phase_u: Any,
-    arrivals: Any,
-    type_u: Any,
-    pose: Any,
-    vel: Any,
-    battery: Any,
-    load: Any,
-    load_time: Any,
-    load_box: Any,
-    gripper: Any,
-    alive: Any,
-    contact: Any,
-    odo: Any,
-    queue: Any,
-    queue_time: Any,
-    queue_len: Any,
-    stock: Any,
-    phase: Any,
-    t: Any,
-    cnt: Any,
-    fst: Any,
-    rst: Any,
-    order: Any,
-    hcs: Any,
-    rewards: Any,
-    ev: Any,
-    env_ev: Any,
-    max_cycles: int,
-    truncated: Any,
-    done: Any,
-    obs: Any,
-    ranges: Any,
-    st: KernelStatics,
-) -> int:
-    """Advance every active env by one control step and observe it (all arrays in place).
+def _begin(ws: WarehouseState, sc: KernelScratch) -> None:
+    """Clear the step's events of every active env; note which robots are alive before it."""
+    for e in range(ws.pose.shape[0]):
+        if not ws.active[e]:
+            continue
+        for i in range(ws.pose.shape[1]):
+            for k in range(ws.ev.shape[2]):
+                ws.ev[e, i, k] = 0
+            sc.own[e, i] = 0.0
+            sc.was_alive[e, i] = ws.alive[e, i]
+        for d in range(ws.env_ev.shape[1]):
+            ws.env_ev[e, d, 0] = 0
+            ws.env_ev[e, d, 1] = 0
 
-    Writes ``truncated[e]`` (time limit reached) and ``done[e]`` (truncated or every robot out
-    of battery) and returns the number of done envs.
-    """
-    robot_type = st.robot_type
-    rp = st.rp
-    n_rays = st.n_rays
-    ray_cos = st.ray_cos
-    ray_sin = st.ray_sin
-    ray_range = st.ray_range
-    ray_noise = st.ray_noise
-    ray_slot = st.ray_slot
-    fp = st.fp
-    ip = st.ip
-    rects = st.rects
-    circles = st.circles
-    landmarks = st.landmarks
-    chargers = st.chargers
-    dock_pick = st.dock_pick
-    dock_facing = st.dock_facing
-    dock_cap = st.dock_cap
-    dock_cum = st.dock_cum
-    box_drop = st.box_drop
-    box_facing = st.box_facing
-    box_accepts = st.box_accepts
-    box_cap = st.box_cap
-    box_pickable = st.box_pickable
-    disp_drop = st.disp_drop
-    disp_facing = st.disp_facing
-    phase_cum = st.phase_cum
-    obs_lo = st.obs_lo
-    obs_hi = st.obs_hi
-    n_done = 0
-    n_env = pose.shape[0]
-    n = pose.shape[1]
-    n_rect = rects.shape[0]
-    n_circ = circles.shape[0]
-    n_dock = dock_pick.shape[0]
-    n_box = box_drop.shape[0]
-    n_disp = disp_drop.shape[0]
-    n_f = ip[I_F]
-    dt = fp[F_DT]
-    nsub = int(fp[F_NSUB])
-    iters = int(fp[F_ITERS])
-    hsub = dt / nsub
-    margin = fp[F_MARGIN]
-    w = fp[F_WIDTH]
-    h = fp[F_HEIGHT]
-    pos_tol = fp[F_POS_TOL]
-    head_tol = fp[F_HEAD_TOL]
-    nz_odo = ip[I_NOISE_ODO]
-    x0 = np.empty(n)
-    y0 = np.empty(n)
-    th0 = np.empty(n)
-    px = np.empty(n)
-    py = np.empty(n)
-    blocked = np.empty(n, dtype=np.bool_)
-    touch = np.empty(n, dtype=np.bool_)
-    was_alive = np.empty(n, dtype=np.bool_)
-    own = np.empty(n)
-    r_pair = 0.0
-    for i in range(n):
-        r_pair = max(r_pair, rp[robot_type[i], R_RADIUS])
-    r_pair = 2.0 * r_pair + margin
-    rect_c, circ_c, rob_c, best_d, best_l, best_b, rank, box_frac = _scratch(
-        n, n_rect, n_circ, ip[I_K], n_box
-    )
-    type_ptr = 0
-    for e in range(n_env):
-        truncated[e] = False
-        done[e] = False
-        if not active[e]:
-            for d in range(n_dock):
-                type_ptr += arrivals[e, d]
+
+@njit
+def _accelerate(ws: WarehouseState, ks: KernelStatics, sc: KernelScratch, actions: Any) -> None:
+    """Integrate stage, first part: commands with acceleration limits; note the start poses."""
+    n = ws.pose.shape[1]
+    dt = ks.fp[F_DT]
+    for e in range(ws.pose.shape[0]):
+        if not ws.active[e]:
             continue
         for i in range(n):
-            for k in range(ev.shape[2]):
-                ev[e, i, k] = 0
-            own[i] = 0.0
-            was_alive[i] = alive[e, i]
-        for d in range(n_dock):
-            env_ev[e, d, 0] = 0
-            env_ev[e, d, 1] = 0
-        # -- commands with acceleration limits
-        for i in range(n):
-            ti = robot_type[i]
-            x0[i] = pose[e, i, 0]
-            y0[i] = pose[e, i, 1]
-            th0[i] = pose[e, i, 2]
-            blocked[i] = False
-            if alive[e, i]:
+            ti = ks.robot_type[i]
+            sc.x0[e, i] = ws.pose[e, i, 0]
+            sc.y0[e, i] = ws.pose[e, i, 1]
+            sc.th0[e, i] = ws.pose[e, i, 2]
+            sc.blocked[e, i] = False
+            if ws.alive[e, i]:
                 a0 = min(max(actions[e, i, 0], -1.0), 1.0)
                 a1 = min(max(actions[e, i, 1], -1.0), 1.0)
-                dv = a0 * rp[ti, R_VMAX] - vel[e, i, 0]
-                lim = rp[ti, R_AMAX] * dt
-                vel[e, i, 0] += min(max(dv, -lim), lim)
-                dw = a1 * rp[ti, R_WMAX] - vel[e, i, 1]
-                lim = rp[ti, R_ALPHA] * dt
-                vel[e, i, 1] += min(max(dw, -lim), lim)
+                dv = a0 * ks.rp[ti, R_VMAX] - ws.vel[e, i, 0]
+                lim = ks.rp[ti, R_AMAX] * dt
+                ws.vel[e, i, 0] += min(max(dv, -lim), lim)
+                dw = a1 * ks.rp[ti, R_WMAX] - ws.vel[e, i, 1]
+                lim = ks.rp[ti, R_ALPHA] * dt
+                ws.vel[e, i, 1] += min(max(dw, -lim), lim)
             else:
-                vel[e, i, 0] = 0.0
-                vel[e, i, 1] = 0.0
-        # -- physics substeps: integrate, then resolve contacts
-        for _s in range(nsub):
-            for i in range(n):
-                if alive[e, i]:
-                    v = vel[e, i, 0]
-                    om = vel[e, i, 1]
-                    mid = pose[e, i, 2] + 0.5 * om * hsub
-                    pose[e, i, 0] += v * hsub * math.cos(mid)
-                    pose[e, i, 1] += v * hsub * math.sin(mid)
-                    pose[e, i, 2] = wrap_angle(pose[e, i, 2] + om * hsub)
-                touch[i] = False
-            for it in range(iters):
-                # robot-robot (Jacobi: pushes from the same positions, applied together)
-                pushed = False
-                for i in range(n):
-                    px[i] = 0.0
-                    py[i] = 0.0
-                # broad phase: sweep and prune along x (pairs further apart than the two
-                # largest radii plus the margin cannot touch)
-                _sort_by_x(pose, e, order)
-                for a in range(n):
-                    i = order[e, a]
-                    ri = rp[robot_type[i], R_RADIUS]
-                    for b in range(a + 1, n):
-                        j = order[e, b]
-                        ddx = pose[e, j, 0] - pose[e, i, 0]
-                        if ddx > r_pair:
-                            break
-                        rs = ri + rp[robot_type[j], R_RADIUS]
-                        if ddx > rs + margin:
-                            continue
-                        ddy = pose[e, j, 1] - pose[e, i, 1]
-                        d2 = ddx * ddx + ddy * ddy
-                        if d2 >= (rs + margin) * (rs + margin):
-                            continue
-                        if it == 0:
-                            touch[i] = True
-                            touch[j] = True
-                        if d2 >= rs * rs:
-                            continue
-                        dd = math.sqrt(d2)
-                        if dd > 1e-12:
-                            nx = ddx / dd
-                            ny = ddy / dd
-                        else:
-                            nx = 1.0
-                            ny = 0.0
-                        ov = rs - dd
-                        ai = alive[e, i]
-                        aj = alive[e, j]
-                        if ai and aj:
-                            wi = 0.5
-                            wj = 0.5
-                        elif ai:
-                            wi = 1.0
-                            wj = 0.0
-                        elif aj:
-                            wi = 0.0
-                            wj = 1.0
-                        else:
-                            continue
-                        pushed = True
-                        px[i] -= wi * ov * nx
-                        py[i] -= wi * ov * ny
-                        px[j] += wj * ov * nx
-                        py[j] += wj * ov * ny
-                        blocked[i] = blocked[i] or ai
-                        blocked[j] = blocked[j] or aj
-                for i in range(n):
-                    pose[e, i, 0] += px[i]
-                    pose[e, i, 1] += py[i]
-                # static shapes (Jacobi over shapes), then the hall boundary
-                for i in range(n):
-                    if not alive[e, i]:
-                        continue
-                    ri = rp[robot_type[i], R_RADIUS]
-                    x = pose[e, i, 0]
-                    y = pose[e, i, 1]
-                    sx = 0.0
-                    sy = 0.0
-                    for m in range(n_rect):
-                        qx = min(max(x, rects[m, 0]), rects[m, 2])
-                        qy = min(max(y, rects[m, 1]), rects[m, 3])
-                        ddx = x - qx
-                        ddy = y - qy
-                        d2 = ddx * ddx + ddy * ddy
-                        if d2 >= (ri + margin) * (ri + margin):
-                            continue
-                        if it == 0:
-                            touch[i] = True
-                        if d2 >= ri * ri:
-                            continue
-                        dd = math.sqrt(d2)
-                        if dd > 1e-12:
-                            sx += (ri - dd) * ddx / dd
-                            sy += (ri - dd) * ddy / dd
-                        else:
-                            # centre on the surface: push out along the nearest face
-                            left = x - rects[m, 0]
-                            right = rects[m, 2] - x
-                            down = y - rects[m, 1]
-                            up = rects[m, 3] - y
-                            best = min(left, right, down, up)
-                            if best == left:
-                                sx -= left + ri
-                            elif best == right:
-                                sx += right + ri
-                            elif best == down:
-                                sy -= down + ri
-                            else:
-                                sy += up + ri
-                        blocked[i] = True
-                        pushed = True
-                    for m in range(n_circ):
-                        ddx = x - circles[m, 0]
-                        ddy = y - circles[m, 1]
-                        rs = ri + circles[m, 2]
-                        d2 = ddx * ddx + ddy * ddy
-                        if d2 >= (rs + margin) * (rs + margin):
-                            continue
-                        if it == 0:
-                            touch[i] = True
-                        if d2 >= rs * rs:
-                            continue
-                        dd = math.sqrt(d2)
-                        if dd > 1e-12:
-                            sx += (rs - dd) * ddx / dd
-                            sy += (rs - dd) * ddy / dd
-                        else:
-                            sx += rs
-                        blocked[i] = True
-                        pushed = True
-                    x += sx
-                    y += sy
-                    if it == 0 and (
-                        x < ri + margin
-                        or x > w - ri - margin
-                        or y < ri + margin
-                        or y > h - ri - margin
-                    ):
-                        touch[i] = True
-                    if x < ri:
-                        x = ri
-                        blocked[i] = True
-                        pushed = True
-                    elif x > w - ri:
-                        x = w - ri
-                        blocked[i] = True
-                        pushed = True
-                    if y < ri:
-                        y = ri
-                        blocked[i] = True
-                        pushed = True
-                    elif y > h - ri:
-                        y = h - ri
-                        blocked[i] = True
-                        pushed = True
-                    pose[e, i, 0] = x
-                    pose[e, i, 1] = y
-                if not pushed:
-                    # nothing overlapped: further iterations would change nothing
-                    break
-            # contact onsets
-            for i in range(n):
-                if touch[i] and not contact[e, i] and alive[e, i]:
-                    ev[e, i, EV_COLLISION] += 1
-                contact[e, i] = touch[i]
-        # -- velocities after contact, odometry, distance
+                ws.vel[e, i, 0] = 0.0
+                ws.vel[e, i, 1] = 0.0
+
+
+@njit
+def _integrate(ws: WarehouseState, ks: KernelStatics, sc: KernelScratch) -> None:
+    """Integrate stage: one physics substep of the differential drive (midpoint heading)."""
+    n = ws.pose.shape[1]
+    hsub = ks.fp[F_DT] / int(ks.fp[F_NSUB])
+    for e in range(ws.pose.shape[0]):
+        if not ws.active[e]:
+            continue
         for i in range(n):
-            ddx = pose[e, i, 0] - x0[i]
-            ddy = pose[e, i, 1] - y0[i]
+            if ws.alive[e, i]:
+                v = ws.vel[e, i, 0]
+                om = ws.vel[e, i, 1]
+                mid = ws.pose[e, i, 2] + 0.5 * om * hsub
+                ws.pose[e, i, 0] += v * hsub * math.cos(mid)
+                ws.pose[e, i, 1] += v * hsub * math.sin(mid)
+                ws.pose[e, i, 2] = wrap_angle(ws.pose[e, i, 2] + om * hsub)
+
+
+@njit
+def _contacts(ws: WarehouseState, ks: KernelStatics, sc: KernelScratch, r_pair: float) -> None:
+    """Contacts stage: resolve overlaps after a substep and count contact onsets.
+
+    Robot-robot pushes are Jacobi-style (all computed from the same positions, then applied),
+    then static shapes and the hall boundary; ``r_pair`` is twice the largest radius plus the
+    contact margin (the broad phase's cut-off).
+    """
+    n = ws.pose.shape[1]
+    iters = int(ks.fp[F_ITERS])
+    margin = ks.fp[F_MARGIN]
+    w = ks.fp[F_WIDTH]
+    h = ks.fp[F_HEIGHT]
+    n_rect = ks.rects.shape[0]
+    n_circ = ks.circles.shape[0]
+    for e in range(ws.pose.shape[0]):
+        if not ws.active[e]:
+            continue
+        for i in range(n):
+            sc.touch[i] = False
+        for it in range(iters):
+            # robot-robot (Jacobi: pushes from the same positions, applied together)
+            pushed = False
+            for i in range(n):
+                sc.px[i] = 0.0
+                sc.py[i] = 0.0
+            # broad phase: sweep and prune along x (pairs further apart than the two
+            # largest radii plus the margin cannot touch)
+            _sort_by_x(ws.pose, e, ws.order)
+            for a in range(n):
+                i = ws.order[e, a]
+                ri = ks.rp[ks.robot_type[i], R_RADIUS]
+                for b in range(a + 1, n):
+                    j = ws.order[e, b]
+                    ddx = ws.pose[e, j, 0] - ws.pose[e, i, 0]
+                    if ddx > r_pair:
+                        break
+                    rs = ri + ks.rp[ks.robot_type[j], R_RADIUS]
+                    if ddx > rs + margin:
+                        continue
+                    ddy = ws.pose[e, j, 1] - ws.pose[e, i, 1]
+                    d2 = ddx * ddx + ddy * ddy
+                    if d2 >= (rs + margin) * (rs + margin):
+                        continue
+                    if it == 0:
+                        sc.touch[i] = True
+                        sc.touch[j] = True
+                    if d2 >= rs * rs:
+                        continue
+                    dd = math.sqrt(d2)
+                    if dd > 1e-12:
+                        nx = ddx / dd
+                        ny = ddy / dd
+                    else:
+                        nx = 1.0
+                        ny = 0.0
+                    ov = rs - dd
+                    ai = ws.alive[e, i]
+                    aj = ws.alive[e, j]
+                    if ai and aj:
+                        wi = 0.5
+                        wj = 0.5
+                    elif ai:
+                        wi = 1.0
+                        wj = 0.0
+                    elif aj:
+                        wi = 0.0
+                        wj = 1.0
+                    else:
+                        continue
+                    pushed = True
+                    sc.px[i] -= wi * ov * nx
+                    sc.py[i] -= wi * ov * ny
+                    sc.px[j] += wj * ov * nx
+                    sc.py[j] += wj * ov * ny
+                    sc.blocked[e, i] = sc.blocked[e, i] or ai
+                    sc.blocked[e, j] = sc.blocked[e, j] or aj
+            for i in range(n):
+                ws.pose[e, i, 0] += sc.px[i]
+                ws.pose[e, i, 1] += sc.py[i]
+            # static shapes (Jacobi over shapes), then the hall boundary
+            for i in range(n):
+                if not ws.alive[e, i]:
+                    continue
+                ri = ks.rp[ks.robot_type[i], R_RADIUS]
+                x = ws.pose[e, i, 0]
+                y = ws.pose[e, i, 1]
+                sx = 0.0
+                sy = 0.0
+                for m in range(n_rect):
+                    qx = min(max(x, ks.rects[m, 0]), ks.rects[m, 2])
+                    qy = min(max(y, ks.rects[m, 1]), ks.rects[m, 3])
+                    ddx = x - qx
+                    ddy = y - qy
+                    d2 = ddx * ddx + ddy * ddy
+                    if d2 >= (ri + margin) * (ri + margin):
+                        continue
+                    if it == 0:
+                        sc.touch[i] = True
+                    if d2 >= ri * ri:
+                        continue
+                    dd = math.sqrt(d2)
+                    if dd > 1e-12:
+                        sx += (ri - dd) * ddx / dd
+                        sy += (ri - dd) * ddy / dd
+                    else:
+                        # centre on the surface: push out along the nearest face
+                        left = x - ks.rects[m, 0]
+                        right = ks.rects[m, 2] - x
+                        down = y - ks.rects[m, 1]
+                        up = ks.rects[m, 3] - y
+                        best = min(left, right, down, up)
+                        if best == left:
+                            sx -= left + ri
+                        elif best == right:
+                            sx += right + ri
+                        elif best == down:
+                            sy -= down + ri
+                        else:
+                            sy += up + ri
+                    sc.blocked[e, i] = True
+                    pushed = True
+                for m in range(n_circ):
+                    ddx = x - ks.circles[m, 0]
+                    ddy = y - ks.circles[m, 1]
+                    rs = ri + ks.circles[m, 2]
+                    d2 = ddx * ddx + ddy * ddy
+                    if d2 >= (rs + margin) * (rs + margin):
+                        continue
+                    if it == 0:
+                        sc.touch[i] = True
+                    if d2 >= rs * rs:
+                        continue
+                    dd = math.sqrt(d2)
+                    if dd > 1e-12:
+                        sx += (rs - dd) * ddx / dd
+                        sy += (rs - dd) * ddy / dd
+                    else:
+                        sx += rs
+                    sc.blocked[e, i] = True
+                    pushed = True
+                x += sx
+                y += sy
+                if it == 0 and (
+                    x < ri + margin or x > w - ri - margin or y < ri + margin or y > h - ri - margin
+                ):
+                    sc.touch[i] = True
+                if x < ri:
+                    x = ri
+                    sc.blocked[e, i] = True
+                    pushed = True
+                elif x > w - ri:
+                    x = w - ri
+                    sc.blocked[e, i] = True
+                    pushed = True
+                if y < ri:
+                    y = ri
+                    sc.blocked[e, i] = True
+                    pushed = True
+                elif y > h - ri:
+                    y = h - ri
+                    sc.blocked[e, i] = True
+                    pushed = True
+                ws.pose[e, i, 0] = x
+                ws.pose[e, i, 1] = y
+            if not pushed:
+                # nothing overlapped: further iterations would change nothing
+                break
+        # contact onsets
+        for i in range(n):
+            if sc.touch[i] and not ws.contact[e, i] and ws.alive[e, i]:
+                ws.ev[e, i, EV_COLLISION] += 1
+            ws.contact[e, i] = sc.touch[i]
+
+
+@njit
+def _odometry(ws: WarehouseState, ks: KernelStatics, sc: KernelScratch) -> None:
+    """Contacts stage, last part: velocities after contact, odometry, distance, collisions."""
+    n = ws.pose.shape[1]
+    dt = ks.fp[F_DT]
+    nz_odo = ks.ip[I_NOISE_ODO]
+    for e in range(ws.pose.shape[0]):
+        if not ws.active[e]:
+            continue
+        for i in range(n):
+            ddx = ws.pose[e, i, 0] - sc.x0[e, i]
+            ddy = ws.pose[e, i, 1] - sc.y0[e, i]
             dist = math.sqrt(ddx * ddx + ddy * ddy)
-            dth = wrap_angle(pose[e, i, 2] - th0[i])
-            if alive[e, i]:
-                if blocked[i]:
-                    mid = th0[i] + 0.5 * dth
+            dth = wrap_angle(ws.pose[e, i, 2] - sc.th0[e, i])
+            if ws.alive[e, i]:
+                if sc.blocked[e, i]:
+                    mid = sc.th0[e, i] + 0.5 * dth
                     v_along = (ddx * math.cos(mid) + ddy * math.sin(mid)) / dt
-                    if vel[e, i, 0] * v_along <= 0.0:
-                        vel[e, i, 0] = 0.0
-                    elif abs(v_along) < abs(vel[e, i, 0]):
-                        vel[e, i, 0] = v_along
-                c = hcs[e, i, 0]  # heading at the start of the step
-                s = hcs[e, i, 1]
+                    if ws.vel[e, i, 0] * v_along <= 0.0:
+                        ws.vel[e, i, 0] = 0.0
+                    elif abs(v_along) < abs(ws.vel[e, i, 0]):
+                        ws.vel[e, i, 0] = v_along
+                c = ws.hcs[e, i, 0]  # heading at the start of the step
+                s = ws.hcs[e, i, 1]
                 fx = c * ddx + s * ddy
                 fy = -s * ddx + c * ddy
-                st = fp[F_ODO_T] * dist + fp[F_ODO_TF]
-                sr = fp[F_ODO_R] * abs(dth) + fp[F_ODO_RPM] * dist + fp[F_ODO_RF]
-                odo[e, i, 0] = fx + st * normals[e, i, nz_odo]
-                odo[e, i, 1] = fy + st * normals[e, i, nz_odo + 1]
-                odo[e, i, 2] = dth + sr * normals[e, i, nz_odo + 2]
+                st = ks.fp[F_ODO_T] * dist + ks.fp[F_ODO_TF]
+                sr = ks.fp[F_ODO_R] * abs(dth) + ks.fp[F_ODO_RPM] * dist + ks.fp[F_ODO_RF]
+                ws.odo[e, i, 0] = fx + st * ws.normals[e, i, nz_odo]
+                ws.odo[e, i, 1] = fy + st * ws.normals[e, i, nz_odo + 1]
+                ws.odo[e, i, 2] = dth + sr * ws.normals[e, i, nz_odo + 2]
             else:
-                odo[e, i, 0] = 0.0
-                odo[e, i, 1] = 0.0
-                odo[e, i, 2] = 0.0
-            if pose[e, i, 2] != th0[i]:
-                hcs[e, i, 0] = math.cos(pose[e, i, 2])
-                hcs[e, i, 1] = math.sin(pose[e, i, 2])
-            rst[e, i, RS_DISTANCE] += dist
-            fst[e, S_DISTANCE] += dist
-            nc = ev[e, i, EV_COLLISION]
-            rst[e, i, RS_COLLISIONS] += nc
-            cnt[e, C_COLLISIONS] += nc
-            own[i] += fp[F_W_COLL] * nc
-            ev[e, i, EV_CONTACT] = 1 if contact[e, i] else 0
-        # -- gripper: pick at a dock or take from a pickable box; drop at a box or dispatch
-        t_now = t[e] * dt
+                ws.odo[e, i, 0] = 0.0
+                ws.odo[e, i, 1] = 0.0
+                ws.odo[e, i, 2] = 0.0
+            if ws.pose[e, i, 2] != sc.th0[e, i]:
+                ws.hcs[e, i, 0] = math.cos(ws.pose[e, i, 2])
+                ws.hcs[e, i, 1] = math.sin(ws.pose[e, i, 2])
+            ws.rst[e, i, RS_DISTANCE] += dist
+            ws.fst[e, S_DISTANCE] += dist
+            nc = ws.ev[e, i, EV_COLLISION]
+            ws.rst[e, i, RS_COLLISIONS] += nc
+            ws.cnt[e, C_COLLISIONS] += nc
+            sc.own[e, i] += ks.fp[F_W_COLL] * nc
+            ws.ev[e, i, EV_CONTACT] = 1 if ws.contact[e, i] else 0
+
+
+@njit
+def _gripper(ws: WarehouseState, ks: KernelStatics, sc: KernelScratch, actions: Any) -> None:
+    """Gripper stage: pick at a dock or take from a pickable box; drop at a box or dispatch.
+
+    Robots act in index order (two robots at one dock: the lower index picks first). Writes
+    the number of first deliveries of dock freight and of dispatches (the team rewards) to
+    ``sc.n_deliv`` and ``sc.n_sent``.
+    """
+    n = ws.pose.shape[1]
+    dt = ks.fp[F_DT]
+    n_dock = ks.dock_pick.shape[0]
+    n_box = ks.box_drop.shape[0]
+    n_disp = ks.disp_drop.shape[0]
+    n_f = ks.ip[I_F]
+    pos_tol = ks.fp[F_POS_TOL]
+    head_tol = ks.fp[F_HEAD_TOL]
+    for e in range(ws.pose.shape[0]):
+        if not ws.active[e]:
+            continue
+        t_now = ws.t[e] * dt
         n_deliv = 0
         n_sent = 0
         for i in range(n):
-            if not alive[e, i]:
+            if not ws.alive[e, i]:
                 continue
-            ti = robot_type[i]
-            rad = rp[ti, R_RADIUS]
-            th = pose[e, i, 2]
-            gx = pose[e, i, 0] + rad * hcs[e, i, 0]
-            gy = pose[e, i, 1] + rad * hcs[e, i, 1]
+            ti = ks.robot_type[i]
+            rad = ks.rp[ti, R_RADIUS]
+            th = ws.pose[e, i, 2]
+            gx = ws.pose[e, i, 0] + rad * ws.hcs[e, i, 0]
+            gy = ws.pose[e, i, 1] + rad * ws.hcs[e, i, 1]
             closed = actions[e, i, 2] > 0.0
-            if load[e, i] < 0:
-                gripper[e, i] = closed
+            if ws.load[e, i] < 0:
+                ws.gripper[e, i] = closed
                 if closed:
                     got = False
                     for d in range(n_dock):
-                        if queue_len[e, d] == 0:
+                        if ws.queue_len[e, d] == 0:
                             continue
-                        ddx = gx - dock_pick[d, 0]
-                        ddy = gy - dock_pick[d, 1]
+                        ddx = gx - ks.dock_pick[d, 0]
+                        ddy = gy - ks.dock_pick[d, 1]
                         if ddx * ddx + ddy * ddy > pos_tol * pos_tol:
                             continue
-                        if abs(wrap_angle(th - dock_facing[d])) > head_tol:
+                        if abs(wrap_angle(th - ks.dock_facing[d])) > head_tol:
                             continue
-                        load[e, i] = queue[e, d, 0]
-                        load_time[e, i] = queue_time[e, d, 0]
-                        load_box[e, i] = -1
-                        ql = queue_len[e, d]
+                        ws.load[e, i] = ws.queue[e, d, 0]
+                        ws.load_time[e, i] = ws.queue_time[e, d, 0]
+                        ws.load_box[e, i] = -1
+                        ql = ws.queue_len[e, d]
                         for q in range(ql - 1):
-                            queue[e, d, q] = queue[e, d, q + 1]
-                            queue_time[e, d, q] = queue_time[e, d, q + 1]
-                        queue[e, d, ql - 1] = -1
-                        queue_time[e, d, ql - 1] = 0.0
-                        queue_len[e, d] = ql - 1
-                        ev[e, i, EV_PICKED] = 1
-                        cnt[e, C_PICKED] += 1
-                        rst[e, i, RS_PICKS] += 1
-                        own[i] += fp[F_W_PICKUP]
+                            ws.queue[e, d, q] = ws.queue[e, d, q + 1]
+                            ws.queue_time[e, d, q] = ws.queue_time[e, d, q + 1]
+                        ws.queue[e, d, ql - 1] = -1
+                        ws.queue_time[e, d, ql - 1] = 0.0
+                        ws.queue_len[e, d] = ql - 1
+                        ws.ev[e, i, EV_PICKED] = 1
+                        ws.cnt[e, C_PICKED] += 1
+                        ws.rst[e, i, RS_PICKS] += 1
+                        sc.own[e, i] += ks.fp[F_W_PICKUP]
                         got = True
                         break
                     if not got:
                         for b in range(n_box):
-                            if not box_pickable[b]:
+                            if not ks.box_pickable[b]:
                                 continue
-                            ddx = gx - box_drop[b, 0]
-                            ddy = gy - box_drop[b, 1]
+                            ddx = gx - ks.box_drop[b, 0]
+                            ddy = gy - ks.box_drop[b, 1]
                             if ddx * ddx + ddy * ddy > pos_tol * pos_tol:
                                 continue
-                            if abs(wrap_angle(th - box_facing[b])) > head_tol:
+                            if abs(wrap_angle(th - ks.box_facing[b])) > head_tol:
                                 continue
                             # one item of the most plentiful type (ties: lowest type index)
                             ftype = -1
                             most = 0
                             for f in range(n_f):
-                                if stock[e, b, f] > most:
-                                    most = stock[e, b, f]
+                                if ws.stock[e, b, f] > most:
+                                    most = ws.stock[e, b, f]
                                     ftype = f
                             if ftype < 0:
                                 break  # empty box: nothing to take
-                            stock[e, b, ftype] -= 1
-                            load[e, i] = ftype
-                            load_time[e, i] = t_now + dt
-                            load_box[e, i] = b
-                            ev[e, i, EV_RETRIEVED] = 1
-                            cnt[e, C_RETRIEVED] += 1
-                            rst[e, i, RS_RETRIEVALS] += 1
+                            ws.stock[e, b, ftype] -= 1
+                            ws.load[e, i] = ftype
+                            ws.load_time[e, i] = t_now + dt
+                            ws.load_box[e, i] = b
+                            ws.ev[e, i, EV_RETRIEVED] = 1
+                            ws.cnt[e, C_RETRIEVED] += 1
+                            ws.rst[e, i, RS_RETRIEVALS] += 1
                             break
             elif closed:
-                gripper[e, i] = True
+                ws.gripper[e, i] = True
             else:
                 # The gripper opens only at a box drop point (unless the box is full) or a
                 # dispatch drop point; elsewhere it keeps the freight.
-                gripper[e, i] = True
+                ws.gripper[e, i] = True
                 at_box = False
                 for b in range(n_box):
-                    ddx = gx - box_drop[b, 0]
-                    ddy = gy - box_drop[b, 1]
+                    ddx = gx - ks.box_drop[b, 0]
+                    ddy = gy - ks.box_drop[b, 1]
                     if ddx * ddx + ddy * ddy > pos_tol * pos_tol:
                         continue
-                    if abs(wrap_angle(th - box_facing[b])) > head_tol:
+                    if abs(wrap_angle(th - ks.box_facing[b])) > head_tol:
                         continue
                     at_box = True
                     total = 0
                     for f in range(n_f):
-                        total += stock[e, b, f]
-                    if total >= box_cap[b]:
+                        total += ws.stock[e, b, f]
+                    if total >= ks.box_cap[b]:
                         break  # a full box refuses the drop: the robot keeps its freight
-                    ftype = load[e, i]
-                    if box_accepts[b, ftype]:
-                        stock[e, b, ftype] += 1
-                        ev[e, i, EV_DELIVERED] = 1
-                        cnt[e, C_DELIVERED] += 1
-                        rst[e, i, RS_DELIVERIES] += 1
-                        if load_box[e, i] < 0:
-                            fst[e, S_DELIVERY_TIME] += t_now + dt - load_time[e, i]
+                    ftype = ws.load[e, i]
+                    if ks.box_accepts[b, ftype]:
+                        ws.stock[e, b, ftype] += 1
+                        ws.ev[e, i, EV_DELIVERED] = 1
+                        ws.cnt[e, C_DELIVERED] += 1
+                        ws.rst[e, i, RS_DELIVERIES] += 1
+                        if ws.load_box[e, i] < 0:
+                            ws.fst[e, S_DELIVERY_TIME] += t_now + dt - ws.load_time[e, i]
                             n_deliv += 1
                         else:
-                            cnt[e, C_RELOCATED] += 1
+                            ws.cnt[e, C_RELOCATED] += 1
                     else:
-                        ev[e, i, EV_MISDELIVERED] = 1
-                        cnt[e, C_MISDELIVERED] += 1
-                        own[i] += fp[F_W_MIS]
-                    load[e, i] = -1
-                    load_time[e, i] = 0.0
-                    load_box[e, i] = -1
-                    gripper[e, i] = False
+                        ws.ev[e, i, EV_MISDELIVERED] = 1
+                        ws.cnt[e, C_MISDELIVERED] += 1
+                        sc.own[e, i] += ks.fp[F_W_MIS]
+                    ws.load[e, i] = -1
+                    ws.load_time[e, i] = 0.0
+                    ws.load_box[e, i] = -1
+                    ws.gripper[e, i] = False
                     break
                 if not at_box:
                     for b in range(n_disp):
-                        ddx = gx - disp_drop[b, 0]
-                        ddy = gy - disp_drop[b, 1]
+                        ddx = gx - ks.disp_drop[b, 0]
+                        ddy = gy - ks.disp_drop[b, 1]
                         if ddx * ddx + ddy * ddy > pos_tol * pos_tol:
                             continue
-                        if abs(wrap_angle(th - disp_facing[b])) > head_tol:
+                        if abs(wrap_angle(th - ks.disp_facing[b])) > head_tol:
                             continue
-                        ev[e, i, EV_DISPATCHED] = 1
-                        cnt[e, C_DISPATCHED] += 1
-                        rst[e, i, RS_DISPATCHES] += 1
+                        ws.ev[e, i, EV_DISPATCHED] = 1
+                        ws.cnt[e, C_DISPATCHED] += 1
+                        ws.rst[e, i, RS_DISPATCHES] += 1
                         n_sent += 1
-                        load[e, i] = -1
-                        load_time[e, i] = 0.0
-                        load_box[e, i] = -1
-                        gripper[e, i] = False
+                        ws.load[e, i] = -1
+                        ws.load_time[e, i] = 0.0
+                        ws.load_box[e, i] = -1
+                        ws.gripper[e, i] = False
                         break
-        # -- battery
+        sc.n_deliv[e] = n_deliv
+        sc.n_sent[e] = n_sent
+
+
+@njit
+def _battery(ws: WarehouseState, ks: KernelStatics, sc: KernelScratch) -> None:
+    """Battery stage: drain (idle, distance, carrying), charging, run-out."""
+    n = ws.pose.shape[1]
+    dt = ks.fp[F_DT]
+    for e in range(ws.pose.shape[0]):
+        if not ws.active[e]:
+            continue
         for i in range(n):
-            if not alive[e, i]:
+            if not ws.alive[e, i]:
                 continue
-            ddx = pose[e, i, 0] - x0[i]
-            ddy = pose[e, i, 1] - y0[i]
+            ddx = ws.pose[e, i, 0] - sc.x0[e, i]
+            ddy = ws.pose[e, i, 1] - sc.y0[e, i]
             dist = math.sqrt(ddx * ddx + ddy * ddy)
-            drain = fp[F_BAT_PS] * dt + fp[F_BAT_PM] * dist
-            if load[e, i] >= 0:
-                drain += fp[F_BAT_PC] * dt
+            drain = ks.fp[F_BAT_PS] * dt + ks.fp[F_BAT_PM] * dist
+            if ws.load[e, i] >= 0:
+                drain += ks.fp[F_BAT_PC] * dt
             gain = 0.0
-            for c in range(chargers.shape[0]):
-                cx = pose[e, i, 0] - chargers[c, 0]
-                cy = pose[e, i, 1] - chargers[c, 1]
-                if cx * cx + cy * cy <= chargers[c, 2] * chargers[c, 2]:
-                    gain = fp[F_BAT_CHARGE] * dt
+            for c in range(ks.chargers.shape[0]):
+                cx = ws.pose[e, i, 0] - ks.chargers[c, 0]
+                cy = ws.pose[e, i, 1] - ks.chargers[c, 1]
+                if cx * cx + cy * cy <= ks.chargers[c, 2] * ks.chargers[c, 2]:
+                    gain = ks.fp[F_BAT_CHARGE] * dt
                     break
-            b_old = battery[e, i]
-            b_new = min(b_old - drain + gain, fp[F_BAT_CAP])
+            b_old = ws.battery[e, i]
+            b_new = min(b_old - drain + gain, ks.fp[F_BAT_CAP])
             if b_new <= 0.0:
                 b_new = 0.0
-                alive[e, i] = False
-                vel[e, i, 0] = 0.0
-                vel[e, i, 1] = 0.0
-                ev[e, i, EV_BATTERY_OUT] = 1
-                cnt[e, C_BATTERY_OUTS] += 1
-                own[i] += fp[F_W_BAT]
+                ws.alive[e, i] = False
+                ws.vel[e, i, 0] = 0.0
+                ws.vel[e, i, 1] = 0.0
+                ws.ev[e, i, EV_BATTERY_OUT] = 1
+                ws.cnt[e, C_BATTERY_OUTS] += 1
+                sc.own[e, i] += ks.fp[F_W_BAT]
             if b_new > b_old:
-                fst[e, S_ENERGY_CHARGED] += b_new - b_old
-            battery[e, i] = b_new
-        # -- freight arrivals (after picks, so new freight waits at least one step)
+                ws.fst[e, S_ENERGY_CHARGED] += b_new - b_old
+            ws.battery[e, i] = b_new
+
+
+@njit
+def _arrivals(
+    ws: WarehouseState,
+    ks: KernelStatics,
+    arrivals: Any,
+    type_u: Any,
+    phase_u: Any,
+) -> None:
+    """Arrivals stage: freight into the dock queues, then the arrival phase transition.
+
+    Runs after the gripper stage, so new freight waits at least one step. ``type_u`` holds
+    the uniforms of every env's arrivals (inactive envs included), read in env order.
+    """
+    type_ptr = 0
+    dt = ks.fp[F_DT]
+    n_dock = ks.dock_pick.shape[0]
+    n_f = ks.ip[I_F]
+    for e in range(ws.pose.shape[0]):
+        if not ws.active[e]:
+            for d in range(arrivals.shape[1]):
+                type_ptr += arrivals[e, d]
+            continue
+        t_now = ws.t[e] * dt
         for d in range(n_dock):
             for _k in range(arrivals[e, d]):
                 u = type_u[type_ptr]
                 type_ptr += 1
                 ftype = n_f - 1
                 for f in range(n_f):
-                    if u < dock_cum[d, f]:
+                    if u < ks.dock_cum[d, f]:
                         ftype = f
                         break
-                ql = queue_len[e, d]
-                if ql < dock_cap[d]:
-                    queue[e, d, ql] = ftype
-                    queue_time[e, d, ql] = t_now + dt
-                    queue_len[e, d] = ql + 1
-                    env_ev[e, d, 0] += 1
-                    cnt[e, C_ARRIVED] += 1
+                ql = ws.queue_len[e, d]
+                if ql < ks.dock_cap[d]:
+                    ws.queue[e, d, ql] = ftype
+                    ws.queue_time[e, d, ql] = t_now + dt
+                    ws.queue_len[e, d] = ql + 1
+                    ws.env_ev[e, d, 0] += 1
+                    ws.cnt[e, C_ARRIVED] += 1
                 else:
-                    env_ev[e, d, 1] += 1
-                    cnt[e, C_REJECTED] += 1
+                    ws.env_ev[e, d, 1] += 1
+                    ws.cnt[e, C_REJECTED] += 1
         # -- arrival phase (continuous-time Markov chain sampled at the control rate)
-        p = phase[e]
+        p = ws.phase[e]
         u = phase_u[e]
         for q in range(3):
-            if u < phase_cum[p, q]:
-                phase[e] = q
+            if u < ks.phase_cum[p, q]:
+                ws.phase[e] = q
                 break
-        # -- rewards
-        team = fp[F_W_DELIVERY] * n_deliv + fp[F_W_DISPATCH] * n_sent
+
+
+@njit
+def _rewards(
+    ws: WarehouseState,
+    ks: KernelStatics,
+    sc: KernelScratch,
+    max_cycles: int,
+) -> int:
+    """Rewards stage: team and own rewards, time, truncation and termination of each env.
+
+    Returns the number of envs that are done.
+    """
+    n_done = 0
+    n = ws.pose.shape[1]
+    for e in range(ws.pose.shape[0]):
+        if not ws.active[e]:
+            continue
+        team = ks.fp[F_W_DELIVERY] * sc.n_deliv[e] + ks.fp[F_W_DISPATCH] * sc.n_sent[e]
         for i in range(n):
-            if was_alive[i]:
-                r = team + own[i] + fp[F_W_STEP]
+            if sc.was_alive[e, i]:
+                r = team + sc.own[e, i] + ks.fp[F_W_STEP]
             else:
                 r = 0.0
-            rewards[e, i] = r
-            rst[e, i, RS_RETURN] += r
-        t[e] += 1
+            ws.rewards[e, i] = r
+            ws.rst[e, i, RS_RETURN] += r
+        ws.t[e] += 1
         n_alive = 0
         for i in range(n):
-            if alive[e, i]:
+            if ws.alive[e, i]:
                 n_alive += 1
-        if t[e] >= max_cycles:
-            truncated[e] = True
-        if truncated[e] or n_alive == 0:
-            done[e] = True
+        if ws.t[e] >= max_cycles:
+            ws.truncated[e] = True
+        if ws.truncated[e] or n_alive == 0:
+            ws.done[e] = True
+        if ws.done[e]:
             n_done += 1
+    return n_done
 
-    _observe_envs(
-        active, pose, vel, battery, load, gripper, alive, contact, order, hcs, odo, queue,
-        queue_len, stock, t, max_cycles, normals, obs, ranges, robot_type, rp, n_rays, ray_cos,
-        ray_sin, ray_range, ray_noise, ray_slot, fp, ip, rects, circles, landmarks, chargers,
-        dock_pick, dock_facing, dock_cap, box_drop, box_facing, box_cap, disp_drop,
-        disp_facing, obs_lo, obs_hi, rect_c, circ_c, rob_c, best_d, best_l, best_b, rank,
-        box_frac, False,
-    )  # fmt: skip
+
+@njit
+def step_kernel(
+    ws: WarehouseState,
+    ks: KernelStatics,
+    sc: KernelScratch,
+    actions: Any,
+    phase_u: Any,
+    arrivals: Any,
+    type_u: Any,
+    max_cycles: int,
+) -> int:
+    """Advance every active env by one control step and observe it (all arrays in place).
+
+    Each stage is one function of ``(ws, ks, sc, ...)`` looping over the active envs, in
+    this order: events cleared, acceleration, ``F_NSUB`` substeps of integration and contacts,
+    odometry, gripper, battery, arrivals, rewards, observation. Envs are independent, so this
+    is the order of the steps of each env (our choice: a stage runs once per step rather than
+    once per env, which keeps the call overhead of the named stages out of the batch loop).
+    Writes ``ws.truncated[e]`` (time limit reached) and ``ws.done[e]`` (truncated or every
+    robot out of battery) and returns the number of done envs.
+    """
+    r_pair = 0.0
+    for i in range(ws.pose.shape[1]):
+        r_pair = max(r_pair, ks.rp[ks.robot_type[i], R_RADIUS])
+    r_pair = 2.0 * r_pair + ks.fp[F_MARGIN]
+    ws.truncated[:] = False
+    ws.done[:] = False
+    _begin(ws, sc)
+    _accelerate(ws, ks, sc, actions)
+    for _s in range(int(ks.fp[F_NSUB])):
+        _integrate(ws, ks, sc)
+        _contacts(ws, ks, sc, r_pair)
+    _odometry(ws, ks, sc)
+    _gripper(ws, ks, sc, actions)
+    _battery(ws, ks, sc)
+    _arrivals(ws, ks, arrivals, type_u, phase_u)
+    n_done = _rewards(ws, ks, sc, max_cycles)
+    _observe_envs(ws, ks, sc, ws.active, max_cycles, False)
     return n_done

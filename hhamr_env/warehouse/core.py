@@ -143,59 +143,62 @@ class WarehouseCore:
         self.state_layout: StateLayout = p.state_layout
         self.obs_dim = p.layout.size
         self.state_dim = p.state_layout.size
-        # -- state
-        self._pose = np.zeros((e, n, 3))
-        self._start_est = np.zeros((e, n, 3))
-        self._vel = np.zeros((e, n, 2))
-        self._battery = np.zeros((e, n))
-        self._load = np.full((e, n), -1, dtype=np.int64)
-        self._load_time = np.zeros((e, n))
-        self._load_box = np.full((e, n), -1, dtype=np.int64)
-        self._gripper = np.zeros((e, n), dtype=np.bool_)
-        self._alive = np.ones((e, n), dtype=np.bool_)
-        self._contact = np.zeros((e, n), dtype=np.bool_)
-        # robots sorted by x: broad-phase scratch kept between steps (nearly sorted each time)
-        self._order = np.tile(np.arange(n, dtype=np.int64), (e, 1))
-        # (cos, sin) of each heading, cached between the kernels
-        self._hcs = np.zeros((e, n, 2))
-        self._odo = np.zeros((e, n, 3))
-        self._queue = np.full((e, d, p.max_queue), -1, dtype=np.int64)
-        self._queue_time = np.zeros((e, d, p.max_queue))
-        self._queue_len = np.zeros((e, d), dtype=np.int64)
-        self._stock = np.zeros((e, self.n_boxes, len(self.map.freight_types)), dtype=np.int64)
-        self._phase = np.zeros(e, dtype=np.int64)
-        self._t = np.zeros(e, dtype=np.int64)
-        self._cnt = np.zeros((e, K.N_CNT), dtype=np.int64)
-        self._fst = np.zeros((e, K.N_FST))
-        self._rst = np.zeros((e, n, K.N_RST))
-        self._active = np.zeros(e, dtype=np.bool_)
-        # -- outputs
-        self._rewards = np.zeros((e, n))
-        self._ev = np.zeros((e, n, K.N_EV), dtype=np.int64)
-        self._env_ev = np.zeros((e, d, 2), dtype=np.int64)
-        self._obs = np.zeros((e, n, self.obs_dim), dtype=np.float32)
-        self._ranges = np.zeros((e, n, p.ray_angle.shape[1]))
-        self._truncated = np.zeros(e, dtype=np.bool_)
-        self._done = np.zeros(e, dtype=np.bool_)
-        self._normals = np.zeros((e, n, p.n_noise), dtype=np.float32)
+        n_b, n_f = self.n_boxes, len(self.map.freight_types)
+        # -- state: one WarehouseState, allocated here once and then written in place
+        self._ws = K.WarehouseState(
+            pose=np.zeros((e, n, 3)),
+            start_est=np.zeros((e, n, 3)),
+            vel=np.zeros((e, n, 2)),
+            battery=np.zeros((e, n)),
+            load=np.full((e, n), -1, dtype=np.int64),
+            load_time=np.zeros((e, n)),
+            load_box=np.full((e, n), -1, dtype=np.int64),
+            gripper=np.zeros((e, n), dtype=np.bool_),
+            alive=np.ones((e, n), dtype=np.bool_),
+            contact=np.zeros((e, n), dtype=np.bool_),
+            # robots sorted by x: broad-phase order kept between steps (nearly sorted each time)
+            order=np.tile(np.arange(n, dtype=np.int64), (e, 1)),
+            # (cos, sin) of each heading, cached between the kernels
+            hcs=np.zeros((e, n, 2)),
+            odo=np.zeros((e, n, 3)),
+            queue=np.full((e, d, p.max_queue), -1, dtype=np.int64),
+            queue_time=np.zeros((e, d, p.max_queue)),
+            queue_len=np.zeros((e, d), dtype=np.int64),
+            stock=np.zeros((e, n_b, n_f), dtype=np.int64),
+            phase=np.zeros(e, dtype=np.int64),
+            t=np.zeros(e, dtype=np.int64),
+            cnt=np.zeros((e, K.N_CNT), dtype=np.int64),
+            fst=np.zeros((e, K.N_FST)),
+            rst=np.zeros((e, n, K.N_RST)),
+            active=np.zeros(e, dtype=np.bool_),
+            rewards=np.zeros((e, n)),
+            ev=np.zeros((e, n, K.N_EV), dtype=np.int64),
+            env_ev=np.zeros((e, d, 2), dtype=np.int64),
+            obs=np.zeros((e, n, self.obs_dim), dtype=np.float32),
+            ranges=np.zeros((e, n, p.ray_angle.shape[1])),
+            truncated=np.zeros(e, dtype=np.bool_),
+            done=np.zeros(e, dtype=np.bool_),
+            normals=np.zeros((e, n, p.n_noise), dtype=np.float32),
+        )
         self._rates_dt = p.dock_rates * self.dt
         self._no_uniforms = np.zeros(0)
         self._rng = np.random.default_rng(seed)
         self._needs_reset = True
         self._statics = p.statics()
-        self._ev_ro = _ro_view(self._ev)
-        self._env_ev_ro = _ro_view(self._env_ev)
+        self._scratch = K.make_scratch(self._statics, e, n)
+        self._ev_ro = _ro_view(self._ws.ev)
+        self._env_ev_ro = _ro_view(self._ws.env_ev)
         self._events = StepEvents(
-            collisions=_ro_view(self._ev[:, :, K.EV_COLLISION]),
-            picked=_ro_view(self._ev[:, :, K.EV_PICKED]),
-            delivered=_ro_view(self._ev[:, :, K.EV_DELIVERED]),
-            misdelivered=_ro_view(self._ev[:, :, K.EV_MISDELIVERED]),
-            battery_out=_ro_view(self._ev[:, :, K.EV_BATTERY_OUT]),
-            in_contact=_ro_view(self._ev[:, :, K.EV_CONTACT]),
-            arrivals=_ro_view(self._env_ev[:, :, 0]),
-            rejected=_ro_view(self._env_ev[:, :, 1]),
-            retrieved=_ro_view(self._ev[:, :, K.EV_RETRIEVED]),
-            dispatched=_ro_view(self._ev[:, :, K.EV_DISPATCHED]),
+            collisions=_ro_view(self._ws.ev[:, :, K.EV_COLLISION]),
+            picked=_ro_view(self._ws.ev[:, :, K.EV_PICKED]),
+            delivered=_ro_view(self._ws.ev[:, :, K.EV_DELIVERED]),
+            misdelivered=_ro_view(self._ws.ev[:, :, K.EV_MISDELIVERED]),
+            battery_out=_ro_view(self._ws.ev[:, :, K.EV_BATTERY_OUT]),
+            in_contact=_ro_view(self._ws.ev[:, :, K.EV_CONTACT]),
+            arrivals=_ro_view(self._ws.env_ev[:, :, 0]),
+            rejected=_ro_view(self._ws.env_ev[:, :, 1]),
+            retrieved=_ro_view(self._ws.ev[:, :, K.EV_RETRIEVED]),
+            dispatched=_ro_view(self._ws.ev[:, :, K.EV_DISPATCHED]),
         )
 
     # ------------------------------------------------------------------------------------------
@@ -240,11 +243,11 @@ class WarehouseCore:
         if seed is not None:
             self._rng = np.random.default_rng(seed)
         self._reset_envs(np.ones(self.n_envs, dtype=np.bool_))
-        self._ev[:] = 0
-        self._env_ev[:] = 0
-        self._rewards[:] = 0.0
+        self._ws.ev[:] = 0
+        self._ws.env_ev[:] = 0
+        self._ws.rewards[:] = 0.0
         self._needs_reset = False
-        return self._obs.copy()
+        return self._ws.obs.copy()
 
     def reset_envs(self, mask: NDArray[np.bool_]) -> NDArray[np.float32]:
         """Reset only the envs where ``mask`` is True (the generator's stream continues).
@@ -267,7 +270,7 @@ class WarehouseCore:
             raise ValueError(f"mask must have shape ({self.n_envs},), got {m.shape}")
         if m.any():
             self._reset_envs(m)
-        return self._obs.copy()
+        return self._ws.obs.copy()
 
     def _reset_envs(self, mask: NDArray[np.bool_]) -> None:
         ids = np.flatnonzero(mask)
@@ -280,7 +283,7 @@ class WarehouseCore:
             "queue": (k, d, self.params.max_queue),
             "queue_len": (k, d),
         }
-        n_b, n_f = self._stock.shape[1:]
+        n_b, n_f = self._ws.stock.shape[1:]
         if world.stock is not None:
             expected["stock"] = (k, n_b, n_f)
         for name, shape in expected.items():
@@ -305,62 +308,40 @@ class WarehouseCore:
                     f"{self.params.box_cap.tolist()} or holds a freight type the box does not "
                     "accept"
                 )
-        self._pose[ids] = world.pose
+        self._ws.pose[ids] = world.pose
         sp = self.scenario.sensors.start_pose
         start_noise = self._rng.standard_normal((k, n, 3)) * np.array(
             [sp.position_std, sp.position_std, np.deg2rad(sp.heading_std_deg)]
         )
         est = np.asarray(world.pose, dtype=np.float64) + start_noise
         est[..., 2] = (est[..., 2] + np.pi) % (2.0 * np.pi) - np.pi
-        self._start_est[ids] = est
-        self._vel[ids] = 0.0
-        self._battery[ids] = world.battery
-        self._load[ids] = -1
-        self._load_time[ids] = 0.0
-        self._load_box[ids] = -1
-        self._gripper[ids] = False
-        self._alive[ids] = True
-        self._contact[ids] = False
-        self._order[ids] = np.arange(n, dtype=np.int64)
-        self._odo[ids] = 0.0
-        self._queue[ids] = world.queue
-        self._queue_time[ids] = 0.0
-        self._queue_len[ids] = world.queue_len
-        self._stock[ids] = 0 if world.stock is None else world.stock
-        self._phase[ids] = world.phase
-        self._t[ids] = 0
-        self._cnt[ids] = 0
-        self._cnt[ids, K.C_ARRIVED] = np.sum(world.queue_len, axis=1) + self._stock[ids].sum(
+        self._ws.start_est[ids] = est
+        self._ws.vel[ids] = 0.0
+        self._ws.battery[ids] = world.battery
+        self._ws.load[ids] = -1
+        self._ws.load_time[ids] = 0.0
+        self._ws.load_box[ids] = -1
+        self._ws.gripper[ids] = False
+        self._ws.alive[ids] = True
+        self._ws.contact[ids] = False
+        self._ws.order[ids] = np.arange(n, dtype=np.int64)
+        self._ws.odo[ids] = 0.0
+        self._ws.queue[ids] = world.queue
+        self._ws.queue_time[ids] = 0.0
+        self._ws.queue_len[ids] = world.queue_len
+        self._ws.stock[ids] = 0 if world.stock is None else world.stock
+        self._ws.phase[ids] = world.phase
+        self._ws.t[ids] = 0
+        self._ws.cnt[ids] = 0
+        self._ws.cnt[ids, K.C_ARRIVED] = np.sum(world.queue_len, axis=1) + self._ws.stock[ids].sum(
             axis=(1, 2)
         )
-        self._fst[ids] = 0.0
-        self._rst[ids] = 0.0
-        self._active[ids] = True
-        normals = self._rng.standard_normal(
-            (self.n_envs, self.n_robots, self.params.n_noise), dtype=np.float32
-        )
-        K.observe_kernel(
-            mask,
-            self._pose,
-            self._vel,
-            self._battery,
-            self._load,
-            self._gripper,
-            self._alive,
-            self._contact,
-            self._order,
-            self._hcs,
-            self._odo,
-            self._queue,
-            self._queue_len,
-            self._stock,
-            self._t,
-            self._max_cycles,
-            normals,
-            self._obs,
-            self._ranges,
-            self._statics,
-        )
+        self._ws.fst[ids] = 0.0
+        self._ws.rst[ids] = 0.0
+        self._ws.active[ids] = True
+        ws = self._ws
+        self._rng.standard_normal(dtype=np.float32, out=ws.normals)
+        K.observe_kernel(ws, self._statics, self._scratch, mask, self._max_cycles)
 
     def step(self, actions: NDArray[Any]) -> StepResult:
         """Advance every env by one control step.
@@ -390,68 +371,33 @@ class WarehouseCore:
         if not np.isfinite(a.sum()):
             raise ValueError("actions contain NaN or infinity")
         rng = self._rng
-        normals = self._normals
-        rng.standard_normal(dtype=np.float32, out=normals)
+        ws = self._ws
+        rng.standard_normal(dtype=np.float32, out=ws.normals)
         phase_u = rng.random(self.n_envs)
-        lam = self._rates_dt[self._phase]
+        lam = self._rates_dt[ws.phase]
         if not self.auto_reset:
-            lam *= self._active[:, None]
+            lam *= ws.active[:, None]
         arrivals = rng.poisson(lam)
         total = int(arrivals.sum())
         type_u = rng.random(total) if total else self._no_uniforms
         n_done = K.step_kernel(
-            self._active,
-            a,
-            normals,
-            phase_u,
-            arrivals,
-            type_u,
-            self._pose,
-            self._vel,
-            self._battery,
-            self._load,
-            self._load_time,
-            self._load_box,
-            self._gripper,
-            self._alive,
-            self._contact,
-            self._odo,
-            self._queue,
-            self._queue_time,
-            self._queue_len,
-            self._stock,
-            self._phase,
-            self._t,
-            self._cnt,
-            self._fst,
-            self._rst,
-            self._order,
-            self._hcs,
-            self._rewards,
-            self._ev,
-            self._env_ev,
-            self._max_cycles,
-            self._truncated,
-            self._done,
-            self._obs,
-            self._ranges,
-            self._statics,
+            ws, self._statics, self._scratch, a, phase_u, arrivals, type_u, self._max_cycles
         )
-        terminated = ~self._alive
-        truncated = self._truncated.copy()
-        done = self._done.copy()
+        terminated = ~self._ws.alive
+        truncated = self._ws.truncated.copy()
+        done = self._ws.done.copy()
         final_obs = None
         episode = None
         if n_done:
-            final_obs = self._obs.copy()
+            final_obs = self._ws.obs.copy()
             episode = self.episode_metrics()
             if self.auto_reset:
                 self._reset_envs(done)
             else:
-                self._active[done] = False
+                self._ws.active[done] = False
         return StepResult(
-            obs=self._obs.copy(),
-            rewards=self._rewards.copy(),
+            obs=self._ws.obs.copy(),
+            rewards=self._ws.rewards.copy(),
             terminated=terminated,
             truncated=truncated,
             done=done,
@@ -465,11 +411,11 @@ class WarehouseCore:
 
     def observe(self) -> NDArray[np.float32]:
         """Return a copy of the current observations ``(n_envs, n_robots, obs_dim)``."""
-        return self._obs.copy()
+        return self._ws.obs.copy()
 
     def observe_dict(self) -> dict[str, NDArray[np.float32]]:
         """Return the current observations split into named fields (copies)."""
-        return {k: v.copy() for k, v in self.layout.split(self._obs).items()}
+        return {k: v.copy() for k, v in self.layout.split(self._ws.obs).items()}
 
     def state(self) -> NDArray[np.float32]:
         """Return the global state ``(n_envs, state_dim)`` float32 (see :class:`StateLayout`)."""
@@ -477,25 +423,25 @@ class WarehouseCore:
         n_f = len(self.map.freight_types)
         cap = self.params.dock_cap
         rob = np.zeros((e, n, 8 + n_f), dtype=np.float32)
-        rob[..., 0:2] = self._pose[..., :2]
-        rob[..., 2] = np.cos(self._pose[..., 2])
-        rob[..., 3] = np.sin(self._pose[..., 2])
-        rob[..., 4:6] = self._vel
-        rob[..., 6] = self._battery / self.scenario.battery.capacity
-        rob[..., 7] = self._alive
-        ee, ii = np.nonzero(self._load >= 0)
-        rob[ee, ii, 8 + self._load[ee, ii]] = 1.0
+        rob[..., 0:2] = self._ws.pose[..., :2]
+        rob[..., 2] = np.cos(self._ws.pose[..., 2])
+        rob[..., 3] = np.sin(self._ws.pose[..., 2])
+        rob[..., 4:6] = self._ws.vel
+        rob[..., 6] = self._ws.battery / self.scenario.battery.capacity
+        rob[..., 7] = self._ws.alive
+        ee, ii = np.nonzero(self._ws.load >= 0)
+        rob[ee, ii, 8 + self._ws.load[ee, ii]] = 1.0
         dock = np.zeros((e, d, 1 + n_f), dtype=np.float32)
-        dock[..., 0] = self._queue_len / cap
-        ee, dd = np.nonzero(self._queue_len > 0)
-        dock[ee, dd, 1 + self._queue[ee, dd, 0]] = 1.0
+        dock[..., 0] = self._ws.queue_len / cap
+        ee, dd = np.nonzero(self._ws.queue_len > 0)
+        dock[ee, dd, 1 + self._ws.queue[ee, dd, 0]] = 1.0
         box = np.zeros((e, self.n_boxes, 1 + n_f), dtype=np.float32)
         bcap = self.params.box_cap[None, :, None]
-        box[..., 1:] = self._stock / bcap
-        box[..., 0] = self._stock.sum(axis=2) / bcap[..., 0]
+        box[..., 1:] = self._ws.stock / bcap
+        box[..., 0] = self._ws.stock.sum(axis=2) / bcap[..., 0]
         phase = np.zeros((e, 3), dtype=np.float32)
-        phase[np.arange(e), self._phase] = 1.0
-        tfrac = np.minimum(self._t / self._max_cycles, 1.0).astype(np.float32)[:, None]
+        phase[np.arange(e), self._ws.phase] = 1.0
+        tfrac = np.minimum(self._ws.t / self._max_cycles, 1.0).astype(np.float32)[:, None]
         return np.concatenate(
             [rob.reshape(e, -1), dock.reshape(e, -1), box.reshape(e, -1), phase, tfrac], axis=1
         )
@@ -517,15 +463,15 @@ class WarehouseCore:
         warehouse.
         """
         return {
-            "arrived": self._cnt[:, K.C_ARRIVED].copy(),
-            "waiting": self._queue_len.sum(axis=1),
-            "carried": (self._load >= 0).sum(axis=1).astype(np.int64),
-            "in_boxes": self._stock.sum(axis=(1, 2)),
-            "dispatched": self._cnt[:, K.C_DISPATCHED].copy(),
-            "misdelivered": self._cnt[:, K.C_MISDELIVERED].copy(),
-            "delivered": self._cnt[:, K.C_DELIVERED].copy(),
-            "retrieved": self._cnt[:, K.C_RETRIEVED].copy(),
-            "rejected": self._cnt[:, K.C_REJECTED].copy(),
+            "arrived": self._ws.cnt[:, K.C_ARRIVED].copy(),
+            "waiting": self._ws.queue_len.sum(axis=1),
+            "carried": (self._ws.load >= 0).sum(axis=1).astype(np.int64),
+            "in_boxes": self._ws.stock.sum(axis=(1, 2)),
+            "dispatched": self._ws.cnt[:, K.C_DISPATCHED].copy(),
+            "misdelivered": self._ws.cnt[:, K.C_MISDELIVERED].copy(),
+            "delivered": self._ws.cnt[:, K.C_DELIVERED].copy(),
+            "retrieved": self._ws.cnt[:, K.C_RETRIEVED].copy(),
+            "rejected": self._ws.cnt[:, K.C_REJECTED].copy(),
         }
 
     def episode_metrics(self) -> dict[str, NDArray[Any]]:
@@ -543,15 +489,15 @@ class WarehouseCore:
         ``robot_deliveries``, ``robot_picks``, ``robot_retrievals``, ``robot_dispatches``,
         ``robot_collisions``, ``robot_distance``, ``robot_return``, ``robot_alive``.
         """
-        cnt = self._cnt
-        length = self._t.copy()
+        cnt = self._ws.cnt
+        length = self._ws.t.copy()
         sim_time = length * self.dt
         deliveries = cnt[:, K.C_DELIVERED].copy()
         first = deliveries - cnt[:, K.C_RELOCATED]
         with np.errstate(divide="ignore", invalid="ignore"):
             per_hour = np.where(sim_time > 0, deliveries / np.maximum(sim_time, 1e-12) * 3600, 0.0)
             mean_time = np.where(
-                first > 0, self._fst[:, K.S_DELIVERY_TIME] / np.maximum(first, 1), 0.0
+                first > 0, self._ws.fst[:, K.S_DELIVERY_TIME] / np.maximum(first, 1), 0.0
             )
         return {
             "length": length,
@@ -564,32 +510,42 @@ class WarehouseCore:
             "dispatches": cnt[:, K.C_DISPATCHED].copy(),
             "arrivals": cnt[:, K.C_ARRIVED].copy(),
             "rejected": cnt[:, K.C_REJECTED].copy(),
-            "waiting": self._queue_len.sum(axis=1),
-            "carried": (self._load >= 0).sum(axis=1).astype(np.int64),
-            "in_boxes": self._stock.sum(axis=(1, 2)),
+            "waiting": self._ws.queue_len.sum(axis=1),
+            "carried": (self._ws.load >= 0).sum(axis=1).astype(np.int64),
+            "in_boxes": self._ws.stock.sum(axis=(1, 2)),
             "collisions": cnt[:, K.C_COLLISIONS].copy(),
             "battery_outs": cnt[:, K.C_BATTERY_OUTS].copy(),
             "deliveries_per_hour": per_hour,
             "mean_delivery_time": mean_time,
-            "energy_charged": self._fst[:, K.S_ENERGY_CHARGED].copy(),
-            "distance": self._fst[:, K.S_DISTANCE].copy(),
-            "robot_deliveries": self._rst[:, :, K.RS_DELIVERIES].astype(np.int64),
-            "robot_picks": self._rst[:, :, K.RS_PICKS].astype(np.int64),
-            "robot_retrievals": self._rst[:, :, K.RS_RETRIEVALS].astype(np.int64),
-            "robot_dispatches": self._rst[:, :, K.RS_DISPATCHES].astype(np.int64),
-            "robot_collisions": self._rst[:, :, K.RS_COLLISIONS].astype(np.int64),
-            "robot_distance": self._rst[:, :, K.RS_DISTANCE].copy(),
-            "robot_return": self._rst[:, :, K.RS_RETURN].copy(),
-            "robot_alive": self._alive.copy(),
+            "energy_charged": self._ws.fst[:, K.S_ENERGY_CHARGED].copy(),
+            "distance": self._ws.fst[:, K.S_DISTANCE].copy(),
+            "robot_deliveries": self._ws.rst[:, :, K.RS_DELIVERIES].astype(np.int64),
+            "robot_picks": self._ws.rst[:, :, K.RS_PICKS].astype(np.int64),
+            "robot_retrievals": self._ws.rst[:, :, K.RS_RETRIEVALS].astype(np.int64),
+            "robot_dispatches": self._ws.rst[:, :, K.RS_DISPATCHES].astype(np.int64),
+            "robot_collisions": self._ws.rst[:, :, K.RS_COLLISIONS].astype(np.int64),
+            "robot_distance": self._ws.rst[:, :, K.RS_DISTANCE].copy(),
+            "robot_return": self._ws.rst[:, :, K.RS_RETURN].copy(),
+            "robot_alive": self._ws.alive.copy(),
         }
 
     # ------------------------------------------------------------------------------------------
     # read-only ground truth (live views: they follow the state, never write to them)
 
     @property
+    def warehouse_state(self) -> K.WarehouseState:
+        """The core's mutable state: one :class:`~hhamr_env.warehouse._kernels.WarehouseState`.
+
+        Its arrays are live and writable and stay the same objects for the core's lifetime
+        (resets write into them). For tests and experiments that set up a situation (a low
+        battery, a full box); a controller reads the read-only properties below instead.
+        """
+        return self._ws
+
+    @property
     def obs(self) -> NDArray[np.float32]:
         """Live read-only view of the current observations."""
-        return _ro_view(self._obs)
+        return _ro_view(self._ws.obs)
 
     def disable_robots(self, mask: NDArray[np.bool_]) -> None:
         """Make robots fail where they are (a failure-injection hook for experiments).
@@ -611,8 +567,8 @@ class WarehouseCore:
             raise ValueError(
                 f"mask must have shape ({self.n_envs}, {self.n_robots}), got {m.shape}"
             )
-        self._alive[m] = False
-        self._vel[m] = 0.0
+        self._ws.alive[m] = False
+        self._ws.vel[m] = 0.0
 
     @property
     def event_table(self) -> NDArray[np.int64]:
@@ -635,67 +591,67 @@ class WarehouseCore:
         heading rad): what a fleet manager tells a robot about where it was parked. This is
         the only pose information a controller gets, besides the observations.
         """
-        return _ro_view(self._start_est)
+        return _ro_view(self._ws.start_est)
 
     @property
     def true_pose(self) -> NDArray[np.float64]:
         """``(n_envs, n_robots, 3)`` true x (m), y (m), heading (rad, in [-pi, pi))."""
-        return _ro_view(self._pose)
+        return _ro_view(self._ws.pose)
 
     @property
     def velocity(self) -> NDArray[np.float64]:
         """``(n_envs, n_robots, 2)`` linear (m/s) and angular (rad/s) velocity."""
-        return _ro_view(self._vel)
+        return _ro_view(self._ws.vel)
 
     @property
     def battery(self) -> NDArray[np.float64]:
         """``(n_envs, n_robots)`` charge (battery units)."""
-        return _ro_view(self._battery)
+        return _ro_view(self._ws.battery)
 
     @property
     def battery_fraction(self) -> NDArray[np.float64]:
         """``(n_envs, n_robots)`` charge as a fraction of capacity (a new array)."""
-        return self._battery / self.scenario.battery.capacity
+        return self._ws.battery / self.scenario.battery.capacity
 
     @property
     def load(self) -> NDArray[np.int64]:
         """``(n_envs, n_robots)`` carried freight type index, -1 when empty."""
-        return _ro_view(self._load)
+        return _ro_view(self._ws.load)
 
     @property
     def load_origin(self) -> NDArray[np.int64]:
         """``(n_envs, n_robots)`` box the carried freight was taken from, -1 (dock or empty)."""
-        return _ro_view(self._load_box)
+        return _ro_view(self._ws.load_box)
 
     @property
     def gripper_closed(self) -> NDArray[np.bool_]:
         """``(n_envs, n_robots)`` gripper state."""
-        return _ro_view(self._gripper)
+        return _ro_view(self._ws.gripper)
 
     @property
     def alive(self) -> NDArray[np.bool_]:
         """``(n_envs, n_robots)`` False once the robot's battery ran out."""
-        return _ro_view(self._alive)
+        return _ro_view(self._ws.alive)
 
     @property
     def in_contact(self) -> NDArray[np.bool_]:
         """``(n_envs, n_robots)`` the robot touches something (bumper)."""
-        return _ro_view(self._contact)
+        return _ro_view(self._ws.contact)
 
     @property
     def collisions(self) -> NDArray[np.float64]:
         """``(n_envs, n_robots)`` contact onsets so far this episode (float counts)."""
-        return _ro_view(self._rst[:, :, K.RS_COLLISIONS])
+        return _ro_view(self._ws.rst[:, :, K.RS_COLLISIONS])
 
     @property
     def odometry(self) -> NDArray[np.float64]:
         """``(n_envs, n_robots, 3)`` last noisy odometry increment (robot frame)."""
-        return _ro_view(self._odo)
+        return _ro_view(self._ws.odo)
 
     @property
     def ranges(self) -> NDArray[np.float64]:
         """``(n_envs, n_robots, max_rays)`` last range readings (m), per robot type ray order."""
-        return _ro_view(self._ranges)
+        return _ro_view(self._ws.ranges)
 
     @property
     def ray_angles(self) -> NDArray[np.float64]:
@@ -720,39 +676,39 @@ class WarehouseCore:
     @property
     def queue(self) -> NDArray[np.int64]:
         """``(n_envs, n_docks, max_queue)`` freight types waiting at each dock, head first."""
-        return _ro_view(self._queue)
+        return _ro_view(self._ws.queue)
 
     @property
     def queue_len(self) -> NDArray[np.int64]:
         """``(n_envs, n_docks)`` number of freight waiting at each dock."""
-        return _ro_view(self._queue_len)
+        return _ro_view(self._ws.queue_len)
 
     @property
     def queue_time(self) -> NDArray[np.float64]:
         """``(n_envs, n_docks, max_queue)`` arrival time (s) of each waiting freight."""
-        return _ro_view(self._queue_time)
+        return _ro_view(self._ws.queue_time)
 
     @property
     def stock(self) -> NDArray[np.int64]:
         """``(n_envs, n_boxes, n_freight_types)`` freight stored in each box, per type."""
-        return _ro_view(self._stock)
+        return _ro_view(self._ws.stock)
 
     @property
     def box_stock(self) -> NDArray[np.int64]:
         """``(n_envs, n_boxes)`` number of freight stored in each box (a new array)."""
-        return self._stock.sum(axis=2)
+        return self._ws.stock.sum(axis=2)
 
     @property
     def phase(self) -> NDArray[np.int64]:
         """``(n_envs,)`` arrival phase (see :class:`hhamr_env.warehouse.types.Phase`)."""
-        return _ro_view(self._phase)
+        return _ro_view(self._ws.phase)
 
     @property
     def time(self) -> NDArray[np.int64]:
         """``(n_envs,)`` steps since the episode started."""
-        return _ro_view(self._t)
+        return _ro_view(self._ws.t)
 
     @property
     def active(self) -> NDArray[np.bool_]:
         """``(n_envs,)`` envs that :meth:`step` advances (False: ended, waiting for reset)."""
-        return _ro_view(self._active)
+        return _ro_view(self._ws.active)

@@ -92,7 +92,7 @@ def test_state_layout() -> None:
     # 4 robots x 11 + 1 dock x 4 + 3 boxes x 4 + 3 phase + 1 time = 64
     assert sl.size == core.state_dim == 64
     np.testing.assert_array_equal(st[:, sl.box_start : sl.phase_start], 0.0)  # boxes start empty
-    core._stock[1, 2, 2] = 4  # box_C holds 4 C of 16
+    core.warehouse_state.stock[1, 2, 2] = 4  # box_C holds 4 C of 16
     st = core.state()
     np.testing.assert_allclose(st[1, sl.box_start + 2 * 4 : sl.phase_start], [0.25, 0.0, 0.0, 0.25])
 
@@ -190,7 +190,7 @@ def test_phase_chain_stationary_law() -> None:
     np.testing.assert_allclose(core.params.phase_stationary, [0.2222, 0.6667, 0.1111], atol=1e-3)
     core._rng = np.random.default_rng(0)
     core.reset()
-    core._phase[:] = np.searchsorted(
+    core.warehouse_state.phase[:] = np.searchsorted(
         np.cumsum(core.params.phase_stationary), np.random.default_rng(1).random(256)
     )
     occupancy = np.zeros(3)
@@ -246,6 +246,7 @@ def test_reset_envs_resets_only_the_masked_ones() -> None:
         core.reset_envs(np.array([True]))
 
 
+@pytest.mark.slow  # a fresh interpreter imports the whole env stack (about 50 s)
 def test_importing_and_stepping_never_imports_torch() -> None:
     import subprocess
     import sys

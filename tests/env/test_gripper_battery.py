@@ -147,7 +147,7 @@ def test_battery_drain_and_charging_by_hand() -> None:
     # driving: v = 0.1 m/s for 0.1 s -> 0.01 m; 50 - 0.003 - 0.1 * 0.01 = 49.996
     assert core.battery[0, 1] == pytest.approx(49.996)
     assert core.obs[0, 0, core.layout["contacts"].start + 2] == 1.0
-    core._battery[0, 0] = 99.99
+    core.warehouse_state.battery[0, 0] = 99.99
     core.step(np.zeros((1, 2, 3)))
     assert core.battery[0, 0] == 100.0  # capped at capacity
 

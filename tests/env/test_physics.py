@@ -112,10 +112,11 @@ def test_dead_robot_is_an_immovable_obstacle() -> None:
         [(1.0, 3.0, 0.0), (1.6, 3.0, 180.0)],
         **{"battery.initial": [0.01, 0.01]},
     )
-    core._battery[0, 1] = 0.001  # robot 1 dies on the first step (drain 0.003 per idle step)
+    # robot 1 dies on the first step (drain 0.003 per idle step)
+    core.warehouse_state.battery[0, 1] = 0.001
     core.step(_act((0, 0, 0), (0, 0, 0)))
     assert not core.alive[0, 1]
-    core._battery[0, 0] = 100.0
+    core.warehouse_state.battery[0, 0] = 100.0
     for _ in range(40):
         core.step(_act((1, 0, 0), (1, 0, 0)))
     assert core.true_pose[0, 1, 0] == pytest.approx(1.6)  # never pushed

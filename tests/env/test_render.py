@@ -170,7 +170,7 @@ def test_dispatch_area_and_box_stock_label() -> None:
     label = (slice(row - 12, row - 1), slice(col - 40, col + 20))
     before = np.all(empty[label] == INK, axis=2)
     assert before.sum() > 20
-    core._stock[0, 0, 0] = 5
+    core.warehouse_state.stock[0, 0, 0] = 5
     frame = r.render()
     assert frame is not None
     after = np.all(frame[label] == INK, axis=2)
