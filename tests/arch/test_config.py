@@ -13,8 +13,8 @@ import pytest
 import yaml
 
 from hhamr_arch.config import load_controller, load_controller_config
-from hhamr_arch.errors import SpecError
 from hhamr_arch.demo import example_controller_path
+from hhamr_arch.errors import SpecError
 from tests.arch import stubs  # noqa: F401  (registers the stub behaviours)
 
 BASE: dict[str, Any] = {
