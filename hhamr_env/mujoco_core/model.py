@@ -41,6 +41,7 @@ __all__ = [
     "BodyDefaults",
     "WarehouseModel",
     "build_model",
+    "ray_quat",
 ]
 
 #: Height of walls and obstacles (m); rays and chassis are well below it.
@@ -156,7 +157,7 @@ def _yaw_quat(a: float) -> list[float]:
     return [math.cos(a / 2), 0.0, 0.0, math.sin(a / 2)]
 
 
-def _ray_quat(a: float) -> list[float]:
+def ray_quat(a: float) -> list[float]:
     """Quaternion turning a site's +z (the rangefinder axis) to the horizontal direction ``a``."""
     # q = yaw(a) * pitch(+90 deg): +z -> +x, then +x -> (cos a, sin a, 0)
     c, s = math.cos(a / 2), math.sin(a / 2)
@@ -346,7 +347,7 @@ def build_model(sc: Scenario, params: CoreParams, width: float, height: float) -
             body.add_site(
                 name=sname,
                 pos=[(r + RAY_OFFSET) * math.cos(a), (r + RAY_OFFSET) * math.sin(a), ray_h[i] - rw],
-                quat=_ray_quat(a),
+                quat=ray_quat(a),
             )
             sen = spec.add_sensor(
                 name=sname,

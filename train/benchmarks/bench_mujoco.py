@@ -7,7 +7,11 @@ Measures on ``--scenario`` (default factory-4) with random actions, best of ``--
   end-of-step sensor pass), the rest (commands, gripper, battery, arrivals, observations in
   numpy);
 * the physics alone for ``--n-envs`` envs stepped by a Python loop of ``mj_step`` and by
-  ``mujoco.rollout`` with 2 threads, to show what moving the batch into ``rollout`` would win.
+  ``mujoco.rollout`` with 2 threads, to show what moving the batch into ``rollout`` would win;
+* the physics alone of one env in CPU time (less sensitive to other jobs on a shared machine):
+  the wheeled model the core uses, and a planar-joint variant of the same hall (each robot on
+  slide x, slide y and hinge yaw joints with velocity servos, no wheels, no freight pool) at
+  5 ms and 20 ms timesteps, with the sensors evaluated once per control step in both.
 
 Ratios compare numbers of this same run (the machine is shared, timings drift between runs)::
 
@@ -26,6 +30,7 @@ import numpy as np
 from mujoco import rollout
 
 from hhamr_env.mujoco_core import MujocoCore
+from hhamr_env.mujoco_core.model import TIMESTEP, ray_quat
 from hhamr_env.warehouse.core import WarehouseCore
 from train.benchmarks.bench_env_core import best_time
 
@@ -112,6 +117,58 @@ def bench_physics(core: MujocoCore, steps: int, repeat: int) -> dict[str, float]
     return res
 
 
+def planar_model(core: MujocoCore, timestep: float) -> mujoco.MjModel:
+    """Return the planar-joint variant of ``core``'s hall and team (for timing only)."""
+    s = mujoco.MjSpec()
+    s.option.timestep = timestep
+    s.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    s.option.gravity = [0.0, 0.0, 0.0]
+    g = mujoco.mjtGeom
+    w, h = core.map.width, core.map.height
+    boxes = [(*r,) for r in core.params.rects.tolist()]
+    boxes += [(-0.1, 0.0, 0.0, h), (w, 0.0, w + 0.1, h), (0.0, -0.1, w, 0.0), (0.0, h, w, h + 0.1)]
+    for x0, y0, x1, y1 in boxes:
+        size, pos = [(x1 - x0) / 2, (y1 - y0) / 2, 0.25], [(x0 + x1) / 2, (y0 + y1) / 2, 0.25]
+        s.worldbody.add_geom(type=g.mjGEOM_BOX, size=size, pos=pos)
+    for cx, cy, r in core.params.circles.tolist():
+        s.worldbody.add_geom(type=g.mjGEOM_CYLINDER, size=[r, 0.25, 0.0], pos=[cx, cy, 0.25])
+    wm = core.wm
+    for i in range(core.n_robots):
+        body = s.worldbody.add_body(name=f"r{i}", pos=[0.5 + i, 0.9, 0.1])
+        for axis, jtype in (([1, 0, 0], "SLIDE"), ([0, 1, 0], "SLIDE"), ([0, 0, 1], "HINGE")):
+            joint = body.add_joint(type=getattr(mujoco.mjtJoint, f"mjJNT_{jtype}"), axis=axis)
+            joint.name = f"r{i}_{len(s.joints)}"
+            act = s.add_actuator(trntype=mujoco.mjtTrn.mjTRN_JOINT, target=joint.name)
+            act.set_to_velocity(kv=100.0)
+        radius = float(core.scenario.robot_types[core.params.team_types[i]].radius)
+        body.add_geom(type=g.mjGEOM_CYLINDER, size=[radius, 0.04, 0.0], mass=4.2)
+        for k in np.flatnonzero(wm.ray_adr[i] >= 0).tolist():
+            a = float(core.params.ray_angle[core.params.robot_type[i], k])
+            site = body.add_site(name=f"r{i}_ray{k}", quat=ray_quat(a))
+            site.pos = [(radius + 1e-4) * np.cos(a), (radius + 1e-4) * np.sin(a), 0.0]
+            sen = s.add_sensor(type=mujoco.mjtSensor.mjSENS_RANGEFINDER, objname=site.name)
+            sen.objtype = mujoco.mjtObj.mjOBJ_SITE
+            sen.intprm[0] = 1
+    return s.compile()
+
+
+def physics_cpu(m: mujoco.MjModel, substeps: int, ticks: int) -> float:
+    """Return control steps per CPU second of model ``m`` alone (sensors once per step)."""
+    off = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+    m.opt.disableflags |= off
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    d.ctrl[:] = 0.2
+    t0 = time.process_time()
+    for _ in range(ticks):
+        mujoco.mj_step(m, d, substeps)
+        mujoco.mj_fwdPosition(m, d)
+        m.opt.disableflags &= ~off
+        mujoco.mj_sensorPos(m, d)
+        m.opt.disableflags |= off
+    return ticks / (time.process_time() - t0)
+
+
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     """Run the benchmark, print a table and return the numbers."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -135,6 +192,19 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     mj = MujocoCore(args.scenario, args.n_envs, seed=0)
     out["substeps_per_control_step"] = mj.substeps
     out["physics_only"] = {"n_envs": args.n_envs, **bench_physics(mj, args.steps, args.repeat)}
+    one = MujocoCore(args.scenario, 1, seed=0)
+    one.reset(seed=0)
+    out["physics_cpu_env_steps_per_s"] = {
+        f"wheeled_{TIMESTEP * 1e3:g}ms_{one.substeps}_substeps": physics_cpu(
+            one.model, one.substeps, args.steps
+        ),
+        **{
+            f"planar_{ts * 1e3:g}ms_{round(one.dt / ts)}_substeps": physics_cpu(
+                planar_model(one, ts), round(one.dt / ts), args.steps
+            )
+            for ts in (0.005, 0.02)
+        },
+    }
     print(json.dumps(out, indent=2))
     if args.json:
         with open(args.json, "w") as fh:
