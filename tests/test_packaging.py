@@ -77,3 +77,26 @@ def test_unknown_preset_lists_the_shipped_names() -> None:
         shipped_yaml("halls/big.yaml", "scenarios")
     with pytest.raises(ShippedYamlError, match=r"unknown preset kind 'scenario'; kinds: scenarios"):
         shipped_names("scenario")
+
+
+def test_public_names_load_on_first_use() -> None:
+    code = (
+        "import sys, hhamr_env\n"
+        "assert 'hhamr_env.warehouse.core' not in sys.modules and 'torch' not in sys.modules\n"
+        "assert 'WarehouseCore' in dir(hhamr_env)\n"
+        "hhamr_env.WarehouseCore\n"
+        "assert 'hhamr_env.warehouse.core' in sys.modules and 'torch' not in sys.modules\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+
+
+@pytest.mark.parametrize("package", ["hhamr_arch", "hhamr_env", "policies.learned"])
+def test_every_public_name_resolves_and_unknown_ones_fail_plainly(package: str) -> None:
+    import importlib
+
+    module = importlib.import_module(package)
+    for name in module.__all__:
+        assert getattr(module, name) is not None, name
+    with pytest.raises(AttributeError, match=rf"^module '{package}' has no attribute 'Box'$"):
+        _ = module.Box
