@@ -208,7 +208,7 @@ _LocaliserT = TypeVar("_LocaliserT", bound="type[Localiser]")
 LOCALISERS: Registry[type[Localiser]] = Registry("localiser")
 
 
-def register_localiser(name: str) -> Callable[[_LocaliserT], _LocaliserT]:
+def register_localiser(name: str, *, replace: bool = False) -> Callable[[_LocaliserT], _LocaliserT]:
     """Class decorator that makes a :class:`Localiser` selectable by ``name`` in configs.
 
     The class must define ``config_type``, the pydantic model of its parameters. It is added
@@ -216,17 +216,20 @@ def register_localiser(name: str) -> Callable[[_LocaliserT], _LocaliserT]:
 
     Args:
         name: The name used as ``method`` in configs.
+        replace: Allow replacing the class registered under ``name`` (as for every
+            :class:`~hhamr_arch.registry.Registry`).
 
     Returns:
         The decorator, which returns the class unchanged.
 
     Raises:
-        ValueError: If ``name`` is already registered to another class.
+        ValueError: If ``name`` is already registered to another class and ``replace`` is
+            false.
 
     """
 
     def decorator(cls: _LocaliserT) -> _LocaliserT:
-        LOCALISERS.add(name, cls)
+        LOCALISERS.add(name, cls, replace=replace)
         cls.method_name = name
         return cls
 

@@ -19,6 +19,7 @@ from hhamr_arch.modules.localisation import (
     available_localisers,
     compose_odometry,
     make_localiser,
+    register_localiser,
     systematic_resample,
     wrap_angle,
 )
@@ -579,6 +580,19 @@ def test_registry_names_and_types():
     assert isinstance(make_localiser({"method": "ukf"}, LANDMARKS), UKFLocaliser)
     pf = make_localiser({"method": "particle", "n_particles": 17}, LANDMARKS)
     assert isinstance(pf, ParticleFilterLocaliser) and pf.config.n_particles == 17
+
+
+def test_localiser_kinds_live_in_the_shared_registry():
+    from hhamr_arch.modules.localisation import LOCALISERS
+    from hhamr_arch.registry import Registry
+
+    assert isinstance(LOCALISERS, Registry) and LOCALISERS.get("ukf") is UKFLocaliser
+    assert EKFLocaliser.method_name == "ekf"
+    with pytest.raises(ValueError, match="localiser 'ekf' is already registered"):
+        register_localiser("ekf")(UKFLocaliser)
+    assert LOCALISERS.get("ekf") is EKFLocaliser  # the refused registration changed nothing
+    with pytest.raises(SpecError, match=r"method: unknown localiser \['ekf'\]"):
+        make_localiser({"method": ["ekf"]}, LANDMARKS)  # not a name: a clear error, no TypeError
 
 
 def test_unknown_method_lists_allowed():
