@@ -70,7 +70,7 @@ import numpy as np
 import yaml
 from pydantic import BaseModel, Field, PrivateAttr, ValidationError
 
-from hhamr_arch.util.files import atomic_path, git_commit
+from hhamr_arch.util.files import git_commit
 from hhamr_arch.util.models import StrictFiniteMutableModel
 
 __all__ = [
@@ -557,22 +557,23 @@ def _versions() -> dict[str, str]:
 
 
 def _last_eval(folder: Path) -> dict[str, Any] | None:
-    p = folder / "evaluations.npz"
-    if not p.is_file():
+    """Summarise the run's held-out evaluations for the manifest (None without any)."""
+    from policies.learned.runfolder import RunFolder
+
+    try:
+        c = RunFolder(folder).learning_curve()
+    except ValueError:  # written by EvalCallback; empty when no evaluation happened yet
         return None
-    with np.load(p) as d:
-        r = d["results"]
-        if r.size == 0:
-            return None
-        means = r.mean(axis=1)
-        best = int(means.argmax())
-        return {
-            "timesteps": int(d["timesteps"][-1]),
-            "mean_reward": float(means[-1]),
-            "best_timesteps": int(d["timesteps"][best]),
-            "best_mean_reward": float(means[best]),
-            "evaluations": int(r.shape[0]),
-        }
+    if c is None:
+        return None
+    best = c.best
+    return {
+        "timesteps": int(c.timesteps[-1]),
+        "mean_reward": float(c.mean[-1]),
+        "best_timesteps": int(c.timesteps[best]),
+        "best_mean_reward": float(c.mean[best]),
+        "evaluations": int(c.timesteps.size),
+    }
 
 
 class _Reference:
@@ -643,10 +644,11 @@ def write_reference_evaluation(folder: str | Path) -> dict[str, Any] | None:
 
     Uses the run's own train.yaml, scenario.yaml and controller config (as ``--resume`` does).
     """
-    from policies.learned.runs import read_manifest
+    from policies.learned.runfolder import RunFolder
 
     folder = Path(folder)
-    manifest = read_manifest(folder)
+    run = RunFolder(folder)
+    manifest = run.manifest_doc()
     cfg = load_train_config(folder / "train.yaml")
     cfg.env.scenario = str(folder / "scenario.yaml")
     cfg.env.scenario_overrides = {}
@@ -654,13 +656,7 @@ def write_reference_evaluation(folder: str | Path) -> dict[str, Any] | None:
     cfg.controller.overrides = {}
     ref = reference_evaluation(str(manifest["kind"]), cfg)
     manifest["reference_eval"] = ref
-    path = folder / "run.yaml"
-    with atomic_path(path) as tmp:
-        tmp.write_text(
-            "# hhamr training run (policies.learned.runs describes the folder)\n"
-            + yaml.safe_dump(manifest, sort_keys=False),
-            encoding="utf-8",
-        )
+    run.write_manifest(manifest)
     return ref
 
 
@@ -720,8 +716,8 @@ def train(
     import torch
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from policies.learned.runfiles import write_atomic, write_safe_files
-    from policies.learned.runs import FORMAT_VERSION, record_digests
+    from policies.learned.runfolder import RunFolder
+    from policies.learned.runs import FORMAT_VERSION
 
     try:
         kind = TrainKind(kind)
@@ -846,7 +842,8 @@ def train(
     model.save(str(folder / "model.zip"))
     if norm is not None:
         venv.save(str(folder / "vecnormalize.pkl"))  # SB3's own file, for SB3's tools
-    write_safe_files(folder, model, venv if norm is not None else None)
+    run = RunFolder(folder)
+    run.write_policy(model, venv if norm is not None else None)
     entry = {
         "command": command or _python_call(kind, config, timesteps, seed, resume, out, name),
         "seed": cfg.seed,
@@ -884,15 +881,9 @@ def train(
         "versions": _versions(),
         "git_commit": git_commit(Path(__file__).resolve().parent)[0],
         "history": history,
-        "digests": record_digests(folder),
+        "digests": run.record_digests(),
     }
-    write_atomic(
-        folder / "run.yaml",
-        (
-            "# hhamr training run (policies.learned.runs describes the folder)\n"
-            + yaml.safe_dump(manifest, sort_keys=False)
-        ).encode("utf-8"),
-    )
+    run.write_manifest(manifest)
     venv.close()
     return TrainResult(folder, model, manifest)
 
@@ -901,19 +892,19 @@ def _resume_normalization(folder: Path, venv: Any) -> Any:
     """Return a ``VecNormalize`` with the run's settings and statistics (from the safe files)."""
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from policies.learned.runfiles import ObsNormalizer, read_policy_description, space_from_doc
+    from policies.learned.runfolder import RunFolder
     from policies.learned.runs import RunFolderError
 
+    run = RunFolder(folder)
     try:
-        doc = read_policy_description(folder)
+        doc = run.policy_description()
         s = doc.get("normalization")
         if s is None:
             raise RunFolderError(
                 f"{folder / 'policy.yaml'}: normalization is null, but the config normalises; "
                 "resume with the run's own config (leave out --config)"
             )
-        shape = tuple(space_from_doc(doc["observation_space"], "observation_space").shape)
-        stats = ObsNormalizer.load(folder, s, shape)
+        stats = run.obs_normalizer(doc)
     except RunFolderError as exc:
         raise TrainConfigError(f"--resume: {exc}") from None
     out = VecNormalize(
@@ -938,16 +929,13 @@ def _resume_model(folder: Path, model: Any, timesteps: int) -> None:
     ``policy.optimizer.pth`` entries (``torch.load(weights_only=True)``), the step count from
     the manifest; the policy the config builds must match ``policy.yaml``.
     """
-    from policies.learned.runfiles import (
-        OPTIMIZER_ENTRY,
-        describe_policy,
-        read_policy_description,
-        read_weights,
-    )
+    from policies.learned.runfiles import OPTIMIZER_ENTRY, describe_policy
+    from policies.learned.runfolder import RunFolder
     from policies.learned.runs import RunFolderError
 
+    run = RunFolder(folder)
     try:
-        saved = read_policy_description(folder)
+        saved = run.policy_description()
         built = describe_policy(model)
         keys = ("algo", "policy", "observation_space", "action_space", "policy_kwargs")
         diff = [k for k in keys if built[k] != saved[k]]
@@ -956,8 +944,8 @@ def _resume_model(folder: Path, model: Any, timesteps: int) -> None:
                 f"the policy the config builds differs from {folder / 'policy.yaml'} in "
                 f"{', '.join(diff)}; resume with the run's own config (leave out --config)"
             )
-        model.policy.load_state_dict(read_weights(folder))
-        model.policy.optimizer.load_state_dict(read_weights(folder, OPTIMIZER_ENTRY))
+        model.policy.load_state_dict(run.weights())
+        model.policy.optimizer.load_state_dict(run.weights(OPTIMIZER_ENTRY))
     except RunFolderError as exc:
         raise TrainConfigError(f"--resume: {exc}") from None
     model.num_timesteps = int(timesteps)

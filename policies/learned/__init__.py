@@ -38,6 +38,7 @@ __all__ = [
     "MotivationEnv",
     "MotivationParallelEnv",
     "MotivationVecEnv",
+    "RunFolder",
     "SingleRobotEnv",
     "SingleRobotVecEnv",
     "TacticEnv",
@@ -71,6 +72,7 @@ __getattr__, __dir__ = lazy_exports(
         "policies.learned.tactic": ("TacticEnv",),
         "policies.learned.single_robot": ("SingleRobotEnv",),
         "policies.learned.vec": ("MotivationVecEnv", "TacticVecEnv", "SingleRobotVecEnv"),
+        "policies.learned.runfolder": ("RunFolder",),
     },
 )
 

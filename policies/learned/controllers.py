@@ -103,7 +103,7 @@ class LearnedPolicy:
                 ``trust``.
 
         """
-        from policies.learned.runfiles import ObsNormalizer, load_policy, read_policy_description
+        from policies.learned.runfolder import RunFolder
         from policies.learned.runs import is_legacy, refuse_untrusted, unpickle_normalizer
 
         folder = Path(folder)
@@ -114,7 +114,8 @@ class LearnedPolicy:
             model = _unpickle_model(folder, algo)
             normalizer = unpickle_normalizer(folder) if manifest.get("normalize") else None
             return cls(folder, model, normalizer, env_kwargs)
-        doc = read_policy_description(folder)
+        run = RunFolder(folder)
+        doc = run.policy_description()
         if doc["algo"] != algo:
             raise RunFolderError(
                 f"{folder / 'policy.yaml'}: algo {doc['algo']!r}, but {folder / 'run.yaml'} "
@@ -127,11 +128,8 @@ class LearnedPolicy:
                 f"{folder / 'run.yaml'} says normalize: {manifest.get('normalize')}; restore the "
                 "files from where the run folder came from"
             )
-        model = load_policy(folder, doc)
-        normalizer = None
-        if norm is not None:
-            normalizer = ObsNormalizer.load(folder, norm, tuple(model.observation_space.shape))
-        return cls(folder, model, normalizer, env_kwargs)
+        model = run.load_policy(doc)
+        return cls(folder, model, run.obs_normalizer(doc), env_kwargs)
 
     @property
     def masked(self) -> bool:
@@ -614,32 +612,44 @@ _KIND_OF = {
 _NAME_OF = {v: k for k, v in _KIND_OF.items()}
 
 
-def learned_motivation(
-    scenario: Any,
-    n_envs: int = 1,
-    run: str | Path | None = None,
-    trust: bool = False,
-    **overrides: Any,
-) -> Controller:
-    """Return the learned-motivation controller of run folder ``run`` (registered factory).
+def _run_factory(kind: str, name: str, doc: str) -> Callable[..., Controller]:
+    """Make the registered factory of controller ``kind`` (one run folder, ``run=PATH``)."""
 
-    ``trust=True`` loads an old-format folder with SB3's pickle-based load (see
-    :func:`policies.learned.runs.load_run`); the same holds for the other registered factories.
-    """
-    ctrl: Controller = _from_run("learned-motivation", scenario, n_envs, run, trust, **overrides)
-    return ctrl
+    def factory(
+        scenario: Any,
+        n_envs: int = 1,
+        run: str | Path | None = None,
+        trust: bool = False,
+        **overrides: Any,
+    ) -> Controller:
+        ctrl: Controller = _from_run(kind, scenario, n_envs, run, trust, **overrides)
+        return ctrl
+
+    factory.__name__ = factory.__qualname__ = name
+    factory.__doc__ = doc
+    return factory
 
 
-def learned_tactic(
-    scenario: Any,
-    n_envs: int = 1,
-    run: str | Path | None = None,
-    trust: bool = False,
-    **overrides: Any,
-) -> Controller:
-    """Return the learned-tactic controller of run folder ``run`` (registered factory)."""
-    ctrl: Controller = _from_run("learned-tactic", scenario, n_envs, run, trust, **overrides)
-    return ctrl
+#: The learned-motivation controller of run folder ``run`` (registered factory). ``trust=True``
+#: loads an old-format folder with SB3's pickle-based load (see
+#: :func:`policies.learned.runs.load_run`); the same holds for the other registered factories.
+learned_motivation = _run_factory(
+    "learned-motivation",
+    "learned_motivation",
+    "Return the learned-motivation controller of run folder ``run`` (registered factory).",
+)
+#: The learned-tactic controller of run folder ``run`` (registered factory).
+learned_tactic = _run_factory(
+    "learned-tactic",
+    "learned_tactic",
+    "Return the learned-tactic controller of run folder ``run`` (registered factory).",
+)
+#: The end-to-end controller of run folder ``run`` (registered factory).
+end_to_end = _run_factory(
+    "end-to-end",
+    "end_to_end",
+    "Return the end-to-end controller of run folder ``run`` (registered factory).",
+)
 
 
 def learned_combined(
@@ -683,23 +693,3 @@ def learned_combined(
     factory = load_combined(motivation, tactic, trust=bool(trust))
     ctrl: Controller = factory(scenario, n_envs, **overrides)
     return ctrl
-
-
-def end_to_end(
-    scenario: Any,
-    n_envs: int = 1,
-    run: str | Path | None = None,
-    trust: bool = False,
-    **overrides: Any,
-) -> Controller:
-    """Return the end-to-end controller of run folder ``run`` (registered factory)."""
-    ctrl: Controller = _from_run("end-to-end", scenario, n_envs, run, trust, **overrides)
-    return ctrl
-
-
-def run_summary(folder: str | Path) -> dict[str, Any]:
-    """Return the manifest of a run folder (for reports): kind, algo, timesteps, seed, command."""
-    from policies.learned.runs import read_yaml
-
-    doc = read_yaml(Path(folder) / "run.yaml", "run manifest")
-    return dict(doc) if isinstance(doc, dict) else {}

@@ -95,22 +95,8 @@ _OPTIMIZERS = ("Adam", "AdamW", "RMSprop", "SGD")
 _EXTRACTORS = ("FlattenExtractor",)
 _DTYPES = ("float32", "float64", "int8", "int16", "int32", "int64", "uint8", "bool")
 #: Constructor arguments of each policy class (besides the spaces and the schedule).
-_ARGS_PPO = (
-    "net_arch",
-    "activation_fn",
-    "ortho_init",
-    "use_sde",
-    "log_std_init",
-    "full_std",
-    "use_expln",
-    "squash_output",
-    "features_extractor_class",
-    "features_extractor_kwargs",
-    "share_features_extractor",
-    "normalize_images",
-    "optimizer_class",
-    "optimizer_kwargs",
-)
+#: (``MaskablePPO``'s policy takes ``PPO``'s arguments but those of state-dependent exploration
+#: and squashing, which only continuous actions have.)
 _ARGS_MASKABLE = (
     "net_arch",
     "activation_fn",
@@ -122,6 +108,8 @@ _ARGS_MASKABLE = (
     "optimizer_class",
     "optimizer_kwargs",
 )
+_SDE_ARGS = ("use_sde", "log_std_init", "full_std", "use_expln", "squash_output")
+_ARGS_PPO = (*_ARGS_MASKABLE[:3], *_SDE_ARGS, *_ARGS_MASKABLE[3:])
 _ARGS = {"PPO": _ARGS_PPO, "MaskablePPO": _ARGS_MASKABLE}
 #: What to say when a safe file is unusable.
 _REDO = (

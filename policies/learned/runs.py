@@ -351,7 +351,7 @@ def load_normalizer(folder: str | Path, *, trust: bool = False) -> Any:
         RunFolderError: For an unusable file, or an old-format folder without ``trust``.
 
     """
-    from policies.learned.runfiles import ObsNormalizer, read_policy_description, space_from_doc
+    from policies.learned.runfolder import RunFolder
 
     folder = Path(folder)
     manifest = read_manifest(folder)
@@ -361,12 +361,7 @@ def load_normalizer(folder: str | Path, *, trust: bool = False) -> Any:
             return None
         refuse_untrusted(folder, manifest, trust)
         return unpickle_normalizer(folder)
-    doc = read_policy_description(folder)
-    norm = doc.get("normalization")
-    if norm is None:
-        return None
-    shape = space_from_doc(doc["observation_space"], "observation_space").shape
-    return ObsNormalizer.load(folder, norm, tuple(shape))
+    return RunFolder(folder).obs_normalizer()
 
 
 def load_run(path: str | Path, *, trust: bool = False) -> Any:

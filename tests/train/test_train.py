@@ -159,7 +159,9 @@ def test_bad_configs_name_file_and_field(tmp_path):
         train("motivation", p, out=tmp_path)
     with pytest.raises(TrainConfigError, match="kind is 'motivation'"):
         train("tactic", "tiny-motivation", out=tmp_path)
-    with pytest.raises(TrainConfigError, match="not found"):
+    with pytest.raises(
+        TrainConfigError, match=r"missing\.yaml' does not exist; known train configs"
+    ):
         train("tactic", tmp_path / "missing.yaml", out=tmp_path)
 
 
@@ -168,7 +170,7 @@ def test_cli_reports_errors_without_traceback(tmp_path):
         app, ["train", "motivation", "--config", str(tmp_path / "x.yaml"), "--no-progress"]
     )
     assert res.exit_code == 2
-    assert "not found" in res.output
+    assert "x.yaml' does not exist" in res.output and "Traceback" not in res.output
 
 
 def test_missing_or_incomplete_run_folders(tmp_path, runs):
