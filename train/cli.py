@@ -102,6 +102,13 @@ def _text(path: Path | None) -> str | None:
     return None if path is None else str(path)
 
 
+def _timing(quick: bool, seconds: float, repeat: int, json_path: Path | None, profile: bool) -> Any:
+    """Return the :class:`train.benchmarks.TimingOptions` of ``hhamr bench env`` / ``baseline``."""
+    from train.benchmarks import TimingOptions
+
+    return TimingOptions(quick, seconds, repeat, _text(json_path), profile)
+
+
 @bench.command("arch")
 def bench_arch(
     repeats: Annotated[int, typer.Option(help="timed batches per case")] = 10,
@@ -124,7 +131,7 @@ def bench_env(
     """Time the warehouse side by side with RWARE and MPE2, random actions."""
     from train.benchmarks import bench_env as b
 
-    b.main(quick=quick, seconds=seconds, repeat=repeat, json=_text(json_path), profile=profile)
+    b.main(_timing(quick, seconds, repeat, json_path, profile))
 
 
 @bench.command("env-core")
@@ -181,11 +188,7 @@ def bench_baseline(
     from train.benchmarks import bench_baseline as b
 
     b.main(
-        quick=quick,
-        seconds=seconds,
-        repeat=repeat,
-        json=_text(json_path),
-        profile=profile,
+        _timing(quick, seconds, repeat, json_path, profile),
         sizes=_sizes(sizes, "--sizes"),
         change_sizes=_sizes(change_sizes, "--change-sizes"),
         split_envs=split_envs,

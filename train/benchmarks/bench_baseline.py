@@ -39,6 +39,9 @@ from typing import Any
 
 import numpy as np
 
+from train.benchmarks import DEFAULT_TIMING, TimingOptions
+from train.benchmarks import timed as timed_best
+
 SCENARIO = "factory-4"
 TARGET_PETTINGZOO = 2_000.0
 TARGET_BATCHED_256 = 50_000.0
@@ -46,22 +49,8 @@ BUFFER = 64  # random actions drawn ahead of timing, reused cyclically
 
 
 def timed(step: Callable[[int], None], seconds: float, repeat: int, warmup: int = 20) -> float:
-    """Best seconds per call of ``step(k)`` over ``repeat`` runs of about ``seconds`` each."""
-    for k in range(warmup):  # compilation (first run only, then cached), caches, branch state
-        step(k)
-    t0 = time.perf_counter()
-    n = 0
-    while time.perf_counter() - t0 < min(0.05, seconds / 4):
-        step(n)
-        n += 1
-    calls = max(3, int(seconds / ((time.perf_counter() - t0) / max(n, 1))))
-    best = float("inf")
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        for k in range(calls):
-            step(k)
-        best = min(best, (time.perf_counter() - t0) / calls)
-    return best
+    """Time ``step`` as :func:`train.benchmarks.timed` does, after ``warmup`` calls."""
+    return timed_best(step, seconds, repeat, warmup=warmup, min_calls=3)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -338,20 +327,15 @@ def parse_sizes(text: str) -> tuple[int, ...]:
 
 
 def main(
-    quick: bool = False,
-    seconds: float = 1.0,
-    repeat: int = 3,
-    json: str | None = None,
-    profile: bool = False,
+    options: TimingOptions = DEFAULT_TIMING,
     sizes: tuple[int, ...] | None = None,
     change_sizes: tuple[int, ...] | None = None,
     split_envs: int = 256,
     split_steps: int | None = None,
 ) -> None:
-    """Run the benchmark and print its tables (``hhamr bench baseline``; ``json`` checked)."""
-    if quick:
-        seconds, repeat = 0.2, 1
-    sec, rep = seconds, repeat
+    """Run the benchmark, print its tables (``hhamr bench baseline``; ``options.json`` checked)."""
+    sec, rep = options.timing(0.2)
+    quick, json = options.quick, options.json
     sizes = sizes or ((1, 16, 256) if quick else (1, 16, 64, 256))
     change_sizes = change_sizes or ((1, 64) if quick else (1, 256))
     split_n = max(1, split_envs)
@@ -469,7 +453,7 @@ def main(
         )
     console.print(t3)
 
-    if profile:
+    if options.profile:
         res["profile"] = profile_pettingzoo(500 if quick else 3000)
         console.print(res["profile"], highlight=False, soft_wrap=True)
     if json:

@@ -27,33 +27,13 @@ from __future__ import annotations
 import cProfile
 import io
 import pstats
-import time
-from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
+from train.benchmarks import DEFAULT_TIMING, TimingOptions, timed
+
 BUFFER = 256  # random actions drawn ahead of timing, reused cyclically
-
-
-def timed(step: Callable[[int], None], seconds: float, repeat: int) -> float:
-    """Best seconds per call of ``step(k)`` over ``repeat`` runs of about ``seconds`` each."""
-    for k in range(3):  # warm-up (compilation, caches)
-        step(k)
-    t0 = time.perf_counter()
-    n = 0
-    while time.perf_counter() - t0 < min(0.05, seconds / 4):
-        step(n)
-        n += 1
-    per = (time.perf_counter() - t0) / max(n, 1)
-    calls = max(5, int(seconds / max(per, 1e-9)))
-    best = float("inf")
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        for k in range(calls):
-            step(k)
-        best = min(best, (time.perf_counter() - t0) / calls)
-    return best
 
 
 def time_parallel(env: Any, dicts: list[dict[str, Any]], seconds: float, repeat: int) -> float:
@@ -245,16 +225,11 @@ def _profile_pettingzoo(steps: int = 20000) -> str:
 
 
 def main(
-    quick: bool = False,
-    seconds: float = 1.0,
-    repeat: int = 3,
-    json: str | None = None,
-    profile: bool = False,
+    options: TimingOptions = DEFAULT_TIMING,
 ) -> None:
-    """Run the benchmark and print its tables (``hhamr bench env``; ``json`` already checked)."""
-    if quick:
-        seconds, repeat = 0.15, 1
-    sec, rep = seconds, repeat
+    """Run the benchmark and print its tables (``hhamr bench env``; ``options.json`` checked)."""
+    sec, rep = options.timing(0.15)
+    quick, json = options.quick, options.json
 
     from rich.console import Console
     from rich.table import Table
@@ -361,7 +336,7 @@ def main(
         )
     console.print(t4)
 
-    if profile:
+    if options.profile:
         console.print("[bold]cProfile, PettingZoo parallel loop on factory-4 (tottime)[/bold]")
         console.print(_profile_pettingzoo(2000 if quick else 20000), markup=False)
     if json:
