@@ -17,7 +17,14 @@ from gymnasium import spaces
 from numpy.typing import ArrayLike, NDArray
 
 from hhamr_env.warehouse.core import WarehouseCore
-from hhamr_env.warehouse.env import ACTION_EXPECTED, action_problem, check_scenario_overrides
+from hhamr_env.warehouse.env import (
+    ACTION_EXPECTED,
+    action_problem,
+    check_scenario_overrides,
+    close_renderer,
+    parse_obs_mode,
+    render_frame,
+)
 from hhamr_env.warehouse.generator import WorldGenerator
 from hhamr_env.warehouse.protocol import BatchedCore, CoreFactory
 from hhamr_env.warehouse.scenario import Scenario
@@ -176,12 +183,7 @@ class WarehouseSingleEnv(gymnasium.Env[Any, Any]):
                 f"render_mode must be None or one of {self.metadata['render_modes']}, "
                 f"got {render_mode!r}"
             )
-        try:
-            self.obs_mode = ObsMode(obs_mode)
-        except ValueError:
-            raise ValueError(
-                f"obs_mode must be one of {[m.value for m in ObsMode]}, got {obs_mode!r}"
-            ) from None
+        self.obs_mode = parse_obs_mode(obs_mode)
         check_scenario_overrides(overrides, type(self).__name__)
         self.core: BatchedCore = core_factory(
             scenario,
@@ -361,28 +363,8 @@ class WarehouseSingleEnv(gymnasium.Env[Any, Any]):
             The RGB frame for ``"rgb_array"``; None for ``"human"`` or without a render mode.
 
         """
-        if self.render_mode is None:
-            gymnasium.logger.warn(
-                "render() called without a render_mode; create the env with "
-                "render_mode='rgb_array' or 'human'"
-            )
-            return None
-        if self._renderer is None:
-            from hhamr_env.render import Renderer
-
-            if not isinstance(self.core, WarehouseCore):
-                raise NotImplementedError(
-                    f"rendering draws the 2D core's state; this env runs a "
-                    f"{type(self.core).__name__}, which has no renderer"
-                )
-            self._renderer = Renderer(
-                self.core, render_mode=self.render_mode, **self._renderer_defaults
-            )
-        frame: NDArray[np.uint8] | None = self._renderer.render()
-        return frame
+        return render_frame(self, **self._renderer_defaults)
 
     def close(self) -> None:
         """Close the renderer, if any."""
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        close_renderer(self)

@@ -22,8 +22,11 @@ __all__ = [
     "WarehouseParallelEnv",
     "action_problem",
     "check_scenario_overrides",
+    "close_renderer",
     "env",
     "parallel_env",
+    "parse_obs_mode",
+    "render_frame",
 ]
 
 RENDER_MODES = ("human", "rgb_array")
@@ -43,6 +46,65 @@ _EV_BATTERY_OUT = EVENT_COLUMNS.index("battery_out")
 _EV_CONTACT = EVENT_COLUMNS.index("in_contact")
 _EV_RETRIEVED = EVENT_COLUMNS.index("retrieved")
 _EV_DISPATCHED = EVENT_COLUMNS.index("dispatched")
+
+
+def parse_obs_mode(obs_mode: str | ObsMode) -> ObsMode:
+    """Return the :class:`ObsMode` named ``obs_mode`` (``"flat"`` or ``"dict"``).
+
+    Raises:
+        ValueError: For another name (the message lists the allowed ones).
+
+    """
+    try:
+        return ObsMode(obs_mode)
+    except ValueError:
+        raise ValueError(
+            f"obs_mode must be one of {[m.value for m in ObsMode]}, got {obs_mode!r}"
+        ) from None
+
+
+def render_frame(owner: Any, **options: Any) -> NDArray[np.uint8] | None:
+    """Render ``owner``'s core: the ``render()`` of the hhamr_env wrappers.
+
+    Warns and returns None without a render mode; makes ``owner._renderer`` (a
+    :class:`~hhamr_env.render.Renderer` with ``options``) on the first frame, unless one is
+    attached already (:func:`hhamr_env.render.attach`).
+
+    Args:
+        owner: An env with ``render_mode``, ``core`` and ``_renderer`` attributes.
+        **options: Keyword arguments of the renderer it makes.
+
+    Returns:
+        The RGB frame for ``"rgb_array"``; None for ``"human"`` or without a render mode.
+
+    Raises:
+        NotImplementedError: If the env runs a core the renderer cannot draw (not the 2D core).
+
+    """
+    if owner.render_mode is None:
+        gymnasium.logger.warn(
+            "render() called without a render_mode; create the env with "
+            "render_mode='rgb_array' or 'human'"
+        )
+        return None
+    if owner._renderer is None:
+        from hhamr_env.render import Renderer
+
+        if not isinstance(owner.core, WarehouseCore):
+            raise NotImplementedError(
+                f"rendering draws the 2D core's state; this env runs a "
+                f"{type(owner.core).__name__}, which has no renderer"
+            )
+        owner._renderer = Renderer(owner.core, render_mode=owner.render_mode, **options)
+    frame: NDArray[np.uint8] | None = owner._renderer.render()
+    return frame
+
+
+def close_renderer(owner: Any) -> None:
+    """Close ``owner._renderer``, if any (the ``close()`` of the hhamr_env wrappers)."""
+    if owner._renderer is not None:
+        owner._renderer.close()
+        owner._renderer = None
 
 
 #: Keywords of a core's constructor that are not scenario overrides (the wrappers set them).
@@ -273,12 +335,7 @@ class WarehouseParallelEnv(ParallelEnv[str, Any, NDArray[np.float32]]):
             raise ValueError(
                 f"render_mode must be None or one of {list(RENDER_MODES)}, got {render_mode!r}"
             )
-        try:
-            self.obs_mode = ObsMode(obs_mode)
-        except ValueError:
-            raise ValueError(
-                f"obs_mode must be one of {[m.value for m in ObsMode]}, got {obs_mode!r}"
-            ) from None
+        self.obs_mode = parse_obs_mode(obs_mode)
         self.render_mode = render_mode
         check_scenario_overrides(overrides, type(self).__name__)
         self.core: BatchedCore = core_factory(
@@ -499,35 +556,14 @@ class WarehouseParallelEnv(ParallelEnv[str, Any, NDArray[np.float32]]):
             render mode was set (a warning is logged).
 
         Raises:
-            NotImplementedError: If the renderer module is not available.
+            NotImplementedError: If the env runs a core the renderer cannot draw.
 
         """
-        if self.render_mode is None:
-            gymnasium.logger.warn(
-                "render() called without a render_mode; create the env with "
-                "render_mode='rgb_array' or 'human'"
-            )
-            return None
-        if self._renderer is None:
-            try:
-                from hhamr_env.render import Renderer  # type: ignore[attr-defined,import-not-found,unused-ignore]
-            except ImportError as exc:
-                raise NotImplementedError(
-                    "rendering needs the hhamr_env.render module, which is not available"
-                ) from exc
-            if not isinstance(self.core, WarehouseCore):
-                raise NotImplementedError(
-                    f"rendering draws the 2D core's state; this env runs a "
-                    f"{type(self.core).__name__}, which has no renderer"
-                )
-            self._renderer = Renderer(self.core, render_mode=self.render_mode)
-        return self._renderer.render()
+        return render_frame(self)
 
     def close(self) -> None:
         """Close the renderer, if any."""
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        close_renderer(self)
 
 
 def parallel_env(

@@ -16,15 +16,14 @@ from enum import StrEnum
 from pathlib import Path
 from typing import Any, TypedDict
 
-import gymnasium
 import numpy as np
 from gymnasium import spaces
 from numpy.typing import ArrayLike, NDArray
 
-from hhamr_env.render.lazy import LazyRenderer
-from hhamr_env.warehouse.env import action_problem, check_scenario_overrides
+from hhamr_env.warehouse.env import action_problem
 from policies.learned.features import BeliefFeatures
-from policies.learned.warehouse import ControlledWarehouse, TickResult
+from policies.learned.gymbase import ControlledEnv
+from policies.learned.warehouse import TickResult
 
 __all__ = ["MOTIVATION_V0", "MotivationEnv", "MotivationMode", "motivation_action_space"]
 
@@ -95,7 +94,7 @@ def to_motivations(
     return {"motivation_gain": a}
 
 
-class MotivationEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.float32]]):
+class MotivationEnv(ControlledEnv[NDArray[np.float32], NDArray[np.float32]]):
     """The baseline architecture with learned motivation functions, one warehouse per env.
 
     **Description.** The paper's architecture runs unchanged (perception, EKF localisation,
@@ -184,8 +183,6 @@ class MotivationEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     """
 
-    metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 10}  # noqa: RUF012
-
     def __init__(
         self,
         scenario: Any = "tiny",
@@ -196,18 +193,14 @@ class MotivationEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.float32]]):
         render_mode: str | None = None,
         **scenario_overrides: Any,
     ) -> None:
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.mode = parse_mode(mode)
-        check_scenario_overrides(scenario_overrides, type(self).__name__)
-        self.warehouse = ControlledWarehouse(
+        self._open(
             scenario,
-            1,
-            max_cycles=max_cycles,
-            auto_reset=False,
-            controller_config=controller_config,
-            controller_overrides=controller_overrides,
-            scenario_overrides=scenario_overrides,
+            max_cycles,
+            controller_config,
+            controller_overrides,
+            render_mode,
+            scenario_overrides,
         )
         self.controller = self.warehouse.controller
         self.features = BeliefFeatures(self.controller)
@@ -222,10 +215,7 @@ class MotivationEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.float32]]):
         self.action_space = spaces.Box(
             0.0, self._high, shape=(r, self.warehouse.n_behaviours), dtype=np.float32
         )
-        self.render_mode = render_mode
         self.metadata = {**type(self).metadata, "render_fps": round(1.0 / self.warehouse.dt)}
-        self._renderer = LazyRenderer(lambda: self.warehouse.core, self.render_mode)
-        self._needs_reset = True
 
     @property
     def behaviour_names(self) -> tuple[str, ...]:
@@ -245,9 +235,7 @@ class MotivationEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.float32]]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[NDArray[np.float32], dict[str, Any]]:
         """Start an episode (see the card's seeding); return the first observation."""
-        super().reset(seed=seed)
-        self.warehouse.reset(seed)
-        self._needs_reset = False
+        self._begin(seed)
         return self.features()[0], {}
 
     def step(
@@ -291,8 +279,7 @@ class MotivationEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.float32]]):
                 (:func:`hhamr_env.warehouse.env.action_problem`).
 
         """
-        if self._needs_reset:
-            raise RuntimeError("step() after the episode ended (or before reset()); call reset()")
+        self._check_running()
         shape = tuple(self.action_space.shape or ())
         problem = action_problem(action, shape)
         if problem is not None:
@@ -318,14 +305,3 @@ class MotivationEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.float32]]):
         if ep is None:
             ep = self.warehouse.episode_metrics()
         return {k: np.asarray(v[0]) for k, v in ep.items()}
-
-    def render(self) -> NDArray[np.uint8] | None:
-        """Return the RGB frame (``render_mode="rgb_array"``), else None."""
-        if self.render_mode is None:
-            gymnasium.logger.warn("render() called without render_mode='rgb_array'")
-            return None
-        return self._renderer.frame()
-
-    def close(self) -> None:
-        """Close the renderer, if any."""
-        self._renderer.close()

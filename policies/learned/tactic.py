@@ -15,14 +15,12 @@ from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
-import gymnasium
 import numpy as np
 from gymnasium import spaces
 from numpy.typing import ArrayLike, NDArray
 
-from hhamr_env.render.lazy import LazyRenderer
-from hhamr_env.warehouse.env import action_problem, check_scenario_overrides
-from policies.learned.warehouse import ControlledWarehouse
+from hhamr_env.warehouse.env import action_problem
+from policies.learned.gymbase import ControlledEnv
 
 __all__ = [
     "TACTIC_V0",
@@ -268,7 +266,7 @@ def apply_assignment(
     return missions, (~ok).sum(axis=-1)
 
 
-class TacticEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.int64]]):
+class TacticEnv(ControlledEnv[NDArray[np.float32], NDArray[np.int64]]):
     """A learned group coordinator: it assigns every robot's mission; robots run the baseline.
 
     **Description.** At each assignment decision the action gives every robot a mission (an
@@ -321,8 +319,6 @@ class TacticEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.int64]]):
 
     """
 
-    metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 10}  # noqa: RUF012
-
     def __init__(
         self,
         scenario: Any = "tiny",
@@ -336,17 +332,13 @@ class TacticEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.int64]]):
         hint: bool = True,
         **scenario_overrides: Any,
     ) -> None:
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        check_scenario_overrides(scenario_overrides, type(self).__name__)
-        self.warehouse = ControlledWarehouse(
+        self._open(
             scenario,
-            1,
-            max_cycles=max_cycles,
-            auto_reset=False,
-            controller_config=controller_config,
-            controller_overrides=controller_overrides,
-            scenario_overrides=scenario_overrides,
+            max_cycles,
+            controller_config,
+            controller_overrides,
+            render_mode,
+            scenario_overrides,
         )
         self.schedule = TacticSchedule.make(
             decision, decision_period_s, max_interval_s, self.warehouse.dt
@@ -355,10 +347,7 @@ class TacticEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.int64]]):
         self.observation_space = spaces.Box(self.features.low, self.features.high, dtype=np.float32)
         n_m = len(self.features.missions)
         self.action_space = spaces.MultiDiscrete([n_m] * self.warehouse.n_robots)
-        self.render_mode = render_mode
-        self._renderer = LazyRenderer(lambda: self.warehouse.core, self.render_mode)
         self._missions = np.full((1, self.warehouse.n_robots), -1, dtype=np.int64)
-        self._needs_reset = True
 
     @property
     def feature_names(self) -> tuple[str, ...]:
@@ -382,10 +371,8 @@ class TacticEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.int64]]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[NDArray[np.float32], dict[str, Any]]:
         """Start an episode; return the first decision's observation."""
-        super().reset(seed=seed)
-        self.warehouse.reset(seed)
+        self._begin(seed)
         self._missions[:] = -1
-        self._needs_reset = False
         return self.features()[0], {}
 
     def step(
@@ -398,8 +385,7 @@ class TacticEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.int64]]):
             ValueError: For an action of the wrong shape or out of range.
 
         """
-        if self._needs_reset:
-            raise RuntimeError("step() after the episode ended (or before reset()); call reset()")
+        self._check_running()
         shape = tuple(self.action_space.shape or ())
         problem = action_problem(action, shape, integer=True)
         if problem is not None:
@@ -432,14 +418,3 @@ class TacticEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.int64]]):
             info["episode"] = {k: v[0].tolist() for k, v in ep.items()}
             self._needs_reset = True
         return self.features()[0], reward, terminated, truncated, info
-
-    def render(self) -> NDArray[np.uint8] | None:
-        """Return the RGB frame (``render_mode="rgb_array"``), else None."""
-        if self.render_mode is None:
-            gymnasium.logger.warn("render() called without render_mode='rgb_array'")
-            return None
-        return self._renderer.frame()
-
-    def close(self) -> None:
-        """Close the renderer, if any."""
-        self._renderer.close()

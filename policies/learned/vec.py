@@ -24,6 +24,7 @@ observation is exact.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
@@ -47,11 +48,24 @@ from policies.learned.warehouse import ControlledWarehouse
 __all__ = ["MotivationVecEnv", "SingleRobotVecEnv", "TacticVecEnv"]
 
 
-def _check_values(actions: Any, *, integer: bool = False) -> None:
-    """Refuse ``None``, non-real (or, with ``integer``, non-integer) and non-finite actions."""
+def _checked(actions: Any, shape: tuple[int, ...], what: str, *, integer: bool = False) -> Any:
+    """Return ``actions`` as a float64 (int64 with ``integer``) array of ``shape``.
+
+    Any layout with the right number of entries is accepted (SB3 passes ``(num_envs, ...)``).
+
+    Raises:
+        ValueError: For ``None``, entries that are not real numbers (with ``integer``: not
+            integers) or not finite (see :func:`hhamr_env.warehouse.env.action_problem`), or
+            the wrong number of entries (``what`` names the expected shape).
+
+    """
     problem = action_problem(actions, np.shape(actions), integer=integer)
     if problem is not None:
         raise ValueError(f"actions {problem}")
+    a = np.asarray(actions, dtype=np.int64 if integer else np.float64)
+    if a.size != math.prod(shape):
+        raise ValueError(f"actions must have shape {what}, got {a.shape}")
+    return a.reshape(shape)
 
 
 def _warehouse(
@@ -170,17 +184,12 @@ class MotivationVecEnv(RobotSlotsVecEnv):
 
         Raises:
             ValueError: For the wrong number of entries, or entries that are not finite real
-                numbers (integers for mission choices).
+                numbers (see :func:`_checked`).
 
         """
-        _check_values(actions)
-        a = np.asarray(actions, dtype=np.float64)
-        if a.size != self._actions.size:
-            raise ValueError(
-                f"actions must have shape (num_envs, n_behaviours) = ({self.num_envs}, "
-                f"{self._actions.shape[-1]}), got {a.shape}"
-            )
-        self._actions[:] = a.reshape(self._actions.shape)
+        b = self._actions.shape[-1]
+        what = f"(num_envs, n_behaviours) = ({self.num_envs}, {b})"
+        self._actions[:] = _checked(actions, self._actions.shape, what)
 
     def step_wait(self) -> VecEnvStepReturn:
         """Run one control step of every warehouse (see the class docstring)."""
@@ -294,17 +303,11 @@ class TacticVecEnv(BatchVecEnv):
 
         Raises:
             ValueError: For the wrong number of entries, or entries that are not finite real
-                numbers (integers for mission choices).
+                numbers (see :func:`_checked`).
 
         """
-        _check_values(actions, integer=True)
-        a = np.asarray(actions, dtype=np.int64)
-        if a.size != self._actions.size:
-            raise ValueError(
-                f"actions must have shape (num_envs, n_robots) = {self._actions.shape}, "
-                f"got {a.shape}"
-            )
-        self._actions[:] = a.reshape(self._actions.shape)
+        what = f"(num_envs, n_robots) = {self._actions.shape}"
+        self._actions[:] = _checked(actions, self._actions.shape, what, integer=True)
 
     def step_wait(self) -> VecEnvStepReturn:
         """Assign the missions and run every warehouse until the next decision."""
@@ -406,16 +409,12 @@ class SingleRobotVecEnv(BatchVecEnv):
 
         Raises:
             ValueError: For the wrong number of entries, or entries that are not finite real
-                numbers (integers for mission choices).
+                numbers (see :func:`_checked`).
 
         """
-        _check_values(actions)
-        a = np.asarray(actions, dtype=np.float64)
-        if a.size != self.num_envs * 3:
-            raise ValueError(
-                f"actions must have shape (num_envs, 3) = ({self.num_envs}, 3), got {a.shape}"
-            )
-        self._given[:, self.robot] = np.clip(a.reshape(self.num_envs, 3), -1.0, 1.0)
+        shape = (self.num_envs, 3)
+        a = _checked(actions, shape, f"(num_envs, 3) = {shape}")
+        self._given[:, self.robot] = np.clip(a, -1.0, 1.0)
 
     def step_wait(self) -> VecEnvStepReturn:
         """Step every warehouse (teammates by the baseline)."""
