@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hhamr_arch.util.angles import wrap_angle
-from hhamr_arch.util.arrays import BoolArray, FloatArray, IntArray
+from hhamr_arch.util.arrays import BoolArray, FloatArray, IntArray, read_only_view
 from hhamr_env.mujoco_core.model import (
     RAY_OFFSET,
     STATIC_GROUP,
@@ -58,12 +58,6 @@ _C = {name: k for k, name in enumerate(_COUNTERS)}
 _ROBOT_STATS = tuple("distance collisions deliveries return picks retrievals dispatches".split())
 _R = {name: k for k, name in enumerate(_ROBOT_STATS)}
 _STATIC_ONLY = np.array([1 if g == STATIC_GROUP else 0 for g in range(6)], dtype=np.uint8)
-
-
-def _ro(a: NDArray[Any]) -> NDArray[Any]:
-    v = a.view()
-    v.flags.writeable = False
-    return v
 
 
 def _yaw(q: FloatArray) -> FloatArray:
@@ -181,9 +175,11 @@ class MujocoCore:
         self._at: tuple[BoolArray, BoolArray, BoolArray] = (self._on_charger,) * 3
         self._rng = np.random.default_rng(seed)
         self._needs_reset = True
-        col = {c: _ro(self._ev[:, :, k]) for c, k in _EV.items()}
+        col = {c: read_only_view(self._ev[:, :, k]) for c, k in _EV.items()}
         self._events = StepEvents(
-            arrivals=_ro(self._env_ev[:, :, 0]), rejected=_ro(self._env_ev[:, :, 1]), **col
+            arrivals=read_only_view(self._env_ev[:, :, 0]),
+            rejected=read_only_view(self._env_ev[:, :, 1]),
+            **col,
         )
 
     # ------------------------------------------------------------------------------------------
@@ -876,44 +872,44 @@ class MujocoCore:
     @property
     def obs(self) -> NDArray[np.float32]:
         """Live read-only view of the current observations."""
-        return _ro(self._obs)
+        return read_only_view(self._obs)
 
     @property
     def start_pose_estimate(self) -> NDArray[np.float64]:
         """``(n_envs, n_robots, 3)`` noisy start pose handed to each robot at its last reset."""
-        return _ro(self._start_est)
+        return read_only_view(self._start_est)
 
     @property
     def event_table(self) -> NDArray[np.int64]:
         """``(n_envs, n_robots, 8)`` int64 events of the last step (a live read-only view)."""
-        return _ro(self._ev)
+        return read_only_view(self._ev)
 
     @property
     def dock_event_table(self) -> NDArray[np.int64]:
         """``(n_envs, n_docks, 2)`` int64 arrivals and rejected arrivals, last step (a view)."""
-        return _ro(self._env_ev)
+        return read_only_view(self._env_ev)
 
     @property
     def true_pose(self) -> NDArray[np.float64]:
         """``(n_envs, n_robots, 3)`` true x (m), y (m), heading (rad) from MuJoCo."""
-        return _ro(self._pose)
+        return read_only_view(self._pose)
 
     @property
     def velocity(self) -> NDArray[np.float64]:
         """``(n_envs, n_robots, 2)`` measured forward (m/s) and yaw-rate (rad/s) velocity."""
-        return _ro(self._vel)
+        return read_only_view(self._vel)
 
     @property
     def load(self) -> NDArray[np.int64]:
         """``(n_envs, n_robots)`` carried freight type index, -1 when empty."""
-        return _ro(self._load)
+        return read_only_view(self._load)
 
     @property
     def battery(self) -> NDArray[np.float64]:
         """``(n_envs, n_robots)`` charge (battery units)."""
-        return _ro(self._battery)
+        return read_only_view(self._battery)
 
     @property
     def alive(self) -> NDArray[np.bool_]:
         """``(n_envs, n_robots)`` False once the robot's battery ran out."""
-        return _ro(self._alive)
+        return read_only_view(self._alive)

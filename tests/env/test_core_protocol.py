@@ -16,6 +16,7 @@ from gymnasium.utils.env_checker import check_env
 from numpy.typing import NDArray
 from pettingzoo.test import api_test, parallel_api_test
 
+from hhamr_arch.util.arrays import read_only_view
 from hhamr_env.gym_env import WarehouseSingleEnv
 from hhamr_env.vec import WarehouseVecEnv
 from hhamr_env.warehouse import _kernels as K
@@ -26,12 +27,6 @@ from hhamr_env.warehouse.protocol import EVENT_COLUMNS, BatchedCore
 from hhamr_env.warehouse.scenario import Scenario, load_scenario
 from hhamr_env.warehouse.types import StepEvents
 from hhamr_env.warehouse.world import build_map, build_params
-
-
-def _ro(a: NDArray[Any]) -> NDArray[Any]:
-    v = a.view()
-    v.flags.writeable = False
-    return v
 
 
 class FakeCore:
@@ -75,9 +70,11 @@ class FakeCore:
         self._dock_ev = np.zeros((e, d, 2), np.int64)
         self._start = np.zeros((e, n, 3))
         self._stepped = False
-        col = {c: _ro(self._event_rows[:, :, k]) for k, c in enumerate(EVENT_COLUMNS)}
+        col = {c: read_only_view(self._event_rows[:, :, k]) for k, c in enumerate(EVENT_COLUMNS)}
         self._events = StepEvents(
-            arrivals=_ro(self._dock_ev[:, :, 0]), rejected=_ro(self._dock_ev[:, :, 1]), **col
+            arrivals=read_only_view(self._dock_ev[:, :, 0]),
+            rejected=read_only_view(self._dock_ev[:, :, 1]),
+            **col,
         )
 
     def _first_obs(self, envs: NDArray[np.bool_]) -> None:
@@ -147,19 +144,19 @@ class FakeCore:
 
     @property
     def obs(self) -> NDArray[np.float32]:
-        return _ro(self._observation)
+        return read_only_view(self._observation)
 
     @property
     def start_pose_estimate(self) -> NDArray[np.float64]:
-        return _ro(self._start)
+        return read_only_view(self._start)
 
     @property
     def event_table(self) -> NDArray[np.int64]:
-        return _ro(self._event_rows)
+        return read_only_view(self._event_rows)
 
     @property
     def dock_event_table(self) -> NDArray[np.int64]:
-        return _ro(self._dock_ev)
+        return read_only_view(self._dock_ev)
 
 
 def test_fake_core_satisfies_the_protocol_and_the_2d_core_does_too() -> None:
