@@ -19,6 +19,7 @@ from hhamr_env.warehouse.types import ObsMode
 
 __all__ = [
     "ACTION_EXPECTED",
+    "AgentSpaces",
     "WarehouseParallelEnv",
     "action_problem",
     "check_scenario_overrides",
@@ -186,7 +187,36 @@ def action_problem(
     return None
 
 
-class WarehouseParallelEnv(ParallelEnv[str, Any, NDArray[np.float32]]):
+class AgentSpaces:
+    """Per-agent spaces and the settable episode length of a PettingZoo wrapper over one core.
+
+    Shared by :class:`WarehouseParallelEnv` and the learned-motivation PettingZoo env of
+    ``policies.learned``; the subclass sets ``core``, ``_obs_spaces`` and ``_act_spaces``.
+    """
+
+    core: BatchedCore
+    _obs_spaces: dict[str, Any]
+    _act_spaces: dict[str, spaces.Box]
+
+    def observation_space(self, agent: str) -> Any:
+        """Return the (cached) observation space of ``agent`` (``robot_i``)."""
+        return self._obs_spaces[agent]
+
+    def action_space(self, agent: str) -> spaces.Box:
+        """Return the (cached) action space of ``agent`` (``robot_i``)."""
+        return self._act_spaces[agent]
+
+    @property
+    def max_cycles(self) -> int:
+        """Steps per episode (settable; takes effect from the next step)."""
+        return int(self.core.max_cycles)
+
+    @max_cycles.setter
+    def max_cycles(self, value: int) -> None:
+        self.core.max_cycles = int(value)
+
+
+class WarehouseParallelEnv(AgentSpaces, ParallelEnv[str, Any, NDArray[np.float32]]):
     """The multi-robot warehouse of the paper's use case (ROBOT2013, section 5), PettingZoo API.
 
     **Description.** Gripper differential-drive robots carry freight from loading docks, where
@@ -371,25 +401,6 @@ class WarehouseParallelEnv(ParallelEnv[str, Any, NDArray[np.float32]]):
         self.state_space = spaces.Box(-bound, bound, shape=(self.core.state_dim,), dtype=np.float32)
         self._actions = np.zeros((1, n, 3))
         self._renderer: Any = None
-
-    # -- spaces ----------------------------------------------------------------------------------
-
-    def observation_space(self, agent: str) -> spaces.Space[Any]:
-        """Return the (cached) observation space of ``agent``."""
-        return self._obs_spaces[agent]
-
-    def action_space(self, agent: str) -> spaces.Box:
-        """Return the (cached) action space of ``agent``."""
-        return self._act_spaces[agent]
-
-    @property
-    def max_cycles(self) -> int:
-        """Steps per episode (settable)."""
-        return self.core.max_cycles
-
-    @max_cycles.setter
-    def max_cycles(self, value: int) -> None:
-        self.core.max_cycles = value
 
     # -- API ---------------------------------------------------------------------------------------
 

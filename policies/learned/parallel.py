@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 from pettingzoo import AECEnv, ParallelEnv
 from pettingzoo.utils.conversions import parallel_to_aec
 
-from hhamr_env.warehouse.env import action_problem, check_scenario_overrides
+from hhamr_env.warehouse.env import AgentSpaces, action_problem, check_scenario_overrides
 from policies.learned.motivation import (
     MOTIVATION_V0,
     MotivationEnv,
@@ -34,7 +34,9 @@ from policies.learned.motivation import (
 __all__ = ["MotivationParallelEnv", "env", "parallel_env"]
 
 
-class MotivationParallelEnv(ParallelEnv[str, NDArray[np.float32], NDArray[np.float32]]):
+class MotivationParallelEnv(
+    AgentSpaces, ParallelEnv[str, NDArray[np.float32], NDArray[np.float32]]
+):
     """The baseline architecture with learned motivation functions, one agent per robot.
 
     **Description.** As :class:`~policies.learned.motivation.MotivationEnv` (the architecture
@@ -134,7 +136,7 @@ class MotivationParallelEnv(ParallelEnv[str, NDArray[np.float32], NDArray[np.flo
         self.warehouse = self.env.warehouse
         self.controller = self.env.controller
         self.features = self.env.features
-        core = self.warehouse.core
+        self.core = core = self.warehouse.core
         n, b = self.warehouse.n_robots, self.warehouse.n_behaviours
         self.possible_agents: list[str] = [f"robot_{i}" for i in range(n)]
         self.agents: list[str] = []
@@ -162,34 +164,7 @@ class MotivationParallelEnv(ParallelEnv[str, NDArray[np.float32], NDArray[np.flo
         self.state_space = spaces.Box(-bound, bound, shape=(core.state_dim,), dtype=np.float32)
         self._actions = np.zeros((n, b))
 
-    # -- spaces and names ------------------------------------------------------------------------
-
-    def observation_space(self, agent: str) -> spaces.Box:
-        """Return the (cached) observation space of ``agent``.
-
-        Args:
-            agent: Agent name (``robot_i``).
-
-        """
-        return self._obs_spaces[agent]
-
-    def action_space(self, agent: str) -> spaces.Box:
-        """Return the (cached) action space of ``agent``.
-
-        Args:
-            agent: Agent name (``robot_i``).
-
-        """
-        return self._act_spaces[agent]
-
-    @property
-    def max_cycles(self) -> int:
-        """Steps per episode (settable; takes effect from the next step)."""
-        return self.warehouse.max_cycles
-
-    @max_cycles.setter
-    def max_cycles(self, value: int) -> None:
-        self.warehouse.core.max_cycles = int(value)
+    # -- names -----------------------------------------------------------------------------------
 
     @property
     def behaviour_names(self) -> tuple[str, ...]:
