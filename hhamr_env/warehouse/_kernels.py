@@ -37,6 +37,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from hhamr_arch.util.arrays import BoolArray, FloatArray, IntArray
 from hhamr_arch.util.jit import HAVE_NUMBA as HAVE_NUMBA
 from hhamr_arch.util.jit import compiled as compiled
 from hhamr_arch.util.jit import njit
@@ -50,34 +51,34 @@ class KernelStatics(NamedTuple):
     by position. Our choice; fields as in :class:`hhamr_env.warehouse.world.CoreParams`.
     """
 
-    robot_type: NDArray[np.int64]
-    rp: NDArray[np.float64]
-    n_rays: NDArray[np.int64]
-    ray_cos: NDArray[np.float64]
-    ray_sin: NDArray[np.float64]
-    ray_range: NDArray[np.float64]
-    ray_noise: NDArray[np.float64]
-    ray_slot: NDArray[np.int64]
-    fp: NDArray[np.float64]
-    ip: NDArray[np.int64]
-    rects: NDArray[np.float64]
-    circles: NDArray[np.float64]
-    landmarks: NDArray[np.float64]
-    chargers: NDArray[np.float64]
-    dock_pick: NDArray[np.float64]
-    dock_facing: NDArray[np.float64]
-    dock_cap: NDArray[np.int64]
-    dock_cum: NDArray[np.float64]
-    box_drop: NDArray[np.float64]
-    box_facing: NDArray[np.float64]
-    box_accepts: NDArray[np.bool_]
-    box_cap: NDArray[np.int64]
-    box_pickable: NDArray[np.bool_]
-    disp_drop: NDArray[np.float64]
-    disp_facing: NDArray[np.float64]
-    phase_cum: NDArray[np.float64]
-    obs_lo: NDArray[np.float64]
-    obs_hi: NDArray[np.float64]
+    robot_type: IntArray
+    rp: FloatArray
+    n_rays: IntArray
+    ray_cos: FloatArray
+    ray_sin: FloatArray
+    ray_range: FloatArray
+    ray_noise: FloatArray
+    ray_slot: IntArray
+    fp: FloatArray
+    ip: IntArray
+    rects: FloatArray
+    circles: FloatArray
+    landmarks: FloatArray
+    chargers: FloatArray
+    dock_pick: FloatArray
+    dock_facing: FloatArray
+    dock_cap: IntArray
+    dock_cum: FloatArray
+    box_drop: FloatArray
+    box_facing: FloatArray
+    box_accepts: BoolArray
+    box_cap: IntArray
+    box_pickable: BoolArray
+    disp_drop: FloatArray
+    disp_facing: FloatArray
+    phase_cum: FloatArray
+    obs_lo: FloatArray
+    obs_hi: FloatArray
 
 
 class WarehouseState(NamedTuple):
@@ -124,36 +125,36 @@ class WarehouseState(NamedTuple):
 
     """
 
-    pose: NDArray[np.float64]
-    start_est: NDArray[np.float64]
-    vel: NDArray[np.float64]
-    battery: NDArray[np.float64]
-    load: NDArray[np.int64]
-    load_time: NDArray[np.float64]
-    load_box: NDArray[np.int64]
-    gripper: NDArray[np.bool_]
-    alive: NDArray[np.bool_]
-    contact: NDArray[np.bool_]
-    order: NDArray[np.int64]
-    hcs: NDArray[np.float64]
-    odo: NDArray[np.float64]
-    queue: NDArray[np.int64]
-    queue_time: NDArray[np.float64]
-    queue_len: NDArray[np.int64]
-    stock: NDArray[np.int64]
-    phase: NDArray[np.int64]
-    t: NDArray[np.int64]
-    cnt: NDArray[np.int64]
-    fst: NDArray[np.float64]
-    rst: NDArray[np.float64]
-    active: NDArray[np.bool_]
-    rewards: NDArray[np.float64]
-    ev: NDArray[np.int64]
-    env_ev: NDArray[np.int64]
+    pose: FloatArray
+    start_est: FloatArray
+    vel: FloatArray
+    battery: FloatArray
+    load: IntArray
+    load_time: FloatArray
+    load_box: IntArray
+    gripper: BoolArray
+    alive: BoolArray
+    contact: BoolArray
+    order: IntArray
+    hcs: FloatArray
+    odo: FloatArray
+    queue: IntArray
+    queue_time: FloatArray
+    queue_len: IntArray
+    stock: IntArray
+    phase: IntArray
+    t: IntArray
+    cnt: IntArray
+    fst: FloatArray
+    rst: FloatArray
+    active: BoolArray
+    rewards: FloatArray
+    ev: IntArray
+    env_ev: IntArray
     obs: NDArray[np.float32]
-    ranges: NDArray[np.float64]
-    truncated: NDArray[np.bool_]
-    done: NDArray[np.bool_]
+    ranges: FloatArray
+    truncated: BoolArray
+    done: BoolArray
     normals: NDArray[np.float32]
 
 
@@ -169,25 +170,25 @@ class KernelScratch(NamedTuple):
     each box's fill fraction ``box_frac``.
     """
 
-    x0: NDArray[np.float64]
-    y0: NDArray[np.float64]
-    th0: NDArray[np.float64]
-    px: NDArray[np.float64]
-    py: NDArray[np.float64]
-    blocked: NDArray[np.bool_]
-    touch: NDArray[np.bool_]
-    was_alive: NDArray[np.bool_]
-    own: NDArray[np.float64]
-    n_deliv: NDArray[np.int64]
-    n_sent: NDArray[np.int64]
-    rect_c: NDArray[np.int64]
-    circ_c: NDArray[np.int64]
-    rob_c: NDArray[np.int64]
-    best_d: NDArray[np.float64]
-    best_l: NDArray[np.int64]
-    best_b: NDArray[np.float64]
-    rank: NDArray[np.int64]
-    box_frac: NDArray[np.float64]
+    x0: FloatArray
+    y0: FloatArray
+    th0: FloatArray
+    px: FloatArray
+    py: FloatArray
+    blocked: BoolArray
+    touch: BoolArray
+    was_alive: BoolArray
+    own: FloatArray
+    n_deliv: IntArray
+    n_sent: IntArray
+    rect_c: IntArray
+    circ_c: IntArray
+    rob_c: IntArray
+    best_d: FloatArray
+    best_l: IntArray
+    best_b: FloatArray
+    rank: IntArray
+    box_frac: FloatArray
 
 
 # Float parameter indices (fp vector).
@@ -391,6 +392,22 @@ def _point_rect_dist(x: float, y: float, x0: float, y0: float, x1: float, y1: fl
 
 
 @njit
+def _at_site(gx: float, gy: float, th: float, points: Any, facing: Any, k: int, fp: Any) -> bool:
+    """Whether a gripper at ``(gx, gy)``, heading ``th``, is at site ``k`` of ``points``.
+
+    Within the scenario's ``gripper.position_tolerance`` of the point and its
+    ``heading_tolerance_deg`` of the site's facing: the test of picks, drops and the contact
+    sensors alike.
+    """
+    ddx = gx - points[k, 0]
+    ddy = gy - points[k, 1]
+    tol = fp[F_POS_TOL]
+    if ddx * ddx + ddy * ddy > tol * tol:
+        return False
+    return abs(wrap_angle(th - facing[k])) <= fp[F_HEAD_TOL]
+
+
+@njit
 def _sort_by_x(pose: Any, e: int, order: Any) -> None:
     """Sort ``order[e]`` (robot indices) by x, in place (insertion sort: O(n) when nearly sorted).
 
@@ -432,8 +449,6 @@ def _observe_envs(
     k_slots = ks.ip[I_K]
     n_f = ks.ip[I_F]
     n_d = ks.ip[I_D]
-    pos_tol = ks.fp[F_POS_TOL]
-    head_tol = ks.fp[F_HEAD_TOL]
     n_box = ks.box_drop.shape[0]
     for e in range(ws.pose.shape[0]):
         if not mask[e]:
@@ -677,21 +692,11 @@ def _observe_envs(
             gx = x + rad * ch
             gy = y + rad * sh
             for d in range(ks.dock_pick.shape[0]):
-                ddx = gx - ks.dock_pick[d, 0]
-                ddy = gy - ks.dock_pick[d, 1]
-                if (
-                    ddx * ddx + ddy * ddy <= pos_tol * pos_tol
-                    and abs(wrap_angle(th - ks.dock_facing[d])) <= head_tol
-                ):
+                if _at_site(gx, gy, th, ks.dock_pick, ks.dock_facing, d, ks.fp):
                     ws.obs[e, i, ks.ip[I_CONTACT]] = 1.0
                     break
             for b in range(ks.box_drop.shape[0]):
-                ddx = gx - ks.box_drop[b, 0]
-                ddy = gy - ks.box_drop[b, 1]
-                if (
-                    ddx * ddx + ddy * ddy <= pos_tol * pos_tol
-                    and abs(wrap_angle(th - ks.box_facing[b])) <= head_tol
-                ):
+                if _at_site(gx, gy, th, ks.box_drop, ks.box_facing, b, ks.fp):
                     ws.obs[e, i, ks.ip[I_CONTACT] + 1] = 1.0
                     break
             for c in range(ks.chargers.shape[0]):
@@ -702,12 +707,7 @@ def _observe_envs(
                     break
             ws.obs[e, i, ks.ip[I_CONTACT] + 3] = 1.0 if ws.contact[e, i] else 0.0
             for b in range(ks.disp_drop.shape[0]):
-                ddx = gx - ks.disp_drop[b, 0]
-                ddy = gy - ks.disp_drop[b, 1]
-                if (
-                    ddx * ddx + ddy * ddy <= pos_tol * pos_tol
-                    and abs(wrap_angle(th - ks.disp_facing[b])) <= head_tol
-                ):
+                if _at_site(gx, gy, th, ks.disp_drop, ks.disp_facing, b, ks.fp):
                     ws.obs[e, i, ks.ip[I_CONTACT] + 4] = 1.0
                     break
             # -- dock and box broadcast
@@ -971,24 +971,14 @@ def _contacts(ws: WarehouseState, ks: KernelStatics, sc: KernelScratch, r_pair: 
                     x < ri + margin or x > w - ri - margin or y < ri + margin or y > h - ri - margin
                 ):
                     sc.touch[i] = True
-                if x < ri:
-                    x = ri
+                # the hall boundary: clamp the centre to [r, size - r]
+                cx = min(max(x, ri), w - ri)
+                cy = min(max(y, ri), h - ri)
+                if cx != x or cy != y:
                     sc.blocked[e, i] = True
                     pushed = True
-                elif x > w - ri:
-                    x = w - ri
-                    sc.blocked[e, i] = True
-                    pushed = True
-                if y < ri:
-                    y = ri
-                    sc.blocked[e, i] = True
-                    pushed = True
-                elif y > h - ri:
-                    y = h - ri
-                    sc.blocked[e, i] = True
-                    pushed = True
-                ws.pose[e, i, 0] = x
-                ws.pose[e, i, 1] = y
+                ws.pose[e, i, 0] = cx
+                ws.pose[e, i, 1] = cy
             if not pushed:
                 # nothing overlapped: further iterations would change nothing
                 break
@@ -1060,8 +1050,6 @@ def _gripper(ws: WarehouseState, ks: KernelStatics, sc: KernelScratch, actions: 
     n_box = ks.box_drop.shape[0]
     n_disp = ks.disp_drop.shape[0]
     n_f = ks.ip[I_F]
-    pos_tol = ks.fp[F_POS_TOL]
-    head_tol = ks.fp[F_HEAD_TOL]
     for e in range(ws.pose.shape[0]):
         if not ws.active[e]:
             continue
@@ -1084,11 +1072,7 @@ def _gripper(ws: WarehouseState, ks: KernelStatics, sc: KernelScratch, actions: 
                     for d in range(n_dock):
                         if ws.queue_len[e, d] == 0:
                             continue
-                        ddx = gx - ks.dock_pick[d, 0]
-                        ddy = gy - ks.dock_pick[d, 1]
-                        if ddx * ddx + ddy * ddy > pos_tol * pos_tol:
-                            continue
-                        if abs(wrap_angle(th - ks.dock_facing[d])) > head_tol:
+                        if not _at_site(gx, gy, th, ks.dock_pick, ks.dock_facing, d, ks.fp):
                             continue
                         ws.load[e, i] = ws.queue[e, d, 0]
                         ws.load_time[e, i] = ws.queue_time[e, d, 0]
@@ -1110,11 +1094,7 @@ def _gripper(ws: WarehouseState, ks: KernelStatics, sc: KernelScratch, actions: 
                         for b in range(n_box):
                             if not ks.box_pickable[b]:
                                 continue
-                            ddx = gx - ks.box_drop[b, 0]
-                            ddy = gy - ks.box_drop[b, 1]
-                            if ddx * ddx + ddy * ddy > pos_tol * pos_tol:
-                                continue
-                            if abs(wrap_angle(th - ks.box_facing[b])) > head_tol:
+                            if not _at_site(gx, gy, th, ks.box_drop, ks.box_facing, b, ks.fp):
                                 continue
                             # one item of the most plentiful type (ties: lowest type index)
                             ftype = -1
@@ -1141,11 +1121,7 @@ def _gripper(ws: WarehouseState, ks: KernelStatics, sc: KernelScratch, actions: 
                 ws.gripper[e, i] = True
                 at_box = False
                 for b in range(n_box):
-                    ddx = gx - ks.box_drop[b, 0]
-                    ddy = gy - ks.box_drop[b, 1]
-                    if ddx * ddx + ddy * ddy > pos_tol * pos_tol:
-                        continue
-                    if abs(wrap_angle(th - ks.box_facing[b])) > head_tol:
+                    if not _at_site(gx, gy, th, ks.box_drop, ks.box_facing, b, ks.fp):
                         continue
                     at_box = True
                     total = 0
@@ -1175,11 +1151,7 @@ def _gripper(ws: WarehouseState, ks: KernelStatics, sc: KernelScratch, actions: 
                     break
                 if not at_box:
                     for b in range(n_disp):
-                        ddx = gx - ks.disp_drop[b, 0]
-                        ddy = gy - ks.disp_drop[b, 1]
-                        if ddx * ddx + ddy * ddy > pos_tol * pos_tol:
-                            continue
-                        if abs(wrap_angle(th - ks.disp_facing[b])) > head_tol:
+                        if not _at_site(gx, gy, th, ks.disp_drop, ks.disp_facing, b, ks.fp):
                             continue
                         ws.ev[e, i, EV_DISPATCHED] = 1
                         ws.cnt[e, C_DISPATCHED] += 1

@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from hhamr_arch.util.arrays import BoolArray, FloatArray, read_only_view
 from hhamr_env.warehouse import _kernels as K
 from hhamr_env.warehouse.generator import ScenarioGenerator, WorldGenerator
 from hhamr_env.warehouse.layout import ObservationLayout, StateLayout
@@ -65,19 +66,13 @@ class StepResult:
     """
 
     obs: NDArray[np.float32]
-    rewards: NDArray[np.float64]
-    terminated: NDArray[np.bool_]
-    truncated: NDArray[np.bool_]
-    done: NDArray[np.bool_]
+    rewards: FloatArray
+    terminated: BoolArray
+    truncated: BoolArray
+    done: BoolArray
     events: StepEvents
     final_obs: NDArray[np.float32] | None
     episode: dict[str, NDArray[Any]] | None
-
-
-def _ro_view(a: NDArray[Any]) -> NDArray[Any]:
-    v = a.view()
-    v.flags.writeable = False
-    return v
 
 
 class WarehouseCore:
@@ -186,19 +181,19 @@ class WarehouseCore:
         self._needs_reset = True
         self._statics = p.statics()
         self._scratch = K.make_scratch(self._statics, e, n)
-        self._ev_ro = _ro_view(self._ws.ev)
-        self._env_ev_ro = _ro_view(self._ws.env_ev)
+        self._ev_ro = read_only_view(self._ws.ev)
+        self._env_ev_ro = read_only_view(self._ws.env_ev)
         self._events = StepEvents(
-            collisions=_ro_view(self._ws.ev[:, :, K.EV_COLLISION]),
-            picked=_ro_view(self._ws.ev[:, :, K.EV_PICKED]),
-            delivered=_ro_view(self._ws.ev[:, :, K.EV_DELIVERED]),
-            misdelivered=_ro_view(self._ws.ev[:, :, K.EV_MISDELIVERED]),
-            battery_out=_ro_view(self._ws.ev[:, :, K.EV_BATTERY_OUT]),
-            in_contact=_ro_view(self._ws.ev[:, :, K.EV_CONTACT]),
-            arrivals=_ro_view(self._ws.env_ev[:, :, 0]),
-            rejected=_ro_view(self._ws.env_ev[:, :, 1]),
-            retrieved=_ro_view(self._ws.ev[:, :, K.EV_RETRIEVED]),
-            dispatched=_ro_view(self._ws.ev[:, :, K.EV_DISPATCHED]),
+            collisions=read_only_view(self._ws.ev[:, :, K.EV_COLLISION]),
+            picked=read_only_view(self._ws.ev[:, :, K.EV_PICKED]),
+            delivered=read_only_view(self._ws.ev[:, :, K.EV_DELIVERED]),
+            misdelivered=read_only_view(self._ws.ev[:, :, K.EV_MISDELIVERED]),
+            battery_out=read_only_view(self._ws.ev[:, :, K.EV_BATTERY_OUT]),
+            in_contact=read_only_view(self._ws.ev[:, :, K.EV_CONTACT]),
+            arrivals=read_only_view(self._ws.env_ev[:, :, 0]),
+            rejected=read_only_view(self._ws.env_ev[:, :, 1]),
+            retrieved=read_only_view(self._ws.ev[:, :, K.EV_RETRIEVED]),
+            dispatched=read_only_view(self._ws.ev[:, :, K.EV_DISPATCHED]),
         )
 
     # ------------------------------------------------------------------------------------------
@@ -545,7 +540,7 @@ class WarehouseCore:
     @property
     def obs(self) -> NDArray[np.float32]:
         """Live read-only view of the current observations."""
-        return _ro_view(self._ws.obs)
+        return read_only_view(self._ws.obs)
 
     def disable_robots(self, mask: NDArray[np.bool_]) -> None:
         """Make robots fail where they are (a failure-injection hook for experiments).
@@ -591,22 +586,22 @@ class WarehouseCore:
         heading rad): what a fleet manager tells a robot about where it was parked. This is
         the only pose information a controller gets, besides the observations.
         """
-        return _ro_view(self._ws.start_est)
+        return read_only_view(self._ws.start_est)
 
     @property
     def true_pose(self) -> NDArray[np.float64]:
         """``(n_envs, n_robots, 3)`` true x (m), y (m), heading (rad, in [-pi, pi))."""
-        return _ro_view(self._ws.pose)
+        return read_only_view(self._ws.pose)
 
     @property
     def velocity(self) -> NDArray[np.float64]:
         """``(n_envs, n_robots, 2)`` linear (m/s) and angular (rad/s) velocity."""
-        return _ro_view(self._ws.vel)
+        return read_only_view(self._ws.vel)
 
     @property
     def battery(self) -> NDArray[np.float64]:
         """``(n_envs, n_robots)`` charge (battery units)."""
-        return _ro_view(self._ws.battery)
+        return read_only_view(self._ws.battery)
 
     @property
     def battery_fraction(self) -> NDArray[np.float64]:
@@ -616,42 +611,42 @@ class WarehouseCore:
     @property
     def load(self) -> NDArray[np.int64]:
         """``(n_envs, n_robots)`` carried freight type index, -1 when empty."""
-        return _ro_view(self._ws.load)
+        return read_only_view(self._ws.load)
 
     @property
     def load_origin(self) -> NDArray[np.int64]:
         """``(n_envs, n_robots)`` box the carried freight was taken from, -1 (dock or empty)."""
-        return _ro_view(self._ws.load_box)
+        return read_only_view(self._ws.load_box)
 
     @property
     def gripper_closed(self) -> NDArray[np.bool_]:
         """``(n_envs, n_robots)`` gripper state."""
-        return _ro_view(self._ws.gripper)
+        return read_only_view(self._ws.gripper)
 
     @property
     def alive(self) -> NDArray[np.bool_]:
         """``(n_envs, n_robots)`` False once the robot's battery ran out."""
-        return _ro_view(self._ws.alive)
+        return read_only_view(self._ws.alive)
 
     @property
     def in_contact(self) -> NDArray[np.bool_]:
         """``(n_envs, n_robots)`` the robot touches something (bumper)."""
-        return _ro_view(self._ws.contact)
+        return read_only_view(self._ws.contact)
 
     @property
     def collisions(self) -> NDArray[np.float64]:
         """``(n_envs, n_robots)`` contact onsets so far this episode (float counts)."""
-        return _ro_view(self._ws.rst[:, :, K.RS_COLLISIONS])
+        return read_only_view(self._ws.rst[:, :, K.RS_COLLISIONS])
 
     @property
     def odometry(self) -> NDArray[np.float64]:
         """``(n_envs, n_robots, 3)`` last noisy odometry increment (robot frame)."""
-        return _ro_view(self._ws.odo)
+        return read_only_view(self._ws.odo)
 
     @property
     def ranges(self) -> NDArray[np.float64]:
         """``(n_envs, n_robots, max_rays)`` last range readings (m), per robot type ray order."""
-        return _ro_view(self._ws.ranges)
+        return read_only_view(self._ws.ranges)
 
     @property
     def ray_angles(self) -> NDArray[np.float64]:
@@ -676,22 +671,22 @@ class WarehouseCore:
     @property
     def queue(self) -> NDArray[np.int64]:
         """``(n_envs, n_docks, max_queue)`` freight types waiting at each dock, head first."""
-        return _ro_view(self._ws.queue)
+        return read_only_view(self._ws.queue)
 
     @property
     def queue_len(self) -> NDArray[np.int64]:
         """``(n_envs, n_docks)`` number of freight waiting at each dock."""
-        return _ro_view(self._ws.queue_len)
+        return read_only_view(self._ws.queue_len)
 
     @property
     def queue_time(self) -> NDArray[np.float64]:
         """``(n_envs, n_docks, max_queue)`` arrival time (s) of each waiting freight."""
-        return _ro_view(self._ws.queue_time)
+        return read_only_view(self._ws.queue_time)
 
     @property
     def stock(self) -> NDArray[np.int64]:
         """``(n_envs, n_boxes, n_freight_types)`` freight stored in each box, per type."""
-        return _ro_view(self._ws.stock)
+        return read_only_view(self._ws.stock)
 
     @property
     def box_stock(self) -> NDArray[np.int64]:
@@ -701,14 +696,14 @@ class WarehouseCore:
     @property
     def phase(self) -> NDArray[np.int64]:
         """``(n_envs,)`` arrival phase (see :class:`hhamr_env.warehouse.types.Phase`)."""
-        return _ro_view(self._ws.phase)
+        return read_only_view(self._ws.phase)
 
     @property
     def time(self) -> NDArray[np.int64]:
         """``(n_envs,)`` steps since the episode started."""
-        return _ro_view(self._ws.t)
+        return read_only_view(self._ws.t)
 
     @property
     def active(self) -> NDArray[np.bool_]:
         """``(n_envs,)`` envs that :meth:`step` advances (False: ended, waiting for reset)."""
-        return _ro_view(self._ws.active)
+        return read_only_view(self._ws.active)

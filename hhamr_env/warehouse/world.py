@@ -8,6 +8,7 @@ fails at construction with a message naming the field, not deep inside a step.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -15,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.linalg import expm
 
-from hhamr_arch.util.arrays import read_only
+from hhamr_arch.util.arrays import BoolArray, FloatArray, IntArray, read_only
 from hhamr_arch.util.geometry import Rectangle
 from hhamr_env.warehouse import _kernels as K
 from hhamr_env.warehouse.layout import ObservationLayout, StateLayout
@@ -136,35 +137,25 @@ def clearance(wmap: WarehouseMap, x: float, y: float) -> float:
 
 def _check_geometry(sc: Scenario, wmap: WarehouseMap, radii: dict[str, float]) -> None:
     src = sc.source
+    # (field, sites, point, body): every site a robot must reach with its gripper
+    sites: tuple[tuple[str, Sequence[Any], str, str], ...] = (
+        ("docks", wmap.docks, "pick_point", "dock"),
+        ("boxes", wmap.boxes, "drop_point", "box"),
+        ("dispatch", wmap.dispatch, "drop_point", "dispatch"),
+    )
     for tname, r in radii.items():
-        for k, d in enumerate(wmap.docks):
-            cx = d.pick_point[0] - r * math.cos(d.facing)
-            cy = d.pick_point[1] - r * math.sin(d.facing)
-            if clearance(wmap, cx, cy) < r - 1e-9:
-                raise ScenarioError(
-                    f"invalid scenario {src!r}: docks.{k}.pick_point {list(d.pick_point)} is not "
-                    f"reachable by a {tname} robot (radius {r} m): with its gripper there and "
-                    f"heading {math.degrees(d.facing):g} deg its body would overlap an obstacle; "
-                    "move the pick point away from the dock body"
-                )
-        for k, b in enumerate(wmap.boxes):
-            cx = b.drop_point[0] - r * math.cos(b.facing)
-            cy = b.drop_point[1] - r * math.sin(b.facing)
-            if clearance(wmap, cx, cy) < r - 1e-9:
-                raise ScenarioError(
-                    f"invalid scenario {src!r}: boxes.{k}.drop_point {list(b.drop_point)} is not "
-                    f"reachable by a {tname} robot (radius {r} m); move it away from the box body"
-                )
-        for k, a in enumerate(wmap.dispatch):
-            cx = a.drop_point[0] - r * math.cos(a.facing)
-            cy = a.drop_point[1] - r * math.sin(a.facing)
-            if clearance(wmap, cx, cy) < r - 1e-9:
-                raise ScenarioError(
-                    f"invalid scenario {src!r}: dispatch.{k}.drop_point {list(a.drop_point)} is "
-                    f"not reachable by a {tname} robot (radius {r} m): with its gripper there and "
-                    f"heading {math.degrees(a.facing):g} deg its body would overlap an obstacle; "
-                    "move the drop point away from the dispatch body"
-                )
+        for field, items, attr, body in sites:
+            for k, site in enumerate(items):
+                point = getattr(site, attr)
+                cx = point[0] - r * math.cos(site.facing)
+                cy = point[1] - r * math.sin(site.facing)
+                if clearance(wmap, cx, cy) < r - 1e-9:
+                    raise ScenarioError(
+                        f"invalid scenario {src!r}: {field}.{k}.{attr} {list(point)} is not "
+                        f"reachable by a {tname} robot (radius {r} m): with its gripper there "
+                        f"and heading {math.degrees(site.facing):g} deg its body would overlap "
+                        f"an obstacle; move the {attr.replace('_', ' ')} away from the {body} body"
+                    )
     for k, c in enumerate(wmap.chargers):
         if clearance(wmap, c.x, c.y) < 0:
             raise ScenarioError(
@@ -236,38 +227,38 @@ class CoreParams:
 
     """
 
-    fp: NDArray[np.float64]
-    ip: NDArray[np.int64]
-    robot_type: NDArray[np.int64]
-    rp: NDArray[np.float64]
-    n_rays: NDArray[np.int64]
-    ray_angle: NDArray[np.float64]
-    ray_cos: NDArray[np.float64]
-    ray_sin: NDArray[np.float64]
-    ray_range: NDArray[np.float64]
-    ray_noise: NDArray[np.float64]
-    ray_slot: NDArray[np.int64]
-    rects: NDArray[np.float64]
-    circles: NDArray[np.float64]
-    landmarks: NDArray[np.float64]
-    chargers: NDArray[np.float64]
-    dock_pick: NDArray[np.float64]
-    dock_facing: NDArray[np.float64]
-    dock_cap: NDArray[np.int64]
-    dock_cum: NDArray[np.float64]
-    dock_rates: NDArray[np.float64]
-    box_drop: NDArray[np.float64]
-    box_facing: NDArray[np.float64]
-    box_accepts: NDArray[np.bool_]
-    box_cap: NDArray[np.int64]
-    box_pickable: NDArray[np.bool_]
-    box_initial: NDArray[np.int64]
-    disp_drop: NDArray[np.float64]
-    disp_facing: NDArray[np.float64]
-    phase_cum: NDArray[np.float64]
-    phase_stationary: NDArray[np.float64]
-    obs_lo: NDArray[np.float64]
-    obs_hi: NDArray[np.float64]
+    fp: FloatArray
+    ip: IntArray
+    robot_type: IntArray
+    rp: FloatArray
+    n_rays: IntArray
+    ray_angle: FloatArray
+    ray_cos: FloatArray
+    ray_sin: FloatArray
+    ray_range: FloatArray
+    ray_noise: FloatArray
+    ray_slot: IntArray
+    rects: FloatArray
+    circles: FloatArray
+    landmarks: FloatArray
+    chargers: FloatArray
+    dock_pick: FloatArray
+    dock_facing: FloatArray
+    dock_cap: IntArray
+    dock_cum: FloatArray
+    dock_rates: FloatArray
+    box_drop: FloatArray
+    box_facing: FloatArray
+    box_accepts: BoolArray
+    box_cap: IntArray
+    box_pickable: BoolArray
+    box_initial: IntArray
+    disp_drop: FloatArray
+    disp_facing: FloatArray
+    phase_cum: FloatArray
+    phase_stationary: FloatArray
+    obs_lo: FloatArray
+    obs_hi: FloatArray
     n_noise: int
     layout: ObservationLayout
     state_layout: StateLayout
