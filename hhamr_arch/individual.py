@@ -30,8 +30,8 @@ It returns the fused actuator variables ``{var: (n_envs, n_robots)}`` and a
 **Structure and runtime.** What does not change while the system runs — names, indices,
 participation, each submission's behaviours, fatigue parameters and composition table, the
 state machine's node maps, the percept requirements — is validated and compiled once by
-:func:`hhamr_arch.structure.compile_structure` into :attr:`BehaviourSystem.structure`, a
-read-only :class:`~hhamr_arch.structure.SystemStructure` without batch shape. The
+a :class:`hhamr_arch.structure.SystemStructure` (:attr:`BehaviourSystem.structure`), read-only
+and without batch shape. The
 ``BehaviourSystem`` is the runtime around it: the buffers, the fatigue clocks, the state
 machine's per-robot state, the tick and migration. Step 7 for ``weighted_mean`` and
 ``composition_table`` submissions is :class:`hhamr_arch.fusion.TableFusion`, the same code as
@@ -80,7 +80,7 @@ from hhamr_arch.hfsm import HierarchicalStateMachine
 from hhamr_arch.migration import MigrationRollback, MigrationRollbackWarning
 from hhamr_arch.mission import Mission
 from hhamr_arch.registry import Registry
-from hhamr_arch.structure import SystemStructure, compile_structure
+from hhamr_arch.structure import SystemStructure
 from hhamr_arch.submission import AccomplishmentContext, Submission
 from hhamr_arch.util.arrays import BoolArray, FloatArray, IntArray
 
@@ -305,7 +305,7 @@ class BehaviourSystem:
         self.shape: tuple[int, int] = (self.n_envs, self.n_robots)
         self.check_values = check_values
         self.skip_idle_behaviours = False
-        self.structure: SystemStructure = compile_structure(
+        self.structure = SystemStructure(
             behaviours,
             submissions,
             missions,

@@ -1,15 +1,15 @@
 """The compiled structure of a behaviour system: validated once, immutable, shape-free.
 
-:func:`compile_structure` checks that behaviours, submissions and missions fit together
-(names, references, variables, the missions' state machines) and compiles what every tick
-reads into arrays: the global behaviour, variable, submission and mission indices, the
+Building a :class:`SystemStructure` checks that behaviours, submissions and missions fit
+together (names, references, variables, the missions' state machines) and compiles what every
+tick reads into arrays: the global behaviour, variable, submission and mission indices, the
 participation of each behaviour in each variable, each submission's behaviours, fatigue
-parameters and composition table (the :class:`~hhamr_arch.fusion.TableFusion` of eq. 3),
-the state machine's node -> submission and node -> mission maps, and the percept
-requirements of paper 3.4. The result, a :class:`SystemStructure`, does not depend on the
-batch shape and is never modified: its arrays are read-only, its mappings are read-only
-views. :class:`hhamr_arch.individual.BehaviourSystem` is the thin runtime around it
-(buffers, clocks, the state machine's per-robot state, the tick, migration).
+parameters and composition table (the :class:`~hhamr_arch.fusion.TableFusion` of eq. 3), the
+state machine's node -> submission and node -> mission maps, and the percept requirements of
+paper 3.4. The structure does not depend on the batch shape and is never modified: its arrays
+are read-only, its mappings are read-only views, setting an attribute raises.
+:class:`hhamr_arch.individual.BehaviourSystem` is the thin runtime around it (buffers, clocks,
+the state machine's per-robot state, the tick, migration).
 
 Our choice: the structure keeps the behaviours' declarations (variables, requirements), not
 the behaviour objects, which are runtime state (a migration swaps them; the structure is
@@ -18,8 +18,9 @@ then only re-derived for the requirements, :meth:`SystemStructure.with_requireme
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Any
 
@@ -37,7 +38,7 @@ from hhamr_arch.registry import Registry
 from hhamr_arch.submission import BoundAccomplishment, Submission
 from hhamr_arch.util.arrays import BoolArray, FloatArray, IntArray
 
-__all__ = ["Requirements", "SystemStructure", "compile_structure"]
+__all__ = ["Requirements", "SystemStructure"]
 
 #: Composition functions the compiled table path (:class:`TableFusion`) runs: eq. (1) is
 #: eq. (3) with an all-ones table.
@@ -51,6 +52,11 @@ FusionKind = tuple[str, tuple[tuple[str, Any], ...]]
 def _frozen(a: NDArray[Any]) -> NDArray[Any]:
     a.flags.writeable = False
     return a
+
+
+def _index(names: tuple[str, ...]) -> Mapping[str, int]:
+    """Read-only position of every name."""
+    return MappingProxyType({n: i for i, n in enumerate(names)})
 
 
 @dataclass(frozen=True)
@@ -72,9 +78,25 @@ class Requirements:
     leaf_mask: BoolArray
 
 
-@dataclass(frozen=True)
 class SystemStructure:
     """The validated, compiled structure of a behaviour system (see the module docstring).
+
+    Read-only once built (setting an attribute raises).
+
+    Args:
+        behaviours: Behaviour instances (unique ``name``); their order is the global index.
+        submissions: Submissions referring to the behaviours by name.
+        missions: Missions referring to the submissions (and to each other for nesting).
+        variables: Actuator variables with their default value, or a sequence of names
+            (default 0.0); default: every variable a behaviour declares, in order.
+        initial_mission: Mission robots start with (default: the first).
+        conditions: Condition registry for the transitions.
+
+    Raises:
+        SpecError: Duplicate names, a submission referring to an unknown behaviour, a
+            mission referring to an unknown submission or mission, an invalid transition...;
+            each issue names the field, as ``submissions.<name>.behaviours[i]`` or
+            ``missions.<name>.transitions[i].to``.
 
     Shapes: ``B`` behaviours, ``V`` variables, ``G`` submissions, ``M`` missions, ``N`` state
     machine nodes (:attr:`root` expanded).
@@ -153,6 +175,130 @@ class SystemStructure:
     transition_requirements: tuple[tuple[int, frozenset[str]], ...]
     requirements: Requirements
 
+    def __init__(
+        self,
+        behaviours: Sequence[Behaviour],
+        submissions: Sequence[Submission],
+        missions: Sequence[Mission],
+        *,
+        variables: Mapping[str, float] | Sequence[str] | None = None,
+        initial_mission: str | None = None,
+        conditions: Registry[Condition] | None = None,
+    ):
+        bs, subs, ms = tuple(behaviours), tuple(submissions), tuple(missions)
+        defaults = _check(bs, subs, ms, variables, initial_mission)
+        self.behaviour_names = tuple(b.name for b in bs)
+        self.behaviour_index = _index(self.behaviour_names)
+        self.behaviour_variables = tuple(tuple(b.variables) for b in bs)
+        self.variable_names = tuple(defaults)
+        self.variable_index = _index(self.variable_names)
+        self.variable_defaults = MappingProxyType(dict(defaults))
+        self.defaults = _frozen(np.array([defaults[v] for v in self.variable_names]))
+        self.submissions, self.missions = subs, ms
+        self.submission_names = tuple(s.name for s in subs)
+        self.submission_index = _index(self.submission_names)
+        self.mission_names = tuple(m.name for m in ms)
+        self.mission_id = _index(self.mission_names)
+        specs = build_machine_specs(
+            {m.name: m for m in ms}, list(self.submission_names), conditions
+        )
+        init = initial_mission or self.mission_names[0]
+        self.initial_mission = self.mission_id[init]
+        self.root = MachineSpec(
+            name="",
+            states=tuple(StateSpec(n, machine=specs[n]) for n in self.mission_names),
+            initial=init,
+            external_entry=True,
+        )
+        self._compile_tables(bs)
+        # the node tables of the expanded machine (the runtime builds its own, batch-shaped)
+        self._compile_nodes(HierarchicalStateMachine(self.root, (1, 1), conditions=conditions))
+        self.behaviour_requirements: tuple[frozenset[str], ...] = tuple(
+            frozenset(b.requirements()) for b in bs
+        )
+        self.requirements = _requirements(self, self.behaviour_requirements)
+        self._sealed = True
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if getattr(self, "_sealed", False):
+            raise AttributeError(
+                f"a SystemStructure is read-only (cannot set '{name}'); compile a new one with "
+                "SystemStructure(...)"
+            )
+        object.__setattr__(self, name, value)
+
+    def _compile_tables(self, bs: tuple[Behaviour, ...]) -> None:
+        """Participation, members, fatigue, composition tables and fusion kinds."""
+        nb, nv, ng = len(bs), len(self.variable_names), len(self.submissions)
+        b_index = self.behaviour_index
+        part = np.zeros((nb, nv), dtype=bool)
+        for i, b in enumerate(bs):
+            for v in b.variables:
+                part[i, self.variable_index[v]] = True
+        self.participation = _frozen(part)
+        sub_active = np.zeros((ng, nb), dtype=bool)
+        fat = np.empty((4, nb, ng), dtype=np.float64)
+        fat[:] = NO_FATIGUE.as_array()[:, None, None]
+        cols = np.zeros((nb, ng, nb), dtype=np.float64)  # cols[i, g, j] = table_g[i, j]
+        kinds: list[FusionKind] = []
+        sub_kind = np.zeros(ng, dtype=np.int64)
+        nontrivial = False
+        for g, s in enumerate(self.submissions):
+            idx = [b_index[b] for b in s.behaviours]
+            sub_active[g, idx] = True
+            for bn in s.behaviours:
+                fat[:, b_index[bn], g] = s.fatigue_of(bn).as_array()
+            tab = s.table_array if s.uses_table else np.ones((len(idx), len(idx)))
+            if s.uses_table and not np.all(tab == 1.0):
+                nontrivial = True
+            cols[np.ix_(idx, [g], idx)] = tab[:, None, :]
+            if s.composition in TABLE_KINDS:
+                key: FusionKind = ("table", ())
+            else:
+                key = (s.composition, tuple(sorted(s.composition_model.model_dump().items())))
+            if key not in kinds:
+                kinds.append(key)
+            sub_kind[g] = kinds.index(key)
+        self.submission_behaviours = _frozen(sub_active)
+        self.sub_active_t = _frozen(np.ascontiguousarray(sub_active.T))
+        self.sub_fatigue = _frozen(fat)
+        self.sub_fatigue_table = _frozen(FatigueClock.derived_table(fat))
+        part_t = _frozen(part.T.astype(np.float64))
+        self.table_fusion = TableFusion(
+            _frozen(cols), part_t, self.defaults, trivial=not nontrivial
+        )
+        self.kinds = tuple(kinds)
+        self.sub_kind = _frozen(sub_kind)
+        self.acc_fns = tuple(s.accomplishment_fn for s in self.submissions)
+        self.acc_const = tuple(
+            fn is not None and fn.name == "constant" and float(fn.params.level) == 0.0  # type: ignore[union-attr]
+            for fn in self.acc_fns
+        )
+
+    def _compile_nodes(self, machine: HierarchicalStateMachine) -> None:
+        """Node -> submission and node -> mission maps, and what each node's percepts need."""
+        n = machine.n_nodes
+        leaf_sub = np.full(n, -1, dtype=np.int64)
+        node_mission = np.full(n + 1, -1, dtype=np.int64)
+        for node in range(n):
+            if machine.node_is_leaf[node]:
+                leaf_sub[node] = self.submission_index[machine.node_payload[node]]
+            top = machine.ancestors(node)[0]
+            node_mission[node] = self.mission_id[machine.node_names[top]]
+        self.leaf_sub = _frozen(leaf_sub)
+        self.node_mission = _frozen(node_mission)
+        self.mission_node = _frozen(
+            np.array([machine.node_index(name) for name in self.mission_names], dtype=np.int64)
+        )
+        self.node_is_leaf = tuple(bool(x) for x in machine.node_is_leaf)
+        self.node_requirements = tuple(
+            machine.requirements_of_node(node) if self.node_is_leaf[node] else frozenset()
+            for node in range(n)
+        )
+        self.transition_requirements = tuple(
+            (t.source, t.requirements) for t in machine.transitions
+        )
+
     @property
     def n_behaviours(self) -> int:
         """Number of behaviours ``B``."""
@@ -181,11 +327,10 @@ class SystemStructure:
 
         """
         breq = tuple(frozenset(r) for r in behaviour_requirements)
-        return replace(
-            self,
-            behaviour_requirements=breq,
-            requirements=_requirements(self, breq),
-        )
+        new = copy.copy(self)  # shares the arrays (read-only) and the other fields
+        object.__setattr__(new, "behaviour_requirements", breq)
+        object.__setattr__(new, "requirements", _requirements(self, breq))
+        return new
 
 
 def _requirements(st: SystemStructure, breq: tuple[frozenset[str], ...]) -> Requirements:
@@ -286,147 +431,3 @@ def _check(
     if issues:
         raise SpecError(issues)
     return defaults
-
-
-def compile_structure(
-    behaviours: Sequence[Behaviour],
-    submissions: Sequence[Submission],
-    missions: Sequence[Mission],
-    *,
-    variables: Mapping[str, float] | Sequence[str] | None = None,
-    initial_mission: str | None = None,
-    conditions: Registry[Condition] | None = None,
-) -> SystemStructure:
-    """Validate a behaviour system's parts together and compile them (see the module doc).
-
-    Args:
-        behaviours: Behaviour instances (unique ``name``); their order is the global index.
-        submissions: Submissions referring to the behaviours by name.
-        missions: Missions referring to the submissions (and to each other for nesting).
-        variables: Actuator variables with their default value, or a sequence of names
-            (default 0.0); default: every variable a behaviour declares, in order.
-        initial_mission: Mission robots start with (default: the first).
-        conditions: Condition registry for the transitions.
-
-    Returns:
-        The compiled structure.
-
-    Raises:
-        SpecError: Duplicate names, a submission referring to an unknown behaviour, a
-            mission referring to an unknown submission or mission, an invalid transition...;
-            each issue names the field, as ``submissions.<name>.behaviours[i]`` or
-            ``missions.<name>.transitions[i].to``.
-
-    """
-    bs, subs, ms = tuple(behaviours), tuple(submissions), tuple(missions)
-    defaults = _check(bs, subs, ms, variables, initial_mission)
-    b_names = tuple(b.name for b in bs)
-    b_index = {n: i for i, n in enumerate(b_names)}
-    v_names = tuple(defaults)
-    v_index = {v: i for i, v in enumerate(v_names)}
-    s_names = tuple(s.name for s in subs)
-    s_index = {n: i for i, n in enumerate(s_names)}
-    m_names = tuple(m.name for m in ms)
-    m_id = {n: i for i, n in enumerate(m_names)}
-    specs = build_machine_specs({m.name: m for m in ms}, list(s_names), conditions)
-    init = initial_mission or m_names[0]
-    root = MachineSpec(
-        name="",
-        states=tuple(StateSpec(n, machine=specs[n]) for n in m_names),
-        initial=init,
-        external_entry=True,
-    )
-    # the node tables of the expanded machine (the runtime builds its own, batch-shaped)
-    machine = HierarchicalStateMachine(root, (1, 1), conditions=conditions)
-
-    nb, nv, ng = len(bs), len(v_names), len(subs)
-    part = np.zeros((nb, nv), dtype=bool)
-    for i, b in enumerate(bs):
-        for v in b.variables:
-            part[i, v_index[v]] = True
-    sub_active = np.zeros((ng, nb), dtype=bool)
-    fat = np.empty((4, nb, ng), dtype=np.float64)
-    fat[:] = NO_FATIGUE.as_array()[:, None, None]
-    cols = np.zeros((nb, ng, nb), dtype=np.float64)  # cols[i, g, j] = table_g[i, j]
-    kinds: list[FusionKind] = []
-    sub_kind = np.zeros(ng, dtype=np.int64)
-    nontrivial = False
-    for g, s in enumerate(subs):
-        idx = [b_index[b] for b in s.behaviours]
-        sub_active[g, idx] = True
-        for bn in s.behaviours:
-            fat[:, b_index[bn], g] = s.fatigue_of(bn).as_array()
-        tab = s.table_array if s.uses_table else np.ones((len(idx), len(idx)))
-        if s.uses_table and not np.all(tab == 1.0):
-            nontrivial = True
-        cols[np.ix_(idx, [g], idx)] = tab[:, None, :]
-        if s.composition in TABLE_KINDS:
-            key: FusionKind = ("table", ())
-        else:
-            key = (s.composition, tuple(sorted(s.composition_model.model_dump().items())))
-        if key not in kinds:
-            kinds.append(key)
-        sub_kind[g] = kinds.index(key)
-    default_arr = np.array([defaults[v] for v in v_names])
-    fusion = TableFusion(
-        _frozen(cols),
-        _frozen(part.T.astype(np.float64)),
-        _frozen(default_arr),
-        trivial=not nontrivial,
-    )
-
-    n = machine.n_nodes
-    leaf_sub = np.full(n, -1, dtype=np.int64)
-    for node in range(n):
-        if machine.node_is_leaf[node]:
-            leaf_sub[node] = s_index[machine.node_payload[node]]
-    node_mission = np.full(n + 1, -1, dtype=np.int64)
-    mission_node = np.array([machine.node_index(name) for name in m_names], dtype=np.int64)
-    for node in range(n):
-        top = machine.ancestors(node)[0]
-        node_mission[node] = m_id[machine.node_names[top]]
-    acc_fns = tuple(s.accomplishment_fn for s in subs)
-    acc_const = tuple(
-        fn is not None and fn.name == "constant" and float(fn.params.level) == 0.0  # type: ignore[union-attr]
-        for fn in acc_fns
-    )
-    is_leaf = tuple(bool(x) for x in machine.node_is_leaf)
-    node_req = tuple(
-        machine.requirements_of_node(node) if is_leaf[node] else frozenset() for node in range(n)
-    )
-    structure = SystemStructure(
-        behaviour_names=b_names,
-        behaviour_index=MappingProxyType(b_index),
-        behaviour_variables=tuple(tuple(b.variables) for b in bs),
-        variable_names=v_names,
-        variable_index=MappingProxyType(v_index),
-        variable_defaults=MappingProxyType(dict(defaults)),
-        defaults=default_arr,
-        submissions=subs,
-        submission_names=s_names,
-        submission_index=MappingProxyType(s_index),
-        missions=ms,
-        mission_names=m_names,
-        mission_id=MappingProxyType(m_id),
-        initial_mission=m_id[init],
-        root=root,
-        participation=_frozen(part),
-        submission_behaviours=_frozen(sub_active),
-        sub_active_t=_frozen(np.ascontiguousarray(sub_active.T)),
-        sub_fatigue=_frozen(fat),
-        sub_fatigue_table=_frozen(FatigueClock.derived_table(fat)),
-        table_fusion=fusion,
-        kinds=tuple(kinds),
-        sub_kind=_frozen(sub_kind),
-        leaf_sub=_frozen(leaf_sub),
-        node_mission=_frozen(node_mission),
-        mission_node=_frozen(mission_node),
-        acc_fns=acc_fns,
-        acc_const=acc_const,
-        behaviour_requirements=(),
-        node_requirements=node_req,
-        node_is_leaf=is_leaf,
-        transition_requirements=tuple((t.source, t.requirements) for t in machine.transitions),
-        requirements=Requirements((), MappingProxyType({}), (), np.zeros((0, 0), dtype=bool)),
-    )
-    return structure.with_requirements([b.requirements() for b in bs])

@@ -447,14 +447,9 @@ class BatteryCriterionAssigner(Assigner):
         super().__init__(charging_mission, params or BatteryCriterionParams(), charger_site)
 
     def assign(self, view: AssignmentView) -> IntArray:
-        """Assign missions by the battery criterion; see the class docstring.
+        """Assign missions by the battery criterion (see the class docstring).
 
-        Args:
-            view: What the coordinator knows.
-
-        Returns:
-            Mission index per robot, ``(B, R)``.
-
+        Arguments and result as :meth:`Assigner.assign`.
         """
         b_n, r_n = view.battery.shape
         bidx = np.arange(b_n)
@@ -588,14 +583,9 @@ class HungarianAssigner(Assigner):
         return np.concatenate([slot_cost, d_cols], axis=2)
 
     def assign(self, view: AssignmentView) -> IntArray:
-        """Assign missions by minimum total cost; see the class docstring.
+        """Assign missions by minimum total cost (see the class docstring).
 
-        Args:
-            view: What the coordinator knows.
-
-        Returns:
-            Mission index per robot, ``(B, R)``.
-
+        Arguments and result as :meth:`Assigner.assign`.
         """
         b_n, r_n = view.battery.shape
         s_n = view.slots.mission.shape[1]
