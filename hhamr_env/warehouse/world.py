@@ -34,6 +34,17 @@ from hhamr_env.warehouse.types import (
 __all__ = ["CoreParams", "build_map", "build_params"]
 
 
+def _site(spec: Any, index: int, point: str) -> dict[str, Any]:
+    """Return the fields every gripper site shares: name, index, its point (m), facing (rad)."""
+    p = getattr(spec, point)
+    return {
+        "name": spec.name,
+        "index": index,
+        point: (float(p[0]), float(p[1])),
+        "facing": math.radians(spec.facing_deg),
+    }
+
+
 def build_map(sc: Scenario) -> WarehouseMap:
     """Build the static, simulator-free map of a scenario.
 
@@ -57,52 +68,35 @@ def build_map(sc: Scenario) -> WarehouseMap:
             circles.append(
                 Circle(ob.name or f"obstacle_{k}", ob.center[0], ob.center[1], ob.radius)
             )
+    # dock, box and dispatch bodies are rectangles too, in that order
+    sites: tuple[Any, ...] = (*sc.docks, *sc.boxes, *sc.dispatch)
+    rects.extend(
+        Rectangle.from_bounds(x.body.bounds(), x.name) for x in sites if x.body is not None
+    )
     docks: list[Dock] = []
     for k, d in enumerate(sc.docks):
-        if d.body is not None:
-            rects.append(Rectangle.from_bounds(d.body.bounds(), d.name))
         ftypes = d.freight_types if d.freight_types is not None else tuple(types)
         weights = d.freight_weights if d.freight_weights is not None else (1.0,) * len(ftypes)
         total = float(sum(weights))
         docks.append(
             Dock(
-                name=d.name,
-                index=k,
-                pick_point=(float(d.pick_point[0]), float(d.pick_point[1])),
-                facing=math.radians(d.facing_deg),
+                **_site(d, k, "pick_point"),
                 capacity=d.capacity,
                 freight_types=tuple(types.index(t) for t in ftypes),
                 freight_weights=tuple(w / total for w in weights),
                 rate_scale=d.rate_scale,
             )
         )
-    boxes: list[UnloadBox] = []
-    for k, b in enumerate(sc.boxes):
-        if b.body is not None:
-            rects.append(Rectangle.from_bounds(b.body.bounds(), b.name))
-        boxes.append(
-            UnloadBox(
-                name=b.name,
-                index=k,
-                drop_point=(float(b.drop_point[0]), float(b.drop_point[1])),
-                facing=math.radians(b.facing_deg),
-                accepts=tuple(types.index(t) for t in b.accepts),
-                capacity=b.capacity,
-                pickable=b.pickable,
-            )
+    boxes = [
+        UnloadBox(
+            **_site(b, k, "drop_point"),
+            accepts=tuple(types.index(t) for t in b.accepts),
+            capacity=b.capacity,
+            pickable=b.pickable,
         )
-    dispatch: list[Dispatch] = []
-    for k, a in enumerate(sc.dispatch):
-        if a.body is not None:
-            rects.append(Rectangle.from_bounds(a.body.bounds(), a.name))
-        dispatch.append(
-            Dispatch(
-                name=a.name,
-                index=k,
-                drop_point=(float(a.drop_point[0]), float(a.drop_point[1])),
-                facing=math.radians(a.facing_deg),
-            )
-        )
+        for k, b in enumerate(sc.boxes)
+    ]
+    dispatch = [Dispatch(**_site(a, k, "drop_point")) for k, a in enumerate(sc.dispatch)]
     chargers = tuple(
         Charger(c.name, k, c.center[0], c.center[1], c.radius) for k, c in enumerate(sc.chargers)
     )
