@@ -159,7 +159,7 @@ class WarehouseState(NamedTuple):
 
 
 class KernelScratch(NamedTuple):
-    """Work arrays of the kernels (see :func:`make_scratch`); nothing in them outlives a call.
+    """Work arrays of one kernel call (see :func:`_scratch`); nothing in them outlives it.
 
     Per env and robot ``(E, N)``: start pose ``x0``/``y0``/``th0``, ``blocked``, ``was_alive``
     and own reward ``own``; per env ``(E,)``: first deliveries of dock freight ``n_deliv`` and
@@ -727,38 +727,42 @@ def _observe_envs(
             ws.obs[e, i, ks.ip[I_TIME]] = min(ws.t[e] / max_cycles, 1.0)
 
 
-def make_scratch(ks: KernelStatics, n_envs: int, n_robots: int) -> KernelScratch:
-    """Allocate the kernels' scratch arrays once per core (their contents never outlive a call)."""
+@njit
+def _scratch(ks: KernelStatics, n_envs: int, n_robots: int) -> KernelScratch:
+    """Allocate the scratch arrays of one kernel call (fields in :class:`KernelScratch` order).
+
+    Our choice: allocated inside the kernel rather than passed in, so that the Python call
+    does not type 19 more arrays on every step (a few microseconds at batch 1).
+    """
     n = max(n_robots, 1)
     per_env = (n_envs, n)
     return KernelScratch(
-        x0=np.empty(per_env),
-        y0=np.empty(per_env),
-        th0=np.empty(per_env),
-        px=np.empty(n),
-        py=np.empty(n),
-        blocked=np.empty(per_env, dtype=np.bool_),
-        touch=np.empty(n, dtype=np.bool_),
-        was_alive=np.empty(per_env, dtype=np.bool_),
-        own=np.empty(per_env),
-        n_deliv=np.empty(n_envs, dtype=np.int64),
-        n_sent=np.empty(n_envs, dtype=np.int64),
-        rect_c=np.empty(max(ks.rects.shape[0], 1), dtype=np.int64),
-        circ_c=np.empty(max(ks.circles.shape[0], 1), dtype=np.int64),
-        rob_c=np.empty(n, dtype=np.int64),
-        best_d=np.empty(int(ks.ip[I_K])),
-        best_l=np.empty(int(ks.ip[I_K]), dtype=np.int64),
-        best_b=np.empty(int(ks.ip[I_K])),
-        rank=np.empty(n, dtype=np.int64),
-        box_frac=np.empty(max(ks.box_drop.shape[0], 1)),
+        np.empty(per_env),
+        np.empty(per_env),
+        np.empty(per_env),
+        np.empty(n),
+        np.empty(n),
+        np.empty(per_env, dtype=np.bool_),
+        np.empty(n, dtype=np.bool_),
+        np.empty(per_env, dtype=np.bool_),
+        np.empty(per_env),
+        np.empty(n_envs, dtype=np.int64),
+        np.empty(n_envs, dtype=np.int64),
+        np.empty(max(ks.rects.shape[0], 1), dtype=np.int64),
+        np.empty(max(ks.circles.shape[0], 1), dtype=np.int64),
+        np.empty(n, dtype=np.int64),
+        np.empty(int(ks.ip[I_K])),
+        np.empty(int(ks.ip[I_K]), dtype=np.int64),
+        np.empty(int(ks.ip[I_K])),
+        np.empty(n, dtype=np.int64),
+        np.empty(max(ks.box_drop.shape[0], 1)),
     )
 
 
 @njit
-def observe_kernel(
-    ws: WarehouseState, ks: KernelStatics, sc: KernelScratch, mask: Any, max_cycles: int
-) -> None:
+def observe_kernel(ws: WarehouseState, ks: KernelStatics, mask: Any, max_cycles: int) -> None:
     """Observe every env whose ``mask`` entry is True (used after resets)."""
+    sc = _scratch(ks, ws.pose.shape[0], ws.pose.shape[1])
     _observe_envs(ws, ks, sc, mask, max_cycles, True)
 
 
@@ -1298,7 +1302,6 @@ def _rewards(
 def step_kernel(
     ws: WarehouseState,
     ks: KernelStatics,
-    sc: KernelScratch,
     actions: Any,
     phase_u: Any,
     arrivals: Any,
@@ -1315,6 +1318,7 @@ def step_kernel(
     Writes ``ws.truncated[e]`` (time limit reached) and ``ws.done[e]`` (truncated or every
     robot out of battery) and returns the number of done envs.
     """
+    sc = _scratch(ks, ws.pose.shape[0], ws.pose.shape[1])
     r_pair = 0.0
     for i in range(ws.pose.shape[1]):
         r_pair = max(r_pair, ks.rp[ks.robot_type[i], R_RADIUS])

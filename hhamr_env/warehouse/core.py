@@ -180,7 +180,6 @@ class WarehouseCore:
         self._rng = np.random.default_rng(seed)
         self._needs_reset = True
         self._statics = p.statics()
-        self._scratch = K.make_scratch(self._statics, e, n)
         self._ev_ro = read_only_view(self._ws.ev)
         self._env_ev_ro = read_only_view(self._ws.env_ev)
         self._events = StepEvents(
@@ -336,7 +335,7 @@ class WarehouseCore:
         self._ws.active[ids] = True
         ws = self._ws
         self._rng.standard_normal(dtype=np.float32, out=ws.normals)
-        K.observe_kernel(ws, self._statics, self._scratch, mask, self._max_cycles)
+        K.observe_kernel(ws, self._statics, mask, self._max_cycles)
 
     def step(self, actions: NDArray[Any]) -> StepResult:
         """Advance every env by one control step.
@@ -375,9 +374,7 @@ class WarehouseCore:
         arrivals = rng.poisson(lam)
         total = int(arrivals.sum())
         type_u = rng.random(total) if total else self._no_uniforms
-        n_done = K.step_kernel(
-            ws, self._statics, self._scratch, a, phase_u, arrivals, type_u, self._max_cycles
-        )
+        n_done = K.step_kernel(ws, self._statics, a, phase_u, arrivals, type_u, self._max_cycles)
         terminated = ~self._ws.alive
         truncated = self._ws.truncated.copy()
         done = self._ws.done.copy()

@@ -85,7 +85,7 @@ def test_state_writes_reach_the_next_step() -> None:
     assert res.terminated[0, 0] and not res.terminated[0, 1:].any()
 
 
-def test_kernels_take_the_state_statics_and_scratch_by_name() -> None:
+def test_kernels_take_the_state_and_statics_by_name() -> None:
     import inspect
 
     import hhamr_env.warehouse._kernels as mod
@@ -93,6 +93,6 @@ def test_kernels_take_the_state_statics_and_scratch_by_name() -> None:
     for fn in (mod.step_kernel, mod.observe_kernel):
         py = getattr(fn, "py_func", fn)
         params = list(inspect.signature(py).parameters)
-        assert params[:3] == ["ws", "ks", "sc"], (fn, params)
+        assert params[:2] == ["ws", "ks"], (fn, params)
         assert len(params) <= 8, "pass state through WarehouseState, not positional arrays"
     assert "n_deliv" in K.KernelScratch._fields
