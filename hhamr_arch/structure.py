@@ -21,8 +21,7 @@ from __future__ import annotations
 import copy
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from types import MappingProxyType
-from typing import Any
+from typing import Any, NoReturn, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -54,9 +53,30 @@ def _frozen(a: NDArray[Any]) -> NDArray[Any]:
     return a
 
 
+K = TypeVar("K")
+V = TypeVar("V")
+
+
+class FrozenDict(dict[K, V]):
+    """A dict that cannot change once built: look-ups at dict speed, copies and pickles.
+
+    Our choice over :class:`types.MappingProxyType`, which cannot be pickled or deep-copied
+    (a behaviour system could be before the structure was split out).
+    """
+
+    def _read_only(self, *args: Any, **kwargs: Any) -> NoReturn:
+        raise TypeError(f"this {type(self).__name__} is read-only")
+
+    __setitem__ = __delitem__ = __ior__ = _read_only
+    clear = pop = popitem = setdefault = update = _read_only
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (type(self), (dict(self),))
+
+
 def _index(names: tuple[str, ...]) -> Mapping[str, int]:
     """Read-only position of every name."""
-    return MappingProxyType({n: i for i, n in enumerate(names)})
+    return FrozenDict({n: i for i, n in enumerate(names)})
 
 
 @dataclass(frozen=True)
@@ -192,7 +212,7 @@ class SystemStructure:
         self.behaviour_variables = tuple(tuple(b.variables) for b in bs)
         self.variable_names = tuple(defaults)
         self.variable_index = _index(self.variable_names)
-        self.variable_defaults = MappingProxyType(dict(defaults))
+        self.variable_defaults: Mapping[str, float] = FrozenDict(defaults)
         self.defaults = _frozen(np.array([defaults[v] for v in self.variable_names]))
         self.submissions, self.missions = subs, ms
         self.submission_names = tuple(s.name for s in subs)
@@ -358,7 +378,7 @@ def _requirements(st: SystemStructure, breq: tuple[frozenset[str], ...]) -> Requ
             mask[node, [pidx[p] for p in req]] = True
     return Requirements(
         submission=tuple(sreq),
-        mission=MappingProxyType(mission_req),
+        mission=FrozenDict(mission_req),
         percept_names=tuple(names),
         leaf_mask=_frozen(mask),
     )

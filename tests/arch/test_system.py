@@ -501,3 +501,17 @@ def test_compiled_structure_is_read_only_and_shared_by_the_runtime() -> None:
         st.behaviour_index["c"] = 2  # type: ignore[index]
     with pytest.raises(AttributeError):
         st.behaviour_names = ("x",)  # type: ignore[misc]
+
+
+def test_structure_deep_copies_and_stays_read_only() -> None:
+    """Its read-only mappings do not stop copies (a MappingProxyType would)."""
+    import copy
+
+    st = two_state_system().structure
+    twin = copy.deepcopy(st)
+    assert twin.behaviour_index == st.behaviour_index
+    assert twin.variable_defaults == st.variable_defaults
+    with pytest.raises(TypeError, match="read-only"):
+        twin.behaviour_index["x"] = 9  # type: ignore[index]
+    with pytest.raises(AttributeError, match="read-only"):
+        twin.root = st.root  # type: ignore[misc]
