@@ -237,4 +237,6 @@ def test_property_batch_equals_element_by_element(m, c, p) -> None:
         f = get_composition(name)
         batch = f(m, c, p, table=tab)
         single = [float(f(m[k], c[k], p[k], table=tab)) for k in range(3)]
-        np.testing.assert_allclose(batch, single, rtol=0, atol=0, err_msg=name)
+        # Equal to rounding: the table fusion's denominators are one matrix product, whose
+        # summation order BLAS chooses by shape (a batch of 3 vs 1 can differ in the last bit).
+        np.testing.assert_allclose(batch, single, rtol=1e-14, atol=0, err_msg=name)

@@ -52,7 +52,8 @@ def test_run_finishes_reports_the_rollback_and_matches_the_run_without_migration
     assert len(lines) == 1, printed
     assert re.fullmatch(
         rf"episode 0: migrated behaviour 'avoid' \({FIXTURE}\.{cls}\) failed at t = 5\.1 s "
-        rf"\(tick 51\): {re.escape(message)}; rolled back to hhamr_arch\.basic_behaviours\.AvoidObstacle "
+        rf"\(tick 51\): {re.escape(message)}; "
+        r"rolled back to hhamr_arch\.basic_behaviours\.AvoidObstacle "
         r"for every robot",
         lines[0],
     ), lines[0]
