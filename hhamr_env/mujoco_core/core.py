@@ -37,7 +37,7 @@ from hhamr_env.mujoco_core.model import (
     WarehouseModel,
     build_model,
 )
-from hhamr_env.warehouse.core import StepResult
+from hhamr_env.warehouse.core import StepResult, checked_actions, draw_step_randomness
 from hhamr_env.warehouse.generator import ScenarioGenerator, WorldGenerator
 from hhamr_env.warehouse.layout import ObservationLayout
 from hhamr_env.warehouse.protocol import EVENT_COLUMNS
@@ -303,26 +303,14 @@ class MujocoCore:
             ValueError: If ``actions`` has the wrong shape or contains NaN or infinity.
 
         """
-        if self._needs_reset:
-            raise RuntimeError("MujocoCore.step() called before reset(); call reset() first")
-        a = np.asarray(actions, dtype=np.float64)
-        if a.shape != (self.n_envs, self.n_robots, 3):
-            raise ValueError(
-                f"actions must have shape (n_envs, n_robots, 3) = "
-                f"({self.n_envs}, {self.n_robots}, 3), got {a.shape}"
-            )
-        if not np.isfinite(a.sum()):
-            raise ValueError("actions contain NaN or infinity")
+        a = checked_actions(self, actions, reset_done=not self._needs_reset)
         # the same draws, in the same order, as the 2D core
-        rng = self._rng
-        rng.standard_normal(dtype=np.float32, out=self._normals)
-        phase_u = rng.random(self.n_envs)
-        lam = self._rates_dt[self._phase]
-        if not self.auto_reset:
-            lam *= self._active[:, None]
-        arrivals = rng.poisson(lam)
-        total = int(arrivals.sum())
-        type_u = rng.random(total) if total else np.zeros(0)
+        phase_u, arrivals, type_u = draw_step_randomness(
+            self._rng,
+            self._normals,
+            self._rates_dt[self._phase],
+            None if self.auto_reset else self._active,
+        )
         act = self._active
         self._ev[act] = 0
         self._env_ev[act] = 0

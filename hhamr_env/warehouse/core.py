@@ -176,7 +176,6 @@ class WarehouseCore:
             normals=np.zeros((e, n, p.n_noise), dtype=np.float32),
         )
         self._rates_dt = p.dock_rates * self.dt
-        self._no_uniforms = np.zeros(0)
         self._rng = np.random.default_rng(seed)
         self._needs_reset = True
         self._statics = p.statics()
@@ -354,26 +353,11 @@ class WarehouseCore:
             ValueError: If ``actions`` has the wrong shape or contains NaN.
 
         """
-        if self._needs_reset:
-            raise RuntimeError("WarehouseCore.step() called before reset(); call reset() first")
-        a = np.asarray(actions, dtype=np.float64)
-        if a.shape != (self.n_envs, self.n_robots, 3):
-            raise ValueError(
-                f"actions must have shape (n_envs, n_robots, 3) = "
-                f"({self.n_envs}, {self.n_robots}, 3), got {a.shape}"
-            )
-        if not np.isfinite(a.sum()):
-            raise ValueError("actions contain NaN or infinity")
-        rng = self._rng
+        a = checked_actions(self, actions, reset_done=not self._needs_reset)
         ws = self._ws
-        rng.standard_normal(dtype=np.float32, out=ws.normals)
-        phase_u = rng.random(self.n_envs)
-        lam = self._rates_dt[ws.phase]
-        if not self.auto_reset:
-            lam *= ws.active[:, None]
-        arrivals = rng.poisson(lam)
-        total = int(arrivals.sum())
-        type_u = rng.random(total) if total else self._no_uniforms
+        phase_u, arrivals, type_u = draw_step_randomness(
+            self._rng, ws.normals, self._rates_dt[ws.phase], None if self.auto_reset else ws.active
+        )
         n_done = K.step_kernel(ws, self._statics, a, phase_u, arrivals, type_u, self._max_cycles)
         terminated = ~self._ws.alive
         truncated = self._ws.truncated.copy()
@@ -704,3 +688,73 @@ class WarehouseCore:
     def active(self) -> NDArray[np.bool_]:
         """``(n_envs,)`` envs that :meth:`step` advances (False: ended, waiting for reset)."""
         return read_only_view(self._ws.active)
+
+
+def checked_actions(core: Any, actions: Any, *, reset_done: bool) -> FloatArray:
+    """Check one step's actions for a batched core and return them as a float64 array.
+
+    Shared by every core (the 2D core and the MuJoCo core), so that both refuse the same
+    inputs with the same words.
+
+    Args:
+        core: The core (its class name, ``n_envs`` and ``n_robots`` are read).
+        actions: The actions given to ``step``: ``(n_envs, n_robots, 3)``.
+        reset_done: Whether ``reset`` has been called.
+
+    Returns:
+        ``actions`` as a float64 array.
+
+    Raises:
+        RuntimeError: If ``reset`` was never called.
+        ValueError: If the shape is wrong or an entry is NaN or infinite.
+
+    """
+    name = type(core).__name__
+    if not reset_done:
+        raise RuntimeError(f"{name}.step() called before reset(); call reset() first")
+    a = np.asarray(actions, dtype=np.float64)
+    if a.shape != (core.n_envs, core.n_robots, 3):
+        raise ValueError(
+            f"actions must have shape (n_envs, n_robots, 3) = "
+            f"({core.n_envs}, {core.n_robots}, 3), got {a.shape}"
+        )
+    if not np.isfinite(a.sum()):
+        raise ValueError("actions contain NaN or infinity")
+    return a
+
+
+def draw_step_randomness(
+    rng: np.random.Generator,
+    normals: NDArray[np.float32],
+    rates_dt: FloatArray,
+    active: BoolArray | None,
+) -> tuple[FloatArray, NDArray[np.int64], FloatArray]:
+    """Draw one step's random numbers, in the order every core draws them.
+
+    One seed gives one world on every core only if the cores draw the same numbers in the
+    same order: the sensor and actuator noise (into ``normals``), one uniform per env for the
+    arrival phase, the Poisson freight arrivals per dock, and one uniform per arrival for its
+    freight type.
+
+    Args:
+        rng: The core's generator (seeded by ``reset``).
+        normals: ``(n_envs, n_robots, n_noise)`` float32 buffer that receives the noise.
+        rates_dt: ``(n_envs, n_docks)`` expected arrivals this step (rate x dt, of each env's
+            phase); modified in place where ``active`` masks envs out.
+        active: ``(n_envs,)`` envs still running, or None when ended envs restart on their own
+            (auto-reset): ended envs then receive no arrivals.
+
+    Returns:
+        ``(phase_u, arrivals, type_u)``: ``(n_envs,)`` uniforms, ``(n_envs, n_docks)`` arrival
+        counts, ``(total arrivals,)`` uniforms.
+
+    """
+    rng.standard_normal(dtype=np.float32, out=normals)
+    phase_u: FloatArray = np.asarray(rng.random(normals.shape[0]))
+    lam = rates_dt
+    if active is not None:
+        lam *= active[:, None]
+    arrivals = rng.poisson(lam)
+    total = int(arrivals.sum())
+    type_u = rng.random(total) if total else np.zeros(0)
+    return phase_u, arrivals, type_u
