@@ -38,12 +38,11 @@ from hhamr_env.mujoco_core.model import (
     build_model,
 )
 from hhamr_env.warehouse.core import StepResult, checked_actions, draw_step_randomness
-from hhamr_env.warehouse.generator import ScenarioGenerator, WorldGenerator
-from hhamr_env.warehouse.layout import ObservationLayout
+from hhamr_env.warehouse.corebase import ScenarioCore
+from hhamr_env.warehouse.generator import WorldGenerator
 from hhamr_env.warehouse.protocol import EVENT_COLUMNS
-from hhamr_env.warehouse.scenario import MAX_CYCLES, Scenario, load_scenario
-from hhamr_env.warehouse.types import StepEvents, WarehouseMap
-from hhamr_env.warehouse.world import CoreParams, build_map, build_params
+from hhamr_env.warehouse.scenario import Scenario
+from hhamr_env.warehouse.types import StepEvents
 
 __all__ = ["MujocoCore"]
 
@@ -66,7 +65,7 @@ def _yaw(q: FloatArray) -> FloatArray:
     return wrap_angle(np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)))
 
 
-class MujocoCore:
+class MujocoCore(ScenarioCore):
     """``n_envs`` MuJoCo warehouses of one scenario, stepped together (a :class:`BatchedCore`).
 
     Args:
@@ -80,8 +79,9 @@ class MujocoCore:
 
     Raises:
         ScenarioError: If the scenario or an override is invalid.
-        ValueError: If ``n_envs`` is not a positive integer or ``max_cycles`` not in
-            ``1..MAX_CYCLES``.
+        ValueError: If ``n_envs`` is not a positive integer, ``n_envs`` times the team size
+            exceeds :data:`~hhamr_env.warehouse.corebase.MAX_ROBOT_SLOTS`, or ``max_cycles``
+            is not in ``1..MAX_CYCLES`` (the checks of :class:`ScenarioCore`).
 
     """
 
@@ -96,22 +96,15 @@ class MujocoCore:
         generator: WorldGenerator | None = None,
         **overrides: Any,
     ) -> None:
-        if isinstance(n_envs, bool) or not isinstance(n_envs, int | np.integer) or n_envs < 1:
-            raise ValueError(f"n_envs must be a positive integer, got {n_envs!r}")
-        sc = load_scenario(scenario, **overrides)
-        self.scenario: Scenario = sc
-        self.map: WarehouseMap = build_map(sc)
-        self.params: CoreParams = build_params(sc, self.map)
-        self.generator: WorldGenerator = generator or ScenarioGenerator(sc, self.map, self.params)
-        self.layout: ObservationLayout = self.params.layout
-        self.n_envs = int(n_envs)
-        self.n_robots = sc.robots.count
-        self.obs_dim = self.layout.size
-        self.state_dim = self.params.state_layout.size
-        self.dt = sc.control.dt
-        self.auto_reset = bool(auto_reset)
-        self._max_cycles = 1
-        self.max_cycles = sc.control.max_cycles if max_cycles is None else max_cycles
+        self._setup_scenario(
+            scenario,
+            n_envs,
+            max_cycles=max_cycles,
+            auto_reset=auto_reset,
+            generator=generator,
+            overrides=overrides,
+        )
+        sc = self.scenario
         self.wm: WarehouseModel = build_model(sc, self.params, self.map.width, self.map.height)
         self.model: mujoco.MjModel = self.wm.model
         self.substeps = max(1, round(self.dt / TIMESTEP))
@@ -120,8 +113,8 @@ class MujocoCore:
         self.model.opt.disableflags |= self._no_sensor
         p = self.params
         e, n = self.n_envs, self.n_robots
-        d, nb, nf = len(self.map.docks), len(self.map.boxes), len(self.map.freight_types)
-        self.n_docks, self.n_boxes, self.n_freight = d, nb, nf
+        d, nb, nf = self.n_docks, self.n_boxes, len(self.map.freight_types)
+        self.n_freight = nf
         rt = [sc.robot_types[t] for t in sc.robot_types_of_team()]
         self._radius = np.array([s.radius for s in rt])
         self._vmax = np.array([s.max_speed for s in rt])
@@ -181,26 +174,6 @@ class MujocoCore:
             rejected=read_only_view(self._env_ev[:, :, 1]),
             **col,
         )
-
-    # ------------------------------------------------------------------------------------------
-    # configuration
-
-    @property
-    def max_cycles(self) -> int:
-        """Steps per episode; the step that reaches it truncates the episode."""
-        return self._max_cycles
-
-    @max_cycles.setter
-    def max_cycles(self, value: int) -> None:
-        if (
-            isinstance(value, bool)
-            or not isinstance(value, int | np.integer)
-            or not 1 <= value <= MAX_CYCLES
-        ):
-            raise ValueError(
-                f"max_cycles must be a positive integer of at most {MAX_CYCLES:,}, got {value!r}"
-            )
-        self._max_cycles = int(value)
 
     # ------------------------------------------------------------------------------------------
     # reset

@@ -26,17 +26,12 @@ from numpy.typing import NDArray
 
 from hhamr_arch.util.arrays import BoolArray, FloatArray, read_only_view
 from hhamr_env.warehouse import _kernels as K
-from hhamr_env.warehouse.generator import ScenarioGenerator, WorldGenerator
-from hhamr_env.warehouse.layout import ObservationLayout, StateLayout
-from hhamr_env.warehouse.scenario import MAX_CYCLES, Scenario, load_scenario
-from hhamr_env.warehouse.types import StepEvents, WarehouseMap
-from hhamr_env.warehouse.world import CoreParams, build_map, build_params
+from hhamr_env.warehouse.corebase import MAX_ROBOT_SLOTS, ScenarioCore
+from hhamr_env.warehouse.generator import WorldGenerator
+from hhamr_env.warehouse.scenario import Scenario
+from hhamr_env.warehouse.types import StepEvents
 
 __all__ = ["MAX_ROBOT_SLOTS", "StepResult", "WarehouseCore"]
-
-#: Most robots (n_envs x robots per env) in one core. Our choice: 2^22 robot slots are about
-#: 4 GB of state and observations; SB3 runs use thousands, benchmarks 256 x 4.
-MAX_ROBOT_SLOTS = 1 << 22
 
 
 @dataclass(frozen=True, slots=True)
@@ -75,7 +70,7 @@ class StepResult:
     episode: dict[str, NDArray[Any]] | None
 
 
-class WarehouseCore:
+class WarehouseCore(ScenarioCore):
     """``n_envs`` warehouses of one scenario, stepped together.
 
     Args:
@@ -109,35 +104,16 @@ class WarehouseCore:
         generator: WorldGenerator | None = None,
         **overrides: Any,
     ) -> None:
-        if isinstance(n_envs, bool) or not isinstance(n_envs, int | np.integer) or n_envs < 1:
-            raise ValueError(f"n_envs must be a positive integer, got {n_envs!r}")
-        # Always through the validating loader, also for a Scenario object: one built with
-        # model_construct() or model_copy(update=...) skips pydantic's checks (2-3 ms).
-        sc = load_scenario(scenario, **overrides)
-        if n_envs * sc.robots.count > MAX_ROBOT_SLOTS:
-            raise ValueError(
-                f"n_envs x robots = {n_envs} x {sc.robots.count} = {n_envs * sc.robots.count:,} "
-                f"robot slots; at most {MAX_ROBOT_SLOTS:,} fit in one core (about 1 KB of state "
-                "each): use fewer envs per core, or several cores"
-            )
-        self.scenario: Scenario = sc
-        self.map: WarehouseMap = build_map(sc)
-        self.params: CoreParams = build_params(sc, self.map)
-        self.generator: WorldGenerator = generator or ScenarioGenerator(sc, self.map, self.params)
-        self.n_envs = int(n_envs)
-        self.n_robots = sc.robots.count
-        self.n_docks = len(self.map.docks)
-        self.n_boxes = len(self.map.boxes)
-        self.dt = sc.control.dt
-        self.auto_reset = bool(auto_reset)
-        self._max_cycles = 1
-        self.max_cycles = sc.control.max_cycles if max_cycles is None else max_cycles
+        self._setup_scenario(
+            scenario,
+            n_envs,
+            max_cycles=max_cycles,
+            auto_reset=auto_reset,
+            generator=generator,
+            overrides=overrides,
+        )
         p = self.params
         e, n, d = self.n_envs, self.n_robots, self.n_docks
-        self.layout: ObservationLayout = p.layout
-        self.state_layout: StateLayout = p.state_layout
-        self.obs_dim = p.layout.size
-        self.state_dim = p.state_layout.size
         n_b, n_f = self.n_boxes, len(self.map.freight_types)
         # -- state: one WarehouseState, allocated here once and then written in place
         self._ws = K.WarehouseState(
@@ -196,24 +172,6 @@ class WarehouseCore:
 
     # ------------------------------------------------------------------------------------------
     # configuration
-
-    @property
-    def max_cycles(self) -> int:
-        """Steps per episode; the step that reaches it truncates the episode."""
-        return self._max_cycles
-
-    @max_cycles.setter
-    def max_cycles(self, value: int) -> None:
-        if (
-            isinstance(value, bool)
-            or not isinstance(value, int | np.integer)
-            or not 1 <= value <= MAX_CYCLES
-        ):
-            raise ValueError(
-                f"max_cycles must be a positive integer of at most {MAX_CYCLES:,} (steps per "
-                f"episode; {MAX_CYCLES:,} steps are 11.6 simulated days at 10 Hz), got {value!r}"
-            )
-        self._max_cycles = int(value)
 
     @property
     def backend(self) -> str:
