@@ -39,9 +39,7 @@ from hhamr_env.mujoco_core.model import (
 )
 from hhamr_env.warehouse.core import StepResult, checked_actions, draw_step_randomness
 from hhamr_env.warehouse.corebase import ScenarioCore
-from hhamr_env.warehouse.generator import WorldGenerator
 from hhamr_env.warehouse.protocol import EVENT_COLUMNS
-from hhamr_env.warehouse.scenario import Scenario
 from hhamr_env.warehouse.types import StepEvents
 
 __all__ = ["MujocoCore"]
@@ -85,25 +83,8 @@ class MujocoCore(ScenarioCore):
 
     """
 
-    def __init__(
-        self,
-        scenario: Scenario | str = "factory-4",
-        n_envs: int = 1,
-        *,
-        seed: int | None = None,
-        max_cycles: int | None = None,
-        auto_reset: bool = True,
-        generator: WorldGenerator | None = None,
-        **overrides: Any,
-    ) -> None:
-        self._setup_scenario(
-            scenario,
-            n_envs,
-            max_cycles=max_cycles,
-            auto_reset=auto_reset,
-            generator=generator,
-            overrides=overrides,
-        )
+    def _build(self, seed: int | None) -> None:
+        """Build the physics side (called by :class:`ScenarioCore`'s constructor)."""
         sc = self.scenario
         self.wm: WarehouseModel = build_model(sc, self.params, self.map.width, self.map.height)
         self.model: mujoco.MjModel = self.wm.model

@@ -27,8 +27,6 @@ from numpy.typing import NDArray
 from hhamr_arch.util.arrays import BoolArray, FloatArray, read_only_view
 from hhamr_env.warehouse import _kernels as K
 from hhamr_env.warehouse.corebase import MAX_ROBOT_SLOTS, ScenarioCore
-from hhamr_env.warehouse.generator import WorldGenerator
-from hhamr_env.warehouse.scenario import Scenario
 from hhamr_env.warehouse.types import StepEvents
 
 __all__ = ["MAX_ROBOT_SLOTS", "StepResult", "WarehouseCore"]
@@ -93,25 +91,8 @@ class WarehouseCore(ScenarioCore):
 
     """
 
-    def __init__(
-        self,
-        scenario: Scenario | str = "factory-4",
-        n_envs: int = 1,
-        *,
-        seed: int | None = None,
-        max_cycles: int | None = None,
-        auto_reset: bool = True,
-        generator: WorldGenerator | None = None,
-        **overrides: Any,
-    ) -> None:
-        self._setup_scenario(
-            scenario,
-            n_envs,
-            max_cycles=max_cycles,
-            auto_reset=auto_reset,
-            generator=generator,
-            overrides=overrides,
-        )
+    def _build(self, seed: int | None) -> None:
+        """Build the physics side (called by :class:`ScenarioCore`'s constructor)."""
         p = self.params
         e, n, d = self.n_envs, self.n_robots, self.n_docks
         n_b, n_f = self.n_boxes, len(self.map.freight_types)

@@ -31,6 +31,9 @@ MAX_ROBOT_SLOTS = 1 << 22
 class ScenarioCore:
     """The scenario side of a batched core: scenario, map, parameters, generator, batch size.
 
+    The constructor takes the arguments of :class:`~hhamr_env.warehouse.protocol.CoreFactory`,
+    builds the scenario side, then calls the subclass's ``_build(seed)`` for the physics side.
+
     Attributes:
         scenario: The validated scenario.
         map: The warehouse map built from it.
@@ -65,11 +68,28 @@ class ScenarioCore:
     auto_reset: bool
     _max_cycles: int
 
+    def __init__(
+        self,
+        scenario: Scenario | str = "factory-4",
+        n_envs: int = 1,
+        *,
+        seed: int | None = None,
+        max_cycles: int | None = None,
+        auto_reset: bool = True,
+        generator: WorldGenerator | None = None,
+        **overrides: Any,
+    ) -> None:
+        self._setup_scenario(scenario, n_envs, max_cycles, auto_reset, generator, overrides)
+        self._build(seed)
+
+    def _build(self, seed: int | None) -> None:
+        """Build the physics side: state, models, the generator of ``seed`` (subclasses)."""
+        raise NotImplementedError
+
     def _setup_scenario(
         self,
         scenario: Scenario | str,
         n_envs: int,
-        *,
         max_cycles: int | None,
         auto_reset: bool,
         generator: WorldGenerator | None,
