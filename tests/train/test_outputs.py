@@ -212,12 +212,17 @@ def test_video_is_atomic(tmp_path: Path) -> None:
 def test_watch_interrupts_notes_a_sigint() -> None:
     import signal
 
-    with watch_interrupts() as w, pytest.raises(KeyboardInterrupt):
-        os.kill(os.getpid(), signal.SIGINT)
-        for _ in range(1000):  # the handler runs between bytecodes
-            pass
-    assert w.hit and w.interrupted(RuntimeError("broken pipe"))
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    # Python's own Ctrl-C handler, whatever the parent process set (nohup ignores SIGINT)
+    inherited = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with watch_interrupts() as w, pytest.raises(KeyboardInterrupt):
+            os.kill(os.getpid(), signal.SIGINT)
+            for _ in range(1000):  # the handler runs between bytecodes
+                pass
+        assert w.hit and w.interrupted(RuntimeError("broken pipe"))
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    finally:
+        signal.signal(signal.SIGINT, inherited)
 
 
 # ---------------------------------------------------------------------------------------------
