@@ -20,16 +20,14 @@ from hhamr_arch.util.arrays import read_only_view
 from hhamr_env.gym_env import WarehouseSingleEnv
 from hhamr_env.vec import WarehouseVecEnv
 from hhamr_env.warehouse import _kernels as K
-from hhamr_env.warehouse.core import StepResult, WarehouseCore
+from hhamr_env.warehouse.core import StepResult, WarehouseCore, checked_actions
+from hhamr_env.warehouse.corebase import ScenarioCore
 from hhamr_env.warehouse.env import WarehouseParallelEnv, env
-from hhamr_env.warehouse.generator import WorldGenerator
 from hhamr_env.warehouse.protocol import EVENT_COLUMNS, BatchedCore
-from hhamr_env.warehouse.scenario import Scenario, load_scenario
 from hhamr_env.warehouse.types import StepEvents
-from hhamr_env.warehouse.world import build_map, build_params
 
 
-class FakeCore:
+class FakeCore(ScenarioCore):
     """Deterministic toy core: robots slide their observation towards the action, no physics.
 
     Robot ``i`` runs out of battery at step ``3 + 2 * i`` of an episode when it grips
@@ -37,29 +35,11 @@ class FakeCore:
     The reward of a robot is its ``v`` command. Seeds shift the first observation.
     """
 
-    def __init__(
-        self,
-        scenario: Scenario | str,
-        n_envs: int,
-        *,
-        seed: int | None = None,
-        max_cycles: int | None = None,
-        auto_reset: bool = True,
-        generator: WorldGenerator | None = None,
-        **overrides: Any,
-    ) -> None:
-        self.scenario = load_scenario(scenario, **overrides)
-        self.map = build_map(self.scenario)
-        params = build_params(self.scenario, self.map)
-        self.layout = params.layout
-        self.n_envs = n_envs
-        self.n_robots = self.scenario.robots.count
-        self.obs_dim = self.layout.size
+    def _build(self, seed: int | None) -> None:
+        # ScenarioCore has built the scenario side (scenario, map, layout, n_envs, n_robots,
+        # obs_dim, dt, auto_reset, max_cycles) with the 2D core's checks
         self.state_dim = 5
-        self.dt = self.scenario.control.dt
-        self.auto_reset = auto_reset
-        self.max_cycles = max_cycles or 20
-        e, n, d = n_envs, self.n_robots, len(self.map.docks)
+        e, n, d = self.n_envs, self.n_robots, self.n_docks
         self._seed = 0 if seed is None else seed
         self._observation = np.zeros((e, n, self.obs_dim), np.float32)
         self._steps = np.zeros(e, np.int64)
@@ -97,12 +77,7 @@ class FakeCore:
         return self._observation.copy()
 
     def step(self, actions: NDArray[Any]) -> StepResult:
-        if not self._stepped:
-            raise RuntimeError("FakeCore.step() called before reset()")
-        a = np.asarray(actions, dtype=np.float64)
-        if a.shape != (self.n_envs, self.n_robots, 3) or not np.isfinite(a).all():
-            raise ValueError(f"actions must be finite, shape {(self.n_envs, self.n_robots, 3)}")
-        a = np.clip(a, -1.0, 1.0)
+        a = np.clip(checked_actions(self, actions, reset_done=self._stepped), -1.0, 1.0)
         live = self._up & self._running[:, None]
         lo, hi = self.layout.low, self.layout.high
         head = self._observation[..., :3]
