@@ -102,15 +102,15 @@ class MujocoCore(ScenarioCore):
         self._wmax = np.array([s.max_turn_rate for s in rt])
         self._amax = np.array([s.max_accel for s in rt])
         self._alpha = np.array([s.max_turn_accel for s in rt])
-        self._tidx = p.robot_type
+        self._tidx = p.statics.robot_type
         # flat ray tables: ray r belongs to robot ray_i[r], its k-th ray, observation slot ...
         ri, rk = np.nonzero(self.wm.ray_adr >= 0)
-        ti = p.robot_type[ri]
+        ti = p.statics.robot_type[ri]
         self._ray_i, self._ray_k = ri, rk
         self._ray_adr = self.wm.ray_adr[ri, rk]
-        self._ray_slot = p.ray_slot[ti, rk]
-        self._ray_max = p.ray_range[ti, rk]
-        self._ray_noise = p.ray_noise[ti, rk]
+        self._ray_slot = p.statics.ray_slot[ti, rk]
+        self._ray_max = p.statics.ray_range[ti, rk]
+        self._ray_noise = p.statics.ray_noise[ti, rk]
         # -- state
         self._pose = np.zeros((e, n, 3))
         self._vel = np.zeros((e, n, 2))
@@ -286,7 +286,7 @@ class MujocoCore(ScenarioCore):
         n_deliv, n_sent = self._gripper_pass(a, act, own)
         self._battery_pass(act, moved, own)
         self._arrivals(arrivals, type_u, act)
-        cum = self.params.phase_cum[self._phase]  # (e, 3)
+        cum = self.params.statics.phase_cum[self._phase]  # (e, 3)
         hit = phase_u[:, None] < cum
         self._phase = np.where(act & hit.any(axis=1), hit.argmax(axis=1), self._phase)
         # -- rewards, time, episode end
@@ -397,7 +397,7 @@ class MujocoCore(ScenarioCore):
     def _noise_lm(self) -> int:
         # the 2D core's layout of the per-robot normals: one per ray of the team's largest
         # ray set, two per landmark slot, three for odometry
-        return int(self.params.n_rays[self.params.robot_type].max(initial=0))
+        return int(self.params.statics.n_rays[self.params.statics.robot_type].max(initial=0))
 
     @property
     def _noise_odo(self) -> int:
@@ -425,13 +425,13 @@ class MujocoCore(ScenarioCore):
         gx = self._pose[..., 0].ravel() + np.tile(self._radius, self.n_envs) * np.cos(th)
         gy = self._pose[..., 1].ravel() + np.tile(self._radius, self.n_envs) * np.sin(th)
         shp = (self.n_envs, self.n_robots, -1)
-        ch = p.chargers
+        ch = p.statics.chargers
         d2 = (self._pose[..., 0, None] - ch[:, 0]) ** 2 + (self._pose[..., 1, None] - ch[:, 1]) ** 2
         self._on_charger = np.asarray((d2 <= ch[:, 2] ** 2).any(axis=-1), dtype=np.bool_)
         self._at = (
-            self._facing(gx, gy, th, p.dock_pick, p.dock_facing).reshape(shp),
-            self._facing(gx, gy, th, p.box_drop, p.box_facing).reshape(shp),
-            self._facing(gx, gy, th, p.disp_drop, p.disp_facing).reshape(shp),
+            self._facing(gx, gy, th, p.statics.dock_pick, p.statics.dock_facing).reshape(shp),
+            self._facing(gx, gy, th, p.statics.box_drop, p.statics.box_facing).reshape(shp),
+            self._facing(gx, gy, th, p.statics.disp_drop, p.statics.disp_facing).reshape(shp),
         )
 
     def _gripper_pass(
@@ -483,7 +483,7 @@ class MujocoCore(ScenarioCore):
                 at_box.argmax(axis=1) if at_box.shape[1] else np.zeros(self.n_envs, np.int64)
             )
             any_box = at_box.any(axis=1)
-            at_pickable = at_box & p.box_pickable
+            at_pickable = at_box & p.statics.box_pickable
             take = empty & closed & ~pick & at_pickable.any(axis=1)
             if take.any():
                 ee = e_all[take]
@@ -504,10 +504,10 @@ class MujocoCore(ScenarioCore):
             if into.any():
                 ee = e_all[into]
                 bb = first_box[into]
-                room = self._stock[ee, bb].sum(axis=1) < p.box_cap[bb]
+                room = self._stock[ee, bb].sum(axis=1) < p.statics.box_cap[bb]
                 ee, bb = ee[room], bb[room]
                 ft = self._load[ee, i]
-                good = p.box_accepts[bb, ft]
+                good = p.statics.box_accepts[bb, ft]
                 eg, bg, fg = ee[good], bb[good], ft[good]
                 self._stock[eg, bg, fg] += 1
                 ev[eg, i, _EV["delivered"]] = 1
@@ -600,10 +600,10 @@ class MujocoCore(ScenarioCore):
                 ptr += 1
                 if not act[e]:
                     continue
-                below = u < p.dock_cum[dk]
+                below = u < p.statics.dock_cum[dk]
                 ft = int(below.argmax()) if below.any() else nf - 1
                 ql = self._queue_len[e, dk]
-                if ql < p.dock_cap[dk]:
+                if ql < p.statics.dock_cap[dk]:
                     self._queue[e, dk, ql] = ft
                     self._queue_time[e, dk, ql] = t_next[e]
                     self._queue_len[e, dk] = ql + 1
@@ -624,7 +624,7 @@ class MujocoCore(ScenarioCore):
         height towards the landmark.
         """
         lm = self.scenario.sensors.landmarks
-        L = self.params.landmarks
+        L = self.params.statics.landmarks
         k = lm.slots
         pose = self._pose[envs]
         dx = L[None, None, :, 1] - pose[..., 0, None]
@@ -680,7 +680,7 @@ class MujocoCore(ScenarioCore):
         noisy = np.clip(raw + self._ray_noise * z[:, self._ray_i, self._ray_k], 0.0, rmax)
         o[:, self._ray_i, self._ray_slot] = np.where(hit, noisy, rmax)
         types = [sc.robot_types[t] for t in p.type_names]
-        ti = p.robot_type
+        ti = p.statics.robot_type
         o[..., lay["ir_valid"].start] = [types[t].ir_ring is not None for t in ti]
         o[..., lay["laser_valid"].start] = [types[t].laser is not None for t in ti]
         # -- landmarks
@@ -694,7 +694,9 @@ class MujocoCore(ScenarioCore):
         slots = np.zeros((*o.shape[:2], k, 4))
         slots[..., 0] = found
         slots[..., 1] = (
-            p.landmarks[np.minimum(idx, len(p.landmarks) - 1), 0] if len(p.landmarks) else 0
+            p.statics.landmarks[np.minimum(idx, len(p.statics.landmarks) - 1), 0]
+            if len(p.statics.landmarks)
+            else 0
         )
         slots[..., 2] = np.clip(np.where(found, d_k, 0.0) + sr * zr, 0.0, lm.range)
         slots[..., 3] = wrap_angle(b_k + math.radians(lm.bearing_noise_std_deg) * zb)
@@ -717,11 +719,11 @@ class MujocoCore(ScenarioCore):
         )
         # -- broadcasts
         ql = self._queue_len[envs]
-        o[..., lay["dock_level"].slice] = (ql / p.dock_cap)[:, None, :]
+        o[..., lay["dock_level"].slice] = (ql / p.statics.dock_cap)[:, None, :]
         head = np.where(ql > 0, self._queue[envs, :, 0], -1)
         onehot = head[..., None] == np.arange(self.n_freight)  # (e, d, f)
         o[..., lay["dock_head"].slice] = onehot.reshape(envs.size, 1, -1)
-        frac = self._stock[envs].sum(axis=2) / p.box_cap
+        frac = self._stock[envs].sum(axis=2) / p.statics.box_cap
         o[..., lay["box_stock"].slice] = frac[:, None, :]
         o[..., lay["robot_type"].slice] = ti[:, None] == np.arange(len(p.type_names))
         f = lay["true_pose"].slice
@@ -754,11 +756,11 @@ class MujocoCore(ScenarioCore):
         )
         rob[..., 8:] = self._load[..., None] == np.arange(nf)
         dock = np.zeros((e, self.n_docks, sl.per_dock), dtype=np.float32)
-        dock[..., 0] = self._queue_len / self.params.dock_cap
+        dock[..., 0] = self._queue_len / self.params.statics.dock_cap
         head = np.where(self._queue_len > 0, self._queue[..., 0], -1)
         dock[..., 1:] = head[..., None] == np.arange(nf)
         box = np.zeros((e, self.n_boxes, sl.per_box), dtype=np.float32)
-        cap = self.params.box_cap[None, :, None]
+        cap = self.params.statics.box_cap[None, :, None]
         box[..., 1:] = self._stock / cap
         box[..., 0] = self._stock.sum(axis=2) / cap[..., 0]
         out[:, : sl.dock_start] = rob.reshape(e, -1)

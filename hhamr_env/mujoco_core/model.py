@@ -218,7 +218,7 @@ def build_model(sc: Scenario, params: CoreParams, width: float, height: float) -
             conaffinity=_BODY_BIT,
             group=STATIC_GROUP,
         )
-    for k, (x0, y0, x1, y1) in enumerate(params.rects.tolist()):
+    for k, (x0, y0, x1, y1) in enumerate(params.statics.rects.tolist()):
         wb.add_geom(
             name=f"rect_{k}",
             type=geom.mjGEOM_BOX,
@@ -228,7 +228,7 @@ def build_model(sc: Scenario, params: CoreParams, width: float, height: float) -
             conaffinity=_BODY_BIT,
             group=STATIC_GROUP,
         )
-    for k, (cx, cy, r) in enumerate(params.circles.tolist()):
+    for k, (cx, cy, r) in enumerate(params.statics.circles.tolist()):
         wb.add_geom(
             name=f"circle_{k}",
             type=geom.mjGEOM_CYLINDER,
@@ -239,7 +239,7 @@ def build_model(sc: Scenario, params: CoreParams, width: float, height: float) -
             group=STATIC_GROUP,
         )
     site = mujoco.mjtGeom
-    for k, (cx, cy, r) in enumerate(params.chargers.tolist()):
+    for k, (cx, cy, r) in enumerate(params.statics.chargers.tolist()):
         wb.add_site(
             name=f"charger_{k}",
             type=site.mjGEOM_CYLINDER,
@@ -247,7 +247,7 @@ def build_model(sc: Scenario, params: CoreParams, width: float, height: float) -
             pos=[cx, cy, 0.001],
             rgba=[0.2, 0.8, 0.2, 0.5],
         )
-    for lid, lx, ly in params.landmarks.tolist():
+    for lid, lx, ly in params.statics.landmarks.tolist():
         wb.add_site(
             name=f"landmark_{int(lid)}",
             type=site.mjGEOM_SPHERE,
@@ -277,7 +277,7 @@ def build_model(sc: Scenario, params: CoreParams, width: float, height: float) -
     lo, hi = max(b for b, _ in spans), min(t for _, t in spans)
     common = (lo + hi) / 2 if lo < hi else None
     for i, tname in enumerate(team):
-        ti = int(params.robot_type[i])
+        ti = int(params.statics.robot_type[i])
         rt = sc.robot_types[tname]
         r = rt.radius
         bd = body_defaults(tname, r)
@@ -341,7 +341,7 @@ def build_model(sc: Scenario, params: CoreParams, width: float, height: float) -
                 group=ROBOT_GROUP,
             )
         names: list[str] = []
-        for k in range(int(params.n_rays[ti])):
+        for k in range(int(params.statics.n_rays[ti])):
             a = float(params.ray_angle[ti, k])
             sname = f"robot_{i}_ray_{k}"
             body.add_site(

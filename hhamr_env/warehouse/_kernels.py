@@ -48,7 +48,39 @@ class KernelStatics(NamedTuple):
 
     Passed to :func:`step_kernel` and :func:`observe_kernel` as one argument (numba compiles a
     NamedTuple of arrays into a struct), so that two same-typed arrays can no longer be swapped
-    by position. Our choice; fields as in :class:`hhamr_env.warehouse.world.CoreParams`.
+    by position. Our choice. Built once by :func:`hhamr_env.warehouse.world.build_params` and
+    held as ``CoreParams.statics``, the one place these tables live.
+
+    Attributes:
+        robot_type: ``(n_robots,)`` robot type index of each robot.
+        rp: ``(n_types, N_RP)`` robot type parameters.
+        n_rays: ``(n_types,)`` rays per type.
+        ray_cos: Cosines of the ray angles (``CoreParams.ray_angle``).
+        ray_sin: Sines of the ray angles.
+        ray_range: ``(n_types, max_rays)`` ray maximum ranges (m).
+        ray_noise: ``(n_types, max_rays)`` ray noise std (m).
+        ray_slot: ``(n_types, max_rays)`` index of each ray's reading in the observation.
+        fp: Float parameters (indices ``F_*`` in :mod:`hhamr_env.warehouse._kernels`).
+        ip: Integer layout offsets (indices ``I_*``).
+        rects: ``(n_rects, 4)`` rectangles.
+        circles: ``(n_circles, 3)`` circles.
+        landmarks: ``(n_landmarks, 3)`` landmarks ``(id, x, y)``.
+        chargers: ``(n_chargers, 3)`` chargers.
+        dock_pick: ``(n_docks, 2)`` pick points.
+        dock_facing: ``(n_docks,)`` facings (rad).
+        dock_cap: ``(n_docks,)`` capacities.
+        dock_cum: ``(n_docks, n_types)`` cumulative freight type probabilities.
+        box_drop: ``(n_boxes, 2)`` drop points.
+        box_facing: ``(n_boxes,)`` facings (rad).
+        box_accepts: ``(n_boxes, n_freight_types)`` acceptance table.
+        box_cap: ``(n_boxes,)`` capacities.
+        box_pickable: ``(n_boxes,)`` whether robots may take freight out of each box.
+        disp_drop: ``(n_dispatch, 2)`` dispatch drop points.
+        disp_facing: ``(n_dispatch,)`` dispatch facings (rad).
+        phase_cum: ``(3, 3)`` cumulative one-step phase transition probabilities.
+        obs_lo: Observation lower bounds (float64 copy of the float32 bounds).
+        obs_hi: Observation upper bounds.
+
     """
 
     robot_type: IntArray

@@ -135,7 +135,7 @@ class WarehouseCore(ScenarioCore):
         self._rates_dt = p.dock_rates * self.dt
         self._rng = np.random.default_rng(seed)
         self._needs_reset = True
-        self._statics = p.statics()
+        self._statics = p.statics
         self._ev_ro = read_only_view(self._ws.ev)
         self._env_ev_ro = read_only_view(self._ws.env_ev)
         self._events = StepEvents(
@@ -230,15 +230,15 @@ class WarehouseCore(ScenarioCore):
             stock = np.asarray(world.stock, dtype=np.int64)
             bad = (
                 (stock < 0).any()
-                or (stock.sum(axis=2) > self.params.box_cap).any()
-                or (stock * ~self.params.box_accepts).any()
+                or (stock.sum(axis=2) > self.params.statics.box_cap).any()
+                or (stock * ~self.params.statics.box_accepts).any()
             )
             if bad:
                 raise ValueError(
                     f"generator {type(self.generator).__name__} returned an InitialWorld.stock "
                     "that is negative, exceeds a box's capacity "
-                    f"{self.params.box_cap.tolist()} or holds a freight type the box does not "
-                    "accept"
+                    f"{self.params.statics.box_cap.tolist()} or holds a freight type the box does "
+                    "not accept"
                 )
         self._ws.pose[ids] = world.pose
         sp = self.scenario.sensors.start_pose
@@ -336,7 +336,7 @@ class WarehouseCore(ScenarioCore):
         """Return the global state ``(n_envs, state_dim)`` float32 (see :class:`StateLayout`)."""
         e, n, d = self.n_envs, self.n_robots, self.n_docks
         n_f = len(self.map.freight_types)
-        cap = self.params.dock_cap
+        cap = self.params.statics.dock_cap
         rob = np.zeros((e, n, 8 + n_f), dtype=np.float32)
         rob[..., 0:2] = self._ws.pose[..., :2]
         rob[..., 2] = np.cos(self._ws.pose[..., 2])
@@ -351,7 +351,7 @@ class WarehouseCore(ScenarioCore):
         ee, dd = np.nonzero(self._ws.queue_len > 0)
         dock[ee, dd, 1 + self._ws.queue[ee, dd, 0]] = 1.0
         box = np.zeros((e, self.n_boxes, 1 + n_f), dtype=np.float32)
-        bcap = self.params.box_cap[None, :, None]
+        bcap = self.params.statics.box_cap[None, :, None]
         box[..., 1:] = self._ws.stock / bcap
         box[..., 0] = self._ws.stock.sum(axis=2) / bcap[..., 0]
         phase = np.zeros((e, 3), dtype=np.float32)
@@ -571,17 +571,17 @@ class WarehouseCore(ScenarioCore):
     @property
     def ray_angles(self) -> NDArray[np.float64]:
         """``(n_robots, max_rays)`` ray angles from each robot's heading (rad)."""
-        return self.params.ray_angle[self.params.robot_type]
+        return self.params.ray_angle[self.params.statics.robot_type]
 
     @property
     def n_rays(self) -> NDArray[np.int64]:
         """``(n_robots,)`` number of valid rays of each robot."""
-        return self.params.n_rays[self.params.robot_type]
+        return self.params.statics.n_rays[self.params.statics.robot_type]
 
     @property
     def radius(self) -> NDArray[np.float64]:
         """``(n_robots,)`` body radius of each robot (m)."""
-        return self.params.rp[self.params.robot_type, K.R_RADIUS]
+        return self.params.statics.rp[self.params.statics.robot_type, K.R_RADIUS]
 
     @property
     def robot_types(self) -> tuple[str, ...]:

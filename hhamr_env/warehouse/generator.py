@@ -238,7 +238,7 @@ class ScenarioGenerator:
         self.wmap = wmap
         self.params = params
         self.max_tries = max_tries
-        self.radii = params.rp[params.robot_type, 0].copy()
+        self.radii = params.statics.rp[params.statics.robot_type, 0].copy()
         n = scenario.robots.count
         n_fixed = min(len(scenario.robots.starts), n)
         fixed = np.array(
@@ -321,10 +321,12 @@ class ScenarioGenerator:
         queue = np.full((n_envs, n_d, q), -1, dtype=np.int64)
         queue_len = np.zeros((n_envs, n_d), dtype=np.int64)
         for d in range(n_d):
-            k = min(arr.initial_queue, int(self.params.dock_cap[d]))
+            k = min(arr.initial_queue, int(self.params.statics.dock_cap[d]))
             if k:
                 u = rng.random((n_envs, k))
-                types = (u[..., None] >= self.params.dock_cum[d][None, None, :]).sum(axis=-1)
+                types = (u[..., None] >= self.params.statics.dock_cum[d][None, None, :]).sum(
+                    axis=-1
+                )
                 queue[:, d, :k] = np.minimum(types, len(self.wmap.freight_types) - 1)
                 queue_len[:, d] = k
         stock = np.zeros((n_envs, len(self.wmap.boxes), len(self.wmap.freight_types)), np.int64)

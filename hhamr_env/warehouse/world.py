@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.linalg import expm
 
-from hhamr_arch.util.arrays import BoolArray, FloatArray, IntArray, read_only
+from hhamr_arch.util.arrays import FloatArray, IntArray, read_only
 from hhamr_arch.util.geometry import Rectangle
 from hhamr_env.warehouse import _kernels as K
 from hhamr_env.warehouse.layout import ObservationLayout, StateLayout
@@ -179,38 +179,13 @@ class CoreParams:
     """Numeric parameters of the kernels, compiled from a scenario (read-only arrays).
 
     Args:
-        fp: Float parameters (indices ``F_*`` in :mod:`hhamr_env.warehouse._kernels`).
-        ip: Integer layout offsets (indices ``I_*``).
-        robot_type: ``(n_robots,)`` robot type index of each robot.
-        rp: ``(n_types, N_RP)`` robot type parameters.
-        n_rays: ``(n_types,)`` rays per type.
+        statics: The kernels' static parameters
+            (:class:`~hhamr_env.warehouse._kernels.KernelStatics`: the per-type, geometry and
+            site tables the kernels read).
         ray_angle: ``(n_types, max_rays)`` ray angles from the heading (rad).
-        ray_cos: Cosines of ``ray_angle``.
-        ray_sin: Sines of ``ray_angle``.
-        ray_range: ``(n_types, max_rays)`` ray maximum ranges (m).
-        ray_noise: ``(n_types, max_rays)`` ray noise std (m).
-        ray_slot: ``(n_types, max_rays)`` index of each ray's reading in the observation.
-        rects: ``(n_rects, 4)`` rectangles.
-        circles: ``(n_circles, 3)`` circles.
-        landmarks: ``(n_landmarks, 3)`` landmarks ``(id, x, y)``.
-        chargers: ``(n_chargers, 3)`` chargers.
-        dock_pick: ``(n_docks, 2)`` pick points.
-        dock_facing: ``(n_docks,)`` facings (rad).
-        dock_cap: ``(n_docks,)`` capacities.
-        dock_cum: ``(n_docks, n_types)`` cumulative freight type probabilities.
         dock_rates: ``(3, n_docks)`` arrival rates per phase and dock (1/s).
-        box_drop: ``(n_boxes, 2)`` drop points.
-        box_facing: ``(n_boxes,)`` facings (rad).
-        box_accepts: ``(n_boxes, n_freight_types)`` acceptance table.
-        box_cap: ``(n_boxes,)`` capacities.
-        box_pickable: ``(n_boxes,)`` whether robots may take freight out of each box.
         box_initial: ``(n_boxes,)`` stock at reset.
-        disp_drop: ``(n_dispatch, 2)`` dispatch drop points.
-        disp_facing: ``(n_dispatch,)`` dispatch facings (rad).
-        phase_cum: ``(3, 3)`` cumulative one-step phase transition probabilities.
         phase_stationary: ``(3,)`` stationary phase distribution.
-        obs_lo: Observation lower bounds (float64 copy of the float32 bounds).
-        obs_hi: Observation upper bounds.
         n_noise: Standard normals drawn per robot per step.
         layout: The observation layout.
         state_layout: The state layout.
@@ -221,38 +196,11 @@ class CoreParams:
 
     """
 
-    fp: FloatArray
-    ip: IntArray
-    robot_type: IntArray
-    rp: FloatArray
-    n_rays: IntArray
+    statics: K.KernelStatics
     ray_angle: FloatArray
-    ray_cos: FloatArray
-    ray_sin: FloatArray
-    ray_range: FloatArray
-    ray_noise: FloatArray
-    ray_slot: IntArray
-    rects: FloatArray
-    circles: FloatArray
-    landmarks: FloatArray
-    chargers: FloatArray
-    dock_pick: FloatArray
-    dock_facing: FloatArray
-    dock_cap: IntArray
-    dock_cum: FloatArray
     dock_rates: FloatArray
-    box_drop: FloatArray
-    box_facing: FloatArray
-    box_accepts: BoolArray
-    box_cap: IntArray
-    box_pickable: BoolArray
     box_initial: IntArray
-    disp_drop: FloatArray
-    disp_facing: FloatArray
-    phase_cum: FloatArray
     phase_stationary: FloatArray
-    obs_lo: FloatArray
-    obs_hi: FloatArray
     n_noise: int
     layout: ObservationLayout
     state_layout: StateLayout
@@ -260,39 +208,6 @@ class CoreParams:
     max_queue: int
     team_types: tuple[str, ...]
     type_names: tuple[str, ...]
-
-    def statics(self) -> K.KernelStatics:
-        """Return the static arguments of the kernels as one named tuple."""
-        return K.KernelStatics(
-            robot_type=self.robot_type,
-            rp=self.rp,
-            n_rays=self.n_rays,
-            ray_cos=self.ray_cos,
-            ray_sin=self.ray_sin,
-            ray_range=self.ray_range,
-            ray_noise=self.ray_noise,
-            ray_slot=self.ray_slot,
-            fp=self.fp,
-            ip=self.ip,
-            rects=self.rects,
-            circles=self.circles,
-            landmarks=self.landmarks,
-            chargers=self.chargers,
-            dock_pick=self.dock_pick,
-            dock_facing=self.dock_facing,
-            dock_cap=self.dock_cap,
-            dock_cum=self.dock_cum,
-            box_drop=self.box_drop,
-            box_facing=self.box_facing,
-            box_accepts=self.box_accepts,
-            box_cap=self.box_cap,
-            box_pickable=self.box_pickable,
-            disp_drop=self.disp_drop,
-            disp_facing=self.disp_facing,
-            phase_cum=self.phase_cum,
-            obs_lo=self.obs_lo,
-            obs_hi=self.obs_hi,
-        )
 
 
 def _ray_angles(spec: Any) -> NDArray[np.float64]:
@@ -504,40 +419,42 @@ def build_params(sc: Scenario, wmap: WarehouseMap) -> CoreParams:
     phase_cum, stationary = _phase_chain(sc, dt)
 
     return CoreParams(
-        fp=read_only(fp),
-        ip=read_only(ip),
-        robot_type=read_only(robot_type),
-        rp=read_only(rp),
-        n_rays=read_only(n_rays),
-        ray_angle=read_only(ray_angle),
-        ray_cos=read_only(np.cos(ray_angle)),
-        ray_sin=read_only(np.sin(ray_angle)),
-        ray_range=read_only(ray_range),
-        ray_noise=read_only(ray_noise),
-        ray_slot=read_only(ray_slot),
-        rects=read_only(wmap.rect_array.copy()),
-        circles=read_only(wmap.circle_array.copy()),
-        landmarks=read_only(wmap.landmark_array.copy()),
-        chargers=read_only(wmap.charger_array.copy()),
-        dock_pick=read_only(np.array([d.pick_point for d in wmap.docks], dtype=np.float64)),
-        dock_facing=read_only(np.array([d.facing for d in wmap.docks], dtype=np.float64)),
-        dock_cap=read_only(np.array([d.capacity for d in wmap.docks], dtype=np.int64)),
-        dock_cum=read_only(dock_cum),
-        dock_rates=read_only(rates),
-        box_drop=read_only(np.array([b.drop_point for b in wmap.boxes], dtype=np.float64)),
-        box_facing=read_only(np.array([b.facing for b in wmap.boxes], dtype=np.float64)),
-        box_accepts=read_only(box_accepts),
-        box_cap=read_only(np.array([b.capacity for b in wmap.boxes], dtype=np.int64)),
-        box_pickable=read_only(np.array([b.pickable for b in wmap.boxes], dtype=np.bool_)),
-        box_initial=read_only(np.array([b.initial_stock for b in sc.boxes], dtype=np.int64)),
-        disp_drop=read_only(
-            np.array([a.drop_point for a in wmap.dispatch], dtype=np.float64).reshape(-1, 2)
+        statics=K.KernelStatics(
+            robot_type=read_only(robot_type),
+            rp=read_only(rp),
+            n_rays=read_only(n_rays),
+            ray_cos=read_only(np.cos(ray_angle)),
+            ray_sin=read_only(np.sin(ray_angle)),
+            ray_range=read_only(ray_range),
+            ray_noise=read_only(ray_noise),
+            ray_slot=read_only(ray_slot),
+            fp=read_only(fp),
+            ip=read_only(ip),
+            rects=read_only(wmap.rect_array.copy()),
+            circles=read_only(wmap.circle_array.copy()),
+            landmarks=read_only(wmap.landmark_array.copy()),
+            chargers=read_only(wmap.charger_array.copy()),
+            dock_pick=read_only(np.array([d.pick_point for d in wmap.docks], dtype=np.float64)),
+            dock_facing=read_only(np.array([d.facing for d in wmap.docks], dtype=np.float64)),
+            dock_cap=read_only(np.array([d.capacity for d in wmap.docks], dtype=np.int64)),
+            dock_cum=read_only(dock_cum),
+            box_drop=read_only(np.array([b.drop_point for b in wmap.boxes], dtype=np.float64)),
+            box_facing=read_only(np.array([b.facing for b in wmap.boxes], dtype=np.float64)),
+            box_accepts=read_only(box_accepts),
+            box_cap=read_only(np.array([b.capacity for b in wmap.boxes], dtype=np.int64)),
+            box_pickable=read_only(np.array([b.pickable for b in wmap.boxes], dtype=np.bool_)),
+            disp_drop=read_only(
+                np.array([a.drop_point for a in wmap.dispatch], dtype=np.float64).reshape(-1, 2)
+            ),
+            disp_facing=read_only(np.array([a.facing for a in wmap.dispatch], dtype=np.float64)),
+            phase_cum=read_only(phase_cum),
+            obs_lo=read_only(layout.low.astype(np.float64)),
+            obs_hi=read_only(layout.high.astype(np.float64)),
         ),
-        disp_facing=read_only(np.array([a.facing for a in wmap.dispatch], dtype=np.float64)),
-        phase_cum=read_only(phase_cum),
+        ray_angle=read_only(ray_angle),
+        dock_rates=read_only(rates),
+        box_initial=read_only(np.array([b.initial_stock for b in sc.boxes], dtype=np.int64)),
         phase_stationary=read_only(stationary),
-        obs_lo=read_only(layout.low.astype(np.float64)),
-        obs_hi=read_only(layout.high.astype(np.float64)),
         n_noise=n_noise,
         layout=layout,
         state_layout=StateLayout(sc.robots.count, n_f, n_d, len(wmap.boxes)),

@@ -265,9 +265,11 @@ def test_kernel_statics_carry_each_core_parameter_under_its_own_name() -> None:
     from hhamr_env.warehouse import _kernels as K
 
     core = WarehouseCore("hall-32", 1)
-    st = core.params.statics()
+    st = core.params.statics
     assert isinstance(st, K.KernelStatics) and len(st._fields) == 28
-    for name in st._fields:
-        assert getattr(st, name) is getattr(core.params, name), name
+    # one place: the core hands the kernels the parameters' own tuple, and CoreParams keeps
+    # no second copy of any kernel table under the same name
+    assert core._statics is st
+    assert not set(st._fields) & set(type(core.params).__dataclass_fields__)
     # read-only: a kernel cannot change the scenario's parameters
     assert not any(getattr(st, name).flags.writeable for name in st._fields)

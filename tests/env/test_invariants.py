@@ -61,8 +61,8 @@ def test_random_run_invariants(scenario: str, n_envs: int, steps: int, overrides
             "misdelivered"
         ]
         np.testing.assert_array_equal(bal["arrived"], total)
-        assert (core.queue_len <= core.params.dock_cap).all()
-        assert (core.box_stock <= core.params.box_cap).all()
+        assert (core.queue_len <= core.params.statics.dock_cap).all()
+        assert (core.box_stock <= core.params.statics.box_cap).all()
         # battery never rises away from a charger (envs that were not reset this step)
         keep = ~res.done
         on = np.zeros(core.battery.shape, dtype=bool)

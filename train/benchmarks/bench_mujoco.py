@@ -125,12 +125,12 @@ def planar_model(core: MujocoCore, timestep: float) -> mujoco.MjModel:
     s.option.gravity = [0.0, 0.0, 0.0]
     g = mujoco.mjtGeom
     w, h = core.map.width, core.map.height
-    boxes = [(*r,) for r in core.params.rects.tolist()]
+    boxes = [(*r,) for r in core.params.statics.rects.tolist()]
     boxes += [(-0.1, 0.0, 0.0, h), (w, 0.0, w + 0.1, h), (0.0, -0.1, w, 0.0), (0.0, h, w, h + 0.1)]
     for x0, y0, x1, y1 in boxes:
         size, pos = [(x1 - x0) / 2, (y1 - y0) / 2, 0.25], [(x0 + x1) / 2, (y0 + y1) / 2, 0.25]
         s.worldbody.add_geom(type=g.mjGEOM_BOX, size=size, pos=pos)
-    for cx, cy, r in core.params.circles.tolist():
+    for cx, cy, r in core.params.statics.circles.tolist():
         s.worldbody.add_geom(type=g.mjGEOM_CYLINDER, size=[r, 0.25, 0.0], pos=[cx, cy, 0.25])
     wm = core.wm
     for i in range(core.n_robots):
@@ -143,7 +143,7 @@ def planar_model(core: MujocoCore, timestep: float) -> mujoco.MjModel:
         radius = float(core.scenario.robot_types[core.params.team_types[i]].radius)
         body.add_geom(type=g.mjGEOM_CYLINDER, size=[radius, 0.04, 0.0], mass=4.2)
         for k in np.flatnonzero(wm.ray_adr[i] >= 0).tolist():
-            a = float(core.params.ray_angle[core.params.robot_type[i], k])
+            a = float(core.params.ray_angle[core.params.statics.robot_type[i], k])
             site = body.add_site(name=f"r{i}_ray{k}", quat=ray_quat(a))
             site.pos = [(radius + 1e-4) * np.cos(a), (radius + 1e-4) * np.sin(a), 0.0]
             sen = s.add_sensor(type=mujoco.mjtSensor.mjSENS_RANGEFINDER, objname=site.name)
