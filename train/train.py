@@ -819,16 +819,8 @@ def train(
         from train.imitation import clone_expert
 
         im = cfg.imitation
-        imitation = clone_expert(
-            model,
-            venv,
-            steps=im.steps,
-            epochs=im.epochs,
-            batch_size=im.batch_size,
-            learning_rate=im.learning_rate,
-            fit_value=im.fit_value,
-            seed=cfg.seed,
-        )
+        # the imitation section's fields are clone_expert's keywords (validated by the section)
+        imitation = clone_expert(model, venv, **im.model_dump(), seed=cfg.seed)
     callbacks = _callbacks(cfg, kind, folder, slots, venv)
     t0 = time.perf_counter()
     model.learn(
