@@ -212,7 +212,8 @@ def test_read_run_info_cost_and_generalisation(tmp_path) -> None:
     folder = _run_folder(tmp_path / "m", imitation=4.5)
     same = {"name": "tiny", "robots": {"count": 2}, "docks": [{"capacity": 8}]}
     info = report.read_run_info(folder, "learned", same)
-    assert (info.kind, info.algo, info.timesteps, info.seed) == ("motivation", "PPO", 1234567, 3)
+    m = info.manifest
+    assert (m.kind, m.algo, m.timesteps, m.seed) == ("motivation", "PPO", 1234567, 3)
     assert info.cost == "1,234,567 timesteps, 61.2 s wall (+ 4.5 s imitation)"
     assert info.trained_on == "tiny (2 robots)" and info.generalisation is None
     more = {**same, "robots": {"count": 3}}
@@ -240,7 +241,7 @@ def test_read_run_info_cost_and_generalisation(tmp_path) -> None:
 
 def test_report_learning_curves_section(tmp_path) -> None:
     m = report.read_run_info(_run_folder(tmp_path / "mot", ref=2.5), "m")
-    assert m.reference == 2.5 and m.reference_what == "gain 1"
+    assert m.manifest.reference_mean == 2.5 and m.manifest.reference_what == "gain 1"
     t = report.read_run_info(_run_folder(tmp_path / "tac", kind="tactic", npz=False), "both")
     m2 = report.read_run_info(tmp_path / "mot", "both")  # the same folder, another controller
     assert t.curve is None and "no evaluations.npz" in t.curve_note

@@ -49,10 +49,11 @@ def _learning_curve_lines(runs: Sequence[RunInfo], plot: str | None) -> list[str
     ]
     notes = []
     for r, labels in unique_runs(runs):
-        steps = "–" if r.timesteps is None else f"{r.timesteps:,}"
-        wall = _fmt(r.wall_seconds, ".1f")
-        if r.imitation_seconds is not None:
-            wall += f" + {_fmt(r.imitation_seconds, '.1f')} imitation"
+        m = r.manifest
+        steps = "–" if m.timesteps is None else f"{m.timesteps:,}"
+        wall = _fmt(m.wall_seconds, ".1f")
+        if m.imitation_seconds is not None:
+            wall += f" + {_fmt(m.imitation_seconds, '.1f')} imitation"
         c = r.curve
         if c is None:
             first = last = best = "–"
@@ -60,10 +61,10 @@ def _learning_curve_lines(runs: Sequence[RunInfo], plot: str | None) -> list[str
         else:
             first, last = f"{c.mean[0]:.2f}", f"{c.mean[-1]:.2f}"
             best = f"{c.mean[c.best]:.2f} ({int(c.timesteps[c.best]):,})"
-        command = f"`{_cell(r.command)}`" if r.command else "–"
-        ref = "–" if r.reference is None else f"{r.reference:.2f}"
+        command = f"`{_cell(m.command)}`" if m.command else "–"
+        ref = "–" if m.reference_mean is None else f"{m.reference_mean:.2f}"
         lines.append(
-            f"| `{_cell(r.name)}` | {_cell(', '.join(labels))} | {r.kind} | {r.algo} | {steps} "
+            f"| `{_cell(r.name)}` | {_cell(', '.join(labels))} | {m.kind} | {m.algo} | {steps} "
             f"| {wall} | {ref} | {first} | {last} | {best} | {command} |"
         )
     lines.append("")
@@ -207,9 +208,10 @@ def render_report(
     lines += [f"- {n}" for n in setup.notes]
     for c in setup.controllers:
         for r in c.runs:
+            man = r.manifest
             lines.append(
-                f"- Training cost of `{_cell(c.label)}`: {r.kind} run `{_cell(r.name)}` "
-                f"({r.algo}, seed {r.seed if r.seed is not None else '?'}), {r.cost}"
+                f"- Training cost of `{_cell(c.label)}`: {man.kind} run `{_cell(r.name)}` "
+                f"({man.algo}, seed {man.seed if man.seed is not None else '?'}), {r.cost}"
             )
             if r.generalisation:
                 lines.append(

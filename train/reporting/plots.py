@@ -183,10 +183,10 @@ def plot_learning_curves(
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
-    kinds = list(dict.fromkeys(r.kind for r, _ in drawn))
+    kinds = list(dict.fromkeys(r.manifest.kind for r, _ in drawn))
     fig, axes = plt.subplots(1, len(kinds), figsize=(5.5 * len(kinds), 3.8), squeeze=False)
     for ax, kind in zip(axes[0], kinds, strict=True):
-        for i, (r, labels) in enumerate(x for x in drawn if x[0].kind == kind):
+        for i, (r, labels) in enumerate(x for x in drawn if x[0].manifest.kind == kind):
             c = r.curve
             assert c is not None
             colour = f"C{i % 10}"
@@ -197,9 +197,9 @@ def plot_learning_curves(
             ax.fill_between(c.timesteps, c.mean - c.std, c.mean + c.std, color=colour, alpha=0.2)
             b = c.best
             ax.plot(c.timesteps[b], c.mean[b], marker="*", ms=11, color=colour, zorder=4)
-            if r.reference is not None:
+            if r.manifest.reference_mean is not None:
                 ax.axhline(
-                    r.reference, color=colour, ls="--", lw=1.2,
+                    r.manifest.reference_mean, color=colour, ls="--", lw=1.2,
                     label=f"hand-crafted reference ({r.name})",
                 )  # fmt: skip
         ax.set_title(f"{kind} runs: held-out evaluation return", fontsize=10)

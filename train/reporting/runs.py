@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from policies.learned.runfolder import LearningCurve
+from policies.learned.runfolder import LearningCurve, Manifest
 from train.reporting.cells import fmt as _fmt
 
 #: Scenario fields that do not change the world a run acts in (left out of the comparison of
@@ -33,50 +33,33 @@ class RunInfo:
         folder: The run folder, as given.
         controller: Label of the controller that uses it.
         name: Run name (manifest ``name``, else the folder's name).
-        kind: ``motivation``, ``tactic`` or ``end-to-end``.
-        algo: Algorithm (``PPO``, ``MaskablePPO``).
-        timesteps: Training timesteps (manifest ``timesteps``).
-        wall_seconds: Wall-clock seconds of reinforcement learning (manifest ``wall_seconds``,
-            every resumed part summed).
-        imitation_seconds: Wall-clock seconds of the imitation warm start (manifest
-            ``imitation.wall_seconds``), None without one.
-        command: The training command (manifest ``command``).
-        seed: Training seed.
+        manifest: The run's manifest (kind, algorithm, timesteps, wall and imitation seconds,
+            command, seed, the hand-crafted reference's return and what it is).
         trained_on: Training scenario, e.g. ``factory-4 (4 robots)``.
         generalisation: ``trained on X (N robots), evaluated on Y (M robots)`` when the
             evaluation scenario differs from the training one, else None.
         curve: The learning curve, None when ``evaluations.npz`` is missing or unreadable.
         curve_note: Why there is no curve.
-        reference: The hand-crafted reference's return on the same held-out episodes
-            (manifest ``reference_eval.mean_reward``), None where the run has none.
-        reference_what: What the reference is (manifest ``reference_eval.what``).
 
     """
 
     folder: str
     controller: str
     name: str
-    kind: str
-    algo: str
-    timesteps: int | None
-    wall_seconds: float
-    imitation_seconds: float | None
-    command: str
-    seed: int | None
+    manifest: Manifest
     trained_on: str
     generalisation: str | None = None
     curve: LearningCurve | None = None
     curve_note: str = ""
-    reference: float | None = None
-    reference_what: str = ""
 
     @property
     def cost(self) -> str:
         """``3,006,464 timesteps, 523.2 s wall (+ 12.3 s imitation)``."""
-        steps = "? timesteps" if self.timesteps is None else f"{self.timesteps:,} timesteps"
-        text = f"{steps}, {_fmt(self.wall_seconds, '.1f')} s wall"
-        if self.imitation_seconds is not None:
-            text += f" (+ {_fmt(self.imitation_seconds, '.1f')} s imitation)"
+        m = self.manifest
+        steps = "? timesteps" if m.timesteps is None else f"{m.timesteps:,} timesteps"
+        text = f"{steps}, {_fmt(m.wall_seconds, '.1f')} s wall"
+        if m.imitation_seconds is not None:
+            text += f" (+ {_fmt(m.imitation_seconds, '.1f')} s imitation)"
         return text
 
 
@@ -173,19 +156,11 @@ def read_run_info(
         folder=str(folder),
         controller=controller,
         name=m.name or p.name,
-        kind=m.kind,
-        algo=m.algo,
-        timesteps=m.timesteps,
-        wall_seconds=m.wall_seconds,
-        imitation_seconds=m.imitation_seconds,
-        command=m.command,
-        seed=m.seed,
+        manifest=m,
         trained_on=trained_on,
         generalisation=generalisation,
         curve=curve,
         curve_note=note,
-        reference=m.reference_mean,
-        reference_what=m.reference_what,
     )
 
 
