@@ -28,6 +28,20 @@ out; a robot-step is one robot during one control step):
   The first assignment is not a swap, and neither is a spell without a mission (``-1``) that
   ends with the same mission again. ``None`` when the controller reports no mission.
 
+* **plan against the arrival phase** (paper 5.1; only when the rollout hands the recorder its
+  core, whose ``phase`` is read for the metrics and never reaches the controller):
+  ``plan_phase_agreement`` is the fraction of ticks at which the phase the controller's plan
+  state stands for (its ``diagnostics()["plan_phase"]``: reception <-> heavy, standard movement
+  <-> normal, dispatch <-> none) equals the true arrival phase of that tick;
+  ``plan_phase_agreement_reference`` is the same for the reference, the causal forward filter
+  (:class:`hhamr_arch.coordination.arrivals.ArrivalPhaseFilter`) run with the scenario's true
+  parameters on the true arrivals (admitted and turned away), argmax per tick, no hysteresis,
+  with the same information as the plan (arrivals up to the previous tick); ``plan_switches``
+  counts the changes of the plan's phase and ``phase_changes`` those of the true phase.
+* **charging slot filled**: fraction of the ticks in the reception state (``plan_phase`` heavy)
+  at which a live robot is assigned the charging mission (``diagnostics()["charging"]``);
+  NaN when the plan never was in reception.
+
 Freight, collision and battery figures come from
 :meth:`hhamr_env.warehouse.core.WarehouseCore.episode_metrics`.
 """
@@ -116,6 +130,13 @@ class EpisodeMetrics:
             :class:`hhamr_arch.migration.MigrationRollback`: ``behaviour``, ``failed_class``,
             ``restored_class``, ``target``, ``hook``, ``error``, ``tick``, ``time``,
             ``resets``, ``migrated_at``).
+        plan_phase_agreement: Fraction of ticks the plan state matched the true arrival
+            phase (module docstring); NaN when not measured.
+        plan_phase_agreement_reference: The same for the true-parameter reference filter.
+        plan_switches: Changes of the plan's phase; None when not measured.
+        phase_changes: Changes of the true arrival phase; None when not measured.
+        charging_slot_filled: Fraction of reception-state ticks with a robot on the charging
+            mission; NaN when not measured or never in reception.
 
     """
 
@@ -144,6 +165,11 @@ class EpisodeMetrics:
     migrations: list[dict[str, Any]] = field(default_factory=list)
     migration_rollbacks: int = 0
     rollback_events: list[dict[str, Any]] = field(default_factory=list)
+    plan_phase_agreement: float = math.nan
+    plan_phase_agreement_reference: float = math.nan
+    plan_switches: int | None = None
+    phase_changes: int | None = None
+    charging_slot_filled: float = math.nan
 
     def to_dict(self) -> dict[str, Any]:
         """Return a JSON-safe dict (NaN and infinities become None)."""
@@ -323,14 +349,20 @@ class MetricsRecorder:
             "navigating": ("nav", np.bool_, ()),
             "mission": ("mission", np.int64, ()),
         }
+        #: per-env diagnostics key -> buffer name, dtype
+        self._env_diag = {"plan_phase": ("plan", np.int64), "charging": ("charging", np.bool_)}
+        self._reference: Any = None  # the true-parameter phase filter, built from the core
         self.reset()
 
     def reset(self) -> None:
         """Forget everything (start of an episode in every env)."""
         self._step = 0
         self._after = 0
-        for name, _, _ in self._diag.values():
-            ok = self._buf.get(name + "_ok")
+        if self._reference is not None:
+            self._reference.reset()
+        names = [d[0] for d in (*self._diag.values(), *self._env_diag.values())]
+        for name in (*names, "phase"):
+            ok = self._buf.get(f"{name}_ok")
             if ok is not None:
                 ok[:] = False
 
@@ -346,6 +378,7 @@ class MetricsRecorder:
         true_pose: NDArray[np.float64],
         alive: NDArray[np.bool_],
         diagnostics: Mapping[str, NDArray[Any]],
+        world: Any = None,
     ) -> None:
         """Record the controller's view at the observation of this step.
 
@@ -353,6 +386,7 @@ class MetricsRecorder:
             true_pose: ``(E, R, 3)`` true pose when the observation was taken.
             alive: ``(E, R)`` robots alive at that time.
             diagnostics: The controller's :meth:`~policies.base.Controller.diagnostics`.
+            world: The core (its true arrival phase, for the plan metrics), or None.
 
         """
         t = self._step
@@ -371,16 +405,40 @@ class MetricsRecorder:
                 buf[name + "_ok"] = np.zeros(self._cap, dtype=np.bool_)
             b[t] = value
             buf[name + "_ok"][t] = True
+        for key, (name, dtype) in self._env_diag.items():
+            value = diagnostics.get(key)
+            if value is not None:
+                self._env_buf(name, dtype)[t] = value
+                buf[name + "_ok"][t] = True
+        phase = getattr(world, "phase", None)
+        if phase is not None:
+            if self._reference is None:
+                self._reference = _reference_filter(world, self.n_envs)
+            self._env_buf("phase", np.int64)[t] = phase
+            self._env_buf("ref", np.int64)[t] = self._reference.belief.argmax(axis=1)
+            buf["phase_ok"][t] = True
         self._step = t + 1
 
-    def after_step(self, velocity: NDArray[np.float64], alive: NDArray[np.bool_]) -> None:
+    def _env_buf(self, name: str, dtype: Any) -> NDArray[Any]:
+        b = self._buf.get(name)
+        if b is None:
+            b = self._buf[name] = np.zeros((self._cap, self.n_envs), dtype)
+            self._buf[name + "_ok"] = np.zeros(self._cap, dtype=np.bool_)
+        return b
+
+    def after_step(
+        self, velocity: NDArray[np.float64], alive: NDArray[np.bool_], world: Any = None
+    ) -> None:
         """Record the motion of the step.
 
         Args:
             velocity: ``(E, R, 2)`` true linear (m/s) and angular (rad/s) velocity after it.
             alive: ``(E, R)`` robots alive after it.
+            world: The core (the step's arrivals feed the reference filter), or None.
 
         """
+        if self._reference is not None and world is not None:
+            self._reference.update(np.asarray(world.dock_event_table).sum(axis=2))
         t = self._after
         if t >= self._cap:
             self._grow()
@@ -454,4 +512,39 @@ class MetricsRecorder:
             filled = np.where(idx >= 0, np.take_along_axis(mis, np.maximum(idx, 0), 0), -1)
             prev = np.vstack([np.full((1, mis.shape[1]), -1), filled[:-1]])
             out["mission_swaps"] = int((valid & (prev >= 0) & (mis != prev)).sum())
+        out.update(self._plan_results(env))
         return out
+
+    def _plan_results(self, env: int) -> dict[str, Any]:
+        """Return the plan and charging-slot metrics of one env (see the module docstring)."""
+        n, buf = self._step, self._buf
+        out: dict[str, Any] = {}
+        ok_plan, ok_phase = self._reported("plan"), self._reported("phase")
+        if ok_phase is not None:
+            phase = buf["phase"][:n, env][ok_phase]
+            out["plan_phase_agreement_reference"] = float(
+                np.mean(buf["ref"][:n, env][ok_phase] == phase)
+            )
+            out["phase_changes"] = int(np.count_nonzero(np.diff(phase)))
+        if ok_plan is not None:
+            plan = buf["plan"][:n, env]
+            out["plan_switches"] = int(np.count_nonzero(np.diff(plan[ok_plan])))
+            if ok_phase is not None:
+                both = ok_plan & ok_phase
+                out["plan_phase_agreement"] = float(
+                    np.mean(plan[both] == buf["phase"][:n, env][both])
+                )
+            ok_c = self._reported("charging")
+            if ok_c is not None:
+                rec = ok_plan & ok_c & (plan == 0)
+                if rec.any():
+                    out["charging_slot_filled"] = float(buf["charging"][:n, env][rec].mean())
+        return out
+
+
+def _reference_filter(world: Any, n_envs: int) -> Any:
+    """Build the true-parameter phase filter of a core's scenario (the metrics' reference)."""
+    from hhamr_arch.coordination.arrivals import ArrivalPhaseFilter
+    from policies.baseline.arrivals import arrival_model
+
+    return ArrivalPhaseFilter(arrival_model(world.params, world.scenario), n_envs)

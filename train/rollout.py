@@ -8,8 +8,8 @@ claim statistics, video frames, progress) is a :class:`RolloutHook`. One step is
 
 1. every hook's :meth:`~RolloutHook.before_act` (``t`` steps done so far);
 2. ``action = controller.act(obs)``;
-3. the metrics recorder's ``before_step(core.true_pose, core.alive, controller.diagnostics())``
-   (:class:`train.metrics.MetricsRecorder`), when there is one;
+3. the metrics recorder's ``before_step(core.true_pose, core.alive, controller.diagnostics(),
+   core)`` (:class:`train.metrics.MetricsRecorder`), when there is one;
 4. every hook's :meth:`~RolloutHook.after_act` (the controller's view of this step is ready:
    ``last_percepts``, ``system``);
 5. ``res = core.step(action)``, then the recorder's ``after_step(core.velocity, core.alive)``;
@@ -142,13 +142,13 @@ def rollout_steps(
             f(n)
         action = act(obs)
         if recorder is not None:
-            recorder.before_step(core.true_pose, core.alive, ctrl.diagnostics())
+            recorder.before_step(core.true_pose, core.alive, ctrl.diagnostics(), core)
         for g in after_act:
             g(n, action)
         res = step(action)
         obs = res.obs
         if recorder is not None:
-            recorder.after_step(core.velocity, core.alive)
+            recorder.after_step(core.velocity, core.alive, core)
         for h in after_step:
             h(n, res)
         n += 1

@@ -20,6 +20,12 @@ One file (or one section of a controller file) declares the whole coordination l
       silence_timeout_s: 2.0
       decision_period_s: null
     communication: {range_m: 30.0, loss_probability: 0.05, latency_ticks: 1}
+    phase_estimate: {parameters: scenario}   # optional: the plan reads p_heavy, p_normal, p_none
+
+``phase_estimate`` (paper 5.1, see :mod:`~.arrivals`) asks the controller to run the online
+filter of the arrival phase on the dock's queue increments and hand its belief to the plan as
+the inputs ``p_heavy``, ``p_normal`` and ``p_none``; a plan that reads them without this section
+is refused at load.
 
 Everything is validated at load: unknown fields, wrong types and ranges, unknown missions,
 tactics, resources, robot types, conditions, assigner kinds and assigner parameters, and plan
@@ -31,12 +37,13 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
 from pydantic import Field
 
+from hhamr_arch.coordination.arrivals import PHASE_NAMES
 from hhamr_arch.coordination.assignment import ASSIGNERS, ChargingRule
 from hhamr_arch.coordination.communication import CommunicationConfig
 from hhamr_arch.coordination.coordinator import CoordinationScheme, GroupCoordinator
@@ -56,6 +63,7 @@ from hhamr_arch.yamlio import YamlError, load_yaml
 __all__ = [
     "AssignmentConfig",
     "CoordinationConfig",
+    "PhaseEstimateConfig",
     "build_group_coordinator",
     "coordination_config_from_dict",
     "load_coordination_config",
@@ -81,6 +89,32 @@ class AssignmentConfig(StrictFiniteModel):
     decision_period_s: float | None = Field(default=None, gt=0.0)
 
 
+class PhaseEstimateConfig(StrictFiniteModel):
+    """The ``phase_estimate`` section: the arrival-phase filter the plan reads (paper 5.1).
+
+    Attributes:
+        parameters: Where the filter's parameters come from: ``scenario`` (the phase rates,
+            the phase chain and its initial law of the scenario the robots work in; our
+            choice, see :mod:`policies.baseline.arrivals`). Online estimation is not offered.
+
+    """
+
+    parameters: Literal["scenario"] = "scenario"
+
+
+#: The plan inputs the ``phase_estimate`` section provides.
+PHASE_INPUTS: tuple[str, ...] = tuple(f"p_{name}" for name in PHASE_NAMES)
+
+
+def _inputs_read(plan: PlanSpec) -> set[str]:
+    """Names of the inputs a plan's transitions (nested plans included) compare."""
+    names = {str(t.params["input"]) for t in plan.transitions if "input" in t.params}
+    for st in plan.states:
+        if not isinstance(st, str) and st.plan is not None:
+            names |= _inputs_read(st.plan)
+    return names
+
+
 class CoordinationConfig(StrictFiniteModel):
     """A whole coordination configuration (see the module docstring for the YAML layout).
 
@@ -92,6 +126,7 @@ class CoordinationConfig(StrictFiniteModel):
         plan: The plan (states name tactics).
         assignment: Assigner and decision settings.
         communication: Channel settings.
+        phase_estimate: The arrival-phase filter whose belief the plan reads, or None.
 
     """
 
@@ -102,6 +137,7 @@ class CoordinationConfig(StrictFiniteModel):
     plan: PlanSpec
     assignment: AssignmentConfig = AssignmentConfig()
     communication: CommunicationConfig = CommunicationConfig()
+    phase_estimate: PhaseEstimateConfig | None = None
 
     def tactic_set(self, source: str = "<config>", prefix: str = "") -> TacticSet:
         """Compile the tactic set.
@@ -192,6 +228,17 @@ def coordination_config_from_dict(
         prefix=f"{prefix}.plan" if prefix else "plan",
     )
     cfg.assigner_params(source, prefix)
+    wanted = sorted(_inputs_read(cfg.plan) & set(PHASE_INPUTS))
+    if wanted and cfg.phase_estimate is None:
+        pre = f"{prefix}." if prefix else ""
+        raise CoordinationConfigError(
+            Issue(
+                f"{pre}phase_estimate",
+                f"the plan reads {wanted}, the arrival-phase belief; add the section "
+                "'phase_estimate: {parameters: scenario}' so that the controller computes it",
+            ),
+            source=source,
+        )
     return cfg
 
 

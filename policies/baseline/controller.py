@@ -64,6 +64,7 @@ from hhamr_arch.util.shipped import shipped_path
 from hhamr_arch.util.timing import SectionTimer
 from hhamr_arch.yamlio import load_yaml
 from policies.base import Controller
+from policies.baseline.arrivals import PlanPhase
 from policies.baseline.perception import (
     PERCEPT_NAMES,
     SITE_ROLES,
@@ -697,6 +698,9 @@ class BaselineController(Controller):
         # the charging rule's uncertainty reserve counts the way to the nearest charger
         self.coordinator.assigner.set_charger_sites(sites.charger_xy)
         self.channel = CommunicationChannel.from_config(ccfg.communication, e, r)
+        self.plan_phase = PlanPhase(
+            self.scenario, self.coordinator, ccfg.phase_estimate is not None, sites.dock_capacity, e
+        )
 
     def _init_bookkeeping(self, cfg: BaselineConfig, cfg_file: str) -> None:
         """Per-robot state, the roles' tables, the percept builders and the timer."""
@@ -828,6 +832,7 @@ class BaselineController(Controller):
         self._init_envs(None, start_pose)
         self.channel.reset(comm_rng)
         self.coordinator.reset()
+        self.plan_phase.reset()
         self.system.reset(sys_rng, time=0.0)
         self._swaps[:] = 0
         self._last[:] = self.system.mission
@@ -847,6 +852,7 @@ class BaselineController(Controller):
         self._init_envs(mask, start_pose)
         self.channel.reset_envs(mask)
         self.coordinator.reset(mask)
+        self.plan_phase.reset(mask)
         robots = np.broadcast_to(mask[:, None], (self.n_envs, self.n_robots))
         missions = np.where(robots, self.system.initial_mission, self.system.mission)
         self.system.assign(missions, time=self._time, restart=robots)
@@ -1008,7 +1014,10 @@ class BaselineController(Controller):
         msgs, alive, waiting = self.messages(report)
         self._alive = alive
         inbox = self._inbox = self.channel.step(msgs)
-        result = self.coordinator.coordinate(inbox, arrival_level=waiting, time=t)
+        plan_inputs = self.plan_phase.inputs(raw.dock_level)
+        result = self.coordinator.coordinate(
+            inbox, arrival_level=waiting, time=t, plan_inputs=plan_inputs
+        )
         self.last_coordination = result
         coord_mission = np.asarray(result.mission)
         if missions is not None:
@@ -1146,4 +1155,5 @@ class BaselineController(Controller):
             "submission": self.system.sub,
             "navigating": self._navigating,
             "mission_swaps": self._swaps,
+            **self.plan_phase.diagnostics(self._alive),
         }
