@@ -641,6 +641,59 @@ def train_(
     )
 
 
+@app.command()
+def sweep(
+    config: Annotated[
+        Path, typer.Option(help="sweep file (e.g. configs/sweep/tiny.yaml) or shipped name")
+    ],
+    out: Annotated[
+        Path | None, typer.Option(help="output folder (default runs/sweep-<name>)")
+    ] = None,
+    address: Annotated[
+        str | None,
+        typer.Option(help="Ray cluster to join: auto or ray://HOST:PORT (default: a local Ray)"),
+    ] = None,
+    resume: Annotated[
+        bool, typer.Option("--resume", help="continue the sweep in --out; finished trials kept")
+    ] = False,
+    max_concurrent: Annotated[
+        int | None, typer.Option(min=1, help="trials at once (default: as the CPUs allow)")
+    ] = None,
+    num_cpus: Annotated[
+        int | None, typer.Option(min=1, help="CPUs of the local Ray instance (default: all)")
+    ] = None,
+    progress: Annotated[bool, typer.Option(help="show Tune's trial status table")] = True,
+) -> None:
+    """Run a sweep of trainings and evaluations as Ray Tune trials, then aggregate them."""
+    from rich.console import Console
+
+    from train.outputs import print_error, print_text
+    from train.sweep import SweepConfigError, run_sweep
+    from train.train import main_command
+
+    err = Console(stderr=True)
+    try:
+        result = run_sweep(
+            config,
+            out=out,
+            address=address,
+            resume=resume,
+            max_concurrent=max_concurrent,
+            num_cpus=num_cpus,
+            verbose=1 if progress else 0,
+            command=main_command(),
+        )
+    except SweepConfigError as exc:
+        print_error(err, str(exc))
+        raise typer.Exit(2) from None
+    done = sum(r["status"] == "finished" for r in result.trials)
+    lines = [f"{done} of {len(result.trials)} trials finished; trials: {result.out / 'trials.md'}"]
+    lines += [f"report: {p}" for p in result.reports]
+    print_text(Console(), "\n".join(lines))
+    if done < len(result.trials):
+        raise typer.Exit(1)
+
+
 def main() -> None:
     """Entry point of the ``hhamr`` console script."""
     app()

@@ -35,7 +35,7 @@ __all__ = [
 #: The import name under which the ``configs/`` folder installs.
 PACKAGE = "hhamr_configs"
 #: The kinds of shipped presets: sub-folders of ``configs/``.
-KINDS: tuple[str, ...] = ("scenarios", "controllers", "train", "eval")
+KINDS: tuple[str, ...] = ("scenarios", "controllers", "train", "eval", "sweep")
 _SUFFIXES = (".yaml", ".yml")
 
 
