@@ -837,6 +837,16 @@ class MujocoCore(ScenarioCore):
     def true_pose(self) -> NDArray[np.float64]:
         """``(n_envs, n_robots, 3)`` true x (m), y (m), heading (rad) from MuJoCo."""
         return read_only_view(self._pose)
+    @property
+    def queue(self) -> NDArray[np.int64]:
+        """``(n_envs, n_docks, max_queue)`` freight types waiting at each dock, head first."""
+        return read_only_view(self._queue)
+
+    @property
+    def phase(self) -> NDArray[np.int64]:
+        """``(n_envs,)`` arrival phase (see :class:`hhamr_env.warehouse.types.Phase`)."""
+        return read_only_view(self._phase)
+
 
     @property
     def velocity(self) -> NDArray[np.float64]:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import yaml
 from pydantic import Field, ValidationError
@@ -30,19 +30,28 @@ class PresetController(StrictFiniteMutableModel):
         controller: Registered controller name, run folder, or two run folders joined by ``+``
             (a combined controller).
         kwargs: Keyword overrides of the controller (YAML values).
+        physics: Physics core of its episodes (``2d`` or ``mujoco``; default: the one named
+            in ``controller`` with ``@``, else 2d).
 
     """
 
     label: str | None = None
     controller: str = Field(min_length=1)
     kwargs: dict[str, Any] = Field(default_factory=dict)
+    physics: Literal["2d", "mujoco"] | None = None
 
     def to_spec(self) -> ControllerSpec:
         """Return the equivalent :class:`ControllerSpec`."""
-        text = self.controller
+        base = parse_controller_spec(self.controller)
+        if self.physics and base.physics and self.physics != base.physics:
+            raise EvalConfigError(
+                f"controller {self.controller!r} names physics {base.physics!r} but its "
+                f"'physics' field says {self.physics!r}; give it in one place"
+            )
+        physics = self.physics or base.physics
+        text = self.controller if physics is None or base.physics else f"{base.spec}@{physics}"
         if self.kwargs:
             text += ":" + ",".join(f"{k}={_yaml_inline(v)}" for k, v in self.kwargs.items())
-        base = parse_controller_spec(self.controller)
         return ControllerSpec(
             self.label or text,
             text,
@@ -50,6 +59,7 @@ class PresetController(StrictFiniteMutableModel):
             run=base.run,
             kwargs={**base.kwargs, **self.kwargs},
             combined=base.combined,
+            physics=physics,
         )
 
 

@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 
 from train.evaluation.plan import EvalPlan
 from train.evaluation.spec import ControllerSpec
-from train.metrics import MetricsRecorder
+from train.metrics import MetricsRecorder, plan_columns
 from train.outputs import (
     watch_interrupts,
 )
@@ -68,6 +68,21 @@ class _Arrivals(RolloutHook):
         self.phase[t] = self.core.phase
 
 
+def physics_of(spec: ControllerSpec, scenario: Any) -> str:
+    """Return the physics of a controller's episodes: its ``@PHYSICS``, else the scenario's."""
+    return spec.physics or str(getattr(scenario, "physics", "2d"))
+
+
+def _core_class(physics: str) -> type[Any]:
+    if physics == "mujoco":
+        from hhamr_env.mujoco_core import MujocoCore
+
+        return MujocoCore
+    from hhamr_env.warehouse.core import WarehouseCore
+
+    return WarehouseCore
+
+
 def run_controller(
     plan: EvalPlan,
     index: int,
@@ -84,11 +99,9 @@ def run_controller(
         The :class:`ControllerRun`.
 
     """
-    from hhamr_env.warehouse.core import WarehouseCore
-
     spec, factory = plan.controllers[index], plan.factories[index]
     e, steps = plan.seeds, plan.steps
-    core = WarehouseCore(
+    core = _core_class(physics_of(spec, plan.scenario))(
         plan.scenario, n_envs=e, seed=plan.seed, auto_reset=False, max_cycles=steps
     )
     ctrl = factory(core.scenario, e, **dict(spec.kwargs))
@@ -142,6 +155,7 @@ def run_controller(
                 "picks": int(m["picks"][k]),
                 "distance_m": float(m["distance"][k]),
                 "sim_seconds": float(m["sim_time"][k]),
+                **plan_columns(r),
                 "world_digest": digests[k].hexdigest()[:16],
             }
         )

@@ -43,6 +43,8 @@ class ControllerSpec:
         kwargs: Keyword overrides passed to the controller factory.
         combined: The two run folders of a combined controller (``PATH_A+PATH_B``), in the
             order given; empty otherwise.
+        physics: The physics core the controller's episodes run on (:data:`PHYSICS`), or None
+            for the 2D core; ``NAME@mujoco`` or ``PATH@mujoco`` in a spec.
 
     """
 
@@ -52,6 +54,7 @@ class ControllerSpec:
     run: Path | None = None
     kwargs: Mapping[str, Any] = field(default_factory=dict)
     combined: tuple[Path, ...] = ()
+    physics: str | None = None
 
     @property
     def run_folders(self) -> tuple[Path, ...]:
@@ -78,6 +81,24 @@ def _split_top_level(text: str, sep: str = ",") -> list[str]:
             start = i + 1
     parts.append(text[start:])
     return parts
+
+
+#: Physics cores a controller spec may name with ``@`` (``baseline@mujoco``): the 2D numba core
+#: (the default) and the MuJoCo core (:mod:`hhamr_env.mujoco_core`, docs/mujoco.md).
+PHYSICS = ("2d", "mujoco")
+
+
+def _split_physics(part: str, where: str) -> tuple[str, str | None]:
+    """Split ``NAME@PHYSICS`` (or ``PATH@PHYSICS``) into the name and the physics (or None)."""
+    head, at, tail = part.rpartition("@")
+    if not at or "/" in tail or os.sep in tail:
+        return part, None
+    if tail.strip() not in PHYSICS:
+        raise EvalConfigError(
+            f"controller spec {where!r}: unknown physics {tail.strip()!r} after '@'; allowed: "
+            f"{', '.join(PHYSICS)} (e.g. mujoco=baseline@mujoco)"
+        )
+    return head, tail.strip()
 
 
 def _looks_like_path(spec: str) -> bool:
@@ -112,6 +133,8 @@ def parse_controller_spec(text: str) -> ControllerSpec:
 
     A label is recognised when the text before the first ``=`` has no ``:`` and no ``/``:
     ``nofat=baseline:fatigue=false`` has the label ``nofat``, ``baseline:fatigue=false`` none.
+    A name or run folder may end with ``@PHYSICS`` (:data:`PHYSICS`): ``baseline@mujoco`` runs
+    the baseline's episodes on the MuJoCo core (same seeds, same worlds as on the 2D core).
 
     Args:
         text: The spec as given on the command line.
@@ -142,6 +165,7 @@ def parse_controller_spec(text: str) -> ControllerSpec:
         base, colon, tail = spec.rpartition(":")
         if colon and "=" in tail and "/" not in tail:
             path, kwargs = base, _parse_kwargs(tail, text)
+        path, physics = _split_physics(path, text)
         if "+" in path and not Path(path).expanduser().is_dir():
             parts = [p.strip() for p in path.split("+")]
             if len(parts) != 2 or not all(parts):
@@ -153,9 +177,13 @@ def parse_controller_spec(text: str) -> ControllerSpec:
                     "tactic run, in any order)"
                 )
             folders = tuple(Path(p).expanduser() for p in parts)
-            return ControllerSpec(label or spec, spec, kwargs=kwargs, combined=folders)
-        return ControllerSpec(label or spec, spec, run=Path(path).expanduser(), kwargs=kwargs)
+            return ControllerSpec(
+                label or spec, spec, kwargs=kwargs, combined=folders, physics=physics
+            )
+        run = Path(path).expanduser()
+        return ControllerSpec(label or spec, spec, run=run, kwargs=kwargs, physics=physics)
     name, colon, tail = spec.partition(":")
+    name, physics = _split_physics(name.strip(), text)
     name = name.strip()
     if not name:
         raise EvalConfigError(f"controller spec {text!r}: the controller name is empty")
@@ -164,7 +192,7 @@ def parse_controller_spec(text: str) -> ControllerSpec:
             f"controller spec {text!r}: nothing after ':'; give key=value pairs or drop the ':'"
         )
     kwargs = _parse_kwargs(tail, text) if colon else {}
-    return ControllerSpec(label or spec, spec, name=name, kwargs=kwargs)
+    return ControllerSpec(label or spec, spec, name=name, kwargs=kwargs, physics=physics)
 
 
 def _short(msg: str, lines: int = 3) -> str:
