@@ -196,6 +196,37 @@ def bench_baseline(
     )
 
 
+@bench.command("scale")
+def bench_scale(
+    seconds: SecondsOption = 1.0,
+    repeat: RepeatOption = 3,
+    json_path: JsonOption = None,
+    sizes: Annotated[
+        str | None, typer.Option(metavar="N,N,...", help="team sizes (default 4,16,64,256)")
+    ] = None,
+    team: Annotated[
+        bool, typer.Option("--team", help="also run one baseline episode per team size")
+    ] = False,
+    minutes: Annotated[
+        float | None,
+        typer.Option(help="simulated minutes of the --team episodes (default: the hall's)"),
+    ] = None,
+    png: Annotated[Path | None, typer.Option(help="draw the scaling curves into this PNG")] = None,
+) -> None:
+    """Time the env and the baseline from 4 to 256 robots in generated halls (hall-gen-N)."""
+    from train.benchmarks import bench_scale as b
+
+    b.main(
+        _sizes(sizes, "--sizes") or b.SIZES,
+        seconds=seconds,
+        repeat=repeat,
+        minutes=minutes,
+        team=team,
+        json=None if json_path is None else str(json_path),
+        png=None if png is None else str(png),
+    )
+
+
 @app.command()
 def run(
     scenario: Annotated[

@@ -1137,12 +1137,26 @@ def _dotted(loc: Sequence[int | str]) -> str:
     return ".".join(str(p) for p in loc)
 
 
+def _generated(name: str) -> dict[str, Any] | None:
+    """Return the document of a generated scenario (``hall-gen-<N>``), None for other names."""
+    from hhamr_env.warehouse.halls import GENERATED_HALL, hall_document
+
+    m = GENERATED_HALL.fullmatch(name)
+    if m is None:
+        return None
+    try:
+        return hall_document(int(m.group(1)))
+    except ValueError as exc:
+        raise ScenarioError(f"scenario {name!r}: {exc}") from None
+
+
 def load_scenario(name_or_path: str | Path | Scenario = "factory-4", **overrides: Any) -> Scenario:
     """Load and validate a scenario.
 
     Args:
-        name_or_path: A preset name (see :func:`scenarios`), a path to a YAML file, or an
-            already loaded :class:`Scenario` (overrides are then applied to it).
+        name_or_path: A preset name (see :func:`scenarios`), a generated hall
+            ``hall-gen-<robots>`` (:mod:`hhamr_env.warehouse.halls`), a path to a YAML file,
+            or an already loaded :class:`Scenario` (overrides are then applied to it).
         **overrides: Field overrides applied before validation. Keys are field paths with dots
             or double underscores (``"battery.capacity"``, ``battery__capacity``,
             ``"docks.0.capacity"``) or the aliases ``n_robots``, ``max_cycles``, ``dt``,
@@ -1163,6 +1177,8 @@ def load_scenario(name_or_path: str | Path | Scenario = "factory-4", **overrides
             k: v.model_dump(mode="json") for k, v in name_or_path.robot_types.items()
         }
         source = name_or_path.source
+    elif isinstance(name_or_path, str) and (gen := _generated(name_or_path)) is not None:
+        data, source = gen, f"generated:{name_or_path}"
     else:
         path = scenario_path(name_or_path)
         source = str(path)

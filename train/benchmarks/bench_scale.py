@@ -1,0 +1,240 @@
+"""``hhamr bench scale``: the env and the baseline controller from 4 to 256 robots.
+
+Measured in one run, on the generated halls ``hall-gen-<N>`` (:mod:`hhamr_env.warehouse.halls`:
+hall-32's floor area, docks, boxes and chargers per robot):
+
+* **Step cost per robot**: one env of the batched 2D core with random actions (drawn before
+  timing), and the same env with the baseline controller in the loop (perception,
+  localisation, communication, coordination, planning, behaviours, actuation), as
+  microseconds per robot-step; the ratio to the 4-robot figure is the scaling (target: within
+  2x at 256 robots, for the env and for the controller).
+* **Batching**: env-steps/s of the core with random actions at 1, 16, 64 and 256 envs of
+  ``hall-gen-4``.
+* **Team throughput** (with ``--minutes``): the baseline's deliveries per hour and idle
+  fraction in one episode per size, the episode long enough for the hall (``--minutes``
+  simulated minutes, default the hall's episode length).
+
+Writes a table to the console, the figures to ``--json`` and the curves (robots vs µs per
+robot-step; envs vs env-steps/s; deliveries/h vs robots) to ``--png``.
+
+    hhamr bench scale [--sizes 4,16,64,256] [--seconds 1.0] [--repeat 3] [--minutes M]
+                      [--json out.json] [--png out.png]
+"""
+
+from __future__ import annotations
+
+import platform
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from train.benchmarks import timed
+
+SIZES: tuple[int, ...] = (4, 16, 64, 256)
+BATCHES: tuple[int, ...] = (1, 16, 64, 256)
+BUFFER = 32  # random actions drawn ahead of timing, reused cyclically
+WARMUP = 50  # baseline steps before timing (5 s: every robot has planned its first route)
+
+
+class _Loop:
+    """One batch of ``hall-gen-<robots>`` envs, random actions or the baseline in the loop."""
+
+    def __init__(self, robots: int, n_envs: int = 1, controller: bool = False) -> None:
+        from hhamr_env import WarehouseCore
+        from policies.baseline import BaselineController
+
+        self.core = WarehouseCore(f"hall-gen-{robots}", n_envs, seed=0)
+        self.obs = self.core.reset(seed=0)
+        self.ctrl = BaselineController(self.core.scenario, n_envs) if controller else None
+        if self.ctrl is not None:
+            start = np.array(self.core.start_pose_estimate, dtype=np.float64)
+            self.ctrl.reset(self.obs, seed=1, start_pose=start)
+        rng = np.random.default_rng(2)
+        self.random = rng.uniform(-1, 1, (BUFFER, n_envs, robots, 3))
+        self.env_seconds = 0.0
+        self.steps = 0
+
+    def step(self, k: int) -> None:
+        """One step of the batch (the controller's reset of auto-reset envs included)."""
+        ctrl = self.ctrl
+        act = ctrl.act(self.obs) if ctrl is not None else self.random[k % BUFFER]
+        t0 = time.perf_counter()
+        res = self.core.step(act)
+        self.env_seconds += time.perf_counter() - t0
+        self.steps += 1
+        self.obs = res.obs
+        if ctrl is not None and res.done.any():
+            start = np.array(self.core.start_pose_estimate, dtype=np.float64)
+            ctrl.reset_envs(res.done, res.obs, start_pose=start)
+
+
+def bench_cost(sizes: Sequence[int], seconds: float, repeat: int) -> list[dict[str, Any]]:
+    """Microseconds per robot-step of the env alone and of the env with the baseline."""
+    rows = []
+    for n in sizes:
+        env = _Loop(n)
+        env_s = 1.0 / timed(env.step, seconds, repeat, warmup=5, min_calls=3)
+        loop = _Loop(n, controller=True)
+        # warm-up outside the timing: kernel compilation and the first plans of every robot
+        full_s = 1.0 / timed(loop.step, seconds, repeat, warmup=WARMUP, min_calls=3)
+        env_share = loop.env_seconds / max(loop.steps, 1)
+        rows.append(
+            {
+                "robots": n,
+                "env_us_per_robot_step": 1e6 / (env_s * n),
+                "baseline_us_per_robot_step": 1e6 * (1.0 / full_s - env_share) / n,
+                "env_plus_baseline_us_per_robot_step": 1e6 / (full_s * n),
+            }
+        )
+    ref = rows[0]
+    for r in rows:
+        for key in ("env", "baseline"):
+            r[f"{key}_ratio_to_{ref['robots']}"] = (
+                r[f"{key}_us_per_robot_step"] / ref[f"{key}_us_per_robot_step"]
+            )
+    return rows
+
+
+def bench_batches(batches: Sequence[int], seconds: float, repeat: int) -> list[dict[str, Any]]:
+    """Env-steps/s of the core at each batch size (``hall-gen-4``, random actions)."""
+    rows = []
+    for n in batches:
+        loop = _Loop(4, n)
+        rows.append(
+            {"n_envs": n, "env_steps_per_s": n / timed(loop.step, seconds, repeat, warmup=5)}
+        )
+    return rows
+
+
+def bench_team(sizes: Sequence[int], minutes: float | None) -> list[dict[str, Any]]:
+    """Measure the baseline's throughput and idle fraction in one episode per team size."""
+    from hhamr_env import load_scenario
+    from train.run import run_episodes
+
+    rows = []
+    for n in sizes:
+        sc = load_scenario(f"hall-gen-{n}")
+        steps = None if minutes is None else round(minutes * 60.0 / sc.control.dt)
+        t0 = time.perf_counter()
+        (m,) = run_episodes(sc, "baseline", episodes=1, seed=0, max_cycles=steps, progress=False)
+        rows.append(
+            {
+                "robots": n,
+                "minutes": m.sim_seconds / 60.0,
+                "deliveries_per_hour": m.deliveries_per_hour,
+                "arrivals": m.arrivals,
+                "idle_fraction": m.idle_fraction,
+                "wall_seconds": time.perf_counter() - t0,
+            }
+        )
+    return rows
+
+
+def plot(result: dict[str, Any], path: str) -> None:
+    """Draw the scaling curves into one PNG."""
+    import matplotlib
+    import matplotlib.ticker
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from train.outputs import savefig_atomic
+
+    panels = 3 if result.get("team") else 2
+    fig, axes = plt.subplots(1, panels, figsize=(5 * panels, 4))
+    cost = result["cost"]
+    robots = [r["robots"] for r in cost]
+    ax = axes[0]
+    ax.plot(robots, [r["env_us_per_robot_step"] for r in cost], "o-", label="env (2D core)")
+    ax.plot(robots, [r["baseline_us_per_robot_step"] for r in cost], "s-", label="baseline")
+    ax.set(xscale="log", yscale="log", xlabel="robots", ylabel="µs per robot-step")
+    ax.set_xticks(robots, [str(n) for n in robots], minor=False)
+    ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+    ax.legend()
+    ax.set_title("cost per robot (1 env)")
+    ax = axes[1]
+    b = result["batches"]
+    ax.plot([r["n_envs"] for r in b], [r["env_steps_per_s"] for r in b], "o-")
+    ax.set(xscale="log", yscale="log", xlabel="envs", ylabel="env-steps / s")
+    ax.set_title("batched core, hall-gen-4")
+    if panels == 3:
+        t = result["team"]
+        ax = axes[2]
+        ax.plot(
+            [r["robots"] for r in t],
+            [r["deliveries_per_hour"] for r in t],
+            "o-",
+            label="deliveries/h",
+        )
+        ax.set(xscale="log", xlabel="robots", ylabel="deliveries / h")
+        ax2 = ax.twinx()
+        ax2.plot([r["robots"] for r in t], [r["idle_fraction"] for r in t], "s--", color="grey")
+        ax2.set(ylabel="idle fraction", ylim=(0, 1))
+        ax.set_title("baseline team throughput")
+    fig.tight_layout()
+    savefig_atomic(fig, path, dpi=100)
+    plt.close(fig)
+
+
+def main(
+    sizes: Sequence[int] = SIZES,
+    seconds: float = 1.0,
+    repeat: int = 3,
+    minutes: float | None = None,
+    team: bool = False,
+    json: str | None = None,
+    png: str | None = None,
+) -> dict[str, Any]:
+    """Run the benchmark, print the tables, write the JSON and PNG when asked."""
+    from rich.console import Console
+    from rich.table import Table
+
+    result: dict[str, Any] = {
+        "machine": {"python": platform.python_version(), "processor": platform.machine()},
+        "cost": bench_cost(sizes, seconds, repeat),
+        "batches": bench_batches(BATCHES, seconds, repeat),
+    }
+    if team or minutes is not None:
+        result["team"] = bench_team(sizes, minutes)
+    console = Console()
+    ref = result["cost"][0]["robots"]
+    t = Table(title="cost per robot-step, one env of hall-gen-<robots>")
+    for col in ("robots", "env µs", f"env / {ref}", "baseline µs", f"baseline / {ref}"):
+        t.add_column(col, justify="right")
+    for r in result["cost"]:
+        t.add_row(
+            str(r["robots"]),
+            f"{r['env_us_per_robot_step']:.2f}",
+            f"{r[f'env_ratio_to_{ref}']:.2f}",
+            f"{r['baseline_us_per_robot_step']:.1f}",
+            f"{r[f'baseline_ratio_to_{ref}']:.2f}",
+        )
+    console.print(t)
+    t = Table(title="batched core, hall-gen-4, random actions")
+    t.add_column("envs", justify="right")
+    t.add_column("env-steps/s", justify="right")
+    for r in result["batches"]:
+        t.add_row(str(r["n_envs"]), f"{r['env_steps_per_s']:,.0f}")
+    console.print(t)
+    if "team" in result:
+        t = Table(title="baseline team, one episode per size")
+        for col in ("robots", "minutes", "deliveries/h", "arrivals", "idle fraction"):
+            t.add_column(col, justify="right")
+        for r in result["team"]:
+            t.add_row(
+                str(r["robots"]),
+                f"{r['minutes']:.1f}",
+                f"{r['deliveries_per_hour']:.1f}",
+                str(r["arrivals"]),
+                f"{r['idle_fraction']:.2f}",
+            )
+        console.print(t)
+    if json is not None:
+        from train.outputs import write_json_atomic
+
+        write_json_atomic(json, result)
+    if png is not None:
+        plot(result, png)
+    return result
