@@ -135,7 +135,9 @@ class ChargingRule(StrictModel):
     more than ``preempt_margin``, in which case the waiting robot **preempts** it. A robot
     carrying a load is not sent to charge (it finishes its delivery first) unless its battery
     is below ``critical_level``. With no robot below the
-    threshold the charging slot stays empty and the robots are free for the other missions.
+    threshold the charging slot stays empty and the robots are free for the other missions,
+    unless the tactic's charging slot says ``fill: always`` (paper 5.2, "1 robot reload its
+    batteries"): then every robot free to charge is a candidate and the weakest takes it.
 
     **Uncertainty reserve** (our choice; the paper's criterion reads the battery level only).
     ``critical_level`` is the charge a robot must still have when it sets off to the charger.
@@ -358,7 +360,11 @@ class Assigner(ABC):
             & (view.battery < rule.release_level)
         )
         critical = self.critical(view)
-        cand = can_charge & ((view.battery < rule.charge_threshold) | critical) & ~keep
+        need = (view.battery < rule.charge_threshold) | critical
+        always = view.slots.always_fill
+        if always is not None:  # a `fill: always` slot takes the weakest robot free to charge
+            need = need | (always & is_charge).any(axis=1)[:, None]
+        cand = can_charge & need & ~keep
         if rule.defer_when_loaded:
             cand &= (view.load <= 0.0) | critical
         return is_charge, keep, cand

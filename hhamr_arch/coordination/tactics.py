@@ -9,6 +9,13 @@ and **minimum resource restrictions** a robot must meet to take the slot:
 
 The factory's reception tactic of section 5.2 is ``3 x freight_reception + 1 x battery_charging``.
 
+**Charging slots** (a slot whose mission is the assigner's charging mission) are filled by the
+battery criterion (:class:`~hhamr_arch.coordination.assignment.ChargingRule`). A slot's
+``fill`` says when: ``when_needed`` (default) takes only a robot below the rule's
+``charge_threshold`` (or critical) and leaves the slot empty otherwise; ``always`` gives it to
+the robot the battery criterion picks — the weakest one free to charge — whatever its level,
+as the paper's reception tactic has "1 robot reload its batteries" (5.2).
+
 **Duplicates** (the paper: "it is possible to exist duplicates (an agent perform more than one)
 according to the available resources"). A robot executes one mission at a time here, so
 duplication is realised across robots, never inside one robot:
@@ -30,7 +37,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from pydantic import Field, field_validator
@@ -81,6 +88,9 @@ class MissionSlotSpec(StrictModel):
         count: How many robots the tactic wants on this mission (>= 1).
         priority: Higher priorities are filled first when robots are scarce.
         requires: The restrictions a robot must meet.
+        fill: For a charging slot, ``when_needed`` (only a robot the charging rule sends to
+            charge) or ``always`` (the robot the battery criterion picks, whatever its
+            level); see the module docstring. Other slots ignore it.
 
     """
 
@@ -88,6 +98,7 @@ class MissionSlotSpec(StrictModel):
     count: int = Field(default=1, ge=1, le=1024)
     priority: int = 0
     requires: Requirements = Requirements()
+    fill: Literal["when_needed", "always"] = "when_needed"
 
 
 class DefaultMissionSpec(StrictModel):
@@ -253,6 +264,8 @@ class SlotTable:
         default_min_battery: Battery level needed for the default mission, ``(B,)``.
         default_static_ok: Whether each robot meets the default's type and resource
             restrictions, ``(B, R)``.
+        always_fill: Whether each slot is to be filled whatever the robots' batteries
+            (``fill: always``), ``(B, S)``; None: no slot is.
 
     """
 
@@ -263,6 +276,7 @@ class SlotTable:
     default_mission: IntArray
     default_min_battery: FloatArray
     default_static_ok: BoolArray
+    always_fill: BoolArray | None = None
 
     @property
     def valid(self) -> BoolArray:
@@ -279,6 +293,7 @@ class SlotTable:
             default_mission=self.default_mission[index],
             default_min_battery=self.default_min_battery[index],
             default_static_ok=self.default_static_ok[index],
+            always_fill=None if self.always_fill is None else self.always_fill[index],
         )
 
 
@@ -313,6 +328,7 @@ class TacticSet:
         self.slot_mission = np.full((t, s_max), NO_MISSION, dtype=np.int64)
         self.slot_priority = np.zeros((t, s_max), dtype=np.int64)
         self.slot_min_battery = np.zeros((t, s_max), dtype=np.float64)
+        self.slot_always = np.zeros((t, s_max), dtype=np.bool_)
         self.slot_type_ok = np.zeros((t, s_max, n_types), dtype=np.bool_)
         self.slot_needs = np.zeros((t, s_max, k), dtype=np.bool_)
         self.default_mission = np.full(t, NO_MISSION, dtype=np.int64)
@@ -328,6 +344,7 @@ class TacticSet:
                 self.slot_mission[ti, si] = self._mission_index[sl.mission]
                 self.slot_priority[ti, si] = sl.priority
                 self.slot_min_battery[ti, si] = sl.requires.min_battery
+                self.slot_always[ti, si] = sl.fill == "always"
                 self.slot_type_ok[ti, si] = self._type_mask(sl.requires, n_types)
                 self.slot_needs[ti, si] = self._resource_mask(sl.requires, k)
             if tac.default is not None:
@@ -503,6 +520,7 @@ class TacticSet:
             default_mission=self.default_mission[tactic],
             default_min_battery=self.default_min_battery[tactic],
             default_static_ok=default_ok[b, tactic],
+            always_fill=self.slot_always[tactic] if self.slot_always.any() else None,
         )
 
     def battery_levels(self) -> FloatArray:

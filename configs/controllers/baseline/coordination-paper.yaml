@@ -9,33 +9,35 @@ robot_types: [kertrolbot, yair]
 resources: [gripper, ir_ring, laser, camera, wifi]
 
 tactics:
-  # 5.2: a big amount of freight is received: 3 x Freight Reception + 1 x Battery charging,
-  # not preassigned; the charging slot goes by the battery criterion and stays empty while
-  # nobody needs to charge (that robot relocates stored freight, the default, so the boxes
-  # do not fill up).
+  # 5.2: a big amount of freight is received: 3 x Freight Reception + 1 x Battery charging, not
+  # preassigned; the charging slot is always filled (`fill: always`) by the robot the battery
+  # criterion picks, the weakest one free to charge (a loaded robot delivers first).
   merchandise_reception:
-    description: Big amount of freight received; everybody unloads the dock.
+    description: Big amount of freight received; three robots unload the dock, one recharges.
     slots:
+      - {mission: battery_charging, count: 1, priority: 3, fill: always}
       - {mission: freight_reception, count: 3, priority: 2, requires: {resources: [gripper], min_battery: 0.15}}
-      - {mission: battery_charging, count: 1, priority: 3}
-    default: {mission: relocating_objects, requires: {resources: [gripper], min_battery: 0.15}}
-  # Some freight is received: three robots on the dock, the fourth relocates stored freight to
-  # the dispatch area (or charges).
+    default: {mission: freight_reception, requires: {resources: [gripper], min_battery: 0.15}}
+  # Some freight is received (the paper gives no tactic; our choice): two robots on the dock,
+  # one relocating stored freight, charging only when a robot needs it (threshold rule); a
+  # robot left over joins the reception.
   standard_movement:
-    description: Some freight received; reception and relocation share the team.
+    description: Some freight received; two robots unload the dock, one relocates stored freight.
     slots:
-      - {mission: freight_reception, count: 3, priority: 2, requires: {resources: [gripper], min_battery: 0.15}}
       - {mission: battery_charging, count: 1, priority: 3}
-    default: {mission: relocating_objects, requires: {resources: [gripper], min_battery: 0.15}}
-  # No freight is received (merchandise dispatch): one robot keeps the dock, the others relocate
-  # stored freight to the dispatch area, one charges in turn.
+      - {mission: freight_reception, count: 2, priority: 2, requires: {resources: [gripper], min_battery: 0.15}}
+      - {mission: relocating_objects, count: 1, priority: 1, requires: {resources: [gripper], min_battery: 0.15}}
+    default: {mission: freight_reception, requires: {resources: [gripper], min_battery: 0.15}}
+  # No freight is received (the paper gives no tactic; our choice): the team takes stored
+  # freight out to the dispatch area, one robot keeps the dock for a late arrival, charging
+  # when needed; robots left over dispatch too.
   merchandise_dispatch:
-    description: No freight received; the team dispatches stored freight.
+    description: No freight received; the team dispatches stored freight, one robot keeps the dock.
     slots:
+      - {mission: battery_charging, count: 1, priority: 3}
       - {mission: relocating_objects, count: 2, priority: 2, requires: {resources: [gripper], min_battery: 0.15}}
       - {mission: freight_reception, count: 1, priority: 1, requires: {resources: [gripper], min_battery: 0.15}}
-      - {mission: battery_charging, count: 1, priority: 3}
-    default: {mission: standby}
+    default: {mission: relocating_objects, requires: {resources: [gripper], min_battery: 0.15}}
 
 # Paper 5.1: reception = "a big amount of freight is receipt" (phase heavy), standard movement =
 # "some freight" (normal), dispatch = "no freight" (none). The plan reads the filter's belief

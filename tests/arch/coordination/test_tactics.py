@@ -101,7 +101,7 @@ def test_static_feasibility_from_resources_and_types():
         (
             {"tactics": {"t": {"slots": [{"mission": "freight_reception", "priorty": 1}]}}},
             "unknown field 'priorty'; allowed fields are "
-            "['count', 'mission', 'priority', 'requires']",
+            "['count', 'fill', 'mission', 'priority', 'requires']",
         ),
         ({"tactics": {"t": {"slots": []}}}, "tactics.t.slots"),
         ({"missions": ["a", "a"]}, "duplicate name 'a'"),
