@@ -59,6 +59,7 @@ def _percepts(
 def run_demo(
     *,
     fatigue: bool = True,
+    fatigue_weights: str = "motivation",
     seed: int = 0,
     n_envs: int = 1,
     duration: float = 120.0,
@@ -76,6 +77,8 @@ def run_demo(
 
     Args:
         fatigue: Use the fatigue times of the controller file; ``False`` disables fatigue.
+        fatigue_weights: What the fatigue factor weights: ``contribution`` (paper 3.2) or
+            ``motivation`` (:func:`hhamr_arch.fatigue.weigh_fatigue`).
         seed: Seed of the behaviour system (wander is random).
         n_envs: Number of independent robots (one per env).
         duration: Simulated seconds.
@@ -102,6 +105,7 @@ def run_demo(
             sub.pop("fatigue", None)
     cfg = parse_controller_config(data, source=str(path))
     system = build_behaviour_system(cfg, n_envs=n_envs, n_robots=1, source=str(path))
+    system.fatigue_weights = fatigue_weights
     if trace is not None:
         system.attach_trace(trace)
     system.reset(seed)
@@ -155,18 +159,25 @@ def main(argv: list[str] | None = None) -> None:
         f"{args.duration:.0f} s simulated"
     )
     print(
-        f"{'fatigue':>8} | {'sites reached / robot':>21} | {'reached a':>9} | "
+        f"{'fatigue':>24} | {'sites reached / robot':>21} | {'reached a':>9} | "
         f"{'median time to a (s)':>20}"
     )
-    for use in (True, False):
-        trace = Trace(robots=[(0, 0)]) if (use and args.trace) else None
+    for use, weights in ((True, "contribution"), (True, "motivation"), (False, "contribution")):
+        first = use and weights == "contribution"
+        trace = Trace(robots=[(0, 0)]) if (first and args.trace) else None
         out = run_demo(
-            fatigue=use, n_envs=args.robots, seed=args.seed, duration=args.duration, trace=trace
+            fatigue=use,
+            fatigue_weights=weights,
+            n_envs=args.robots,
+            seed=args.seed,
+            duration=args.duration,
+            trace=trace,
         )
         ttf = out["time_to_first_goal"]
         med = float(np.nanmedian(ttf)) if np.isfinite(ttf).any() else float("nan")
         print(
-            f"{'on' if use else 'off':>8} | {out['goals_reached'].mean():21.2f} | "
+            f"{f'on, weights {weights}' if use else 'off':>24} | "
+            f"{out['goals_reached'].mean():21.2f} | "
             f"{int(np.isfinite(ttf).sum()):>4}/{args.robots:<4} | {med:20.1f}"
         )
         if trace is not None:

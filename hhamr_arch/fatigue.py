@@ -43,19 +43,26 @@ Lifecycle (implemented by :class:`FatigueClock`, used by the behaviour system):
 :func:`fatigue_factor` is the single-clock curve of Figure 4 (no accomplishment); it is
 periodic with period ``P`` because of the restart after blocking.
 
-The behaviour system applies the factor per behaviour to the *motivation* used by the
-composition function (effective motivation ``BM_i * f_i``), rather than to the
-contribution. With a normalised composition such as eq. (1), scaling the contribution would
-only pull the output towards 0 (a stuck robot would just slow down), whereas scaling the
-motivation hands the fused output over to the other behaviours, which is what gets the robot
-unstuck (Figure 4); it also makes a fatigued dominant behaviour lose the "most motivated"
-role in eq. (3).
+**What the factor weights** (:data:`FATIGUE_WEIGHTS`, :func:`weigh_fatigue`; the controller
+YAML's ``fatigue.weights``). The paper says the fatigue factor "weights the contribution of a
+behaviour" (3.2):
+
+* ``contribution`` (the paper's reading): the composition function sees the behaviour's
+  motivation unchanged (``BM_i``, 0 where inactive) and its contribution times the factor
+  (``f_i * C_i``). With the normalised eq. (1) a fatigued behaviour keeps its share of the
+  weights but pushes towards 0, so the others' contributions steer.
+* ``motivation`` (the reading of earlier versions, our choice then): the factor weights the
+  motivation (effective motivation ``BM_i * f_i``) and the contribution is unchanged; a
+  fatigued behaviour hands its weight over to the others and loses the "most motivated" role
+  in eq. (3).
+
+The baseline's choice between them, with the numbers, is in docs/architecture.md.
 """
 
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -65,14 +72,41 @@ from hhamr_arch.util.arrays import FloatArray
 from hhamr_arch.util.models import StrictModel
 
 __all__ = [
+    "FATIGUE_WEIGHTS",
     "NO_FATIGUE",
     "FatigueClock",
     "FatigueParams",
+    "FatigueSetting",
     "check_fatigue_times",
     "fall_factor",
     "fatigue_factor",
     "rise_factor",
+    "weigh_fatigue",
 ]
+
+#: What the fatigue factor may weight (see the module docstring).
+FATIGUE_WEIGHTS: tuple[str, str] = ("contribution", "motivation")
+
+
+class FatigueSetting(StrictModel):
+    """A controller's fatigue switch and what the factor weights (the ``fatigue`` field).
+
+    ``true`` / ``false`` in YAML mean ``{enabled: true|false}`` with ``weights: motivation``
+    (the behaviour of earlier versions, so old controller files run as they did).
+
+    Attributes:
+        enabled: False disables every fatigue factor (the ablation; the rise is kept).
+        weights: ``contribution`` (paper 3.2) or ``motivation`` (see the module docstring).
+
+    """
+
+    enabled: bool = True
+    weights: Literal["contribution", "motivation"] = "motivation"
+
+    @model_validator(mode="before")
+    @classmethod
+    def _from_bool(cls, data: Any) -> Any:
+        return {"enabled": data} if isinstance(data, bool) else data
 
 
 class FatigueParams(StrictModel):
@@ -444,3 +478,41 @@ class FatigueClock:
         np.multiply(rise, fall, out=self.factor)
         self.factor *= self.active
         return self.factor
+
+
+def weigh_fatigue(
+    weights: str,
+    motivation: FloatArray,
+    contributions: FloatArray,
+    clock: FatigueClock,
+    motivation_out: FloatArray,
+    contributions_out: FloatArray,
+) -> tuple[FloatArray, FloatArray]:
+    """Apply the clock's fatigue factor to the motivations or the contributions.
+
+    Args:
+        weights: ``contribution`` or ``motivation`` (:data:`FATIGUE_WEIGHTS`).
+        motivation: ``(B, *S)`` motivations used.
+        contributions: ``(B, V, *S)`` contributions.
+        clock: The fatigue clock after its :meth:`FatigueClock.update` (``factor``, ``active``
+            of shape ``(B, *S)``).
+        motivation_out: Buffer for the effective motivations ``(B, *S)``.
+        contributions_out: Buffer for the weighted contributions ``(B, V, *S)`` (used with
+            ``contribution`` only).
+
+    Returns:
+        ``(effective motivations, contributions)`` for the composition function: with
+        ``motivation``, ``BM * f`` and the contributions as given; with ``contribution``,
+        ``BM`` where active (0 elsewhere) and ``f * C``.
+
+    Raises:
+        ValueError: For an unknown ``weights``.
+
+    """
+    if weights == "motivation":
+        return np.multiply(motivation, clock.factor, out=motivation_out), contributions
+    if weights != "contribution":
+        raise ValueError(f"fatigue weights must be one of {list(FATIGUE_WEIGHTS)}, got {weights!r}")
+    np.multiply(motivation, clock.active, out=motivation_out)
+    np.multiply(contributions, clock.factor[:, None], out=contributions_out)
+    return motivation_out, contributions_out

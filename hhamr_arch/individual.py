@@ -20,7 +20,8 @@ changing a robot's mission restarts it at that mission's initial state. One call
    attached (it records every behaviour);
 5. the motivation used: the hand-crafted one, or ``motivation_override`` (learned
    motivations), or hand-crafted times ``motivation_gain`` (residual);
-6. fatigue: effective motivation = motivation x fatigue factor x active mask;
+6. fatigue: effective motivation = motivation x fatigue factor x active mask (or, with
+   ``fatigue_weights = "contribution"``, contribution x fatigue factor; motivation x active);
 7. fusion of each actuator variable by the active submission's composition function,
    over the behaviours that contribute to it.
 
@@ -74,7 +75,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from hhamr_arch.behaviour import Behaviour, BehaviourError, TickContext
 from hhamr_arch.conditions import Condition
-from hhamr_arch.fatigue import FatigueClock
+from hhamr_arch.fatigue import FatigueClock, weigh_fatigue
 from hhamr_arch.fusion import COMPOSITION_FUNCTIONS
 from hhamr_arch.hfsm import HierarchicalStateMachine
 from hhamr_arch.migration import MigrationRollback, MigrationRollbackWarning
@@ -305,6 +306,9 @@ class BehaviourSystem:
         self.shape: tuple[int, int] = (self.n_envs, self.n_robots)
         self.check_values = check_values
         self.skip_idle_behaviours = False
+        #: What the fatigue factor weights: ``motivation`` or ``contribution`` (paper 3.2;
+        #: :func:`hhamr_arch.fatigue.weigh_fatigue`).
+        self.fatigue_weights = "motivation"
         self.structure = SystemStructure(
             behaviours,
             submissions,
@@ -382,6 +386,7 @@ class BehaviourSystem:
         self._scratch = np.zeros((nb, e, r))
         self._m_eff = np.zeros((nb, e, r))
         self._contrib = np.zeros((nb, nv, e, r))
+        self._c_eff = np.zeros((nb, nv, e, r))  # contributions x fatigue (weights: contribution)
         self._acc_flags = np.zeros((nb, e, r), dtype=bool)
         self._active = np.zeros((nb, e, r), dtype=bool)
         self._out = np.zeros((nv, e, r))
@@ -813,8 +818,10 @@ class BehaviourSystem:
             info.motivation = self._motivation_view_buf
 
         # 6. fatigue and effective motivation
-        factor = self.clock.update(time, flags)
-        m_eff = np.multiply(m_used, factor, out=self._m_eff)
+        self.clock.update(time, flags)
+        m_eff, contrib = weigh_fatigue(
+            self.fatigue_weights, m_used, contrib, self.clock, self._m_eff, self._c_eff
+        )
 
         # 7. fusion
         self._fuse(m_eff, contrib)

@@ -56,6 +56,7 @@ from hhamr_arch.coordination import (
 )
 from hhamr_arch.coordination.tactics import RobotSpec
 from hhamr_arch.errors import Issue, SpecError, issues_from_validation_error, nonfinite_issues
+from hhamr_arch.fatigue import FatigueSetting
 from hhamr_arch.modules import MapGeometry, OccupancyGrid, SitePlanner, make_localiser
 from hhamr_arch.modules.localisation import SensorNoise
 from hhamr_arch.util.arrays import BoolArray, FloatArray, IntArray
@@ -224,7 +225,9 @@ class BaselineConfig(StrictFiniteMutableModel):
         staging_distance: Distance (m) from a dock's or box's goal centre to the staging point
             where navigation ends and docking starts.
         landmark_following: Ablation switch: false zeroes the landmark-following motivation.
-        fatigue: Ablation switch: false disables every fatigue factor (rise kept).
+        fatigue: ``true`` / ``false`` (the ablation switch: false disables every fatigue factor,
+            rise kept) or ``{enabled: bool, weights: contribution | motivation}``, what the
+            factor weights (paper 3.2; :class:`hhamr_arch.fatigue.FatigueSetting`).
         composition: Ablation: replace every submission's composition function (e.g.
             ``weighted_mean``, ``winner_take_all``, ``softmax``); None keeps the YAML's.
         dock_states: Submissions in which a robot occupies a dock; another robot reported
@@ -246,7 +249,7 @@ class BaselineConfig(StrictFiniteMutableModel):
     planner: PlannerConfig = PlannerConfig()
     staging_distance: float = Field(default=0.3, gt=0.0)
     landmark_following: bool = True
-    fatigue: bool = True
+    fatigue: FatigueSetting = FatigueSetting()
     composition: str | None = None
     dock_states: tuple[str, ...] = ("adjust_freight", "load_freight", "exit_dock")
     queue_radius: float = Field(default=1.5, gt=0.0)
@@ -280,6 +283,7 @@ def load_baseline_config(
         allowed = {
             "": list(BaselineConfig.model_fields),
             "planner": list(PlannerConfig.model_fields),
+            "fatigue": list(FatigueSetting.model_fields),
             "roles": list(RolesConfig.model_fields),
         }
         raise SpecError(issues_from_validation_error(exc, "", allowed), source=str(p)) from None
@@ -657,6 +661,7 @@ class BaselineController(Controller):
         )
         # the controller reads only the fused outputs: skip the hooks of idle behaviours
         self.system.skip_idle_behaviours = True
+        self.system.fatigue_weights = cfg.fatigue.weights
         roles = cfg.roles
         unknown_roles = roles.issues(
             self.system.mission_names, self.system.submission_names, self.system.behaviour_names
@@ -781,10 +786,10 @@ class BaselineController(Controller):
 
     def _apply_ablations(self, doc: dict[str, Any]) -> dict[str, Any]:
         cfg = self.config
-        if cfg.fatigue and cfg.composition is None:
+        if cfg.fatigue.enabled and cfg.composition is None:
             return doc
         doc = copy.deepcopy(doc)
-        if not cfg.fatigue:
+        if not cfg.fatigue.enabled:
             for entry in doc.get("behaviours", {}).values():
                 if entry.get("fatigue"):
                     entry["fatigue"] = {**entry["fatigue"], "fatigue_time": None}
