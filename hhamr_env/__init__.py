@@ -8,6 +8,8 @@ torch. Importing it registers ``hhamr/Warehouse-v0`` with PettingZoo's registry:
     env = hhamr_env.parallel_env("factory-4")          # or pettingzoo.make("parallel",
     env = hhamr_env.make("hhamr/Warehouse-v0")         #    "hhamr/Warehouse-v0")
     core = hhamr_env.WarehouseCore("factory-4", n_envs=1024, seed=0)
+    env = hhamr_env.parallel_env("factory-4", physics="mujoco")   # MuJoCo rigid-body physics
+    core = hhamr_env.make_core("factory-4", n_envs=8, physics="mujoco")  # the core of a physics
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ if TYPE_CHECKING:
     from hhamr_env.render import Renderer, record_video
     from hhamr_env.vec import WarehouseVecEnv
     from hhamr_env.warehouse.core import StepResult, WarehouseCore
+    from hhamr_env.warehouse.corebase import make_core
     from hhamr_env.warehouse.env import WarehouseParallelEnv, env, parallel_env
 
 __version__ = "0.1.0"
@@ -45,6 +48,7 @@ __all__ = [
     "env",
     "load_scenario",
     "make",
+    "make_core",
     "parallel_env",
     "record_video",
     "scenarios",
@@ -59,6 +63,7 @@ __getattr__, __dir__ = lazy_exports(
     globals(),
     {
         "hhamr_env.warehouse.core": ("WarehouseCore", "StepResult"),
+        "hhamr_env.warehouse.corebase": ("make_core",),
         "hhamr_env.warehouse.env": ("WarehouseParallelEnv", "parallel_env", "env"),
         "hhamr_env.gym_env": ("WarehouseSingleEnv",),
         "hhamr_env.vec": ("WarehouseVecEnv",),

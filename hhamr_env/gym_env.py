@@ -16,7 +16,7 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import ArrayLike, NDArray
 
-from hhamr_env.warehouse.core import WarehouseCore
+from hhamr_env.warehouse.corebase import make_core
 from hhamr_env.warehouse.env import (
     ACTION_EXPECTED,
     action_problem,
@@ -146,8 +146,9 @@ class WarehouseSingleEnv(gymnasium.Env[Any, Any]):
         render_options: Keyword arguments for the renderer.
         generator: Initial-world generator (default: the scenario's; see
             :class:`hhamr_env.warehouse.generator.WorldGenerator`).
-        core_factory: Builds the batched core (default: the 2D core
-            :class:`~hhamr_env.warehouse.core.WarehouseCore`); see
+        core_factory: Builds the batched core (default:
+            :func:`~hhamr_env.warehouse.corebase.make_core`, the core of the scenario's
+            ``physics``, overridable as ``physics="mujoco"``); see
             :class:`~hhamr_env.warehouse.protocol.CoreFactory` and docs/environment.md,
             "Writing another physics core".
         **overrides: Scenario overrides (``n_robots=6``, ``true_pose=True``, ...).
@@ -175,7 +176,7 @@ class WarehouseSingleEnv(gymnasium.Env[Any, Any]):
         obs_mode: str = "flat",
         render_options: dict[str, Any] | None = None,
         generator: WorldGenerator | None = None,
-        core_factory: CoreFactory = WarehouseCore,
+        core_factory: CoreFactory = make_core,
         **overrides: Any,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:

@@ -26,6 +26,7 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs, VecEnvStepR
 
 from hhamr_env.vecbase import RobotSlotsVecEnv
 from hhamr_env.warehouse.core import WarehouseCore
+from hhamr_env.warehouse.corebase import make_core
 from hhamr_env.warehouse.env import ACTION_EXPECTED, check_scenario_overrides
 from hhamr_env.warehouse.generator import WorldGenerator
 from hhamr_env.warehouse.protocol import BatchedCore, CoreFactory
@@ -94,8 +95,9 @@ class WarehouseVecEnv(RobotSlotsVecEnv):
         render_options: Keyword arguments for :class:`hhamr_env.render.Renderer`.
         generator: Initial-world generator (default: the scenario's; see
             :class:`hhamr_env.warehouse.generator.WorldGenerator`), e.g. for curricula.
-        core_factory: Builds the batched core (default: the 2D core
-            :class:`~hhamr_env.warehouse.core.WarehouseCore`); see
+        core_factory: Builds the batched core (default:
+            :func:`~hhamr_env.warehouse.corebase.make_core`, the core of the scenario's
+            ``physics``, overridable as ``physics="mujoco"``); see
             :class:`~hhamr_env.warehouse.protocol.CoreFactory` and docs/environment.md,
             "Writing another physics core".
         **overrides: Scenario overrides (``n_robots=8``, ...).
@@ -116,7 +118,7 @@ class WarehouseVecEnv(RobotSlotsVecEnv):
         render_env: int = 0,
         render_options: dict[str, Any] | None = None,
         generator: WorldGenerator | None = None,
-        core_factory: CoreFactory = WarehouseCore,
+        core_factory: CoreFactory = make_core,
         **overrides: Any,
     ) -> None:
         if render_mode is not None and render_mode not in ("rgb_array", "human"):

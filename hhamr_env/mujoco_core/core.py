@@ -83,6 +83,8 @@ class MujocoCore(ScenarioCore):
 
     """
 
+    PHYSICS = "mujoco"
+
     def _build(self, seed: int | None) -> None:
         """Build the physics side (called by :class:`ScenarioCore`'s constructor)."""
         sc = self.scenario

@@ -91,6 +91,8 @@ class WarehouseCore(ScenarioCore):
 
     """
 
+    PHYSICS = "2d"
+
     def _build(self, seed: int | None) -> None:
         """Build the physics side (called by :class:`ScenarioCore`'s constructor)."""
         p = self.params

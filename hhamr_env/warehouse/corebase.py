@@ -7,21 +7,41 @@ map, the core parameters (observation and state layouts, kernel tables), the wor
 (spawns, arrivals: one seed, one world on either physics), the batch size and the episode length.
 This base builds those once, with the same checks and words, so that the two cores cannot drift
 apart on them.
+
+Choosing the physics: :func:`make_core` builds the core the scenario's ``physics`` field names
+(``"2d"``, the default, or ``"mujoco"``), or the one its ``physics=`` keyword names; every wrapper
+(PettingZoo, AEC, Gymnasium, VecEnv, the learned controllers' envs, ``hhamr run|eval|claims``)
+builds its core through it. A core class is one physics: ``WarehouseCore(...)`` is always the
+2D core and ``MujocoCore(...)`` always MuJoCo (our choice: a constructor that returned another
+class would surprise ``isinstance`` checks and type checkers). Built directly, a core records
+its own physics in ``core.scenario.physics``, whatever the scenario file said, and refuses a
+``physics=`` keyword naming the other one, pointing to :func:`make_core`. MuJoCo is imported only
+when a MuJoCo core is built.
 """
 
 from __future__ import annotations
 
-from typing import Any
+import importlib
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
 from hhamr_env.warehouse.generator import ScenarioGenerator, WorldGenerator
 from hhamr_env.warehouse.layout import ObservationLayout, StateLayout
-from hhamr_env.warehouse.scenario import MAX_CYCLES, Scenario, load_scenario
+from hhamr_env.warehouse.scenario import MAX_CYCLES, PHYSICS, Scenario, load_scenario
 from hhamr_env.warehouse.types import WarehouseMap
 from hhamr_env.warehouse.world import CoreParams, build_map, build_params
 
-__all__ = ["MAX_ROBOT_SLOTS", "ScenarioCore"]
+if TYPE_CHECKING:
+    from hhamr_env.warehouse.protocol import BatchedCore
+
+__all__ = ["CORE_CLASSES", "MAX_ROBOT_SLOTS", "ScenarioCore", "core_class", "make_core"]
+
+#: The core class of each physics (module:class, imported on first use: MuJoCo only then).
+CORE_CLASSES: dict[str, str] = {
+    "2d": "hhamr_env.warehouse.core:WarehouseCore",
+    "mujoco": "hhamr_env.mujoco_core.core:MujocoCore",
+}
 
 #: Most robots (n_envs x robots per env) in one core. Our choice: 2^22 robot slots are about
 #: 4 GB of state and observations; SB3 runs use thousands, benchmarks 256 x 4.
@@ -67,6 +87,8 @@ class ScenarioCore:
     dt: float
     auto_reset: bool
     _max_cycles: int
+    #: The physics this core class runs (``"2d"`` or ``"mujoco"``; None: not one of the two).
+    PHYSICS: ClassVar[str | None] = None
 
     def __init__(
         self,
@@ -109,6 +131,15 @@ class ScenarioCore:
         # Always through the validating loader, also for a Scenario object: one built with
         # model_construct() or model_copy(update=...) skips pydantic's checks (2-3 ms).
         sc = load_scenario(scenario, **overrides)
+        own = type(self).PHYSICS
+        if own is not None and sc.physics != own:
+            if "physics" in overrides:
+                raise ValueError(
+                    f"{type(self).__name__} runs physics {own!r}; physics={sc.physics!r} asks "
+                    f"for another: use hhamr_env.make_core(scenario, n_envs, "
+                    f"physics={sc.physics!r}), which builds the core of the physics it is given"
+                )
+            sc = sc.model_copy(update={"physics": own})  # a valid value of the field
         if n_envs * sc.robots.count > MAX_ROBOT_SLOTS:
             raise ValueError(
                 f"n_envs x robots = {n_envs} x {sc.robots.count} = {n_envs * sc.robots.count:,} "
@@ -149,3 +180,64 @@ class ScenarioCore:
                 f"episode; {MAX_CYCLES:,} steps are 11.6 simulated days at 10 Hz), got {value!r}"
             )
         self._max_cycles = int(value)
+
+
+def core_class(physics: str) -> type[ScenarioCore]:
+    """Return the core class of ``physics`` (importing it; MuJoCo only for ``"mujoco"``).
+
+    Raises:
+        ValueError: For a physics that is not one of :data:`~hhamr_env.warehouse.scenario.PHYSICS`.
+
+    """
+    entry = CORE_CLASSES.get(physics) if isinstance(physics, str) else None
+    if entry is None:
+        raise ValueError(f"physics must be one of {list(PHYSICS)}, got {physics!r}")
+    module, name = entry.split(":")
+    cls: type[ScenarioCore] = getattr(importlib.import_module(module), name)
+    return cls
+
+
+def make_core(
+    scenario: Scenario | str = "factory-4",
+    n_envs: int = 1,
+    *,
+    seed: int | None = None,
+    max_cycles: int | None = None,
+    auto_reset: bool = True,
+    generator: WorldGenerator | None = None,
+    physics: str | None = None,
+    **overrides: Any,
+) -> BatchedCore:
+    """Build the batched core of the physics the scenario names (a :class:`CoreFactory`).
+
+    The default ``core_factory`` of every wrapper. ``physics`` (``"2d"`` or ``"mujoco"``; None:
+    the scenario's ``physics`` field, ``"2d"`` by default) is a scenario override like any
+    other, validated by the loader (``physics: Input should be '2d' or 'mujoco'``), so
+    ``parallel_env("factory-4", physics="mujoco")`` reaches it through the wrappers'
+    ``**overrides``.
+
+    Args:
+        scenario: Preset name, YAML path or :class:`Scenario`.
+        n_envs: Warehouses stepped together.
+        seed: Seed of the batch's generator.
+        max_cycles: Steps per episode (default: the scenario's).
+        auto_reset: Whether an ended env restarts on its own at its next step.
+        generator: Initial-world generator (default: the scenario's).
+        physics: The physics (overrides the scenario's field).
+        **overrides: Scenario overrides.
+
+    Returns:
+        A :class:`~hhamr_env.warehouse.core.WarehouseCore` or a
+        :class:`~hhamr_env.mujoco_core.core.MujocoCore`.
+
+    Raises:
+        ScenarioError: If the scenario, an override or ``physics`` is invalid.
+
+    """
+    if physics is not None:
+        overrides["physics"] = physics
+    sc = load_scenario(scenario, **overrides)
+    core: BatchedCore = core_class(sc.physics)(  # type: ignore[assignment]
+        sc, n_envs, seed=seed, max_cycles=max_cycles, auto_reset=auto_reset, generator=generator
+    )
+    return core

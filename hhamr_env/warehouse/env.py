@@ -13,6 +13,7 @@ from pettingzoo import AECEnv, ParallelEnv
 from pettingzoo.utils.conversions import parallel_to_aec
 
 from hhamr_env.warehouse.core import WarehouseCore
+from hhamr_env.warehouse.corebase import make_core
 from hhamr_env.warehouse.protocol import EVENT_COLUMNS, BatchedCore, CoreFactory
 from hhamr_env.warehouse.scenario import Scenario
 from hhamr_env.warehouse.types import ObsMode
@@ -325,6 +326,21 @@ class WarehouseParallelEnv(AgentSpaces, ParallelEnv[str, Any, NDArray[np.float32
     loads of all robots, dock queues, box stock (total and per freight type), arrival phase and
     time, for centralised critics (see :class:`hhamr_env.warehouse.layout.StateLayout`).
 
+    **Physics.** ``physics="2d"`` (default) steps the fast 2D numba core (discs, kinematic
+    push-out contacts); ``physics="mujoco"`` steps the MuJoCo rigid-body core (wheels with
+    torque limits, mass and inertia from the robot type's ``body``, compliant contacts). Pick
+    it in the scenario (``physics: mujoco``) or as an override: ``parallel_env("factory-4",
+    physics="mujoco")``, ``env(...)``, ``gymnasium.make("hhamr/WarehouseSingle-v0",
+    physics="mujoco")``, ``WarehouseVecEnv(..., physics="mujoco")``, ``hhamr run|eval|claims
+    --physics mujoco``. Both give the same observation layout, actions, rewards, events,
+    infos, ``state()``, seeding (one seed, one initial world and one first observation) and
+    truncation; what differs is physics: ramps lag the command by the wheel servos, tyres
+    creep, a robot out of battery can be pushed, contacts stop 2 mm short and collisions are
+    counted per control step (docs/mujoco.md, "What differs from the 2D core"). MuJoCo is
+    imported only for ``physics="mujoco"``; its ``render_mode="rgb_array"`` frames come from
+    ``mujoco.Renderer`` (a top-down camera, or a robot's chase camera with
+    ``render_options={"camera": "robot_0"}``; headless through EGL or OSMesa).
+
     **Arguments.**
 
     Args:
@@ -333,8 +349,11 @@ class WarehouseParallelEnv(AgentSpaces, ParallelEnv[str, Any, NDArray[np.float32
             ``hhamr_env.render.Renderer``.
         max_cycles: Steps per episode (default: the scenario's ``control.max_cycles``).
         obs_mode: ``"flat"`` (default) or ``"dict"``.
-        core_factory: Builds the batched core (default: the 2D core
-            :class:`~hhamr_env.warehouse.core.WarehouseCore`); any
+        render_options: Keyword arguments of the renderer (2D: ``hhamr_env.render.Renderer``;
+            MuJoCo: ``hhamr_env.mujoco_core.render.MujocoRenderer``, e.g. ``camera``).
+        core_factory: Builds the batched core (default:
+            :func:`~hhamr_env.warehouse.corebase.make_core`, the core of the scenario's
+            ``physics``, overridable as ``physics="mujoco"``); any
             :class:`~hhamr_env.warehouse.protocol.CoreFactory` whose cores satisfy
             :class:`~hhamr_env.warehouse.protocol.BatchedCore` (see docs/environment.md,
             "Writing another physics core").
@@ -358,7 +377,8 @@ class WarehouseParallelEnv(AgentSpaces, ParallelEnv[str, Any, NDArray[np.float32
         render_mode: str | None = None,
         max_cycles: int | None = None,
         obs_mode: str = "flat",
-        core_factory: CoreFactory = WarehouseCore,
+        core_factory: CoreFactory = make_core,
+        render_options: Mapping[str, Any] | None = None,
         **overrides: Any,
     ) -> None:
         if render_mode is not None and render_mode not in RENDER_MODES:
@@ -401,6 +421,7 @@ class WarehouseParallelEnv(AgentSpaces, ParallelEnv[str, Any, NDArray[np.float32
         self.state_space = spaces.Box(-bound, bound, shape=(self.core.state_dim,), dtype=np.float32)
         self._actions = np.zeros((1, n, 3))
         self._renderer: Any = None
+        self._render_options = dict(render_options or {})
 
     # -- API ---------------------------------------------------------------------------------------
 
@@ -570,7 +591,7 @@ class WarehouseParallelEnv(AgentSpaces, ParallelEnv[str, Any, NDArray[np.float32
             NotImplementedError: If the env runs a core the renderer cannot draw.
 
         """
-        return render_frame(self)
+        return render_frame(self, **self._render_options)
 
     def close(self) -> None:
         """Close the renderer, if any."""

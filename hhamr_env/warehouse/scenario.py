@@ -35,6 +35,7 @@ from hhamr_arch.yamlio import YamlError, load_yaml
 from hhamr_env.warehouse.types import Resource, RobotKind
 
 __all__ = [
+    "PHYSICS",
     "ArrivalSpec",
     "BatterySpec",
     "BoxSpec",
@@ -66,6 +67,11 @@ __all__ = [
 ]
 
 Vec2 = tuple[float, float]
+#: The physics a scenario runs on: the 2D numba core (the default, for training) or the MuJoCo
+#: rigid-body core (where results are checked; docs/mujoco.md). :func:`hhamr_env.make_core`
+#: and every wrapper build the core this names.
+Physics = Literal["2d", "mujoco"]
+PHYSICS: tuple[str, ...] = ("2d", "mujoco")
 PhaseName = Literal["heavy", "normal", "none"]
 PHASE_NAMES: tuple[str, ...] = ("heavy", "normal", "none")
 
@@ -775,6 +781,11 @@ class Scenario(_Model):
         gripper: Pick and drop tolerances.
         sensors: Landmark detector, odometry, true-pose switch.
         rewards: Reward weights.
+        physics: ``"2d"`` (default: the fast numba core) or ``"mujoco"`` (the MuJoCo
+            rigid-body core, docs/mujoco.md); read by :func:`hhamr_env.make_core` and the
+            wrappers, overridable as ``physics="mujoco"`` or ``--physics mujoco``. A core class
+            built directly (``WarehouseCore``, ``MujocoCore``) runs its own physics and records
+            it here.
         source: Where the scenario was loaded from (set by the loader).
 
     """
@@ -797,6 +808,7 @@ class Scenario(_Model):
     gripper: GripperSpec = GripperSpec()
     sensors: SensorsSpec = SensorsSpec()
     rewards: RewardSpec = RewardSpec()
+    physics: Physics = "2d"
     source: str = "<memory>"
 
     @field_validator("version", mode="before")
