@@ -34,6 +34,7 @@ true``, and the command exits with 130.
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -171,7 +172,18 @@ class _Claims(RolloutHook):
             self.rec_after[ends] = ((mission == self.reception) & core.alive).sum(axis=1)[ends]
         self.prev_mission = mission.copy()
         if self.progress and t % max(1, steps // 20) == 0:
-            print(f"  {self.name}: {100 * t // steps:3d} %", end="\r", flush=True)
+            _progress(f"  {self.name}: {100 * t // steps:3d} %")
+
+
+def _progress(line: str) -> None:
+    """Show a progress line on stderr (redrawn in place on a terminal, one line each elsewhere).
+
+    stdout carries only the table and the notes, so ``hhamr claims ... > f`` writes them alone.
+    """
+    if sys.stderr.isatty():
+        print(line, end="\r", file=sys.stderr, flush=True)
+    else:
+        print(line, file=sys.stderr, flush=True)
 
 
 def run_condition(
@@ -293,6 +305,7 @@ def run_claims(
     json_path: Path | None,
     overrides: dict[str, Any],
     settings: dict[str, Any],
+    progress: bool = True,
 ) -> None:
     """``hhamr claims`` once its options are checked: run, print the table, write the JSON.
 
@@ -307,6 +320,7 @@ def run_claims(
         json_path: ``--json`` (already checked).
         overrides: The ``--set`` overrides, parsed.
         settings: The options as given, recorded as ``"args"`` in the JSON.
+        progress: Show each condition's progress on stderr (``--no-progress``: none).
 
     """
     from rich.console import Console
@@ -321,7 +335,7 @@ def run_claims(
         try:
             for c in conditions:
                 results.append(
-                    run_condition(c, scenario, seeds, minutes, seed, overrides=overrides)
+                    run_condition(c, scenario, seeds, minutes, seed, progress, overrides)
                 )
                 if sigint.hit:  # a Ctrl-C that some library turned into a caught error
                     raise KeyboardInterrupt
@@ -330,8 +344,8 @@ def run_claims(
                 raise
             interrupted = True
     out = Console()
-    if interrupted:
-        print()  # past the progress line
+    if progress and sys.stderr.isatty():
+        print(file=sys.stderr)  # past the progress line
     title = f"claims on {scenario}: {seeds} episodes x {minutes:g} min"
     table = Table(title=Text(title))
     table.add_column("metric")

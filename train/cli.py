@@ -36,6 +36,27 @@ ALLOW_IMPORT_HELP = (
 )
 
 
+def _version(value: bool) -> None:
+    """Print the installed version and exit (``hhamr --version``)."""
+    if value:
+        from importlib.metadata import version
+
+        typer.echo(f"hhamr {version('hhamr')}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _main(
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version", callback=_version, is_eager=True, help="print the version and exit"
+        ),
+    ] = False,
+) -> None:
+    """Hierarchical hybrid architecture for mission-oriented multi-robot control."""
+
+
 def _allow_imports(modules: list[str] | None) -> None:
     """Let controller files import ``modules`` (:func:`hhamr_arch.config.allow_imports`)."""
     if not modules:
@@ -50,11 +71,18 @@ def _allow_imports(modules: list[str] | None) -> None:
 
 @app.command()
 def scenarios() -> None:
-    """List the shipped warehouse scenarios."""
+    """List the shipped warehouse scenarios with their descriptions (from their YAML)."""
+    from rich.console import Console
+    from rich.table import Table
+    from rich.text import Text
+
     import hhamr_env
 
+    table = Table("scenario", "robots", "description", box=None, show_edge=False)
     for name in hhamr_env.scenarios():
-        typer.echo(name)
+        sc = hhamr_env.load_scenario(name)
+        table.add_row(Text(name), str(sc.robots.count), Text(" ".join(sc.description.split())))
+    Console().print(table)
 
 
 def _check_json(path: Path | None) -> Path | None:
@@ -141,7 +169,7 @@ def bench_env_core(
     repeat: Annotated[int, typer.Option(help="timed runs per figure (best kept)")] = 5,
     json_path: JsonOption = None,
 ) -> None:
-    """Time the warehouse core quickly (not the full ``hhamr bench env`` comparison)."""
+    """Time the warehouse core quickly (not the full `hhamr bench env` comparison)."""
     from train.benchmarks import bench_env_core as b
 
     b.main(n_envs=n_envs, steps=steps, repeat=repeat, json=_text(json_path))
@@ -486,6 +514,7 @@ def claims(
             help="scenario override, e.g. --set sensors.landmarks.range=2.0 (repeatable)",
         ),
     ] = None,
+    progress: Annotated[bool, typer.Option(help="show progress on stderr")] = True,
 ) -> None:
     """Measure the paper's claims about the baseline (docs/baseline.md).
 
@@ -516,7 +545,7 @@ def claims(
         "json": str(json_path),
         "set": list(set_ or []),
     }
-    run_claims(scenario, seeds, minutes, seed, chosen, json_path, overrides, settings)
+    run_claims(scenario, seeds, minutes, seed, chosen, json_path, overrides, settings, progress)
 
 
 @app.command(
@@ -615,7 +644,33 @@ def convert_run(
         raise typer.Exit(status)
 
 
-@app.command("train")
+class _TrainCommand(TyperCommand):
+    """``hhamr train``: ``hhamr train KIND --help`` adds that kind's options and presets."""
+
+    # typer passes its own Context, a subclass of the (vendored) click one the base names
+    def parse_args(self, ctx: typer.Context, args: list[str]) -> list[str]:  # type: ignore[override]
+        """Remember the kind named before ``--help`` (help is printed while parsing)."""
+        from train.train import TrainKind
+
+        kinds = [a for a in args if a in {k.value for k in TrainKind}]
+        ctx.meta["train_kind"] = kinds[0] if kinds else None
+        return super().parse_args(ctx, args)
+
+    def format_epilog(self, ctx: Any, formatter: Any) -> None:
+        """Append the kind's help (:func:`train.train.kind_help`), or where to find it."""
+        super().format_epilog(ctx, formatter)
+        kind = ctx.meta.get("train_kind")
+        if kind is None:
+            text = "hhamr train KIND --help lists a kind's env options and shipped presets."
+        else:
+            from train.train import kind_help
+
+            text = kind_help(kind)
+        formatter.write("\n" + "\n".join("  " + line if line else "" for line in text.splitlines()))
+        formatter.write("\n")
+
+
+@app.command("train", cls=_TrainCommand)
 def train_(
     kind: Annotated[str, typer.Argument(help="what to learn: motivation, tactic or end-to-end")],
     config: Annotated[

@@ -120,6 +120,8 @@ class EpisodeMetrics:
         arrivals: Freight that entered the dock queues (initial queue included).
         picks: Freight picked up from the docks.
         distance_m: Distance driven by all robots (m).
+        dispatches: Freight handed over at a dispatch area.
+        dispatches_per_hour: Dispatches per simulated hour.
         migrations: Behaviour migrations requested for the episode, each a dict with
             ``behaviour``, ``target``, ``time`` (requested, s), ``applied_at`` (s, or None if the
             episode ended first) and ``error`` (None, or why the controller refused it; the old
@@ -162,6 +164,8 @@ class EpisodeMetrics:
     arrivals: int = 0
     picks: int = 0
     distance_m: float = 0.0
+    dispatches: int = 0
+    dispatches_per_hour: float = 0.0
     migrations: list[dict[str, Any]] = field(default_factory=list)
     migration_rollbacks: int = 0
     rollback_events: list[dict[str, Any]] = field(default_factory=list)
@@ -232,6 +236,7 @@ class MetricColumn:
 METRIC_COLUMNS: tuple[MetricColumn, ...] = (
     MetricColumn("correct_deliveries", "deliv.", ".0f", ".1f"),
     MetricColumn("deliveries_per_hour", "deliv./h", ".1f"),
+    MetricColumn("dispatches_per_hour", "disp./h", ".1f"),
     MetricColumn("mean_delivery_time_s", "arr.→deliv. s", ".1f"),
     MetricColumn("misdeliveries", "misdeliv.", ".0f", ".1f"),
     MetricColumn("collisions", "collis.", ".0f", ".1f"),

@@ -443,7 +443,8 @@ def write_trace_pictures(
 class StepProgress:
     """A rich progress bar counting simulation steps (or nothing, when disabled).
 
-    Shared by ``hhamr run`` and ``hhamr eval``.
+    Shared by ``hhamr run`` and ``hhamr eval``. It draws on stderr, so that stdout carries only
+    the results (``hhamr run ... > table.txt`` holds the table alone).
 
     Args:
         enabled: Show the bar.
@@ -455,6 +456,7 @@ class StepProgress:
     def __init__(self, enabled: bool, total: int, description: str) -> None:
         self._bar: Any = None
         if enabled:
+            from rich.console import Console
             from rich.progress import (
                 BarColumn,
                 MofNCompleteColumn,
@@ -472,6 +474,7 @@ class StepProgress:
                 TimeElapsedColumn(),
                 TimeRemainingColumn(),
                 transient=False,
+                console=Console(stderr=True),
             )
             self._bar.start()
             self._task = self._bar.add_task(description, total=total)
@@ -709,6 +712,10 @@ def run_episodes(
                         arrivals=int(em["arrivals"][0]),
                         picks=int(em["picks"][0]),
                         distance_m=float(em["distance"][0]),
+                        dispatches=int(em["dispatches"][0]),
+                        dispatches_per_hour=float(em["dispatches"][0])
+                        * 3600.0
+                        / max(float(em["sim_time"][0]), 1e-9),
                         migrations=log,
                         migration_rollbacks=len(rollbacks),
                         rollback_events=[ev.as_dict() for ev in rollbacks],

@@ -27,7 +27,8 @@ the field)::
     hyperparameters: {n_steps: 256, batch_size: 256, learning_rate: 3.0e-4,
                       policy_kwargs: {net_arch: [64, 64], activation_fn: tanh}}
     eval: {freq: 20000, n_episodes: 4, n_envs: 2, seed_offset: 1000000, max_cycles: null}
-    checkpoint: {freq: 100000}
+    checkpoint: {freq: 100000, keep: 3}   # the last 3 checkpoints stay on disk
+                                # (--timesteps scales both frequencies to the new budget)
     imitation: {steps: 20000, epochs: 10, batch_size: 256, learning_rate: 1.0e-3}
                                 # optional warm start: clone the env's expert first (tactic
                                 # runs: the hand-crafted coordinator; train.imitation)
@@ -57,10 +58,12 @@ from __future__ import annotations
 
 import inspect
 import platform
+import re
 import shlex
 import shutil
 import sys
 import time
+from collections.abc import Callable
 from datetime import UTC, datetime
 from enum import StrEnum
 from pathlib import Path
@@ -151,9 +154,10 @@ class ImitationSection(StrictFiniteMutableModel):
 
 
 class CheckpointSection(StrictFiniteMutableModel):
-    """Periodic checkpoints (``freq: 0`` turns them off)."""
+    """Periodic checkpoints (``freq: 0`` turns them off); only the last ``keep`` are kept."""
 
     freq: int = Field(default=0, ge=0)
+    keep: int = Field(default=3, ge=1)
 
 
 class TrainConfig(StrictFiniteMutableModel):
@@ -261,6 +265,88 @@ _VEC_ENVS = {
 }
 
 
+#: Parameters of the VecEnvs that the config sets through its own fields, not ``env.kwargs``.
+_ENV_OWN = (
+    "self",
+    "scenario",
+    "n_envs",
+    "seed",
+    "max_cycles",
+    "controller_config",
+    "controller_overrides",
+    "scenario_overrides",
+)
+
+
+def env_options(kind: TrainKind) -> tuple[type, dict[str, Any]]:
+    """Return the VecEnv class of ``kind`` and its ``env.kwargs`` options with their defaults."""
+    import policies.learned.vec as vec
+
+    cls = getattr(vec, _VEC_ENVS[kind])
+    params = inspect.signature(cls.__init__).parameters
+    options = {
+        n: p.default
+        for n, p in params.items()
+        if n not in _ENV_OWN and p.kind is not inspect.Parameter.VAR_KEYWORD
+    }
+    return cls, options
+
+
+def _arg_docs(cls: type) -> dict[str, str]:
+    """Return the ``Args:`` entries of a class docstring, one line each."""
+    doc = inspect.getdoc(cls) or ""
+    out: dict[str, str] = {}
+    name = None
+    in_args = False
+    for line in doc.splitlines():
+        if line.strip() in ("Args:", "Raises:", "Returns:", "Attributes:"):
+            in_args = line.strip() == "Args:"
+            continue
+        if not in_args:
+            continue
+        if line.startswith("    ") and not line.startswith("     ") and ":" in line:
+            name, _, text = line.strip().partition(":")
+            out[name] = text.strip()
+        elif line.startswith("        ") and name is not None:
+            out[name] += " " + line.strip()
+    return out
+
+
+def kind_help(kind: str) -> str:
+    """Return the plain-text help of one kind: its ``env.kwargs`` options and shipped presets.
+
+    ``hhamr train KIND --help`` prints it after the generic help.
+
+    Raises:
+        TrainConfigError: For an unknown kind.
+
+    """
+    from hhamr_arch.util.shipped import shipped_names, shipped_path
+
+    try:
+        k = TrainKind(kind)
+    except ValueError:
+        raise TrainConfigError(
+            f"unknown kind {kind!r}; choose one of: {', '.join(t.value for t in TrainKind)}"
+        ) from None
+    cls, options = env_options(k)
+    docs = _arg_docs(cls)
+    lines = [f"{k.value} runs train on {cls.__name__} (policies.learned.vec).", ""]
+    lines.append("env.kwargs options of the train config (default):")
+    for n, default in options.items():
+        text = re.sub(r"(:\w+:)?`+~?([^`]+)`+", r"\2", docs.get(n, ""))  # plain text, no rST
+        lines.append(f"  {n} ({default!r}): {text}")
+    lines += ["", f"shipped {k.value} presets (--config NAME):"]
+    for name in shipped_names("train"):
+        data = yaml.safe_load((shipped_path("train") / f"{name}.yaml").read_text()) or {}
+        if data.get("kind") == k.value:
+            env = data.get("env") or {}
+            lines.append(
+                f"  {name}: {data.get('n_timesteps')} steps on {env.get('scenario', 'tiny')}"
+            )
+    return "\n".join(lines)
+
+
 def make_vec_env(
     kind: TrainKind,
     cfg: TrainConfig,
@@ -276,26 +362,9 @@ def make_vec_env(
             names the config field).
 
     """
-    import policies.learned.vec as vec
-
-    cls = getattr(vec, _VEC_ENVS[kind])
+    cls, options = env_options(kind)
     e = cfg.env
-    allowed = [
-        n
-        for n in inspect.signature(cls.__init__).parameters
-        if n
-        not in (
-            "self",
-            "scenario",
-            "n_envs",
-            "seed",
-            "max_cycles",
-            "controller_config",
-            "controller_overrides",
-            "scenario_overrides",
-        )
-        and inspect.signature(cls.__init__).parameters[n].kind is not inspect.Parameter.VAR_KEYWORD
-    ]
+    allowed = list(options)
     bad = [k for k in e.kwargs if k not in allowed]
     if bad:
         raise TrainConfigError(
@@ -500,8 +569,19 @@ def _callbacks(cfg: TrainConfig, kind: TrainKind, folder: Path, slots: int, venv
             )
         )
     if cfg.checkpoint.freq > 0:
+        keep = cfg.checkpoint.keep
+
+        class KeepLast(CheckpointCallback):
+            """SB3's checkpoints, of which only the last ``checkpoint.keep`` stay on disk."""
+
+            def _on_step(self) -> bool:
+                result: bool = super()._on_step()
+                if self.n_calls % self.save_freq == 0:
+                    _prune_checkpoints(Path(self.save_path), keep)
+                return result
+
         out.append(
-            CheckpointCallback(
+            KeepLast(
                 save_freq=max(1, cfg.checkpoint.freq // slots),
                 save_path=str(folder / "checkpoints"),
                 name_prefix="model",
@@ -509,6 +589,46 @@ def _callbacks(cfg: TrainConfig, kind: TrainKind, folder: Path, slots: int, venv
             )
         )
     return out
+
+
+def _prune_checkpoints(folder: Path, keep: int) -> None:
+    """Remove all but the last ``keep`` checkpoints (``model_<N>_steps.zip`` and its statistics)."""
+    steps = sorted(
+        int(m.group(1))
+        for p in folder.glob("model_*_steps.zip")
+        if (m := re.fullmatch(r"model_(\d+)_steps\.zip", p.name))
+    )
+    for n in steps[:-keep]:
+        for p in (folder / f"model_{n}_steps.zip", folder / f"model_vecnormalize_{n}_steps.pkl"):
+            p.unlink(missing_ok=True)
+
+
+def scale_schedule(cfg: TrainConfig, timesteps: int) -> list[str]:
+    """Scale the evaluation and checkpoint frequencies of ``cfg`` to a new budget, in place.
+
+    Our choice: a preset keeps its number of evaluations and checkpoints per run whatever the
+    budget (``tiny-motivation`` evaluates every 32 of its 64 steps: unscaled, ``--timesteps
+    20000`` gave 625 evaluations and 1,250 checkpoint files; scaled, it evaluates and saves
+    every 10,000 steps). SB3 counts the frequency in steps of all slots together.
+
+    Returns:
+        One line per changed frequency, saying what it was and what it is now.
+
+    """
+    factor = timesteps / cfg.n_timesteps
+    notes: list[str] = []
+    for what, section in (("evaluation", cfg.eval), ("checkpoint", cfg.checkpoint)):
+        if section.freq > 0 and factor != 1.0:
+            new = max(1, round(section.freq * factor))
+            if new != section.freq:
+                notes.append(
+                    f"{what} every {new} steps instead of the config's {section.freq} "
+                    f"(--timesteps {timesteps} is {factor:g} x the config's {cfg.n_timesteps})"
+                )
+                section.freq = new
+    if notes and cfg.checkpoint.freq > 0:
+        notes.append(f"only the last {cfg.checkpoint.keep} checkpoints are kept (checkpoint.keep)")
+    return notes
 
 
 # ----------------------------------------------------------------------------------------------
@@ -691,6 +811,7 @@ def train(
     name: str | None = None,
     progress: bool = False,
     command: str | None = None,
+    notify: Callable[[str], None] | None = None,
 ) -> TrainResult:
     """Train a policy and write its run folder.
 
@@ -705,6 +826,8 @@ def train(
         name: Run folder name (default ``<config stem>-s<seed>``).
         progress: Show a progress bar (tqdm / rich).
         command: The command line recorded in the manifest.
+        notify: Where notes go (a frequency scaled to ``timesteps``, :func:`scale_schedule`);
+            default stderr.
 
     Returns:
         The :class:`TrainResult`.
@@ -762,6 +885,8 @@ def train(
         if timesteps < 1:
             raise TrainConfigError(f"--timesteps must be >= 1, got {timesteps}")
         if resume is None:
+            for line in scale_schedule(cfg, int(timesteps)):
+                (notify or _stderr)(line)
             cfg.n_timesteps = int(timesteps)
     steps = int(timesteps if timesteps is not None else cfg.n_timesteps)
     from train.outputs import OutputError, check_output_dir
@@ -878,6 +1003,10 @@ def train(
     run.write_manifest(manifest)
     venv.close()
     return TrainResult(folder, model, manifest)
+
+
+def _stderr(line: str) -> None:
+    print(line, file=sys.stderr, flush=True)
 
 
 def _resume_normalization(folder: Path, venv: Any) -> Any:

@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 from hhamr_arch.util.arrays import BoolArray, FloatArray, read_only_view
 from hhamr_env.warehouse import _kernels as K
 from hhamr_env.warehouse.corebase import MAX_ROBOT_SLOTS, ScenarioCore
+from hhamr_env.warehouse.shaping import approach_reward
 from hhamr_env.warehouse.types import StepEvents
 
 __all__ = ["MAX_ROBOT_SLOTS", "StepResult", "WarehouseCore"]
@@ -299,7 +300,16 @@ class WarehouseCore(ScenarioCore):
         phase_u, arrivals, type_u = draw_step_randomness(
             self._rng, ws.normals, self._rates_dt[ws.phase], None if self.auto_reset else ws.active
         )
+        approach = self.scenario.rewards.approach  # shaping, 0 unless a scenario asks
+        before = (ws.pose.copy(), ws.alive & ws.active[:, None]) if approach else None
         n_done = K.step_kernel(ws, self._statics, a, phase_u, arrivals, type_u, self._max_cycles)
+        if before is not None:
+            st = self._statics
+            at = (st.dock_pick, st.box_drop, st.box_accepts)
+            extra = approach_reward(approach, before[0], ws.pose, ws.load, *at)
+            extra = np.where(before[1], extra, 0.0)
+            ws.rewards[:] += extra
+            ws.rst[..., K.RS_RETURN] += extra
         terminated = ~self._ws.alive
         truncated = self._ws.truncated.copy()
         done = self._ws.done.copy()
