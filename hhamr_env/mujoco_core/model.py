@@ -10,7 +10,12 @@ ROBOT2013 section 5, not a model):
 * Per robot a differential-drive body on a free joint: a cylinder chassis of the type's
   radius, two wheels on hinge joints driven by velocity actuators with torque limits, and two
   frictionless spherical casters (front and back). Mass, inertia and wheel geometry come from
-  :data:`ROBOT_BODY_DEFAULTS` (the robot-type schema has no such fields yet).
+  the robot type's ``body`` (:meth:`hhamr_env.warehouse.scenario.Scenario.robot_body`: the
+  type's own values, else the defaults of :data:`ROBOT_BODY_DEFAULTS`).
+* Or, with ``variant="planar"`` (our choice, for speed: ~4x fewer constraint rows and a 20 ms
+  step instead of 5 ms, docs/mujoco.md), the same chassis with the type's total mass on slide
+  x, slide y and hinge yaw joints driven by velocity servos: no wheels, casters, slip or
+  encoders (odometry is then the pose increment, as in the 2D core).
 * One rangefinder per IR or laser ray on a site just outside the chassis, pointing along the
   ray (its data spec ``intprm[0]`` set to 1, distance, as MuJoCo 4 requires), and one
   joint-position sensor per wheel (the encoders odometry is computed from).
@@ -24,19 +29,22 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from hhamr_env.warehouse.scenario import Scenario
+from hhamr_env.warehouse.scenario import BUILTIN_ROBOT_BODIES, Scenario
 from hhamr_env.warehouse.world import CoreParams
 
 __all__ = [
     "FREIGHT_MASS",
+    "PLANAR_SERVO_TAU",
     "RAY_OFFSET",
     "ROBOT_BODY_DEFAULTS",
     "TIMESTEP",
+    "VARIANTS",
     "WALL_HEIGHT",
     "BodyDefaults",
     "WarehouseModel",
@@ -50,6 +58,14 @@ WALL_HEIGHT = 0.5
 #: stable with the implicit-fast integrator; with the scenario's 0.1 s control period that
 #: is 20 physics substeps per control tick.
 TIMESTEP = 0.005
+#: The robot models :func:`build_model` builds (``variant``): ``"wheeled"`` (a free body on
+#: two driven wheels and casters: slip, encoder odometry) and ``"planar"`` (slide x, slide y and
+#: hinge yaw joints driven by velocity servos: no wheels, no slip). See docs/mujoco.md.
+VARIANTS = ("wheeled", "planar")
+#: Time constant (s) of the planar variant's velocity servos (``kv = mass / tau``). Our choice:
+#: about the wheel servos' lag (~19 ms, see tests/env/test_mujoco_core.py), so both variants
+#: follow a command alike.
+PLANAR_SERVO_TAU = 0.02
 #: Mass of one freight item (kg). Our choice until freight types carry a mass.
 FREIGHT_MASS = 1.0
 #: Rangefinder sites sit this far outside the chassis (m) so that a ray never starts inside
@@ -67,7 +83,7 @@ ROBOT_GROUP = 1
 
 @dataclass(frozen=True, slots=True)
 class BodyDefaults:
-    """Rigid-body parameters of a robot type (our defaults until the schema has them).
+    """Rigid-body parameters of a robot type (the fields of the schema's ``RobotBodySpec``).
 
     Args:
         mass: Chassis mass (kg); inertia follows from a solid cylinder of the type's radius.
@@ -89,24 +105,11 @@ class BodyDefaults:
     wheel_friction: float = 1.0
 
 
-#: Per robot type name. Our choice, sized from the paper's robots (ROBOT2013 section 5: the
-#: small Kertrolbot and the larger Yair): the torque limits allow about 3x the type's
-#: ``max_accel`` on flat floor, so the acceleration limit, not the motor, shapes a ramp. Types
-#: not listed get :func:`_defaults_for_radius`.
+#: The built-in types' defaults: the schema's table
+#: (:data:`hhamr_env.warehouse.scenario.BUILTIN_ROBOT_BODIES`, where they are explained).
 ROBOT_BODY_DEFAULTS: dict[str, BodyDefaults] = {
-    # type: mass (kg), wheel radius (m), wheel mass (kg), chassis height (m), torque (N m), kv
-    "kertrolbot": BodyDefaults(4.0, 0.035, 0.1, 0.08, 0.4, 0.5),
-    "yair": BodyDefaults(25.0, 0.07, 0.5, 0.2, 5.0, 5.0),
+    name: BodyDefaults(**body) for name, body in BUILTIN_ROBOT_BODIES.items()
 }
-
-
-def _defaults_for_radius(radius: float) -> BodyDefaults:
-    """Scale the Kertrolbot defaults to another radius (mass with the footprint area)."""
-    kb, k = ROBOT_BODY_DEFAULTS["kertrolbot"], radius / 0.15
-    return BodyDefaults(
-        kb.mass * k**2, kb.wheel_radius * k, kb.wheel_mass * k**2, kb.chassis_height * k,
-        kb.wheel_torque * k**3, kb.wheel_kv * k**3,
-    )  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -117,10 +120,12 @@ class WarehouseModel:
         model: The compiled :class:`mujoco.MjModel`.
         robot_qpos: ``(n_robots,)`` qpos address of each robot's free joint.
         robot_dof: ``(n_robots,)`` dof address of each robot's free joint.
-        wheel_qpos: ``(n_robots, 2)`` qpos address of the left and right wheel joints.
+        wheel_qpos: ``(n_robots, 2)`` qpos address of the left and right wheel joints (-1 in
+            the planar variant, which has no wheels).
         freight_qpos: ``(n_robots,)`` qpos address of each pool freight's free joint.
         freight_dof: ``(n_robots,)`` dof address of each pool freight's free joint.
-        actuator: ``(n_robots, 2)`` actuator index of the left and right wheel.
+        actuator: ``(n_robots, 2)`` actuator index of the left and right wheel; planar variant:
+            ``(n_robots, 3)``, the x, y and yaw velocity servos.
         ray_adr: ``(n_robots, max_rays)`` sensordata address of each ray (-1: none).
         chassis_geom: ``(n_robots,)`` geom id of each chassis.
         geom_robot: ``(ngeom,)`` robot index of each geom's chassis, -1 for other geoms.
@@ -131,6 +136,7 @@ class WarehouseModel:
         deck: ``(n_robots, 3)`` freight position in the robot frame when gripped.
         park: ``(n_robots, 3)`` off-stage position of each pool freight.
         ray_height: ``(n_robots,)`` height of each robot's rays (m).
+        variant: The robot model, one of :data:`VARIANTS`.
 
     """
 
@@ -151,6 +157,7 @@ class WarehouseModel:
     deck: NDArray[np.float64]
     park: NDArray[np.float64]
     ray_height: NDArray[np.float64]
+    variant: str = "wheeled"
 
 
 def _yaw_quat(a: float) -> list[float]:
@@ -165,12 +172,49 @@ def ray_quat(a: float) -> list[float]:
     return [c * r, -s * r, c * r, s * r]
 
 
-def body_defaults(type_name: str, radius: float) -> BodyDefaults:
-    """Return the rigid-body defaults of a robot type (table entry or scaled from its radius)."""
-    return ROBOT_BODY_DEFAULTS.get(type_name) or _defaults_for_radius(radius)
+#: The planar variant's joints, in qpos order: world x, world y, yaw.
+_PLANAR_AXES = ("x", "y", "yaw")
 
 
-def build_model(sc: Scenario, params: CoreParams, width: float, height: float) -> WarehouseModel:
+def _planar_joints(
+    spec: mujoco.MjSpec, body: mujoco.MjsBody, i: int, bd: Any, r: float, b: float
+) -> None:
+    """Slide x, slide y and hinge yaw joints on robot ``i``'s body, each with a velocity servo.
+
+    Our choice for the planar variant: servo gains ``kv = m / tau`` (translation) and
+    ``I / tau`` (yaw, a solid cylinder) with ``tau =`` :data:`PLANAR_SERVO_TAU`, and force
+    limits equal to what the wheeled model's two wheel motors can push (``2 torque / r_wheel``)
+    and turn (that force times half the track), so that a push against a wall or another
+    robot is as strong in both variants.
+    """
+    mass = bd.mass + 2 * bd.wheel_mass
+    force = 2 * bd.wheel_torque / bd.wheel_radius
+    inertia = 0.5 * mass * r * r
+    hinge, slide = mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE
+    axes = (([1, 0, 0], slide, mass, force), ([0, 1, 0], slide, mass, force))
+    for name, (axis, jtype, m_eff, f_max) in zip(
+        _PLANAR_AXES, (*axes, ([0, 0, 1], hinge, inertia, force * b)), strict=True
+    ):
+        body.add_joint(name=f"robot_{i}_{name}", type=jtype, axis=axis)
+        act = spec.add_actuator(
+            name=f"robot_{i}_{name}_motor",
+            trntype=mujoco.mjtTrn.mjTRN_JOINT,
+            target=f"robot_{i}_{name}",
+        )
+        act.set_to_velocity(kv=m_eff / PLANAR_SERVO_TAU)
+        act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
+        act.forcerange = [-f_max, f_max]
+
+
+def build_model(
+    sc: Scenario,
+    params: CoreParams,
+    width: float,
+    height: float,
+    *,
+    variant: str = "wheeled",
+    timestep: float = TIMESTEP,
+) -> WarehouseModel:
     """Build and compile the MuJoCo model of a scenario.
 
     Args:
@@ -180,14 +224,26 @@ def build_model(sc: Scenario, params: CoreParams, width: float, height: float) -
             backends see the same world.
         width: Hall width (m).
         height: Hall depth (m).
+        variant: The robot model, one of :data:`VARIANTS`: ``"wheeled"`` (free body, two
+            driven wheels, casters) or ``"planar"`` (slide x, slide y, hinge yaw joints with
+            velocity servos; same chassis, mass, rays and freight weld, no wheels, no slip).
+        timestep: Physics timestep (s).
 
     Returns:
         The compiled model and its index tables.
 
+    Raises:
+        ValueError: If ``variant`` is not one of :data:`VARIANTS` or ``timestep`` is not
+            positive.
+
     """
+    if variant not in VARIANTS:
+        raise ValueError(f"variant must be one of {', '.join(VARIANTS)}, got {variant!r}")
+    if not timestep > 0.0:
+        raise ValueError(f"timestep must be a positive number of seconds, got {timestep!r}")
     spec = mujoco.MjSpec()
     spec.modelname = sc.name if hasattr(sc, "name") else "warehouse"
-    spec.option.timestep = TIMESTEP
+    spec.option.timestep = timestep
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     wb = spec.worldbody
     geom = mujoco.mjtGeom
@@ -271,7 +327,7 @@ def build_model(sc: Scenario, params: CoreParams, width: float, height: float) -
     # robot's rays run at its own chassis' mid-height).
     spans = []
     for tname in team:
-        bd0 = body_defaults(tname, sc.robot_types[tname].radius)
+        bd0 = sc.robot_body(tname)
         bottom = bd0.wheel_radius + 0.01
         spans.append((bottom, bottom + bd0.chassis_height))
     lo, hi = max(b for b, _ in spans), min(t for _, t in spans)
@@ -280,7 +336,7 @@ def build_model(sc: Scenario, params: CoreParams, width: float, height: float) -
         ti = int(params.statics.robot_type[i])
         rt = sc.robot_types[tname]
         r = rt.radius
-        bd = body_defaults(tname, r)
+        bd = sc.robot_body(tname)
         rw = bd.wheel_radius
         hc = bd.chassis_height / 2
         axle[i] = rw
@@ -294,14 +350,19 @@ def build_model(sc: Scenario, params: CoreParams, width: float, height: float) -
         ray_h[i] = rw + chassis_z if common is None else common
         deck[i] = [0.0, 0.0, chassis_z + hc + 0.05]
         park[i] = [-5.0 - i, -5.0, 1.0]
-        body = wb.add_body(name=f"robot_{i}", pos=[1.0 + i, 1.0, rw])
-        body.add_freejoint(name=f"robot_{i}_root")
+        planar = variant == "planar"
+        # planar: the slide joints' qpos are the world x and y (the body sits at the origin)
+        body = wb.add_body(name=f"robot_{i}", pos=[0.0, 0.0, rw] if planar else [1.0 + i, 1.0, rw])
+        if planar:
+            _planar_joints(spec, body, i, bd, r, half_track[i])
+        else:
+            body.add_freejoint(name=f"robot_{i}_root")
         body.add_geom(
             name=f"robot_{i}_chassis",
             type=geom.mjGEOM_CYLINDER,
             size=[r, hc, 0.0],
             pos=[0.0, 0.0, chassis_z],
-            mass=bd.mass,
+            mass=bd.mass + (2 * bd.wheel_mass if planar else 0.0),
             contype=_BODY_BIT,
             conaffinity=_BODY_BIT,
             margin=sc.control.contact_margin,
@@ -309,7 +370,7 @@ def build_model(sc: Scenario, params: CoreParams, width: float, height: float) -
             group=ROBOT_GROUP,
             rgba=[0.2, 0.4, 0.9, 1.0],
         )
-        for side, sy in (("left", 1.0), ("right", -1.0)):
+        for side, sy in () if planar else (("left", 1.0), ("right", -1.0)):
             wheel = body.add_body(name=f"robot_{i}_{side}_wheel", pos=[0.0, sy * half_track[i], 0])
             wheel.add_joint(
                 name=f"robot_{i}_{side}_axle", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 1, 0]
@@ -328,7 +389,7 @@ def build_model(sc: Scenario, params: CoreParams, width: float, height: float) -
                 group=ROBOT_GROUP,
             )
         rc = rw / 2
-        for sx in (0.7, -0.7):
+        for sx in () if planar else (0.7, -0.7):
             body.add_geom(
                 type=geom.mjGEOM_SPHERE,
                 size=[rc, 0.0, 0.0],
@@ -358,7 +419,7 @@ def build_model(sc: Scenario, params: CoreParams, width: float, height: float) -
             sen.intprm[0] = 1  # data spec: distance (MuJoCo 4 refuses 0)
             names.append(sname)
         ray_names.append(names)
-        for side in ("left", "right"):
+        for side in () if planar else ("left", "right"):
             act = spec.add_actuator(
                 name=f"robot_{i}_{side}_motor",
                 trntype=mujoco.mjtTrn.mjTRN_JOINT,
@@ -404,8 +465,9 @@ def build_model(sc: Scenario, params: CoreParams, width: float, height: float) -
     m = spec.compile()
     jid = mujoco.mj_name2id
     J = mujoco.mjtObj.mjOBJ_JOINT
-    robot_qpos = np.array([m.jnt_qposadr[jid(m, J, f"robot_{i}_root")] for i in range(n)])
-    robot_dof = np.array([m.jnt_dofadr[jid(m, J, f"robot_{i}_root")] for i in range(n)])
+    root = "x" if variant == "planar" else "root"  # the planar joints are x, y, yaw in a row
+    robot_qpos = np.array([m.jnt_qposadr[jid(m, J, f"robot_{i}_{root}")] for i in range(n)])
+    robot_dof = np.array([m.jnt_dofadr[jid(m, J, f"robot_{i}_{root}")] for i in range(n)])
     freight_qpos = np.array([m.jnt_qposadr[jid(m, J, f"freight_{i}_root")] for i in range(n)])
     freight_dof = np.array([m.jnt_dofadr[jid(m, J, f"freight_{i}_root")] for i in range(n)])
     wheel_qpos = np.array(
@@ -413,11 +475,12 @@ def build_model(sc: Scenario, params: CoreParams, width: float, height: float) -
             [m.jnt_qposadr[jid(m, J, f"robot_{i}_{s}_axle")] for s in ("left", "right")]
             for i in range(n)
         ]
+        if variant == "wheeled"
+        else np.full((n, 2), -1)
     )
     A = mujoco.mjtObj.mjOBJ_ACTUATOR
-    actuator = np.array(
-        [[jid(m, A, f"robot_{i}_{s}_motor") for s in ("left", "right")] for i in range(n)]
-    )
+    motors = ("left", "right") if variant == "wheeled" else _PLANAR_AXES
+    actuator = np.array([[jid(m, A, f"robot_{i}_{s}_motor") for s in motors] for i in range(n)])
     ray_adr = np.full((n, max_rays), -1, dtype=np.int64)
     for i, names in enumerate(ray_names):
         for k, sname in enumerate(names):
@@ -444,4 +507,5 @@ def build_model(sc: Scenario, params: CoreParams, width: float, height: float) -
         deck=deck,
         park=park,
         ray_height=ray_h,
+        variant=variant,
     )

@@ -35,6 +35,7 @@ from hhamr_arch.yamlio import YamlError, load_yaml
 from hhamr_env.warehouse.types import Resource, RobotKind
 
 __all__ = [
+    "BUILTIN_ROBOT_BODIES",
     "PHYSICS",
     "ArrivalSpec",
     "BatterySpec",
@@ -54,6 +55,7 @@ __all__ = [
     "RangeSensorSpec",
     "RectSpec",
     "RewardSpec",
+    "RobotBodySpec",
     "RobotTypeSpec",
     "RobotsSpec",
     "Scenario",
@@ -145,6 +147,57 @@ class RangeSensorSpec(_Model):
     noise_std: float = Field(default=0.0, ge=0.0, le=10.0)
 
 
+class RobotBodySpec(_Model):
+    """Rigid-body parameters of a robot type, read by the MuJoCo core only.
+
+    The 2D core ignores them: its robots are kinematic discs that follow the commanded velocity
+    within ``max_accel`` (docs/mujoco.md says what the MuJoCo body adds). Our choice, sized from
+    the paper's robots (ROBOT2013 section 5: the small Kertrolbot and the larger Yair), see
+    :data:`BUILTIN_ROBOT_BODIES`; inertia follows from the geoms (a solid cylinder chassis of
+    the type's radius, solid sphere wheels).
+
+    Args:
+        mass: Chassis mass (kg).
+        wheel_radius: Wheel radius (m).
+        wheel_mass: Mass of one wheel (kg).
+        chassis_height: Height of the chassis cylinder (m).
+        wheel_torque: Torque limit of one wheel motor (N m).
+        wheel_kv: Velocity gain of a wheel servo (N m per rad/s).
+        wheel_friction: Sliding friction coefficient of the tyres.
+
+    """
+
+    mass: float = Field(gt=0.0, le=10_000.0)
+    wheel_radius: float = Field(gt=0.0, le=1.0)
+    wheel_mass: float = Field(gt=0.0, le=1_000.0)
+    chassis_height: float = Field(gt=0.0, le=5.0)
+    wheel_torque: float = Field(gt=0.0, le=10_000.0)
+    wheel_kv: float = Field(gt=0.0, le=10_000.0)
+    wheel_friction: float = Field(default=1.0, gt=0.0, le=10.0)
+
+
+#: Bodies of the built-in types (our choice): the torque limits allow about 3x each type's
+#: ``max_accel`` on flat floor, so the acceleration limit, not the motor, shapes a ramp.
+BUILTIN_ROBOT_BODIES: dict[str, dict[str, float]] = {
+    RobotKind.KERTROLBOT.value: {
+        "mass": 4.0,
+        "wheel_radius": 0.035,
+        "wheel_mass": 0.1,
+        "chassis_height": 0.08,
+        "wheel_torque": 0.4,
+        "wheel_kv": 0.5,
+    },
+    RobotKind.YAIR.value: {
+        "mass": 25.0,
+        "wheel_radius": 0.07,
+        "wheel_mass": 0.5,
+        "chassis_height": 0.2,
+        "wheel_torque": 5.0,
+        "wheel_kv": 5.0,
+    },
+}
+
+
 class RobotTypeSpec(_Model):
     """A robot type: differential drive disc with a gripper and range sensors.
 
@@ -159,6 +212,11 @@ class RobotTypeSpec(_Model):
         resources: Resources the type carries (for tactic restrictions). ``ir_ring`` and
             ``laser`` must be listed exactly when the sensor is present; ``gripper`` is
             required (every robot carries freight).
+        body: Rigid-body parameters (MuJoCo core only; the 2D core ignores them), or None for
+            the defaults: :data:`BUILTIN_ROBOT_BODIES` for the built-in types, else the
+            Kertrolbot's scaled to the type's radius (:meth:`Scenario.robot_body`). A partial
+            ``body`` of a built-in type, or of a type with a ``base``, fills the rest from the
+            built-in's.
 
     """
 
@@ -170,6 +228,7 @@ class RobotTypeSpec(_Model):
     ir_ring: RangeSensorSpec | None = None
     laser: RangeSensorSpec | None = None
     resources: tuple[Resource, ...]
+    body: RobotBodySpec | None = None
 
     @model_validator(mode="after")
     def _resources_match_sensors(self) -> RobotTypeSpec:
@@ -852,6 +911,9 @@ class Scenario(_Model):
                 table[name] = _deep_merge(BUILTIN_ROBOT_TYPES[base], spec)
             else:
                 table[name] = spec
+            body_base = name if name in BUILTIN_ROBOT_BODIES else base
+            if body_base is not None and isinstance(spec.get("body"), Mapping):
+                table[name]["body"] = _deep_merge(BUILTIN_ROBOT_BODIES[body_base], spec["body"])
         return {**data, "robot_types": table}
 
     @model_validator(mode="after")
@@ -1022,6 +1084,22 @@ class Scenario(_Model):
     def robot_type_names(self) -> list[str]:
         """Return the robot type table's names in index order (built-ins first)."""
         return list(self.robot_types)
+
+    def robot_body(self, type_name: str) -> RobotBodySpec:
+        """Return the rigid-body parameters of a robot type (its ``body``, else the defaults).
+
+        The defaults: :data:`BUILTIN_ROBOT_BODIES` for a built-in name, else the Kertrolbot's
+        scaled to the type's radius (masses with the footprint area, lengths with the radius,
+        torque and servo gain with its cube; our choice).
+        """
+        rt = self.robot_types[type_name]
+        if rt.body is not None:
+            return rt.body
+        if type_name in BUILTIN_ROBOT_BODIES:
+            return RobotBodySpec(**BUILTIN_ROBOT_BODIES[type_name])
+        kb, k = BUILTIN_ROBOT_BODIES[RobotKind.KERTROLBOT.value], rt.radius / 0.15
+        powers = {"mass": 2, "wheel_radius": 1, "wheel_mass": 2, "chassis_height": 1}
+        return RobotBodySpec(**{f: v * k ** powers.get(f, 3) for f, v in kb.items()})
 
     def robot_types_of_team(self) -> list[str]:
         """Return the type name of each robot, in robot order."""

@@ -110,3 +110,29 @@ def test_mujoco_is_imported_only_for_the_mujoco_physics() -> None:
         "assert 'mujoco' in sys.modules\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True, timeout=120)
+
+
+def test_the_robot_type_body_sets_the_mujoco_masses_and_the_2d_core_ignores_it() -> None:
+    import mujoco
+
+    heavy = {"robot_types.kertrolbot.body.mass": 9.0, "robot_types.kertrolbot.body.wheel_kv": 1.5}
+    sc = hhamr_env.load_scenario("factory-4", **heavy)
+    body = sc.robot_body("kertrolbot")
+    assert (body.mass, body.wheel_kv, body.wheel_radius) == (9.0, 1.5, 0.035)  # rest: defaults
+    assert hhamr_env.load_scenario("factory-4").robot_body("yair").mass == 25.0
+    m = MujocoCore(sc).model
+    chassis = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "robot_0_chassis")
+    assert m.body_mass[m.geom_bodyid[chassis]] == pytest.approx(9.0 + 2 * 0.01)  # + casters
+    motor = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, "robot_0_left_motor")
+    assert m.actuator_gainprm[motor, 0] == pytest.approx(1.5)
+    # the 2D core's robots are kinematic discs: the same trajectory whatever the body
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1, 1, (20, 1, 4, 3))
+    obs = []
+    for overrides in ({}, heavy):
+        core = WarehouseCore("factory-4", seed=1, **overrides)
+        core.reset(1)
+        obs.append([core.step(a).obs.copy() for a in actions])
+    np.testing.assert_array_equal(obs[0], obs[1])
+    with pytest.raises(hhamr_env.ScenarioError, match=r"robot_types.yair.body.mass: Input should"):
+        hhamr_env.load_scenario("factory-4", **{"robot_types.yair.body.mass": 0.0})

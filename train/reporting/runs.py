@@ -86,9 +86,24 @@ def scenario_differences(trained: Mapping[str, Any], evaluated: Mapping[str, Any
         The differing fields, sorted (``robots.count``, ``docks``, ...).
 
     """
-    a, b = _leaves(trained), _leaves(evaluated)
+    a, b = _leaves(_with_defaults(trained)), _leaves(_with_defaults(evaluated))
     keys = (a.keys() | b.keys()) - _SCENARIO_IGNORED
     return sorted(k for k in keys if a.get(k) != b.get(k))
+
+
+def _with_defaults(doc: Mapping[str, Any]) -> Mapping[str, Any]:
+    """``doc`` with the scenario fields added since it was written at their defaults.
+
+    A run folder's ``scenario.yaml`` written before a field existed (``physics``, a robot
+    type's ``body``, ...) trained with that field's default, so it does not differ there; a
+    document the current schema refuses is compared as it is.
+    """
+    from hhamr_env.warehouse.scenario import Scenario
+
+    try:
+        return Scenario.model_validate(dict(doc)).to_dict()
+    except (ValueError, TypeError):
+        return doc
 
 
 def read_run_info(
