@@ -781,6 +781,10 @@ def _init_ray(address: str | None, num_cpus: int | None) -> bool:
         return False
     os.environ.setdefault("RAY_DEDUP_LOGS", "0")
     if address is None:
+        # Our choice: a local instance runs its trials at normal priority. Ray lowers its
+        # workers' priority by default (niceness 15), which on a machine busy with other work
+        # made the two-trial tiny sweep take over 15 minutes instead of about one.
+        os.environ.setdefault("RAY_worker_niceness", "0")
         ray.init(
             num_cpus=num_cpus or os.cpu_count() or 1,
             include_dashboard=False,
