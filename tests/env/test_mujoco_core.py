@@ -249,3 +249,85 @@ def test_pushing_against_a_wall_stops_at_it_and_counts_one_collision_per_robot()
         assert c.event_table[0, :, 5].all()  # in_contact
     assert onsets == [4, 4]
     assert np.abs(cores[1].true_pose[0, :, 1] - cores[0].true_pose[0, :, 1]).max() < 0.005
+
+
+@pytest.mark.parametrize(("v", "w"), [(1.0, 0.0), (0.0, 1.0), (0.5, 0.3)])
+def test_planar_variant_follows_the_2d_core_at_its_20_ms_step(v: float, w: float) -> None:
+    """The planar variant (5 substeps of 20 ms): straight, turn, arc within 1 cm and 1 deg of 2D.
+
+    Measured: 0.0 mm / 0.00 deg on the straight and the turn (no tyres, so no creep; braking
+    cancels the servos' lag), 6.6 mm on the arc: within a control step the servos hold the
+    direction of the step's chord, where the 2D core turns the heading substep by substep.
+    """
+    world = FixedWorld(LANE, max_queue=8)
+    cores = [WarehouseCore("factory-4", 1, generator=world, max_cycles=100)]
+    cores.append(MujocoCore("factory-4", 1, generator=world, max_cycles=100, variant="planar"))
+    assert cores[1].substeps == 5 and cores[1].model.nu == 3 * 4  # x, y, yaw servos per robot
+    go = np.zeros((1, 4, 3))
+    go[..., 0], go[..., 1] = v, w
+    for c in cores:
+        c.reset(seed=0)
+        for k in range(40):
+            c.step(go if k < 30 else np.zeros_like(go))
+    p2, pm = cores[0].true_pose[0], cores[1].true_pose[0]
+    assert np.abs(pm[:, :2] - p2[:, :2]).max() < 0.01
+    dth = np.abs(np.remainder(pm[:, 2] - p2[:, 2] + math.pi, 2 * math.pi) - math.pi)
+    assert dth.max() < math.radians(1.0)
+    assert np.abs(p2 - np.array([(x, y, 0.0) for x, y, _ in LANE])).max() > 0.4  # it moved
+
+
+def test_planar_variant_carries_freight_on_the_weld_and_keeps_the_task_rules() -> None:
+    world = FixedWorld(
+        [(0.8, 4.0, 180.0), (9.2, 1.5, 0.0), (3.0, 0.9, 0.0), (4.0, 0.9, 0.0)],
+        queue=[[0]],
+        max_queue=8,
+    )
+    core = MujocoCore("factory-4", 1, generator=world, max_cycles=50, variant="planar")
+    core.reset(seed=0)
+    grip = np.zeros((1, 4, 3))
+    grip[0, 0, 2] = 1.0
+    assert core.step(grip).events.picked[0, 0] == 1
+    back = np.zeros((1, 4, 3))
+    back[0, 0] = [-1.0, 0.3, 1.0]  # robot 0 backs out along an arc with its freight
+    for _ in range(10):
+        core.step(back)
+    dat, wm = core.datas[0], core.wm
+    body, f0 = core.model.body("robot_0").id, wm.freight_qpos[0]
+    deck = np.zeros(3)
+    mujoco.mju_rotVecQuat(deck, wm.deck[0], dat.xquat[body])
+    assert dat.eq_active[wm.weld[0]]
+    assert np.linalg.norm(dat.qpos[f0 : f0 + 3] - (dat.xpos[body] + deck)) < 0.01
+    assert core.load[0, 0] == 0 and core.true_pose[0, 0, 0] > 0.9
+    b = core.freight_balance()
+    assert b["carried"][0] == 1 and b["arrived"][0] == b["carried"][0] + b["waiting"][0]
+
+
+def test_an_env_s_physics_does_not_depend_on_its_batch_or_the_rollout_threads() -> None:
+    """One rollout call steps the batch: env k of a 3-env batch on 2 threads moves exactly as
+    the same world alone on the calling thread (same actions, same start)."""
+    world = FixedWorld(LANE, max_queue=8)
+    one = MujocoCore("factory-4", 1, generator=world, max_cycles=100, nthread=1)
+    many = MujocoCore("factory-4", 3, generator=world, max_cycles=100, nthread=2)
+    one.reset(seed=0)
+    many.reset(seed=1)
+    rng = np.random.default_rng(0)
+    for _ in range(12):
+        a = rng.uniform(-1, 1, (1, 4, 3))
+        one.step(a)
+        many.step(np.repeat(a, 3, axis=0))
+    assert many.nthread == 2 and many._pool.nthread == 2
+    assert np.array_equal(many.true_pose, np.repeat(one.true_pose, 3, axis=0))
+    assert np.abs(one.true_pose[0, :, :2] - np.array(LANE)[:, :2]).max() > 0.05  # it moved
+    many.close()
+
+
+def test_variant_timestep_and_thread_options_are_checked_and_say_what_is_allowed() -> None:
+    with pytest.raises(ValueError, match="variant must be one of 'wheeled', 'planar', got 'x'"):
+        MujocoCore("factory-4", 1, variant="x")
+    with pytest.raises(ValueError, match=r"timestep must be in \(0, control.dt = 0.1\] seconds"):
+        MujocoCore("factory-4", 1, timestep=0.2)
+    with pytest.raises(ValueError, match="nthread must be a positive integer, got 0"):
+        MujocoCore("factory-4", 1, nthread=0)
+    ten = MujocoCore("factory-4", 1, timestep=0.01)
+    assert ten.substeps == 10 and ten.model.opt.timestep == 0.01 and ten.variant == "wheeled"
+    assert MujocoCore("factory-4", 1).substeps == 20  # the wheeled default: 5 ms
