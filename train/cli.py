@@ -57,6 +57,13 @@ def _main(
     """Hierarchical hybrid architecture for mission-oriented multi-robot control."""
 
 
+def _first_run_notice() -> None:
+    """Say on stderr that numba compiles first (:func:`train.outputs.first_run_notice`)."""
+    from train.outputs import first_run_notice
+
+    first_run_notice()
+
+
 def _allow_imports(modules: list[str] | None) -> None:
     """Let controller files import ``modules`` (:func:`hhamr_arch.config.allow_imports`)."""
     if not modules:
@@ -326,6 +333,7 @@ def run(
     )
 
     _allow_imports(allow_import)
+    _first_run_notice()
     try:
         overrides = runner.parse_overrides(set_ or [])
     except ValueError as exc:
@@ -535,6 +543,7 @@ def claims(
             param_hint="--minutes",
         )
     _check_json(json_path)
+    _first_run_notice()
     chosen = list(conditions or CLAIMS_CONDITIONS)
     settings = {
         "scenario": scenario,
@@ -611,6 +620,7 @@ def eval_(
     from train.evaluation.command import run_command
 
     _allow_imports(allow_import)
+    _first_run_notice()
     run_command(
         scenario,
         list(controllers or []),
@@ -701,6 +711,7 @@ def train_(
     from train.train import train as run_training
 
     _allow_imports(allow_import)
+    _first_run_notice()
     err = Console(stderr=True)
     try:
         result = run_training(

@@ -330,3 +330,46 @@ def print_error(console: Any, message: str, label: str = "error") -> None:
     from rich.text import Text
 
     console.print(Text.assemble((f"{label}:", "bold red"), " ", str(message)), soft_wrap=True)
+
+
+#: The notice of :func:`first_run_notice`.
+COMPILE_NOTICE = "compiling kernels (first run only, ~30 s)"
+
+
+def kernels_cached() -> bool | None:
+    """Return whether numba's on-disk cache holds the warehouse step kernel for this source.
+
+    Reads the kernel's cache index only (a few kB; nothing is compiled): True when the index
+    exists and matches the current source, False when numba will compile, None when it cannot
+    tell (numba missing or its JIT off, where nothing compiles, or a numba whose cache layout
+    differs).
+    """
+    from hhamr_arch.util.jit import compiled
+
+    if not compiled():
+        return None
+    try:
+        from hhamr_env.warehouse import _kernels as kernels
+
+        cache_file = kernels.step_kernel._cache._cache_file  # type: ignore[attr-defined]
+        return bool(cache_file._load_index())
+    except Exception:  # a numba without this (private) layout: say nothing
+        return None
+
+
+def first_run_notice(stream: Any = None) -> bool:
+    """Print :data:`COMPILE_NOTICE` on stderr when the kernels are not compiled yet.
+
+    Our choice: a one-line notice, so that a first run's ~30-45 s of numba compilation before
+    the first step (measured on a 2-core machine) does not look like a hang.
+
+    Returns:
+        Whether the notice was printed.
+
+    """
+    import sys
+
+    if kernels_cached() is not False:
+        return False
+    print(COMPILE_NOTICE, file=stream or sys.stderr, flush=True)
+    return True

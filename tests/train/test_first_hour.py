@@ -138,3 +138,20 @@ def test_approach_reward_pays_progress_toward_the_target() -> None:
     assert got[0, 0] == pytest.approx(2.0)
     got = approach_reward(2.0, before, after, np.array([[-1]]), docks, boxes, accepts)
     assert got[0, 0] == pytest.approx(-2.0)
+
+
+def test_first_run_notice_only_without_a_kernel_cache(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import hhamr_env
+    from hhamr_arch.util.jit import compiled
+    from train import outputs
+
+    core = hhamr_env.WarehouseCore("tiny", n_envs=1, seed=0)
+    core.reset(seed=0)
+    core.step(np.zeros((1, core.n_robots, 3)))  # the step kernel is compiled (and cached)
+    assert outputs.kernels_cached() is (True if compiled() else None)
+    assert not outputs.first_run_notice()
+    monkeypatch.setattr(outputs, "kernels_cached", lambda: False)
+    assert outputs.first_run_notice()
+    assert capsys.readouterr().err == outputs.COMPILE_NOTICE + "\n"
