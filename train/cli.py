@@ -118,7 +118,7 @@ def _sizes(text: str | None, option: str) -> tuple[int, ...] | None:
 
 bench = typer.Typer(
     name="bench",
-    help="Run a benchmark: arch, env, env-core, localisation, coordination or baseline.",
+    help="Run a benchmark: arch, env, env-core, mujoco, localisation, coordination or baseline.",
     no_args_is_help=True,
     rich_markup_mode=None,
 )
@@ -180,6 +180,23 @@ def bench_env_core(
     from train.benchmarks import bench_env_core as b
 
     b.main(n_envs=n_envs, steps=steps, repeat=repeat, json=_text(json_path))
+
+
+@bench.command("mujoco")
+def bench_mujoco(
+    scenario: Annotated[str, typer.Option(help="scenario preset or YAML path")] = "factory-4",
+    n_envs: Annotated[int, typer.Option(min=2, help="envs of the batched figures")] = 64,
+    seconds: SecondsOption = 1.0,
+    repeat: RepeatOption = 3,
+    threads: Annotated[
+        int | None, typer.Option(min=1, help="rollout threads (default: the CPUs available)")
+    ] = None,
+    json_path: JsonOption = None,
+) -> None:
+    """Time the MuJoCo core (wheeled and planar) beside the 2D core and RWARE, with ratios."""
+    from train.benchmarks import bench_mujoco as b
+
+    b.main(scenario, n_envs, seconds, repeat, threads, _text(json_path))
 
 
 @bench.command("localisation")

@@ -1,215 +1,258 @@
-"""Env-steps per second of the MuJoCo core beside the 2D core, in one process.
+"""``hhamr bench mujoco``: the MuJoCo core beside the 2D core and RWARE, in one process.
 
-Measures on ``--scenario`` (default factory-4) with random actions, best of ``--repeat``:
+Measures on ``--scenario`` (default factory-4) with random actions, best of ``--repeat``
+timed runs of about ``--seconds`` each:
 
-* the 2D core and the MuJoCo core at 1 and ``--n-envs`` (default 8) envs (env-steps/s);
-* the MuJoCo core's cost split per env-step: physics (``mj_step`` over the substeps plus the
-  end-of-step sensor pass), the rest (commands, gripper, battery, arrivals, observations in
-  numpy);
-* the physics alone for ``--n-envs`` envs stepped by a Python loop of ``mj_step`` and by
-  ``mujoco.rollout`` with 2 threads, to show what moving the batch into ``rollout`` would win;
-* the physics alone of one env in CPU time (less sensitive to other jobs on a shared machine):
-  the wheeled model the core uses, and a planar-joint variant of the same hall (each robot on
-  slide x, slide y and hinge yaw joints with velocity servos, no wheels, no freight pool) at
-  5 ms and 20 ms timesteps, with the sensors evaluated once per control step in both.
+* env-steps/s of the 2D core, the MuJoCo core's wheeled model (the default) and its planar
+  variant (:class:`hhamr_env.mujoco_core.MujocoCore` ``variant=``), at 1 env and at
+  ``--n-envs`` (default 64) envs, the batch stepped by one ``mujoco.rollout`` call on a pool of
+  ``--threads`` threads (default: the CPUs this process may use);
+* RWARE ``rware-small-4ag-v2`` (:func:`train.benchmarks.bench_env.bench_rware`), the issue's
+  yardstick for one env;
+* each MuJoCo row's physics substeps per control step and its cost split (process CPU time,
+  the rollout threads' included, over 200 steps at 1 env and 20 at the batch size):
+  ``physics`` (the rollout call), ``sensors`` (the position stage, contacts and position
+  sensors evaluated once per control step: ``mj_fwdPosition`` and ``mj_sensorPos``), ``task``
+  (the compiled drive and task kernels: gripper, battery, arrivals, rewards, observations)
+  and ``wrapper`` (the rest: action checks, random draws, state copies into and out of the
+  rollout, the step result);
+* a timestep study (:func:`timestep_study`): both variants at 5, 10, 20 and 50 ms against
+  the 2D core on a straight line, a turn on the spot and an arc (the basis of the default
+  timesteps);
+* the ratios the issue sets targets for: MuJoCo at 1 env over RWARE and over 1,500
+  env-steps/s (target >= 1), and the batch's env-steps/s over 3,000 (twice the one-env
+  target, on 2 cores); ``batch_gain`` is each variant's batch figure over its one-env figure.
 
-Ratios compare numbers of this same run (the machine is shared, timings drift between runs)::
+The machine is shared: compare only numbers of one run. One line regenerates the shipped
+artefact (docs/mujoco.md)::
 
-    python -m train.benchmarks.bench_mujoco [--n-envs 8] [--steps 100] [--repeat 3] [--json F]
+    hhamr bench mujoco --json docs/results/mujoco/bench-mujoco.json
 """
 
 from __future__ import annotations
 
-import argparse
+import dataclasses
 import json
+import math
+import os
 import time
+from collections.abc import Callable
 from typing import Any
 
 import mujoco
 import numpy as np
-from mujoco import rollout
 
-from hhamr_env.mujoco_core import MujocoCore
-from hhamr_env.mujoco_core.model import TIMESTEP, ray_quat
+from hhamr_env.mujoco_core import MujocoCore, _task
 from hhamr_env.warehouse.core import WarehouseCore
-from train.benchmarks.bench_env_core import best_time
+from hhamr_env.warehouse.generator import InitialWorld
+from train.benchmarks.bench_env import bench_rware
+
+#: The issue's targets (issue 12): env-steps/s of one env, and the batch's gain over it.
+TARGET_ONE_ENV = 1500.0
+TARGET_BATCH_GAIN = 2.0
+VARIANTS = ("wheeled", "planar")
+#: Timesteps (s) of the timestep study, and its motions: (name, v, w) as action fractions.
+TIMESTEPS = (0.005, 0.01, 0.02, 0.05)
+MOTIONS = (("straight", 1.0, 0.0), ("turn", 0.0, 1.0), ("arc", 0.5, 0.3))
+#: Four robots side by side in factory-4's free lane along the bottom wall, heading east.
+LANE = np.array([(1.0, 0.9, 0.0), (2.0, 0.9, 0.0), (3.0, 0.9, 0.0), (4.0, 0.9, 0.0)])
 
 
-def bench_core(core: Any, steps: int, repeat: int) -> float:
-    """Return env-steps/s of ``core`` over ``steps`` random steps (best of ``repeat``)."""
+class _Lane:
+    """The scenario's initial world with the robots placed at :data:`LANE`."""
+
+    def __init__(self, scenario: str) -> None:
+        self.base = WarehouseCore(scenario, 1).generator
+
+    def __call__(self, rng: np.random.Generator, n_envs: int) -> InitialWorld:
+        world = self.base(rng, n_envs)
+        return dataclasses.replace(world, pose=np.repeat(LANE[None], n_envs, axis=0))
+
+
+def timestep_study(scenario: str) -> dict[str, Any]:
+    """Pose difference to the 2D core after 3 s of a motion and 1 s of braking, per timestep.
+
+    The parity trajectories of tests/env/test_mujoco_core.py (straight at full speed, turn on
+    the spot at full rate, an arc at half speed and 0.3 of the turn rate), for each variant
+    and each of :data:`TIMESTEPS`: the largest position (mm) and heading (deg) difference of
+    the four robots. What "stable enough" means is the tests' bounds (1 cm, 3 deg).
+    """
+    out: dict[str, Any] = {}
+    gen = _Lane(scenario)
+
+    def run(core: Any, v: float, w: float) -> np.ndarray:
+        core.reset(seed=0)
+        go = np.zeros((1, core.n_robots, 3))
+        go[..., 0], go[..., 1] = v, w
+        for k in range(40):
+            core.step(go if k < 30 else np.zeros_like(go))
+        return np.array(core.true_pose[0])
+
+    ref = {m: run(WarehouseCore(scenario, 1, generator=gen), v, w) for m, v, w in MOTIONS}
+    for variant in VARIANTS:
+        for ts in TIMESTEPS:
+            core = MujocoCore(scenario, 1, generator=gen, variant=variant, timestep=ts)
+            row = {}
+            for m, v, w in MOTIONS:
+                p = run(core, v, w)
+                dth = np.remainder(p[:, 2] - ref[m][:, 2] + math.pi, 2 * math.pi) - math.pi
+                row[f"{m}_mm"] = float(np.abs(p[:, :2] - ref[m][:, :2]).max() * 1e3)
+                row[f"{m}_deg"] = float(np.degrees(np.abs(dth).max()))
+            out[f"{variant}_{ts * 1e3:g}ms"] = {"substeps": core.substeps, **row}
+    return out
+
+
+def rate(core: Any, seconds: float, repeat: int) -> float:
+    """Return the env-steps/s of ``core`` under random actions (best of ``repeat`` runs)."""
     core.reset(seed=0)
     rng = np.random.default_rng(1)
-    actions = rng.uniform(-1, 1, (steps, core.n_envs, core.n_robots, 3))
-    for k in range(3):
+    actions = rng.uniform(-1, 1, (16, core.n_envs, core.n_robots, 3))
+    for k in range(3):  # compile and warm up
         core.step(actions[k])
+    best = 0.0
+    for _ in range(repeat):
+        n, t0 = 0, time.perf_counter()
+        while True:
+            core.step(actions[n % 16])
+            n += 1
+            dt = time.perf_counter() - t0
+            if dt >= seconds and n >= 3:
+                break
+        best = max(best, n * core.n_envs / dt)
+    return best
 
-    def run() -> None:
-        for k in range(steps):
-            core.step(actions[k])
 
-    return steps * core.n_envs / best_time(run, repeat)
+def cost_split(core: MujocoCore, steps: int) -> dict[str, float]:
+    """Return the fractions of ``steps`` MuJoCo control steps spent in each part (see module)."""
+    spent = dict.fromkeys(("physics", "sensors", "task"), 0.0)
+    patched: list[tuple[Any, str, Any]] = []
 
+    def timed(owner: Any, name: str, part: str) -> None:
+        fn = getattr(owner, name)
 
-def physics_share(core: MujocoCore, steps: int) -> float:
-    """Return the fraction of a MuJoCo env-step spent in ``mj_step`` and the sensor pass."""
-    spent = [0.0]
-    step, sense = mujoco.mj_step, core._sense
+        def run(*args: Any, **kwargs: Any) -> Any:
+            t0 = time.process_time()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                spent[part] += time.process_time() - t0
 
-    def timed_step(m: mujoco.MjModel, d: mujoco.MjData, nstep: int = 1) -> None:
-        t0 = time.perf_counter()
-        step(m, d, nstep)
-        spent[0] += time.perf_counter() - t0
-
-    def timed_sense(d: mujoco.MjData) -> None:
-        t0 = time.perf_counter()
-        sense(d)
-        spent[0] += time.perf_counter() - t0
+        patched.append((owner, name, fn))
+        setattr(owner, name, run)
 
     core.reset(seed=0)
     rng = np.random.default_rng(2)
-    mujoco.mj_step = timed_step
-    core._sense = timed_sense  # type: ignore[method-assign,assignment]
+    core.step(rng.uniform(-1, 1, (core.n_envs, core.n_robots, 3)))  # starts the pool
+    timed(core._pool, "rollout", "physics")
+    for name in ("mj_fwdPosition", "mj_sensorPos"):
+        timed(mujoco, name, "sensors")
+    for name in ("drive_kernel", "task_kernel"):
+        timed(_task, name, "task")
     try:
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         for _ in range(steps):
             core.step(rng.uniform(-1, 1, (core.n_envs, core.n_robots, 3)))
-        total = time.perf_counter() - t0
+        total = time.process_time() - t0
     finally:
-        mujoco.mj_step = step
-        del core._sense
-    return spent[0] / total
-
-
-def bench_physics(core: MujocoCore, steps: int, repeat: int) -> dict[str, float]:
-    """Return env-steps/s of the physics alone: a loop of ``mj_step`` vs ``mujoco.rollout``."""
-    core.reset(seed=0)
-    m, datas, nsub = core.model, core.datas, core.substeps
-    for d in datas:
-        d.ctrl[:] = 3.0
-
-    def loop() -> None:
-        for _ in range(steps):
-            for d in datas:
-                mujoco.mj_step(m, d, nsub)
-
-    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
-    size = mujoco.mj_stateSize(m, spec)
-    state0 = np.zeros((len(datas), size))
-    for k, d in enumerate(datas):
-        mujoco.mj_getState(m, d, state0[k], spec)
-    ctrl = np.full((len(datas), nsub, m.nu), 3.0)
-    threads = [mujoco.MjData(m) for _ in range(2)]
-    out = np.zeros((len(datas), nsub, size))
-    sens = np.zeros((len(datas), nsub, m.nsensordata))
-
-    def rolled() -> None:
-        st = state0
-        for _ in range(steps):
-            rollout.rollout(m, threads, st, ctrl, state=out, sensordata=sens, persistent_pool=True)
-            st = out[:, -1]
-
-    n = steps * len(datas)
-    res = {
-        "loop_env_steps_per_s": n / best_time(loop, repeat),
-        "rollout_2_threads_env_steps_per_s": n / best_time(rolled, repeat),
-    }
-    rollout.shutdown_persistent_pool()
-    return res
-
-
-def planar_model(core: MujocoCore, timestep: float) -> mujoco.MjModel:
-    """Return the planar-joint variant of ``core``'s hall and team (for timing only)."""
-    s = mujoco.MjSpec()
-    s.option.timestep = timestep
-    s.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    s.option.gravity = [0.0, 0.0, 0.0]
-    g = mujoco.mjtGeom
-    w, h = core.map.width, core.map.height
-    boxes = [(*r,) for r in core.params.statics.rects.tolist()]
-    boxes += [(-0.1, 0.0, 0.0, h), (w, 0.0, w + 0.1, h), (0.0, -0.1, w, 0.0), (0.0, h, w, h + 0.1)]
-    for x0, y0, x1, y1 in boxes:
-        size, pos = [(x1 - x0) / 2, (y1 - y0) / 2, 0.25], [(x0 + x1) / 2, (y0 + y1) / 2, 0.25]
-        s.worldbody.add_geom(type=g.mjGEOM_BOX, size=size, pos=pos)
-    for cx, cy, r in core.params.statics.circles.tolist():
-        s.worldbody.add_geom(type=g.mjGEOM_CYLINDER, size=[r, 0.25, 0.0], pos=[cx, cy, 0.25])
-    wm = core.wm
-    for i in range(core.n_robots):
-        body = s.worldbody.add_body(name=f"r{i}", pos=[0.5 + i, 0.9, 0.1])
-        for axis, jtype in (([1, 0, 0], "SLIDE"), ([0, 1, 0], "SLIDE"), ([0, 0, 1], "HINGE")):
-            joint = body.add_joint(type=getattr(mujoco.mjtJoint, f"mjJNT_{jtype}"), axis=axis)
-            joint.name = f"r{i}_{len(s.joints)}"
-            act = s.add_actuator(trntype=mujoco.mjtTrn.mjTRN_JOINT, target=joint.name)
-            act.set_to_velocity(kv=100.0)
-        radius = float(core.scenario.robot_types[core.params.team_types[i]].radius)
-        body.add_geom(type=g.mjGEOM_CYLINDER, size=[radius, 0.04, 0.0], mass=4.2)
-        for k in np.flatnonzero(wm.ray_adr[i] >= 0).tolist():
-            a = float(core.params.ray_angle[core.params.statics.robot_type[i], k])
-            site = body.add_site(name=f"r{i}_ray{k}", quat=ray_quat(a))
-            site.pos = [(radius + 1e-4) * np.cos(a), (radius + 1e-4) * np.sin(a), 0.0]
-            sen = s.add_sensor(type=mujoco.mjtSensor.mjSENS_RANGEFINDER, objname=site.name)
-            sen.objtype = mujoco.mjtObj.mjOBJ_SITE
-            sen.intprm[0] = 1
-    return s.compile()
-
-
-def physics_cpu(m: mujoco.MjModel, substeps: int, ticks: int) -> float:
-    """Return control steps per CPU second of model ``m`` alone (sensors once per step)."""
-    off = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
-    m.opt.disableflags |= off
-    d = mujoco.MjData(m)
-    mujoco.mj_forward(m, d)
-    d.ctrl[:] = 0.2
-    t0 = time.process_time()
-    for _ in range(ticks):
-        mujoco.mj_step(m, d, substeps)
-        mujoco.mj_fwdPosition(m, d)
-        m.opt.disableflags &= ~off
-        mujoco.mj_sensorPos(m, d)
-        m.opt.disableflags |= off
-    return ticks / (time.process_time() - t0)
-
-
-def main(argv: list[str] | None = None) -> dict[str, Any]:
-    """Run the benchmark, print a table and return the numbers."""
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--scenario", default="factory-4")
-    ap.add_argument("--n-envs", type=int, default=8)
-    ap.add_argument("--steps", type=int, default=100)
-    ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--json", default=None)
-    args = ap.parse_args(argv)
-    out: dict[str, Any] = {"scenario": args.scenario, "steps": args.steps}
-    for n in (1, args.n_envs):
-        two_d = bench_core(WarehouseCore(args.scenario, n, seed=0), args.steps, args.repeat)
-        mj = MujocoCore(args.scenario, n, seed=0)
-        mj_rate = bench_core(mj, args.steps, args.repeat)
-        out[f"{n}_envs"] = {
-            "2d_env_steps_per_s": two_d,
-            "mujoco_env_steps_per_s": mj_rate,
-            "ratio_2d_over_mujoco": two_d / mj_rate,
-            "mujoco_physics_share": physics_share(mj, max(10, args.steps // 4)),
-        }
-    mj = MujocoCore(args.scenario, args.n_envs, seed=0)
-    out["substeps_per_control_step"] = mj.substeps
-    out["physics_only"] = {"n_envs": args.n_envs, **bench_physics(mj, args.steps, args.repeat)}
-    one = MujocoCore(args.scenario, 1, seed=0)
-    one.reset(seed=0)
-    out["physics_cpu_env_steps_per_s"] = {
-        f"wheeled_{TIMESTEP * 1e3:g}ms_{one.substeps}_substeps": physics_cpu(
-            one.model, one.substeps, args.steps
-        ),
-        **{
-            f"planar_{ts * 1e3:g}ms_{round(one.dt / ts)}_substeps": physics_cpu(
-                planar_model(one, ts), round(one.dt / ts), args.steps
-            )
-            for ts in (0.005, 0.02)
-        },
-    }
-    print(json.dumps(out, indent=2))
-    if args.json:
-        with open(args.json, "w") as fh:
-            json.dump(out, fh, indent=2)
+        for owner, name, fn in reversed(patched):
+            setattr(owner, name, fn)
+    out = {k: v / total for k, v in spent.items()}
+    out["wrapper"] = max(0.0, 1.0 - sum(out.values()))
     return out
+
+
+def measure(
+    make: Callable[[int], Any], sizes: tuple[int, ...], seconds: float, repeat: int
+) -> dict[str, float]:
+    """Return ``{"<n>_envs": env-steps/s}`` of the cores ``make(n)`` builds."""
+    return {f"{n}_envs": rate(make(n), seconds, repeat) for n in sizes}
+
+
+def main(
+    scenario: str = "factory-4",
+    n_envs: int = 64,
+    seconds: float = 1.0,
+    repeat: int = 3,
+    threads: int | None = None,
+    json_path: str | None = None,
+) -> dict[str, Any]:
+    """Run the benchmark, print the table and the ratios, optionally write JSON; return it."""
+    sizes = (1, n_envs)
+    cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    out: dict[str, Any] = {
+        "scenario": scenario,
+        "cpus": cpus,
+        "seconds": seconds,
+        "repeat": repeat,
+        "2d": measure(lambda n: WarehouseCore(scenario, n, seed=0), sizes, seconds, repeat),
+    }
+    for variant in VARIANTS:
+
+        def make(n: int, variant: str = variant) -> MujocoCore:
+            return MujocoCore(scenario, n, seed=0, variant=variant, nthread=threads)
+
+        row: dict[str, Any] = measure(make, sizes, seconds, repeat)
+        probe = make(n_envs)
+        row.update(
+            timestep_s=probe.timestep,
+            substeps_per_control_step=probe.substeps,
+            rollout_threads=probe.nthread,
+            cost_split={f"{n}_envs": cost_split(make(n), 20 if n > 1 else 200) for n in sizes},
+        )
+        probe.close()
+        row["batch_gain"] = row[f"{n_envs}_envs"] / row["1_envs"]
+        out[f"mujoco_{variant}"] = row
+    out["timestep_study"] = timestep_study(scenario)
+    rw = bench_rware(seconds, repeat)
+    out["rware"] = rw
+    rw_rate = rw["env_steps_per_s"] if isinstance(rw, dict) else None
+    out["targets"] = {"one_env_env_steps_per_s": TARGET_ONE_ENV, "batch_gain": TARGET_BATCH_GAIN}
+    _report(out, n_envs, rw_rate)
+    if json_path:
+        with open(json_path, "w") as fh:
+            json.dump(out, fh, indent=2)
+        print(f"wrote {json_path}")
+    return out
+
+
+def _report(out: dict[str, Any], n_envs: int, rw_rate: float | None) -> None:
+    """Print the table, the cost split and the ratios against the targets."""
+    big = f"{n_envs}_envs"
+    print(f"{out['scenario']}, random actions, env-steps/s (best of {out['repeat']}):")
+    print(f"  {'core':<16} {'1 env':>10} {f'{n_envs} envs':>10}  substeps  batch gain")
+    print(f"  {'2d':<16} {out['2d']['1_envs']:>10,.0f} {out['2d'][big]:>10,.0f}")
+    for variant in VARIANTS:
+        r = out[f"mujoco_{variant}"]
+        print(
+            f"  {'mujoco ' + variant:<16} {r['1_envs']:>10,.0f} {r[big]:>10,.0f}  "
+            f"{r['substeps_per_control_step']:>3} x {r['timestep_s'] * 1e3:g} ms  "
+            f"{r['batch_gain']:.2f}x ({r['rollout_threads']} threads)"
+        )
+    if rw_rate is not None:
+        print(f"  {'rware':<16} {rw_rate:>10,.0f}")
+    else:
+        print(f"  rware: {out['rware']}")
+    print("cost split of a MuJoCo step (physics / sensors / task / wrapper):")
+    for variant in VARIANTS:
+        for key, split in out[f"mujoco_{variant}"]["cost_split"].items():
+            parts = " / ".join(f"{split[k]:.0%}" for k in ("physics", "sensors", "task", "wrapper"))
+            print(f"  {variant:<8} {key:<8} {parts}")
+    print("timestep study: largest pose difference to 2D after 3 s + 1 s braking (mm / deg):")
+    for key, row in out["timestep_study"].items():
+        cells = "  ".join(
+            f"{m} {row[f'{m}_mm']:.1f} / {row[f'{m}_deg']:.2f}" for m, _, _ in MOTIONS
+        )
+        print(f"  {key:<16} {row['substeps']:>2} substeps  {cells}")
+    print("ratios (targets: 1 env >= 1,500 env-steps/s and RWARE, the batch >= 3,000):")
+    for variant in VARIANTS:
+        r = out[f"mujoco_{variant}"]
+        vs = f"{r['1_envs'] / rw_rate:.2f}x RWARE" if rw_rate else "RWARE not measured"
+        print(
+            f"  {variant:<8} 1 env {vs}, {r['1_envs'] / TARGET_ONE_ENV:.2f}x the 1,500 target; "
+            f"{n_envs} envs {r[big] / (TARGET_BATCH_GAIN * TARGET_ONE_ENV):.2f}x the 3,000 "
+            f"target; 2D / MuJoCo {out['2d']['1_envs'] / r['1_envs']:.1f}x (1 env), "
+            f"{out['2d'][big] / r[big]:.1f}x ({n_envs} envs)"
+        )
 
 
 if __name__ == "__main__":
