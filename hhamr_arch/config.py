@@ -7,6 +7,7 @@ behaviour logic, transition conditions and accomplishment functions, registered 
 :data:`hhamr_arch.fusion.COMPOSITION_FUNCTIONS`). Layout::
 
     name: example                    # optional
+    extends: baseline/behaviours     # optional: patch another file (see "Extending a file")
     imports: [hhamr_arch.basic_behaviours]   # modules that register the behaviours/conditions used
     variables: {v: 0.0, w: 0.0, grip: 0.0}   # actuator variables and their default value
     initial_mission: freight_reception       # optional, default: the first mission
@@ -40,6 +41,23 @@ behaviour logic, transition conditions and accomplishment functions, registered 
 Fatigue times of a behaviour come from the submission's ``fatigue`` entry if present,
 else from the behaviour's ``fatigue`` entry, else no fatigue.
 
+**Extending a file** (:func:`load_controller_document`): ``extends: OTHER`` reads ``OTHER``
+(a path relative to this file, or a shipped name such as ``baseline/behaviours`` for
+``configs/controllers/baseline/behaviours.yaml``) and patches it with this file: mappings
+merge key by key (so ``behaviours.avoid.params.safe_distance: 0.5`` changes one parameter and
+keeps the rest), lists and other values replace the base's (a submission's ``behaviours`` list
+and its ``table`` are given whole), ``imports`` lists are concatenated, and ``remove: [dotted
+paths]`` deletes keys (see :func:`hhamr_arch.yamlio.load_yaml_extends`). The merged document
+is validated as one file; errors name the extending file.
+
+**Imports next to the file.** An ``imports:`` entry is a dotted module name or a file path
+(``./my_behaviours.py``, relative to the YAML file's folder). A file path is imported as the
+module named by its stem (``my_behaviours``); a dotted name not found on ``sys.path`` is looked
+for next to the YAML file (``my_behaviours.py`` or the package ``my_behaviours/``), so no
+``PYTHONPATH`` is needed. Either way the trust rules below apply unchanged: a module of your
+own must be allowed by name (``--allow-import my_behaviours``); a file next to a YAML file is
+never imported as one of the project's packages or an entry-point module.
+
 Everything is validated at load, and every error names the file and the field path, with
 the allowed values, e.g.::
 
@@ -60,11 +78,14 @@ behaviour, accomplishment function or condition reads is checked too (:func:`che
 
 from __future__ import annotations
 
+import difflib
 import functools
 import importlib
 import importlib.metadata
+import importlib.util
 import os
 import re
+import sys
 from collections.abc import Callable, Collection, Iterable, Mapping
 from pathlib import Path
 from typing import Any
@@ -85,7 +106,8 @@ from hhamr_arch.individual import BehaviourSystem
 from hhamr_arch.mission import Mission, MissionState
 from hhamr_arch.submission import ACCOMPLISHMENTS, Submission, register_accomplishment
 from hhamr_arch.util.models import StrictFiniteModel
-from hhamr_arch.yamlio import load_yaml
+from hhamr_arch.util.shipped import shipped_path
+from hhamr_arch.yamlio import load_yaml_extends
 
 __all__ = [
     "ACCOMPLISHMENTS",
@@ -108,6 +130,7 @@ __all__ = [
     "import_allowed",
     "load_controller",
     "load_controller_config",
+    "load_controller_document",
     "parse_controller_config",
     "register_accomplishment",
     "register_behaviour",
@@ -250,8 +273,55 @@ class ControllerConfig(_Strict):
     missions: dict[str, MissionEntry]
 
 
+def _shipped_controller(name: str) -> Path:
+    return Path(shipped_path("controllers", f"{name}.yaml"))
+
+
+def _is_file_import(entry: str) -> bool:
+    return entry.endswith(".py")
+
+
+def _rebase_imports(doc: dict[str, Any], folder: Path) -> dict[str, Any]:
+    """Make a base file's file imports (and modules next to it) absolute paths."""
+    imports = doc.get("imports")
+    if not isinstance(imports, list):
+        return doc
+    out = []
+    for entry in imports:
+        if isinstance(entry, str) and _is_file_import(entry):
+            entry = str((folder / entry).resolve())
+        elif isinstance(entry, str) and (folder / f"{entry}.py").is_file():
+            entry = str((folder / f"{entry}.py").resolve())
+        out.append(entry)
+    return {**doc, "imports": out}
+
+
+def load_controller_document(path: str | Path, *, what: str = "controller config") -> Any:
+    """Read a controller YAML file with its ``extends:`` chain merged (see the module docstring).
+
+    Args:
+        path: The file.
+        what: What the file is, for messages.
+
+    Returns:
+        The merged document, not yet validated (:func:`parse_controller_config` does that).
+
+    Raises:
+        SpecError: For an unreadable file, a bad ``extends:`` or ``remove:``, naming the file.
+
+    """
+    doc, _ = load_yaml_extends(
+        path,
+        what=what,
+        named=_shipped_controller,
+        append=("imports",),
+        rebase=_rebase_imports,
+    )
+    return doc
+
+
 def _read_yaml(path: Path) -> Any:
-    return load_yaml(path, what="controller config")
+    return load_controller_document(path)
 
 
 def parse_controller_config(data: Any, source: str = "<controller>") -> ControllerConfig:
@@ -382,14 +452,87 @@ def import_allowed(module: str, extra: Iterable[str] = ()) -> bool:
     return any(".".join(parts[:k]) in roots for k in range(1, len(parts) + 1))
 
 
+def _user_allowed(module: str, extra: Iterable[str]) -> bool:
+    """Whether the user allowed ``module`` by name (not as a project or entry-point module)."""
+    env = {m.strip() for m in os.environ.get(ALLOW_IMPORTS_ENV, "").split(",") if m.strip()}
+    roots = _USER_ALLOWED | env | set(extra)
+    parts = module.split(".")
+    return any(".".join(parts[:k]) in roots for k in range(1, len(parts) + 1))
+
+
+def _exec_file_module(name: str, file: Path, package: bool = False) -> None:
+    """Import ``file`` as module ``name`` (once; a different file of that name is an error)."""
+    loaded = sys.modules.get(name)
+    if loaded is not None:
+        have = getattr(loaded, "__file__", None)
+        if have is not None and Path(have).resolve() == file.resolve():
+            return
+        raise ImportError(
+            f"a different module named '{name}' is already imported (from {have}); rename {file}"
+        )
+    locations = [str(file.parent)] if package else None
+    spec = importlib.util.spec_from_file_location(name, file, submodule_search_locations=locations)
+    if spec is None or spec.loader is None:
+        raise ImportError(f"{file} is not a Python module")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    try:
+        spec.loader.exec_module(module)
+    except BaseException:
+        del sys.modules[name]
+        raise
+
+
+def _import_entry(mod: str, file: Path | None, folder: Path | None) -> None:
+    """Import one allowed ``imports:`` entry: a file, a module next to the YAML, or on the path."""
+    if file is not None:
+        _exec_file_module(mod, file)
+        return
+    top = mod.split(".")[0]
+    if folder is not None and top not in sys.modules:
+        if (folder / top / "__init__.py").is_file():
+            _exec_file_module(top, folder / top / "__init__.py", package=True)
+        elif (folder / f"{top}.py").is_file():
+            _exec_file_module(top, folder / f"{top}.py")
+    importlib.import_module(mod)
+
+
 def _import_modules(cfg: ControllerConfig, source: str, extra: Iterable[str] = ()) -> None:
     issues = []
     extra = tuple(extra)
-    for i, mod in enumerate(cfg.imports):
+    folder = Path(source).parent if Path(source).is_file() else None
+    for i, entry in enumerate(cfg.imports):
+        file: Path | None = None
+        mod = entry
+        if _is_file_import(entry):
+            file = Path(entry).expanduser()
+            if not file.is_absolute():
+                file = (folder or Path.cwd()) / file
+            mod = file.stem
+            if file.suffix != ".py" or not file.is_file():
+                where = folder or Path.cwd()
+                issues.append(
+                    Issue(
+                        f"imports[{i}]",
+                        f"'{entry}' is not a Python file ({file}); file imports are .py files "
+                        f"relative to the YAML file's folder {where}",
+                    )
+                )
+                continue
         if not _MODULE_NAME.match(mod):
-            issues.append(Issue(f"imports[{i}]", f"'{mod}' is not a dotted Python module name"))
+            what = "a file name usable as a module name" if file else "a dotted Python module name"
+            issues.append(
+                Issue(
+                    f"imports[{i}]",
+                    f"'{entry}' is not {what} (a module, e.g. my_behaviours, or a .py file "
+                    "relative to the YAML file, e.g. ./my_behaviours.py)",
+                )
+            )
             continue
-        if not import_allowed(mod, extra):
+        # a file is imported only as a module the user allowed by name, never as one of the
+        # project's packages or an entry-point module (those come from the installation)
+        user = _user_allowed(mod, extra)
+        if not (user if file is not None else import_allowed(mod, extra)):
             issues.append(
                 Issue(
                     f"imports[{i}]",
@@ -403,7 +546,7 @@ def _import_modules(cfg: ControllerConfig, source: str, extra: Iterable[str] = (
             )
             continue
         try:
-            importlib.import_module(mod)
+            _import_entry(mod, file, folder if user else None)
         except Exception as err:  # any import failure is a config error
             issues.append(Issue(f"imports[{i}]", f"cannot import module '{mod}': {err}"))
     if issues:
@@ -440,6 +583,18 @@ def _find_prefix(data: Any, name: str, path: str) -> tuple[str, str] | None:
     return _find_string(data, lambda v: bool(v) and name.startswith(f"{v}_"), path)
 
 
+#: Where the percepts of the baseline controller are described (name, shape, units, meaning).
+PERCEPTS_DOC = "docs/percepts.md"
+
+
+def _close(name: str, available: Collection[str]) -> str:
+    """``; did you mean 'x' or 'y'?`` for the names closest to ``name`` (or nothing)."""
+    close = difflib.get_close_matches(name, sorted(available), n=3, cutoff=0.75)
+    if not close:
+        return ""
+    return f"; did you mean {' or '.join(repr(c) for c in close)}? (see {PERCEPTS_DOC})"
+
+
 def _percept_issues(
     where: str,
     params: Any,
@@ -453,7 +608,11 @@ def _percept_issues(
         exact = _find_value(params, name, f"{where}.params")
         if exact is not None:
             issues.append(
-                Issue(exact, f"unknown percept '{name}'; percepts are {sorted(available)}")
+                Issue(
+                    exact,
+                    f"unknown percept '{name}'; percepts are {sorted(available)}"
+                    + _close(name, available),
+                )
             )
             continue
         pre = _find_prefix(params, name, f"{where}.params")
@@ -476,7 +635,8 @@ def _percept_issues(
         issues.append(
             Issue(
                 where,
-                f"reads percept '{name}', which is not produced; percepts are {sorted(available)}",
+                f"reads percept '{name}', which is not produced; percepts are "
+                f"{sorted(available)}{_close(name, available)}",
             )
         )
     return issues

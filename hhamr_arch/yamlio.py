@@ -22,11 +22,23 @@ What it guarantees:
   A missing file, a directory, a file that is not UTF-8 text (a binary file), a file larger
   than :data:`MAX_BYTES` and an empty document each give their own message. All of them are
   :class:`YamlError`, a :class:`~hhamr_arch.errors.SpecError` whose ``source`` is the file.
+
+**Files that extend another** (:func:`load_yaml_extends`, used for controller files): a
+top-level ``extends: OTHER`` reads ``OTHER`` first and patches it with this file. *Our
+choice* of merge rule, the one of most config systems (Hydra, Helm values, Kustomize's
+strategic merge without its list keys): mappings are merged key by key, recursively; any other
+value (a list, a number, a string, null) replaces the base's; a top-level ``remove:`` list of
+dotted paths (``behaviours.wander``, ``submissions.go_to_a.fatigue.seek_a``) deletes those keys
+after the merge (each path must exist). Keys named in ``append=`` (controller files:
+``imports``) are the exception: their lists are the base's followed by this file's new
+entries. ``OTHER`` is a path relative to the extending file's folder, or the name of a shipped
+file when it does not end in ``.yaml`` (``baseline`` is ``configs/controllers/baseline.yaml``,
+``baseline/behaviours`` its behaviours file); a base may extend another, a cycle is an error.
 """
 
 from __future__ import annotations
 
-from collections.abc import Hashable, Mapping
+from collections.abc import Callable, Collection, Hashable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -34,7 +46,15 @@ import yaml
 
 from hhamr_arch.errors import Issue, SpecError
 
-__all__ = ["MAX_BYTES", "SafeUniqueLoader", "YamlError", "load_yaml", "loads_yaml"]
+__all__ = [
+    "MAX_BYTES",
+    "SafeUniqueLoader",
+    "YamlError",
+    "load_yaml",
+    "load_yaml_extends",
+    "loads_yaml",
+    "merge_documents",
+]
 
 #: Largest YAML file read, in bytes. *Our choice*: the largest shipped file is a few kB; a
 #: limit keeps a mistyped path to a huge log or data file from exhausting memory.
@@ -249,3 +269,133 @@ def load_yaml(
             source=source,
         )
     return data
+
+
+def merge_documents(base: Any, patch: Any, *, append: Collection[str] = (), path: str = "") -> Any:
+    """Return ``base`` patched with ``patch`` (see the module docstring for the rule).
+
+    Args:
+        base: The base document.
+        patch: The patch: mappings merge key by key, anything else replaces.
+        append: Keys whose lists are concatenated (the base's, then the patch's new entries).
+        path: Dotted path of ``base`` (for the recursion).
+
+    Returns:
+        A new document; neither argument is modified.
+
+    """
+    if not (isinstance(base, Mapping) and isinstance(patch, Mapping)):
+        if path.rpartition(".")[2] in append and isinstance(base, list) and isinstance(patch, list):
+            return [*base, *(x for x in patch if x not in base)]
+        return patch
+    out = dict(base)
+    for key, value in patch.items():
+        sub = f"{path}.{key}" if path else str(key)
+        out[key] = (
+            merge_documents(base[key], value, append=append, path=sub) if key in base else value
+        )
+    return out
+
+
+def _remove_paths(doc: dict[str, Any], paths: Any, source: str) -> dict[str, Any]:
+    if not isinstance(paths, list) or not all(isinstance(p, str) and p for p in paths):
+        raise SpecError(
+            [Issue("remove", "must be a list of dotted key paths, e.g. [behaviours.wander]")],
+            source=source,
+        )
+    issues = []
+    for i, dotted in enumerate(paths):
+        node: Any = doc
+        keys = dotted.split(".")
+        for depth, key in enumerate(keys):
+            if not isinstance(node, dict) or key not in node:
+                known = sorted(map(str, node)) if isinstance(node, dict) else []
+                where = ".".join(keys[:depth]) or "the top level"
+                issues.append(
+                    Issue(f"remove[{i}]", f"'{dotted}': no key '{key}' in {where}; keys: {known}")
+                )
+                break
+            if depth == len(keys) - 1:
+                del node[key]
+            else:
+                node[key] = node = dict(node[key])
+    if issues:
+        raise SpecError(issues, source=source)
+    return doc
+
+
+def load_yaml_extends(
+    path: str | Path,
+    *,
+    what: str = "YAML file",
+    named: Callable[[str], Path] | None = None,
+    append: Collection[str] = (),
+    rebase: Callable[[dict[str, Any], Path], dict[str, Any]] | None = None,
+) -> tuple[Any, list[Path]]:
+    """Read a YAML mapping, resolving ``extends:`` and ``remove:`` (see the module docstring).
+
+    Args:
+        path: The file.
+        what: What the file is, for messages.
+        named: Maps a name that does not end in ``.yaml`` (``baseline``,
+            ``baseline/behaviours``) to a shipped file; None takes every ``extends:`` as a path.
+        append: Keys whose lists are concatenated instead of replaced.
+        rebase: Called with each *base* document and its folder before merging, to make the
+            base's relative file references absolute (they are relative to the base's folder,
+            not to the extending file's).
+
+    Returns:
+        The merged document (without ``extends`` and ``remove``) and the files read, the
+        given one first; a top level that is not a mapping is returned as it is.
+
+    Raises:
+        YamlError: For a file that cannot be read (see :func:`load_yaml`).
+        SpecError: For an ``extends:`` that is not a string, names no file, or makes a cycle,
+            and for a ``remove:`` path that does not exist; naming the file and the field.
+
+    """
+    chain: list[Path] = []
+    p = Path(path)
+    top = load_yaml(p, what=what)
+    if not isinstance(top, Mapping):  # left to the caller's schema check and its words
+        return top, [p.resolve()]
+    doc: dict[str, Any] = dict(top)
+    chain.append(p.resolve())
+    layers = [(p, doc)]
+    while "extends" in doc:
+        ref, source = doc["extends"], str(layers[-1][0])
+        if not isinstance(ref, str) or not ref.strip():
+            raise SpecError(
+                [Issue("extends", "must be a file path (relative to this file) or a shipped name")],
+                source=source,
+            )
+        if named is not None and not ref.endswith((".yaml", ".yml")):
+            base_path = named(ref)  # a shipped name
+        else:
+            base_path = layers[-1][0].parent / Path(ref).expanduser()
+        if base_path.resolve() in chain:
+            cycle = " -> ".join(str(c) for c in [*chain, base_path.resolve()])
+            raise SpecError([Issue("extends", f"extends itself: {cycle}")], source=source)
+        if not base_path.is_file():
+            raise SpecError(
+                [
+                    Issue(
+                        "extends",
+                        f"'{ref}' is not a file ({base_path}); give a path relative to "
+                        f"{layers[-1][0].parent} or a shipped name such as 'baseline'",
+                    )
+                ],
+                source=source,
+            )
+        doc = dict(load_yaml(base_path, what=what, mapping=True))
+        chain.append(base_path.resolve())
+        layers.append((base_path, doc))
+    merged: dict[str, Any] = {}
+    for i, (file, layer) in enumerate(reversed(layers)):
+        body = {k: v for k, v in layer.items() if k not in ("extends", "remove")}
+        if rebase is not None and i < len(layers) - 1:
+            body = rebase(body, file.parent)
+        merged = merge_documents(merged, body, append=append) if merged else body
+        if "remove" in layer:
+            merged = _remove_paths(merged, layer["remove"], str(file))
+    return merged, chain

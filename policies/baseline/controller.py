@@ -45,7 +45,11 @@ import numpy as np
 from numpy.typing import NDArray
 from pydantic import Field, ValidationError
 
-from hhamr_arch.config import build_behaviour_system, parse_controller_config
+from hhamr_arch.config import (
+    build_behaviour_system,
+    load_controller_document,
+    parse_controller_config,
+)
 from hhamr_arch.coordination import (
     N_MESSAGE_FIELDS,
     CommunicationChannel,
@@ -63,8 +67,8 @@ from hhamr_arch.util.arrays import BoolArray, FloatArray, IntArray
 from hhamr_arch.util.models import StrictFiniteMutableModel
 from hhamr_arch.util.shipped import shipped_path
 from hhamr_arch.util.timing import SectionTimer
-from hhamr_arch.yamlio import load_yaml
-from policies.base import Controller
+from hhamr_arch.yamlio import load_yaml_extends
+from policies.base import Controller, ControllerInputError
 from policies.baseline.arrivals import PlanPhase
 from policies.baseline.perception import (
     PERCEPT_NAMES,
@@ -258,10 +262,31 @@ class BaselineConfig(StrictFiniteMutableModel):
     roles: RolesConfig = RolesConfig()
 
 
+def _shipped_controller(name: str) -> Path:
+    return Path(shipped_path("controllers", f"{name}.yaml"))
+
+
+def _rebase_files(doc: dict[str, Any], folder: Path) -> dict[str, Any]:
+    """Make a base config's ``behaviours`` / ``coordination`` files absolute (its folder's)."""
+    out = dict(doc)
+    for key in ("behaviours", "coordination"):
+        rel = out.get(key, BaselineConfig.model_fields[key].default)
+        if isinstance(rel, str):
+            out[key] = str((folder / rel).resolve())
+    return out
+
+
 def load_baseline_config(
     path: str | Path | None = None, **overrides: Any
 ) -> tuple[BaselineConfig, Path]:
     """Load and validate a baseline controller config; return it and its folder.
+
+    A config may ``extends:`` another (``extends: baseline``, the shipped one, or a path
+    relative to it) and change only some fields: mappings merge key by key, other values
+    replace (:func:`hhamr_arch.yamlio.load_yaml_extends`); the base's ``behaviours`` and
+    ``coordination`` files stay relative to the base's folder unless the extending file names
+    its own (relative to its folder). The behaviours file may extend another the same way
+    (:func:`hhamr_arch.config.load_controller_document`).
 
     Read with the project's one YAML loader (:func:`hhamr_arch.yamlio.load_yaml`): duplicate
     keys, syntax errors, a missing, binary or empty file are errors naming the file and line;
@@ -272,8 +297,16 @@ def load_baseline_config(
 
     """
     p = Path(path) if path is not None else shipped_path("controllers", "baseline.yaml")
-    data = dict(load_yaml(p, what="controller config", mapping=True))
-    data.update(overrides)
+    doc, _ = load_yaml_extends(
+        p, what="controller config", named=_shipped_controller, rebase=_rebase_files
+    )
+    if not isinstance(doc, dict):
+        raise SpecError(
+            f"the controller config must be a YAML mapping (key: value lines) at the top "
+            f"level, got a {type(doc).__name__}",
+            source=str(p),
+        )
+    data = {**doc, **overrides}
     issues = nonfinite_issues(data)
     if issues:
         raise SpecError(issues, source=str(p))
@@ -583,7 +616,9 @@ class BaselineController(Controller):
         types = [sc.robots.types[i % len(sc.robots.types)] for i in range(self.n_robots)]
         specs = [sc.robot_types[t] for t in types]
         self.radius = np.array([s.radius for s in specs])
-        self.perception = _perception(self._layout(sc), specs, wmap)
+        layout = self._layout(sc)
+        self.obs_dim = int(layout.size)
+        self.perception = _perception(layout, specs, wmap)
         self.actuation = Actuation(
             np.array([s.max_speed for s in specs]), np.array([s.max_turn_rate for s in specs])
         )
@@ -645,7 +680,7 @@ class BaselineController(Controller):
         """Individual behaviour layer: the behaviours file, ablations, roles; return its path."""
         e, r = self.n_envs, self.n_robots
         beh_path = folder / cfg.behaviours
-        doc = load_yaml(beh_path, what="behaviours file", mapping=True)
+        doc = load_controller_document(beh_path, what="behaviours file")
         bcfg = parse_controller_config(doc, source=str(beh_path))  # the file as written
         ablated = self._apply_ablations(doc)
         if ablated is not doc:
@@ -805,13 +840,20 @@ class BaselineController(Controller):
 
     # ------------------------------------------------------------------ episode lifecycle
 
-    def _init_envs(self, mask: NDArray[np.bool_] | None, start_pose: FloatArray | None) -> None:
-        e, r = self.n_envs, self.n_robots
-        if start_pose is None:
-            region = np.asarray(self.scenario.robots.spawn.region, dtype=np.float64)
-            centre = region.mean(axis=0)
-            start_pose = np.zeros((e, r, 3))
-            start_pose[..., :2] = centre
+    def _required_start_pose(self, infos: Any, start_pose: Any, where: str) -> FloatArray:
+        sp = self.start_pose_from(infos, start_pose, where)
+        if sp is None:
+            raise ControllerInputError(
+                f"BaselineController.{where}: no start pose. The controller localises from the "
+                "start pose the fleet manager hands each robot; without it every "
+                "robot is lost. Pass the infos the env returned (PettingZoo: `obs, infos = "
+                "env.reset(seed=0); ctrl.reset(obs, infos)`, they hold "
+                "infos['robot_i']['start_pose']) or, for the batched core, "
+                "start_pose=core.start_pose_estimate"
+            )
+        return sp
+
+    def _init_envs(self, mask: NDArray[np.bool_] | None, start_pose: FloatArray) -> None:
         sp = np.asarray(start_pose, dtype=np.float64)
         std = np.asarray(self.config.start_pose_std)
         sel = slice(None) if mask is None else mask
@@ -824,12 +866,23 @@ class BaselineController(Controller):
 
     def reset(
         self,
-        obs: NDArray[np.float32],
+        obs: Any,
+        infos: Any = None,
         *,
         seed: int | None = None,
         start_pose: FloatArray | None = None,
     ) -> None:
-        """Start new episodes in every env (see :meth:`Controller.reset`)."""
+        """Start new episodes in every env (see :meth:`Controller.reset`).
+
+        The start pose is required (from the env's ``infos`` or ``start_pose=``): the
+        localiser starts from it, and without it the robots would not know where they are.
+
+        Raises:
+            ControllerInputError: For a bad observation or start pose, or none given.
+
+        """
+        self.batch_obs(obs, "reset")
+        start_pose = self._required_start_pose(infos, start_pose, "reset")
         root = np.random.default_rng(seed)
         loc_rng, comm_rng, sys_rng = root.spawn(3)
         self._rng = loc_rng
@@ -850,10 +903,11 @@ class BaselineController(Controller):
         obs: NDArray[np.float32],
         start_pose: FloatArray | None = None,
     ) -> None:
-        """Start new episodes in the envs of ``mask`` (batched auto-reset)."""
+        """Start new episodes in the envs of ``mask`` (batched auto-reset; start pose required)."""
         mask = np.asarray(mask, dtype=bool)
         if not mask.any():
             return
+        start_pose = self._required_start_pose(None, start_pose, "reset_envs")
         self._init_envs(mask, start_pose)
         self.channel.reset_envs(mask)
         self.coordinator.reset(mask)
@@ -927,7 +981,7 @@ class BaselineController(Controller):
 
     def act(
         self,
-        obs: NDArray[np.float32],
+        obs: Any,
         *,
         motivation_override: FloatArray | None = None,
         motivation_gain: FloatArray | None = None,
@@ -952,11 +1006,10 @@ class BaselineController(Controller):
 
         """
         self.perceive(obs, missions=missions)
-        return self.decide(motivation_override=motivation_override, motivation_gain=motivation_gain)
+        out = self.decide(motivation_override=motivation_override, motivation_gain=motivation_gain)
+        return self.unbatch_actions(out, obs)
 
-    def perceive(
-        self, obs: NDArray[np.float32], *, missions: NDArray[np.int64] | None = None
-    ) -> dict[str, Any]:
+    def perceive(self, obs: Any, *, missions: NDArray[np.int64] | None = None) -> dict[str, Any]:
         """First half of :meth:`act`: perception, localisation, coordination and percepts.
 
         Advances the controller's clock by ``dt``, sets :attr:`last_percepts`,
@@ -969,6 +1022,7 @@ class BaselineController(Controller):
             missions: See :meth:`act`.
 
         """
+        obs = self.batch_obs(obs, "perceive")
         timer = self._timer
         timer.step()
         with timer.section("perception"):

@@ -345,9 +345,12 @@ class _Learned(Controller):
         self.baseline = BaselineController(scenario, n_envs, config, **overrides)
         super().__init__(self.baseline.scenario, n_envs)
 
-    def reset(self, obs, *, seed=None, start_pose=None):  # type: ignore[no-untyped-def]
-        """Start new episodes in every env (a learned coordinator decides at the first step)."""
-        self.baseline.reset(obs, seed=seed, start_pose=start_pose)
+    def reset(self, obs, infos=None, *, seed=None, start_pose=None):  # type: ignore[no-untyped-def]
+        """Start new episodes in every env (a learned coordinator decides at the first step).
+
+        Inputs are checked as the baseline's (:meth:`BaselineController.reset`).
+        """
+        self.baseline.reset(obs, infos, seed=seed, start_pose=start_pose)
         if self.learned_tactic is not None:
             self.learned_tactic.reset()
 
@@ -363,7 +366,8 @@ class _Learned(Controller):
         self.baseline.perceive(obs, missions=None if tactic is None else tactic.assignment)
         if tactic is not None:
             tactic.step()
-        return self.baseline.decide(**({} if motivation is None else motivation()))
+        out = self.baseline.decide(**({} if motivation is None else motivation()))
+        return self.unbatch_actions(out, obs)
 
     def diagnostics(self) -> dict[str, NDArray[Any]]:
         """Return the baseline's diagnostics."""
@@ -561,12 +565,12 @@ class EndToEndController(_SinglePolicy):
         self._mask = np.zeros((self.n_envs, self.n_robots), dtype=bool)
         self._mask[:, self.robot] = True
 
-    def reset(self, obs, *, seed=None, start_pose=None):  # type: ignore[no-untyped-def]
+    def reset(self, obs, infos=None, *, seed=None, start_pose=None):  # type: ignore[no-untyped-def]
         """Start new episodes; the driven robot is a failed robot for the baseline."""
-        super().reset(obs, seed=seed, start_pose=start_pose)
+        super().reset(obs, infos, seed=seed, start_pose=start_pose)
         self.policy.check_space(
             "observation",
-            (obs.shape[-1],),
+            (self.obs_dim,),
             self.model.observation_space,
             self,
             "the robot type's sensors (the raw observation)",
@@ -580,10 +584,11 @@ class EndToEndController(_SinglePolicy):
 
     def act(self, obs):  # type: ignore[no-untyped-def]
         """Return the baseline's actions, with the driven robot's from the policy."""
-        out = np.array(self.baseline.act(obs), dtype=np.float32)
-        a = self.policy(np.asarray(obs[:, self.robot], dtype=np.float32))
+        x = self.baseline.batch_obs(obs)
+        out = np.array(self.baseline.act(x), dtype=np.float32)
+        a = self.policy(x[:, self.robot])
         out[:, self.robot] = np.clip(a.reshape(self.n_envs, 3), -1.0, 1.0)
-        return out
+        return self.unbatch_actions(out, obs)
 
 
 def _from_run(

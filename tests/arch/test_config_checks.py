@@ -214,9 +214,11 @@ def test_unknown_percepts_are_refused_at_build_naming_the_field() -> None:
     lines = str(info.value).splitlines()
     assert lines == [
         "c.yaml: behaviours.a.params.motivation_input: unknown percept 'dock_distanse'; "
-        "percepts are ['battery', 'dock_distance']",
+        "percepts are ['battery', 'dock_distance']; did you mean 'dock_distance'? "
+        "(see docs/percepts.md)",
         "c.yaml: missions.m.transitions[1].params.conditions[1].params.input: unknown percept "
-        "'batery'; percepts are ['battery', 'dock_distance']",
+        "'batery'; percepts are ['battery', 'dock_distance']; did you mean 'battery'? "
+        "(see docs/percepts.md)",
     ]
     doc["behaviours"]["a"]["params"]["motivation_input"] = "dock_distance"
     doc["missions"]["m"]["transitions"] = BASE["missions"]["m"]["transitions"]

@@ -42,8 +42,9 @@ def test_fast_and_reference_controllers_act_identically(scenario, n_envs, steps)
         obs = res.obs
         if res.done.any():
             resets += 1
-            fast.reset_envs(res.done, obs)
-            ref.reset_envs(res.done, obs)
+            start = core.start_pose_estimate.copy()
+            fast.reset_envs(res.done, obs, start_pose=start)
+            ref.reset_envs(res.done, obs, start_pose=start)
     if scenario == "tiny":
         assert resets == 2
 
