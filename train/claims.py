@@ -202,9 +202,7 @@ def run_condition(
     kwargs = CONDITIONS[name]
     probe = hhamr_env.load_scenario(scenario, **(overrides or {}))
     steps = round(minutes * 60.0 / probe.control.dt)
-    core = hhamr_env.WarehouseCore(
-        probe, n_envs=seeds, seed=seed, auto_reset=False, max_cycles=steps
-    )
+    core = hhamr_env.make_core(probe, seeds, seed=seed, auto_reset=False, max_cycles=steps)
     ctl = BaselineController(core.scenario, seeds, **kwargs)
     obs = core.reset(seed=seed)
     ctl.reset(obs, seed=seed, start_pose=core.start_pose_estimate.copy())

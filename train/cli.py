@@ -331,6 +331,7 @@ def run(
         list[str] | None,
         typer.Option(help="robot failure ROBOT@SECONDS, e.g. 0@1800 (repeatable)"),
     ] = None,
+    physics: PhysicsOption = None,
 ) -> None:
     """Run episodes of a controller, print a metrics table and write what was asked for.
 
@@ -394,7 +395,7 @@ def run(
             episodes=episodes,
             seed=seed,
             max_cycles=max_cycles,
-            overrides=overrides,
+            overrides=_with_physics(overrides, physics),
             controller_kwargs=kwargs,
             video=video,
             trace=trace,
@@ -426,6 +427,7 @@ def run(
             "seed": seed,
             "max_cycles": max_cycles,
             "overrides": overrides,
+            "physics": runner.physics_of(scenario, _with_physics(overrides, physics)),
             "controller_kwargs": kwargs,
             "migrations": [str(s) for s in specs],
             "robot_failures": [str(k) for k in kills],
@@ -502,6 +504,30 @@ def _conditions(values: list[str] | None) -> list[str] | None:
     return values
 
 
+def _physics(value: str | None) -> str | None:
+    from hhamr_env.warehouse.scenario import PHYSICS
+
+    if value is not None and value not in PHYSICS:
+        raise typer.BadParameter(f"must be one of {', '.join(PHYSICS)}, got {value!r}")
+    return value
+
+
+#: ``--physics`` of run, eval and claims: the scenario's ``physics`` field, as an override.
+PhysicsOption = Annotated[
+    str | None,
+    typer.Option(
+        callback=_physics,
+        metavar="2d|mujoco",
+        help="physics core: 2d or mujoco (default: the scenario's physics field, 2d)",
+    ),
+]
+
+
+def _with_physics(overrides: dict[str, Any], physics: str | None) -> dict[str, Any]:
+    """Return ``overrides`` with ``physics`` added when it was given."""
+    return overrides if physics is None else {**overrides, "physics": physics}
+
+
 def _overrides(items: list[str] | None) -> dict[str, Any]:
     """Parse ``--set KEY=VALUE`` items (:func:`train.run.parse_overrides`)."""
     from train.run import parse_overrides
@@ -540,6 +566,7 @@ def claims(
         ),
     ] = None,
     progress: Annotated[bool, typer.Option(help="show progress on stderr")] = True,
+    physics: PhysicsOption = None,
 ) -> None:
     """Measure the paper's claims about the baseline (docs/baseline.md).
 
@@ -549,7 +576,7 @@ def claims(
     import hhamr_env
     from train.claims import run_claims
 
-    overrides = _overrides(set_)
+    overrides = _with_physics(_overrides(set_), physics)
     try:
         probe = hhamr_env.load_scenario(scenario, **overrides)
     except ValueError as exc:
@@ -568,6 +595,7 @@ def claims(
         "minutes": minutes,
         "seed": seed,
         "conditions": chosen,
+        "physics": probe.physics,
         "json": str(json_path),
         "set": list(set_ or []),
     }
@@ -628,6 +656,7 @@ def eval_(
             "them once with hhamr convert-run instead)",
         ),
     ] = False,
+    physics: PhysicsOption = None,
 ) -> None:
     """Compare controllers on the same seeds and write results.csv, report.md and plots.
 
@@ -646,7 +675,7 @@ def eval_(
         seed=seed,
         out=out,
         preset=preset,
-        overrides=_overrides(set_),
+        overrides=_with_physics(_overrides(set_), physics),
         progress=progress,
         trust_run_folders=trust_run_folder,
         command="hhamr eval " + shlex.join(ctx.meta.get("argv", [])),

@@ -295,6 +295,13 @@ def parse_kill(spec: str) -> RobotFailure:
 # files
 
 
+def physics_of(scenario: Any, overrides: Mapping[str, Any] | None = None) -> str:
+    """Return the physics a run of ``scenario`` with ``overrides`` steps (for its settings)."""
+    from hhamr_env.warehouse.scenario import load_scenario
+
+    return load_scenario(scenario, **dict(overrides or {})).physics
+
+
 def _overlay_estimates(ctrl: Any, colours: Any) -> Callable[[Any, int], None]:
     """Draw each robot's pose estimate, if the controller reports it (a renderer overlay).
 
@@ -570,7 +577,7 @@ def run_episodes(
             interrupted first episode is not exported).
 
     """
-    from hhamr_env.warehouse.core import WarehouseCore
+    from hhamr_env.warehouse.corebase import make_core
     from hhamr_env.warehouse.scenario import load_scenario
 
     if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
@@ -602,7 +609,7 @@ def run_episodes(
         # overrides through the loader, so that keys such as max_cycles or seed are scenario
         # field paths and aliases, never the core's own keyword arguments
         sc = load_scenario(scenario, **dict(overrides or {}))
-        core = WarehouseCore(sc, n_envs=1, auto_reset=False, max_cycles=max_cycles)
+        core = make_core(sc, 1, auto_reset=False, max_cycles=max_cycles)  # sc.physics
     except ValueError as exc:  # ScenarioError, bad max_cycles
         raise RunConfigError(str(exc)) from exc
     sc = core.scenario

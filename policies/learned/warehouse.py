@@ -112,10 +112,11 @@ class ControlledWarehouse:
         scenario_overrides: dict[str, Any] | None = None,
         uncontrolled: tuple[int, ...] = (),
     ) -> None:
-        from hhamr_env.warehouse.core import WarehouseCore
+        from hhamr_env.warehouse.corebase import make_core
         from policies.baseline import BaselineController
 
-        self.core = WarehouseCore(
+        # the core of the scenario's physics (2D or MuJoCo: docs/mujoco.md)
+        self.core: Any = make_core(
             scenario,
             n_envs,
             seed=seed,
@@ -139,6 +140,12 @@ class ControlledWarehouse:
             raise ValueError(
                 f"uncontrolled robots {bad} are outside the team [0, {self.n_robots}) of "
                 f"scenario {self.scenario.name!r}"
+            )
+        if uncontrolled and not hasattr(self.core, "reset_envs"):
+            raise ValueError(
+                f"uncontrolled robots {list(uncontrolled)} need a core that resets single envs "
+                f"(the 2D core); this scenario runs physics {self.scenario.physics!r}: use "
+                "physics: 2d"
             )
         self.uncontrolled = np.zeros(self.n_robots, dtype=bool)
         self.uncontrolled[list(uncontrolled)] = True

@@ -136,3 +136,48 @@ def test_the_robot_type_body_sets_the_mujoco_masses_and_the_2d_core_ignores_it()
     np.testing.assert_array_equal(obs[0], obs[1])
     with pytest.raises(hhamr_env.ScenarioError, match=r"robot_types.yair.body.mass: Input should"):
         hhamr_env.load_scenario("factory-4", **{"robot_types.yair.body.mass": 0.0})
+
+
+def test_run_and_claims_take_physics_and_record_it(tmp_path: Path) -> None:
+    import json
+
+    from typer.testing import CliRunner
+
+    from train.cli import app
+
+    cli = CliRunner()
+    out = tmp_path / "run.json"
+    base = ["run", "--max-cycles", "5", "--no-progress", "--json", str(out)]
+    res = cli.invoke(app, [*base, "--physics", "mujoco"])
+    assert res.exit_code == 0, res.output
+    assert json.loads(out.read_text())["settings"]["physics"] == "mujoco"
+    assert cli.invoke(app, base).exit_code == 0
+    assert json.loads(out.read_text())["settings"]["physics"] == "2d"
+    bad = cli.invoke(app, [*base, "--physics", "bullet"])
+    assert bad.exit_code == 2 and "must be one of 2d, mujoco, got 'bullet'" in bad.output
+    claims = tmp_path / "claims.json"
+    args = ["claims", "--seeds", "1", "--minutes", "0.01", "--conditions", "baseline"]
+    res = cli.invoke(app, [*args, "--physics", "mujoco", "--no-progress", "--json", str(claims)])
+    assert res.exit_code == 0, res.output
+    assert (
+        "'physics': 'mujoco'" in claims.read_text() or '"physics": "mujoco"' in claims.read_text()
+    )
+
+
+def test_an_eval_preset_and_the_learned_warehouse_take_physics() -> None:
+    from policies.learned.warehouse import ControlledWarehouse
+    from train.eval import EvalPreset, plan_eval
+
+    pre = EvalPreset.model_validate({"physics": "mujoco", "controllers": ["idle"]})
+    plan = plan_eval("factory-4", seeds=1, minutes=0.01, out=None, preset=pre)
+    assert plan.scenario.physics == "mujoco"
+    cli_wins = plan_eval(
+        "factory-4", seeds=1, minutes=0.01, out=None, preset=pre, overrides={"physics": "2d"}
+    )
+    assert cli_wins.scenario.physics == "2d"
+    cw = ControlledWarehouse("factory-4", 1, seed=0, scenario_overrides={"physics": "mujoco"})
+    assert type(cw.core) is MujocoCore
+    with pytest.raises(ValueError, match="uncontrolled robots"):
+        ControlledWarehouse(
+            "factory-4", scenario_overrides={"physics": "mujoco"}, uncontrolled=(1,)
+        )

@@ -148,6 +148,8 @@ def plan_eval(
     )
     mins = minutes if minutes is not None else (pre.minutes if pre else None)
     ovr = {**(pre.overrides if pre else {}), **dict(overrides or {})}
+    if pre is not None and pre.physics is not None:
+        ovr.setdefault("physics", pre.physics)  # the scenario's physics, as --physics sets it
     try:
         sc = hhamr_env.load_scenario(scen, **ovr)
     except ValueError as exc:

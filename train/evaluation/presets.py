@@ -73,6 +73,8 @@ class EvalPreset(StrictFiniteMutableModel):
         minutes: Simulated minutes per episode.
         seed: Batch seed.
         overrides: Scenario overrides ``{key: value}`` (like ``--set``; the command line's win).
+        physics: Physics of every controller without its own (``2d`` or ``mujoco``; like
+            ``--physics``, which wins; default: the scenario's ``physics`` field, 2d).
         controllers: Controllers, the reference first: CLI spec strings (``label=spec``) or
             mappings with ``label``, ``controller`` and ``kwargs``.
 
@@ -84,6 +86,7 @@ class EvalPreset(StrictFiniteMutableModel):
     minutes: float | None = Field(default=None, gt=0.0)
     seed: int | None = Field(default=None, ge=0)
     overrides: dict[str, Any] = Field(default_factory=dict)
+    physics: Literal["2d", "mujoco"] | None = None
     controllers: list[str | PresetController] = Field(min_length=1)
 
     def controller_specs(self, source: str = "preset") -> list[ControllerSpec]:
