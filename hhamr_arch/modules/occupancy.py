@@ -182,7 +182,47 @@ class OccupancyGrid:
         flat = np.arange(n_rows * n_cols)
         self._centre_x: FloatArray = ((flat % n_cols + 0.5) * self.resolution).astype(np.float64)
         self._centre_y: FloatArray = ((flat // n_cols + 0.5) * self.resolution).astype(np.float64)
-        self.occupied: BoolArray = self._rasterise()
+        self._derive(self._rasterise())
+
+    @classmethod
+    def from_occupied(
+        cls, geometry: MapGeometry, occupied: BoolArray, resolution: float, robot_radius: float
+    ) -> OccupancyGrid:
+        """Grid whose occupied cells are given (a map being built) instead of rasterised.
+
+        Args:
+            geometry: The hall (its size and ``enclosed`` flag; its obstacles are not used).
+            occupied: ``(n_rows, n_cols)`` occupied cells at ``resolution``.
+            resolution: Cell side (m).
+            robot_radius: Inflation radius (m).
+
+        Returns:
+            The grid, inflated and with clearances as for a rasterised map.
+
+        Raises:
+            ValueError: If ``occupied`` does not have the grid's shape, or no cell is free.
+
+        """
+        grid = cls.__new__(cls)
+        hall = geometry.model_copy(update={"rectangles": (), "circles": ()})
+        grid.geometry, grid.resolution, grid.robot_radius = hall, float(resolution), robot_radius
+        template = cls(hall, resolution, 0.0)
+        if np.shape(occupied) != template.shape:
+            raise ValueError(
+                f"occupied has shape {np.shape(occupied)}; the grid of a {geometry.width} m x "
+                f"{geometry.height} m hall at {resolution} m has {template.shape}"
+            )
+        grid.shape = template.shape
+        grid._centre_x, grid._centre_y = template._centre_x, template._centre_y
+        grid._derive(np.asarray(occupied, dtype=bool) | template.occupied)
+        return grid
+
+    def _derive(self, occupied: BoolArray) -> None:
+        """Set the occupancy and everything derived from it (clearance, blocked, free)."""
+        geometry, robot_radius = self.geometry, self.robot_radius
+        n_rows, n_cols = self.shape
+        resolution = self.resolution
+        self.occupied: BoolArray = occupied
         res = self.resolution
         padded = np.pad(self.occupied, 1, constant_values=geometry.enclosed)
         if padded.any():

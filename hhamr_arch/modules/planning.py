@@ -26,7 +26,7 @@ episodes and controller instances.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import ClassVar, TypedDict, Unpack
 
@@ -37,6 +37,7 @@ from scipy.sparse import csgraph
 
 from hhamr_arch.modules.occupancy import OccupancyGrid
 from hhamr_arch.util.arrays import BoolArray, FloatArray, IntArray
+from hhamr_arch.util.jit import compiled, njit
 
 
 class PlannerOptions(TypedDict, total=False):
@@ -46,7 +47,16 @@ class PlannerOptions(TypedDict, total=False):
     require_connected: bool
 
 
-__all__ = ["PlannerOptions", "SitePlanner", "UnreachableSiteError", "Waypoints", "octile_distance"]
+__all__ = [
+    "PlannerOptions",
+    "SitePlanner",
+    "StackedSitePlanner",
+    "UnreachableSiteError",
+    "Waypoints",
+    "line_of_sight_walk",
+    "octile_distance",
+    "segments_free",
+]
 
 
 NO_SITE = -1
@@ -109,6 +119,110 @@ class Waypoints:
     projected: BoolArray
 
 
+def segments_free(
+    clear: FloatArray,
+    blocked: BoolArray,
+    n_cols: int,
+    resolution: float,
+    robot_radius: float,
+    a: IntArray,
+    b: IntArray,
+    base: IntArray | int = 0,
+    each: bool = False,
+) -> BoolArray:
+    """Whether the segments between the centres of flat cells ``a`` and ``b`` are free.
+
+    A segment is accepted at once when the free discs around its two ends (clearance less the
+    robot radius and one cell of margin) cover it; otherwise the cells under points every half
+    cell along it are checked.
+
+    Args:
+        clear: Flat clearances (m) of one grid, or of several stacked grids.
+        blocked: Flat blocked flags, indexed like ``clear``.
+        n_cols: Columns of one grid.
+        resolution: Cell side (m).
+        robot_radius: Inflation radius (m).
+        a: ``(Q,)`` start cells (flat, within one grid).
+        b: ``(Q,)`` end cells.
+        base: Offset of each query's grid in the stacked arrays (``k * n_cells``), or 0.
+        each: Sample each segment at its own density (``ceil(2 * length) + 1`` points, in
+            float64: the rule of the compiled :class:`StackedSitePlanner` query) instead of
+            every segment at the density of the longest (in float32: the precomputed tables'
+            rule, kept as it was).
+
+    Returns:
+        ``(Q,)`` booleans.
+
+    """
+    ra, ca = np.divmod(a, n_cols)
+    rb, cb = np.divmod(b, n_cols)
+    length = np.hypot(rb - ra, cb - ca)  # in cells
+    margin = robot_radius + resolution
+    room = (
+        np.maximum(clear[base + a] - margin, 0.0) + np.maximum(clear[base + b] - margin, 0.0)
+    ) / resolution
+    ok = room >= length
+    todo = np.flatnonzero(~ok)
+    if todo.size:
+        n_samples = math.ceil(2.0 * float(length[todo].max())) + 1
+        # In cell units a cell centre is an integer, so the cell under a point is its rint.
+        if each:
+            n_own = np.ceil(2.0 * length[todo, None]) + 1.0
+            t64 = np.minimum(np.arange(n_samples) / np.maximum(n_own - 1.0, 1.0), 1.0)
+            rows = np.rint(ra[todo, None] + t64 * (rb[todo, None] - ra[todo, None]))
+            cols = np.rint(ca[todo, None] + t64 * (cb[todo, None] - ca[todo, None]))
+            rows, cols = rows.astype(np.int64), cols.astype(np.int64)
+        else:
+            t = np.linspace(0.0, 1.0, n_samples, dtype=np.float32)[None, :]
+            r0 = ra[todo, None].astype(np.float32)
+            c0 = ca[todo, None].astype(np.float32)
+            rows = np.rint(r0 + t * (rb[todo, None] - r0)).astype(np.int64)
+            cols = np.rint(c0 + t * (cb[todo, None] - c0)).astype(np.int64)
+        off = base if isinstance(base, int) else np.asarray(base)[todo, None]
+        hit = blocked[off + rows * n_cols + cols]
+        ok[todo] = ~hit.any(axis=1)
+    return ok
+
+
+def line_of_sight_walk(
+    start: IntArray,
+    successor: Callable[[IntArray, IntArray], IntArray],
+    segment_free: Callable[[IntArray, IntArray, IntArray], BoolArray],
+    n_steps: int,
+) -> IntArray:
+    """Waypoint cells of queries: the farthest cell along each successor chain in sight.
+
+    Follows each query's chain from its start cell for at most ``n_steps`` steps, keeping the
+    last cell such that the straight segment to it, and to every cell before it, is free (the
+    first step is always taken).
+
+    Args:
+        start: ``(Q,)`` start cells.
+        successor: ``(query ids, current cells) -> next cells``.
+        segment_free: ``(query ids, start cells, end cells) -> free``.
+        n_steps: Lookahead in steps.
+
+    Returns:
+        ``(Q,)`` waypoint cells (the start cell where the chain does not move).
+
+    """
+    wp = start.copy()
+    active = np.arange(start.size, dtype=np.int64)
+    cur = start.copy()
+    for step in range(1, n_steps + 1):
+        if active.size == 0:
+            break
+        nxt = successor(active, cur)
+        moved = nxt != cur
+        active, cur, nxt = active[moved], cur[moved], nxt[moved]
+        if active.size == 0:
+            break
+        ok = segment_free(active, start[active], nxt) if step > 1 else np.ones(nxt.size, bool)
+        active, cur = active[ok], nxt[ok]
+        wp[active] = cur
+    return wp
+
+
 class SitePlanner:
     """Navigation functions to named sites on an inflated occupancy grid.
 
@@ -120,6 +234,11 @@ class SitePlanner:
         require_connected: Raise :class:`UnreachableSiteError` when a site is not in the largest
             free region of the map (default). When false, such sites are planned anyway and
             queries flag robots that cannot reach them.
+        waypoint_table: Precompute the waypoint of every cell (default). False skips it (most
+            of the build time), for a planner whose fields are read by
+            :class:`StackedSitePlanner`, which finds waypoints at query time.
+        cell_cost: ``(n_rows, n_cols)`` cost factors (>= 1) of the cells, e.g. for cells a map
+            being built has not observed yet; None: every cell costs its length.
 
     Raises:
         ValueError: If there are no sites, a site name is empty or duplicated, a position is
@@ -138,6 +257,8 @@ class SitePlanner:
         *,
         lookahead: float = 1.0,
         require_connected: bool = True,
+        waypoint_table: bool = True,
+        cell_cost: FloatArray | None = None,
     ) -> None:
         if not sites:
             raise ValueError("SitePlanner needs at least one site (name -> (x, y))")
@@ -172,7 +293,7 @@ class SitePlanner:
         self._site_free: BoolArray = ~self.site_projected
         self._goal_offset = np.hypot(*(grid.flat_to_world(self._goal) - xy).T)
 
-        graph = self._grid_graph()
+        graph = self._grid_graph(cell_cost)
         _, labels = csgraph.connected_components(graph, directed=False)
         free_labels = labels[grid.free.ravel()]
         main = int(np.argmax(np.bincount(free_labels)))
@@ -195,14 +316,20 @@ class SitePlanner:
         succ = np.asarray(pred, dtype=np.int64)
         own = np.broadcast_to(np.arange(grid.n_cells, dtype=np.int64), succ.shape)
         self._succ: IntArray = np.where(succ < 0, own, succ)
-        self._waypoint: IntArray = np.stack(
-            [self._line_of_sight_waypoints(s) for s in range(len(names))]
+        self._waypoint: IntArray = (
+            np.stack([self._line_of_sight_waypoints(s) for s in range(len(names))])
+            if waypoint_table
+            else np.zeros((0, grid.n_cells), dtype=np.int64)
         )
 
     # -- construction helpers ----------------------------------------------------------------
 
-    def _grid_graph(self) -> sparse.csr_matrix:
-        """8-connected graph of the free cells with octile edge costs (each edge once)."""
+    def _grid_graph(self, cell_cost: FloatArray | None = None) -> sparse.csr_matrix:
+        """8-connected graph of the free cells with octile edge costs (each edge once).
+
+        With ``cell_cost`` (``(n_rows, n_cols)`` factors >= 1), an edge costs its length times
+        the mean of its two cells' factors.
+        """
         free = self.grid.free
         n_rows, n_cols = free.shape
         res = self.grid.resolution
@@ -224,40 +351,24 @@ class SitePlanner:
         add(block, idx[:-1, :-1], idx[1:, 1:], diag)
         add(block, idx[:-1, 1:], idx[1:, :-1], diag)
         n = n_rows * n_cols
-        return sparse.csr_matrix(
-            (np.concatenate(costs), (np.concatenate(heads), np.concatenate(tails))), shape=(n, n)
-        )
+        head, tail, cost = np.concatenate(heads), np.concatenate(tails), np.concatenate(costs)
+        if cell_cost is not None:
+            factor = np.asarray(cell_cost, dtype=np.float64).ravel()
+            cost = cost * 0.5 * (factor[head] + factor[tail])
+        return sparse.csr_matrix((cost, (head, tail)), shape=(n, n))
 
     def _segment_free(self, a: IntArray, b: IntArray) -> BoolArray:
-        """Whether the segments between the centres of flat cells ``a`` and ``b`` are free.
-
-        A segment is accepted at once when the free discs around its two ends (clearance less
-        the robot radius and one cell of margin) cover it; otherwise the cells under points
-        every half cell along it are checked.
-        """
+        """Whether the segments between the centres of flat cells ``a`` and ``b`` are free."""
         grid = self.grid
-        n_cols = grid.shape[1]
-        ra, ca = np.divmod(a, n_cols)
-        rb, cb = np.divmod(b, n_cols)
-        length = np.hypot(rb - ra, cb - ca)  # in cells
-        clear = grid.clearance.ravel()
-        margin = grid.robot_radius + grid.resolution
-        room = (np.maximum(clear[a] - margin, 0.0) + np.maximum(clear[b] - margin, 0.0)) / (
-            grid.resolution
+        return segments_free(
+            grid.clearance.ravel(),
+            grid.blocked.ravel(),
+            grid.shape[1],
+            grid.resolution,
+            grid.robot_radius,
+            a,
+            b,
         )
-        ok = room >= length
-        todo = np.flatnonzero(~ok)
-        if todo.size:
-            n_samples = math.ceil(2.0 * float(length[todo].max())) + 1
-            t = np.linspace(0.0, 1.0, n_samples, dtype=np.float32)[None, :]
-            # In cell units a cell centre is an integer, so the cell under a point is its rint.
-            r0 = ra[todo, None].astype(np.float32)
-            c0 = ca[todo, None].astype(np.float32)
-            rows = np.rint(r0 + t * (rb[todo, None] - r0)).astype(np.int64)
-            cols = np.rint(c0 + t * (cb[todo, None] - c0)).astype(np.int64)
-            blocked = grid.blocked.ravel()[rows * n_cols + cols]
-            ok[todo] = ~blocked.any(axis=1)
-        return ok
 
     def _line_of_sight_waypoints(self, site: int) -> IntArray:
         """Waypoint cell of every cell for one site (see the module docstring)."""
@@ -265,18 +376,12 @@ class SitePlanner:
         succ = self._succ[site]
         wp = np.arange(n, dtype=np.int64)
         active = np.flatnonzero(np.isfinite(self._field[site]) & self.grid.free.ravel())
-        cur = active.copy()
-        for step in range(1, self.lookahead_steps + 1):
-            if active.size == 0:
-                break
-            nxt = succ[cur]
-            moved = nxt != cur
-            active, cur, nxt = active[moved], cur[moved], nxt[moved]
-            if active.size == 0:
-                break
-            ok = self._segment_free(active, nxt) if step > 1 else np.ones(nxt.size, bool)
-            active, cur = active[ok], nxt[ok]
-            wp[active] = cur
+        wp[active] = line_of_sight_walk(
+            active,
+            lambda _q, cur: succ[cur],
+            lambda _q, a, b: self._segment_free(a, b),
+            self.lookahead_steps,
+        )
         return wp
 
     # -- cache -------------------------------------------------------------------------------
@@ -459,3 +564,246 @@ class SitePlanner:
         if not 0 <= s < self.n_sites:
             raise ValueError(f"site id must be in [0, {self.n_sites - 1}]; got {s}")
         return s
+
+
+class StackedSitePlanner:
+    """One navigation field per robot, for robots that each plan on their own (changing) map.
+
+    Holds the fields of ``n_maps`` :class:`SitePlanner` s built with ``waypoint_table=False``
+    (one per robot, map ``k = e * n_robots + r``), stacked, and answers
+    :meth:`next_waypoint` for every robot at once from its own map: the same lookups as
+    :meth:`SitePlanner.next_waypoint`, the waypoint found at query time by the line-of-sight walk
+    along the robot's own successor chain (:func:`line_of_sight_walk`) instead of a table.
+    :meth:`set_map` replaces one robot's map when it replans.
+
+    Args:
+        first: A planner on the start map; every slot starts from it. Its sites, resolution,
+            robot radius and lookahead hold for every slot.
+        n_maps: Number of slots (robots).
+        lead_shape: Leading shape ``(E, R)`` of the queries; ``E * R`` must equal ``n_maps``.
+
+    """
+
+    def __init__(self, first: SitePlanner, n_maps: int, lead_shape: tuple[int, ...]) -> None:
+        if int(np.prod(lead_shape)) != n_maps:
+            raise ValueError(f"lead_shape {lead_shape} does not hold {n_maps} maps")
+        self.grid = first.grid
+        self.site_names = first.site_names
+        self.site_xy = first.site_xy
+        self.lookahead_steps = first.lookahead_steps
+        self.lead_shape = tuple(lead_shape)
+        k = int(n_maps)
+        n, ns = first.grid.n_cells, first.n_sites
+        self._field = np.empty((k, ns, n))
+        self._succ = np.empty((k, ns, n), dtype=np.int64)
+        self._nearest = np.empty((k, n), dtype=np.int64)
+        self._clear = np.empty((k, n))
+        self._blocked = np.empty((k, n), dtype=bool)
+        self._goal = np.empty((k, ns), dtype=np.int64)
+        self._site_free = np.empty((k, ns), dtype=bool)
+        self._goal_offset = np.empty((k, ns))
+        #: Use the compiled query where numba compiles (False: :meth:`reference`).
+        self.fast = True
+        for slot in range(k):
+            self.set_map(slot, first)
+
+    @property
+    def n_sites(self) -> int:
+        """Number of sites ``S``."""
+        return len(self.site_names)
+
+    def set_map(self, slot: int, planner: SitePlanner) -> None:
+        """Make ``planner`` (same sites and grid size) the navigation of one slot."""
+        g = planner.grid
+        self._field[slot] = planner._field
+        self._succ[slot] = planner._succ
+        self._nearest[slot] = g._nearest_free_flat
+        self._clear[slot] = g.clearance.ravel()
+        self._blocked[slot] = g.blocked.ravel()
+        self._goal[slot] = planner._goal
+        self._site_free[slot] = planner._site_free
+        self._goal_offset[slot] = planner._goal_offset
+
+    def next_waypoint(self, positions: npt.ArrayLike, sites: npt.ArrayLike) -> Waypoints:
+        """Next waypoint of every robot on its own map (see :meth:`SitePlanner.next_waypoint`).
+
+        Runs the compiled loop :func:`_stacked_waypoints` where numba compiles (and
+        :attr:`fast` is on), else :meth:`reference`; tests check that both agree exactly.
+
+        Args:
+            positions: ``(*lead_shape, 2)`` positions (m).
+            sites: ``(*lead_shape)`` integer site ids, ``-1`` for no goal.
+
+        Returns:
+            :class:`Waypoints` of shape ``lead_shape``.
+
+        """
+        if not (self.fast and compiled()):
+            return self.reference(positions, sites)
+        pos = np.ascontiguousarray(positions, dtype=np.float64).reshape(-1, 2)
+        sid = np.ascontiguousarray(sites, dtype=np.int64).reshape(-1)
+        q = pos.shape[0]
+        if q != self._field.shape[0] or sid.shape[0] != q:
+            return self.reference(positions, sites)  # (raises the shape error)
+        wp, rem = np.empty((q, 2)), np.empty(q)
+        reach, proj = np.empty(q, dtype=bool), np.empty(q, dtype=bool)
+        g = self.grid
+        _stacked_waypoints(
+            pos,
+            sid,
+            (self._field, self._succ, self._nearest, self._clear, self._blocked),
+            (self._goal, self._site_free, self._goal_offset, self.site_xy),
+            (g._centre_x, g._centre_y),
+            (1.0 / g.resolution, g.resolution, g.robot_radius),
+            (g.shape[0], g.shape[1], self.lookahead_steps),
+            wp,
+            rem,
+            reach,
+            proj,
+        )
+        lead = self.lead_shape
+        return Waypoints(
+            wp.reshape(*lead, 2), rem.reshape(lead), reach.reshape(lead), proj.reshape(lead)
+        )
+
+    def reference(self, positions: npt.ArrayLike, sites: npt.ArrayLike) -> Waypoints:
+        """Numpy version of :meth:`next_waypoint` (its specification).
+
+        Args:
+            positions: ``(*lead_shape, 2)`` positions (m).
+            sites: ``(*lead_shape)`` integer site ids, ``-1`` for no goal.
+
+        Returns:
+            :class:`Waypoints` of shape ``lead_shape``.
+
+        """
+        pos = np.asarray(positions, dtype=np.float64).reshape(-1, 2)
+        sid = np.asarray(sites, dtype=np.int64).reshape(-1)
+        if pos.shape[0] != self._field.shape[0] or sid.shape[0] != pos.shape[0]:
+            raise ValueError(
+                f"positions and sites must have leading shape {self.lead_shape}; got "
+                f"{np.shape(positions)} and {np.shape(sites)}"
+            )
+        grid, ns = self.grid, self.n_sites
+        n = grid.n_cells
+        k = np.arange(pos.shape[0], dtype=np.int64)
+        cell = grid.world_to_flat(pos)
+        node = self._nearest[k, cell]
+        has_goal = sid >= 0
+        s = np.maximum(sid, 0)
+        cost = self._field[k, s, node]
+        reachable = has_goal & (cost < np.inf)
+        succ = self._succ.reshape(-1)
+        row = (k * ns + s) * n
+        q = np.flatnonzero(reachable)
+        wp_node = node.copy()
+        wp_node[q] = line_of_sight_walk(
+            node[q],
+            lambda i, cur: succ[row[q[i]] + cur],
+            lambda i, a, b: segments_free(
+                self._clear.reshape(-1),
+                self._blocked.reshape(-1),
+                grid.shape[1],
+                grid.resolution,
+                grid.robot_radius,
+                a,
+                b,
+                base=k[q[i]] * n,
+                each=True,
+            ),
+            self.lookahead_steps,
+        )
+        wp = grid.flat_to_world(wp_node)
+        exact = (wp_node == self._goal[k, s]) & self._site_free[k, s]
+        wp[exact] = self.site_xy[s[exact]]
+        wp[~reachable] = pos[~reachable]
+        off = pos - grid.flat_to_world(node)
+        remaining = np.hypot(off[:, 0], off[:, 1]) + cost + self._goal_offset[k, s]
+        remaining[~has_goal] = 0.0
+        lead = self.lead_shape
+        return Waypoints(
+            waypoints=wp.reshape(*lead, 2),
+            remaining=remaining.reshape(lead),
+            reachable=reachable.reshape(lead),
+            projected=(node != cell).reshape(lead),
+        )
+
+
+@njit
+def _segment_free_one(
+    clear: FloatArray,
+    blocked: BoolArray,
+    n_cols: int,
+    res: float,
+    radius: float,
+    a: int,
+    b: int,
+) -> bool:  # pragma: no cover - compiled; segments_free(each=True) is the specification
+    ra, ca = a // n_cols, a % n_cols
+    rb, cb = b // n_cols, b % n_cols
+    length = np.hypot(rb - ra, cb - ca)
+    margin = radius + res
+    room = (max(clear[a] - margin, 0.0) + max(clear[b] - margin, 0.0)) / res
+    if room >= length:
+        return True
+    n = math.ceil(2.0 * length) + 1
+    for j in range(n):
+        t = min(j / max(n - 1.0, 1.0), 1.0)
+        row = int(np.rint(ra + t * (rb - ra)))
+        col = int(np.rint(ca + t * (cb - ca)))
+        if blocked[row * n_cols + col]:
+            return False
+    return True
+
+
+@njit
+def _stacked_waypoints(
+    pos: FloatArray,
+    sid: IntArray,
+    fields: tuple[FloatArray, IntArray, IntArray, FloatArray, BoolArray],
+    goals: tuple[IntArray, BoolArray, FloatArray, FloatArray],
+    centres: tuple[FloatArray, FloatArray],
+    scale: tuple[float, float, float],
+    dims: tuple[int, int, int],
+    wp: FloatArray,
+    rem: FloatArray,
+    reach: BoolArray,
+    proj: BoolArray,
+) -> None:  # pragma: no cover - compiled; StackedSitePlanner.reference is the specification
+    field, succ, nearest, clear, blocked = fields
+    goal, site_free, goal_offset, site_xy = goals
+    cx, cy = centres
+    inv_res, res, radius = scale
+    n_rows, n_cols, steps = dims
+    for q in range(pos.shape[0]):
+        x, y = pos[q, 0], pos[q, 1]
+        row = min(max(np.floor(y * inv_res), 0.0), n_rows - 1.0)
+        col = min(max(np.floor(x * inv_res), 0.0), n_cols - 1.0)
+        cell = int(row) * n_cols + int(col)
+        node = nearest[q, cell]
+        proj[q] = node != cell
+        s = max(sid[q], 0)
+        cost = field[q, s, node]
+        ok = sid[q] >= 0 and cost < np.inf
+        reach[q] = ok
+        ox, oy = x - cx[node], y - cy[node]
+        rem[q] = np.hypot(ox, oy) + cost + goal_offset[q, s] if sid[q] >= 0 else 0.0
+        if not ok:
+            wp[q, 0], wp[q, 1] = x, y
+            continue
+        best = node
+        cur = node
+        for step in range(1, steps + 1):
+            nxt = succ[q, s, cur]
+            if nxt == cur:
+                break
+            if step > 1 and not _segment_free_one(
+                clear[q], blocked[q], n_cols, res, radius, node, nxt
+            ):
+                break
+            cur = nxt
+            best = cur
+        if best == goal[q, s] and site_free[q, s]:
+            wp[q, 0], wp[q, 1] = site_xy[s, 0], site_xy[s, 1]
+        else:
+            wp[q, 0], wp[q, 1] = cx[best], cy[best]

@@ -62,7 +62,11 @@ class KernelStatics(NamedTuple):
         ray_slot: ``(n_types, max_rays)`` index of each ray's reading in the observation.
         fp: Float parameters (indices ``F_*`` in :mod:`hhamr_env.warehouse._kernels`).
         ip: Integer layout offsets (indices ``I_*``).
-        rects: ``(n_rects, 4)`` rectangles.
+        rects: ``(n_rects, 4)`` rectangles: the map's, then those of the scenario's events.
+        rect_step: ``(n_rects,)`` int64 first step (``WarehouseState.t``) at which each
+            rectangle exists: 0 for the map's, the event's step for an event obstacle, which is
+            pre-allocated here and skipped by collisions, rays and occlusion while
+            ``t[e] < rect_step[m]`` (so a scenario without events runs the same arithmetic).
         circles: ``(n_circles, 3)`` circles.
         landmarks: ``(n_landmarks, 3)`` landmarks ``(id, x, y)``.
         chargers: ``(n_chargers, 3)`` chargers.
@@ -94,6 +98,7 @@ class KernelStatics(NamedTuple):
     fp: FloatArray
     ip: IntArray
     rects: FloatArray
+    rect_step: IntArray
     circles: FloatArray
     landmarks: FloatArray
     chargers: FloatArray
@@ -513,6 +518,8 @@ def _observe_envs(
             # -- candidate shapes within sensor reach
             nr = 0
             for m in range(n_rect):
+                if ws.t[e] < ks.rect_step[m]:
+                    continue
                 if (
                     _point_rect_dist(
                         x, y, ks.rects[m, 0], ks.rects[m, 1], ks.rects[m, 2], ks.rects[m, 3]
@@ -641,7 +648,8 @@ def _observe_envs(
                     for m in range(n_rect):
                         # cheap reject: the segment's bounding box misses the rectangle
                         if (
-                            ks.rects[m, 0] > bx1
+                            ws.t[e] < ks.rect_step[m]
+                            or ks.rects[m, 0] > bx1
                             or ks.rects[m, 2] < bx0
                             or ks.rects[m, 1] > by1
                             or ks.rects[m, 3] < by0
@@ -950,6 +958,8 @@ def _contacts(ws: WarehouseState, ks: KernelStatics, sc: KernelScratch, r_pair: 
                 sx = 0.0
                 sy = 0.0
                 for m in range(n_rect):
+                    if ws.t[e] < ks.rect_step[m]:
+                        continue
                     qx = min(max(x, ks.rects[m, 0]), ks.rects[m, 2])
                     qy = min(max(y, ks.rects[m, 1]), ks.rects[m, 3])
                     ddx = x - qx

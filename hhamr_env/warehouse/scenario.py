@@ -45,6 +45,8 @@ __all__ = [
     "ControlSpec",
     "DispatchSpec",
     "DockSpec",
+    "EventObstacleSpec",
+    "EventSpec",
     "FreightSpec",
     "GripperSpec",
     "HallSpec",
@@ -807,6 +809,40 @@ class ControlSpec(_Model):
     contact_margin: float = Field(default=0.002, ge=0.0, le=0.1)
 
 
+class EventObstacleSpec(_Model):
+    """An obstacle a scenario event puts on the floor (e.g. a pallet dropped in an aisle).
+
+    Args:
+        rect: ``[x, y, w, h]``: centre ``(x, y)`` and size ``(w, h)`` (m), the centre and size
+            of a ``kind: rect`` obstacle written in one list.
+
+    """
+
+    rect: tuple[float, float, Annotated[float, Field(gt=0.0)], Annotated[float, Field(gt=0.0)]]
+
+    def bounds(self) -> tuple[float, float, float, float]:
+        """Return ``(xmin, ymin, xmax, ymax)``."""
+        cx, cy, w, h = self.rect
+        return (cx - w / 2, cy - h / 2, cx + w / 2, cy + h / 2)
+
+
+class EventSpec(_Model):
+    """Something that happens at a fixed time of every episode.
+
+    Our addition: the paper's 3.5 names dynamic obstacles without a model of them.
+
+    Args:
+        t: Episode time (s) from which the event holds, > 0; the 2D core rounds it up to a
+            whole control step. An obstacle appears then and stays until the episode ends: it
+            collides and the range sensors see it from that step on.
+        obstacle: The obstacle that appears.
+
+    """
+
+    t: float = Field(gt=0.0, le=1e9)
+    obstacle: EventObstacleSpec
+
+
 # ---------------------------------------------------------------------------------------------
 # The scenario
 
@@ -845,6 +881,13 @@ class Scenario(_Model):
         gripper: Pick and drop tolerances.
         sensors: Landmark detector, odometry, true-pose switch.
         rewards: Reward weights.
+        map: What the robots' controllers are told of the hall: ``static`` (default: the
+            given map, never updated: the behaviour before maps were built), ``known`` (the
+            given map as the start of an occupancy grid the robots keep updating from their
+            range sensors) or ``unknown`` (no map: the robots build it; paper 2.2 and 3.5,
+            SLAM "in case that no previous information is provided"). A controller reads it;
+            the simulated hall is the same.
+        events: Timed events, e.g. ``- {t: 120, obstacle: {rect: [x, y, w, h]}}``.
         physics: ``"2d"`` (default: the fast numba core) or ``"mujoco"`` (the MuJoCo
             rigid-body core, docs/mujoco.md); read by :func:`hhamr_env.make_core` and the
             wrappers, overridable as ``physics="mujoco"`` or ``--physics mujoco``. A core class
@@ -872,6 +915,8 @@ class Scenario(_Model):
     gripper: GripperSpec = GripperSpec()
     sensors: SensorsSpec = SensorsSpec()
     rewards: RewardSpec = RewardSpec()
+    map: Literal["static", "known", "unknown"] = "static"
+    events: tuple[EventSpec, ...] = ()
     physics: Physics = "2d"
     source: str = "<memory>"
 
@@ -1072,7 +1117,52 @@ class Scenario(_Model):
                 f"landmarks.{k}.position",
                 "move it out (a landmark may sit on a wall or body face, not inside a body)",
             )
+        self._check_events(owners)
         return self
+
+    def _check_events(self, owners: Sequence[tuple[str, str, RectSpec | None]]) -> None:
+        """Check that every event obstacle lies inside the hall and off every site.
+
+        Off every dock, box and dispatch body, pick and drop point and charger pad: a pallet
+        may block an aisle, not a site.
+        """
+        width, height = self.hall.size
+        points = [
+            *((f"docks.{k}.pick_point", d.pick_point) for k, d in enumerate(self.docks)),
+            *((f"boxes.{k}.drop_point", b.drop_point) for k, b in enumerate(self.boxes)),
+            *((f"dispatch.{k}.drop_point", a.drop_point) for k, a in enumerate(self.dispatch)),
+        ]
+        for k, ev in enumerate(self.events):
+            where = f"events.{k}.obstacle.rect"
+            x0, y0, x1, y1 = ev.obstacle.bounds()
+            if x0 < 0 or y0 < 0 or x1 > width or y1 > height:
+                raise ValueError(
+                    f"{where}: the obstacle covers [{x0:g}, {x1:g}] x [{y0:g}, {y1:g}], which is "
+                    f"not inside the hall [0, {width:g}] x [0, {height:g}]; [x, y, w, h] is its "
+                    "centre and size (m)"
+                )
+            for label, name, body in owners:
+                if body is None:
+                    continue
+                b0, c0, b1, c1 = body.bounds()
+                if x0 < b1 and b0 < x1 and y0 < c1 and c0 < y1:
+                    raise ValueError(
+                        f"{where}: the obstacle overlaps {label}.body ({name}); an event may "
+                        "block an aisle, not a site: move it"
+                    )
+            for label, (px, py) in points:
+                if x0 <= px <= x1 and y0 <= py <= y1:
+                    raise ValueError(
+                        f"{where}: the obstacle covers {label} {[px, py]}; move it off the site"
+                    )
+            for j, ch in enumerate(self.chargers):
+                qx = min(max(ch.center[0], x0), x1)
+                qy = min(max(ch.center[1], y0), y1)
+                if math.hypot(qx - ch.center[0], qy - ch.center[1]) < ch.radius:
+                    raise ValueError(
+                        f"{where}: the obstacle overlaps chargers.{j} ({ch.name}); move it off "
+                        "the charger pad"
+                    )
 
     # -- derived data ---------------------------------------------------------------------------
 

@@ -417,6 +417,9 @@ def build_params(sc: Scenario, wmap: WarehouseMap) -> CoreParams:
     for b in wmap.boxes:
         box_accepts[b.index, list(b.accepts)] = True
     phase_cum, stationary = _phase_chain(sc, dt)
+    # event obstacles: pre-allocated after the map's rectangles, from their (rounded-up) step
+    event_rects = np.array([ev.obstacle.bounds() for ev in sc.events], np.float64).reshape(-1, 4)
+    event_step = np.array([math.ceil(ev.t / dt - 1e-9) for ev in sc.events], np.int64)
 
     return CoreParams(
         statics=K.KernelStatics(
@@ -430,7 +433,8 @@ def build_params(sc: Scenario, wmap: WarehouseMap) -> CoreParams:
             ray_slot=read_only(ray_slot),
             fp=read_only(fp),
             ip=read_only(ip),
-            rects=read_only(wmap.rect_array.copy()),
+            rects=read_only(np.vstack([wmap.rect_array.reshape(-1, 4), event_rects])),
+            rect_step=read_only(np.concatenate([np.zeros(len(wmap.rects), np.int64), event_step])),
             circles=read_only(wmap.circle_array.copy()),
             landmarks=read_only(wmap.landmark_array.copy()),
             chargers=read_only(wmap.charger_array.copy()),

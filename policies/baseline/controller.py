@@ -63,6 +63,7 @@ from hhamr_arch.errors import Issue, SpecError, issues_from_validation_error, no
 from hhamr_arch.fatigue import FatigueSetting
 from hhamr_arch.modules import MapGeometry, OccupancyGrid, SitePlanner, make_localiser
 from hhamr_arch.modules.localisation import SensorNoise
+from hhamr_arch.modules.mapping import MappingConfig
 from hhamr_arch.util.arrays import BoolArray, FloatArray, IntArray
 from hhamr_arch.util.models import StrictFiniteMutableModel
 from hhamr_arch.util.shipped import shipped_path
@@ -70,6 +71,7 @@ from hhamr_arch.util.timing import SectionTimer
 from hhamr_arch.yamlio import load_yaml_extends
 from policies.base import Controller, ControllerInputError
 from policies.baseline.arrivals import PlanPhase
+from policies.baseline.mapping import attach_map_builder
 from policies.baseline.perception import (
     PERCEPT_NAMES,
     SITE_ROLES,
@@ -243,6 +245,8 @@ class BaselineConfig(StrictFiniteMutableModel):
         message_timeout_s: Messages older than this are ignored for ``dock_busy`` (s).
         roles: Which missions, submissions and behaviours of the behaviours file play which
             part in the controller (:class:`RolesConfig`).
+        mapping: Map building and sharing (used when the scenario says ``map: known`` or
+            ``unknown``; :mod:`policies.baseline.mapping`).
 
     """
 
@@ -260,6 +264,7 @@ class BaselineConfig(StrictFiniteMutableModel):
     busy_radius: float = Field(default=1.0, gt=0.0)
     message_timeout_s: float = Field(default=2.0, gt=0.0)
     roles: RolesConfig = RolesConfig()
+    mapping: MappingConfig = MappingConfig()
 
 
 def _shipped_controller(name: str) -> Path:
@@ -318,6 +323,7 @@ def load_baseline_config(
             "planner": list(PlannerConfig.model_fields),
             "fatigue": list(FatigueSetting.model_fields),
             "roles": list(RolesConfig.model_fields),
+            "mapping": list(MappingConfig.model_fields),
         }
         raise SpecError(issues_from_validation_error(exc, "", allowed), source=str(p)) from None
     return cfg, p.parent
@@ -628,6 +634,7 @@ class BaselineController(Controller):
         beh_path = self._init_behaviours(cfg, folder, cfg_file)
         self._init_coordination(cfg, folder, beh_path, types, specs)
         self._init_bookkeeping(cfg, cfg_file)
+        self.map_builder = attach_map_builder(self)  # scenario `map: known | unknown`
 
     # ------------------------------------------------------------------ construction steps
 
@@ -892,6 +899,8 @@ class BaselineController(Controller):
         self.coordinator.reset()
         self.plan_phase.reset()
         self.system.reset(sys_rng, time=0.0)
+        if self.map_builder is not None:  # its own stream: the others stay as they were
+            self.map_builder.reset(root.spawn(1)[0])
         self._swaps[:] = 0
         self._last[:] = self.system.mission
         self._alive[:] = True
@@ -911,6 +920,8 @@ class BaselineController(Controller):
         self._init_envs(mask, start_pose)
         self.channel.reset_envs(mask)
         self.coordinator.reset(mask)
+        if self.map_builder is not None:
+            self.map_builder.reset(self._rng, mask)
         self.plan_phase.reset(mask)
         robots = np.broadcast_to(mask[:, None], (self.n_envs, self.n_robots))
         missions = np.where(robots, self.system.initial_mission, self.system.mission)
@@ -1044,6 +1055,8 @@ class BaselineController(Controller):
                 "at_dock": raw.at_dock,
                 "at_box": raw.at_box,
             }
+            if self.map_builder is not None:  # map building, sharing, re-planning
+                self.map_builder.step(raw, pose, inbox, self.radius, self._time, self._alive)
             sp = self.site_percepts
             percepts.update(sp(raw, pose, self._parking, inbox))
             relocating = self._relocating is not None and bool(
@@ -1214,5 +1227,6 @@ class BaselineController(Controller):
             "submission": self.system.sub,
             "navigating": self._navigating,
             "mission_swaps": self._swaps,
+            **({} if self.map_builder is None else self.map_builder.accuracy(self._time)),
             **self.plan_phase.diagnostics(self._alive),
         }

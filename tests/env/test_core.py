@@ -266,7 +266,7 @@ def test_kernel_statics_carry_each_core_parameter_under_its_own_name() -> None:
 
     core = WarehouseCore("hall-32", 1)
     st = core.params.statics
-    assert isinstance(st, K.KernelStatics) and len(st._fields) == 28
+    assert isinstance(st, K.KernelStatics) and len(st._fields) == 29
     # one place: the core hands the kernels the parameters' own tuple, and CoreParams keeps
     # no second copy of any kernel table under the same name
     assert core._statics is st
