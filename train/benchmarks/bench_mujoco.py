@@ -125,7 +125,7 @@ def rate(core: Any, seconds: float, repeat: int) -> float:
 def cost_split(core: MujocoCore, steps: int) -> dict[str, float]:
     """Return the fractions of ``steps`` MuJoCo control steps spent in each part (see module)."""
     spent = dict.fromkeys(("physics", "sensors", "task"), 0.0)
-    patched: list[tuple[Any, str, Any]] = []
+    patched: list[tuple[Any, str, Any, bool]] = []
 
     def timed(owner: Any, name: str, part: str) -> None:
         fn = getattr(owner, name)
@@ -137,7 +137,7 @@ def cost_split(core: MujocoCore, steps: int) -> dict[str, float]:
             finally:
                 spent[part] += time.process_time() - t0
 
-        patched.append((owner, name, fn))
+        patched.append((owner, name, fn, name in vars(owner)))
         setattr(owner, name, run)
 
     core.reset(seed=0)
@@ -154,8 +154,11 @@ def cost_split(core: MujocoCore, steps: int) -> dict[str, float]:
             core.step(rng.uniform(-1, 1, (core.n_envs, core.n_robots, 3)))
         total = time.process_time() - t0
     finally:
-        for owner, name, fn in reversed(patched):
-            setattr(owner, name, fn)
+        for owner, name, fn, own in reversed(patched):
+            if own:
+                setattr(owner, name, fn)
+            else:  # a method looked up on the class: drop the instance's wrapper
+                delattr(owner, name)
     out = {k: v / total for k, v in spent.items()}
     out["wrapper"] = max(0.0, 1.0 - sum(out.values()))
     return out
