@@ -323,6 +323,10 @@ def run(
     video_speed: Annotated[
         float, typer.Option(min=0.01, help="video playback speed relative to simulated time")
     ] = 10.0,
+    labels: Annotated[
+        bool,
+        typer.Option(help="label each robot of the video with its id and mission / submission"),
+    ] = True,
     progress: Annotated[bool, typer.Option(help="show a progress bar")] = True,
     allow_import: Annotated[
         list[str] | None, typer.Option("--allow-import", help=ALLOW_IMPORT_HELP)
@@ -404,6 +408,7 @@ def run(
             migrations=specs,
             video_fps=video_fps,
             video_speed=video_speed,
+            video_labels=labels,
             notes=notes,
             kills=kills,
         )

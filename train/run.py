@@ -323,10 +323,52 @@ def _overlay_estimates(ctrl: Any, colours: Any) -> Callable[[Any, int], None]:
     return draw
 
 
+def _names(ctrl: Any, kind: str) -> tuple[str, ...]:
+    """Return the controller's mission or submission names (empty without a behaviour system)."""
+    return tuple(getattr(getattr(ctrl, "system", None), f"{kind}_names", ()) or ())
+
+
+def _robot_labels(ctrl: Any, n_robots: int) -> Callable[[int], list[str]]:
+    """Per-robot video labels: the id, then ``mission / submission`` where the controller says.
+
+    Read from the controller's :meth:`~policies.base.Controller.diagnostics` (``mission``,
+    ``submission``) and its behaviour system's names; a controller without them gets the id.
+    """
+    missions, subs = _names(ctrl, "mission"), _names(ctrl, "submission")
+
+    def name(names: tuple[str, ...], k: int) -> str:
+        return names[k] if 0 <= k < len(names) else ("-" if k < 0 else str(k))
+
+    def labels(e: int) -> list[str]:
+        d = ctrl.diagnostics()
+        m, s = d.get("mission"), d.get("submission")
+        out = []
+        for i in range(n_robots):
+            text = f"{i}"
+            if m is not None:
+                text += f" {name(missions, int(m[e][i]))}"
+            if s is not None:
+                text += f" / {name(subs, int(s[e][i]))}"
+            out.append(text)
+        return out
+
+    return labels
+
+
+def _plan_status(ctrl: Any) -> Callable[[int], str] | None:
+    """Return the video's header note, the coordinator's plan state (None without a plan)."""
+    plan = getattr(getattr(ctrl, "coordinator", None), "plan", None)
+    if plan is None or not hasattr(plan, "state_path"):
+        return None
+    return lambda e: f"PLAN {plan.state_path[e]}"
+
+
 class _Video:
     """Frames of env 0 for :func:`hhamr_env.render.record_video`, written atomically."""
 
-    def __init__(self, core: Any, ctrl: Any, path: Path, fps: float, stride: int) -> None:
+    def __init__(
+        self, core: Any, ctrl: Any, path: Path, fps: float, stride: int, labels: bool = True
+    ) -> None:
         from hhamr_env.render import ROBOT_COLOURS, Renderer, record_video
 
         self.record_video = record_video
@@ -334,7 +376,12 @@ class _Video:
         self.fps = fps
         self.stride = max(1, int(stride))
         self.renderer = Renderer(
-            core, render_mode="rgb_array", overlay=_overlay_estimates(ctrl, ROBOT_COLOURS)
+            core,
+            render_mode="rgb_array",
+            overlay=_overlay_estimates(ctrl, ROBOT_COLOURS),
+            labels=_robot_labels(ctrl, core.n_robots),
+            status=_plan_status(ctrl),
+            show_labels=labels,
         )
         self.frames = 0
 
@@ -534,6 +581,7 @@ def run_episodes(
     *,
     video_fps: float = 20.0,
     video_speed: float = 10.0,
+    video_labels: bool = True,
     notes: list[str] | None = None,
     kills: Sequence[RobotFailure | str] = (),
 ) -> list[EpisodeMetrics]:
@@ -558,6 +606,8 @@ def run_episodes(
         video_fps: Frame rate of the video.
         video_speed: Playback speed of the video relative to simulated time (one frame every
             ``round(video_speed / (video_fps * dt))`` steps, at least every step).
+        video_labels: Label each robot of the video with its id and its controller's current
+            mission / submission, and write the plan state in its status line.
         notes: If given, human-readable notes on what was written (trace files, plots,
             failed migrations) are appended to it.
         kills: Robot failures (:class:`RobotFailure` or ``"ROBOT@SECONDS"``) injected in every
@@ -680,7 +730,9 @@ def run_episodes(
                 ctrl.reset(obs, seed=controller_seed(ep_seed), start_pose=start_pose)
                 recorder.reset()
                 vid = (
-                    _Video(core, ctrl, Path(video), video_fps, stride) if video and i == 0 else None
+                    _Video(core, ctrl, Path(video), video_fps, stride, video_labels)
+                    if video and i == 0
+                    else None
                 )
                 out: dict[str, Any] = {}
                 episode = _episode(core, ctrl, obs, recorder, specs, vid, bar, notes, out, failures)

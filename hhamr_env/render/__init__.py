@@ -13,8 +13,10 @@ from hhamr_env.render.canvas import Canvas, Colour, as_colour
 from hhamr_env.render.renderer import (
     FREIGHT_COLOURS,
     ROBOT_COLOURS,
+    LabelFn,
     OverlayFn,
     Renderer,
+    StatusFn,
     attach,
     freight_colour,
 )
@@ -25,8 +27,10 @@ __all__ = [
     "ROBOT_COLOURS",
     "Canvas",
     "Colour",
+    "LabelFn",
     "OverlayFn",
     "Renderer",
+    "StatusFn",
     "as_colour",
     "attach",
     "freight_colour",

@@ -28,7 +28,11 @@ What a frame shows:
 * optionally each robot's range-sensor rays (IR red, laser orange), drawn from the body surface
   to the measured range, with a dot where the ray hit something;
 * a status line: simulated time, arrival phase, deliveries, misdeliveries, collisions, and the
-  dispatched freight when the scenario has dispatch areas.
+  dispatched freight when the scenario has dispatch areas;
+* optionally a label under each robot and a note at the end of the status line, both text that
+  the caller supplies (:data:`LabelFn`, :data:`StatusFn`): ``hhamr run --video`` labels each
+  robot with its id and its controller's current mission / submission and adds the plan state.
+  The renderer knows no controller; it writes what it is given.
 
 The centre pixel of a live robot always has the robot's colour (the heading line starts at 35%
 of the radius), which makes frames checkable.
@@ -52,14 +56,22 @@ if TYPE_CHECKING:
 __all__ = [
     "FREIGHT_COLOURS",
     "ROBOT_COLOURS",
+    "LabelFn",
     "OverlayFn",
     "Renderer",
+    "StatusFn",
     "freight_colour",
 ]
 
 #: Overlay callback: ``overlay(canvas, env_index)``, called after the world is drawn and before
 #: the status line; draws in world coordinates (e.g. a pose estimate, a path, a waypoint).
 OverlayFn = Callable[[Canvas, int], None]
+#: Robot labels: ``labels(env_index)`` returns one string per robot, written under each robot.
+LabelFn = Callable[[int], Sequence[str]]
+#: Status note: ``status(env_index)`` returns text appended to the status line.
+StatusFn = Callable[[int], str]
+#: Background of a robot label (light, so that the dark ink reads on any floor colour).
+LABEL_BG = np.array([250, 250, 245], dtype=np.uint8)
 
 
 def _palette(hex_codes: str) -> NDArray[np.uint8]:
@@ -137,6 +149,9 @@ class Renderer:
         show_landmark_ids: Write landmark ids next to the landmarks.
         highlight: Robot indices drawn with a gold ring (e.g. the robot an agent controls).
         overlay: Optional :data:`OverlayFn` drawn on every frame.
+        labels: Optional :data:`LabelFn`: a text under each robot (e.g. its id and state).
+        status: Optional :data:`StatusFn`: a note at the end of the status line.
+        show_labels: Draw ``labels`` and ``status`` (settable later; False hides them).
         fps: Frame rate of the ``"human"`` window (default: ``1 / dt`` of the scenario).
 
     Raises:
@@ -160,6 +175,9 @@ class Renderer:
         highlight: Sequence[int] = (),
         overlay: OverlayFn | None = None,
         fps: float | None = None,
+        labels: LabelFn | None = None,
+        status: StatusFn | None = None,
+        show_labels: bool = True,
     ) -> None:
         if render_mode not in self.render_modes:
             raise ValueError(
@@ -179,6 +197,9 @@ class Renderer:
         self.show_landmark_ids = bool(show_landmark_ids)
         self.highlight = highlight
         self.overlay = overlay
+        self.labels = labels
+        self.status = status
+        self.show_labels = bool(show_labels)
         self.fps = float(fps) if fps is not None else 1.0 / core.dt
         m = core.map
         avail_w = self.width - 2 * MARGIN_PX
@@ -510,7 +531,27 @@ class Renderer:
             text += f"  DISPATCHED {int(m['dispatches'][e])}"
         if core.n_envs > 1:
             text += f"  ENV {e}"
+        if self.show_labels and self.status is not None:
+            text += f"  {self.status(e)}"
         cv.text_px(6, HEADER_PX / 2, text, HEADER_INK, anchor="left")
+
+    def _draw_labels(self, cv: Canvas, e: int, pose: NDArray[np.float64]) -> None:
+        """Write each robot's label under it (on a light box, clipped to the frame)."""
+        if self.labels is None:
+            return
+        texts = list(self.labels(e))
+        if len(texts) != self.core.n_robots:
+            raise ValueError(
+                f"Renderer: labels returned {len(texts)} strings for {self.core.n_robots} robots"
+            )
+        pix = cv.to_pixel(pose[:, :2])
+        for i, text in enumerate(texts):
+            if not text:
+                continue
+            width = len(text) * (GLYPH_WIDTH + 1)
+            col = float(np.clip(pix[i, 0], width / 2 + 2, self.width - width / 2 - 2))
+            row = min(float(pix[i, 1] + self._radius_m[i] * self.scale + 3), self.height - 10.0)
+            cv.text_px(col, row, text, INK, anchor="top", background=LABEL_BG)
 
     def frame(self) -> NDArray[np.uint8]:
         """Draw the current state of env :attr:`env_index` and return the frame.
@@ -531,6 +572,8 @@ class Renderer:
         self._draw_robots(cv, e, pose)
         if self.overlay is not None:
             self.overlay(cv, e)
+        if self.show_labels:
+            self._draw_labels(cv, e, pose)
         self._draw_header(cv, e)
         return img.copy()
 

@@ -155,3 +155,34 @@ def test_first_run_notice_only_without_a_kernel_cache(
     monkeypatch.setattr(outputs, "kernels_cached", lambda: False)
     assert outputs.first_run_notice()
     assert capsys.readouterr().err == outputs.COMPILE_NOTICE + "\n"
+
+
+def test_video_labels_come_from_the_run_loop_and_toggle() -> None:
+    import hhamr_env
+    from hhamr_env.render import Renderer
+    from policies.baseline import BaselineController
+    from train.run import _plan_status, _robot_labels
+
+    core = hhamr_env.WarehouseCore("tiny", n_envs=1, seed=0)
+    obs = core.reset(seed=0)
+    ctrl = BaselineController(core.scenario, 1)
+    ctrl.reset(obs, seed=0, start_pose=core.start_pose_estimate.copy())
+    for _ in range(5):
+        obs = core.step(ctrl.act(obs)).obs
+    texts = _robot_labels(ctrl, core.n_robots)(0)
+    d = ctrl.diagnostics()
+    for i, text in enumerate(texts):
+        mission = ctrl.system.mission_names[int(d["mission"][0, i])]
+        sub = ctrl.system.submission_names[int(d["submission"][0, i])]
+        assert text == f"{i} {mission} / {sub}"
+    status = _plan_status(ctrl)
+    assert status is not None and status(0).startswith("PLAN ")
+    plain = Renderer(core).frame()
+    labelled = Renderer(core, labels=lambda e: texts, status=status)
+    frame = labelled.frame()
+    changed = np.argwhere((frame != plain).any(axis=2))
+    assert changed[:, 0].min() < 18 and changed[:, 0].max() > 18  # header note and labels
+    labelled.show_labels = False
+    assert (labelled.frame() == plain).all()
+    with pytest.raises(ValueError, match="1 strings for 2 robots"):
+        Renderer(core, labels=lambda e: ["x"]).frame()
