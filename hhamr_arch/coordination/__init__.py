@@ -9,6 +9,8 @@ Simulator free: inputs are arrays and validated configuration, batched over
   and minimum resource restrictions;
 * :mod:`~hhamr_arch.coordination.assignment` — the battery-criterion and Hungarian assigners,
   with action masks of feasible missions;
+* :mod:`~hhamr_arch.coordination.consensus` — the consensus-based assigner (paper 3.5): an
+  auction whose claims travel over the communication channel;
 * :mod:`~hhamr_arch.coordination.plan` — the plan, a hierarchical state machine of tactics on
   :mod:`hhamr_arch.hfsm`;
 * :mod:`~hhamr_arch.coordination.coordinator` — :class:`GroupCoordinator`, which ties them
@@ -57,6 +59,11 @@ from hhamr_arch.coordination.config import (
     coordination_config_from_dict,
     load_coordination_config,
 )
+from hhamr_arch.coordination.consensus import (
+    ConsensusAssigner,
+    ConsensusExchange,
+    ConsensusParams,
+)
 from hhamr_arch.coordination.coordinator import (
     CoordinationResult,
     CoordinationScheme,
@@ -88,6 +95,9 @@ __all__ = [
     "ChargingRule",
     "CommunicationChannel",
     "CommunicationConfig",
+    "ConsensusAssigner",
+    "ConsensusExchange",
+    "ConsensusParams",
     "CoordinationConfig",
     "CoordinationConfigError",
     "CoordinationResult",

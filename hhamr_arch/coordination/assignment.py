@@ -1,11 +1,14 @@
 """Mission assignment (paper sections 4.1 and 5.2): who executes which mission of the tactic.
 
-Two classical assigners share one interface, :class:`Assigner`:
+Three assigners share one interface, :class:`Assigner`:
 
 * :class:`BatteryCriterionAssigner` — the paper's reactive assignment by battery load, with
   opportunistic swapping and hysteresis;
 * :class:`HungarianAssigner` — an optimal assignment (``scipy.optimize.linear_sum_assignment``)
-  on a documented cost.
+  on a documented cost;
+* :class:`~hhamr_arch.coordination.consensus.ConsensusAssigner` — the consensus phase of paper
+  3.5 as a consensus-based auction whose bids travel over the communication channel (its
+  :meth:`Assigner.exchange` state; :mod:`~hhamr_arch.coordination.consensus`).
 
 Both read an :class:`AssignmentView`: what one coordinator knows — battery levels, positions,
 loads and current missions taken from received messages, which robots it considers eligible
@@ -27,6 +30,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 import numpy.typing as npt
@@ -41,6 +45,7 @@ __all__ = [
     "ASSIGNERS",
     "Assigner",
     "AssignerKind",
+    "AssignmentExchange",
     "AssignmentView",
     "BatteryCriterionAssigner",
     "BatteryCriterionParams",
@@ -248,6 +253,33 @@ class HungarianParams(ChargingRule):
     w_fill: float = Field(default=10.0, ge=0.0)
 
 
+class AssignmentExchange(Protocol):
+    """The per-tick state of an assigner whose robots exchange messages to decide.
+
+    Returned by :meth:`Assigner.exchange`; :class:`~.coordinator.GroupCoordinator` runs it
+    every tick under the replicated scheme (see :mod:`~hhamr_arch.coordination.consensus`).
+    """
+
+    def payload(self) -> FloatArray:
+        """Return what every robot broadcasts this tick beside its state message, ``(E, R, P)``."""
+        ...
+
+    def reset(self, envs: BoolArray | None = None) -> None:
+        """Forget the exchanged state of some (default all) envs."""
+        ...
+
+    def step(
+        self,
+        received: FloatArray | None,
+        own: AssignmentView,
+        eligible: BoolArray,
+        tactic: IntArray,
+        time: FloatArray,
+    ) -> IntArray:
+        """One round: merge the received payloads, decide; the mission of every robot (E, R)."""
+        ...
+
+
 class Assigner(ABC):
     """Interface of a mission assigner.
 
@@ -335,6 +367,14 @@ class Assigner(ABC):
     def decision_levels(self) -> FloatArray:
         """Battery levels whose crossing should trigger a new decision."""
         return self.rule.levels()
+
+    def exchange(self, n_envs: int, n_robots: int, timeout_s: float) -> AssignmentExchange | None:
+        """Return the message-exchanging state of a distributed assigner, or None (this default).
+
+        None means the assigner decides from a view alone (:meth:`assign`), as the battery
+        criterion and the Hungarian assigner do.
+        """
+        return None
 
     # -------------------------------------------------------------- shared charging logic
     def critical(self, view: AssignmentView) -> BoolArray:

@@ -25,8 +25,15 @@ whose ``BATTERY`` is 0 or below sends nothing: the others keep its last message,
 the coordination layer treats it as silent once it is older than its timeout. Receivers always
 listen (receiving costs nothing in this model).
 
+A message may carry a **payload** beside its fixed fields (``step(messages, payload=...)``, an
+array ``(n_envs, n_robots, P)``, e.g. the claim tables of the consensus-based assigner,
+:mod:`~hhamr_arch.coordination.consensus`): it travels in the same packet, so over the same
+links, with the same loss draws and the same latency, and every robot's inbox keeps the latest
+payload received from every other robot (:attr:`Inbox.payload`). Without a payload the channel
+does exactly what it did before (no extra draws, no extra buffers).
+
 Everything is vectorised over ``(n_envs, n_senders, n_receivers)``; the inbox costs
-``n_envs * n_robots**2 * N_MESSAGE_FIELDS`` floats.
+``n_envs * n_robots**2 * N_MESSAGE_FIELDS`` floats (plus ``P`` per pair with a payload).
 """
 
 from __future__ import annotations
@@ -180,6 +187,9 @@ class Inbox:
             n_senders)``; the diagonal is always True.
         sent_tick: The tick at which the held copy was sent, or :data:`NEVER_RECEIVED`.
         tick: The current tick (the channel's step count minus one).
+        payload: Latest received payloads ``(n_envs, n_receivers, n_senders, P)`` (NaN never
+            received; the diagonal is each robot's own current payload), or None when no
+            payload was ever sent since the last reset.
 
     """
 
@@ -187,6 +197,7 @@ class Inbox:
     known: BoolArray
     sent_tick: IntArray
     tick: int
+    payload: FloatArray | None = None
 
     @property
     def age_ticks(self) -> IntArray:
@@ -200,6 +211,7 @@ class Inbox:
             known=self.known.copy(),
             sent_tick=self.sent_tick.copy(),
             tick=self.tick,
+            payload=None if self.payload is None else self.payload.copy(),
         )
 
 
@@ -297,6 +309,9 @@ class CommunicationChannel:
         self._diag = np.arange(r)
         self._tick = -1
         self._rng = rng
+        # Payload buffers, allocated at the first step that carries one (see the module doc).
+        self._buf_payload: FloatArray | None = None
+        self._inbox_payload: FloatArray | None = None
 
     @classmethod
     def from_config(
@@ -356,6 +371,7 @@ class CommunicationChannel:
         self._sent_tick.fill(NEVER_RECEIVED)
         self._known.fill(False)
         self._delivered.fill(False)
+        self._buf_payload = self._inbox_payload = None
         self._tick = -1
 
     def reset_envs(self, envs: BoolArray) -> None:
@@ -378,12 +394,22 @@ class CommunicationChannel:
         self._sent_tick[envs] = NEVER_RECEIVED
         self._known[envs] = False
         self._delivered[envs] = False
+        if self._inbox_payload is not None:
+            self._inbox_payload[envs] = np.nan
 
-    def step(self, messages: FloatArray, positions: FloatArray | None = None) -> Inbox:
+    def step(
+        self,
+        messages: FloatArray,
+        positions: FloatArray | None = None,
+        payload: FloatArray | None = None,
+    ) -> Inbox:
         """Send this tick's messages, deliver those whose latency has elapsed, return the inbox.
 
         Args:
             messages: Every robot's message, ``(n_envs, n_robots, N_MESSAGE_FIELDS)``.
+            payload: Optional extra floats every robot sends in the same packet,
+                ``(n_envs, n_robots, P)`` with the same ``P`` at every step until the next
+                :meth:`reset` (see the module docstring); None sends none.
             positions: Positions ``(n_envs, n_robots, 2)`` (m) used for the range limit. The
                 physical range depends on where the robots really are, so a simulator passes the
                 true positions here; when omitted, the positions in the messages (the robots'
@@ -436,6 +462,8 @@ class CommunicationChannel:
                 )
             links &= self._rng.random((e, r, r)) >= self.loss_probability
         self._buf_messages[slot] = messages
+        if payload is not None:
+            self._stage_payload(payload, slot)
 
         # Deliver the messages sent latency_ticks ago (the slot written this tick when latency 0).
         sent = tick - self.latency_ticks
@@ -450,6 +478,12 @@ class CommunicationChannel:
             np.copyto(self._sent_tick, sent, where=deliver)
             self._known |= deliver
             self._delivered[...] = deliver
+            if self._inbox_payload is not None and self._buf_payload is not None:
+                np.copyto(
+                    self._inbox_payload,
+                    self._buf_payload[rslot][:, None, :, :],
+                    where=deliver[..., None],
+                )
         else:
             self._delivered.fill(False)
 
@@ -457,7 +491,29 @@ class CommunicationChannel:
         self._inbox[:, self._diag, self._diag] = messages
         self._sent_tick[:, self._diag, self._diag] = tick
         self._known[:, self._diag, self._diag] = True
+        if payload is not None and self._inbox_payload is not None:
+            self._inbox_payload[:, self._diag, self._diag] = payload
         return self.inbox()
+
+    def _stage_payload(self, payload: FloatArray, slot: int) -> None:
+        """Check a payload, allocate its buffers at the first one, store it in ring ``slot``."""
+        e, r = self.n_envs, self.n_robots
+        p = np.asarray(payload, dtype=np.float64)
+        if p.ndim != 3 or p.shape[:2] != (e, r):
+            raise ValueError(
+                f"CommunicationChannel.step: payload must have shape (n_envs, n_robots, P) = "
+                f"({e}, {r}, P), got {p.shape}."
+            )
+        if self._buf_payload is None:
+            self._buf_payload = np.full((self.latency_ticks + 1, e, r, p.shape[2]), np.nan)
+            self._inbox_payload = np.full((e, r, r, p.shape[2]), np.nan)
+        elif self._buf_payload.shape[3] != p.shape[2]:
+            raise ValueError(
+                f"CommunicationChannel.step: payload width changed from "
+                f"{self._buf_payload.shape[3]} to {p.shape[2]} floats; keep it fixed between "
+                "resets."
+            )
+        self._buf_payload[slot] = p
 
     def inbox(self) -> Inbox:
         """Return the current inbox (read-only views)."""
@@ -466,4 +522,5 @@ class CommunicationChannel:
             known=self._ro_known,
             sent_tick=self._ro_sent_tick,
             tick=self._tick,
+            payload=None if self._inbox_payload is None else _readonly(self._inbox_payload),
         )

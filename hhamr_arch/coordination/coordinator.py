@@ -27,6 +27,12 @@
   sees every robot's message as sent; the input is then the messages array
   ``(n_envs, n_robots, F)``. Useful as the communication-perfect reference.
 
+With an assigner that exchanges messages (``assigner: consensus``,
+:mod:`~hhamr_arch.coordination.consensus`) the replicated scheme instead runs one round of
+that exchange every tick (:attr:`GroupCoordinator.exchange`): each robot merges the claim tables
+it received (the inbox's ``payload``) and takes its own mission; the tables to send next tick
+are :meth:`GroupCoordinator.outgoing_payload`.
+
 **When decisions happen.** Assigning every tick would make missions flap and costs time, so a
 view re-runs its assigner only on events:
 
@@ -203,6 +209,12 @@ class GroupCoordinator:
         self._fresh = np.ones(e, dtype=np.bool_)
         self.total_swaps = np.zeros(e, dtype=np.int64)
         self._cache: tuple[FloatArray, FloatArray, BoolArray, IntArray, IntArray] | None = None
+        #: The assigner's message exchange (consensus), run every tick; None for the others.
+        self.exchange = (
+            assigner.exchange(e, r, self.silence_timeout_s)
+            if self.scheme is CoordinationScheme.REPLICATED
+            else None
+        )
 
     @property
     def mission(self) -> IntArray:
@@ -235,6 +247,16 @@ class GroupCoordinator:
         self._fresh[mask] = True
         self.total_swaps[mask] = 0
         self.plan.reset(mask)
+        if self.exchange is not None:
+            self.exchange.reset(mask)
+
+    def outgoing_payload(self) -> FloatArray | None:
+        """Return what the robots broadcast beside their state messages (None: nothing).
+
+        Pass it as ``payload`` to :meth:`~.communication.CommunicationChannel.step` before
+        :meth:`coordinate`; only an exchanging assigner (consensus) has one.
+        """
+        return None if self.exchange is None else self.exchange.payload()
 
     # ----------------------------------------------------------------------------- tick
     def _messages(self, messages_received: Inbox | FloatArray) -> FloatArray:
@@ -327,6 +349,10 @@ class GroupCoordinator:
         if self.decision_period_s is not None:
             periodic = t_env[:, None] - self._last_decision >= self.decision_period_s
         self._cache = (battery, msgs, eligible, current, tactic)
+        if self.exchange is not None:
+            return self._exchange_tick(
+                messages_received, msgs, eligible, tactic, tactic_changed, t_env
+            )
 
         if not (forced or changed.any() or (periodic is not None and periodic.any())):
             # Steady state: no view decides, so no robot's mission can change.
@@ -382,6 +408,54 @@ class GroupCoordinator:
             tactic=tactic.copy(),
             tactic_changed=tactic_changed,
             decided=decide,
+            eligible=eligible,
+        )
+
+    def _exchange_tick(
+        self,
+        received: Inbox | FloatArray,
+        msgs: FloatArray,
+        eligible: BoolArray,
+        tactic: IntArray,
+        tactic_changed: BoolArray,
+        t_env: FloatArray,
+    ) -> CoordinationResult:
+        """One round of the assigner's exchange for every robot (replicated scheme)."""
+        assert self.exchange is not None
+        payload = received.payload if isinstance(received, Inbox) else None
+        if payload is None:
+            raise ValueError(
+                f"GroupCoordinator.coordinate: the '{self.assigner.kind}' assigner exchanges "
+                "messages, but the inbox carries no payload; send "
+                "coordinator.outgoing_payload() with the messages: "
+                "channel.step(messages, payload=coordinator.outgoing_payload())."
+            )
+        d = self._diag
+        own_msgs = msgs[:, d, d]  # (E, R, F): every robot's own current message
+        own_ok = eligible[:, d, d]
+        loaded = own_msgs[..., MessageField.LOAD] > 0.0
+        own = AssignmentView(
+            battery=np.where(own_ok, own_msgs[..., MessageField.BATTERY], 0.0),
+            position=own_msgs[..., MessageField.X : MessageField.Y + 1],
+            load=np.where(loaded, own_msgs[..., MessageField.LOAD], 0.0),
+            eligible=own_ok,
+            current=self._mission.copy(),
+            slots=self.tactics.slot_table(tactic, self._slot_ok, self._default_ok),
+            n_missions=self.tactics.n_missions,
+            pos_std=own_msgs[..., MessageField.POS_STD],
+        )
+        new = self.exchange.step(np.asarray(payload), own, eligible, tactic, t_env)
+        prev = self._mission
+        swaps = ((prev >= 0) & (new >= 0) & (new != prev)).sum(axis=1).astype(np.int64)
+        self._mission = new
+        self.total_swaps += swaps
+        self._fresh[:] = False
+        return CoordinationResult(
+            mission=new.copy(),
+            swaps=swaps,
+            tactic=tactic.copy(),
+            tactic_changed=tactic_changed,
+            decided=np.ones((self.n_envs, self.n_views), dtype=np.bool_),
             eligible=eligible,
         )
 

@@ -1085,7 +1085,8 @@ class BaselineController(Controller):
         )
         msgs, alive, waiting = self.messages(report)
         self._alive = alive
-        inbox = self._inbox = self.channel.step(msgs)
+        payload = self.coordinator.outgoing_payload()  # the consensus assigner's claims
+        inbox = self._inbox = self.channel.step(msgs, payload=payload)
         plan_inputs = self.plan_phase.inputs(raw.dock_level)
         result = self.coordinator.coordinate(
             inbox, arrival_level=waiting, time=t, plan_inputs=plan_inputs

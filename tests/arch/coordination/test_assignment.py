@@ -241,8 +241,8 @@ def test_hungarian_batched_equals_per_view():
         assert out[i].tolist() == BATTERY.assign(v)[0].tolist()  # same on these cases
 
 
-def test_registry_lists_both_assigners():
+def test_registry_lists_the_three_assigners():
     from hhamr_arch.coordination import ASSIGNERS
 
-    assert ASSIGNERS.names() == ["battery_criterion", "hungarian"]
+    assert ASSIGNERS.names() == ["battery_criterion", "consensus", "hungarian"]
     assert TACTICS["missions"][BC] == "battery_charging"

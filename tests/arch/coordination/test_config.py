@@ -60,7 +60,7 @@ def write(tmp_path: Path, mutate) -> Path:
         (
             lambda d: d["assignment"].update(assigner="auction"),
             "assignment.assigner: unknown assigner 'auction'; known assigners are "
-            "['battery_criterion', 'hungarian']",
+            "['battery_criterion', 'consensus', 'hungarian']",
         ),
         (
             lambda d: d["assignment"]["params"].update(release_level=0.2),
