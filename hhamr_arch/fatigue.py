@@ -106,7 +106,13 @@ class FatigueSetting(StrictModel):
     @model_validator(mode="before")
     @classmethod
     def _from_bool(cls, data: Any) -> Any:
-        return {"enabled": data} if isinstance(data, bool) else data
+        if isinstance(data, bool):
+            return {"enabled": data}
+        if not isinstance(data, dict | FatigueSetting):
+            raise ValueError(
+                "expected true, false or {enabled: true|false, weights: contribution|motivation}"
+            )
+        return data
 
 
 class FatigueParams(StrictModel):

@@ -42,7 +42,7 @@ from typing import Any
 
 import numpy as np
 
-from train.metrics import MetricsRecorder
+from train.metrics import MetricsRecorder, plan_columns
 from train.rollout import RolloutHook, rollout_steps, run_to_end
 
 CONDITIONS: dict[str, dict[str, Any]] = {
@@ -75,6 +75,8 @@ class ConditionResult:
     reception_before_failure: list[int] | None = None
     reception_after_failure: list[int] | None = None
     wall_s: float = 0.0
+    #: Per episode, the plan and charging-slot metrics (:data:`train.metrics.PLAN_COLUMNS`).
+    plan: list[dict[str, float]] | None = None
 
 
 class _Claims(RolloutHook):
@@ -232,6 +234,7 @@ def run_condition(
         ).tolist(),
         charge_assignments=assigned.tolist(),
         wall_s=wall,
+        plan=[plan_columns(rec.results(e)) for e in range(seeds)],
     )
     if failing:
         t_fail = np.where(failed, fail_at, steps) * core.dt / 3600.0

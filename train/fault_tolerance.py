@@ -25,6 +25,10 @@ and for each controller variant:
 * ``noise-aware`` -- the baseline as shipped: the filter's noise follows the scenario's sensor
   noise and the battery criterion keeps the uncertainty-aware reserve (``docs/baseline.md``).
 
+Both variants start from ``configs/controllers/baseline-queue.yaml`` (:data:`PINNED_CONFIG`):
+the baseline with the coordination the shipped report was made with (the queue-level plan), so
+that the report reproduces bit for bit after the baseline's default coordination changed.
+
 Per condition and variant it reports deliveries per simulated hour (mean and 95 % bootstrap CI
 over the episodes, :func:`train.report.bootstrap_ci`), battery run-outs (total), the lowest
 battery level any working robot reached (fraction of capacity, over all episodes; a robot that
@@ -52,6 +56,7 @@ import numpy as np
 import yaml
 
 from hhamr_arch.util.files import git_commit
+from hhamr_arch.util.shipped import shipped_path
 from train.outputs import write_text_atomic
 
 __all__ = [
@@ -126,23 +131,29 @@ class ConditionResult:
     steps_per_s: float = 0.0
 
 
+#: The controller file of the shipped report: the baseline with the coordination it was made
+#: with (the queue-level plan of earlier versions), so that the report reproduces bit for bit.
+PINNED_CONFIG = shipped_path("controllers", "baseline-queue.yaml")
+
+
 def _variant_kwargs(variant: str, tmp: Path) -> dict[str, Any]:
     """Return the controller keyword arguments of a variant (BaselineConfig overrides)."""
     from hhamr_arch.yamlio import load_yaml
     from policies.baseline.controller import load_baseline_config
 
+    pinned = {"config": str(PINNED_CONFIG)}
     if variant == "noise-aware":
-        return {}
+        return pinned
     if variant != "fixed-noise":
         raise ValueError(f"unknown variant {variant!r}; known: {list(VARIANTS)}")
-    cfg, folder = load_baseline_config()
+    cfg, folder = load_baseline_config(PINNED_CONFIG)
     loc = {k: v for k, v in cfg.localisation.items() if k != "noise_reference"}
     co_path = folder / cfg.coordination
     doc = load_yaml(co_path, what="coordination config", mapping=True)
     doc["assignment"]["params"]["reserve_per_m"] = 0.0
     co_tmp = tmp / "coordination-fixed-noise.yaml"
     co_tmp.write_text(yaml.safe_dump(doc, sort_keys=False))
-    return {"localisation": loc, "coordination": str(co_tmp.resolve())}
+    return {**pinned, "localisation": loc, "coordination": str(co_tmp.resolve())}
 
 
 def run_condition(

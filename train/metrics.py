@@ -63,11 +63,13 @@ __all__ = [
     "IDLE_LINEAR_SPEED",
     "METRIC_COLUMNS",
     "NONDETERMINISTIC_FIELDS",
+    "PLAN_COLUMNS",
     "STUCK_DISTANCE",
     "STUCK_WINDOW_S",
     "EpisodeMetrics",
     "MetricColumn",
     "MetricsRecorder",
+    "plan_columns",
     "summarise",
 ]
 
@@ -545,6 +547,21 @@ class MetricsRecorder:
                 if rec.any():
                     out["charging_slot_filled"] = float(buf["charging"][:n, env][rec].mean())
         return out
+
+
+#: The plan and charging-slot metrics (module docstring), as evaluation table columns.
+PLAN_COLUMNS: tuple[str, ...] = (
+    "plan_phase_agreement",
+    "plan_phase_agreement_reference",
+    "plan_switches",
+    "phase_changes",
+    "charging_slot_filled",
+)
+
+
+def plan_columns(results: Mapping[str, Any]) -> dict[str, float]:
+    """Return the plan columns of :meth:`MetricsRecorder.results` (NaN where not measured)."""
+    return {k: math.nan if results.get(k) is None else float(results[k]) for k in PLAN_COLUMNS}
 
 
 def _reference_filter(world: Any, n_envs: int) -> Any:

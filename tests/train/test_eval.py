@@ -73,7 +73,7 @@ def test_bad_spec_syntax(text: str, match: str) -> None:
             ["baseline:fatgue=false"],
             r"fatgue: unknown field .fatgue.; allowed fields are .*fatigue",
         ),
-        (["baseline:fatigue=maybe"], r"fatigue: Input should be a valid boolean"),
+        (["baseline:fatigue=maybe"], r"fatigue: .*expected true, false or \{enabled"),
         (["baseline:composition=median"], r"unknown composition function 'median'.*softmax"),
         (["runs/motivation/"], r"run folder 'runs/motivation' does not exist \(train one"),
         (["idle", "idle"], r"labels must be unique, \['idle'\]"),
@@ -194,8 +194,8 @@ def test_evaluate_writes_complete_report(tmp_path: Path) -> None:
     result = ev.evaluate("tiny", ["idle", "rnd=random"], seeds=2, minutes=0.3, out=out)
     names = sorted(p.name for p in out.iterdir())
     rows = ev.read_results_csv(out / "results.csv")
-    # idle and random controllers have no learned coordinator: no agreement section
-    measured = [m for m in ev_metrics() if m.name != "handcrafted_agreement"]
+    # idle and random controllers have no learned coordinator and no plan: no optional sections
+    measured = [m for m in ev_metrics() if not m.optional]
     assert all(math.isnan(r["handcrafted_agreement"]) for r in rows)
     assert names == sorted(["results.csv", "report.md", *(f"{m.name}.png" for m in measured)])
     assert "Agreement with the hand-crafted" not in (out / "report.md").read_text()

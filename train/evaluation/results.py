@@ -17,6 +17,7 @@ from hhamr_arch.util.files import git_commit
 from train.evaluation.plan import EvalPlan
 from train.evaluation.running import EvalResult
 from train.evaluation.spec import ControllerSpec
+from train.metrics import PLAN_COLUMNS
 from train.outputs import (
     move_into_place,
     write_text_atomic,
@@ -46,11 +47,17 @@ CSV_COLUMNS: tuple[str, ...] = (
     "picks",
     "distance_m",
     "sim_seconds",
+    *PLAN_COLUMNS,
     "world_digest",
 )
 
 #: Columns added after the first results were shipped: NaN when an older file lacks them.
-_LATER_COLUMNS: tuple[str, ...] = ("dispatches_per_hour", "dispatches", "handcrafted_agreement")
+_LATER_COLUMNS: tuple[str, ...] = (
+    "dispatches_per_hour",
+    "dispatches",
+    "handcrafted_agreement",
+    *PLAN_COLUMNS,
+)
 
 # ----------------------------------------------------------------------------------------------
 # files

@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 
 from train.evaluation.plan import EvalPlan
 from train.evaluation.spec import ControllerSpec
-from train.metrics import MetricsRecorder
+from train.metrics import MetricsRecorder, plan_columns
 from train.outputs import (
     watch_interrupts,
 )
@@ -155,6 +155,7 @@ def run_controller(
                 "picks": int(m["picks"][k]),
                 "distance_m": float(m["distance"][k]),
                 "sim_seconds": float(m["sim_time"][k]),
+                **plan_columns(r),
                 "world_digest": digests[k].hexdigest()[:16],
             }
         )

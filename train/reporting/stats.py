@@ -173,6 +173,28 @@ REPORT_METRICS: tuple[ReportMetric, ...] = (
         "agree",
         optional=True,
     ),
+    ReportMetric(
+        "plan_phase_agreement",
+        "Plan state vs true arrival phase",
+        "",
+        None,
+        ".3f",
+        "Fraction of ticks at which the plan state matched the true arrival phase (paper 5.1: "
+        "reception <-> heavy, standard movement <-> normal, dispatch <-> none).",
+        "plan agree",
+        optional=True,
+    ),
+    ReportMetric(
+        "charging_slot_filled",
+        "Charging slot filled in reception",
+        "",
+        None,
+        ".3f",
+        "Fraction of the ticks in the reception state at which a robot was on Battery charging "
+        "(paper 5.2: 3 x Freight Reception + 1 x Battery charging).",
+        "charge slot",
+        optional=True,
+    ),
 )
 
 
