@@ -186,3 +186,20 @@ def test_video_labels_come_from_the_run_loop_and_toggle() -> None:
     assert (labelled.frame() == plain).all()
     with pytest.raises(ValueError, match="1 strings for 2 robots"):
         Renderer(core, labels=lambda e: ["x"]).frame()
+
+
+def test_learning_curve_artefact_from_a_run_folder(tmp_path: Path) -> None:
+    from train.learning_curve import main
+
+    run = tmp_path / "run"
+    run.mkdir()
+    results = np.array([[0.0, 1.0], [2.0, 4.0]])
+    np.savez(run / "evaluations.npz", timesteps=np.array([50, 100]), results=results)
+    assert main([str(run), "--out", str(tmp_path / "out")]) == 0
+    lines = (tmp_path / "out" / "curve.csv").read_text().splitlines()
+    assert lines[0] == "timesteps,eval_mean,eval_std,train_ep_rew_mean"
+    assert lines[1:] == ["50,0.5,0.5,", "100,3.0,1.0,"]
+    assert (tmp_path / "out" / "learning-curve.png").read_bytes()[:4] == b"\x89PNG"
+    with pytest.raises(SystemExit) as exc:
+        main([str(tmp_path), "--out", str(tmp_path / "o2")])
+    assert exc.value.code == 2
