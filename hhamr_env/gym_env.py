@@ -91,6 +91,14 @@ class RandomTeammates:
         return self.rng.uniform(-1.0, 1.0, size=(obs.shape[0], 3)).astype(np.float32)
 
 
+#: Why ``teammate_policy="baseline"`` is refused here, and where baseline teammates are.
+BASELINE_TEAMMATES = (
+    "teammate_policy='baseline' is not available in hhamr/WarehouseSingle-v0: hhamr_env holds "
+    "no controller logic. For one robot among baseline teammates use "
+    "gymnasium.make('hhamr/SingleRobot-v0', scenario=..., robot=0) (import policies.learned "
+    "first), the same view with the paper's controller driving the others"
+)
+
 _BUILTIN_TEAMMATES: dict[str, Callable[[], TeammatePolicy]] = {
     "zero": ZeroTeammates,
     "random": RandomTeammates,
@@ -104,7 +112,9 @@ class WarehouseSingleEnv(gymnasium.Env[Any, Any]):
     dynamics, sensing and rewards), with robot ``robot`` under the agent's control and the other
     robots driven by ``teammate_policy``, called every step on the whole team's observations.
     The default teammates stand still; ``"random"`` makes them act at random; pass a callable
-    (e.g. the baseline controller of :mod:`policies`) for meaningful teammates.
+    for meaningful teammates. Baseline teammates: ``hhamr/SingleRobot-v0``
+    (:mod:`policies.learned.single_robot`), the same view with the paper's controller driving
+    the others (``teammate_policy="baseline"`` here says so).
 
     **Observation.** The controlled robot's observation: ``Box(obs_dim,)`` float32 with the
     layout documented in :class:`hhamr_env.WarehouseParallelEnv` (``env.unwrapped.core.layout``
@@ -204,6 +214,8 @@ class WarehouseSingleEnv(gymnasium.Env[Any, Any]):
         self.robot = int(robot)
         if isinstance(teammate_policy, str):
             factory = _BUILTIN_TEAMMATES.get(teammate_policy)
+            if teammate_policy == "baseline":
+                raise ValueError(BASELINE_TEAMMATES)
             if factory is None:
                 raise ValueError(
                     f"teammate_policy must be one of {sorted(_BUILTIN_TEAMMATES)} or a callable "

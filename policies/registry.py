@@ -28,6 +28,8 @@ CONTROLLERS: dict[str, str] = {
     "learned-tactic": "policies.learned.controllers:learned_tactic",
     "learned-combined": "policies.learned.controllers:learned_combined",
     "end-to-end": "policies.learned.controllers:end_to_end",
+    # a plain Stable-Baselines3 model (model=PATH.zip[,vecnormalize=PATH], trust=true)
+    "sb3": "policies.learned.sb3_model:SB3ModelController",
 }
 
 

@@ -589,6 +589,18 @@ def _map_geometry(wmap: Any) -> MapGeometry:
 class BaselineController(Controller):
     """The hierarchical hybrid architecture controlling the warehouse (see the module docstring).
 
+    With the PettingZoo env (a batch of one; ``examples/pettingzoo_baseline.py``)::
+
+        env = hhamr_env.parallel_env("tiny")
+        ctrl = BaselineController("tiny")
+        obs, infos = env.reset(seed=0)
+        ctrl.reset(obs, infos, seed=0)  # the infos hold the start poses the localiser needs
+        while env.agents:
+            obs, rewards, terms, truncs, infos = env.step(ctrl.act(obs))  # dicts in and out
+
+    With the batched core: ``ctrl.reset(obs, seed=s, start_pose=core.start_pose_estimate)``
+    and ``ctrl.act(obs)`` on ``(n_envs, n_robots, obs_dim)`` arrays.
+
     Args:
         scenario: Scenario (a ``hhamr_env.Scenario``, preset name or YAML path).
         n_envs: Number of envs in the batch.

@@ -191,6 +191,10 @@ def parse_controller_spec(text: str) -> ControllerSpec:
         raise EvalConfigError(
             f"controller spec {text!r}: nothing after ':'; give key=value pairs or drop the ':'"
         )
+    if name == "sb3" and colon:  # sb3:PATH.zip[,vecnormalize=PATH]: the model comes first
+        first, comma, more = tail.partition(",")
+        if "=" not in first:
+            tail = f"model={first}{comma}{more}"
     kwargs = _parse_kwargs(tail, text) if colon else {}
     return ControllerSpec(label or spec, spec, name=name, kwargs=kwargs, physics=physics)
 
@@ -220,14 +224,15 @@ def _keyword_names(factory: Callable[..., Any]) -> list[str] | None:
     ]
 
 
-def _registered_factory(spec: ControllerSpec) -> Callable[..., Any]:
+def _registered_factory(spec: ControllerSpec, trust: bool = False) -> Callable[..., Any]:
     from policies.registry import CONTROLLERS, make_controller
 
     assert spec.name is not None
     if spec.name not in CONTROLLERS:
         raise EvalConfigError(
             f"controller spec {spec.label!r}: unknown controller {spec.name!r}; registered "
-            f"controllers: {', '.join(sorted(CONTROLLERS))}; or give a run folder runs/<name>/"
+            f"controllers: {', '.join(sorted(CONTROLLERS))}; or give a run folder runs/<name>/ "
+            "or a plain Stable-Baselines3 model as sb3:PATH.zip[,vecnormalize=PATH]"
         )
     module_name, _, attr = CONTROLLERS[spec.name].partition(":")
     try:
@@ -244,6 +249,8 @@ def _registered_factory(spec: ControllerSpec) -> Callable[..., Any]:
             f"controller spec {spec.label!r}: controller {spec.name!r} has no option "
             f"{', '.join(map(repr, bad))}; its options: {', '.join(allowed or []) or 'none'}"
         )
+    if trust and allowed is not None and "trust" in allowed and "trust" not in spec.kwargs:
+        return functools.partial(make_controller, spec.name, trust=True)  # --trust-run-folder
     return functools.partial(make_controller, spec.name)
 
 
@@ -307,7 +314,9 @@ def _resolve(spec: ControllerSpec, scenario: Any, trust: bool = False) -> Callab
     """
     from hhamr_env.warehouse.core import WarehouseCore
 
-    factory = _registered_factory(spec) if spec.name is not None else _run_factory(spec, trust)
+    factory = (
+        _registered_factory(spec, trust) if spec.name is not None else _run_factory(spec, trust)
+    )
     try:
         ctrl = factory(scenario, 1, **dict(spec.kwargs))
     except EvalConfigError:
