@@ -591,6 +591,29 @@ def _callbacks(cfg: TrainConfig, kind: TrainKind, folder: Path, slots: int, venv
     return out
 
 
+def _progress_callback(steps: int) -> Any:
+    """Return an SB3 callback drawing the steps trained as a bar on stderr (``StepProgress``).
+
+    SB3's own ``progress_bar=True`` draws on stdout (rich's default console).
+    """
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    from train.run import StepProgress
+
+    class Progress(BaseCallback):
+        def _on_training_start(self) -> None:
+            self.bar = StepProgress(True, steps, "training")
+
+        def _on_step(self) -> bool:
+            self.bar.advance(int(self.training_env.num_envs))
+            return True
+
+        def _on_training_end(self) -> None:
+            self.bar.close()
+
+    return Progress()
+
+
 def _prune_checkpoints(folder: Path, keep: int) -> None:
     """Remove all but the last ``keep`` checkpoints (``model_<N>_steps.zip`` and its statistics)."""
     steps = sorted(
@@ -824,7 +847,8 @@ def train(
         resume: A run folder to continue.
         out: Parent folder of new run folders.
         name: Run folder name (default ``<config stem>-s<seed>``).
-        progress: Show a progress bar (tqdm / rich).
+        progress: Show a progress bar of the steps trained, on stderr (stdout keeps only the
+            result line).
         command: The command line recorded in the manifest.
         notify: Where notes go (a frequency scaled to ``timesteps``, :func:`scale_schedule`);
             default stderr.
@@ -947,11 +971,13 @@ def train(
         # the imitation section's fields are clone_expert's keywords (validated by the section)
         imitation = clone_expert(model, venv, **im.model_dump(), seed=cfg.seed)
     callbacks = _callbacks(cfg, kind, folder, slots, venv)
+    if progress:
+        callbacks.append(_progress_callback(steps))
     t0 = time.perf_counter()
     model.learn(
         total_timesteps=steps,
         callback=callbacks,
-        progress_bar=progress,
+        progress_bar=False,
         tb_log_name="run",
         reset_num_timesteps=resume is None,
     )

@@ -203,3 +203,12 @@ def test_learning_curve_artefact_from_a_run_folder(tmp_path: Path) -> None:
     with pytest.raises(SystemExit) as exc:
         main([str(tmp_path), "--out", str(tmp_path / "o2")])
     assert exc.value.code == 2
+
+
+def test_train_progress_on_stderr_and_stdout_one_line(tmp_path: Path) -> None:
+    args = ["train", "end-to-end", "--config", "tiny-end-to-end", "--out", str(tmp_path)]
+    res = runner.invoke(app, args, terminal_width=200)
+    assert res.exit_code == 0, res.output
+    assert res.stdout.startswith("trained end-to-end (PPO) for 32 steps")
+    assert len(res.stdout.strip().splitlines()) == 1
+    assert "32/32 steps" in res.stderr
