@@ -484,6 +484,11 @@ def check_sweep(sweep: SweepConfig, source: Path) -> list[Trial]:
                 "scheduler.type: pbt mutates hyperparameters: give at least one search "
                 "dimension train.hyperparameters.<name>"
             )
+    if sweep.scheduler.type != "fifo" and target != TRAIN_METRIC:
+        raise SweepConfigError(
+            f"metric: {sweep.scheduler.type} compares trials while they train, before any "
+            f"evaluation: use metric {TRAIN_METRIC} (the held-out return of the training runs)"
+        )
     if sweep.scheduler.type != "fifo" and (sweep.train is None or sweep.train.segments < 2):
         raise SweepConfigError(
             f"scheduler.type: {sweep.scheduler.type} compares trials on intermediate results: "
@@ -631,8 +636,8 @@ def run_trial(params: dict[str, Any], *, sweep_doc: dict[str, Any], source: str,
     marker = folder / "trial.json"
     if marker.is_file():  # finished before (a resumed sweep): report it, do not run it again
         done = json.loads(marker.read_text(encoding="utf-8"))
-        metrics = {k: math.nan if v is None else v for k, v in done["metrics"].items()}
-        tune.report({**metrics, "skipped": 1})
+        recorded = {k: math.nan if v is None else v for k, v in done["metrics"].items()}
+        tune.report({**recorded, "skipped": 1})
         return
     state: dict[str, Any] = {"timesteps": 0, "train_seconds": 0.0, "segments_done": 0}
     run = folder / "run"
@@ -640,6 +645,10 @@ def run_trial(params: dict[str, Any], *, sweep_doc: dict[str, Any], source: str,
     if checkpoint is not None:
         state.update(_restore_run(checkpoint, run))
     metrics: dict[str, float] = {}
+    pending: dict[str, float] = {}
+    if trial.eval_part is not None:
+        pending = {f"eval/{m}": math.nan for m in EVAL_METRICS}
+        pending |= {f"eval/diff/{m}": math.nan for m in EVAL_METRICS}
     if trial.train_part is not None and trial.train_config is not None:
         part = trial.train_part
         cfg_path = folder / "train.yaml"
@@ -666,7 +675,10 @@ def run_trial(params: dict[str, Any], *, sweep_doc: dict[str, Any], source: str,
             state["train_seconds"] = float(state["train_seconds"]) + time.perf_counter() - t0
             last = result.manifest.get("last_eval") or {}
             metrics[TRAIN_METRIC] = float(last.get("mean_reward", math.nan))
-            tune.report({**metrics, "timesteps": done_steps}, checkpoint=_checkpoint(run, state))
+            # the evaluation's metrics are not known yet: NaN (Tune checks every report has them)
+            tune.report(
+                {**pending, **metrics, "timesteps": done_steps}, checkpoint=_checkpoint(run, state)
+            )
     if trial.eval_part is not None:
         e = trial.eval_part
         spec = PresetController(

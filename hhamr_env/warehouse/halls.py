@@ -83,7 +83,7 @@ def hall_document(n_robots: int) -> dict[str, Any]:
                         "radius": 0.3,
                     }
                 )
-    docks = [
+    docks: list[dict[str, Any]] = [
         {
             "name": f"dock_{k}",
             "body": {"center": [0.3, y], "size": [0.6, 1.6]},
@@ -94,7 +94,7 @@ def hall_document(n_robots: int) -> dict[str, Any]:
         for k, y in enumerate(_along(height, n_docks))
     ]
     box_side = min(1.6, round(0.8 * height / n_boxes, 2))  # 1024 robots: 128 boxes on one wall
-    boxes = [
+    boxes: list[dict[str, Any]] = [
         {
             "name": f"box_{_FREIGHT[k % 4]}{k // 4}",
             "body": {"center": [width - 0.3, y], "size": [0.6, box_side]},
@@ -106,7 +106,7 @@ def hall_document(n_robots: int) -> dict[str, Any]:
         }
         for k, y in enumerate(_along(height, n_boxes))
     ]
-    dispatch = [
+    dispatch: list[dict[str, Any]] = [
         {
             "name": f"dispatch_{k}",
             "body": {"center": [x, height - 0.2], "size": [1.6, 0.4]},

@@ -35,8 +35,15 @@ def _write(tmp_path: Path, text: str) -> Path:
         (TINY.replace("train.seed", "seed"), "starts with 'train.' or 'eval.'"),
         (TINY.replace("train.seed", "eval.sedes"), "'sedes' is not a field of the eval section"),
         (TINY + "metric: eval/deliveries\n", "metric: 'eval/deliveries' is not reported"),
-        (TINY + "scheduler: {type: asha}\n", "set train.segments to 2 or more"),
-        (TINY + "scheduler: {type: pbt}\n", "pbt mutates hyperparameters"),
+        (TINY + "scheduler: {type: asha}\n", "asha compares trials while they train"),
+        (
+            TINY + "metric: train/mean_reward\nscheduler: {type: asha}\n",
+            "set train.segments to 2 or more",
+        ),
+        (
+            TINY + "metric: train/mean_reward\nscheduler: {type: pbt}\n",
+            "pbt mutates hyperparameters",
+        ),
         (
             TINY + "search: {train.hyperparameters.learning_rate: {loguniform: [0, 1]}}\n",
             "loguniform: low must be > 0",
