@@ -212,3 +212,22 @@ def test_train_progress_on_stderr_and_stdout_one_line(tmp_path: Path) -> None:
     assert res.stdout.startswith("trained end-to-end (PPO) for 32 steps")
     assert len(res.stdout.strip().splitlines()) == 1
     assert "32/32 steps" in res.stderr
+
+
+@pytest.mark.slow
+def test_tiny_preset_at_ten_times_its_budget(tmp_path: Path) -> None:
+    import yaml
+
+    from train.train import resolve_config_path, train
+
+    doc = yaml.safe_load(resolve_config_path("tiny-motivation").read_text())
+    doc["checkpoint"] = {"freq": 32, "keep": 1}
+    cfg = tmp_path / "tiny-keep1.yaml"
+    cfg.write_text(yaml.safe_dump(doc))
+    notes: list[str] = []
+    res = train("motivation", cfg, timesteps=640, out=tmp_path, notify=notes.append)
+    assert len(notes) == 3  # evaluation and checkpoint frequency scaled, and the keep note
+    names = sorted(p.name for p in (res.folder / "checkpoints").iterdir())
+    assert names == ["model_640_steps.zip", "model_vecnormalize_640_steps.pkl"]
+    ev = np.load(res.folder / "evaluations.npz")
+    assert ev["timesteps"].tolist() == [320, 640]
