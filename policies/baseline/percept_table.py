@@ -21,30 +21,33 @@ from policies.baseline.perception import PERCEPT_NAMES, SITE_ROLES, role_percept
 
 __all__ = ["PERCEPT_TABLE", "markdown", "markdown_table", "rows"]
 
+_FIXED = """
+loc_uncertainty   | float | m        | the localiser's position uncertainty sqrt(var_x + var_y)
+battery           | float | fraction | battery level, 0 empty .. 1 full
+on_charger        | bool  | -        | the robot stands on a charger
+at_dock           | bool  | -        | at a dock's pick point, facing it
+at_box            | bool  | -        | at a box's drop point, facing it
+at_dispatch       | bool  | -        | the contact sensor facing the dispatch area touches it
+loaded            | float | 0/1      | the gripper holds freight
+unloaded          | float | 0/1      | the gripper is empty
+box_full          | bool  | -        | the box for the carried freight is full (broadcast stock)
+charger_distance  | float | m        | distance to the nearest charger (= charger_goal_distance)
+dock_busy         | bool  | -        | a teammate reported (by message) occupying the chosen dock
+dock_blocked      | bool  | -        | dock_busy and the robot is within queue_radius of the dock
+obstacle_distance | float | m        | range-sensor distance to the nearest obstacle
+obstacle_bearing  | float | rad      | bearing of the nearest obstacle (robot frame)
+landmark_distance | float | m        | distance to the nearest known landmark (estimated pose)
+landmark_bearing  | float | rad      | bearing of the nearest known landmark (robot frame)
+stock_available   | bool  | -        | a box holds stored freight to relocate
+"""
+
 #: ``name -> (kind, units, meaning)`` of the percepts that are not per site role; ``kind`` is
 #: ``float`` or ``bool`` (every percept has shape ``(n_envs, n_robots)``).
 PERCEPT_TABLE: dict[str, tuple[str, str, str]] = {
-    "loc_uncertainty": ("float", "m", "the localiser's position uncertainty sqrt(var_x + var_y)"),
-    "battery": ("float", "fraction", "battery level, 0 empty .. 1 full"),
-    "on_charger": ("bool", "-", "the robot stands on a charger"),
-    "at_dock": ("bool", "-", "at a dock's pick point, facing it"),
-    "at_box": ("bool", "-", "at a box's drop point, facing it"),
-    "at_dispatch": ("bool", "-", "the contact sensor facing the dispatch area touches it"),
-    "loaded": ("float", "0/1", "the gripper holds freight"),
-    "unloaded": ("float", "0/1", "the gripper is empty"),
-    "box_full": ("bool", "-", "the box for the carried freight is full (broadcast stock)"),
-    "charger_distance": ("float", "m", "distance to the nearest charger (= charger_goal_distance)"),
-    "dock_busy": (
-        "bool",
-        "-",
-        "another robot reported (over the communication module) that it occupies the chosen dock",
-    ),
-    "dock_blocked": ("bool", "-", "dock_busy and the robot is within queue_radius of the dock"),
-    "obstacle_distance": ("float", "m", "range-sensor distance to the nearest obstacle"),
-    "obstacle_bearing": ("float", "rad", "bearing of the nearest obstacle (robot frame)"),
-    "landmark_distance": ("float", "m", "distance to the nearest known landmark (estimated pose)"),
-    "landmark_bearing": ("float", "rad", "bearing of the nearest known landmark (robot frame)"),
-    "stock_available": ("bool", "-", "a box holds stored freight to relocate"),
+    name: (kind, units, meaning)
+    for name, kind, units, meaning in (
+        (c.strip() for c in line.split("|")) for line in _FIXED.strip().splitlines()
+    )
 }
 
 #: Site roles and what each means.

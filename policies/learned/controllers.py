@@ -363,7 +363,8 @@ class _Learned(Controller):
     def act(self, obs):  # type: ignore[no-untyped-def]
         """One control step: learned missions where due, then the (learned) motivations."""
         tactic, motivation = self.learned_tactic, self.learned_motivation
-        self.baseline.perceive(obs, missions=None if tactic is None else tactic.assignment)
+        x = self.batch_obs(obs)  # checked here, so that errors name this controller
+        self.baseline.perceive(x, missions=None if tactic is None else tactic.assignment)
         if tactic is not None:
             tactic.step()
         out = self.baseline.decide(**({} if motivation is None else motivation()))
@@ -584,7 +585,7 @@ class EndToEndController(_SinglePolicy):
 
     def act(self, obs):  # type: ignore[no-untyped-def]
         """Return the baseline's actions, with the driven robot's from the policy."""
-        x = self.baseline.batch_obs(obs)
+        x = self.batch_obs(obs)
         out = np.array(self.baseline.act(x), dtype=np.float32)
         a = self.policy(x[:, self.robot])
         out[:, self.robot] = np.clip(a.reshape(self.n_envs, 3), -1.0, 1.0)

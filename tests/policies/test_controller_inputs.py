@@ -98,5 +98,8 @@ def test_learned_controllers_check_their_inputs(run):
     ctrl.reset(obs, infos, seed=0)
     actions = ctrl.act(obs)
     assert set(actions) == set(env.agents)
-    with pytest.raises(ControllerInputError, match=r"obs has shape \(4, 86\); expected"):
+    name = type(ctrl).__name__
+    with pytest.raises(
+        ControllerInputError, match=rf"{name}.act: obs has shape \(4, 86\); expected"
+    ):
         ctrl.act(np.stack([obs[a] for a in env.agents]))
