@@ -28,6 +28,22 @@ from tests.env.helpers import FixedWorld
 LANE = [(1.0, 0.9, 0.0), (2.0, 0.9, 0.0), (3.0, 0.9, 0.0), (4.0, 0.9, 0.0)]
 
 
+def _lane_run(v: float, w: float, **mujoco: object) -> tuple[np.ndarray, np.ndarray]:
+    """Final poses of the 2D and the MuJoCo core: :data:`LANE`, 3 s of ``(v, w)``, 1 s braking."""
+    world = FixedWorld(LANE, max_queue=8)
+    cores = [
+        WarehouseCore("factory-4", 1, generator=world, max_cycles=100),
+        MujocoCore("factory-4", 1, generator=world, max_cycles=100, **mujoco),
+    ]
+    go = np.zeros((1, 4, 3))
+    go[..., 0], go[..., 1] = v, w
+    for c in cores:
+        c.reset(seed=0)
+        for k in range(40):
+            c.step(go if k < 30 else np.zeros_like(go))
+    return np.array(cores[0].true_pose[0]), np.array(cores[1].true_pose[0])
+
+
 def _rollout(core: BatchedCore, steps: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
     rng = np.random.default_rng(seed)
     obs = [core.reset(seed=seed)]
@@ -171,17 +187,7 @@ def test_straight_line_and_turn_in_place_match_the_2d_core(v: float, w: float) -
     creep under the compliant contacts while accelerating: ~2 mm on the straight, ~1.6 deg
     after 7.5 rad of turning on the spot (measured), hence 1 cm and 3 deg.
     """
-    cores = [
-        cls("factory-4", 1, generator=FixedWorld(LANE, max_queue=8), max_cycles=100)
-        for cls in (WarehouseCore, MujocoCore)
-    ]
-    go = np.zeros((1, 4, 3))
-    go[..., 0], go[..., 1] = v, w
-    for c in cores:
-        c.reset(seed=0)
-        for k in range(40):
-            c.step(go if k < 30 else np.zeros_like(go))
-    p2, pm = cores[0].true_pose[0], cores[1].true_pose[0]
+    p2, pm = _lane_run(v, w)
     assert np.abs(pm[:, :2] - p2[:, :2]).max() < 0.01
     dth = np.abs(np.remainder(pm[:, 2] - p2[:, 2] + math.pi, 2 * math.pi) - math.pi)
     assert dth.max() < math.radians(3.0)
@@ -259,17 +265,9 @@ def test_planar_variant_follows_the_2d_core_at_its_20_ms_step(v: float, w: float
     cancels the servos' lag), 6.6 mm on the arc: within a control step the servos hold the
     direction of the step's chord, where the 2D core turns the heading substep by substep.
     """
-    world = FixedWorld(LANE, max_queue=8)
-    cores = [WarehouseCore("factory-4", 1, generator=world, max_cycles=100)]
-    cores.append(MujocoCore("factory-4", 1, generator=world, max_cycles=100, variant="planar"))
-    assert cores[1].substeps == 5 and cores[1].model.nu == 3 * 4  # x, y, yaw servos per robot
-    go = np.zeros((1, 4, 3))
-    go[..., 0], go[..., 1] = v, w
-    for c in cores:
-        c.reset(seed=0)
-        for k in range(40):
-            c.step(go if k < 30 else np.zeros_like(go))
-    p2, pm = cores[0].true_pose[0], cores[1].true_pose[0]
+    planar = MujocoCore("factory-4", 1, variant="planar")
+    assert planar.substeps == 5 and planar.model.nu == 3 * 4  # x, y, yaw servos per robot
+    p2, pm = _lane_run(v, w, variant="planar")
     assert np.abs(pm[:, :2] - p2[:, :2]).max() < 0.01
     dth = np.abs(np.remainder(pm[:, 2] - p2[:, 2] + math.pi, 2 * math.pi) - math.pi)
     assert dth.max() < math.radians(1.0)
