@@ -74,6 +74,8 @@ def test_bad_arguments_name_the_fix() -> None:
     with pytest.raises(ValueError, match=r"robot must be an index in \[0, 2\)"):
         WarehouseSingleEnv("tiny", robot=2)
     with pytest.raises(ValueError, match="teammate_policy must be one of"):
+        WarehouseSingleEnv("tiny", teammate_policy="nope")
+    with pytest.raises(ValueError, match=r"use gymnasium.make\('hhamr/SingleRobot-v0'"):
         WarehouseSingleEnv("tiny", teammate_policy="baseline")
     with pytest.raises(ValueError, match="render_mode"):
         WarehouseSingleEnv("tiny", render_mode="ansi")
