@@ -1,4 +1,10 @@
-"""The paper's claims about the baseline, measured (``hhamr claims``).
+"""Properties the paper describes, measured here on the baseline (``hhamr claims``).
+
+The paper (sections 3 and 5) describes these properties qualitatively -- steady delivery with
+the battery criterion, landmark following helping localisation, fatigue getting robots out of
+non-progressing situations (Figure 4), the team carrying on when a robot fails -- and reports no
+warehouse numbers. The figures below are our measurements of those properties on our warehouse,
+not numbers from the paper. (The command keeps its name, ``claims``.)
 
 On a scenario (default ``factory-4``), ``--seeds`` episodes of ``--minutes`` simulated minutes run
 side by side on the batched core (one env per episode) for each condition:
@@ -20,8 +26,10 @@ the robot-steps spent driving to a site, those where the path length left to tha
 at least 0.2 m shorter than 10 s before: stuck *or* circling / oscillating), and for the
 battery criterion the fraction of charging assignments that went to the weakest live robot
 (true battery). For the failure condition: deliveries per hour before and after the failure,
-the mission swaps of the survivors within 60 s of it, and how many survivors run Freight
-Reception just before the failure and 60 s after it (reassignment of the failed robot's slot).
+the mission swaps of the survivors within 60 s of it, how many survivors run Freight
+Reception just before the failure and 60 s after it, and the seconds from the failure until a
+survivor takes up the failed robot's mission (more survivors run it than just before the
+failure; NaN when none does before the episode ends): the reassignment of its slot.
 
 All figures come from one seed (``--seed``): the batch's generator and the controller's.
 
@@ -74,6 +82,7 @@ class ConditionResult:
     reassigned_after_failure: list[int] | None = None
     reception_before_failure: list[int] | None = None
     reception_after_failure: list[int] | None = None
+    reassigned_within_s: list[float] | None = None
     wall_s: float = 0.0
     #: Per episode, the plan and charging-slot metrics (:data:`train.metrics.PLAN_COLUMNS`).
     plan: list[dict[str, float]] | None = None
@@ -104,6 +113,9 @@ class _Claims(RolloutHook):
         self.reception = ctl.system.mission_id["freight_reception"]
         self.rec_before = np.zeros(seeds, dtype=np.int64)
         self.rec_after = np.zeros(seeds, dtype=np.int64)
+        self.lost_mission = np.full(seeds, -1, dtype=np.int64)
+        self.lost_count = np.zeros(seeds, dtype=np.int64)
+        self.taken_after = np.full(seeds, np.nan)
         self.nav = ctl.navigating_submissions
         self.window = round(60.0 / core.dt)
         # no progress: path length left to the active site role vs 10 s earlier
@@ -127,6 +139,9 @@ class _Claims(RolloutHook):
             survivors = core.alive & ~mask
             on_reception = (ctl.system.mission == self.reception) & survivors
             self.rec_before[now] = on_reception.sum(axis=1)[now]
+            lost = ctl.system.mission[:, 0]
+            self.lost_mission[now] = lost[now]
+            self.lost_count[now] = ((ctl.system.mission == lost[:, None]) & survivors).sum(1)[now]
             em = core.episode_metrics()
             self.delivered_at_fail[now] = em["deliveries"][now]
             self.dispatched_at_fail[now] = em["dispatches"][now]
@@ -172,6 +187,9 @@ class _Claims(RolloutHook):
             self.swaps_after += swaps * in_window
             ends = failed & (t == fail_at + self.window)
             self.rec_after[ends] = ((mission == self.reception) & core.alive).sum(axis=1)[ends]
+            running = ((mission == self.lost_mission[:, None]) & core.alive).sum(axis=1)
+            taken = failed & np.isnan(self.taken_after) & (running > self.lost_count)
+            self.taken_after[taken] = (t + 1 - fail_at[taken]) * core.dt
         self.prev_mission = mission.copy()
         if self.progress and t % max(1, steps // 20) == 0:
             _progress(f"  {self.name}: {100 * t // steps:3d} %")
@@ -247,6 +265,7 @@ def run_condition(
         out.reassigned_after_failure = swaps_after.tolist()
         out.reception_before_failure = rec_before.tolist()
         out.reception_after_failure = rec_after.tolist()
+        out.reassigned_within_s = h.taken_after.tolist()
     return out
 
 
@@ -268,6 +287,7 @@ TABLE_ROWS: dict[str, str] = {
     "reassigned_after_failure": "swaps within 60 s of failure",
     "reception_before_failure": "survivors on reception before",
     "reception_after_failure": "survivors on reception 60 s after",
+    "reassigned_within_s": "failed robot's mission taken up after s",
     "wall_s": "wall s",
 }
 
@@ -347,7 +367,10 @@ def run_claims(
     out = Console()
     if progress and sys.stderr.isatty():
         print(file=sys.stderr)  # past the progress line
-    title = f"claims on {scenario}: {seeds} episodes x {minutes:g} min"
+    title = (
+        f"properties the paper describes, measured here on {scenario}: {seeds} episodes x "
+        f"{minutes:g} min"
+    )
     table = Table(title=Text(title))
     table.add_column("metric")
     for r in results:

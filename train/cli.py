@@ -573,7 +573,7 @@ def claims(
     progress: Annotated[bool, typer.Option(help="show progress on stderr")] = True,
     physics: PhysicsOption = None,
 ) -> None:
-    """Measure the paper's claims about the baseline (docs/baseline.md).
+    """Measure on the baseline properties the paper describes (our figures, docs/baseline.md).
 
     Ctrl-C stops the run: the conditions that finished are printed and written to --json marked
     as interrupted, and the command exits with 130.

@@ -45,7 +45,7 @@ plan:
     - {from: merchandise_dispatch, to: standard_movement, condition: level_above, params: {threshold: 1, min_dwell: 20.0}}
 
 assignment:
-  assigner: battery_criterion
+  assigner: battery_criterion   # or hungarian, or consensus (hhamr_arch.coordination.consensus)
   params:
     charging_mission: battery_charging
     charge_threshold: 0.45
