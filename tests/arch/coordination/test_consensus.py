@@ -187,6 +187,6 @@ def test_consensus_is_selected_in_the_yaml_and_refuses_a_missing_payload():
     with pytest.raises(CoordinationConfigError, match=r"c\.yaml.*assignment\.params\.w_stick"):
         coordination_config_from_dict(bad, "c.yaml")
     w = World(coordinator(3, three_set(), "three"), [0.9, 0.8, 0.7])
-    with pytest.raises(ValueError, match="payload=coordinator.outgoing_payload"):
+    with pytest.raises(ValueError, match=r"payload=coordinator\.outgoing_payload"):
         w.tick()
     assert w.coord.outgoing_payload().shape == (1, 3, 3 * CLAIM_FIELDS)
