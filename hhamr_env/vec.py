@@ -25,7 +25,6 @@ from numpy.typing import NDArray
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs, VecEnvStepReturn
 
 from hhamr_env.vecbase import RobotSlotsVecEnv
-from hhamr_env.warehouse.core import WarehouseCore
 from hhamr_env.warehouse.corebase import make_core
 from hhamr_env.warehouse.env import ACTION_EXPECTED, check_scenario_overrides
 from hhamr_env.warehouse.generator import WorldGenerator
@@ -238,18 +237,13 @@ class WarehouseVecEnv(RobotSlotsVecEnv):
     # -- rendering -------------------------------------------------------------------------------
 
     def _get_renderer(self, mode: str) -> Any:
-        from hhamr_env.render import Renderer
+        from hhamr_env.warehouse.env import make_renderer
 
         if self._renderer is None or self._renderer.render_mode != mode:
             if self._renderer is not None:
                 self._renderer.close()
-            if not isinstance(self.core, WarehouseCore):
-                raise NotImplementedError(
-                    f"rendering draws the 2D core's state; this env runs a "
-                    f"{type(self.core).__name__}, which has no renderer"
-                )
-            self._renderer = Renderer(
-                self.core, render_mode=mode, env_index=self.render_env, **self._render_options
+            self._renderer = make_renderer(
+                self.core, mode, env_index=self.render_env, **self._render_options
             )
         return self._renderer
 

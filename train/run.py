@@ -375,6 +375,13 @@ class _Video:
         self.path = path
         self.fps = fps
         self.stride = max(1, int(stride))
+        self.renderer: Any
+        if getattr(core, "PHYSICS", None) == "mujoco":  # mujoco.Renderer frames, top camera
+            from hhamr_env.mujoco_core.render import MujocoRenderer
+
+            self.renderer = MujocoRenderer(core)
+            self.frames = 0
+            return
         self.renderer = Renderer(
             core,
             render_mode="rgb_array",

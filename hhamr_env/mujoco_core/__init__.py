@@ -8,7 +8,11 @@ See docs/mujoco.md for what is modelled and what differs from the 2D core.
 
 from __future__ import annotations
 
-from hhamr_env.mujoco_core.core import MujocoCore
-from hhamr_env.mujoco_core.model import ROBOT_BODY_DEFAULTS, BodyDefaults, build_model
+from hhamr_env.mujoco_core.render import choose_gl_backend
+
+choose_gl_backend()  # MUJOCO_GL for headless rendering, before mujoco is first imported
+
+from hhamr_env.mujoco_core.core import MujocoCore  # noqa: E402
+from hhamr_env.mujoco_core.model import ROBOT_BODY_DEFAULTS, BodyDefaults, build_model  # noqa: E402
 
 __all__ = ["ROBOT_BODY_DEFAULTS", "BodyDefaults", "MujocoCore", "build_model"]

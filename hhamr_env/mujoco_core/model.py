@@ -79,6 +79,9 @@ _BODY_BIT = 2
 STATIC_GROUP = 0
 #: Geom group of robots.
 ROBOT_GROUP = 1
+#: Geom group of visual-only geoms (the wheels drawn for the renderer: no contact, no mass;
+#: the landmark occlusion rays look at :data:`STATIC_GROUP` only).
+VISUAL_GROUP = 3
 
 
 @dataclass(frozen=True, slots=True)
@@ -387,6 +390,22 @@ def build_model(
                 conaffinity=_FLOOR_BIT,
                 condim=3,
                 group=ROBOT_GROUP,
+            )
+            # what the renderer draws of the wheel (the tyre is transparent): a thin disc
+            # without contact or mass, so the physics is unchanged, and wholly inside the
+            # chassis footprint (its outer face on the track, its radius capped), so that
+            # rays meet the chassis first and observations stay those of the 2D core
+            disc = min(rw, 0.95 * math.sqrt(max(r * r - half_track[i] ** 2, 0.0)))
+            wheel.add_geom(
+                type=geom.mjGEOM_CYLINDER,
+                size=[disc, 0.2 * rw, 0.0],
+                pos=[0.0, -sy * 0.2 * rw, 0.0],
+                quat=[math.sqrt(0.5), math.sqrt(0.5), 0.0, 0.0],  # axis along the axle (y)
+                density=0.0,
+                rgba=[0.1, 0.1, 0.1, 1.0],
+                contype=0,
+                conaffinity=0,
+                group=VISUAL_GROUP,
             )
         rc = rw / 2
         for sx in () if planar else (0.7, -0.7):

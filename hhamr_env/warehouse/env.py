@@ -26,6 +26,7 @@ __all__ = [
     "check_scenario_overrides",
     "close_renderer",
     "env",
+    "make_renderer",
     "parallel_env",
     "parse_obs_mode",
     "render_frame",
@@ -80,7 +81,7 @@ def render_frame(owner: Any, **options: Any) -> NDArray[np.uint8] | None:
         The RGB frame for ``"rgb_array"``; None for ``"human"`` or without a render mode.
 
     Raises:
-        NotImplementedError: If the env runs a core the renderer cannot draw (not the 2D core).
+        NotImplementedError: If the env runs a core without a renderer (not 2D or MuJoCo).
 
     """
     if owner.render_mode is None:
@@ -90,16 +91,34 @@ def render_frame(owner: Any, **options: Any) -> NDArray[np.uint8] | None:
         )
         return None
     if owner._renderer is None:
-        from hhamr_env.render import Renderer
-
-        if not isinstance(owner.core, WarehouseCore):
-            raise NotImplementedError(
-                f"rendering draws the 2D core's state; this env runs a "
-                f"{type(owner.core).__name__}, which has no renderer"
-            )
-        owner._renderer = Renderer(owner.core, render_mode=owner.render_mode, **options)
+        owner._renderer = make_renderer(owner.core, owner.render_mode, **options)
     frame: NDArray[np.uint8] | None = owner._renderer.render()
     return frame
+
+
+def make_renderer(core: Any, render_mode: str, **options: Any) -> Any:
+    """Return the renderer of ``core``'s physics, with ``options``.
+
+    The 2D core: :class:`hhamr_env.render.Renderer`; the MuJoCo core:
+    :class:`hhamr_env.mujoco_core.render.MujocoRenderer` (``rgb_array`` frames from
+    ``mujoco.Renderer``; option ``camera="top"`` or ``"robot_<i>"``).
+
+    Raises:
+        NotImplementedError: For a core of another physics (no renderer).
+
+    """
+    if isinstance(core, WarehouseCore):
+        from hhamr_env.render import Renderer
+
+        return Renderer(core, render_mode=render_mode, **options)
+    if getattr(core, "PHYSICS", None) == "mujoco":
+        from hhamr_env.mujoco_core.render import MujocoRenderer
+
+        return MujocoRenderer(core, render_mode=render_mode, **options)
+    raise NotImplementedError(
+        f"rendering draws the 2D or the MuJoCo core; this env runs a {type(core).__name__}, "
+        "which has no renderer"
+    )
 
 
 def close_renderer(owner: Any) -> None:
