@@ -132,6 +132,7 @@ __all__ = [
     "load_controller_config",
     "load_controller_document",
     "parse_controller_config",
+    "rebase_imports",
     "register_accomplishment",
     "register_behaviour",
     "register_condition",
@@ -281,8 +282,12 @@ def _is_file_import(entry: str) -> bool:
     return entry.endswith(".py")
 
 
-def _rebase_imports(doc: dict[str, Any], folder: Path) -> dict[str, Any]:
-    """Make a base file's file imports (and modules next to it) absolute paths."""
+def rebase_imports(doc: dict[str, Any], folder: Path) -> dict[str, Any]:
+    """Return ``doc`` with its file imports (and modules next to ``folder``) as absolute paths.
+
+    For a document read from ``folder`` and used elsewhere: a base file's imports while
+    merging, or a merged behaviours file written into a run folder.
+    """
     imports = doc.get("imports")
     if not isinstance(imports, list):
         return doc
@@ -315,7 +320,7 @@ def load_controller_document(path: str | Path, *, what: str = "controller config
         what=what,
         named=_shipped_controller,
         append=("imports",),
-        rebase=_rebase_imports,
+        rebase=rebase_imports,
     )
     return doc
 

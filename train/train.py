@@ -665,9 +665,12 @@ def _copy_controller_config(cfg: TrainConfig, dest: Path) -> None:
 
     src = Path(cfg.controller.config) if cfg.controller.config else None
     src = src or shipped_path("controllers", "baseline.yaml")
+    from hhamr_arch.config import load_controller_document, rebase_imports
     from hhamr_arch.yamlio import load_yaml
+    from policies.baseline.controller import load_baseline_document
 
-    data = dict(load_yaml(src, what="controller config", mapping=True))
+    # extends: chains are written merged, so the run folder holds the whole controller
+    data = load_baseline_document(src)
     data.update(cfg.controller.overrides)
     dest.mkdir(parents=True, exist_ok=True)
     defaults = BaselineConfig()
@@ -678,7 +681,17 @@ def _copy_controller_config(cfg: TrainConfig, dest: Path) -> None:
         else:
             target, source = rel, src.parent / rel
         (dest / target).parent.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(source, dest / target)
+        doc = load_yaml(source, what="behaviours file", mapping=True) if key == "behaviours" else {}
+        files = [i for i in doc.get("imports") or [] if str(i).endswith(".py")]
+        if "extends" in doc or files:  # a self-contained copy of the behaviours file
+            merged = rebase_imports(load_controller_document(source), source.parent)
+            (dest / target).write_text(
+                f"# {source} with its extends: chain merged\n"
+                + yaml.safe_dump(merged, sort_keys=False, default_flow_style=None),
+                encoding="utf-8",
+            )
+        else:
+            shutil.copyfile(source, dest / target)
         data[key] = str(target)
     text = yaml.safe_dump(data, sort_keys=False, default_flow_style=None)
     (dest / "baseline.yaml").write_text(

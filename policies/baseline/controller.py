@@ -281,6 +281,29 @@ def _rebase_files(doc: dict[str, Any], folder: Path) -> dict[str, Any]:
     return out
 
 
+def load_baseline_document(path: str | Path) -> dict[str, Any]:
+    """Read a baseline controller config with its ``extends:`` chain merged, not validated.
+
+    Inherited ``behaviours`` / ``coordination`` files are absolute paths (the base's folder's);
+    the file's own stay as written (relative to its folder). See :func:`load_baseline_config`.
+
+    Raises:
+        SpecError: For an unreadable file, a bad ``extends:``, or a top level that is not a
+            mapping, naming the file.
+
+    """
+    doc, _ = load_yaml_extends(
+        path, what="controller config", named=_shipped_controller, rebase=_rebase_files
+    )
+    if not isinstance(doc, dict):
+        raise SpecError(
+            f"the controller config must be a YAML mapping (key: value lines) at the top "
+            f"level, got a {type(doc).__name__}",
+            source=str(path),
+        )
+    return doc
+
+
 def load_baseline_config(
     path: str | Path | None = None, **overrides: Any
 ) -> tuple[BaselineConfig, Path]:
@@ -302,16 +325,7 @@ def load_baseline_config(
 
     """
     p = Path(path) if path is not None else shipped_path("controllers", "baseline.yaml")
-    doc, _ = load_yaml_extends(
-        p, what="controller config", named=_shipped_controller, rebase=_rebase_files
-    )
-    if not isinstance(doc, dict):
-        raise SpecError(
-            f"the controller config must be a YAML mapping (key: value lines) at the top "
-            f"level, got a {type(doc).__name__}",
-            source=str(p),
-        )
-    data = {**doc, **overrides}
+    data = {**load_baseline_document(p), **overrides}
     issues = nonfinite_issues(data)
     if issues:
         raise SpecError(issues, source=str(p))
