@@ -41,6 +41,11 @@ out; a robot-step is one robot during one control step):
 * **charging slot filled**: fraction of the ticks in the reception state (``plan_phase`` heavy)
   at which a live robot is assigned the charging mission (``diagnostics()["charging"]``);
   NaN when the plan never was in reception.
+* **map accuracy** (scenarios with ``map: known | unknown``): ``map_accuracy`` is the
+  controller's ``diagnostics()["map_accuracy"]`` at the last tick, averaged over the robots:
+  the fraction of the cells near the routes driven so far that a robot's occupancy grid
+  classifies right, an unknown cell counting as wrong (:mod:`policies.baseline.mapping`);
+  NaN when the controller builds no map.
 
 Freight, collision and battery figures come from
 :meth:`hhamr_env.warehouse.core.WarehouseCore.episode_metrics`.
@@ -141,6 +146,8 @@ class EpisodeMetrics:
         phase_changes: Changes of the true arrival phase; None when not measured.
         charging_slot_filled: Fraction of reception-state ticks with a robot on the charging
             mission; NaN when not measured or never in reception.
+        map_accuracy: Map accuracy at the episode's end (module docstring); NaN when the
+            controller builds no map (``map: static``).
 
     """
 
@@ -176,6 +183,7 @@ class EpisodeMetrics:
     plan_switches: int | None = None
     phase_changes: int | None = None
     charging_slot_filled: float = math.nan
+    map_accuracy: float = math.nan
 
     def to_dict(self) -> dict[str, Any]:
         """Return a JSON-safe dict (NaN and infinities become None)."""
@@ -355,6 +363,7 @@ class MetricsRecorder:
             "pose_estimate": ("est", np.float64, (3,)),
             "navigating": ("nav", np.bool_, ()),
             "mission": ("mission", np.int64, ()),
+            "map_accuracy": ("mapacc", np.float64, ()),
         }
         #: per-env diagnostics key -> buffer name, dtype
         self._env_diag = {"plan_phase": ("plan", np.int64), "charging": ("charging", np.bool_)}
@@ -520,6 +529,9 @@ class MetricsRecorder:
             prev = np.vstack([np.full((1, mis.shape[1]), -1), filled[:-1]])
             out["mission_swaps"] = int((valid & (prev >= 0) & (mis != prev)).sum())
         out.update(self._plan_results(env))
+        ok = self._reported("mapacc")
+        if ok is not None:
+            out["map_accuracy"] = float(np.nanmean(buf["mapacc"][int(np.flatnonzero(ok)[-1]), env]))
         return out
 
     def _plan_results(self, env: int) -> dict[str, Any]:

@@ -147,6 +147,13 @@ def test_an_unknown_map_is_built_and_its_accuracy_rises() -> None:
     assert late > early + 0.1
     assert np.nanmean(hist[-1]["map_accuracy_observed"]) > 0.9  # what is seen is seen right
     assert int(mb.replans.sum()) > 0
+    # the run metrics report the last tick's accuracy, averaged over the robots
+    from train.metrics import MetricsRecorder
+
+    rec = MetricsRecorder(1, ctrl.n_robots, 0.1)
+    for d in hist:
+        rec.before_step(np.zeros((1, ctrl.n_robots, 3)), np.ones((1, ctrl.n_robots), bool), d)
+    assert rec.results(0)["map_accuracy"] == pytest.approx(late)
 
 
 def test_static_map_scenarios_build_no_map() -> None:
