@@ -30,7 +30,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Protocol
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
@@ -41,11 +41,13 @@ from hhamr_arch.registry import Registry
 from hhamr_arch.util.arrays import BoolArray, FloatArray, IntArray
 from hhamr_arch.util.models import StrictModel
 
+if TYPE_CHECKING:
+    from hhamr_arch.coordination.consensus import ConsensusExchange
+
 __all__ = [
     "ASSIGNERS",
     "Assigner",
     "AssignerKind",
-    "AssignmentExchange",
     "AssignmentView",
     "BatteryCriterionAssigner",
     "BatteryCriterionParams",
@@ -253,33 +255,6 @@ class HungarianParams(ChargingRule):
     w_fill: float = Field(default=10.0, ge=0.0)
 
 
-class AssignmentExchange(Protocol):
-    """The per-tick state of an assigner whose robots exchange messages to decide.
-
-    Returned by :meth:`Assigner.exchange`; :class:`~.coordinator.GroupCoordinator` runs it
-    every tick under the replicated scheme (see :mod:`~hhamr_arch.coordination.consensus`).
-    """
-
-    def payload(self) -> FloatArray:
-        """Return what every robot broadcasts this tick beside its state message, ``(E, R, P)``."""
-        ...
-
-    def reset(self, envs: BoolArray | None = None) -> None:
-        """Forget the exchanged state of some (default all) envs."""
-        ...
-
-    def step(
-        self,
-        received: FloatArray | None,
-        own: AssignmentView,
-        eligible: BoolArray,
-        tactic: IntArray,
-        time: FloatArray,
-    ) -> IntArray:
-        """One round: merge the received payloads, decide; the mission of every robot (E, R)."""
-        ...
-
-
 class Assigner(ABC):
     """Interface of a mission assigner.
 
@@ -368,7 +343,7 @@ class Assigner(ABC):
         """Battery levels whose crossing should trigger a new decision."""
         return self.rule.levels()
 
-    def exchange(self, n_envs: int, n_robots: int, timeout_s: float) -> AssignmentExchange | None:
+    def exchange(self, n_envs: int, n_robots: int, timeout_s: float) -> ConsensusExchange | None:
         """Return the message-exchanging state of a distributed assigner, or None (this default).
 
         None means the assigner decides from a view alone (:meth:`assign`), as the battery

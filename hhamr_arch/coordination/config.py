@@ -14,7 +14,7 @@ One file (or one section of a controller file) declares the whole coordination l
         default: {mission: freight_reception, requires: {resources: [gripper]}}
     plan: {initial: merchandise_reception, states: [merchandise_reception]}
     assignment:
-      assigner: battery_criterion          # or hungarian, or a registered kind
+      assigner: battery_criterion          # or hungarian, consensus, or a registered kind
       params: {charge_threshold: 0.5, release_level: 0.95}
       scheme: replicated                   # or centralised
       silence_timeout_s: 2.0

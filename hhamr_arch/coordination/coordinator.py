@@ -396,18 +396,28 @@ class GroupCoordinator:
             own = self._view_assign[:, 0, :]
             own_alive = eligible[:, 0, :]
         new = np.where(own_alive, own, NO_MISSION)
+        return self._result(new, tactic, tactic_changed, decide, eligible)
+
+    def _result(
+        self,
+        new: IntArray,
+        tactic: IntArray,
+        tactic_changed: BoolArray,
+        decided: BoolArray,
+        eligible: BoolArray,
+    ) -> CoordinationResult:
+        """Take ``new`` as every robot's mission, count the swaps, return the tick's result."""
         prev = self._mission
         swaps = ((prev >= 0) & (new >= 0) & (new != prev)).sum(axis=1).astype(np.int64)
         self._mission = new
         self.total_swaps += swaps
-        if any_fresh:
-            self._fresh[:] = False
+        self._fresh[:] = False
         return CoordinationResult(
             mission=new.copy(),
             swaps=swaps,
             tactic=tactic.copy(),
             tactic_changed=tactic_changed,
-            decided=decide,
+            decided=decided,
             eligible=eligible,
         )
 
@@ -445,19 +455,8 @@ class GroupCoordinator:
             pos_std=own_msgs[..., MessageField.POS_STD],
         )
         new = self.exchange.step(np.asarray(payload), own, eligible, tactic, t_env)
-        prev = self._mission
-        swaps = ((prev >= 0) & (new >= 0) & (new != prev)).sum(axis=1).astype(np.int64)
-        self._mission = new
-        self.total_swaps += swaps
-        self._fresh[:] = False
-        return CoordinationResult(
-            mission=new.copy(),
-            swaps=swaps,
-            tactic=tactic.copy(),
-            tactic_changed=tactic_changed,
-            decided=np.ones((self.n_envs, self.n_views), dtype=np.bool_),
-            eligible=eligible,
-        )
+        decided = np.ones((self.n_envs, self.n_views), dtype=np.bool_)
+        return self._result(new, tactic, tactic_changed, decided, eligible)
 
     def action_mask(self) -> BoolArray:
         """Feasible missions of every robot at the last tick, ``(n_envs, n_robots, M)``.
