@@ -246,7 +246,7 @@ def test_progress_labels_are_verbatim(capsys: pytest.CaptureFixture[str]) -> Non
     bar = StepProgress(True, 10, "x[/y] [bold]z")  # a controller label; "[/y]" alone would crash
     bar.advance(10)
     bar.close()
-    assert "x[/y] [bold]z" in capsys.readouterr().out
+    assert "x[/y] [bold]z" in capsys.readouterr().err  # progress draws on stderr
 
 
 def test_run_errors_are_printed_verbatim(monkeypatch: pytest.MonkeyPatch) -> None:
