@@ -44,8 +44,10 @@ says what to change.
 eval.seed_offset``, the same seeds at every evaluation, on a separate env), checkpoints every
 ``checkpoint.freq`` steps, TensorBoard logs under ``tb/`` with the hyperparameters (SB3's
 ``HParam``). ``--resume`` continues a run folder where it stopped (its own config; the
-timesteps are added) and appends to the manifest's ``history``; it unpickles nothing (the
-algorithm is rebuilt from ``train.yaml``, the weights and optimizer state are read from
+timesteps are added) and appends to the manifest's ``history``; the resumed segment's
+periodic evaluations are appended to the earlier ones in ``evaluations.npz`` and
+``best_model.zip`` is the best over all of them (:func:`continue_evaluations`); it unpickles
+nothing (the algorithm is rebuilt from ``train.yaml``, the weights and optimizer state are read from
 ``model.zip``'s ``.pth`` entries with ``torch.load(weights_only=True)``, the statistics from
 ``normalization.npz``), so a folder of the old format is converted first (``hhamr
 convert-run``). Besides SB3's own files (``model.zip``, ``vecnormalize.pkl``, for SB3's
@@ -498,7 +500,14 @@ def check_config(kind: TrainKind | str, cfg: TrainConfig) -> Any:
 # callbacks
 
 
-def _callbacks(cfg: TrainConfig, kind: TrainKind, folder: Path, slots: int, venv: Any) -> list[Any]:
+def _callbacks(
+    cfg: TrainConfig,
+    kind: TrainKind,
+    folder: Path,
+    slots: int,
+    venv: Any,
+    resume: bool = False,
+) -> list[Any]:
     from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
     from stable_baselines3.common.logger import HParam
 
@@ -556,18 +565,19 @@ def _callbacks(cfg: TrainConfig, kind: TrainKind, folder: Path, slots: int, venv
                 result: bool = super()._on_step()
                 return result
 
-        out.append(
-            HeldOutEval(
-                eval_env,
-                n_eval_episodes=cfg.eval.n_episodes,
-                eval_freq=max(1, cfg.eval.freq // slots),
-                log_path=str(folder),
-                best_model_save_path=str(folder),
-                deterministic=cfg.eval.deterministic,
-                verbose=0,
-                **extra,
-            )
+        held_out = HeldOutEval(
+            eval_env,
+            n_eval_episodes=cfg.eval.n_episodes,
+            eval_freq=max(1, cfg.eval.freq // slots),
+            log_path=str(folder),
+            best_model_save_path=str(folder),
+            deterministic=cfg.eval.deterministic,
+            verbose=0,
+            **extra,
         )
+        if resume:
+            continue_evaluations(held_out, folder)
+        out.append(held_out)
     if cfg.checkpoint.freq > 0:
         keep = cfg.checkpoint.keep
 
@@ -589,6 +599,64 @@ def _callbacks(cfg: TrainConfig, kind: TrainKind, folder: Path, slots: int, venv
             )
         )
     return out
+
+
+def continue_evaluations(callback: Any, folder: Path) -> int:
+    """Give a resumed run's ``EvalCallback`` the evaluations of the run's earlier segments.
+
+    SB3's ``EvalCallback`` starts with empty lists and ``best_mean_reward = -inf``: on its own,
+    a resumed segment would overwrite ``evaluations.npz`` with its evaluations only and save
+    ``best_model.zip`` at its first evaluation, even one worse than the best before. Filled
+    from the folder's ``evaluations.npz``, the callback appends the new evaluations to the
+    earlier ones (the file spans the whole run) and saves ``best_model.zip`` only for an
+    evaluation better than every earlier one (the best over the whole run; the first one wins
+    ties, as :attr:`~policies.learned.runfolder.LearningCurve.best`).
+
+    Args:
+        callback: The resumed segment's ``EvalCallback`` (or ``MaskableEvalCallback``).
+        folder: The run folder.
+
+    Returns:
+        How many earlier evaluations it was given (0 when the run has no ``evaluations.npz``).
+
+    Raises:
+        TrainConfigError: If ``evaluations.npz`` cannot be read, or holds another number of
+            episodes per evaluation than ``eval.n_episodes`` (the file could not hold both).
+
+    """
+    path = folder / "evaluations.npz"
+    if not path.is_file():
+        return 0
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            arrays = {k: np.asarray(data[k]) for k in data.files}
+    except Exception as exc:  # a corrupt file: named, not raised further up
+        raise TrainConfigError(
+            f"--resume: cannot read {path} ({type(exc).__name__}: {exc})"
+        ) from None
+    missing = [k for k in ("timesteps", "results", "ep_lengths") if k not in arrays]
+    if missing:
+        raise TrainConfigError(f"--resume: {path} lacks {', '.join(missing)}")
+    results = arrays["results"].astype(np.float64)
+    if results.ndim != 2 or results.shape[0] != arrays["timesteps"].size:
+        raise TrainConfigError(f"--resume: {path}: results has shape {results.shape}")
+    if results.shape[0] == 0:
+        return 0
+    n = int(callback.n_eval_episodes)
+    if results.shape[1] != n:
+        raise TrainConfigError(
+            f"--resume: {path} holds {results.shape[1]} episodes per evaluation but "
+            f"eval.n_episodes is {n}; resume with the run's own eval.n_episodes"
+        )
+    callback.evaluations_timesteps = [int(t) for t in arrays["timesteps"].ravel()]
+    callback.evaluations_results = [[float(x) for x in row] for row in results]
+    callback.evaluations_length = [[int(x) for x in row] for row in arrays["ep_lengths"]]
+    if "successes" in arrays:
+        callback.evaluations_successes = [[bool(x) for x in row] for row in arrays["successes"]]
+    best = float(results.mean(axis=1).max())
+    callback.best_mean_reward = best
+    callback.last_mean_reward = float(results[-1].mean())
+    return int(results.shape[0])
 
 
 def _progress_callback(steps: int) -> Any:
@@ -983,7 +1051,7 @@ def train(
         im = cfg.imitation
         # the imitation section's fields are clone_expert's keywords (validated by the section)
         imitation = clone_expert(model, venv, **im.model_dump(), seed=cfg.seed)
-    callbacks = _callbacks(cfg, kind, folder, slots, venv)
+    callbacks = _callbacks(cfg, kind, folder, slots, venv, resume=resume is not None)
     if progress:
         callbacks.append(_progress_callback(steps))
     t0 = time.perf_counter()
