@@ -75,9 +75,11 @@ from hhamr_arch.coordination.tactics import (
     NO_MISSION,
     RobotCapabilities,
     RobotSpec,
+    ScaledCount,
     SlotTable,
     TacticSet,
     TacticSetSpec,
+    TeamScale,
 )
 
 __all__ = [
@@ -111,9 +113,11 @@ __all__ = [
     "PlanSpec",
     "RobotCapabilities",
     "RobotSpec",
+    "ScaledCount",
     "SlotTable",
     "TacticSet",
     "TacticSetSpec",
+    "TeamScale",
     "build_group_coordinator",
     "coordination_config_from_dict",
     "load_coordination_config",

@@ -52,9 +52,11 @@ from hhamr_arch.coordination.plan import Plan, PlanSpec
 from hhamr_arch.coordination.tactics import (
     RobotCapabilities,
     RobotSpec,
+    ScaledCount,
     TacticSet,
     TacticSetSpec,
     TacticSpec,
+    TeamScale,
 )
 from hhamr_arch.errors import Issue, nonfinite_issues
 from hhamr_arch.util.models import StrictFiniteModel
@@ -139,12 +141,15 @@ class CoordinationConfig(StrictFiniteModel):
     communication: CommunicationConfig = CommunicationConfig()
     phase_estimate: PhaseEstimateConfig | None = None
 
-    def tactic_set(self, source: str = "<config>", prefix: str = "") -> TacticSet:
+    def tactic_set(
+        self, source: str = "<config>", prefix: str = "", team: TeamScale | None = None
+    ) -> TacticSet:
         """Compile the tactic set.
 
         Args:
             source: File name for error messages.
             prefix: YAML path of this configuration inside the file.
+            team: The team scaling slot counts are resolved for (None: their ``min``).
 
         Returns:
             The compiled tactics.
@@ -154,7 +159,7 @@ class CoordinationConfig(StrictFiniteModel):
         data = self.model_dump(include={"missions", "robot_types", "resources"})
         data["tactics"] = self.tactics
         spec = validate_section(TacticSetSpec, data, source=source, prefix=prefix)
-        return TacticSet(spec, source, prefix)
+        return TacticSet(spec, source, prefix, team=team)
 
     def assigner_params(self, source: str = "<config>", prefix: str = "") -> ChargingRule:
         """Validate the assigner's parameters against its kind's model.
@@ -265,6 +270,37 @@ def load_coordination_config(path: str | Path) -> CoordinationConfig:
     return coordination_config_from_dict(data, str(p))
 
 
+def _needs_context(
+    config: CoordinationConfig, source: str, n_docks: int | None, arrivals: float | None
+) -> None:
+    """Refuse scaling counts that read the docks or the arrival rate when these are unknown."""
+    issues = []
+    for tname, tac in config.tactics.items():
+        for i, sl in enumerate(tac.slots):
+            c = sl.count
+            if not isinstance(c, ScaledCount):
+                continue
+            where = f"tactics.{tname}.slots[{i}].count"
+            if c.per_dock and n_docks is None:
+                issues.append(
+                    Issue(
+                        f"{where}.per_dock",
+                        "the count scales with the docks, but the coordinator was built "
+                        "without n_docks (pass the hall's number of docks)",
+                    )
+                )
+            if c.per_arrival and arrivals is None:
+                issues.append(
+                    Issue(
+                        f"{where}.per_arrival",
+                        "the count scales with the arrival rate, but the coordinator was built "
+                        "without arrivals_per_min (pass the hall's estimated rate)",
+                    )
+                )
+    if issues:
+        raise CoordinationConfigError(issues, source=source)
+
+
 def build_group_coordinator(
     config: CoordinationConfig,
     robots: RobotCapabilities | Sequence[RobotSpec] | Sequence[Sequence[RobotSpec]],
@@ -272,6 +308,8 @@ def build_group_coordinator(
     n_envs: int = 1,
     mission_sites: npt.ArrayLike | Mapping[str, Sequence[float]] | None = None,
     source: str = "<config>",
+    n_docks: int | None = None,
+    arrivals_per_min: float | None = None,
 ) -> GroupCoordinator:
     """Build the :class:`~.coordinator.GroupCoordinator` a configuration describes.
 
@@ -283,17 +321,29 @@ def build_group_coordinator(
             array in catalogue order or a mapping ``mission name -> (x, y)`` (missions without
             a site contribute no distance cost).
         source: File name for error messages.
+        n_docks: Docks of the hall, for slot counts that scale with the docks.
+        arrivals_per_min: Estimated arrival rate of the hall (items per minute, all docks),
+            for slot counts that scale with it.
 
     Returns:
         The coordinator (call ``reset()`` at the start of every episode).
 
+    Raises:
+        CoordinationConfigError: If a scaling slot count reads the docks or the arrival rate
+            and they are not given.
+
     """
-    tactics = config.tactic_set(source)
+    checked = config.tactic_set(source)
     caps = (
         robots
         if isinstance(robots, RobotCapabilities)
-        else tactics.capabilities(robots, n_envs=n_envs)
+        else checked.capabilities(robots, n_envs=n_envs)
     )
+    tactics = checked
+    if checked.scales:
+        _needs_context(config, source, n_docks, arrivals_per_min)
+        team = TeamScale(caps.n_robots, n_docks or 0, arrivals_per_min or 0.0)
+        tactics = config.tactic_set(source, team=team)
     plan = Plan(config.plan, caps.n_envs, tactics.tactic_names, source=source)
     params = config.assigner_params(source)
     sites: npt.NDArray[np.float64] | None = None

@@ -9,6 +9,20 @@ and **minimum resource restrictions** a robot must meet to take the slot:
 
 The factory's reception tactic of section 5.2 is ``3 x freight_reception + 1 x battery_charging``.
 
+**Scaling counts** (*our choice*; the paper's tactics are for one small team). A slot's
+``count`` is either a whole number or a rule that grows with the team it is compiled for
+(:class:`TeamScale`: the robots of an env, the docks of the hall and the estimated freight
+arrival rate)::
+
+    count: {base: 0, per_robot: 0.25, per_dock: 2, per_arrival: 0.5, min: 1, max: 64}
+
+resolves to ``clip(floor(base + per_robot * robots + per_dock * docks + per_arrival *
+arrivals_per_min), min, max)``, where ``arrivals_per_min`` is the stationary mean of the
+hall's arrival process summed over its docks (items per minute). The rule is resolved once,
+when the coordinator is built for a team (:meth:`ScaledCount.resolve`); without a team (a file
+checked on its own) it takes its ``min``. A whole-number count is used as written, so a file
+without scaling counts compiles exactly as before.
+
 **Charging slots** (a slot whose mission is the assigner's charging mission) are filled by the
 battery criterion (:class:`~hhamr_arch.coordination.assignment.ChargingRule`). A slot's
 ``fill`` says when: ``when_needed`` (default) takes only a robot below the rule's
@@ -35,12 +49,13 @@ naming the file and the field.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import Field, field_validator
+from pydantic import Discriminator, Field, Tag, field_validator, model_validator
 
 from hhamr_arch.coordination.errors import CoordinationConfigError, validate_section
 from hhamr_arch.errors import Issue
@@ -54,10 +69,12 @@ __all__ = [
     "Requirements",
     "RobotCapabilities",
     "RobotSpec",
+    "ScaledCount",
     "SlotTable",
     "TacticSet",
     "TacticSetSpec",
     "TacticSpec",
+    "TeamScale",
 ]
 
 
@@ -80,12 +97,99 @@ class Requirements(StrictModel):
     min_battery: float = Field(default=0.0, ge=0.0, le=1.0)
 
 
+#: The largest number of robots one slot entry may ask for.
+MAX_SLOT_COUNT: int = 1024
+
+
+@dataclass(frozen=True)
+class TeamScale:
+    """What a scaling slot count is resolved against (see the module docstring).
+
+    Attributes:
+        n_robots: Robots of one env.
+        n_docks: Docks of the hall.
+        arrivals_per_min: Estimated freight arrival rate of the hall, all docks together
+            (items per minute).
+
+    """
+
+    n_robots: int
+    n_docks: int = 1
+    arrivals_per_min: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.n_robots < 1:
+            raise ValueError(f"TeamScale.n_robots must be at least 1, got {self.n_robots}")
+        if self.n_docks < 0:
+            raise ValueError(f"TeamScale.n_docks must be at least 0, got {self.n_docks}")
+        if not (self.arrivals_per_min >= 0.0 and np.isfinite(self.arrivals_per_min)):
+            raise ValueError(
+                "TeamScale.arrivals_per_min must be a finite rate >= 0 (items per minute), "
+                f"got {self.arrivals_per_min}"
+            )
+
+
+class ScaledCount(StrictModel):
+    """A slot count that grows with the team, the docks and the arrival rate.
+
+    ``clip(floor(base + per_robot * robots + per_dock * docks + per_arrival *
+    arrivals_per_min), min, max)`` (see the module docstring).
+
+    Attributes:
+        base: Constant part.
+        per_robot: Slots per robot of the env.
+        per_dock: Slots per dock of the hall.
+        per_arrival: Slots per item per minute of the estimated arrival rate.
+        min: Fewest slots (also the count when no team is known).
+        max: Most slots, or None for no cap but :data:`MAX_SLOT_COUNT`.
+
+    """
+
+    base: float = Field(default=0.0, ge=0.0, le=MAX_SLOT_COUNT)
+    per_robot: float = Field(default=0.0, ge=0.0, le=MAX_SLOT_COUNT)
+    per_dock: float = Field(default=0.0, ge=0.0, le=MAX_SLOT_COUNT)
+    per_arrival: float = Field(default=0.0, ge=0.0, le=MAX_SLOT_COUNT)
+    min: int = Field(default=1, ge=1, le=MAX_SLOT_COUNT)
+    max: int | None = Field(default=None, ge=1, le=MAX_SLOT_COUNT)
+
+    @model_validator(mode="after")
+    def _bounds(self) -> ScaledCount:
+        if self.max is not None and self.max < self.min:
+            raise ValueError(f"max ({self.max}) must be at least min ({self.min})")
+        if not any(
+            math.isfinite(v) for v in (self.base, self.per_robot, self.per_dock, self.per_arrival)
+        ):
+            raise ValueError("the terms must be finite numbers")
+        return self
+
+    def resolve(self, team: TeamScale | None) -> int:
+        """Return the number of slots for ``team`` (``min`` when ``team`` is None)."""
+        if team is None:
+            return self.min
+        raw = (
+            self.base
+            + self.per_robot * team.n_robots
+            + self.per_dock * team.n_docks
+            + self.per_arrival * team.arrivals_per_min
+        )
+        # a small tolerance so that e.g. 0.1 * 30 (= 2.9999...) counts as 3
+        n = math.floor(raw + 1e-9)
+        top = MAX_SLOT_COUNT if self.max is None else self.max
+        return int(min(max(n, self.min), top))
+
+
+def _count_kind(value: Any) -> str:
+    """``rule`` for a mapping (a :class:`ScaledCount`), ``number`` for anything else."""
+    return "rule" if isinstance(value, Mapping | ScaledCount) else "number"
+
+
 class MissionSlotSpec(StrictModel):
     """A mission of a tactic with its multiplicity, priority and restrictions.
 
     Attributes:
         mission: Mission name (from the vocabulary ``missions``).
-        count: How many robots the tactic wants on this mission (>= 1).
+        count: How many robots the tactic wants on this mission: a whole number (>= 1) or a
+            :class:`ScaledCount` rule resolved for the team the tactics are compiled for.
         priority: Higher priorities are filled first when robots are scarce.
         requires: The restrictions a robot must meet.
         fill: For a charging slot, ``when_needed`` (only a robot the charging rule sends to
@@ -95,7 +199,11 @@ class MissionSlotSpec(StrictModel):
     """
 
     mission: str
-    count: int = Field(default=1, ge=1, le=1024)
+    count: Annotated[
+        Annotated[int, Field(ge=1, le=MAX_SLOT_COUNT), Tag("number")]
+        | Annotated[ScaledCount, Tag("rule")],
+        Discriminator(_count_kind),
+    ] = 1
     priority: int = 0
     requires: Requirements = Requirements()
     fill: Literal["when_needed", "always"] = "when_needed"
@@ -127,6 +235,11 @@ class TacticSpec(StrictModel):
     description: str = ""
     slots: tuple[MissionSlotSpec, ...] = Field(min_length=1)
     default: DefaultMissionSpec | None = None
+
+
+def _resolved(count: int | ScaledCount, team: TeamScale | None) -> int:
+    """Return a slot entry's number of slots (a scaling rule resolved for ``team``)."""
+    return count.resolve(team) if isinstance(count, ScaledCount) else int(count)
 
 
 class TacticSetSpec(StrictModel):
@@ -305,15 +418,29 @@ class TacticSet:
         source: Where it came from (a file path), used in error messages.
         prefix: YAML path of the section holding the tactic set in that file ("" for the
             document root), used in error messages.
+        team: The team scaling counts are resolved for; None: every scaling count takes its
+            ``min`` (enough to check a file). Whole-number counts ignore it.
 
     Raises:
         CoordinationConfigError: If a reference (mission, resource, robot type) is unknown.
 
     """
 
-    def __init__(self, spec: TacticSetSpec, source: str = "<tactics>", prefix: str = "") -> None:
+    def __init__(
+        self,
+        spec: TacticSetSpec,
+        source: str = "<tactics>",
+        prefix: str = "",
+        team: TeamScale | None = None,
+    ) -> None:
         _cross_check(spec, source, prefix)
         self.spec = spec
+        self.team = team
+        #: Resolved count of every slot entry, per tactic (in declaration order).
+        self.slot_counts: dict[str, tuple[int, ...]] = {
+            name: tuple(_resolved(sl.count, team) for sl in tac.slots)
+            for name, tac in spec.tactics.items()
+        }
         self.source = source
         self.mission_names: tuple[str, ...] = spec.missions
         self.tactic_names: tuple[str, ...] = tuple(spec.tactics)
@@ -321,7 +448,7 @@ class TacticSet:
         self.resource_names: tuple[str, ...] = spec.resources
         self._mission_index = {m: i for i, m in enumerate(spec.missions)}
         t = len(self.tactic_names)
-        s_max = max(sum(sl.count for sl in tac.slots) for tac in spec.tactics.values())
+        s_max = max(sum(c) for c in self.slot_counts.values())
         n_types = max(len(spec.robot_types), 1)
         k = len(spec.resources)
         self.n_slots = s_max
@@ -335,10 +462,10 @@ class TacticSet:
         self.default_min_battery = np.zeros(t, dtype=np.float64)
         self.default_type_ok = np.zeros((t, n_types), dtype=np.bool_)
         self.default_needs = np.zeros((t, k), dtype=np.bool_)
-        for ti, tac in enumerate(spec.tactics.values()):
+        for ti, (tname, tac) in enumerate(spec.tactics.items()):
             expanded: list[MissionSlotSpec] = []
-            for sl in tac.slots:
-                expanded.extend([sl] * sl.count)
+            for sl, count in zip(tac.slots, self.slot_counts[tname], strict=True):
+                expanded.extend([sl] * count)
             expanded.sort(key=lambda sl: -sl.priority)  # stable: declaration order kept
             for si, sl in enumerate(expanded):
                 self.slot_mission[ti, si] = self._mission_index[sl.mission]
@@ -369,12 +496,15 @@ class TacticSet:
 
     # ------------------------------------------------------------------ construction helpers
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any], source: str = "<dict>") -> TacticSet:
+    def from_dict(
+        cls, data: Mapping[str, Any], source: str = "<dict>", team: TeamScale | None = None
+    ) -> TacticSet:
         """Validate and compile a tactic set from plain data (a parsed YAML section).
 
         Args:
             data: Mapping with keys ``missions``, ``robot_types``, ``resources``, ``tactics``.
             source: Name of the file the data came from, for error messages.
+            team: The team scaling counts are resolved for (see :class:`TacticSet`).
 
         Returns:
             The compiled tactic set.
@@ -383,7 +513,16 @@ class TacticSet:
             CoordinationConfigError: Naming the file and each invalid field.
 
         """
-        return cls(validate_section(TacticSetSpec, data, source=source), source)
+        return cls(validate_section(TacticSetSpec, data, source=source), source, team=team)
+
+    @property
+    def scales(self) -> bool:
+        """Whether any slot count is a scaling rule."""
+        return any(
+            isinstance(sl.count, ScaledCount)
+            for tac in self.spec.tactics.values()
+            for sl in tac.slots
+        )
 
     def mission_index(self, name: str) -> int:
         """Index of a mission in the catalogue.

@@ -13,6 +13,16 @@ segment to it, and to every cell before it on the chain, stays in free cells ("l
 checked by sampling the segment every half cell, or at once when the clearance discs around
 its two ends already cover it). A query for all robots is therefore a handful of array lookups.
 
+On large maps the table would cost more than it saves (``sites x cells`` entries, built by a
+walk over every cell of every field: minutes and gigabytes for the generated halls of 64 robots
+and more), so above :data:`WAYPOINT_TABLE_LIMIT` entries the planner finds a waypoint at query
+time instead, by the same walk from the one cell asked about (*our choice*). Its line-of-sight
+check samples each segment at its own density in float64 (the rule of
+:class:`StackedSitePlanner`'s compiled query) where the table samples all the segments of a
+walk step at the density of the longest in float32, so the two can differ on a cell whose
+segment grazes an obstacle; tests check that the query-time walk equals a table built with the
+query's rule. Maps below the limit (every shipped scenario) keep the table and their results.
+
 Robots whose cell is blocked (inside the inflation margin or, with a poor pose estimate, inside
 an obstacle) are projected to the nearest free cell and planned from there. A site whose cell is
 blocked is projected the same way. Sites that cannot be reached from the main free region raise
@@ -48,6 +58,7 @@ class PlannerOptions(TypedDict, total=False):
 
 
 __all__ = [
+    "WAYPOINT_TABLE_LIMIT",
     "PlannerOptions",
     "SitePlanner",
     "StackedSitePlanner",
@@ -58,6 +69,11 @@ __all__ = [
     "segments_free",
 ]
 
+
+#: Sites x cells above which a :class:`SitePlanner` (``waypoint_table=None``) finds waypoints
+#: at query time instead of building the table; every shipped scenario is below it (hall-32:
+#: 11 sites x 120 000 cells at 0.1 m), the generated halls of 64 robots and more above it.
+WAYPOINT_TABLE_LIMIT: int = 4_000_000
 
 NO_SITE = -1
 """Site id meaning "no goal" in :meth:`SitePlanner.next_waypoint`."""
@@ -234,9 +250,11 @@ class SitePlanner:
         require_connected: Raise :class:`UnreachableSiteError` when a site is not in the largest
             free region of the map (default). When false, such sites are planned anyway and
             queries flag robots that cannot reach them.
-        waypoint_table: Precompute the waypoint of every cell (default). False skips it (most
-            of the build time), for a planner whose fields are read by
-            :class:`StackedSitePlanner`, which finds waypoints at query time.
+        waypoint_table: Precompute the waypoint of every cell (True), or find waypoints at
+            query time (False: skips most of the build time; also what a planner whose fields
+            are read by :class:`StackedSitePlanner` needs), or choose by size (None, the
+            default: the table up to :data:`WAYPOINT_TABLE_LIMIT` sites x cells). See the
+            module docstring for how the two differ.
         cell_cost: ``(n_rows, n_cols)`` cost factors (>= 1) of the cells, e.g. for cells a map
             being built has not observed yet; None: every cell costs its length.
 
@@ -257,7 +275,7 @@ class SitePlanner:
         *,
         lookahead: float = 1.0,
         require_connected: bool = True,
-        waypoint_table: bool = True,
+        waypoint_table: bool | None = None,
         cell_cost: FloatArray | None = None,
     ) -> None:
         if not sites:
@@ -313,9 +331,18 @@ class SitePlanner:
             graph, directed=False, indices=self._goal, return_predecessors=True
         )
         self._field: FloatArray = np.asarray(dist, dtype=np.float64)
-        succ = np.asarray(pred, dtype=np.int64)
-        own = np.broadcast_to(np.arange(grid.n_cells, dtype=np.int64), succ.shape)
-        self._succ: IntArray = np.where(succ < 0, own, succ)
+        del dist
+        # int32 successors (scipy's predecessors are int32): half the memory, the same cells
+        succ = np.asarray(pred, dtype=np.int32)
+        del pred
+        own = np.arange(grid.n_cells, dtype=np.int32)
+        for row in succ:  # row by row: no second sites x cells array
+            np.copyto(row, own, where=row < 0)
+        self._succ: npt.NDArray[np.int32] = succ
+        if waypoint_table is None:
+            waypoint_table = len(names) * grid.n_cells <= WAYPOINT_TABLE_LIMIT
+        #: Whether waypoints come from the precomputed table (else: found at query time).
+        self.has_waypoint_table: bool = bool(waypoint_table)
         self._waypoint: IntArray = (
             np.stack([self._line_of_sight_waypoints(s) for s in range(len(names))])
             if waypoint_table
@@ -357,7 +384,7 @@ class SitePlanner:
             cost = cost * 0.5 * (factor[head] + factor[tail])
         return sparse.csr_matrix((cost, (head, tail)), shape=(n, n))
 
-    def _segment_free(self, a: IntArray, b: IntArray) -> BoolArray:
+    def _segment_free(self, a: IntArray, b: IntArray, each: bool = False) -> BoolArray:
         """Whether the segments between the centres of flat cells ``a`` and ``b`` are free."""
         grid = self.grid
         return segments_free(
@@ -368,21 +395,55 @@ class SitePlanner:
             grid.robot_radius,
             a,
             b,
+            each=each,
         )
 
-    def _line_of_sight_waypoints(self, site: int) -> IntArray:
-        """Waypoint cell of every cell for one site (see the module docstring)."""
+    def _line_of_sight_waypoints(self, site: int, each: bool = False) -> IntArray:
+        """Waypoint cell of every cell for one site (see the module docstring).
+
+        ``each``: sample every segment at its own density (the query-time rule) instead of
+        the table's rule.
+        """
         n = self.grid.n_cells
         succ = self._succ[site]
         wp = np.arange(n, dtype=np.int64)
         active = np.flatnonzero(np.isfinite(self._field[site]) & self.grid.free.ravel())
         wp[active] = line_of_sight_walk(
             active,
-            lambda _q, cur: succ[cur],
-            lambda _q, a, b: self._segment_free(a, b),
+            lambda _q, cur: succ[cur].astype(np.int64),
+            lambda _q, a, b: self._segment_free(a, b, each),
             self.lookahead_steps,
         )
         return wp
+
+    def waypoint_cells(self, sites: IntArray, nodes: IntArray) -> IntArray:
+        """Waypoint cells of free cells ``nodes`` towards ``sites`` (table or query time).
+
+        Args:
+            sites: ``(Q,)`` site ids (valid ones).
+            nodes: ``(Q,)`` free flat cells.
+
+        Returns:
+            ``(Q,)`` waypoint cells (int64).
+
+        """
+        s = np.asarray(sites, dtype=np.int64)
+        node = np.asarray(nodes, dtype=np.int64)
+        if self.has_waypoint_table:
+            return np.asarray(self._waypoint.ravel()[s * self.grid.n_cells + node])
+        g = self.grid
+        out = np.empty(node.shape, dtype=np.int64)
+        _query_waypoints(
+            self._succ,
+            g.clearance.ravel(),
+            g.blocked.ravel(),
+            (int(g.shape[1]), self.lookahead_steps),
+            (float(g.resolution), float(g.robot_radius)),
+            s.ravel(),
+            node.ravel(),
+            out.reshape(-1),
+        )
+        return out
 
     # -- cache -------------------------------------------------------------------------------
 
@@ -516,7 +577,11 @@ class SitePlanner:
         key = s * grid.n_cells + node
         cost = self._field.ravel()[key]
         reachable = has_goal & (cost < np.inf)
-        wp_node = self._waypoint.ravel()[key]
+        if self.has_waypoint_table:
+            wp_node = self._waypoint.ravel()[key]
+        else:  # only where it is used: unreachable robots get their own position below
+            wp_node = node.copy()
+            wp_node[reachable] = self.waypoint_cells(s[reachable], node[reachable])
         wp = grid.flat_to_world(wp_node)
         exact = (wp_node == self._goal[s]) & self._site_free[s]
         wp[exact] = self.site_xy[s[exact]]
@@ -754,6 +819,50 @@ def _segment_free_one(
         if blocked[row * n_cols + col]:
             return False
     return True
+
+
+@njit
+def _walk_one(
+    succ: IntArray,
+    clear: FloatArray,
+    blocked: BoolArray,
+    n_cols: int,
+    res: float,
+    radius: float,
+    steps: int,
+    s: int,
+    node: int,
+) -> int:  # pragma: no cover - compiled; line_of_sight_walk with segments_free(each=True)
+    # the waypoint cell of one free cell towards site s: the line-of-sight walk of the table,
+    # from this one cell, along the site's successor chain
+    best = node
+    cur = node
+    for step in range(1, steps + 1):
+        nxt = int(succ[s, cur])
+        if nxt == cur:
+            break
+        if step > 1 and not _segment_free_one(clear, blocked, n_cols, res, radius, node, nxt):
+            break
+        cur = nxt
+        best = cur
+    return best
+
+
+@njit
+def _query_waypoints(
+    succ: IntArray,
+    clear: FloatArray,
+    blocked: BoolArray,
+    dims: tuple[int, int],
+    scale: tuple[float, float],
+    sites: IntArray,
+    nodes: IntArray,
+    out: IntArray,
+) -> None:  # pragma: no cover - compiled; SitePlanner.waypoint_cells
+    n_cols, steps = dims
+    res, radius = scale
+    for q in range(nodes.shape[0]):
+        out[q] = _walk_one(succ, clear, blocked, n_cols, res, radius, steps, sites[q], nodes[q])
 
 
 @njit

@@ -62,6 +62,26 @@ def arrival_model(params: Any, scenario: Any) -> ArrivalModel:
     )
 
 
+def arrivals_per_minute(params: Any) -> float:
+    """Return the hall's estimated freight arrival rate, all docks together (items per minute).
+
+    The stationary law of the arrival phase chain times each phase's rate, summed over the
+    docks: what scaling slot counts read (``per_arrival``,
+    :mod:`hhamr_arch.coordination.tactics`).
+
+    Args:
+        params: The scenario's compiled core parameters (``dock_rates`` ``(3, D)`` in 1/s,
+            ``phase_stationary`` ``(3,)``).
+
+    Returns:
+        The rate (items per minute).
+
+    """
+    rates = np.asarray(params.dock_rates, dtype=np.float64)
+    law = np.asarray(params.phase_stationary, dtype=np.float64)
+    return float(60.0 * (law @ rates).sum())
+
+
 class PlanPhase:
     """The controller's side of the plan's phase estimate, and what the metrics read of the plan.
 

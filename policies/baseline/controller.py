@@ -58,7 +58,7 @@ from hhamr_arch.coordination import (
     load_coordination_config,
     make_messages,
 )
-from hhamr_arch.coordination.tactics import RobotSpec
+from hhamr_arch.coordination.tactics import RobotSpec, ScaledCount
 from hhamr_arch.errors import Issue, SpecError, issues_from_validation_error, nonfinite_issues
 from hhamr_arch.fatigue import FatigueSetting
 from hhamr_arch.modules import MapGeometry, OccupancyGrid, SitePlanner, make_localiser
@@ -70,7 +70,7 @@ from hhamr_arch.util.shipped import shipped_path
 from hhamr_arch.util.timing import SectionTimer
 from hhamr_arch.yamlio import load_yaml_extends
 from policies.base import Controller, ControllerInputError
-from policies.baseline.arrivals import PlanPhase
+from policies.baseline.arrivals import PlanPhase, arrivals_per_minute
 from policies.baseline.mapping import attach_map_builder
 from policies.baseline.perception import (
     PERCEPT_NAMES,
@@ -767,7 +767,22 @@ class BaselineController(Controller):
             RobotSpec(t, tuple(str(x) for x in s.resources))
             for t, s in zip(types, specs, strict=True)
         ]
-        self.coordinator = build_group_coordinator(ccfg, robots, n_envs=e, source=str(co_path))
+        scaling = any(
+            isinstance(sl.count, ScaledCount) for t in ccfg.tactics.values() for sl in t.slots
+        )
+        rate = None
+        if scaling:  # slot counts that grow with the team, the docks and the arrival rate
+            from hhamr_env.warehouse.world import build_params
+
+            rate = arrivals_per_minute(build_params(self.scenario, self.map))
+        self.coordinator = build_group_coordinator(
+            ccfg,
+            robots,
+            n_envs=e,
+            source=str(co_path),
+            n_docks=len(sites.dock_capacity),
+            arrivals_per_min=rate,
+        )
         # the charging rule's uncertainty reserve counts the way to the nearest charger
         self.coordinator.assigner.set_charger_sites(sites.charger_xy)
         self.channel = CommunicationChannel.from_config(ccfg.communication, e, r)

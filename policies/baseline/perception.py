@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hhamr_arch.modules import LandmarkDetections
+from hhamr_arch.modules.planning import _walk_one
 from hhamr_arch.util.arrays import BoolArray, FloatArray, IntArray
 from hhamr_arch.util.jit import compiled, njit
 
@@ -438,6 +439,7 @@ def _waypoint(x: float, y: float, s: int, plan: tuple[Any, ...]) -> tuple[float,
         goal_offset,
         centre_x,
         centre_y,
+        walk,
     ) = plan
     row = min(max(np.floor(y * inv_res), 0.0), n_rows - 1.0)
     col = min(max(np.floor(x * inv_res), 0.0), n_cols - 1.0)
@@ -445,7 +447,11 @@ def _waypoint(x: float, y: float, s: int, plan: tuple[Any, ...]) -> tuple[float,
     cost = field[s, node]
     if not cost < np.inf:
         return x, y, 0.0
-    wp = waypoint[s, node]
+    if walk[0]:  # no table: the planner's query-time walk (SitePlanner.waypoint_cells)
+        succ, clear, blocked, res, radius, steps = walk[1]
+        wp = _walk_one(succ, clear, blocked, n_cols, res, radius, steps, s, node)
+    else:
+        wp = waypoint[s, node]
     if wp == goal[s] and site_free[s]:
         wx, wy = site_xy[s, 0], site_xy[s, 1]
     else:
@@ -634,7 +640,9 @@ class SitePercepts:
     The planner queries read the precomputed tables of the
     :class:`~hhamr_arch.modules.SitePlanner` and its :class:`~hhamr_arch.modules.OccupancyGrid`
     (navigation field, waypoint table, nearest free cell, cell centres): the same lookups as
-    :meth:`~hhamr_arch.modules.SitePlanner.next_waypoint`, without its per-call validation.
+    :meth:`~hhamr_arch.modules.SitePlanner.next_waypoint`, without its per-call validation; a
+    planner without a table (a large map) has its waypoints found by the same compiled walk as
+    :meth:`~hhamr_arch.modules.SitePlanner.waypoint_cells`.
 
     Args:
         planner: The controller's site planner; sites are ordered docks, boxes, chargers.
@@ -697,6 +705,17 @@ class SitePercepts:
             c(planner._goal_offset, dtype=np.float64),
             c(grid._centre_x, dtype=np.float64),
             c(grid._centre_y, dtype=np.float64),
+            (
+                not planner.has_waypoint_table,
+                (
+                    c(planner._succ),
+                    c(grid.clearance.ravel(), dtype=np.float64),
+                    c(grid.blocked.ravel(), dtype=bool),
+                    float(grid.resolution),
+                    float(grid.robot_radius),
+                    int(planner.lookahead_steps),
+                ),
+            ),
         )
         self._dock_state = c(dock_state, dtype=bool)
         self._timeout_ticks = int(timeout_ticks)

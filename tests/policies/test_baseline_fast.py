@@ -117,3 +117,25 @@ def test_timings_cover_act_and_are_off_by_default():
     assert sum(tm.values()) < wall  # the env step is outside act()
     ctl.enable_timings(False)
     assert ctl.timings == {}
+
+
+def test_site_percepts_without_a_waypoint_table_equal_reference(monkeypatch):
+    # a large map finds waypoints at query time (hhamr_arch.modules.planning): the compiled
+    # percepts must find the same ones as SitePlanner.next_waypoint
+    import hhamr_arch.modules.planning as planning
+    from hhamr_arch.modules import SitePlanner
+
+    monkeypatch.setattr(planning, "WAYPOINT_TABLE_LIMIT", 0)
+    monkeypatch.setattr(SitePlanner, "_CACHE", {})
+    core, ctl, _, obs = _pair("factory-4", 1, seed=2)
+    assert not ctl.planner.has_waypoint_table
+    rng = np.random.default_rng(1)
+    sp = ctl.site_percepts
+    for k in range(30):
+        obs = core.step(ctl.act(obs)).obs
+        raw = ctl.perception(obs)
+        pose = ctl._pose + rng.normal(0.0, 0.4, ctl._pose.shape) * (k % 2)
+        ref = sp.reference(raw, pose, ctl._parking, ctl._inbox)
+        got = sp.compiled(raw, pose, ctl._parking, ctl._inbox)
+        for name, val in ref.items():
+            np.testing.assert_array_equal(got[name], val, err_msg=name)

@@ -166,3 +166,64 @@ def test_line_of_sight_cuts_the_lookahead_at_a_u_turn():
         assert grid.free.ravel()[grid.world_to_flat(pts)].all()
         # Still progress: the waypoint is well down the path.
         assert res.remaining[0, r] - planner.cost_to_go(0).ravel()[grid.world_to_flat(b)] > 0.3
+
+
+def _shelf_grid() -> OccupancyGrid:
+    # 12 m x 8 m with two shelves and a pillar-sized block: segments graze corners often
+    geo = MapGeometry(
+        width=12,
+        height=8,
+        rectangles=[
+            Rectangle(x_min=3.0, y_min=2.0, x_max=7.0, y_max=2.8),
+            Rectangle(x_min=5.0, y_min=5.0, x_max=9.0, y_max=5.8),
+            Rectangle(x_min=9.6, y_min=1.0, x_max=10.0, y_max=1.4),
+        ],
+    )
+    return OccupancyGrid(geo, resolution=RES, robot_radius=0.25)
+
+
+SHELF_SITES = {"dock": (0.8, 4.0), "box": (11.2, 6.5), "charger": (6.0, 0.6)}
+
+
+def test_query_time_waypoints_equal_a_table_with_the_query_rule():
+    grid = _shelf_grid()
+    table = SitePlanner(grid, SHELF_SITES, lookahead=1.0, waypoint_table=True)
+    query = SitePlanner(grid, SHELF_SITES, lookahead=1.0, waypoint_table=False)
+    assert table.has_waypoint_table and not query.has_waypoint_table
+    free = np.flatnonzero(grid.free.ravel())
+    agree = []
+    for s in range(query.n_sites):
+        # the table's walk over every cell, with the query's sampling rule (numpy, each=True)
+        spec = table._line_of_sight_waypoints(s, each=True)
+        got = query.waypoint_cells(np.full(free.size, s), free)
+        np.testing.assert_array_equal(got, spec[free])
+        agree.append(np.mean(got == table._waypoint[s, free]))
+    # the table's own rule differs only where a segment grazes an obstacle
+    assert min(agree) > 0.99
+    # next_waypoint: the same answers wherever the two rules agree, the same costs everywhere
+    rng = np.random.default_rng(3)
+    pos = rng.uniform([0.0, 0.0], [12.0, 8.0], (40, 25, 2))
+    sid = rng.integers(-1, 3, (40, 25))
+    a, b = table.next_waypoint(pos, sid), query.next_waypoint(pos, sid)
+    np.testing.assert_array_equal(a.remaining, b.remaining)
+    np.testing.assert_array_equal(a.reachable, b.reachable)
+    same = np.all(a.waypoints == b.waypoints, axis=-1)
+    assert same.mean() > 0.99
+    no_goal = sid < 0
+    np.testing.assert_array_equal(b.waypoints[no_goal], pos[no_goal])
+
+
+def test_waypoint_table_is_chosen_by_size(monkeypatch):
+    import hhamr_arch.modules.planning as planning
+
+    grid = _shelf_grid()
+    n = len(SHELF_SITES) * grid.n_cells
+    monkeypatch.setattr(planning, "WAYPOINT_TABLE_LIMIT", n)
+    assert SitePlanner(grid, SHELF_SITES).has_waypoint_table
+    monkeypatch.setattr(planning, "WAYPOINT_TABLE_LIMIT", n - 1)
+    small = SitePlanner(grid, SHELF_SITES)
+    assert not small.has_waypoint_table and small._waypoint.size == 0
+    # the successor chains are kept as int32 (half the memory) and end at the goal
+    assert small._succ.dtype == np.int32
+    path = small.path((1.0, 1.0), "box")
+    assert np.hypot(*(path[-1] - np.array(SHELF_SITES["box"]))) < 1e-9
