@@ -24,6 +24,12 @@ from pathlib import Path
 import pytest
 from hypothesis import settings
 
+from hhamr_env.mujoco_core.render import choose_gl_backend
+
+# MuJoCo picks its OpenGL backend when it is first imported, and some test modules import
+# mujoco before hhamr_env.mujoco_core (which chooses a headless one): choose it first
+choose_gl_backend()
+
 settings.register_profile("hhamr", deadline=None, print_blob=True)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "hhamr"))
 

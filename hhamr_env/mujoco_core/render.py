@@ -24,6 +24,7 @@ from __future__ import annotations
 import ctypes.util
 import math
 import os
+import sys
 from typing import Any
 
 import numpy as np
@@ -100,6 +101,14 @@ class MujocoRenderer:
         self.camera = camera
         self._mj = mujoco
         self._data = mujoco.MjData(core.model)
+        backend = str(getattr(mujoco, "GLContext", object).__module__).rsplit(".", 1)[-1]
+        if backend == "glfw" and not os.environ.get("DISPLAY") and sys.platform == "linux":
+            # GLFW without a display aborts the process inside MuJoCo: refuse it here instead
+            raise RuntimeError(
+                "MuJoCo was imported with the GLFW backend, which needs a display, and none is "
+                "set (DISPLAY). For headless rendering set MUJOCO_GL=egl (or osmesa) in the "
+                "environment, or import hhamr_env.mujoco_core before mujoco, which chooses one"
+            )
         try:
             self._renderer = mujoco.Renderer(core.model, height=height, width=width)
         except Exception as exc:  # the GL backends raise several types

@@ -89,3 +89,20 @@ def test_hhamr_run_writes_a_mujoco_video(tmp_path: Path) -> None:
     frames = iio.imread(out, index=None)
     assert frames.shape[0] >= 2 and frames.shape[-1] in (3, 4)
     assert frames.std() > 10
+
+
+def test_glfw_without_a_display_is_refused_with_a_message_not_an_abort() -> None:
+    import subprocess
+    import sys
+
+    code = (
+        "import mujoco, hhamr_env\n"
+        "from hhamr_env.mujoco_core.render import MujocoRenderer\n"
+        "core = hhamr_env.make_core('tiny', 1, seed=0, physics='mujoco')\n"
+        "MujocoRenderer(core)\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k != "DISPLAY"}
+    env["MUJOCO_GL"] = "glfw"
+    res = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert res.returncode == 1, res.stderr[-2000:]  # a Python exception, not SIGABRT (-6)
+    assert "needs a display" in res.stderr and "MUJOCO_GL=egl" in res.stderr
