@@ -264,6 +264,10 @@ def bench_scale(
         typer.Option(help="simulated minutes of the --team episodes (default: the hall's)"),
     ] = None,
     png: Annotated[Path | None, typer.Option(help="draw the scaling curves into this PNG")] = None,
+    team_sizes: Annotated[
+        str | None,
+        typer.Option(metavar="N,N,...", help="team sizes of the --team episodes (default --sizes)"),
+    ] = None,
 ) -> None:
     """Time the env and the baseline from 4 to 256 robots in generated halls (hall-gen-N)."""
     from train.benchmarks import bench_scale as b
@@ -276,6 +280,7 @@ def bench_scale(
         team=team,
         json=None if json_path is None else str(json_path),
         png=None if png is None else str(png),
+        team_sizes=_sizes(team_sizes, "--team-sizes"),
     )
 
 
@@ -731,9 +736,49 @@ class _TrainCommand(TyperCommand):
         formatter.write("\n")
 
 
+def _train_kind_of(config: Path | None, resume: Path | None) -> str:
+    """Return the kind ``hhamr train`` runs when none is given: the config's or the run's.
+
+    Our choice: every shipped train config names its ``kind:``, so ``hhamr train --config
+    tiny-motivation`` needs no repetition; a config without one still needs the argument.
+
+    Raises:
+        train.train.TrainConfigError: When neither names a kind (or cannot be read).
+
+    """
+    from train.train import TrainConfigError, TrainKind, load_train_config
+
+    kinds = ", ".join(k.value for k in TrainKind)
+    if resume is not None and config is None:
+        from policies.learned.runs import RunFolderError, read_manifest
+
+        try:
+            return str(read_manifest(resume)["kind"])
+        except RunFolderError as exc:
+            raise TrainConfigError(f"--resume: {exc}") from None
+    if config is None:
+        raise TrainConfigError(
+            f"give what to learn ({kinds}) and a config: `hhamr train motivation --config "
+            "tiny-motivation`; `hhamr train KIND --help` lists each kind's presets"
+        )
+    cfg = load_train_config(config)
+    if cfg.kind is None:
+        raise TrainConfigError(
+            f"{config}: the config names no kind: give it (`hhamr train KIND --config "
+            f"{config}`, KIND one of {kinds}) or add `kind:` to the file"
+        )
+    return cfg.kind.value
+
+
 @app.command("train", cls=_TrainCommand)
 def train_(
-    kind: Annotated[str, typer.Argument(help="what to learn: motivation, tactic or end-to-end")],
+    kind: Annotated[
+        str | None,
+        typer.Argument(
+            help="what to learn: motivation, tactic or end-to-end (default: the config's "
+            "kind, or the resumed run's)"
+        ),
+    ] = None,
     config: Annotated[
         Path | None,
         typer.Option(help="train config YAML (e.g. configs/train/tiny-motivation.yaml) or name"),
@@ -762,9 +807,11 @@ def train_(
     from train.train import train as run_training
 
     _allow_imports(allow_import)
-    _first_run_notice()
     err = Console(stderr=True)
     try:
+        if kind is None:
+            kind = _train_kind_of(config, resume)
+        _first_run_notice()
         result = run_training(
             kind,
             config,

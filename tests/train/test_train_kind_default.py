@@ -1,0 +1,55 @@
+"""``hhamr train --config NAME`` takes the kind from the config (or the resumed run)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from train.cli import _train_kind_of, app
+from train.train import TrainConfigError, resolve_config_path
+
+runner = CliRunner()
+
+
+def test_kind_comes_from_the_config() -> None:
+    assert _train_kind_of(Path("tiny-motivation"), None) == "motivation"
+    assert _train_kind_of(Path("tiny-dense-end-to-end"), None) == "end-to-end"
+    assert _train_kind_of(Path("tiny-tactic"), None) == "tactic"
+
+
+def test_a_config_without_kind_asks_for_it(tmp_path: Path) -> None:
+    doc = yaml.safe_load(resolve_config_path("tiny-motivation").read_text(encoding="utf-8"))
+    del doc["kind"]
+    cfg = tmp_path / "nokind.yaml"
+    cfg.write_text(yaml.safe_dump(doc), encoding="utf-8")
+    with pytest.raises(TrainConfigError, match=r"nokind\.yaml: the config names no kind"):
+        _train_kind_of(cfg, None)
+    res = runner.invoke(app, ["train", "--config", str(cfg)], terminal_width=200)
+    assert res.exit_code == 2
+    assert "names no kind" in res.stderr and "hhamr train KIND --config" in res.stderr
+
+
+def test_neither_kind_nor_config_is_a_usage_error() -> None:
+    res = runner.invoke(app, ["train"], terminal_width=200)
+    assert res.exit_code == 2
+    assert "give what to learn (motivation, tactic, end-to-end)" in res.stderr
+
+
+def test_a_resumed_run_without_config_names_its_kind(tmp_path: Path) -> None:
+    res = runner.invoke(app, ["train", "--resume", str(tmp_path / "nope")], terminal_width=200)
+    assert res.exit_code == 2
+    assert "--resume:" in res.stderr
+
+
+def test_train_without_kind_trains_the_configs_kind(tmp_path: Path) -> None:
+    args = ["train", "--config", "tiny-end-to-end", "--out", str(tmp_path), "--no-progress"]
+    res = runner.invoke(app, args, terminal_width=200)
+    assert res.exit_code == 0, res.output
+    assert res.stdout.startswith("trained end-to-end (PPO) for 32 steps")
+    run = str(tmp_path / "tiny-end-to-end-s0")
+    res = runner.invoke(app, ["train", "--resume", run, "--timesteps", "32", "--no-progress"])
+    assert res.exit_code == 0, res.output
+    assert res.stdout.startswith("trained end-to-end (PPO) for 64 steps"), res.stdout
