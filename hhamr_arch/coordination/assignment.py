@@ -419,6 +419,31 @@ class Assigner(ABC):
         return taken
 
 
+def _slot_runs(mission: IntArray, feas: BoolArray, taken: BoolArray) -> list[tuple[int, int]]:
+    """Return the runs ``(first slot, length)`` of consecutive slots identical in every view.
+
+    Identical: the same mission, the same feasible robots and the same taken flag in every
+    view, so that the battery criterion may fill them together (a tactic's ``count: k`` entry
+    compiles to ``k`` such slots; scaling counts make ``k`` grow with the team).
+    """
+    n = mission.shape[1]
+    if n <= 1:
+        return [(0, n)] if n else []
+    same = (
+        (mission[:, 1:] == mission[:, :-1]).all(axis=0)
+        & (feas[:, :, 1:] == feas[:, :, :-1]).all(axis=(0, 1))
+        & (taken[:, 1:] == taken[:, :-1]).all(axis=0)
+    )
+    runs: list[tuple[int, int]] = []
+    start = 0
+    for s in range(1, n):
+        if not same[s - 1]:
+            runs.append((start, s - start))
+            start = s
+    runs.append((start, n - start))
+    return runs
+
+
 def _finish(view: AssignmentView, slot_of: IntArray) -> IntArray:
     """Turn slot indices into missions; robots with no slot get the default mission."""
     has = slot_of >= 0
@@ -435,7 +460,9 @@ def _finish(view: AssignmentView, slot_of: IntArray) -> IntArray:
 class BatteryCriterionAssigner(Assigner):
     """The paper's reactive assignment by battery load criteria (section 5.2).
 
-    The rule, applied to every view at once (loops only over the tactic's few slots):
+    The rule, applied to every view at once (loops only over the tactic's slots, and fills a
+    run of identical slots, e.g. a scaling ``count``, in one stable sort rather than one slot
+    at a time: the same robots, in ``O(B R log R)`` instead of ``O(k B R)``):
 
     1. **Charging slots** by the :class:`ChargingRule`: robots already charging keep their slot
        until ``release_level``; a free charging slot goes to the eligible robot with the lowest
@@ -479,7 +506,7 @@ class BatteryCriterionAssigner(Assigner):
         taken = self._fill_charging(view, feas, slot_of)
         s_mission = view.slots.mission
         # Stickiness dominates battery: score = 2 * same_mission + battery (battery <= 1).
-        for s in range(s_mission.shape[1]):
+        for s, k in _slot_runs(s_mission, feas, taken):
             open_ = (s_mission[:, s] >= 0) & ~taken[:, s]
             open_ &= s_mission[:, s] != self.charging_mission
             if not open_.any():
@@ -490,10 +517,18 @@ class BatteryCriterionAssigner(Assigner):
                 2.0 * (view.current == s_mission[:, s : s + 1]) + view.battery,
                 -np.inf,
             )
-            best = np.argmax(score, axis=1)
-            ok = open_ & np.isfinite(score[bidx, best])
-            slot_of[bidx[ok], best[ok]] = s
-            taken[bidx[ok], s] = True
+            if k == 1:
+                best = np.argmax(score, axis=1)
+                ok = open_ & np.isfinite(score[bidx, best])
+                slot_of[bidx[ok], best[ok]] = s
+                continue
+            # k identical slots: filling them one by one (argmax, first index on ties) takes
+            # the k best robots of the pool, which a stable sort gives at once
+            order = np.argsort(-score, axis=1, kind="stable")[:, :k]
+            take = np.where(open_, np.minimum(pool.sum(axis=1), k), 0)
+            sel = np.arange(k)[None, :] < take[:, None]
+            rows, col = np.nonzero(sel)
+            slot_of[rows, order[rows, col]] = s + col
         return _finish(view, slot_of)
 
 

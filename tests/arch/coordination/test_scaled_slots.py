@@ -139,3 +139,54 @@ def test_team_scale_is_checked():
         TeamScale(0)
     with pytest.raises(ValueError, match="arrivals_per_min"):
         TeamScale(4, 1, float("nan"))
+
+
+def _one_slot_at_a_time(assigner, view):
+    """The battery criterion filling every slot on its own (the rule as first written)."""
+    from hhamr_arch.coordination.assignment import _finish
+
+    b_n, r_n = view.battery.shape
+    bidx = np.arange(b_n)
+    feas = view.slot_feasibility()
+    slot_of = np.full((b_n, r_n), -1, dtype=np.int64)
+    taken = assigner._fill_charging(view, feas, slot_of)
+    m = view.slots.mission
+    for s in range(m.shape[1]):
+        open_ = (m[:, s] >= 0) & ~taken[:, s] & (m[:, s] != assigner.charging_mission)
+        pool = feas[:, :, s] & (slot_of < 0)
+        score = np.where(pool, 2.0 * (view.current == m[:, s : s + 1]) + view.battery, -np.inf)
+        best = np.argmax(score, axis=1)
+        ok = open_ & np.isfinite(score[bidx, best])
+        slot_of[bidx[ok], best[ok]] = s
+    return _finish(view, slot_of)
+
+
+@pytest.mark.parametrize("n_robots", [4, 13, 40])
+def test_battery_criterion_fills_runs_of_slots_as_one_at_a_time(n_robots):
+    from hhamr_arch.coordination import AssignmentView, BatteryCriterionAssigner
+
+    cfg = load_coordination_config(BASELINE / "coordination-hall.yaml")
+    team = [KERTROL, KERTROL, RobotSpec("yair", ("gripper",)), RobotSpec("yair", ())]
+    robots = [team[i % 4] for i in range(n_robots)]
+    coord = build_group_coordinator(cfg, robots, n_envs=1, n_docks=2, arrivals_per_min=5.0)
+    ts, assigner = coord.tactics, coord.assigner
+    assert isinstance(assigner, BatteryCriterionAssigner)
+    caps = ts.capabilities(robots, n_envs=1)
+    slot_ok, default_ok = ts.static_feasibility(caps)
+    rng = np.random.default_rng(n_robots)
+    b = 64  # views: every tactic, ties in battery (levels on a coarse grid), missing robots
+    tactic = rng.integers(0, len(ts.tactic_names), b)
+    view = AssignmentView(
+        battery=np.round(rng.uniform(0.05, 1.0, (b, n_robots)), 1),
+        position=rng.uniform(0, 20, (b, n_robots, 2)),
+        load=rng.integers(0, 2, (b, n_robots)).astype(float),
+        eligible=rng.uniform(size=(b, n_robots)) > 0.1,
+        current=rng.integers(-1, ts.n_missions, (b, n_robots)),
+        slots=ts.slot_table(tactic, slot_ok[[0] * b], default_ok[[0] * b]),
+        n_missions=ts.n_missions,
+        pos_std=np.full((b, n_robots), 0.1),
+    )
+    got = assigner.assign(view)
+    np.testing.assert_array_equal(got, _one_slot_at_a_time(assigner, view))
+    # the receivers' slots are many (a run of 3/4 of the team) and all get filled when they can
+    assert (got >= 0).sum() > 0.5 * n_robots * b
