@@ -176,7 +176,7 @@ def bench_env_core(
     repeat: Annotated[int, typer.Option(help="timed runs per figure (best kept)")] = 5,
     json_path: JsonOption = None,
 ) -> None:
-    """Time the warehouse core quickly (not the full `hhamr bench env` comparison)."""
+    """Time the warehouse core quickly (not the full comparison of hhamr bench env)."""
     from train.benchmarks import bench_env_core as b
 
     b.main(n_envs=n_envs, steps=steps, repeat=repeat, json=_text(json_path))
@@ -287,7 +287,7 @@ def bench_scale(
 @app.command()
 def run(
     scenario: Annotated[
-        str, typer.Option(help="scenario preset (see `hhamr scenarios`) or YAML path")
+        str, typer.Option(help="scenario preset (listed by hhamr scenarios) or YAML path")
     ] = "factory-4",
     controller: Annotated[
         str, typer.Option(help="registered controller: baseline, random, idle, ...")
@@ -551,7 +551,7 @@ def _overrides(items: list[str] | None) -> dict[str, Any]:
 @app.command(cls=_several("--conditions"))
 def claims(
     scenario: Annotated[
-        str, typer.Option(help="scenario preset (see `hhamr scenarios`) or YAML path")
+        str, typer.Option(help="scenario preset (listed by hhamr scenarios) or YAML path")
     ] = "factory-4",
     seeds: Annotated[int, typer.Option(min=1, help="episodes per condition (>= 1)")] = 10,
     minutes: Annotated[

@@ -10,15 +10,21 @@ hall-32's floor area, docks, boxes and chargers per robot):
   2x at 256 robots, for the env and for the controller).
 * **Batching**: env-steps/s of the core with random actions at 1, 16, 64 and 256 envs of
   ``hall-gen-4``.
-* **Team throughput** (with ``--minutes``): the baseline's deliveries per hour and idle
-  fraction in one episode per size, the episode long enough for the hall (``--minutes``
-  simulated minutes, default the hall's episode length).
+* **Team throughput** (with ``--team`` or ``--minutes``): the baseline's deliveries per hour
+  and idle fraction in one episode per size (``--team-sizes``, default ``--sizes``), the
+  episode long enough for the hall (``--minutes`` simulated minutes, default the hall's
+  episode length), with the tactics' fixed slots (``configs/controllers/baseline.yaml``, the
+  factory's 3 receivers + 1 charger) and with slots that scale with the team and the docks
+  (``configs/controllers/baseline-hall.yaml``).
+
+The cost rows run the baseline with the scaling slots (``baseline-hall.yaml``), the
+controller meant for these halls.
 
 Writes a table to the console, the figures to ``--json`` and the curves (robots vs µs per
 robot-step; envs vs env-steps/s; deliveries/h vs robots) to ``--png``.
 
-    hhamr bench scale [--sizes 4,16,64,256] [--seconds 1.0] [--repeat 3] [--minutes M]
-                      [--json out.json] [--png out.png]
+    hhamr bench scale [--sizes 4,16,64,256] [--seconds 1.0] [--repeat 3] [--team]
+                      [--team-sizes 4,16,64] [--minutes M] [--json out.json] [--png out.png]
 """
 
 from __future__ import annotations
@@ -30,12 +36,18 @@ from typing import Any
 
 import numpy as np
 
+from hhamr_arch.util.shipped import shipped_path
 from train.benchmarks import timed
 
 SIZES: tuple[int, ...] = (4, 16, 64, 256)
 BATCHES: tuple[int, ...] = (1, 16, 64, 256)
 BUFFER = 32  # random actions drawn ahead of timing, reused cyclically
 WARMUP = 50  # baseline steps before timing (5 s: every robot has planned its first route)
+#: The controller files of the team rows: the tactics' fixed slots and the scaling ones.
+TEAM_CONFIGS: dict[str, str] = {
+    "fixed": str(shipped_path("controllers", "baseline.yaml")),
+    "scaled": str(shipped_path("controllers", "baseline-hall.yaml")),
+}
 
 
 class _Loop:
@@ -47,7 +59,11 @@ class _Loop:
 
         self.core = WarehouseCore(f"hall-gen-{robots}", n_envs, seed=0)
         self.obs = self.core.reset(seed=0)
-        self.ctrl = BaselineController(self.core.scenario, n_envs) if controller else None
+        self.ctrl = (
+            BaselineController(self.core.scenario, n_envs, config=TEAM_CONFIGS["scaled"])
+            if controller
+            else None
+        )
         if self.ctrl is not None:
             start = np.array(self.core.start_pose_estimate, dtype=np.float64)
             self.ctrl.reset(self.obs, seed=1, start_pose=start)
@@ -109,7 +125,10 @@ def bench_batches(batches: Sequence[int], seconds: float, repeat: int) -> list[d
 
 
 def bench_team(sizes: Sequence[int], minutes: float | None) -> list[dict[str, Any]]:
-    """Measure the baseline's throughput and idle fraction in one episode per team size."""
+    """Measure the baseline's throughput and idle fraction in one episode per team size.
+
+    Each size runs with the fixed slots and with the scaling slots (:data:`TEAM_CONFIGS`).
+    """
     from hhamr_env import load_scenario
     from train.run import run_episodes
 
@@ -117,18 +136,28 @@ def bench_team(sizes: Sequence[int], minutes: float | None) -> list[dict[str, An
     for n in sizes:
         sc = load_scenario(f"hall-gen-{n}")
         steps = None if minutes is None else round(minutes * 60.0 / sc.control.dt)
-        t0 = time.perf_counter()
-        (m,) = run_episodes(sc, "baseline", episodes=1, seed=0, max_cycles=steps, progress=False)
-        rows.append(
-            {
-                "robots": n,
-                "minutes": m.sim_seconds / 60.0,
-                "deliveries_per_hour": m.deliveries_per_hour,
-                "arrivals": m.arrivals,
-                "idle_fraction": m.idle_fraction,
-                "wall_seconds": time.perf_counter() - t0,
-            }
-        )
+        for slots, config in TEAM_CONFIGS.items():
+            t0 = time.perf_counter()
+            (m,) = run_episodes(
+                sc,
+                "baseline",
+                episodes=1,
+                seed=0,
+                max_cycles=steps,
+                progress=False,
+                controller_kwargs={"config": config},
+            )
+            rows.append(
+                {
+                    "robots": n,
+                    "slots": slots,
+                    "minutes": m.sim_seconds / 60.0,
+                    "deliveries_per_hour": m.deliveries_per_hour,
+                    "arrivals": m.arrivals,
+                    "idle_fraction": m.idle_fraction,
+                    "wall_seconds": time.perf_counter() - t0,
+                }
+            )
     return rows
 
 
@@ -160,18 +189,18 @@ def plot(result: dict[str, Any], path: str) -> None:
     ax.set(xscale="log", yscale="log", xlabel="envs", ylabel="env-steps / s")
     ax.set_title("batched core, hall-gen-4")
     if panels == 3:
-        t = result["team"]
         ax = axes[2]
-        ax.plot(
-            [r["robots"] for r in t],
-            [r["deliveries_per_hour"] for r in t],
-            "o-",
-            label="deliveries/h",
-        )
-        ax.set(xscale="log", xlabel="robots", ylabel="deliveries / h")
         ax2 = ax.twinx()
-        ax2.plot([r["robots"] for r in t], [r["idle_fraction"] for r in t], "s--", color="grey")
-        ax2.set(ylabel="idle fraction", ylim=(0, 1))
+        for slots, colour in (("fixed", "tab:grey"), ("scaled", "tab:blue")):
+            t = [r for r in result["team"] if r.get("slots", "fixed") == slots]
+            if not t:
+                continue
+            n = [r["robots"] for r in t]
+            ax.plot(n, [r["deliveries_per_hour"] for r in t], "o-", color=colour, label=slots)
+            ax2.plot(n, [r["idle_fraction"] for r in t], "s:", color=colour)
+        ax.set(xscale="log", xlabel="robots", ylabel="deliveries / h (solid)")
+        ax2.set(ylabel="idle fraction (dotted)", ylim=(0, 1))
+        ax.legend(title="tactic slots")
         ax.set_title("baseline team throughput")
     fig.tight_layout()
     savefig_atomic(fig, path, dpi=100)
@@ -186,6 +215,7 @@ def main(
     team: bool = False,
     json: str | None = None,
     png: str | None = None,
+    team_sizes: Sequence[int] | None = None,
 ) -> dict[str, Any]:
     """Run the benchmark, print the tables, write the JSON and PNG when asked."""
     from rich.console import Console
@@ -197,7 +227,7 @@ def main(
         "batches": bench_batches(BATCHES, seconds, repeat),
     }
     if team or minutes is not None:
-        result["team"] = bench_team(sizes, minutes)
+        result["team"] = bench_team(sizes if team_sizes is None else team_sizes, minutes)
     console = Console()
     ref = result["cost"][0]["robots"]
     t = Table(title="cost per robot-step, one env of hall-gen-<robots>")
@@ -220,11 +250,12 @@ def main(
     console.print(t)
     if "team" in result:
         t = Table(title="baseline team, one episode per size")
-        for col in ("robots", "minutes", "deliveries/h", "arrivals", "idle fraction"):
+        for col in ("robots", "slots", "minutes", "deliveries/h", "arrivals", "idle fraction"):
             t.add_column(col, justify="right")
         for r in result["team"]:
             t.add_row(
                 str(r["robots"]),
+                r["slots"],
                 f"{r['minutes']:.1f}",
                 f"{r['deliveries_per_hour']:.1f}",
                 str(r["arrivals"]),
