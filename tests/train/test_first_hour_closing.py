@@ -1,10 +1,13 @@
-"""``hhamr train --config NAME`` takes the kind from the config (or the resumed run)."""
+"""A new user's first hour, closing check: help is plain text; ``hhamr train --config NAME``
+takes the kind from the config (or the resumed run)."""
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import pytest
+import typer
 import yaml
 from typer.testing import CliRunner
 
@@ -12,6 +15,23 @@ from train.cli import _train_kind_of, app
 from train.train import TrainConfigError, resolve_config_path
 
 runner = CliRunner()
+
+
+def _commands(group: Any, prefix: tuple[str, ...] = ()) -> list[tuple[str, ...]]:
+    out = [prefix]
+    for name, cmd in group.commands.items():
+        out += _commands(cmd, (*prefix, name)) if hasattr(cmd, "commands") else [(*prefix, name)]
+    return out
+
+
+def test_no_help_text_carries_markup() -> None:
+    """Backticks are markup (reStructuredText's interpreted text, Markdown's code) too."""
+    paths = _commands(typer.main.get_command(app))
+    paths += [("train", kind) for kind in ("motivation", "tactic", "end-to-end")]
+    for path in paths:
+        res = runner.invoke(app, [*path, "--help"], terminal_width=120)
+        assert res.exit_code == 0, (path, res.output)
+        assert "`" not in res.stdout, (path, [ln for ln in res.stdout.splitlines() if "`" in ln])
 
 
 def test_kind_comes_from_the_config() -> None:
