@@ -82,7 +82,7 @@ BAD_ARGUMENTS: list[tuple[str, list[str], str]] = [
     ("run", ["--migrate", "avoid=hhamr_arch.basic_behaviours:Wander@3"], "not before the episode"),
     ("run", ["--video", "x.avi"], "must end in .mp4 or .gif"),
     ("eval", ["--controllers", "nope"], "unknown controller 'nope'"),
-    ("eval", ["--controllers", "baseline:fatigue=perhaps"], "valid boolean"),
+    ("eval", ["--controllers", "baseline:fatigue=perhaps"], "fatigue: expected true, false or"),
     ("eval", ["--controllers", "runs/x/"], "run folder 'runs/x' does not exist"),
     ("eval", ["--preset", "missing.yaml"], "eval preset file 'missing.yaml' does not exist"),
     ("eval", ["--controllers", "idle", "--set", "novalue"], "must look like KEY=VALUE"),
