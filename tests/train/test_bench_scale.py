@@ -1,0 +1,46 @@
+"""hhamr bench scale on the smallest hall, and the hall controller's scaled slots."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from hhamr_env import load_scenario
+from train.benchmarks import bench_scale as b
+
+
+def test_hall_controller_resolves_its_slots_for_the_hall():
+    from policies.baseline import BaselineController
+
+    # hall-gen-16: 16 robots, one dock (16 // 16), hall-32's arrival process per dock
+    ctl = BaselineController(load_scenario("hall-gen-16"), 1, config=b.TEAM_CONFIGS["scaled"])
+    counts = ctl.coordinator.tactics.slot_counts
+    # receivers floor(0.75 * 16) = 12, chargers 16 / 8 = 2; dispatch: 16 / 2 = 8 relocators,
+    # one receiver for the one dock, 2 chargers
+    assert counts["standard_movement"] == (12, 2)
+    assert counts["merchandise_dispatch"] == (8, 1, 2)
+    # the shipped baseline keeps the factory's fixed slots in the same hall
+    fixed = BaselineController(load_scenario("hall-gen-16"), 1, config=b.TEAM_CONFIGS["fixed"])
+    assert fixed.coordinator.tactics.slot_counts["standard_movement"] == (3, 1)
+
+
+@pytest.mark.slow
+def test_bench_scale_writes_the_table_and_the_curves(tmp_path, monkeypatch):
+    monkeypatch.setattr(b, "BATCHES", (1, 2))
+    monkeypatch.setattr(b, "WARMUP", 5)
+    out, png = tmp_path / "scale.json", tmp_path / "scale.png"
+    b.main(sizes=(4,), seconds=0.05, repeat=1, minutes=0.1, json=str(out), png=str(png))
+    data = json.loads(out.read_text())
+    (row,) = data["cost"]
+    assert row["robots"] == 4 and row["env_ratio_to_4"] == 1.0
+    assert 0 < row["env_us_per_robot_step"] < row["env_plus_baseline_us_per_robot_step"]
+    assert [r["n_envs"] for r in data["batches"]] == [1, 2]
+    team = data["team"]
+    assert [(r["robots"], r["slots"]) for r in team] == [(4, "fixed"), (4, "scaled")]
+    assert all(np.isclose(r["minutes"], 0.1) for r in team)
+    # at 4 robots and one dock the scaled slots are the fixed ones: the same episode
+    assert team[0]["deliveries_per_hour"] == team[1]["deliveries_per_hour"]
+    assert team[0]["idle_fraction"] == team[1]["idle_fraction"]
+    assert png.stat().st_size > 10_000
