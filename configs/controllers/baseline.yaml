@@ -19,11 +19,11 @@ fatigue: true
 composition: null
 # Which names of the behaviours file play which part in the controller (checked at load):
 # navigation: submission -> the site role it drives to (dock, box, charger, stock, dispatch,
-# parking); relocation_mission: the mission that needs the stock / dispatch percepts (null:
-# none); relocation_submissions: the states that read them in any mission; landmark_following:
+# parking); relocation_mission: the mission that moves stored freight to a dispatch area and needs the
+# stock / dispatch percepts (null: relocation_submissions alone); relocation_submissions: the states that read them in any mission; landmark_following:
 # the behaviours that `landmark_following: false` silences.
 roles:
   navigation: {go_to_dock: dock, go_to_box: box, go_to_charger: charger, go_to_stock: stock, go_to_dispatch: dispatch, go_to_parking: parking}
-  relocation_mission: relocating_objects
+  relocation_mission: dispatching_objects
   relocation_submissions: [go_to_stock, wait_for_stock, adjust_stock, pick_from_box, exit_stock, go_to_dispatch, hand_over, exit_dispatch]
   landmark_following: [landmarks]

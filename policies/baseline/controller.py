@@ -80,6 +80,7 @@ from policies.baseline.perception import (
     compiled,
     njit,
 )
+from policies.baseline.relocation import BoxRelocationPercepts
 from policies.baseline.sites import SiteGeometry, SitePerceptBuilder
 
 __all__ = [
@@ -136,11 +137,17 @@ class RolesConfig(StrictFiniteMutableModel):
             it drives to. A robot in one of these submissions is *navigating* (diagnostic
             ``navigating``; the stuck and no-progress metrics read the role's
             ``<role>_distance``).
-        relocation_mission: The relocating-objects mission (paper 5.3): while no robot runs it
-            or a ``relocation_submissions`` state, the stock and dispatch percepts are not
-            computed (constant zeros). None: the behaviours file has no such mission.
+        relocation_mission: The mission that moves stored freight to a dispatch area (the
+            shipped ``dispatching_objects``): while no robot runs it or a
+            ``relocation_submissions`` state, the stock and dispatch percepts are not computed
+            (constant zeros). None (the default): the ``relocation_submissions`` alone decide,
+            which is the same where they hold every state of that mission (so controller files
+            written when the mission was called ``relocating_objects`` run as they did).
         relocation_submissions: Submissions that read the stock / dispatch percepts in any
-            mission (relocation and cross-docking).
+            mission (dispatching and cross-docking).
+        box_relocation_submissions: Submissions that read the ``full_box`` / ``overflow``
+            percepts of box-to-box relocation (paper 5.3, :mod:`policies.baseline.relocation`);
+            while no robot is in one, those percepts are constant zeros.
         landmark_following: Behaviour instances that the ablation switch
             ``landmark_following: false`` silences (paper 3.5's landmark following).
 
@@ -156,7 +163,7 @@ class RolesConfig(StrictFiniteMutableModel):
             "go_to_parking": "parking",
         }
     )
-    relocation_mission: str | None = "relocating_objects"
+    relocation_mission: str | None = None
     relocation_submissions: tuple[str, ...] = (
         "go_to_stock",
         "wait_for_stock",
@@ -168,6 +175,7 @@ class RolesConfig(StrictFiniteMutableModel):
         "exit_dispatch",
     )
     landmark_following: tuple[str, ...] = ("landmarks",)
+    box_relocation_submissions: tuple[str, ...] = ()
 
     def issues(
         self, missions: Iterable[str], submissions: Iterable[str], behaviours: Iterable[str]
@@ -207,6 +215,7 @@ class RolesConfig(StrictFiniteMutableModel):
             )
         named = (
             ("relocation_submissions", self.relocation_submissions, subs, "submission"),
+            ("box_relocation_submissions", self.box_relocation_submissions, subs, "submission"),
             ("landmark_following", self.landmark_following, behs, "behaviour"),
         )
         for field, names, known, what in named:
@@ -247,6 +256,8 @@ class BaselineConfig(StrictFiniteMutableModel):
             part in the controller (:class:`RolesConfig`).
         mapping: Map building and sharing (used when the scenario says ``map: known`` or
             ``unknown``; :mod:`policies.baseline.mapping`).
+        overflow_fill_level: Stock fraction at or above which box-to-box relocation relieves a
+            box (:mod:`policies.baseline.relocation`; *our choice*, 0.75).
 
     """
 
@@ -265,6 +276,7 @@ class BaselineConfig(StrictFiniteMutableModel):
     message_timeout_s: float = Field(default=2.0, gt=0.0)
     roles: RolesConfig = RolesConfig()
     mapping: MappingConfig = MappingConfig()
+    overflow_fill_level: float = Field(default=0.75, gt=0.0, le=1.0)
 
 
 def _shipped_controller(name: str) -> Path:
@@ -853,6 +865,16 @@ class BaselineController(Controller):
             stock_slice=(layout["box_stock"].slice if "box_stock" in layout.names() else None),
             dispatch_contact=contacts.start + 4 if contacts.size > 4 else None,
         )
+        accepts = np.zeros((sites.n_boxes, len(sites.box_of_type)), dtype=bool)
+        for b in self.map.boxes:
+            accepts[b.index, list(b.accepts)] = True
+        self.box_relocation = BoxRelocationPercepts(
+            self.site_percepts, accepts, cfg.overflow_fill_level
+        )
+        box_subs = set(roles.box_relocation_submissions)
+        self._box_sub = np.array(
+            [n in box_subs for n in self.system.submission_names] + [False], dtype=bool
+        )
         self.messages = MessagePacker(sites.dock_capacity)
         # the compiled glue (message packing, mission map) runs with the compiled percepts
         self.fast = self.site_percepts.fast
@@ -1106,6 +1128,8 @@ class BaselineController(Controller):
             )
             percepts.update(sp.relocation_percepts(obs, pose, relocating))
             percepts["box_full"] = sp.box_full(obs, raw.load)
+            boxes = bool(np.any(self._box_sub[self.system.sub]))
+            percepts.update(self.box_relocation(obs, pose, raw.load, boxes))
             if len(percepts) != len(self._percept_keys):
                 self._percept_keys = frozenset(percepts)
         self.last_percepts = percepts

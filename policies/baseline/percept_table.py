@@ -38,7 +38,8 @@ obstacle_distance | float | m        | range-sensor distance to the nearest obst
 obstacle_bearing  | float | rad      | bearing of the nearest obstacle (robot frame)
 landmark_distance | float | m        | distance to the nearest known landmark (estimated pose)
 landmark_bearing  | float | rad      | bearing of the nearest known landmark (robot frame)
-stock_available   | bool  | -        | a box holds stored freight to relocate
+stock_available   | bool  | -        | a box holds stored freight to dispatch
+relocation_available | bool | -      | a box is full enough to relieve into an overflow box (5.3)
 """
 
 #: ``name -> (kind, units, meaning)`` of the percepts that are not per site role; ``kind`` is
@@ -56,8 +57,10 @@ _ROLE_MEANING = {
     "box": "the box that accepts the carried freight (empty: the chosen dock's head freight)",
     "charger": "the nearest charger",
     "parking": "the robot's start pose",
-    "stock": "the pickable box with the most stock (relocation)",
-    "dispatch": "the nearest dispatch area (relocation)",
+    "stock": "the pickable box with the most stock (dispatching)",
+    "dispatch": "the nearest dispatch area (dispatching)",
+    "full_box": "the fullest box above the relocation fill level with room in an overflow box",
+    "overflow": "the emptiest overflow box with room for the carried freight (relocation)",
 }
 
 #: Per-role suffix -> (units, meaning).

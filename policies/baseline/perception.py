@@ -39,9 +39,19 @@ __all__ = [
 
 #: Site roles a behaviour's ``site`` parameter may name: each gives percepts ``<role>_...``
 #: (see :func:`role_percepts` and :mod:`policies.baseline.behaviours`).
-SITE_ROLES: tuple[str, ...] = ("box", "charger", "dispatch", "dock", "parking", "stock")
+SITE_ROLES: tuple[str, ...] = (
+    "box",
+    "charger",
+    "dispatch",
+    "dock",
+    "full_box",
+    "overflow",
+    "parking",
+    "stock",
+)
 
-_FACING = ("dock", "box", "stock", "dispatch")  # roles with a facing: heading-error percepts
+# roles with a facing: heading-error percepts
+_FACING = ("dock", "box", "stock", "dispatch", "full_box", "overflow")
 
 
 def role_percepts(role: str) -> tuple[str, ...]:
@@ -54,7 +64,7 @@ def role_percepts(role: str) -> tuple[str, ...]:
         ``<role>_bearing`` and ``<role>_distance`` for every role; ``<role>_goal_bearing`` and
         ``<role>_goal_distance`` for every role but ``parking``; ``<role>_heading_error`` and
         ``<role>_heading_abs_error`` for roles whose site has a facing (dock, box, stock,
-        dispatch).
+        dispatch, full_box, overflow).
 
     """
     names = [f"{role}_bearing", f"{role}_distance"]
@@ -88,6 +98,7 @@ PERCEPT_NAMES: frozenset[str] = frozenset(
         "landmark_bearing",
         "stock_available",
         "at_dispatch",
+        "relocation_available",
     }
     | {name for role in SITE_ROLES for name in role_percepts(role)}
 )

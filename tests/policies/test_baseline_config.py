@@ -187,7 +187,7 @@ def test_unknown_dock_state_names_the_config_file(tmp_path: Path) -> None:
             "roles.navigation.go_to_box: unknown site role 'boxes'; site roles are ['box', ",
         ),
         (
-            "relocation_mission: relocating_objects",
+            "relocation_mission: dispatching_objects",
             "relocation_mission: relocation",
             "roles.relocation_mission: unknown mission 'relocation'; missions are ['",
         ),
@@ -202,9 +202,9 @@ def test_unknown_dock_state_names_the_config_file(tmp_path: Path) -> None:
             "roles.landmark_following[0]: unknown behaviour 'landmark'; behaviours are ['",
         ),
         (
-            "relocation_mission: relocating_objects",
-            "relocation_mission: relocating_objects\n  site: dock",
-            "roles.site: unknown field 'site'; allowed fields are ['landmark_following', ",
+            "relocation_mission: dispatching_objects",
+            "relocation_mission: dispatching_objects\n  site: dock",
+            "roles.site: unknown field 'site'; allowed fields are ['box_relocation_submissions', ",
         ),
     ],
 )
@@ -245,7 +245,13 @@ def test_a_run_folder_written_before_roles_and_the_rename_still_builds() -> None
     old = BaselineController(SCENARIO, 1, config=folder / "baseline.yaml")
     new = BaselineController(SCENARIO, 1)
     assert old.submission_sites == new.submission_sites
-    assert old._relocating == new._relocating
+    # the old file's mission is called relocating_objects: without roles no mission is named,
+    # and the stock / dispatch percepts follow the same states (every state of that mission)
+    assert old._relocating is None
+    np.testing.assert_array_equal(old._reloc_sub, new._reloc_sub)
+    (moving,) = [m for m in old.system.missions if m.name == "relocating_objects"]
+    index = old.system.submission_index
+    assert all(old._reloc_sub[index[st.submission]] for st in moving.states)
     assert type(old.system.behaviours[0]) is type(new.system.behaviours[0])
 
 

@@ -66,7 +66,7 @@ def test_trace_export_writes_a_loadable_trace(tmp_path):
 @pytest.mark.slow
 def test_with_no_arrivals_the_plan_dispatches_stored_freight():
     # no freight arrives: the plan moves to merchandise dispatch (after its 60 s dwell), whose
-    # tactic assigns relocating_objects; robots take stock out of box_A and dispatch it
+    # tactic assigns dispatching_objects; robots take stock out of box_A and dispatch it
     steps = 2000
     none = {f"freight.arrival.phases.{p}.rate": 0.0 for p in ("heavy", "normal", "none")}
     core = hhamr_env.WarehouseCore(
@@ -85,7 +85,7 @@ def test_with_no_arrivals_the_plan_dispatches_stored_freight():
     obs = core.reset(seed=4)
     ctl = BaselineController(core.scenario, 1)
     ctl.reset(obs, seed=4, start_pose=core.start_pose_estimate.copy())
-    relocating = ctl.system.mission_id["relocating_objects"]
+    relocating = ctl.system.mission_id["dispatching_objects"]
     seen = False
     for _ in range(steps):
         obs = core.step(ctl.act(obs)).obs

@@ -1,10 +1,12 @@
 # The individual-behaviour layer of the baseline warehouse controller (paper sections 3 and 5).
 #
 # Missions: "freight_reception" (the seven submissions of section 5.4 run in a loop, plus a
-# queueing state in front of a busy dock), "relocating_objects" (section 5.3: stored freight
-# from the boxes to the dispatch area),
-# "battery_charging" and "standby" (park and wait while the plan needs no more robots on the
-# dock). Percepts per site role (dock, box, charger, parking) are documented in
+# queueing state in front of a busy dock), "dispatching_objects" (merchandise dispatch, 5.1:
+# stored freight from the boxes to the dispatch area; our mission, the paper names the plan
+# state but gives no mission for it), "battery_charging" and "standby" (park and wait while
+# the plan needs no more robots on the dock). The paper's relocation of section 5.3 (a box's
+# load to another box) is its own file: baseline/missions/relocating_objects.yaml, which
+# extends this one. Percepts per site role (dock, box, charger, parking) are documented in
 # policies/baseline/behaviours.py; the controller computes them.
 #
 # Variables: v (m/s), w (rad/s), grip (0 open .. 1 closed). Fatigue times in seconds.
@@ -148,7 +150,7 @@ submissions:
   charge:
     behaviours: [hold, grip_close]
     accomplishment: {function: percept, params: {input: battery}}
-  # ---------------- Relocating objects (section 5.3): stored freight to the dispatch area
+  # ---------------- Dispatching objects (merchandise dispatch): stored freight to the dispatch area
   go_to_stock:
     behaviours: [go_stock, avoid, landmarks, wander, grip_open]
     composition: composition_table
@@ -219,7 +221,7 @@ missions:
       - {from: exit_dock, to: go_to_box, condition: after, params: {duration: 2.0}}
       - {from: go_to_box, to: go_to_dock, condition: below, params: {input: loaded, threshold: 0.5}}
       # a full box refuses the freight: wait near it (not at its drop point) until a
-      # relocating teammate has made room
+      # dispatching (or relocating) teammate has made room
       - {from: go_to_box, to: wait_for_box, condition: all_of, params: {conditions: [
           {condition: is_true, params: {input: box_full}},
           {condition: below, params: {input: box_distance, threshold: 1.5}}]}}
@@ -247,7 +249,7 @@ missions:
       - {from: go_to_charger, to: charge, condition: is_true, params: {input: on_charger}}
       - {from: charge, to: go_to_charger, condition: is_false, params: {input: on_charger}}
     final: [charge]
-  relocating_objects:
+  dispatching_objects:
     initial: go_to_stock
     states:
       go_to_stock: go_to_stock

@@ -8,7 +8,7 @@
 # missions assigned by the battery criterion. Mission indices are positions in `missions`.
 # (The coordination of earlier versions, driven by the queue level: baseline/coordination.yaml,
 # preset configs/controllers/baseline-queue.yaml.)
-missions: [freight_reception, battery_charging, standby, relocating_objects]
+missions: [freight_reception, battery_charging, standby, dispatching_objects]
 robot_types: [kertrolbot, yair]
 resources: [gripper, ir_ring, laser, camera, wifi]
 
@@ -31,7 +31,7 @@ tactics:
     slots:
       - {mission: battery_charging, count: 1, priority: 3}
       - {mission: freight_reception, count: 2, priority: 2, requires: {resources: [gripper], min_battery: 0.15}}
-      - {mission: relocating_objects, count: 1, priority: 1, requires: {resources: [gripper], min_battery: 0.15}}
+      - {mission: dispatching_objects, count: 1, priority: 1, requires: {resources: [gripper], min_battery: 0.15}}
     default: {mission: freight_reception, requires: {resources: [gripper], min_battery: 0.15}}
   # No freight is received (the paper gives no tactic; our choice): the team takes stored
   # freight out to the dispatch area, one robot keeps the dock for a late arrival, charging
@@ -40,18 +40,18 @@ tactics:
     description: No freight received; the team dispatches stored freight, one robot keeps the dock.
     slots:
       - {mission: battery_charging, count: 1, priority: 3}
-      - {mission: relocating_objects, count: 2, priority: 2, requires: {resources: [gripper], min_battery: 0.15}}
+      - {mission: dispatching_objects, count: 2, priority: 2, requires: {resources: [gripper], min_battery: 0.15}}
       - {mission: freight_reception, count: 1, priority: 1, requires: {resources: [gripper], min_battery: 0.15}}
-    default: {mission: relocating_objects, requires: {resources: [gripper], min_battery: 0.15}}
+    default: {mission: dispatching_objects, requires: {resources: [gripper], min_battery: 0.15}}
 
 # Paper 5.1: reception = "a big amount of freight is receipt" (phase heavy), standard movement =
 # "some freight" (normal), dispatch = "no freight" (none). The plan reads the filter's belief
 # p_heavy / p_normal / p_none (phase_estimate below). Hysteresis (our choice): a state is
 # entered when its phase's belief reaches 0.6 and left when it falls to 0.3, and held at least
-# 10 s; the transitions follow the arrival chain (heavy <-> normal <-> none). Offline, on the
-# factory-4 process (200 x 30 min), this keeps 98 % of the argmax filter's agreement with the
-# true phase (0.720 vs 0.732) with 6.1 switches per episode against 6.5 true phase changes
-# (argmax: 15.6).
+# 10 s; the transitions follow the arrival chain (heavy <-> normal <-> none). The thresholds
+# were chosen on simulated factory-4 arrivals to keep the agreement with the true phase close to
+# the argmax filter's while switching about as often as the phase changes; the measured
+# agreement and switch counts are in docs/results/coordination-factory-4/.
 plan:
   name: factory_plan
   initial: standard_movement

@@ -1,7 +1,7 @@
 # Group coordination of the baseline (paper section 4 and 5.1-5.2): the three-state plan driven
 # by the freight waiting at the docks, one tactic per plan state, missions assigned by the
 # battery criterion. Mission indices are positions in `missions`.
-missions: [freight_reception, battery_charging, standby, relocating_objects]
+missions: [freight_reception, battery_charging, standby, dispatching_objects]
 robot_types: [kertrolbot, yair]
 resources: [gripper, ir_ring, laser, camera, wifi]
 
@@ -15,7 +15,7 @@ tactics:
     slots:
       - {mission: freight_reception, count: 3, priority: 2, requires: {resources: [gripper], min_battery: 0.15}}
       - {mission: battery_charging, count: 1, priority: 3}
-    default: {mission: relocating_objects, requires: {resources: [gripper], min_battery: 0.15}}
+    default: {mission: dispatching_objects, requires: {resources: [gripper], min_battery: 0.15}}
   # Some freight is received: three robots on the dock, the fourth relocates stored freight to
   # the dispatch area (or charges).
   standard_movement:
@@ -23,13 +23,13 @@ tactics:
     slots:
       - {mission: freight_reception, count: 3, priority: 2, requires: {resources: [gripper], min_battery: 0.15}}
       - {mission: battery_charging, count: 1, priority: 3}
-    default: {mission: relocating_objects, requires: {resources: [gripper], min_battery: 0.15}}
+    default: {mission: dispatching_objects, requires: {resources: [gripper], min_battery: 0.15}}
   # No freight is received (merchandise dispatch): one robot keeps the dock, the others relocate
   # stored freight to the dispatch area, one charges in turn.
   merchandise_dispatch:
     description: No freight received; the team dispatches stored freight.
     slots:
-      - {mission: relocating_objects, count: 2, priority: 2, requires: {resources: [gripper], min_battery: 0.15}}
+      - {mission: dispatching_objects, count: 2, priority: 2, requires: {resources: [gripper], min_battery: 0.15}}
       - {mission: freight_reception, count: 1, priority: 1, requires: {resources: [gripper], min_battery: 0.15}}
       - {mission: battery_charging, count: 1, priority: 3}
     default: {mission: standby}
