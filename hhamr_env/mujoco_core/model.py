@@ -66,6 +66,16 @@ VARIANTS = ("wheeled", "planar")
 #: about the wheel servos' lag (~19 ms, see tests/env/test_mujoco_core.py), so both variants
 #: follow a command alike.
 PLANAR_SERVO_TAU = 0.02
+#: Armature of a wheel joint (the reflected rotor inertia of a geared wheel motor) as a fraction
+#: of the robot's inertia reflected to one wheel (``chassis mass * wheel radius**2 / 2``). Our
+#: choice, so that a wheel cannot spin up within one physics step: on a bare tyre (a 0.1 kg
+#: Kertrolbot wheel, 4.9e-5 kg m^2) the servo's torque limit reaches ~40 rad/s in one 5 ms
+#: substep, the tyre skids, the encoders count the skid as travel and the chassis yaw
+#: oscillates after every change of command; the baseline's localisation error in MuJoCo was
+#: ten times the 2D core's from that (docs/mujoco.md, "Wheel armature"). 0.2 is
+#: 4.9e-4 kg m^2 for a Kertrolbot, an order of a small gear motor's rotor times its ratio
+#: squared.
+WHEEL_ARMATURE_FRACTION = 0.2
 #: Mass of one freight item (kg). Our choice until freight types carry a mass.
 FREIGHT_MASS = 1.0
 #: Rangefinder sites sit this far outside the chassis (m) so that a ray never starts inside
@@ -376,7 +386,10 @@ def build_model(
         for side, sy in () if planar else (("left", 1.0), ("right", -1.0)):
             wheel = body.add_body(name=f"robot_{i}_{side}_wheel", pos=[0.0, sy * half_track[i], 0])
             wheel.add_joint(
-                name=f"robot_{i}_{side}_axle", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 1, 0]
+                name=f"robot_{i}_{side}_axle",
+                type=mujoco.mjtJoint.mjJNT_HINGE,
+                axis=[0, 1, 0],
+                armature=WHEEL_ARMATURE_FRACTION * bd.mass * rw * rw / 2.0,
             )
             # a sphere tyre: one contact point on the floor instead of a cylinder's rim of
             # three or four (our choice for speed; on a flat floor it rolls the same)
