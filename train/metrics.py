@@ -49,6 +49,40 @@ out; a robot-step is one robot during one control step):
 
 Freight, collision and battery figures come from
 :meth:`hhamr_env.warehouse.core.WarehouseCore.episode_metrics`.
+
+**Freight metrics** (:func:`freight_metrics`; each counts one thing, each freight movement
+belongs to exactly one of the first four):
+
+* ``first_deliveries``: freight picked at a dock and dropped into a box that accepts its type
+  (``deliveries - relocations`` of the core);
+* ``relocations``: freight taken out of a box and dropped into a box that accepts it (box to
+  box; internal stock moves, no job done for the warehouse's customers);
+* ``cross_docks``: freight picked at a dock and handed over at a dispatch area without going
+  through a box (counted by the recorder from the core's per-robot events: a robot's load is
+  dock freight from its ``picked`` event until its ``retrieved`` event makes it box freight;
+  its ``dispatched`` event with dock freight is a cross-dock);
+* ``box_dispatches``: freight taken out of a box and handed over at a dispatch area
+  (``dispatches - cross_docks``);
+* ``freight_served = first_deliveries + cross_docks``: dock freight that reached a
+  destination (stored in the right box or sent on);
+* ``dispatches = cross_docks + box_dispatches``: every handover at a dispatch area (the
+  core's count);
+* ``throughput = first_deliveries + dispatches`` (``= freight_served + box_dispatches``):
+  the warehouse's jobs done, each counted once: storing arriving freight, sending freight
+  out, and cross-docking (which is both, done as one job, counted once). Relocations are not
+  throughput. ``correct_deliveries`` (and ``deliveries_per_hour``, the first report's
+  headline) is ``first_deliveries + relocations``, kept for old reports.
+
+Every count has a ``*_per_hour`` rate (count / simulated hours). **The training reward that is
+the headline**: with the scenario's ``rewards`` set to :data:`THROUGHPUT_REWARDS` (delivery 1,
+dispatch 1, every other weight 0; as training scenario overrides ``rewards.misdelivery: 0``,
+``rewards.collision: 0``, ``rewards.battery_out: 0``, the other defaults being 1, 1 and 0),
+the core's team reward of a step is the team's throughput increment of that step (it rewards
+deliveries of dock freight only and every dispatch), given to every robot alive at the step:
+a robot's episode return is the team's throughput while it was alive.
+:func:`reward_counts` says which metric a reward weight table counts exactly (None for a
+shaped reward). Reward normalisation (``VecNormalize``) rescales the reward; it does not
+change what it counts.
 """
 
 from __future__ import annotations
@@ -62,8 +96,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from hhamr_arch.util.angles import wrap_angle_mod
+from hhamr_env.warehouse.protocol import EVENT_COLUMNS
 
 __all__ = [
+    "FREIGHT_COLUMNS",
     "IDLE_ANGULAR_SPEED",
     "IDLE_LINEAR_SPEED",
     "METRIC_COLUMNS",
@@ -71,10 +107,13 @@ __all__ = [
     "PLAN_COLUMNS",
     "STUCK_DISTANCE",
     "STUCK_WINDOW_S",
+    "THROUGHPUT_REWARDS",
     "EpisodeMetrics",
     "MetricColumn",
     "MetricsRecorder",
+    "freight_metrics",
     "plan_columns",
+    "reward_counts",
     "summarise",
 ]
 
@@ -86,6 +125,10 @@ IDLE_ANGULAR_SPEED = 0.05
 STUCK_WINDOW_S = 5.0
 #: A navigating robot that moved less than this (m) over the look-back is stuck.
 STUCK_DISTANCE = 0.10
+
+_EV_PICKED = EVENT_COLUMNS.index("picked")
+_EV_RETRIEVED = EVENT_COLUMNS.index("retrieved")
+_EV_DISPATCHED = EVENT_COLUMNS.index("dispatched")
 
 #: Fields that depend on the machine, not on the seed (excluded from determinism checks).
 NONDETERMINISTIC_FIELDS = frozenset({"wall_seconds", "env_steps_per_s"})
@@ -148,6 +191,17 @@ class EpisodeMetrics:
             mission; NaN when not measured or never in reception.
         map_accuracy: Map accuracy at the episode's end (module docstring); NaN when the
             controller builds no map (``map: static``).
+        first_deliveries: Dock freight dropped into a box that accepts it (module docstring:
+            freight metrics).
+        relocations: Box freight dropped into a box that accepts it (box to box).
+        cross_docks: Dock freight handed over at a dispatch area; None when not counted (a
+            recorder that was not given the core).
+        freight_served: ``first_deliveries + cross_docks`` (None when cross-docks were not
+            counted).
+        freight_served_per_hour: Freight served per simulated hour (NaN when not counted).
+        throughput: ``first_deliveries + dispatches``: storing, sending out, cross-docking.
+        throughput_per_hour: Throughput per simulated hour.
+        relocations_per_hour: Relocations per simulated hour.
 
     """
 
@@ -184,6 +238,14 @@ class EpisodeMetrics:
     phase_changes: int | None = None
     charging_slot_filled: float = math.nan
     map_accuracy: float = math.nan
+    first_deliveries: int = 0
+    relocations: int = 0
+    cross_docks: int | None = None
+    freight_served: int | None = None
+    freight_served_per_hour: float = math.nan
+    throughput: int = 0
+    throughput_per_hour: float = math.nan
+    relocations_per_hour: float = math.nan
 
     def to_dict(self) -> dict[str, Any]:
         """Return a JSON-safe dict (NaN and infinities become None)."""
@@ -247,6 +309,7 @@ METRIC_COLUMNS: tuple[MetricColumn, ...] = (
     MetricColumn("correct_deliveries", "deliv.", ".0f", ".1f"),
     MetricColumn("deliveries_per_hour", "deliv./h", ".1f"),
     MetricColumn("dispatches_per_hour", "disp./h", ".1f"),
+    MetricColumn("throughput_per_hour", "thru./h", ".1f"),
     MetricColumn("mean_delivery_time_s", "arr.→deliv. s", ".1f"),
     MetricColumn("misdeliveries", "misdeliv.", ".0f", ".1f"),
     MetricColumn("collisions", "collis.", ".0f", ".1f"),
@@ -259,6 +322,125 @@ METRIC_COLUMNS: tuple[MetricColumn, ...] = (
     MetricColumn("sim_seconds", "sim s", ".0f"),
     MetricColumn("env_steps_per_s", "steps/s", ".0f"),
 )
+
+
+#: The freight metrics of :func:`freight_metrics` (module docstring), in column order.
+FREIGHT_COLUMNS: tuple[str, ...] = (
+    "throughput_per_hour",
+    "freight_served_per_hour",
+    "relocations_per_hour",
+    "throughput",
+    "freight_served",
+    "first_deliveries",
+    "cross_docks",
+    "relocations",
+)
+
+#: Reward weights under which the core's reward counts exactly the throughput (module
+#: docstring): every weight of :class:`hhamr_env.warehouse.scenario.RewardSpec`.
+THROUGHPUT_REWARDS: dict[str, float] = {
+    "delivery": 1.0,
+    "dispatch": 1.0,
+    "pickup": 0.0,
+    "misdelivery": 0.0,
+    "collision": 0.0,
+    "battery_out": 0.0,
+    "step": 0.0,
+    "approach": 0.0,
+}
+
+#: What a reward made of only the team terms counts: ``(delivery, dispatch) -> metric``.
+_TEAM_REWARDS: dict[tuple[float, float], str] = {
+    (1.0, 1.0): "throughput",
+    (1.0, 0.0): "first_deliveries",
+    (0.0, 1.0): "dispatches",
+}
+
+
+def reward_counts(rewards: Mapping[str, Any]) -> str | None:
+    """Name the freight metric a table of reward weights counts exactly, or None.
+
+    The core's reward (:class:`~hhamr_env.warehouse.scenario.RewardSpec`) counts a metric
+    exactly when every own term (pickup, misdelivery, collision, battery_out, step, approach)
+    is 0 and the team terms are ``delivery = 1, dispatch = 1`` (``throughput``), ``1, 0``
+    (``first_deliveries``) or ``0, 1`` (``dispatches``). A missing weight takes the
+    ``RewardSpec`` default (:data:`THROUGHPUT_REWARDS` lists the keys).
+
+    Args:
+        rewards: Reward weights (a scenario's ``rewards`` as a dict).
+
+    Returns:
+        The metric's name, or None for any other weighting (a shaped reward).
+
+    Raises:
+        ValueError: For a key that is not a reward weight (the message lists them).
+
+    Example:
+        >>> reward_counts({"delivery": 1, "dispatch": 1, "misdelivery": 0, "collision": 0,
+        ...                "battery_out": 0})
+        'throughput'
+        >>> reward_counts({}) is None  # the defaults penalise misdeliveries and collisions
+        True
+
+    """
+    from hhamr_env.warehouse.scenario import RewardSpec
+
+    unknown = sorted(set(rewards) - set(THROUGHPUT_REWARDS))
+    if unknown:
+        raise ValueError(
+            f"rewards: unknown weights {unknown}; the weights are {sorted(THROUGHPUT_REWARDS)}"
+        )
+    w = {**RewardSpec().model_dump(), **dict(rewards)}
+    if any(float(w[k]) != 0.0 for k in THROUGHPUT_REWARDS if k not in ("delivery", "dispatch")):
+        return None
+    return _TEAM_REWARDS.get((float(w["delivery"]), float(w["dispatch"])))
+
+
+def freight_metrics(
+    episode: Mapping[str, Any], env: int = 0, cross_docks: int | None = None
+) -> dict[str, Any]:
+    """Return the freight metrics of one env (module docstring) from the core's counts.
+
+    Args:
+        episode: The core's :meth:`~hhamr_env.warehouse.core.WarehouseCore.episode_metrics`
+            (``deliveries``, ``relocations``, ``dispatches``, ``sim_time``).
+        env: Env index.
+        cross_docks: The env's cross-docks (:meth:`MetricsRecorder.results`), None when they
+            were not counted (then ``freight_served`` is None and its rate NaN).
+
+    Returns:
+        ``first_deliveries``, ``relocations``, ``cross_docks``, ``freight_served``,
+        ``throughput`` and the ``*_per_hour`` rates (NaN for a zero-length episode).
+
+    Raises:
+        ValueError: If ``cross_docks`` exceeds the env's dispatches (it cannot).
+
+    """
+    relocated = int(episode["relocations"][env])
+    first = int(episode["deliveries"][env]) - relocated
+    dispatched = int(episode["dispatches"][env])
+    if cross_docks is not None and not 0 <= cross_docks <= dispatched:
+        raise ValueError(
+            f"cross_docks must be between 0 and the env's dispatches ({dispatched}), "
+            f"got {cross_docks}"
+        )
+    hours = float(episode["sim_time"][env]) / 3600.0
+    served = None if cross_docks is None else first + int(cross_docks)
+
+    def rate(n: int | None) -> float:
+        return math.nan if n is None or hours <= 0 else n / hours
+
+    throughput = first + dispatched
+    return {
+        "first_deliveries": first,
+        "relocations": relocated,
+        "cross_docks": None if cross_docks is None else int(cross_docks),
+        "freight_served": served,
+        "freight_served_per_hour": rate(served),
+        "throughput": throughput,
+        "throughput_per_hour": rate(throughput),
+        "relocations_per_hour": rate(relocated),
+    }
 
 
 def summarise(episodes: Sequence[EpisodeMetrics]) -> dict[str, dict[str, float | int | None]]:
@@ -368,12 +550,19 @@ class MetricsRecorder:
         #: per-env diagnostics key -> buffer name, dtype
         self._env_diag = {"plan_phase": ("plan", np.int64), "charging": ("charging", np.bool_)}
         self._reference: Any = None  # the true-parameter phase filter, built from the core
+        # cross-docks (module docstring): whether each robot carries dock freight, per env counts
+        self._dock_load = np.zeros(er, dtype=np.bool_)
+        self._cross_docks = np.zeros(self.n_envs, dtype=np.int64)
+        self._events_seen = False
         self.reset()
 
     def reset(self) -> None:
         """Forget everything (start of an episode in every env)."""
         self._step = 0
         self._after = 0
+        self._dock_load[:] = False
+        self._cross_docks[:] = 0
+        self._events_seen = False
         if self._reference is not None:
             self._reference.reset()
         names = [d[0] for d in (*self._diag.values(), *self._env_diag.values())]
@@ -455,12 +644,27 @@ class MetricsRecorder:
         """
         if self._reference is not None and world is not None:
             self._reference.update(np.asarray(world.dock_event_table).sum(axis=2))
+        events = getattr(world, "event_table", None)
+        if events is not None:
+            self._count_cross_docks(np.asarray(events))
         t = self._after
         if t >= self._cap:
             self._grow()
         self._buf["vel"][t] = velocity
         self._buf["alive_after"][t] = alive
         self._after = t + 1
+
+    def _count_cross_docks(self, events: NDArray[np.int64]) -> None:
+        """Count the step's dispatches of dock freight (module docstring: freight metrics).
+
+        A robot's gripper does one thing per step (pick, retrieve, drop or hand over), so a
+        dispatch is judged by where the load came from before the step.
+        """
+        dispatched = events[..., _EV_DISPATCHED] > 0
+        self._cross_docks += (dispatched & self._dock_load).sum(axis=1)
+        self._dock_load |= events[..., _EV_PICKED] > 0
+        self._dock_load &= ~((events[..., _EV_RETRIEVED] > 0) | dispatched)
+        self._events_seen = True
 
     def _reported(self, name: str) -> NDArray[np.bool_] | None:
         ok = self._buf.get(name + "_ok")
@@ -478,7 +682,8 @@ class MetricsRecorder:
         Returns:
             ``pose_rmse_m``, ``heading_rmse_deg``, ``idle_fraction``, ``stuck_fraction``,
             ``mission_swaps`` (NaN / None where the controller did not report what they need,
-            NaN where there were no robot-steps to average over).
+            NaN where there were no robot-steps to average over), ``cross_docks`` (None when
+            no step was given the core), the plan and map metrics.
 
         """
         nan = math.nan
@@ -491,6 +696,7 @@ class MetricsRecorder:
             "idle_fraction": nan,
             "stuck_fraction": nan,
             "mission_swaps": None,
+            "cross_docks": int(self._cross_docks[env]) if self._events_seen else None,
         }
         ok = self._reported("est")
         if ok is not None:

@@ -785,7 +785,7 @@ def run_episodes(
                         migrations=log,
                         migration_rollbacks=len(rollbacks),
                         rollback_events=[ev.as_dict() for ev in rollbacks],
-                        **recorder.results(0),
+                        **_with_freight(recorder.results(0), em),
                     )
                 )
                 if trace is not None and i == 0:
@@ -821,6 +821,13 @@ def _export_trace(ctrl: Any, out: Path, robots: list[int], notes: list[str] | No
         msgs += write_trace_pictures(out, robots, controller=ctrl, exported=exported)
     if notes is not None:
         notes.extend(msgs)
+
+
+def _with_freight(recorded: dict[str, Any], em: dict[str, Any]) -> dict[str, Any]:
+    """Return the recorder's metrics of env 0 with the freight metrics (:func:`freight_metrics`)."""
+    from train.metrics import freight_metrics
+
+    return {**recorded, **freight_metrics(em, 0, recorded["cross_docks"])}
 
 
 def _episode(

@@ -11,7 +11,7 @@ from typing import Any, TypedDict
 
 import numpy as np
 
-from train.evaluation.presets import EvalPreset, load_preset, resolve_preset_path
+from train.evaluation.presets import EvalPreset, check_methods, load_preset, resolve_preset_path
 from train.evaluation.spec import ControllerSpec, EvalConfigError, _resolve, parse_controller_spec
 from train.outputs import (
     OutputError,
@@ -41,6 +41,9 @@ class EvalPlan:
         out: Output folder.
         preset: Preset file, if one was used.
         description: Preset description.
+        headline: The preset's headline metric, or None.
+        reference_method: The reference method of ``summary.json`` (None: the first
+            controller's).
 
     """
 
@@ -56,6 +59,21 @@ class EvalPlan:
     out: Path
     preset: str | None = None
     description: str = ""
+    headline: str | None = None
+    reference_method: str | None = None
+
+    @property
+    def methods(self) -> dict[str, list[str]]:
+        """``{method: [controller labels]}`` in order, or ``{}`` when no controller has one.
+
+        A controller without a ``method`` is a method of its own, named by its label.
+        """
+        if not any(s.method for s in self.controllers):
+            return {}
+        out: dict[str, list[str]] = {}
+        for s in self.controllers:
+            out.setdefault(s.method or s.label, []).append(s.label)
+        return out
 
 
 def _positive_int(name: str, v: Any, minimum: int) -> int:
@@ -126,6 +144,7 @@ def plan_eval(
         pre = load_preset(preset_name)
     specs: list[ControllerSpec] = []
     if pre is not None:
+        check_methods(pre, preset_name or "preset")
         specs += pre.controller_specs(preset_name or "preset")
     specs += [parse_controller_spec(c) if isinstance(c, str) else c for c in controllers]
     if not specs:
@@ -190,4 +209,6 @@ def plan_eval(
         out=folder,
         preset=preset_name,
         description=pre.description if pre else "",
+        headline=pre.headline if pre else None,
+        reference_method=pre.reference_method if pre else None,
     )

@@ -32,6 +32,9 @@ class PresetController(StrictFiniteMutableModel):
         kwargs: Keyword overrides of the controller (YAML values).
         physics: Physics core of its episodes (``2d`` or ``mujoco``; default: the one named
             in ``controller`` with ``@``, else 2d).
+        method: The method it belongs to (:mod:`train.stats`): controllers that are training
+            seeds of one learned piece share a method; default: a method of its own, named by
+            its label.
 
     """
 
@@ -39,6 +42,7 @@ class PresetController(StrictFiniteMutableModel):
     controller: str = Field(min_length=1)
     kwargs: dict[str, Any] = Field(default_factory=dict)
     physics: Literal["2d", "mujoco"] | None = None
+    method: str | None = Field(default=None, min_length=1)
 
     def to_spec(self) -> ControllerSpec:
         """Return the equivalent :class:`ControllerSpec`."""
@@ -60,11 +64,15 @@ class PresetController(StrictFiniteMutableModel):
             kwargs={**base.kwargs, **self.kwargs},
             combined=base.combined,
             physics=physics,
+            method=self.method,
         )
 
 
 class EvalPreset(StrictFiniteMutableModel):
     """An evaluation preset (``configs/eval/*.yaml``).
+
+    When a controller has a ``method``, ``hhamr eval`` writes ``summary.json``
+    (:func:`train.stats.method_summary`) on the ``headline`` metric, which must then be given.
 
     Attributes:
         description: What the comparison is about (shown at the top of the report).
@@ -76,7 +84,11 @@ class EvalPreset(StrictFiniteMutableModel):
         physics: Physics of every controller without its own (``2d`` or ``mujoco``; like
             ``--physics``, which wins; default: the scenario's ``physics`` field, 2d).
         controllers: Controllers, the reference first: CLI spec strings (``label=spec``) or
-            mappings with ``label``, ``controller`` and ``kwargs``.
+            mappings with ``label``, ``controller``, ``kwargs``, ``physics`` and ``method``.
+        headline: The headline metric (a metric of the report, e.g. ``throughput_per_hour``),
+            named once here: the report states it, and ``summary.json`` is about it.
+        reference_method: The method the others are compared with in ``summary.json``
+            (default: the first controller's).
 
     """
 
@@ -88,6 +100,8 @@ class EvalPreset(StrictFiniteMutableModel):
     overrides: dict[str, Any] = Field(default_factory=dict)
     physics: Literal["2d", "mujoco"] | None = None
     controllers: list[str | PresetController] = Field(min_length=1)
+    headline: str | None = None
+    reference_method: str | None = Field(default=None, min_length=1)
 
     def controller_specs(self, source: str = "preset") -> list[ControllerSpec]:
         """Return the controllers as :class:`ControllerSpec` (syntax checked).
@@ -158,5 +172,35 @@ def load_preset(path: str | os.PathLike[str]) -> EvalPreset:
             f"preset {p}: {'; '.join(dict.fromkeys(msgs))} (preset fields: {allowed}; a "
             f"controller is a spec string 'label=name:key=value' or a mapping with {ctl})"
         ) from None
-    preset.controller_specs(str(p))
+    check_methods(preset, str(p))
     return preset
+
+
+def check_methods(preset: EvalPreset, source: str = "preset") -> None:
+    """Check a preset's ``headline``, ``method`` labels and ``reference_method`` together.
+
+    Raises:
+        EvalConfigError: For an unknown headline metric, methods without a headline, or a
+            reference method that no controller has (each message names the field).
+
+    """
+    from train.reporting.stats import REPORT_METRICS
+
+    specs = preset.controller_specs(source)
+    known = [m.name for m in REPORT_METRICS]
+    if preset.headline is not None and preset.headline not in known:
+        raise EvalConfigError(
+            f"{source}: headline: unknown metric {preset.headline!r}; choose one of {known}"
+        )
+    methods = [s.method or s.label for s in specs]
+    if any(s.method for s in specs) and preset.headline is None:
+        raise EvalConfigError(
+            f"{source}: controllers have a 'method' but the preset names no 'headline' "
+            "(the metric summary.json compares the methods on), e.g. headline: "
+            "throughput_per_hour"
+        )
+    if preset.reference_method is not None and preset.reference_method not in methods:
+        raise EvalConfigError(
+            f"{source}: reference_method: {preset.reference_method!r} is no controller's "
+            f"method; the methods are {list(dict.fromkeys(methods))}"
+        )

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 import math
 import os
 import shlex
@@ -13,11 +14,13 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+import yaml
+
 from hhamr_arch.util.files import git_commit
 from train.evaluation.plan import EvalPlan
 from train.evaluation.running import EvalResult
 from train.evaluation.spec import ControllerSpec
-from train.metrics import PLAN_COLUMNS
+from train.metrics import FREIGHT_COLUMNS, PLAN_COLUMNS
 from train.outputs import (
     move_into_place,
     write_text_atomic,
@@ -31,6 +34,7 @@ CSV_COLUMNS: tuple[str, ...] = (
     "seed",
     "deliveries_per_hour",
     "dispatches_per_hour",
+    *FREIGHT_COLUMNS,
     "mean_delivery_time_s",
     "correct_deliveries",
     "dispatches",
@@ -57,6 +61,7 @@ _LATER_COLUMNS: tuple[str, ...] = (
     "dispatches",
     "handcrafted_agreement",
     *PLAN_COLUMNS,
+    *FREIGHT_COLUMNS,
 )
 
 # ----------------------------------------------------------------------------------------------
@@ -98,6 +103,11 @@ _INT_COLUMNS = {
     "battery_outs",
     "arrivals",
     "picks",
+    "throughput",
+    "freight_served",
+    "first_deliveries",
+    "cross_docks",
+    "relocations",
 }
 _STR_COLUMNS = {"controller", "spec", "world_digest"}
 
@@ -213,6 +223,13 @@ def write_outputs(
         description=plan.description or None,
         paired_check=result.paired,
     )
+    setup.notes += _headline_notes(plan, result)
+    summary = _summary(plan, result, commit, dirty) if plan.methods and plan.headline else None
+    if summary is not None:
+        setup.notes.append(
+            "Method-level statistics of the headline (training seeds and episodes, stratified "
+            "bootstrap, paired t / Wilcoxon, Holm): `summary.json` (train.stats)"
+        )
     if result.interrupted:
         missing = [s.label for s in plan.controllers[len(result.runs) :]]
         setup.notes.append(
@@ -237,6 +254,11 @@ def write_outputs(
         written = []
         names = ["results.csv", *(p.name for p in pngs.values())]
         names += [curves.name] if curves is not None else []
+        if summary is not None:
+            (stage / "summary.json").write_text(
+                json.dumps(summary, indent=2, allow_nan=False) + "\n", encoding="utf-8"
+            )
+            names.append("summary.json")
         names.append("report.md")
         for name in names:
             move_into_place(stage / name, folder / name)
@@ -245,6 +267,84 @@ def write_outputs(
         shutil.rmtree(stage, ignore_errors=True)
     result.files = written
     return written
+
+
+def _run_rewards(folder: Path) -> dict[str, Any] | None:
+    """Return the reward weights of a run's training scenario (None if unreadable)."""
+    from hhamr_env.warehouse.scenario import RewardSpec
+
+    try:
+        data = yaml.safe_load((folder / "scenario.yaml").read_text(encoding="utf-8"))
+        return {**RewardSpec().model_dump(), **dict((data or {}).get("rewards") or {})}
+    except (OSError, yaml.YAMLError, TypeError, ValueError):
+        return None
+
+
+def _reward_text(rewards: dict[str, Any] | None) -> str:
+    from train.metrics import reward_counts
+
+    if rewards is None:
+        return "unknown (no readable scenario.yaml)"
+    weights = ", ".join(f"{k} {v:g}" for k, v in rewards.items() if float(v) != 0.0)
+    try:
+        counts = reward_counts(rewards)
+    except ValueError:
+        counts = None
+    what = f"counts exactly `{counts}`" if counts else "shaped: counts no single metric"
+    return f"{weights or 'all weights 0'} ({what})"
+
+
+def _headline_notes(plan: EvalPlan, result: EvalResult) -> list[str]:
+    """Return the setup lines naming the headline metric and the rewards the runs trained on."""
+    notes = []
+    if plan.headline:
+        notes.append(
+            f"**Headline metric: `{plan.headline}`** (named by the preset; definitions in "
+            "train.metrics)"
+        )
+    for r in result.runs:
+        for folder in r.spec.run_folders:
+            notes.append(
+                f"`{r.spec.label}`: `{folder}` was trained with reward: "
+                + _reward_text(_run_rewards(Path(folder)))
+            )
+    return notes
+
+
+def _summary(
+    plan: EvalPlan, result: EvalResult, commit: str | None, dirty: bool
+) -> dict[str, Any] | None:
+    """Return ``summary.json``: the method-level statistics of the headline (train.stats)."""
+    from train.stats import SUMMARY_FORMAT, method_summary
+
+    assert plan.headline is not None
+    done = {r.spec.label for r in result.runs}
+    methods = {m: [c for c in cs if c in done] for m, cs in plan.methods.items() if set(cs) & done}
+    ref = plan.reference_method or (plan.controllers[0].method or plan.controllers[0].label)
+    if ref not in methods:
+        return None
+    body = method_summary(result.rows, methods, plan.headline, ref)
+    rewards = {}
+    for r in result.runs:
+        for folder in r.spec.run_folders:
+            w = _run_rewards(Path(folder))
+            rewards[r.spec.label] = {"run": str(folder), "weights": w, "text": _reward_text(w)}
+    for label, entry in body["controllers"].items():
+        entry["trained_with_reward"] = rewards.get(label)
+    return {
+        "format": SUMMARY_FORMAT,
+        "version": 1,
+        "scenario": str(plan.scenario.name),
+        "n_robots": int(plan.scenario.robots.count),
+        "minutes": plan.minutes,
+        "batch_seed": plan.seed,
+        "preset": plan.preset,
+        "commit": commit,
+        "dirty": dirty,
+        "interrupted": result.interrupted,
+        "paired_check": result.paired,
+        **body,
+    }
 
 
 def _controller_notes(spec: ControllerSpec) -> tuple[str, ...]:

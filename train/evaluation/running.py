@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 
 from train.evaluation.plan import EvalPlan
 from train.evaluation.spec import ControllerSpec
-from train.metrics import MetricsRecorder, plan_columns
+from train.metrics import FREIGHT_COLUMNS, MetricsRecorder, freight_metrics, plan_columns
 from train.outputs import (
     watch_interrupts,
 )
@@ -49,6 +49,11 @@ class ControllerRun:
         """Env steps per wall-clock second (every env of the batch counted)."""
         n = len(self.rows) * self.steps
         return n / self.wall_seconds if self.wall_seconds > 0 else math.nan
+
+
+def _freight_columns(freight: dict[str, Any]) -> dict[str, Any]:
+    """Return the freight metrics as result columns (None, i.e. not counted, becomes NaN)."""
+    return {k: math.nan if freight[k] is None else freight[k] for k in FREIGHT_COLUMNS}
 
 
 def _nan_if(value: float, missing: bool) -> float:
@@ -156,6 +161,7 @@ def run_controller(
                 "distance_m": float(m["distance"][k]),
                 "sim_seconds": float(m["sim_time"][k]),
                 **plan_columns(r),
+                **_freight_columns(freight_metrics(m, k, r["cross_docks"])),
                 "world_digest": digests[k].hexdigest()[:16],
             }
         )

@@ -45,6 +45,8 @@ class ControllerSpec:
             order given; empty otherwise.
         physics: The physics core the controller's episodes run on (:data:`PHYSICS`), or None
             for the 2D core; ``NAME@mujoco`` or ``PATH@mujoco`` in a spec.
+        method: The method it is an instance of (an eval preset's ``method:``; for a learned
+            piece, its training seeds share one), or None: a method of its own.
 
     """
 
@@ -55,6 +57,7 @@ class ControllerSpec:
     kwargs: Mapping[str, Any] = field(default_factory=dict)
     combined: tuple[Path, ...] = ()
     physics: str | None = None
+    method: str | None = None
 
     @property
     def run_folders(self) -> tuple[Path, ...]:

@@ -81,7 +81,8 @@ REPORT_METRICS: tuple[ReportMetric, ...] = (
         "1/h",
         "higher",
         ".1f",
-        "Correct deliveries (freight dropped into a box that accepts its type) per simulated hour.",
+        "Correct deliveries (freight dropped into a box that accepts its type, relocations "
+        "from box to box included) per simulated hour.",
         "deliv./h",
     ),
     ReportMetric(
@@ -94,6 +95,38 @@ REPORT_METRICS: tuple[ReportMetric, ...] = (
         "cross-docked freight) per simulated hour; the training reward counts a dispatch as "
         "much as a delivery.",
         "disp./h",
+    ),
+    ReportMetric(
+        "throughput_per_hour",
+        "Throughput per hour",
+        "1/h",
+        "higher",
+        ".1f",
+        "Jobs done per simulated hour, each counted once: dock freight stored in the right box, "
+        "freight handed over at a dispatch area (from stock or cross-docked); relocations "
+        "(box to box) are not throughput (train.metrics). The reward with delivery 1, "
+        "dispatch 1 and every other weight 0 counts exactly this.",
+        "thru./h",
+    ),
+    ReportMetric(
+        "freight_served_per_hour",
+        "Freight served per hour",
+        "1/h",
+        "higher",
+        ".1f",
+        "Dock freight that reached a destination per simulated hour: first deliveries into a "
+        "box that accepts it plus cross-docks (train.metrics).",
+        "served/h",
+    ),
+    ReportMetric(
+        "relocations_per_hour",
+        "Relocations per hour",
+        "1/h",
+        None,
+        ".1f",
+        "Freight moved from one box into another per simulated hour (internal stock moves; "
+        "counted in deliveries per hour, not in throughput).",
+        "reloc./h",
     ),
     ReportMetric(
         "mean_delivery_time_s",

@@ -1,0 +1,187 @@
+"""Method-level statistics (train.stats): Holm, the stratified bootstrap, paired tests."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from scipy import stats as sps
+
+from train.evaluation.presets import load_preset
+from train.evaluation.spec import EvalConfigError
+from train.reporting.stats import iqm
+from train.stats import holm, method_summary, paired_tests, stratified_bootstrap_ci
+
+
+def test_holm_by_hand():
+    # sorted 0.005, 0.01, 0.03, 0.04 times 4, 3, 2, 1 = 0.02, 0.03, 0.06, 0.04 -> running
+    # maximum 0.02, 0.03, 0.06, 0.06; back in the input order:
+    np.testing.assert_allclose(holm([0.01, 0.04, 0.03, 0.005]), [0.03, 0.06, 0.06, 0.02])
+    # capped at 1; a NaN stays NaN and does not count in m (m = 2 here)
+    out = holm([0.6, np.nan, 0.2])
+    assert np.isnan(out[1])
+    np.testing.assert_allclose(out[[0, 2]], [0.6, 0.4])
+    np.testing.assert_allclose(holm([0.7, 0.8]), [1.0, 1.0])
+    assert holm([]).size == 0
+    with pytest.raises(ValueError, match=r"p values must be in \[0, 1\]"):
+        holm([0.1, 1.5])
+
+
+X = np.array([3.0, 1.0, 4.0, 1.0, 5.0, 9.0, 2.0, 6.0])
+REF = np.array([2.0, 2.0, 3.0, 1.0, 4.0, 7.0, 2.0, 5.0])
+
+
+@pytest.mark.parametrize("statistic", ["mean", "iqm"])
+def test_one_training_seed_is_scipys_bootstrap(statistic):
+    fn = (lambda a, axis=-1: np.mean(a, axis=axis)) if statistic == "mean" else iqm
+    ours = stratified_bootstrap_ci(X, statistic, n_resamples=999, seed=3)
+    ref = sps.bootstrap(
+        (X,),
+        fn,
+        n_resamples=999,
+        method="percentile",
+        vectorized=True,
+        rng=np.random.default_rng(3),
+    ).confidence_interval
+    assert ours == pytest.approx((ref.low, ref.high), rel=1e-12)
+
+
+def test_paired_difference_of_one_seed_is_scipys_bootstrap_of_the_differences():
+    ours = stratified_bootstrap_ci(X, "mean", reference=REF, n_resamples=999, seed=5)
+    ref = sps.bootstrap(
+        (X - REF,),
+        np.mean,
+        n_resamples=999,
+        method="percentile",
+        vectorized=True,
+        rng=np.random.default_rng(5),
+    ).confidence_interval
+    assert ours == pytest.approx((ref.low, ref.high), rel=1e-12)
+
+
+def test_training_seeds_are_resampled():
+    # two seeds, one episode: a resample's mean is 1, 2 or 3 with probabilities 1/4, 1/2, 1/4,
+    # so the 2.5 % and 97.5 % percentiles are 1 and 3 (one-seed bootstrap: no interval at all)
+    assert stratified_bootstrap_ci([[1.0], [3.0]], n_resamples=20_000) == (1.0, 3.0)
+    # seeds that disagree widen the interval beyond the episodes' alone
+    narrow = stratified_bootstrap_ci([X, X], n_resamples=2000)
+    wide = stratified_bootstrap_ci([X - 2.0, X + 2.0], n_resamples=2000)
+    assert wide[0] < narrow[0] and wide[1] > narrow[1]
+
+
+def test_bootstrap_errors():
+    with pytest.raises(ValueError, match="must be finite"):
+        stratified_bootstrap_ci([1.0, np.nan])
+    with pytest.raises(ValueError, match="reference has 2 episodes, scores 3"):
+        stratified_bootstrap_ci([1.0, 2.0, 3.0], reference=[1.0, 2.0])
+    with pytest.raises(ValueError, match="statistic must be"):
+        stratified_bootstrap_ci([1.0, 2.0], "median")
+
+
+def test_paired_tests_by_hand():
+    # per-seed mean differences -4.7 and -5.6: mean -5.15, sd 0.6364, se 0.45, t(1) 97.5 %
+    # quantile 12.706 -> [-10.87, +0.57]
+    t = paired_tests([[0.3, -9.7], [-5.6, -5.6]], [[0.0, 0.0]])
+    assert t.unit == "training_seed" and t.n == 2
+    assert t.mean == pytest.approx(-5.15)
+    assert t.t_ci == pytest.approx((-10.8678, 0.5678), abs=1e-4)
+    # one policy: the unit is the episode; differences 1, 2, 3: t = 2 / (1 / sqrt 3) = 3.464
+    t = paired_tests([[2.0, 4.0, 6.0]], [[1.0, 2.0, 3.0]])
+    assert t.unit == "episode" and t.n == 3
+    assert t.t_p == pytest.approx(2 * sps.t.sf(2 * 3**0.5, 2))
+    # five seeds all better: the exact two-sided Wilcoxon p is 2 / 2^5 = 0.0625, its floor
+    t = paired_tests(np.arange(1.0, 6.0)[:, None] + 10.0, [[10.0]])
+    assert t.wilcoxon_p == pytest.approx(0.0625)
+    assert t.t_p < 0.05
+
+
+def _rows(values: dict[str, list[float]]) -> list[dict[str, object]]:
+    return [
+        {"controller": c, "episode": e, "throughput_per_hour": v}
+        for c, vs in values.items()
+        for e, v in enumerate(vs)
+    ]
+
+
+def test_method_summary():
+    rows = _rows(
+        {
+            "hand": [10.0, 12.0, 11.0, 13.0],
+            "m-s0": [12.0, 14.0, 13.0, 15.0],
+            "m-s1": [11.0, 13.0, 12.0, 14.0],
+            "ctl": [10.0, 12.0, 11.0, 13.5],
+        }
+    )
+    methods = {"hand-crafted": ["hand"], "learned": ["m-s0", "m-s1"], "control": ["ctl"]}
+    s = method_summary(rows, methods, "throughput_per_hour", "hand-crafted", n_resamples=999)
+    json.dumps(s, allow_nan=False)
+    learned = s["methods"]["learned"]
+    assert learned["n_training_seeds"] == 2 and learned["n_eval_episodes"] == 4
+    assert learned["mean"] == pytest.approx(13.0)
+    d = learned["difference"]
+    assert d["mean"] == pytest.approx(1.5) and d["test_unit"] == "training_seed"
+    assert d["ci"][0] <= 1.5 <= d["ci"][1]
+    assert s["methods"]["hand-crafted"]["difference"] is None
+    # Holm over the two comparisons: the larger p is kept, the smaller one doubled (or more)
+    ps = [s["methods"][m]["difference"]["t_p"] for m in ("learned", "control")]
+    hs = [s["methods"][m]["difference"]["holm_p"] for m in ("learned", "control")]
+    np.testing.assert_allclose(hs, holm(ps))
+    assert s["controllers"]["m-s1"]["method"] == "learned"
+    assert s["controllers"]["m-s1"]["difference"]["mean"] == pytest.approx(1.0)
+    with pytest.raises(ValueError, match="reference method 'nope'"):
+        method_summary(rows, methods, "throughput_per_hour", "nope")
+    with pytest.raises(ValueError, match="no value for 4 of 4 episodes"):
+        method_summary(rows, methods, "freight_served_per_hour", "hand-crafted")
+
+
+def _preset(tmp_path, text: str):
+    p = tmp_path / "p.yaml"
+    p.write_text(text)
+    return p
+
+
+def test_preset_methods_are_checked(tmp_path):
+    ok = _preset(
+        tmp_path,
+        "headline: throughput_per_hour\ncontrollers:\n"
+        "  - {label: hand, controller: baseline, method: hand-crafted}\n"
+        "  - {label: b, controller: baseline, kwargs: {fatigue: false}, method: nofat}\n",
+    )
+    pre = load_preset(ok)
+    assert [s.method for s in pre.controller_specs()] == ["hand-crafted", "nofat"]
+    with pytest.raises(EvalConfigError, match="names no 'headline'"):
+        load_preset(_preset(tmp_path, "controllers:\n  - {controller: baseline, method: a}\n"))
+    with pytest.raises(EvalConfigError, match="headline: unknown metric 'thru'"):
+        load_preset(_preset(tmp_path, "headline: thru\ncontrollers: [baseline]\n"))
+    with pytest.raises(EvalConfigError, match="reference_method: 'x' is no controller's"):
+        load_preset(
+            _preset(
+                tmp_path,
+                "headline: throughput_per_hour\nreference_method: x\ncontrollers: [baseline]\n",
+            )
+        )
+
+
+def test_eval_writes_summary_json(tmp_path):
+    from train.eval import evaluate
+
+    preset = _preset(
+        tmp_path,
+        "scenario: tiny\nheadline: throughput_per_hour\ncontrollers:\n"
+        "  - {label: hand, controller: baseline, method: hand-crafted}\n"
+        "  - {label: nofat-a, controller: baseline, kwargs: {fatigue: false}, method: nofat}\n"
+        "  - {label: nofat-b, controller: baseline, kwargs: {fatigue: false}, method: nofat}\n"
+        "  - idle\n",
+    )
+    out = tmp_path / "ev"
+    evaluate(preset=preset, seeds=2, minutes=0.2, out=out)
+    s = json.loads((out / "summary.json").read_text())
+    assert s["headline"] == "throughput_per_hour" and s["reference"] == "hand-crafted"
+    assert set(s["methods"]) == {"hand-crafted", "nofat", "idle"}
+    assert s["methods"]["nofat"]["n_training_seeds"] == 2
+    assert s["methods"]["idle"]["n_eval_episodes"] == 2
+    assert s["scenario"] == "tiny" and s["paired_check"] is True
+    report = (out / "report.md").read_text()
+    assert "Headline metric: `throughput_per_hour`" in report
+    assert "summary.json" in report

@@ -1,0 +1,426 @@
+r"""Method-level statistics: learned pieces over several training seeds against a reference.
+
+A **method** is a way of building a controller (the hand-crafted controller, learned
+motivations, a learned coordinator, a control); each of its controllers is one instance of it
+(for a learned method, one training seed's policy). ``hhamr eval`` groups controllers into
+methods by the ``method:`` label of an eval preset's controllers
+(:class:`train.evaluation.presets.PresetController`) and, when it does, writes
+``summary.json`` (:func:`method_summary`). Every controller of an evaluation runs on the same
+episodes (the paired design of :mod:`train.eval`), so the headline metric of a method is a
+matrix ``scores[training seed, episode]`` whose columns are paired with the reference's.
+
+What is computed, for the headline metric (``summary.json``):
+
+* **IQM and mean** over every (training seed, episode) value of the method (the IQM as in
+  rliable's ``aggregate_iqm``: :func:`scipy.stats.trim_mean` with 25 % cut at each end, over
+  the flattened matrix; :func:`train.reporting.stats.iqm`).
+* **Method-level 95 % CIs** by the **stratified bootstrap** of rliable
+  (``rliable.library.StratifiedBootstrap`` with ``task_bootstrap=True``; Agarwal et al.,
+  "Deep RL at the edge of the statistical precipice", NeurIPS 2021), with the evaluation
+  episodes as rliable's tasks and the training seeds as its runs: each resample draws the
+  episodes with replacement and then, independently for every drawn episode, the training
+  seeds with replacement (:func:`stratified_bootstrap_ci`). Both sources of variance are in
+  the interval: which policies training happened to produce, and which worlds the evaluation
+  happened to draw. Percentile intervals (rliable's default), 9999 resamples, seed 0. With one
+  training seed it is scipy's bootstrap over episodes, draw for draw (tested).
+* **Paired difference to the reference** (the hand-crafted method by default): the same
+  bootstrap on the method's and the reference's matrices with the *same* drawn episodes (the
+  pairing kept), the statistic being ``mean(method) - mean(reference)`` (and the IQM
+  difference beside it).
+* **Tests beside the bootstrap CI** (:func:`paired_tests`): the unit is the training seed
+  when the method has two or more (each seed's mean paired difference over the episodes; a
+  one-sample t test and a Wilcoxon signed-rank test of those ``k`` values, and the t
+  interval, ``t(k-1)``), the episode otherwise (one policy: per-episode differences). With
+  ``k`` seeds the exact two-sided Wilcoxon p cannot go below ``2 / 2^k`` (0.0625 for 5
+  seeds): only the t test and the bootstrap can show a difference at 5 seeds.
+* **Holm correction** (:func:`holm`) of the t tests' p values across the comparisons the
+  summary reports (every method against the reference; every controller against the
+  reference controller is a second family, adjusted on its own).
+
+*Our choice*: ``rliable`` itself is not a dependency (it brings ``arch``, ``seaborn``,
+``pandas`` and ``absl-py`` for one resampling loop); its stratified bootstrap is
+reimplemented here in numpy (a few lines, :func:`stratified_bootstrap_ci`) and the tests
+and Wilcoxon come from scipy.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from train.reporting.stats import BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED, CONFIDENCE, iqm
+
+__all__ = [
+    "SUMMARY_FORMAT",
+    "MethodComparison",
+    "holm",
+    "method_summary",
+    "paired_tests",
+    "stratified_bootstrap_ci",
+]
+
+#: ``format`` field of ``summary.json``.
+SUMMARY_FORMAT = "hhamr-eval-summary"
+
+_Stat = Callable[[NDArray[np.float64]], NDArray[np.float64]]
+
+
+def holm(pvalues: ArrayLike) -> NDArray[np.float64]:
+    """Holm-Bonferroni adjusted p values (step-down; Holm 1979), in the input order.
+
+    The ``m`` finite p values are sorted ascending, the ``i``-th (0-based) multiplied by
+    ``m - i``, made non-decreasing along the sorted order (running maximum) and capped at 1.
+    Rejecting where the adjusted p is below ``alpha`` controls the family-wise error rate at
+    ``alpha``. NaN p values (a comparison that could not be tested) stay NaN and do not count
+    in ``m``.
+
+    Args:
+        pvalues: Unadjusted p values.
+
+    Returns:
+        The adjusted p values.
+
+    Raises:
+        ValueError: For a p value outside [0, 1].
+
+    Example:
+        >>> holm([0.01, 0.04, 0.03, 0.005]).round(3).tolist()
+        [0.03, 0.06, 0.06, 0.02]
+
+    """
+    p = np.asarray(pvalues, dtype=np.float64).ravel()
+    ok = np.isfinite(p)
+    if np.any((p[ok] < 0.0) | (p[ok] > 1.0)):
+        raise ValueError(f"p values must be in [0, 1], got {p[ok].tolist()}")
+    out = np.full(p.shape, np.nan)
+    idx = np.flatnonzero(ok)
+    if idx.size == 0:
+        return out
+    order = idx[np.argsort(p[idx], kind="stable")]
+    m = order.size
+    adjusted = np.maximum.accumulate(p[order] * (m - np.arange(m)))
+    out[order] = np.minimum(adjusted, 1.0)
+    return out
+
+
+def _matrix(scores: ArrayLike, name: str) -> NDArray[np.float64]:
+    a = np.asarray(scores, dtype=np.float64)
+    if a.ndim == 1:
+        a = a[None, :]
+    if a.ndim != 2 or a.shape[0] < 1 or a.shape[1] < 1:
+        raise ValueError(
+            f"{name}: expected a (training seeds, episodes) matrix, got shape {a.shape}"
+        )
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name}: every (training seed, episode) value must be finite")
+    return a
+
+
+def _statistic(name: str) -> _Stat:
+    if name == "mean":
+        return lambda x: np.mean(x.reshape(x.shape[0], -1), axis=1)
+    if name == "iqm":
+        return lambda x: np.asarray(iqm(x.reshape(x.shape[0], -1), axis=1))
+    raise ValueError(f"statistic must be 'mean' or 'iqm', got {name!r}")
+
+
+def _resample(
+    a: NDArray[np.float64], episodes: NDArray[np.int64], rng: np.random.Generator
+) -> NDArray[np.float64]:
+    """Resample ``a`` (seeds, episodes): the drawn episodes, seeds drawn per drawn episode."""
+    k = a.shape[0]
+    b, n = episodes.shape
+    if k == 1:
+        return a[0][episodes][:, None, :]
+    seeds = rng.integers(0, k, (b, k, n))
+    return a[seeds, episodes[:, None, :]]
+
+
+def stratified_bootstrap_ci(
+    scores: ArrayLike,
+    statistic: str = "mean",
+    *,
+    reference: ArrayLike | None = None,
+    confidence: float = CONFIDENCE,
+    n_resamples: int = BOOTSTRAP_RESAMPLES,
+    seed: int = BOOTSTRAP_SEED,
+) -> tuple[float, float]:
+    """Percentile CI of a statistic by the stratified bootstrap (module docstring).
+
+    Each resample draws ``n`` episode indices with replacement (``rng.integers(0, n, (B, n))``,
+    the draw scipy's bootstrap makes, so one training seed gives scipy's percentile interval)
+    and then, for every drawn episode, ``k`` training-seed indices with replacement
+    (rliable's ``StratifiedBootstrap(task_bootstrap=True)`` with episodes as tasks). With a
+    ``reference``, its matrix is resampled with the same episode indices (its own seeds drawn
+    independently) and the statistic is ``stat(scores) - stat(reference)``.
+
+    Args:
+        scores: ``(k training seeds, n episodes)`` values (a 1-d array is one seed).
+        statistic: ``"mean"`` or ``"iqm"`` over all values of a resample.
+        reference: ``(k_ref, n)`` values of the reference on the same episodes, or None.
+        confidence: Confidence level in (0, 1).
+        n_resamples: Resamples.
+        seed: Seed of the generator (``numpy.random.default_rng``).
+
+    Returns:
+        ``(low, high)``; ``(nan, nan)`` for a single value (nothing to resample).
+
+    Raises:
+        ValueError: For a bad shape, a non-finite value, a reference with another number of
+            episodes, a confidence outside (0, 1) or an unknown statistic.
+
+    """
+    if not 0.0 < confidence < 1.0:
+        raise ValueError(f"confidence must be in (0, 1), got {confidence!r}")
+    if n_resamples < 1:
+        raise ValueError(f"n_resamples must be >= 1, got {n_resamples!r}")
+    fn = _statistic(statistic)
+    a = _matrix(scores, "scores")
+    ref = None if reference is None else _matrix(reference, "reference")
+    if ref is not None and ref.shape[1] != a.shape[1]:
+        raise ValueError(
+            f"reference has {ref.shape[1]} episodes, scores {a.shape[1]}; a paired difference "
+            "needs the same episodes"
+        )
+    if a.size < 2 and (ref is None or ref.size < 2):
+        return (math.nan, math.nan)
+    rng = np.random.default_rng(seed)
+    episodes = rng.integers(0, a.shape[1], (n_resamples, a.shape[1]))
+    theta = fn(_resample(a, episodes, rng))
+    if ref is not None:
+        theta = theta - fn(_resample(ref, episodes, rng))
+    alpha = (1.0 - confidence) / 2.0
+    low, high = np.percentile(theta, [100.0 * alpha, 100.0 * (1.0 - alpha)])
+    return (float(low), float(high))
+
+
+@dataclass(frozen=True, slots=True)
+class PairedTests:
+    """The tests of a paired difference (:func:`paired_tests`).
+
+    Attributes:
+        unit: ``"training_seed"`` or ``"episode"``: what one paired value is.
+        n: How many paired values.
+        mean: Their mean (the mean paired difference).
+        t_p: Two-sided p of the one-sample t test of the values (NaN for fewer than 2 or
+            zero variance with mean 0).
+        t_ci: The t interval of the mean, ``mean ± t(n-1) * sd / sqrt(n)``.
+        wilcoxon_p: Two-sided p of the Wilcoxon signed-rank test (NaN if every value is 0).
+
+    """
+
+    unit: str
+    n: int
+    mean: float
+    t_p: float
+    t_ci: tuple[float, float]
+    wilcoxon_p: float
+
+
+def paired_tests(
+    scores: ArrayLike, reference: ArrayLike, *, confidence: float = CONFIDENCE
+) -> PairedTests:
+    """Paired t and Wilcoxon tests of a method against the reference (module docstring).
+
+    The reference's values are averaged over its training seeds per episode; the method's
+    differences to them are averaged over the episodes per training seed when the method has
+    two or more (unit ``training_seed``), else taken per episode (unit ``episode``).
+
+    Args:
+        scores: ``(k, n)`` values of the method.
+        reference: ``(k_ref, n)`` values of the reference on the same episodes.
+        confidence: Level of the t interval.
+
+    Returns:
+        The :class:`PairedTests`.
+
+    Raises:
+        ValueError: For bad shapes or non-finite values.
+
+    Example:
+        >>> t = paired_tests([[0.3, -9.7], [-5.6, -5.6]], [[0.0, 0.0]])  # per-seed -4.7, -5.6
+        >>> t.unit, round(t.t_ci[0], 1), round(t.t_ci[1], 1)
+        ('training_seed', -10.9, 0.6)
+
+    """
+    from scipy import stats
+
+    a = _matrix(scores, "scores")
+    ref = _matrix(reference, "reference")
+    if ref.shape[1] != a.shape[1]:
+        raise ValueError(f"reference has {ref.shape[1]} episodes, scores {a.shape[1]}")
+    d = a - ref.mean(axis=0)[None, :]
+    unit = "training_seed" if a.shape[0] >= 2 else "episode"
+    v = d.mean(axis=1) if unit == "training_seed" else d[0]
+    n, mean = int(v.size), float(v.mean())
+    nan = math.nan
+    t_p, t_ci, w_p = nan, (nan, nan), nan
+    if n >= 2:
+        sd = float(v.std(ddof=1))
+        if sd > 0.0:
+            half = float(stats.t.ppf(0.5 + confidence / 2.0, n - 1)) * sd / math.sqrt(n)
+            t_ci = (mean - half, mean + half)
+            t_p = float(stats.ttest_1samp(v, 0.0).pvalue)
+        else:
+            t_ci = (mean, mean)
+            t_p = 1.0 if mean == 0.0 else 0.0
+        if np.any(v != 0.0):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                w_p = float(stats.wilcoxon(v).pvalue)
+    return PairedTests(unit, n, mean, t_p, t_ci, w_p)
+
+
+@dataclass(frozen=True, slots=True)
+class MethodComparison:
+    """One method (or controller) on the headline metric, as ``summary.json`` holds it.
+
+    Attributes:
+        name: Method name (or controller label).
+        controllers: The controllers it groups (its training seeds).
+        scores: ``(k, n)`` headline values.
+        reference: Whether it is the reference.
+
+    """
+
+    name: str
+    controllers: tuple[str, ...]
+    scores: NDArray[np.float64]
+    reference: bool = False
+
+
+def _entry(
+    c: MethodComparison,
+    ref: MethodComparison,
+    kw: Mapping[str, Any],
+) -> dict[str, Any]:
+    k, n = c.scores.shape
+    out: dict[str, Any] = {
+        "n_training_seeds": int(k),
+        "n_eval_episodes": int(n),
+        "iqm": float(iqm(c.scores.ravel())),
+        "iqm_ci": list(stratified_bootstrap_ci(c.scores, "iqm", **kw)),
+        "mean": float(c.scores.mean()),
+        "mean_ci": list(stratified_bootstrap_ci(c.scores, "mean", **kw)),
+        "difference": None,
+    }
+    if not c.reference:
+        t = paired_tests(c.scores, ref.scores, confidence=kw["confidence"])
+        low, high = stratified_bootstrap_ci(c.scores, "mean", reference=ref.scores, **kw)
+        out["difference"] = {
+            "mean": float(c.scores.mean() - ref.scores.mean()),
+            "ci": [low, high],
+            "excludes_zero": bool(low > 0.0 or high < 0.0),
+            "iqm": float(iqm(c.scores.ravel()) - iqm(ref.scores.ravel())),
+            "iqm_ci": list(stratified_bootstrap_ci(c.scores, "iqm", reference=ref.scores, **kw)),
+            "test_unit": t.unit,
+            "test_n": t.n,
+            "t_p": _nan_none(t.t_p),
+            "t_ci": [_nan_none(t.t_ci[0]), _nan_none(t.t_ci[1])],
+            "wilcoxon_p": _nan_none(t.wilcoxon_p),
+            "holm_p": None,
+        }
+    return {k2: _nan_none(v) if isinstance(v, float) else v for k2, v in out.items()}
+
+
+def _nan_none(v: float) -> float | None:
+    return None if v is None or not math.isfinite(v) else float(v)
+
+
+def _adjust(entries: Sequence[dict[str, Any]]) -> None:
+    diffs = [e["difference"] for e in entries if e["difference"] is not None]
+    p = [math.nan if d["t_p"] is None else d["t_p"] for d in diffs]
+    for d, q in zip(diffs, holm(p), strict=True):
+        d["holm_p"] = _nan_none(float(q))
+
+
+def method_summary(
+    rows: Sequence[Mapping[str, Any]],
+    methods: Mapping[str, Sequence[str]],
+    headline: str,
+    reference: str,
+    *,
+    confidence: float = CONFIDENCE,
+    n_resamples: int = BOOTSTRAP_RESAMPLES,
+    seed: int = BOOTSTRAP_SEED,
+) -> dict[str, Any]:
+    """Return the method-level comparison of an evaluation's results (``summary.json``'s body).
+
+    Args:
+        rows: Result rows (``controller``, ``episode``, the headline column).
+        methods: ``{method: [controller labels]}`` in report order.
+        headline: The headline metric (a column of the rows).
+        reference: The reference method (a key of ``methods``).
+        confidence: Confidence level.
+        n_resamples: Bootstrap resamples.
+        seed: Bootstrap seed.
+
+    Returns:
+        ``{"headline", "reference", "reference_controller", "confidence", "bootstrap",
+        "tests", "methods": {name: entry}, "controllers": {label: entry}}``, an entry holding
+        ``n_training_seeds``, ``n_eval_episodes``, ``iqm``, ``iqm_ci``, ``mean``,
+        ``mean_ci`` and ``difference`` (None for the reference; else ``mean``, ``ci``,
+        ``excludes_zero``, ``iqm``, ``iqm_ci``, ``test_unit``, ``test_n``, ``t_p``, ``t_ci``,
+        ``wilcoxon_p``, ``holm_p``); controller entries also name their ``method``.
+
+    Raises:
+        ValueError: For an unknown reference, a controller in two methods or with no rows,
+            controllers with different episodes, or a headline value that is missing.
+
+    """
+    from train.reporting.stats import metric_values
+
+    if reference not in methods:
+        raise ValueError(f"reference method {reference!r} is not one of {list(methods)}")
+    labels = [c for cs in methods.values() for c in cs]
+    dup = sorted({c for c in labels if labels.count(c) > 1})
+    if dup:
+        raise ValueError(f"controllers {dup} are in more than one method")
+    values = metric_values(rows, headline, labels)
+    for c, v in values.items():
+        if not np.all(np.isfinite(v)):
+            raise ValueError(
+                f"headline {headline!r}: controller {c!r} has no value for "
+                f"{int((~np.isfinite(v)).sum())} of {v.size} episodes"
+            )
+    kw = {"confidence": confidence, "n_resamples": n_resamples, "seed": seed}
+    comps = {
+        m: MethodComparison(m, tuple(cs), np.stack([values[c] for c in cs]), m == reference)
+        for m, cs in methods.items()
+    }
+    ref = comps[reference]
+    out_methods = {
+        m: {"controllers": list(c.controllers), **_entry(c, ref, kw)} for m, c in comps.items()
+    }
+    ref_ctrl = ref.controllers[0]
+    ctrl_ref = MethodComparison(ref_ctrl, (ref_ctrl,), values[ref_ctrl][None, :], True)
+    out_ctrls = {}
+    for m, cs in methods.items():
+        for c in cs:
+            comp = MethodComparison(c, (c,), values[c][None, :], c == ref_ctrl)
+            out_ctrls[c] = {"method": m, **_entry(comp, ctrl_ref, kw)}
+    _adjust([e for e in out_methods.values()])
+    _adjust([e for e in out_ctrls.values()])
+    return {
+        "headline": headline,
+        "reference": reference,
+        "reference_controller": ref_ctrl,
+        "confidence": confidence,
+        "bootstrap": {
+            "method": "stratified (rliable StratifiedBootstrap, task_bootstrap=True: episodes "
+            "as tasks, training seeds as runs), percentile interval",
+            "resamples": n_resamples,
+            "seed": seed,
+        },
+        "tests": "paired t (and Wilcoxon signed-rank) over per-training-seed mean differences "
+        "(per-episode differences for a single policy); holm_p: Holm over the methods' "
+        "comparisons (controllers: a separate family)",
+        "methods": out_methods,
+        "controllers": out_ctrls,
+    }
