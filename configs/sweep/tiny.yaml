@@ -1,4 +1,5 @@
-# Two short trials, for the tests and a first try (about a minute on 2 cores):
+# Two short trials, for the tests and a first try (a few minutes on 2 cores, most of it
+# each trial's worker importing torch and compiling the kernels):
 #
 #   hhamr sweep --config configs/sweep/tiny.yaml --out runs/sweep-tiny
 #
