@@ -21,7 +21,11 @@ episode            ``3000 * W / 40`` steps of 0.1 s (hall-32's 5 minutes scaled 
 Everything else (robot types cycling 3 KertrolBots : 1 YAIR, battery, sensors) is hall-32's.
 *Our choice*, for ``hhamr bench scale`` and the scaling study of docs/benchmarks.md; the paper's
 use case (section 5) is one small warehouse. Use one like any shipped scenario:
-``load_scenario("hall-gen-256")``, ``hhamr run --scenario hall-gen-64``.
+``load_scenario("hall-gen-256")``, ``hhamr run --scenario hall-gen-64``. The baseline for these
+halls is ``configs/controllers/baseline-hall.yaml``, whose tactic slots grow with the team and
+the docks (``hhamr run --scenario hall-gen-64 --controller-arg
+config=configs/controllers/baseline-hall.yaml``); the shipped ``baseline.yaml`` keeps the
+factory's fixed slots (3 receivers + 1 charger) whatever the team.
 """
 
 from __future__ import annotations
