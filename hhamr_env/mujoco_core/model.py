@@ -63,7 +63,7 @@ TIMESTEP = 0.005
 #: hinge yaw joints driven by velocity servos: no wheels, no slip). See docs/mujoco.md.
 VARIANTS = ("wheeled", "planar")
 #: Time constant (s) of the planar variant's velocity servos (``kv = mass / tau``). Our choice:
-#: about the wheel servos' lag (~19 ms, see tests/env/test_mujoco_core.py), so both variants
+#: about the wheel servos' lag (15-17 ms, docs/environment.md's parity table), so both variants
 #: follow a command alike.
 PLANAR_SERVO_TAU = 0.02
 #: Armature of a wheel joint (the reflected rotor inertia of a geared wheel motor) as a fraction

@@ -183,7 +183,7 @@ def test_straight_line_and_turn_in_place_match_the_2d_core(v: float, w: float) -
 
     Both cores ramp the command through the same acceleration limits. Braking to a stop
     cancels the wheel servos' lag (it delays the start and the stop alike), which left alone
-    is ~19 ms, i.e. ~8 mm at 0.4 m/s and ~2.7 deg at 2.5 rad/s. What remains is the tyres'
+    is 15-17 ms, i.e. ~6 mm at 0.4 m/s and ~2.5 deg at 2.5 rad/s. What remains is the tyres'
     creep under the compliant contacts while accelerating: ~2 mm on the straight, ~1.6 deg
     after 7.5 rad of turning on the spot (measured), hence 1 cm and 3 deg.
     """
@@ -194,6 +194,38 @@ def test_straight_line_and_turn_in_place_match_the_2d_core(v: float, w: float) -
     start = np.array(LANE)
     moved = np.abs(p2[:, 0] - start[:, 0]).max() + np.abs(p2[:, 2] - start[:, 2]).max()
     assert moved > 0.5  # the scripted motion really happened
+
+
+def test_wheels_do_not_skid_when_the_command_steps() -> None:
+    """The encoders follow the body through a start, an arc and a stop; the body then rests.
+
+    A wheel without the motor's armature (a bare 0.1 kg tyre) spun up to ~40 rad/s within one
+    5 ms substep under the servo's torque limit and skidded: the encoders summed ~0.2 rad of
+    yaw the body never turned over these 4 s, and the chassis yaw kept swinging after the
+    stop (~1 rad/s summed over the last 1.4 s). With it both are ~100 times smaller.
+    """
+    quiet = {f"sensors.odometry.{k}": 0.0 for k in ("trans_noise", "rot_noise",
+             "rot_per_metre_noise", "trans_noise_floor")}  # fmt: skip
+    world = FixedWorld(
+        [(3.0, 0.9, 180.0), (5.0, 0.9, 180.0), (7.0, 0.9, 0.0), (9.0, 0.9, 0.0)], max_queue=8
+    )
+    core = MujocoCore("factory-4", 1, generator=world, max_cycles=100, **quiet)
+    core.reset(seed=0)
+    odo = core.layout["odometry"].slice
+    go = np.zeros((1, 4, 3))
+    go[0, :2, 0], go[0, :2, 1] = -0.6, 0.1  # robots 0 and 1 back out on an arc, then stop
+    prev = core.true_pose[0, :2, 2].copy()
+    skid = swing = 0.0
+    for k in range(40):
+        res = core.step(go if 2 <= k < 25 else np.zeros_like(go))
+        th = core.true_pose[0, :2, 2].copy()
+        dth = np.remainder(th - prev + math.pi, 2 * math.pi) - math.pi
+        prev = th
+        skid += float(np.abs(dth - res.obs[0, :2, odo][:, 2]).sum())
+        swing += float(np.abs(core.velocity[0, :2, 1]).sum()) if k >= 26 else 0.0
+    assert abs(core.true_pose[0, 0, 2] - math.pi) > 0.3  # the arc really turned the robots
+    assert skid < 0.02
+    assert swing < 0.05
 
 
 def test_task_rules_match_the_2d_core_step_for_step_when_robots_stand_still() -> None:

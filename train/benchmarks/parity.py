@@ -110,7 +110,7 @@ TRAJECTORIES: tuple[Trajectory, ...] = (
     Trajectory("turn", "3 s at 2.5 rad/s on the spot, 1 s braking", Start(LANE),
                lambda: _drive(0, 1), 2.5, 0.005, 3.0),
     Trajectory("arc", "3 s at 0.2 m/s and 1 rad/s (0.2 m radius), 1 s braking", Start(LANE),
-               lambda: _drive(0.5, 0.4), 1.0, 0.04, 9.0),
+               lambda: _drive(0.5, 0.4), 1.0, 0.015, 2.0),
     Trajectory("pick-drop", "pick at the dock / from box A, 1.2 s back, 1.2 s forward, drop",
                Start(((0.8, 4.0, 180.0), (9.2, 1.5, 0.0), (3.0, 0.9, 0.0), (4.0, 0.9, 0.0)),
                      queue=(0,), stock_a=2), _pick_drop, 0.4, 0.02, 1.0),
