@@ -555,7 +555,12 @@ class HungarianAssigner(Assigner):
 
     Cost: one ``linear_sum_assignment`` call per view on an ``R x (S + R)`` matrix (a Python
     loop over views, about 5-10 µs per call for 4 robots); the cost matrices themselves are
-    built vectorised. The coordinator runs it only at assignment decisions.
+    built vectorised. The coordinator runs it only at assignment decisions. The solver is
+    ``O(R^2 (S + R))``, cubic in the team: with the replicated scheme (``R`` views) a decision
+    tick costs ``O(R^4)`` once slots scale with the team, which is minutes per tick for hundreds
+    of robots. The bounded alternative for large teams is the battery criterion
+    (:class:`BatteryCriterionAssigner`, ``O(R^2 log R)`` per decision tick replicated, what the
+    hall coordination ``configs/controllers/baseline/coordination-hall.yaml`` uses).
 
     Args:
         charging_mission: Index of the charging mission (NO_MISSION if none).
