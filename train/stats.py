@@ -14,15 +14,24 @@ What is computed, for the headline metric (``summary.json``):
 * **IQM and mean** over every (training seed, episode) value of the method (the IQM as in
   rliable's ``aggregate_iqm``: :func:`scipy.stats.trim_mean` with 25 % cut at each end, over
   the flattened matrix; :func:`train.reporting.stats.iqm`).
-* **Method-level 95 % CIs** by the **stratified bootstrap** of rliable
-  (``rliable.library.StratifiedBootstrap`` with ``task_bootstrap=True``; Agarwal et al.,
-  "Deep RL at the edge of the statistical precipice", NeurIPS 2021), with the evaluation
-  episodes as rliable's tasks and the training seeds as its runs: each resample draws the
-  episodes with replacement and then, independently for every drawn episode, the training
-  seeds with replacement (:func:`stratified_bootstrap_ci`). Both sources of variance are in
-  the interval: which policies training happened to produce, and which worlds the evaluation
-  happened to draw. Percentile intervals (rliable's default), 9999 resamples, seed 0. With one
-  training seed it is scipy's bootstrap over episodes, draw for draw (tested).
+* **Method-level 95 % CIs** by a **two-way (crossed) bootstrap** over training seeds and
+  episodes (:func:`crossed_bootstrap_ci`): each resample draws the evaluation episodes with
+  replacement and the training seeds with replacement, and takes every drawn seed's values on
+  every drawn episode. Both sources of variance are in the interval: which policies training
+  happened to produce, and which worlds the evaluation happened to draw. Percentile intervals
+  (rliable's default), 9999 resamples, seed 0. With one training seed it is scipy's bootstrap
+  over episodes, draw for draw (tested).
+
+  *Our choice*, and why not rliable's ``StratifiedBootstrap``: rliable resamples the runs
+  independently within each task, which is right for its setting (a run on one Atari game is
+  independent of a run on another) but not for ours, where one training seed is one policy
+  evaluated on every episode (seeds and episodes are crossed). Drawing the seeds anew for every
+  episode averages a seed's effect away over the episodes and shrinks the seed part of the
+  variance by the number of episodes; resampling whole seeds keeps it (tested: two seeds that
+  differ by 4 on every episode give a CI of about [0, 4], the stratified scheme about
+  [1.6, 2.4]). With few seeds (2) any bootstrap over seeds is too narrow, as seeds are what it
+  cannot resample enough; the t interval over seeds (below) is the honest one then. rliable's
+  IQM is used as it is.
 * **Paired difference to the reference** (the hand-crafted method by default): the same
   bootstrap on the method's and the reference's matrices with the *same* drawn episodes (the
   pairing kept), the statistic being ``mean(method) - mean(reference)`` (and the IQM
@@ -37,18 +46,22 @@ What is computed, for the headline metric (``summary.json``):
   summary reports (every method against the reference; every controller against the
   reference controller is a second family, adjusted on its own).
 
-*Our choice*: ``rliable`` itself is not a dependency (it brings ``arch``, ``seaborn``,
-``pandas`` and ``absl-py`` for one resampling loop); its stratified bootstrap is
-reimplemented here in numpy (a few lines, :func:`stratified_bootstrap_ci`) and the tests
-and Wilcoxon come from scipy.
+``python -m train.stats RESULTS.csv --headline METRIC --method NAME=LABEL,LABEL ...`` writes
+the same summary for an existing ``results.csv`` (:func:`summarise_results`).
+
+``rliable`` is not a dependency: its IQM is scipy's ``trim_mean``, its bootstrap does not fit
+the crossed design (above), and it brings ``arch``, ``seaborn``, ``pandas`` and ``absl-py``;
+the bootstrap is numpy, the tests and Wilcoxon come from scipy.
 """
 
 from __future__ import annotations
 
 import math
+import os
 import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -59,10 +72,11 @@ from train.reporting.stats import BOOTSTRAP_RESAMPLES, BOOTSTRAP_SEED, CONFIDENC
 __all__ = [
     "SUMMARY_FORMAT",
     "MethodComparison",
+    "crossed_bootstrap_ci",
     "holm",
     "method_summary",
     "paired_tests",
-    "stratified_bootstrap_ci",
+    "summarise_results",
 ]
 
 #: ``format`` field of ``summary.json``.
@@ -133,16 +147,16 @@ def _statistic(name: str) -> _Stat:
 def _resample(
     a: NDArray[np.float64], episodes: NDArray[np.int64], rng: np.random.Generator
 ) -> NDArray[np.float64]:
-    """Resample ``a`` (seeds, episodes): the drawn episodes, seeds drawn per drawn episode."""
+    """Resample ``a`` (seeds, episodes): whole drawn seeds on the drawn episodes."""
     k = a.shape[0]
-    b, n = episodes.shape
+    b = episodes.shape[0]
     if k == 1:
         return a[0][episodes][:, None, :]
-    seeds = rng.integers(0, k, (b, k, n))
-    return a[seeds, episodes[:, None, :]]
+    seeds = rng.integers(0, k, (b, k))
+    return a[seeds[:, :, None], episodes[:, None, :]]
 
 
-def stratified_bootstrap_ci(
+def crossed_bootstrap_ci(
     scores: ArrayLike,
     statistic: str = "mean",
     *,
@@ -151,14 +165,14 @@ def stratified_bootstrap_ci(
     n_resamples: int = BOOTSTRAP_RESAMPLES,
     seed: int = BOOTSTRAP_SEED,
 ) -> tuple[float, float]:
-    """Percentile CI of a statistic by the stratified bootstrap (module docstring).
+    """Percentile CI of a statistic by the crossed bootstrap (module docstring).
 
     Each resample draws ``n`` episode indices with replacement (``rng.integers(0, n, (B, n))``,
     the draw scipy's bootstrap makes, so one training seed gives scipy's percentile interval)
-    and then, for every drawn episode, ``k`` training-seed indices with replacement
-    (rliable's ``StratifiedBootstrap(task_bootstrap=True)`` with episodes as tasks). With a
-    ``reference``, its matrix is resampled with the same episode indices (its own seeds drawn
-    independently) and the statistic is ``stat(scores) - stat(reference)``.
+    and ``k`` training-seed indices with replacement, and takes the drawn seeds' values on the
+    drawn episodes (a ``(k, n)`` matrix). With a ``reference``, its matrix is resampled on the
+    same episode indices (its own seeds drawn independently) and the statistic is
+    ``stat(scores) - stat(reference)``.
 
     Args:
         scores: ``(k training seeds, n episodes)`` values (a 1-d array is one seed).
@@ -305,20 +319,20 @@ def _entry(
         "n_training_seeds": int(k),
         "n_eval_episodes": int(n),
         "iqm": float(iqm(c.scores.ravel())),
-        "iqm_ci": list(stratified_bootstrap_ci(c.scores, "iqm", **kw)),
+        "iqm_ci": list(crossed_bootstrap_ci(c.scores, "iqm", **kw)),
         "mean": float(c.scores.mean()),
-        "mean_ci": list(stratified_bootstrap_ci(c.scores, "mean", **kw)),
+        "mean_ci": list(crossed_bootstrap_ci(c.scores, "mean", **kw)),
         "difference": None,
     }
     if not c.reference:
         t = paired_tests(c.scores, ref.scores, confidence=kw["confidence"])
-        low, high = stratified_bootstrap_ci(c.scores, "mean", reference=ref.scores, **kw)
+        low, high = crossed_bootstrap_ci(c.scores, "mean", reference=ref.scores, **kw)
         out["difference"] = {
             "mean": float(c.scores.mean() - ref.scores.mean()),
             "ci": [low, high],
             "excludes_zero": bool(low > 0.0 or high < 0.0),
             "iqm": float(iqm(c.scores.ravel()) - iqm(ref.scores.ravel())),
-            "iqm_ci": list(stratified_bootstrap_ci(c.scores, "iqm", reference=ref.scores, **kw)),
+            "iqm_ci": list(crossed_bootstrap_ci(c.scores, "iqm", reference=ref.scores, **kw)),
             "test_unit": t.unit,
             "test_n": t.n,
             "t_p": _nan_none(t.t_p),
@@ -413,8 +427,8 @@ def method_summary(
         "reference_controller": ref_ctrl,
         "confidence": confidence,
         "bootstrap": {
-            "method": "stratified (rliable StratifiedBootstrap, task_bootstrap=True: episodes "
-            "as tasks, training seeds as runs), percentile interval",
+            "method": "crossed: episodes and whole training seeds drawn with replacement, "
+            "percentile interval",
             "resamples": n_resamples,
             "seed": seed,
         },
@@ -424,3 +438,89 @@ def method_summary(
         "methods": out_methods,
         "controllers": out_ctrls,
     }
+
+
+def _parse_methods(items: Sequence[str]) -> dict[str, list[str]]:
+    out: dict[str, list[str]] = {}
+    for item in items:
+        name, sep, labels = item.partition("=")
+        if not sep or not name or not labels:
+            raise ValueError(f"--method {item!r}: give NAME=LABEL[,LABEL...]")
+        out.setdefault(name, []).extend(x for x in labels.split(",") if x)
+    return out
+
+
+def summarise_results(
+    path: str | os.PathLike[str],
+    headline: str,
+    methods: Mapping[str, Sequence[str]],
+    reference: str | None = None,
+    **kw: Any,
+) -> dict[str, Any]:
+    """Return :func:`method_summary` of a ``results.csv`` written by ``hhamr eval``.
+
+    Controllers of the file that no method lists are methods of their own (named by their
+    label), in the file's order; the reference defaults to the first controller's method.
+
+    Raises:
+        ValueError: For a method naming a controller the file does not have, and as
+            :func:`method_summary`.
+
+    """
+    from train.evaluation.results import read_results_csv
+
+    rows = read_results_csv(path)
+    labels = list(dict.fromkeys(str(r["controller"]) for r in rows))
+    listed = {c for cs in methods.values() for c in cs}
+    unknown = sorted(listed - set(labels))
+    if unknown:
+        raise ValueError(f"{path}: no controller {unknown}; the file has {labels}")
+    grouped: dict[str, list[str]] = {}
+    of = {c: m for m, cs in methods.items() for c in cs}
+    for c in labels:
+        grouped.setdefault(of.get(c, c), []).append(c)
+    ref = reference or of.get(labels[0], labels[0])
+    body = method_summary(rows, grouped, headline, ref, **kw)
+    return {"format": SUMMARY_FORMAT, "version": 1, "results": str(path), **body}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m train.stats RESULTS.csv --headline M --method NAME=A,B ...``: a summary.
+
+    Writes the method-level summary of an existing ``results.csv`` (JSON, to ``--out`` or
+    stdout), so shipped evaluations can be re-read by method without running them again.
+    """
+    import argparse
+    import json
+    import sys
+
+    p = argparse.ArgumentParser(prog="python -m train.stats", description=main.__doc__)
+    p.add_argument("results", help="results.csv of hhamr eval")
+    p.add_argument("--headline", required=True, help="metric column, e.g. throughput_per_hour")
+    p.add_argument(
+        "--method",
+        action="append",
+        default=[],
+        help="NAME=LABEL[,LABEL...]: controllers that are training seeds of one method",
+    )
+    p.add_argument("--reference", default=None, help="reference method (default: the first)")
+    p.add_argument("--out", default=None, help="JSON file (default: stdout)")
+    args = p.parse_args(argv)
+    try:
+        summary = summarise_results(
+            args.results, args.headline, _parse_methods(args.method), args.reference
+        )
+    except (OSError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    text = json.dumps(summary, indent=2, allow_nan=False) + "\n"
+    if args.out:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.out).write_text(text, encoding="utf-8")
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,4 +1,4 @@
-"""Method-level statistics (train.stats): Holm, the stratified bootstrap, paired tests."""
+"""Method-level statistics (train.stats): Holm, the crossed bootstrap, paired tests."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from scipy import stats as sps
 from train.evaluation.presets import load_preset
 from train.evaluation.spec import EvalConfigError
 from train.reporting.stats import iqm
-from train.stats import holm, method_summary, paired_tests, stratified_bootstrap_ci
+from train.stats import crossed_bootstrap_ci, holm, method_summary, paired_tests
 
 
 def test_holm_by_hand():
@@ -35,7 +35,7 @@ REF = np.array([2.0, 2.0, 3.0, 1.0, 4.0, 7.0, 2.0, 5.0])
 @pytest.mark.parametrize("statistic", ["mean", "iqm"])
 def test_one_training_seed_is_scipys_bootstrap(statistic):
     fn = (lambda a, axis=-1: np.mean(a, axis=axis)) if statistic == "mean" else iqm
-    ours = stratified_bootstrap_ci(X, statistic, n_resamples=999, seed=3)
+    ours = crossed_bootstrap_ci(X, statistic, n_resamples=999, seed=3)
     ref = sps.bootstrap(
         (X,),
         fn,
@@ -48,7 +48,7 @@ def test_one_training_seed_is_scipys_bootstrap(statistic):
 
 
 def test_paired_difference_of_one_seed_is_scipys_bootstrap_of_the_differences():
-    ours = stratified_bootstrap_ci(X, "mean", reference=REF, n_resamples=999, seed=5)
+    ours = crossed_bootstrap_ci(X, "mean", reference=REF, n_resamples=999, seed=5)
     ref = sps.bootstrap(
         (X - REF,),
         np.mean,
@@ -63,20 +63,30 @@ def test_paired_difference_of_one_seed_is_scipys_bootstrap_of_the_differences():
 def test_training_seeds_are_resampled():
     # two seeds, one episode: a resample's mean is 1, 2 or 3 with probabilities 1/4, 1/2, 1/4,
     # so the 2.5 % and 97.5 % percentiles are 1 and 3 (one-seed bootstrap: no interval at all)
-    assert stratified_bootstrap_ci([[1.0], [3.0]], n_resamples=20_000) == (1.0, 3.0)
+    assert crossed_bootstrap_ci([[1.0], [3.0]], n_resamples=20_000) == (1.0, 3.0)
     # seeds that disagree widen the interval beyond the episodes' alone
-    narrow = stratified_bootstrap_ci([X, X], n_resamples=2000)
-    wide = stratified_bootstrap_ci([X - 2.0, X + 2.0], n_resamples=2000)
+    narrow = crossed_bootstrap_ci([X, X], n_resamples=2000)
+    wide = crossed_bootstrap_ci([X - 2.0, X + 2.0], n_resamples=2000)
     assert wide[0] < narrow[0] and wide[1] > narrow[1]
+
+
+def test_a_seed_is_resampled_whole():
+    # two policies 4 apart on every one of 50 episodes (tiny episode noise): a resample holds
+    # both (mean 2), or one of them twice (mean 0 or 4, probability 1/4 each); the interval
+    # spans [0, 4]. Seeds drawn anew per episode (rliable's stratified scheme) would average
+    # the seed effect away: about [1.6, 2.4].
+    noise = np.random.default_rng(0).normal(0.0, 0.01, 50)
+    low, high = crossed_bootstrap_ci([noise, 4.0 + noise], n_resamples=4000)
+    assert low < 0.1 and high > 3.9
 
 
 def test_bootstrap_errors():
     with pytest.raises(ValueError, match="must be finite"):
-        stratified_bootstrap_ci([1.0, np.nan])
+        crossed_bootstrap_ci([1.0, np.nan])
     with pytest.raises(ValueError, match="reference has 2 episodes, scores 3"):
-        stratified_bootstrap_ci([1.0, 2.0, 3.0], reference=[1.0, 2.0])
+        crossed_bootstrap_ci([1.0, 2.0, 3.0], reference=[1.0, 2.0])
     with pytest.raises(ValueError, match="statistic must be"):
-        stratified_bootstrap_ci([1.0, 2.0], "median")
+        crossed_bootstrap_ci([1.0, 2.0], "median")
 
 
 def test_paired_tests_by_hand():
@@ -185,3 +195,24 @@ def test_eval_writes_summary_json(tmp_path):
     report = (out / "report.md").read_text()
     assert "Headline metric: `throughput_per_hour`" in report
     assert "summary.json" in report
+
+
+def test_summary_of_an_existing_results_file(tmp_path, capsys):
+    from train.evaluation.results import write_results_csv
+    from train.stats import main
+
+    rows = _rows({"hand": [10.0, 12.0, 11.0], "a": [12.0, 13.0, 12.5], "b": [11.0, 12.5, 12.0]})
+    for r in rows:
+        r["deliveries_per_hour"] = r["throughput_per_hour"]
+    path = tmp_path / "results.csv"
+    write_results_csv(path, rows)
+    out = tmp_path / "s.json"
+    argv = [str(path), "--headline", "deliveries_per_hour", "--method", "m=a,b", "--out", str(out)]
+    assert main(argv) == 0
+    s = json.loads(out.read_text())
+    assert list(s["methods"]) == ["hand", "m"] and s["reference"] == "hand"
+    assert s["methods"]["m"]["n_training_seeds"] == 2
+    # a: 12.5, b: 11.83, hand: 11 -> (12.5 + 11.83) / 2 - 11 = 7 / 6
+    assert s["methods"]["m"]["difference"]["mean"] == pytest.approx(7 / 6)
+    assert main([str(path), "--headline", "deliveries_per_hour", "--method", "m=a,zz"]) == 2
+    assert "no controller ['zz']" in capsys.readouterr().err

@@ -227,7 +227,7 @@ def write_outputs(
     summary = _summary(plan, result, commit, dirty) if plan.methods and plan.headline else None
     if summary is not None:
         setup.notes.append(
-            "Method-level statistics of the headline (training seeds and episodes, stratified "
+            "Method-level statistics of the headline (training seeds and episodes, crossed "
             "bootstrap, paired t / Wilcoxon, Holm): `summary.json` (train.stats)"
         )
     if result.interrupted:
