@@ -215,6 +215,8 @@ class MujocoCore(ScenarioCore):
         self._rates_dt = p.dock_rates * self.dt
         self._rng = np.random.default_rng(seed)
         self._needs_reset = True
+        # queue slots whose dock freight body is on stage, per env and dock
+        self._dock_shown = np.zeros((e, d), dtype=np.int64)
         col = {c: read_only_view(self._ev[:, :, k]) for c, k in _EV.items()}
         self._events = StepEvents(
             arrivals=read_only_view(self._env_ev[:, :, 0]),
@@ -296,9 +298,11 @@ class MujocoCore(ScenarioCore):
                 f = wm.freight_qpos[i]
                 dat.qpos[f : f + 7] = [*wm.park[i], 1.0, 0.0, 0.0, 0.0]
             dat.eq_active[:] = False
+            self._dock_shown[e] = 0  # mj_resetData parked every dock freight body
             mujoco.mj_forward(m, dat)
             self._sense(dat)
             self._sens[e] = dat.sensordata
+        self._dock_bodies(ids)
         self._rng.standard_normal(dtype=np.float32, out=self._normals)
         _task.observe_kernel(
             self._ws,
@@ -353,6 +357,7 @@ class MujocoCore(ScenarioCore):
             ws.rewards[:] += extra
             ws.rst[..., K.RS_RETURN] += extra
         self._grip_bodies(load0)
+        self._dock_bodies(np.flatnonzero((ws.queue_len != self._dock_shown).any(axis=1)))
         truncated, done = ws.truncated.copy(), ws.done.copy()
         terminated = ~ws.alive
         final_obs = episode = None
@@ -458,6 +463,38 @@ class MujocoCore(ScenarioCore):
                 dat.eq_active[wm.weld[i]] = False
                 dat.qpos[f : f + 7] = [*wm.park[i], 1.0, 0.0, 0.0, 0.0]
                 dat.qvel[fd : fd + 6] = 0.0
+
+    def _dock_bodies(self, envs: IntArray) -> None:
+        """Stage or park the dock freight bodies of ``envs`` so that they match the queues.
+
+        Slot ``q`` of dock ``k`` shows a body while the queue holds more than ``q`` items; the
+        bodies are mocap bodies without contact, so this changes nothing the physics or the
+        sensors compute (the stack sits above the walls' height, out of every ray's plane).
+        """
+        wm, qlen, shown = self.wm, self._ws.queue_len, self._dock_shown
+        for e in np.asarray(envs).tolist():
+            pos = self.datas[e].mocap_pos
+            for k in np.flatnonzero(qlen[e] != shown[e]).tolist():
+                want, have = int(qlen[e, k]), int(shown[e, k])
+                lo, hi = min(want, have), max(want, have)
+                to = wm.dock_stage if want > have else wm.dock_park
+                pos[wm.dock_mocap[k, lo:hi]] = to[k, lo:hi]
+                shown[e, k] = want
+
+    def freight_bodies(self) -> dict[str, IntArray]:
+        """Freight bodies on stage per env, read from the MuJoCo state (not the bookkeeping).
+
+        ``waiting``: dock freight bodies stacked at a dock; ``carried``: pool freight bodies
+        welded to a robot. Both equal :meth:`freight_balance`'s counts at every step.
+        """
+        wm = self.wm
+        waiting = np.zeros(self.n_envs, dtype=np.int64)
+        carried = np.zeros(self.n_envs, dtype=np.int64)
+        for e, dat in enumerate(self.datas):
+            pos = dat.mocap_pos[wm.dock_mocap.ravel()]
+            waiting[e] = int((np.abs(pos - wm.dock_stage.reshape(-1, 3)) < 1e-9).all(axis=1).sum())
+            carried[e] = int(np.count_nonzero(dat.eq_active[wm.weld]))
+        return {"waiting": waiting, "carried": carried}
 
     def _weld(self, dat: mujoco.MjData, i: int) -> None:
         """Put robot ``i``'s pool freight on its deck and activate the gripper weld.

@@ -23,6 +23,9 @@ ROBOT2013 section 5, not a model):
   no collisions, and a weld equality robot -> freight (inactive) whose relative pose is the
   freight's place on the robot's deck. Gripping places the freight there and activates the
   weld in that env's ``MjData.eq_active``; dropping deactivates it and parks the body.
+* Freight waiting at the docks: one mocap body per dock queue slot (no joint, mass or
+  contact), parked off-stage and stacked on its dock, above the walls' height, while its slot
+  holds freight.
 """
 
 from __future__ import annotations
@@ -76,6 +79,10 @@ PLANAR_SERVO_TAU = 0.02
 #: 4.9e-4 kg m^2 for a Kertrolbot, an order of a small gear motor's rotor times its ratio
 #: squared.
 WHEEL_ARMATURE_FRACTION = 0.2
+#: Half the edge of a freight item's cube (m).
+FREIGHT_HALF = 0.05
+#: How far from a dock's pick point, towards the dock, its waiting freight is stacked (m).
+DOCK_STACK_INSET = 0.15
 #: Mass of one freight item (kg). Our choice until freight types carry a mass.
 FREIGHT_MASS = 1.0
 #: Rangefinder sites sit this far outside the chassis (m) so that a ray never starts inside
@@ -149,6 +156,10 @@ class WarehouseModel:
         deck: ``(n_robots, 3)`` freight position in the robot frame when gripped.
         park: ``(n_robots, 3)`` off-stage position of each pool freight.
         ray_height: ``(n_robots,)`` height of each robot's rays (m).
+        dock_mocap: ``(n_docks, max_queue)`` mocap index of each queue slot's freight body.
+        dock_stage: ``(n_docks, max_queue, 3)`` where a slot's freight waits: stacked on the
+            dock above the walls' height, so that no ray or contact meets it.
+        dock_park: ``(n_docks, max_queue, 3)`` off-stage position of each slot's body.
         variant: The robot model, one of :data:`VARIANTS`.
 
     """
@@ -170,6 +181,9 @@ class WarehouseModel:
     deck: NDArray[np.float64]
     park: NDArray[np.float64]
     ray_height: NDArray[np.float64]
+    dock_mocap: NDArray[np.int64]
+    dock_stage: NDArray[np.float64]
+    dock_park: NDArray[np.float64]
     variant: str = "wheeled"
 
 
@@ -471,7 +485,7 @@ def build_model(
         fb.add_freejoint(name=f"freight_{i}_root")
         fb.add_geom(
             type=geom.mjGEOM_BOX,
-            size=[0.05, 0.05, 0.05],
+            size=[FREIGHT_HALF, FREIGHT_HALF, FREIGHT_HALF],
             mass=FREIGHT_MASS,
             contype=0,
             conaffinity=0,
@@ -494,6 +508,30 @@ def build_model(
         data[6] = 1.0
         data[10] = 1.0
         eq.data = data
+    # Freight waiting at the docks: one mocap body per queue slot (no joint, mass or contact,
+    # so the physics and the state the rollout carries are unchanged), parked off-stage and
+    # placed at its dock while its slot holds freight (the core does it after every step).
+    n_docks, max_queue = params.statics.dock_pick.shape[0], int(params.max_queue)
+    dock_stage = np.zeros((n_docks, max_queue, 3))
+    dock_park = np.zeros((n_docks, max_queue, 3))
+    for k in range(n_docks):
+        (px, py), f = params.statics.dock_pick[k], float(params.statics.dock_facing[k])
+        for q in range(max_queue):
+            dock_stage[k, q] = [
+                px + DOCK_STACK_INSET * math.cos(f),
+                py + DOCK_STACK_INSET * math.sin(f),
+                WALL_HEIGHT + FREIGHT_HALF * (2 * q + 1) + 0.01,
+            ]
+            dock_park[k, q] = [-5.0 - q, -8.0 - k, 1.0]
+            db = wb.add_body(name=f"dock_{k}_freight_{q}", pos=dock_park[k, q].tolist(), mocap=True)
+            db.add_geom(
+                type=geom.mjGEOM_BOX,
+                size=[FREIGHT_HALF, FREIGHT_HALF, FREIGHT_HALF],
+                contype=0,
+                conaffinity=0,
+                group=ROBOT_GROUP,
+                rgba=[0.8, 0.5, 0.2, 1.0],
+            )
     m = spec.compile()
     jid = mujoco.mj_name2id
     J = mujoco.mjtObj.mjOBJ_JOINT
@@ -521,6 +559,13 @@ def build_model(
     geom_robot = np.full(m.ngeom, -1, dtype=np.int64)
     geom_robot[chassis] = np.arange(n)
     weld = np.array([jid(m, mujoco.mjtObj.mjOBJ_EQUALITY, f"grip_{i}") for i in range(n)])
+    dock_mocap = np.array(
+        [
+            [m.body_mocapid[jid(m, mujoco.mjtObj.mjOBJ_BODY, f"dock_{k}_freight_{q}")]
+             for q in range(max_queue)]
+            for k in range(n_docks)
+        ]
+    ).reshape(n_docks, max_queue)  # fmt: skip
     return WarehouseModel(
         model=m,
         robot_qpos=robot_qpos.astype(np.int64),
@@ -539,5 +584,8 @@ def build_model(
         deck=deck,
         park=park,
         ray_height=ray_h,
+        dock_mocap=dock_mocap.astype(np.int64),
+        dock_stage=dock_stage,
+        dock_park=dock_park,
         variant=variant,
     )

@@ -8,9 +8,10 @@ Two kinds of camera (our choice; neither is in the paper, which shows no renderi
 
 Both are :class:`mujoco.MjvCamera` free cameras set per frame, so the compiled
 model needs no camera and the physics is untouched. A frame is drawn from a copy of the env's
-``qpos`` (forward kinematics in the renderer's own :class:`mujoco.MjData`), so rendering never
-changes what the core computes. Wheels are drawn by visual-only geoms (no contact, geom group
-:data:`~hhamr_env.mujoco_core.model.VISUAL_GROUP`), as the physical tyres are transparent.
+``qpos`` and mocap positions (forward kinematics in the renderer's own
+:class:`mujoco.MjData`), so rendering never changes what the core computes. Wheels are drawn
+by visual-only geoms (no contact, geom group :data:`~hhamr_env.mujoco_core.model.VISUAL_GROUP`),
+as the physical tyres are transparent.
 
 Headless rendering needs an OpenGL backend chosen before ``mujoco`` is imported:
 :func:`choose_gl_backend` (called when :mod:`hhamr_env.mujoco_core` is imported) sets
@@ -144,6 +145,7 @@ class MujocoRenderer:
         mj = self._mj
         src = self.core.datas[self.env_index]
         self._data.qpos[:] = src.qpos
+        self._data.mocap_pos[:] = src.mocap_pos  # the freight waiting at the docks
         mj.mj_kinematics(self.core.model, self._data)
         if self._robot >= 0:
             x, y, heading = self.core.true_pose[self.env_index, self._robot].tolist()

@@ -129,6 +129,28 @@ def test_random_run_keeps_freight_conserved_finite_and_in_bounds() -> None:
         assert (xy <= np.array([core.map.width, core.map.height]) - r[:, None] + 0.005).all()
 
 
+def test_every_waiting_and_carried_freight_has_a_body_at_every_step() -> None:
+    """Dock freight bodies stand on their dock while queued; carried ones ride on a weld.
+
+    Read from the MuJoCo state (mocap positions, weld flags), they equal the bookkeeping at
+    every step, through arrivals, picks and an auto-reset (which parks them all and stages
+    the new world's queues). The stacks sit above the walls, out of every ray's plane.
+    """
+    core = MujocoCore("factory-4", 3, max_cycles=60)
+    core.reset(seed=0)
+    wm = core.wm
+    assert (wm.dock_stage[..., 2] > 0.5).all() and (wm.dock_park[..., :2] < 0).all()
+    rng = np.random.default_rng(0)
+    seen = 0
+    for _ in range(150):  # crosses two auto-resets
+        core.step(rng.uniform(-1, 1, (3, core.n_robots, 3)))
+        bodies, b = core.freight_bodies(), core.freight_balance()
+        assert np.array_equal(bodies["waiting"], b["waiting"])
+        assert np.array_equal(bodies["carried"], b["carried"])
+        seen = max(seen, int(b["waiting"].max()))
+    assert seen >= 1  # freight did arrive and wait
+
+
 def test_bad_actions_and_step_before_reset_are_refused_with_what_to_do() -> None:
     core = MujocoCore("factory-4", 1)
     with pytest.raises(RuntimeError, match="call reset\\(\\) first"):
