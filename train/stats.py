@@ -337,6 +337,7 @@ def _entry(
             "test_n": t.n,
             "t_p": _nan_none(t.t_p),
             "t_ci": [_nan_none(t.t_ci[0]), _nan_none(t.t_ci[1])],
+            "t_ci_excludes_zero": bool(t.t_ci[0] > 0.0 or t.t_ci[1] < 0.0),
             "wilcoxon_p": _nan_none(t.wilcoxon_p),
             "holm_p": None,
         }
@@ -380,8 +381,11 @@ def method_summary(
         "tests", "methods": {name: entry}, "controllers": {label: entry}}``, an entry holding
         ``n_training_seeds``, ``n_eval_episodes``, ``iqm``, ``iqm_ci``, ``mean``,
         ``mean_ci`` and ``difference`` (None for the reference; else ``mean``, ``ci``,
-        ``excludes_zero``, ``iqm``, ``iqm_ci``, ``test_unit``, ``test_n``, ``t_p``, ``t_ci``,
-        ``wilcoxon_p``, ``holm_p``); controller entries also name their ``method``.
+        ``excludes_zero`` (of the bootstrap CI), ``iqm``, ``iqm_ci``, ``test_unit``,
+        ``test_n``, ``t_p``, ``t_ci``, ``t_ci_excludes_zero``, ``wilcoxon_p``, ``holm_p``);
+        controller entries also name their ``method``. With few training seeds the bootstrap
+        CI is too narrow (module docstring): a method-level difference needs the t interval
+        and the Holm-adjusted p to agree with it.
 
     Raises:
         ValueError: For an unknown reference, a controller in two methods or with no rows,
