@@ -118,3 +118,25 @@ def test_throughput_reward_returns_the_headline():
         total += m["throughput"]
         crossed += m["cross_docks"]
     assert total > crossed > 0  # deliveries and cross-docks: the check is not vacuous
+
+
+def test_a_run_trained_on_the_throughput_reward_says_so(tmp_path):
+    import yaml
+
+    from train.evaluation.results import _reward_text, _run_rewards
+    from train.train import resolve_config_path, train
+
+    cfg = yaml.safe_load(resolve_config_path("tiny-motivation").read_text())
+    cfg["env"]["scenario_overrides"] = {
+        "rewards.misdelivery": 0.0,
+        "rewards.collision": 0.0,
+        "rewards.battery_out": 0.0,
+    }
+    path = tmp_path / "tiny-motivation-throughput.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    run = train("motivation", path, out=tmp_path, name="m").folder
+    rewards = _run_rewards(run)
+    assert reward_counts(rewards) == "throughput"
+    assert "counts exactly `throughput`" in _reward_text(rewards)
+    shaped = train("motivation", "tiny-motivation", out=tmp_path, name="shaped").folder
+    assert "shaped: counts no single metric" in _reward_text(_run_rewards(shaped))
