@@ -14,12 +14,15 @@ from train.benchmarks import bench_scale as b
 def test_hall_controller_resolves_its_slots_for_the_hall():
     from policies.baseline import BaselineController
 
-    # hall-gen-16: 16 robots, one dock (16 // 16), hall-32's arrival process per dock
+    # hall-gen-16: 16 robots, one dock (16 // 16), hall-32's arrival process per dock; and
+    # hall-gen-64: 4 docks, 12 receivers
+    big = BaselineController(load_scenario("hall-gen-64"), 1, config=b.TEAM_CONFIGS["scaled"])
+    assert big.coordinator.tactics.slot_counts["merchandise_reception"] == (12, 8)
     ctl = BaselineController(load_scenario("hall-gen-16"), 1, config=b.TEAM_CONFIGS["scaled"])
     counts = ctl.coordinator.tactics.slot_counts
-    # receivers floor(0.75 * 16) = 12, chargers 16 / 8 = 2; dispatch: 16 / 2 = 8 relocators,
+    # receivers 3 for the one dock, chargers 16 / 8 = 2; dispatch: 16 / 2 = 8 relocators,
     # one receiver for the one dock, 2 chargers
-    assert counts["standard_movement"] == (12, 2)
+    assert counts["standard_movement"] == (3, 2)
     assert counts["merchandise_dispatch"] == (8, 1, 2)
     # the shipped baseline keeps the factory's fixed slots in the same hall
     fixed = BaselineController(load_scenario("hall-gen-16"), 1, config=b.TEAM_CONFIGS["fixed"])

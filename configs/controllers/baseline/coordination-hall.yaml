@@ -7,9 +7,11 @@
 # team when the controller is built (hhamr_arch/coordination/tactics.py). At 4 robots and one
 # dock every count is the factory's (3 receivers, 1 charger; 2 relocators + 1 receiver in
 # dispatch), so the team differs from the factory's only once it grows.
-#   receivers   3/4 of the team in reception and standard movement: a reception trip crosses
-#               the hall and back, whose length grows with the hall (sqrt of the team), so
-#               keeping up with the docks takes a share of the team, not a fixed number
+#   receivers   3 per dock in reception and standard movement (the factory's 3 for its one
+#               dock): a dock serves one robot at a time, so receivers beyond a few per dock
+#               queue at it (3/4 of the team on hall-gen-16's one dock delivered 34/h against
+#               the fixed slots' 51/h in docs/benchmarks.md's first run); the generated halls
+#               have one dock per 16 robots, so the receivers grow with the team
 #   chargers    one slot per 8 robots (the halls have one charger per 8 robots)
 #   dispatch    relocators 1/2 of the team, one receiver per dock keeps every dock served
 # Robots left over take the default (dispatching stored freight), as in the factory file.
@@ -25,7 +27,7 @@ tactics:
   merchandise_reception:
     description: Big amount of freight received; everybody unloads the dock.
     slots:
-      - {mission: freight_reception, count: {per_robot: 0.75, min: 3}, priority: 2, requires: {resources: [gripper], min_battery: 0.15}}
+      - {mission: freight_reception, count: {per_dock: 3, min: 3}, priority: 2, requires: {resources: [gripper], min_battery: 0.15}}
       - {mission: battery_charging, count: {per_robot: 0.125, min: 1}, priority: 3}
     default: {mission: dispatching_objects, requires: {resources: [gripper], min_battery: 0.15}}
   # Some freight is received: three robots on the dock, the fourth relocates stored freight to
@@ -33,7 +35,7 @@ tactics:
   standard_movement:
     description: Some freight received; reception and relocation share the team.
     slots:
-      - {mission: freight_reception, count: {per_robot: 0.75, min: 3}, priority: 2, requires: {resources: [gripper], min_battery: 0.15}}
+      - {mission: freight_reception, count: {per_dock: 3, min: 3}, priority: 2, requires: {resources: [gripper], min_battery: 0.15}}
       - {mission: battery_charging, count: {per_robot: 0.125, min: 1}, priority: 3}
     default: {mission: dispatching_objects, requires: {resources: [gripper], min_battery: 0.15}}
   # No freight is received (merchandise dispatch): one robot keeps the dock, the others relocate

@@ -109,15 +109,15 @@ def test_hall_coordination_file_scales_with_the_team():
         np.testing.assert_array_equal(
             getattr(small.tactics, name), getattr(factory.tactics, name), err_msg=name
         )
-    # 64 robots, 4 docks: receivers floor(0.75 * 64) = 48, chargers 64 / 8 = 8; dispatch:
+    # 64 robots, 4 docks: receivers 3 per dock = 12, chargers 64 / 8 = 8; dispatch:
     # relocators 64 / 2 = 32, one receiver per dock = 4, chargers 8
     big = build_group_coordinator(cfg, [KERTROL] * 64, n_docks=4, arrivals_per_min=22.9)
     assert big.tactics.slot_counts == {
-        "merchandise_reception": (48, 8),
-        "standard_movement": (48, 8),
+        "merchandise_reception": (12, 8),
+        "standard_movement": (12, 8),
         "merchandise_dispatch": (32, 4, 8),
     }
-    assert big.tactics.n_slots == 56
+    assert big.tactics.n_slots == 44
 
 
 def test_counts_that_read_the_docks_need_them():
@@ -188,5 +188,5 @@ def test_battery_criterion_fills_runs_of_slots_as_one_at_a_time(n_robots):
     )
     got = assigner.assign(view)
     np.testing.assert_array_equal(got, _one_slot_at_a_time(assigner, view))
-    # the receivers' slots are many (a run of 3/4 of the team) and all get filled when they can
+    # runs of several identical slots (3 receivers per dock, a relocator per 2 robots) are filled
     assert (got >= 0).sum() > 0.5 * n_robots * b
