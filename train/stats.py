@@ -47,7 +47,10 @@ What is computed, for the headline metric (``summary.json``):
   reference controller is a second family, adjusted on its own).
 
 ``python -m train.stats RESULTS.csv --headline METRIC --method NAME=LABEL,LABEL ...`` writes
-the same summary for an existing ``results.csv`` (:func:`summarise_results`).
+the same summary for an existing ``results.csv`` (:func:`summarise_results`);
+``python -m train.stats merge A/summary.json B/summary.json --out FILE`` joins the summaries
+of several evaluations (scenarios) and adds Holm over all their comparisons
+(:func:`merge_summaries`).
 
 ``rliable`` is not a dependency: its IQM is scipy's ``trim_mean``, its bootstrap does not fit
 the crossed design (above), and it brings ``arch``, ``seaborn``, ``pandas`` and ``absl-py``;
@@ -74,6 +77,7 @@ __all__ = [
     "MethodComparison",
     "crossed_bootstrap_ci",
     "holm",
+    "merge_summaries",
     "method_summary",
     "paired_tests",
     "summarise_results",
@@ -488,15 +492,88 @@ def summarise_results(
     return {"format": SUMMARY_FORMAT, "version": 1, "results": str(path), **body}
 
 
+def merge_summaries(summaries: Mapping[str, Mapping[str, Any]]) -> dict[str, Any]:
+    """Join the summaries of several evaluations (scenarios) into one, Holm over all of them.
+
+    Each summary keeps its own ``holm_p`` (within its evaluation); every method comparison
+    of every summary also gets ``holm_p_all``, Holm over all the method comparisons of all
+    the summaries (the family a study reports), and so does every controller comparison
+    (a second family).
+
+    Args:
+        summaries: ``{name: summary}`` (``summary.json`` contents), e.g. one per scenario.
+
+    Returns:
+        ``{"format", "version", "headline", "holm": ..., "evaluations": {name: summary}}``.
+
+    Raises:
+        ValueError: For no summaries, a file that is not a summary, or summaries of different
+            headline metrics.
+
+    """
+    import copy
+
+    if not summaries:
+        raise ValueError("merge needs at least one summary")
+    out = {k: copy.deepcopy(dict(v)) for k, v in summaries.items()}
+    for k, v in out.items():
+        if v.get("format") != SUMMARY_FORMAT:
+            raise ValueError(f"{k}: not a {SUMMARY_FORMAT} file (format {v.get('format')!r})")
+    headlines = sorted({str(v["headline"]) for v in out.values()})
+    if len(headlines) != 1:
+        raise ValueError(f"summaries of different headline metrics {headlines}; merge one")
+    for part in ("methods", "controllers"):
+        diffs = [
+            e["difference"]
+            for v in out.values()
+            for e in v[part].values()
+            if e["difference"] is not None
+        ]
+        p = [math.nan if d["t_p"] is None else d["t_p"] for d in diffs]
+        for d, q in zip(diffs, holm(p), strict=True):
+            d["holm_p_all"] = _nan_none(float(q))
+    return {
+        "format": SUMMARY_FORMAT + "-merged",
+        "version": 1,
+        "headline": headlines[0],
+        "holm": "holm_p: within each evaluation; holm_p_all: over every evaluation's method "
+        "comparisons (controllers: a separate family)",
+        "evaluations": out,
+    }
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m train.stats RESULTS.csv --headline M --method NAME=A,B ...``: a summary.
 
     Writes the method-level summary of an existing ``results.csv`` (JSON, to ``--out`` or
     stdout), so shipped evaluations can be re-read by method without running them again.
+    ``python -m train.stats merge [NAME=]SUMMARY.json ... --out FILE`` joins the summaries
+    of several evaluations (:func:`merge_summaries`; NAME defaults to the file's folder).
     """
     import argparse
     import json
     import sys
+
+    args_list = list(sys.argv[1:] if argv is None else argv)
+    if args_list[:1] == ["merge"]:
+        m = argparse.ArgumentParser(prog="python -m train.stats merge")
+        m.add_argument("summaries", nargs="+", help="[NAME=]summary.json")
+        m.add_argument("--out", default=None, help="JSON file (default: stdout)")
+        margs = m.parse_args(args_list[1:])
+        try:
+            parts: dict[str, Any] = {}
+            for item in margs.summaries:
+                name, sep, path = item.partition("=")
+                if not sep:
+                    name, path = Path(item).parent.name or item, item
+                if name in parts:
+                    raise ValueError(f"two summaries named {name!r}; name them NAME=PATH")
+                parts[name] = json.loads(Path(path).read_text(encoding="utf-8"))
+            merged = merge_summaries(parts)
+        except (OSError, ValueError) as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        return _write_json(merged, margs.out)
 
     p = argparse.ArgumentParser(prog="python -m train.stats", description=main.__doc__)
     p.add_argument("results", help="results.csv of hhamr eval")
@@ -509,7 +586,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     p.add_argument("--reference", default=None, help="reference method (default: the first)")
     p.add_argument("--out", default=None, help="JSON file (default: stdout)")
-    args = p.parse_args(argv)
+    args = p.parse_args(args_list)
     try:
         summary = summarise_results(
             args.results, args.headline, _parse_methods(args.method), args.reference
@@ -517,10 +594,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (OSError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    text = json.dumps(summary, indent=2, allow_nan=False) + "\n"
-    if args.out:
-        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.out).write_text(text, encoding="utf-8")
+    return _write_json(summary, args.out)
+
+
+def _write_json(data: Mapping[str, Any], out: str | None) -> int:
+    import json
+    import sys
+
+    text = json.dumps(data, indent=2, allow_nan=False) + "\n"
+    if out:
+        Path(out).parent.mkdir(parents=True, exist_ok=True)
+        Path(out).write_text(text, encoding="utf-8")
     else:
         sys.stdout.write(text)
     return 0

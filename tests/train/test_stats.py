@@ -216,3 +216,29 @@ def test_summary_of_an_existing_results_file(tmp_path, capsys):
     assert s["methods"]["m"]["difference"]["mean"] == pytest.approx(7 / 6)
     assert main([str(path), "--headline", "deliveries_per_hour", "--method", "m=a,zz"]) == 2
     assert "no controller ['zz']" in capsys.readouterr().err
+
+
+def test_merged_summaries_get_holm_over_every_comparison(tmp_path):
+    from train.stats import SUMMARY_FORMAT, main
+
+    paths = []
+    for name, gain in (("factory", 1.0), ("busy", 3.0)):
+        rows = _rows(
+            {"hand": [10.0, 12.0, 11.0, 13.0], "m": [10.0 + gain, 12.5, 11.0 + gain, 13.5]}
+        )
+        body = method_summary(
+            rows, {"hand": ["hand"], "m": ["m"]}, "throughput_per_hour", "hand", n_resamples=99
+        )
+        folder = tmp_path / name
+        folder.mkdir()
+        (folder / "summary.json").write_text(json.dumps({"format": SUMMARY_FORMAT, **body}))
+        paths.append(str(folder / "summary.json"))
+    out = tmp_path / "all.json"
+    assert main(["merge", *paths, "--out", str(out)]) == 0
+    merged = json.loads(out.read_text())
+    assert set(merged["evaluations"]) == {"factory", "busy"}
+    ds = [merged["evaluations"][k]["methods"]["m"]["difference"] for k in ("factory", "busy")]
+    # one comparison per evaluation: holm_p is the raw p; over both, Holm of the two
+    assert [d["holm_p"] for d in ds] == pytest.approx([d["t_p"] for d in ds])
+    np.testing.assert_allclose([d["holm_p_all"] for d in ds], holm([d["t_p"] for d in ds]))
+    assert main(["merge", paths[0], paths[0]]) == 2  # two summaries of one name
