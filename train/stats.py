@@ -81,6 +81,7 @@ __all__ = [
     "method_summary",
     "paired_tests",
     "summarise_results",
+    "summary_markdown",
 ]
 
 #: ``format`` field of ``summary.json``.
@@ -490,6 +491,67 @@ def summarise_results(
     ref = reference or of.get(labels[0], labels[0])
     body = method_summary(rows, grouped, headline, ref, **kw)
     return {"format": SUMMARY_FORMAT, "version": 1, "results": str(path), **body}
+
+
+def summary_markdown(summary: Mapping[str, Any]) -> str:
+    """Return the method table of a summary as a Markdown section (``report.md`` ends with it).
+
+    A difference is set in bold only where the bootstrap CI and the t interval exclude 0 and
+    the Holm-adjusted p is below 0.05 (all three agree).
+    """
+
+    def num(v: Any, fmt: str = ".1f") -> str:
+        return "–" if v is None else format(float(v), fmt)
+
+    def ci(v: Sequence[Any]) -> str:
+        return f"[{num(v[0])}, {num(v[1])}]"
+
+    def p(v: Any) -> str:
+        return "–" if v is None else ("< 0.001" if v < 0.001 else f"{v:.3f}")
+
+    head = summary["headline"]
+    lines = [
+        "## Methods",
+        "",
+        f"Headline `{head}` by method (train.stats; `summary.json`): training seeds x episodes, "
+        f"crossed bootstrap 95 % CIs, paired difference to `{summary['reference']}`, the t "
+        "interval and t / Wilcoxon tests over training seeds (over episodes for a single "
+        "policy), Holm over the methods' comparisons. Bold: the bootstrap CI, the t interval "
+        "and the Holm p (< 0.05) agree.",
+        "",
+        "| method | seeds | episodes | IQM [95 % CI] | mean [95 % CI] | difference [95 % CI] | "
+        "t interval (unit) | t p | Wilcoxon p | Holm p |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for name, e in summary["methods"].items():
+        d = e["difference"]
+        cells = [
+            f"`{name}`",
+            str(e["n_training_seeds"]),
+            str(e["n_eval_episodes"]),
+            f"{num(e['iqm'])} {ci(e['iqm_ci'])}",
+            f"{num(e['mean'])} {ci(e['mean_ci'])}",
+        ]
+        if d is None:
+            cells += ["—"] * 5
+        else:
+            diff = f"{num(d['mean'], '+.1f')} {ci(d['ci'])}"
+            holm_p = d["holm_p"]
+            agree = (
+                d["excludes_zero"]
+                and d["t_ci_excludes_zero"]
+                and holm_p is not None
+                and holm_p < 0.05
+            )
+            cells += [
+                f"**{diff}**" if agree else diff,
+                f"{ci(d['t_ci'])} ({str(d['test_unit']).replace('_', ' ')})",
+                p(d["t_p"]),
+                p(d["wilcoxon_p"]),
+                p(holm_p),
+            ]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
 
 
 def merge_summaries(summaries: Mapping[str, Mapping[str, Any]]) -> dict[str, Any]:

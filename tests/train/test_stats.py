@@ -195,6 +195,8 @@ def test_eval_writes_summary_json(tmp_path):
     report = (out / "report.md").read_text()
     assert "Headline metric: `throughput_per_hour`" in report
     assert "summary.json" in report
+    methods = report.split("## Methods", 1)[1]
+    assert "| `nofat` | 2 | 2 |" in methods and "| `hand-crafted` | 1 | 2 |" in methods
 
 
 def test_summary_of_an_existing_results_file(tmp_path, capsys):

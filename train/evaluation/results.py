@@ -250,6 +250,10 @@ def write_outputs(
             metrics,
             learning_curves=curves.name if curves is not None else None,
         )
+        if summary is not None:
+            from train.stats import summary_markdown
+
+            text = text.rstrip("\n") + "\n\n" + summary_markdown(summary)
         (stage / "report.md").write_text(text, encoding="utf-8")
         written = []
         names = ["results.csv", *(p.name for p in pngs.values())]
