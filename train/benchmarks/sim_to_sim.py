@@ -8,15 +8,24 @@ CIs and the paired difference MuJoCo - 2D with its CI (:mod:`train.reporting.sta
 statistics of the reports themselves), and writes ``FOLDER/README.md``::
 
     python -m train.benchmarks.sim_to_sim docs/results/sim-to-sim-baseline
+
+``--diagnose SCENARIO`` looks at why a controller does worse in MuJoCo: it runs the baseline
+on one seed on both cores and writes, per robot, what dead reckoning and contacts did
+(:func:`diagnose`)::
+
+    python -m train.benchmarks.sim_to_sim --diagnose factory-4 --minutes 2 \
+        --json docs/results/sim-to-sim-baseline/diagnosis-factory-4.json
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import json
 import math
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -74,11 +83,126 @@ def table(folder: Path) -> str:
     return "\n".join(lines)
 
 
+#: A robot whose action asks for less than this fraction of its top speed and turn rate is
+#: standing (so that what it moves then, it was pushed).
+STANDING = 0.05
+
+
+def _wrap(a: np.ndarray) -> np.ndarray:
+    return np.remainder(a + math.pi, 2 * math.pi) - math.pi
+
+
+def diagnose(scenario: str, minutes: float = 2.0, seed: int = 0) -> dict[str, Any]:
+    """Run the baseline on one seed on both cores; return per-robot dead-reckoning and contacts.
+
+    Per core and robot: the mean and final position error of the controller's pose estimate,
+    the heading the odometry (as observed, noise included) reported against the true heading
+    change summed over the steps (``odometry_heading_error_rad`` against ``true_turn_rad``)
+    and the same for the translation, the fraction of steps in contact, the collisions, and
+    how far the robot moved while it stood (``pushed_m``: actions below :data:`STANDING`).
+    On the 2D core a push-out is motion the odometry reads; on the MuJoCo core a pushed
+    robot's wheels skid and its encoders do not see it.
+    """
+    from hhamr_env.mujoco_core import MujocoCore
+    from hhamr_env.warehouse.core import WarehouseCore
+    from hhamr_env.warehouse.scenario import load_scenario
+    from policies.registry import make_controller
+
+    out: dict[str, Any] = {"scenario": scenario, "minutes": minutes, "seed": seed}
+    cores: dict[str, Any] = {"2d": WarehouseCore, "mujoco": MujocoCore}
+    for physics, cls in cores.items():
+        steps = max(1, round(minutes * 60 / load_scenario(scenario).control.dt))
+        core = cls(scenario, 1, seed=seed, auto_reset=False, max_cycles=steps)
+        ctrl = make_controller("baseline", core.scenario, 1,
+                               coordination="baseline/coordination.yaml")  # fmt: skip
+        obs = core.reset(seed=seed)
+        ctrl.reset(obs, seed=seed, start_pose=core.start_pose_estimate.copy())
+        odo = core.layout["odometry"].slice
+        n = core.n_robots
+        err = np.zeros((steps, n))
+        dth_err, turn, dxy_err, contact, pushed = (np.zeros(n) for _ in range(5))
+        collisions = np.zeros(n, dtype=np.int64)
+        prev = core.true_pose[0].copy()
+        for k in range(steps):
+            act = ctrl.act(obs)
+            est = ctrl.diagnostics()["pose_estimate"][0]
+            err[k] = np.hypot(*(est[:, :2] - core.true_pose[0, :, :2]).T)
+            res = core.step(act)
+            obs = res.obs
+            pose = core.true_pose[0].copy()
+            o = res.obs[0, :, odo].astype(np.float64)
+            dth = _wrap(pose[:, 2] - prev[:, 2])
+            c, s_ = np.cos(prev[:, 2]), np.sin(prev[:, 2])
+            d = pose[:, :2] - prev[:, :2]
+            fx, fy = c * d[:, 0] + s_ * d[:, 1], -s_ * d[:, 0] + c * d[:, 1]
+            dth_err += np.abs(o[:, 2] - dth)
+            turn += np.abs(dth)
+            dxy_err += np.hypot(o[:, 0] - fx, o[:, 1] - fy)
+            contact += res.events.in_contact[0]
+            collisions += res.events.collisions[0]
+            standing = np.abs(act[0, :, :2]).max(axis=1) < STANDING
+            pushed += np.where(standing, np.hypot(d[:, 0], d[:, 1]), 0.0)
+            prev = pose
+        out[physics] = {
+            "deliveries": int(core.episode_metrics()["deliveries"][0]),
+            "robots": [
+                {
+                    "robot": i,
+                    "pose_error_mean_m": float(err[:, i].mean()),
+                    "pose_error_final_m": float(err[-1, i]),
+                    "odometry_heading_error_rad": float(dth_err[i]),
+                    "true_turn_rad": float(turn[i]),
+                    "odometry_translation_error_m": float(dxy_err[i]),
+                    "contact_fraction": float(contact[i] / steps),
+                    "collisions": int(collisions[i]),
+                    "pushed_m": float(pushed[i]),
+                }
+                for i in range(n)
+            ],
+        }
+    return out
+
+
+def diagnosis_markdown(d: dict[str, Any]) -> str:
+    """Return the per-robot table of :func:`diagnose`'s result (markdown)."""
+    lines = [
+        "| core | robot | pose error mean / final (m) | odometry heading error / true turn "
+        "(rad) | odometry translation error (m) | in contact | collisions | pushed (m) |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for physics in ("2d", "mujoco"):
+        for r in d[physics]["robots"]:
+            lines.append(
+                f"| {physics} | {r['robot']} | {r['pose_error_mean_m']:.3f} / "
+                f"{r['pose_error_final_m']:.3f} | {r['odometry_heading_error_rad']:.2f} / "
+                f"{r['true_turn_rad']:.2f} | {r['odometry_translation_error_m']:.3f} | "
+                f"{r['contact_fraction']:.2f} | {r['collisions']} | {r['pushed_m']:.2f} |"
+            )
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> None:
     """Print the table and write it into ``FOLDER/README.md`` under a short header."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("folder", type=Path)
+    ap.add_argument("folder", type=Path, nargs="?")
+    ap.add_argument("--diagnose", metavar="SCENARIO", help="per-robot diagnosis instead")
+    ap.add_argument("--minutes", type=float, default=2.0, help="episode length (--diagnose)")
+    ap.add_argument("--seed", type=int, default=0, help="seed (--diagnose)")
+    ap.add_argument("--json", type=Path, help="write the diagnosis here (--diagnose)")
     args = ap.parse_args(argv)
+    if args.diagnose:
+        if not args.minutes > 0:
+            ap.error(f"--minutes must be positive, got {args.minutes}")
+        d = diagnose(args.diagnose, args.minutes, args.seed)
+        argv_s = " ".join(sys.argv[1:]) if argv is None else " ".join(argv)
+        d["command"] = f"python -m train.benchmarks.sim_to_sim {argv_s}"
+        if args.json is not None:
+            args.json.parent.mkdir(parents=True, exist_ok=True)
+            args.json.write_text(json.dumps(d, indent=1) + "\n", encoding="utf-8")
+        print(diagnosis_markdown(d))
+        return
+    if args.folder is None:
+        ap.error("give a FOLDER of hhamr eval reports, or --diagnose SCENARIO")
     text = table(args.folder)
     head = (
         f"# Sim-to-sim: {args.folder.name}\n\nWritten by `python -m train.benchmarks.sim_to_sim "
