@@ -76,7 +76,8 @@ belongs to exactly one of the first four):
 Every count has a ``*_per_hour`` rate (count / simulated hours). **The training reward that is
 the headline**: with the scenario's ``rewards`` set to :data:`THROUGHPUT_REWARDS` (delivery 1,
 dispatch 1, every other weight 0; as training scenario overrides ``rewards.misdelivery: 0``,
-``rewards.collision: 0``, ``rewards.battery_out: 0``, the other defaults being 1, 1 and 0),
+``rewards.collision: 0``, ``rewards.battery_out: 0``; delivery and dispatch default to 1,
+pickup, step and approach to 0),
 the core's team reward of a step is the team's throughput increment of that step (it rewards
 deliveries of dock freight only and every dispatch), given to every robot alive at the step:
 a robot's episode return is the team's throughput while it was alive.
