@@ -2,7 +2,7 @@
 # to velocity and grip, no architecture) on tiny-dense (60 s episodes, freight always waiting,
 # pick-up and approach shaping; configs/scenarios/tiny-dense.yaml). 8 warehouses, one slot each.
 # Its measured learning curve and the expected returns at 50k and 1M steps are in
-# docs/learning.md ("A preset that learns").
+# docs/learning.md ("A preset that learns from scratch"; docs/results/tiny-dense).
 #
 #   hhamr train end-to-end --config configs/train/tiny-dense-end-to-end.yaml --seed 0
 kind: end-to-end

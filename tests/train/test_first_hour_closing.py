@@ -73,3 +73,34 @@ def test_train_without_kind_trains_the_configs_kind(tmp_path: Path) -> None:
     res = runner.invoke(app, ["train", "--resume", run, "--timesteps", "32", "--no-progress"])
     assert res.exit_code == 0, res.output
     assert res.stdout.startswith("trained end-to-end (PPO) for 64 steps"), res.stdout
+
+
+def test_learning_preset_rows_are_the_shipped_run_s() -> None:
+    """docs/learning.md's tiny-dense rows are the shipped curve's, which is the run folder's."""
+    import csv
+    import re
+
+    import numpy as np
+
+    root = Path(__file__).resolve().parents[2]
+    results = root / "docs" / "results" / "tiny-dense"
+    text = (root / "docs" / "learning.md").read_text(encoding="utf-8")
+    section = text[text.index("## A preset that learns from scratch") :]
+    rows = re.findall(r"^\| (\d+) (k|M) \| ([0-9.]+) ± ([0-9.]+) \| (−?[0-9.]+) \|$", section, re.M)
+    assert len(rows) >= 2 and {r[0] + r[1] for r in rows} >= {"50k", "1M"}
+    with (results / "curve.csv").open(encoding="utf-8") as fh:
+        curve = list(csv.DictReader(fh))
+    evals = {int(r["timesteps"]): r for r in curve if r["eval_mean"]}
+    ev = np.load(results / "run" / "evaluations.npz")
+    for num, unit, mean, std, train_ret in rows:
+        t = int(num) * (1000 if unit == "k" else 1_000_000)
+        assert f"{float(evals[t]['eval_mean']):.2f}" == mean, t
+        assert f"{float(evals[t]['eval_std']):.2f}" == std, t
+        i = int(np.flatnonzero(ev["timesteps"] == t)[0])
+        assert f"{ev['results'][i].mean():.2f}" == mean, t
+        before = [r for r in curve if r["train_ep_rew_mean"] and int(r["timesteps"]) < t]
+        assert f"{float(before[-1]['train_ep_rew_mean']):.2f}" == train_ret.replace("−", "-"), t
+    short = np.load(results / "short-50k" / "evaluations.npz")
+    assert f"{short['results'][-1].mean():.2f} ± {short['results'][-1].std():.2f}" in section
+    assert f"at {int(short['timesteps'][-1]):,} steps" in section
+    assert not re.search(r"\b[A-Z0-9]+_[A-Z0-9_]+\b|TODO", section)  # no placeholder left
