@@ -45,5 +45,7 @@ def test_an_eval_without_the_plan_columns_is_refused(tmp_path: Path):
         main([str(f)])
     with pytest.raises(ValueError, match="are in no folder"):
         main([str(_folder(tmp_path, "f4", [dict.fromkeys(COLUMNS, 0.5)])), "--only", "nope"])
+    with pytest.raises(ValueError, match="2 names for 1 folders"):
+        main([str(f), "--labels", "a,b"])
     with pytest.raises(FileNotFoundError, match=r"results\.csv"):
         main([str(tmp_path / "none")])

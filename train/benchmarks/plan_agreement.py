@@ -84,15 +84,19 @@ def _mean_ci(values: list[float], digits: str) -> str:
     return f"{a.mean():{digits}} [{lo:{digits}}, {hi:{digits}}]"
 
 
-def summarise(folders: list[Path], only: list[str] | None = None) -> str:
+def summarise(
+    folders: list[Path], only: list[str] | None = None, labels: list[str] | None = None
+) -> str:
     """Return the Markdown table of the eval folders (module docstring).
 
     Args:
         folders: ``hhamr eval`` output folders.
         only: Controller labels to keep (None: every controller), in the folders' order.
+        labels: A scenario name per folder (None: the scenario its report names).
 
     Raises:
-        ValueError: If a label of ``only`` is in none of the folders.
+        ValueError: If a label of ``only`` is in none of the folders, or ``labels`` does not
+            give one name per folder.
 
     """
     lines = [
@@ -100,9 +104,13 @@ def summarise(folders: list[Path], only: list[str] | None = None) -> str:
         "| plan switches | true phase changes | charging slot filled |",
         "|---|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
+    if labels is not None and len(labels) != len(folders):
+        raise ValueError(f"--labels: {len(labels)} names for {len(folders)} folders")
     seen: set[str] = set()
-    for folder in folders:
+    for k, folder in enumerate(folders):
         scenario, per = _read(folder)
+        if labels is not None:
+            scenario = labels[k]
         seen.update(per)
         for ctrl, cols in per.items():
             if only is not None and ctrl not in only:
@@ -133,12 +141,14 @@ def main(argv: list[str] | None = None) -> str:
     ap.add_argument("--out", type=Path, default=None, help="Markdown file to write")
     ap.add_argument("--title", default="Plan agreement with the true arrival phase")
     ap.add_argument("--only", default=None, help="comma-separated controller labels to keep")
+    ap.add_argument("--labels", default=None, help="comma-separated scenario name per folder")
     args = ap.parse_args(argv)
     command = "python -m train.benchmarks.plan_agreement " + " ".join(
         argv if argv is not None else sys.argv[1:]
     )
     only = [c for c in args.only.split(",") if c] if args.only else None
-    table = summarise(list(args.folders), only)
+    labels = args.labels.split(",") if args.labels else None
+    table = summarise(list(args.folders), only, labels)
     text = f"# {args.title}\n\n`{command.strip()}`\n\n{table}"
     if args.out is not None:
         write_text_atomic(args.out, text)
