@@ -108,14 +108,19 @@ def test_shipped_ablation_preset_resolves() -> None:
     labels = [s.label for s in plan.controllers]
     assert labels == [
         "eq3-table",
+        "queue-plan",
+        "fatigue-on-contribution",
+        "threshold-charging",
+        "no-fatigue",
         "eq1-weighted-mean",
         "winner-take-all",
-        "clipped-weighted-sum",
         "softmax",
-        "no-fatigue",
+        "clipped-weighted-sum",
     ]
-    assert plan.controllers[1].spec == "baseline:composition=weighted_mean"
-    assert dict(plan.controllers[5].kwargs) == {"fatigue": False}
+    paper = "configs/controllers/baseline-paper.yaml"
+    assert plan.controllers[5].spec == f"baseline:config={paper},composition=weighted_mean"
+    assert dict(plan.controllers[4].kwargs) == {"config": paper, "fatigue": False}
+    assert dict(plan.controllers[1].kwargs) == {"config": "configs/controllers/baseline-queue.yaml"}
     # command line wins over the preset (seeds 10, minutes 30, scenario factory-4 there)
     assert (plan.seeds, plan.steps, plan.scenario.name) == (2, 60, "tiny")
     # a shipped preset is also found by name; CLI controllers are appended after the preset's
