@@ -206,10 +206,14 @@ def test_motivation_run_on_another_team_size(runs, tmp_path) -> None:
     args += ["--out", str(out), "--no-progress"]
     res = CliRunner().invoke(app, args)
     assert res.exit_code == 0, res.output
-    from train.report import REPORT_METRICS
+    from train.reporting.stats import REPORT_METRICS, measured_metrics
 
+    rows = ev.read_results_csv(out / "results.csv")
     expected = {"results.csv", "report.md", "learning_curves.png"}
-    expected |= {f"{m.name}.png" for m in REPORT_METRICS if not m.optional}
+    # every metric, and the optional ones (plan agreement, ...) a controller measured
+    shown = measured_metrics(rows, ["baseline", "learned"])
+    assert {m.name for m in REPORT_METRICS if not m.optional} <= {m.name for m in shown}
+    expected |= {f"{m.name}.png" for m in shown}
     assert {p.name for p in out.iterdir()} == expected
     text = (out / "report.md").read_text()
     assert (
@@ -218,7 +222,6 @@ def test_motivation_run_on_another_team_size(runs, tmp_path) -> None:
     ) in text
     assert "(3 robots), overrides: `n_robots=3`" in text
     assert "--set n_robots=3" in text  # the command
-    rows = ev.read_results_csv(out / "results.csv")
     assert len(rows) == 4 and all(r["sim_seconds"] == pytest.approx(6.0) for r in rows)
 
 
