@@ -2,7 +2,7 @@
 
 One file (or one section of a controller file) declares the whole coordination layer::
 
-    missions: [freight_reception, battery_charging, relocating_objects]
+    missions: [freight_reception, battery_charging, dispatching_objects]
     robot_types: [kertrolbot]
     resources: [gripper, rangefinder]
     tactics:

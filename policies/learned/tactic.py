@@ -271,7 +271,8 @@ class TacticEnv(ControlledEnv[NDArray[np.float32], NDArray[np.int64]]):
 
     **Description.** At each assignment decision the action gives every robot a mission (an
     index into the coordination config's ``missions``: ``freight_reception``,
-    ``battery_charging``, ``standby``, ``relocating_objects`` shipped). Between decisions the
+    ``battery_charging``, ``standby``, ``dispatching_objects`` shipped; ``relocating_objects`` with
+    the overflow controller). Between decisions the
     robots run the paper's architecture unchanged with those missions (the hand-crafted
     plan / tactic / battery-criterion assigner is overruled; its tactic is still tracked and
     observed). A decision takes effect from the next control step on (the observation it was
