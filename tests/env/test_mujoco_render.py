@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ctypes.util
 import os
 from pathlib import Path
 
@@ -12,6 +13,15 @@ import hhamr_env
 from hhamr_env.mujoco_core.render import MujocoRenderer, choose_gl_backend
 
 SIZE = {"width": 160, "height": 120}  # small frames: the test is about content, not detail
+
+# Frames need a headless OpenGL library. CI installs one (.ci/run) and runs these tests; on a
+# machine without one they are skipped with what to install, never skipped under CI.
+_HEADLESS_GL = any(ctypes.util.find_library(lib) for lib in ("EGL", "OSMesa"))
+needs_gl = pytest.mark.skipif(
+    not _HEADLESS_GL and not os.environ.get("CI"),
+    reason="MuJoCo rendering needs a headless OpenGL library: on Debian/Ubuntu "
+    "apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri (or libosmesa6)",
+)
 
 
 def _core() -> object:
@@ -24,6 +34,7 @@ def _changed(a: np.ndarray, b: np.ndarray) -> int:
     return int((np.abs(a.astype(np.int16) - b).sum(axis=2) > 30).sum())
 
 
+@needs_gl
 def test_a_headless_backend_is_chosen_and_the_users_choice_wins(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
@@ -33,6 +44,7 @@ def test_a_headless_backend_is_chosen_and_the_users_choice_wins(
     assert choose_gl_backend() == "osmesa"
 
 
+@needs_gl
 def test_top_down_frames_show_the_hall_and_a_moving_robot() -> None:
     core = _core()
     r = MujocoRenderer(core, **SIZE)
@@ -53,6 +65,7 @@ def test_top_down_frames_show_the_hall_and_a_moving_robot() -> None:
     r.close()
 
 
+@needs_gl
 def test_the_chase_camera_follows_its_robot_and_the_env_renders_through_it() -> None:
     env = hhamr_env.parallel_env(
         "factory-4",
@@ -74,6 +87,7 @@ def test_the_chase_camera_follows_its_robot_and_the_env_renders_through_it() -> 
         MujocoRenderer(env.core, render_mode="human")
 
 
+@needs_gl
 def test_hhamr_run_writes_a_mujoco_video(tmp_path: Path) -> None:
     from typer.testing import CliRunner
 
