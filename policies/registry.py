@@ -28,9 +28,11 @@ CONTROLLERS: dict[str, str] = {
     "learned-tactic": "policies.learned.controllers:learned_tactic",
     "learned-combined": "policies.learned.controllers:learned_combined",
     "end-to-end": "policies.learned.controllers:end_to_end",
+    "learned-fusion": "policies.learned.fusion_controllers:learned_fusion",
     # controls: the hand-crafted decisions through a learned interface (run=PATH optional)
     "handcrafted-via-tactic": "policies.learned.controls:handcrafted_via_tactic",
     "handcrafted-via-motivation": "policies.learned.controls:handcrafted_via_motivation",
+    "handcrafted-via-fusion": "policies.learned.fusion_controllers:handcrafted_via_fusion",
     # a plain Stable-Baselines3 model (model=PATH.zip[,vecnormalize=PATH], trust=true)
     "sb3": "policies.learned.sb3_model:SB3ModelController",
 }

@@ -1,4 +1,4 @@
-"""Training entry points (``hhamr train motivation|tactic|end-to-end``) with Stable-Baselines3.
+"""Training entry points (``hhamr train motivation|tactic|end-to-end|fusion``) with SB3.
 
 ::
 
@@ -99,6 +99,7 @@ class TrainKind(StrEnum):
     MOTIVATION = "motivation"
     TACTIC = "tactic"
     END_TO_END = "end-to-end"
+    FUSION = "fusion"
 
 
 class TrainConfigError(ValueError):
@@ -264,6 +265,7 @@ _VEC_ENVS = {
     TrainKind.MOTIVATION: "MotivationVecEnv",
     TrainKind.TACTIC: "TacticVecEnv",
     TrainKind.END_TO_END: "SingleRobotVecEnv",
+    TrainKind.FUSION: "policies.learned.fusion_vec:FusionVecEnv",
 }
 
 
@@ -282,9 +284,10 @@ _ENV_OWN = (
 
 def env_options(kind: TrainKind) -> tuple[type, dict[str, Any]]:
     """Return the VecEnv class of ``kind`` and its ``env.kwargs`` options with their defaults."""
-    import policies.learned.vec as vec
+    import importlib
 
-    cls = getattr(vec, _VEC_ENVS[kind])
+    module, _, name = _VEC_ENVS[kind].rpartition(":")
+    cls = getattr(importlib.import_module(module or "policies.learned.vec"), name)
     params = inspect.signature(cls.__init__).parameters
     options = {
         n: p.default
@@ -333,7 +336,7 @@ def kind_help(kind: str) -> str:
         ) from None
     cls, options = env_options(k)
     docs = _arg_docs(cls)
-    lines = [f"{k.value} runs train on {cls.__name__} (policies.learned.vec).", ""]
+    lines = [f"{k.value} runs train on {cls.__name__} ({cls.__module__}).", ""]
     lines.append("env.kwargs options of the train config (default):")
     for n, default in options.items():
         text = re.sub(r"(:\w+:)?`+~?([^`]+)`+", r"\2", docs.get(n, ""))  # plain text, no rST
@@ -473,7 +476,7 @@ def check_config(kind: TrainKind | str, cfg: TrainConfig) -> Any:
     rollout = n_steps * slots
     what = (
         f"n_steps ({n_steps}) x slots ({slots} = env.n_envs {cfg.env.n_envs}"
-        + (f" x {venv.n_robots} robots" if kind is TrainKind.MOTIVATION else "")
+        + (f" x {venv.n_robots} robots" if kind in (TrainKind.MOTIVATION, TrainKind.FUSION) else "")
         + f") = {rollout}"
     )
     if batch > rollout:
@@ -841,6 +844,11 @@ def reference_evaluation(kind: TrainKind | str, cfg: TrainConfig) -> dict[str, A
         gain_one = 0.0 if env.normalized_actions else 1.0
         shape = (n, int(env.action_space.shape[0]))
         act = _Reference(lambda obs: np.full(shape, gain_one, dtype=np.float32))
+    elif kind is TrainKind.FUSION:
+        if str(env.mode) != "residual":
+            return None
+        what = "action 0 in residual mode: eq. (3)'s weights within the floor"
+        act = _Reference(lambda obs: env.reference_actions())
     else:
         what = "the hand-crafted coordinator's assignment at the decision times"
         act = _Reference(lambda obs: env.expert_actions())
@@ -920,7 +928,8 @@ def train(
     """Train a policy and write its run folder.
 
     Args:
-        kind: ``motivation``, ``tactic`` or ``end-to-end``.
+        kind: ``motivation``, ``tactic``, ``end-to-end`` or ``fusion`` (learned fusion
+            weights, :mod:`policies.learned.fusion`).
         config: Train config (path or shipped name); with ``resume``, default the run's.
         timesteps: Steps to train (default the config's ``n_timesteps``; with ``resume``,
             added to those done).

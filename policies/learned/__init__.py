@@ -14,6 +14,10 @@ Importing this package registers three Gymnasium ids:
 :func:`env`) are registered with PettingZoo's registry under the same id
 (``pettingzoo.make("parallel", "hhamr/Motivation-v0")``).
 
+Learned fusion (the fusion weights of every actuator variable instead of eq. 3,
+:mod:`policies.learned.fusion`) has a batched form only,
+:class:`~policies.learned.fusion_vec.FusionVecEnv` (``hhamr train fusion``).
+
 Their batched Stable-Baselines3 forms are in :mod:`policies.learned.vec` (imported on first
 access, since they import Stable-Baselines3 and torch). :mod:`policies.learned.controllers`
 turns a trained run back into a :class:`~policies.base.Controller`
@@ -35,6 +39,8 @@ __all__ = [
     "PETTINGZOO_ENV_IDS",
     "SINGLE_ROBOT_V0",
     "TACTIC_V0",
+    "FusionInterface",
+    "FusionVecEnv",
     "MotivationEnv",
     "MotivationParallelEnv",
     "MotivationVecEnv",
@@ -73,6 +79,8 @@ __getattr__, __dir__ = lazy_exports(
         "policies.learned.single_robot": ("SingleRobotEnv",),
         "policies.learned.vec": ("MotivationVecEnv", "TacticVecEnv", "SingleRobotVecEnv"),
         "policies.learned.runfolder": ("RunFolder",),
+        "policies.learned.fusion": ("FusionInterface",),
+        "policies.learned.fusion_vec": ("FusionVecEnv",),
     },
 )
 

@@ -614,6 +614,7 @@ _KIND_OF = {
     "learned-motivation": "motivation",
     "learned-tactic": "tactic",
     "end-to-end": "end-to-end",
+    "learned-fusion": "fusion",  # policies.learned.fusion_controllers
 }
 _NAME_OF = {v: k for k, v in _KIND_OF.items()}
 

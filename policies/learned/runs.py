@@ -4,7 +4,7 @@ A run folder ``runs/<name>/`` holds:
 
 ==========================  ==================================================================
 ``run.yaml``                manifest: ``format: hhamr-run``, ``version`` (2), ``kind``
-                            (motivation, tactic, end-to-end), ``algo``, command, seed,
+                            (motivation, tactic, end-to-end, fusion), ``algo``, command, seed,
                             timesteps, versions, ``digests`` (SHA-256 of the files below that
                             describe the run, recorded when it was written), history
 ``train.yaml``              the training config it was trained with (CLI overrides applied)
@@ -93,13 +93,14 @@ KINDS: dict[str, str] = {
     "motivation": "policies.learned.controllers:LearnedMotivationController",
     "tactic": "policies.learned.controllers:LearnedTacticController",
     "end-to-end": "policies.learned.controllers:EndToEndController",
+    "fusion": "policies.learned.fusion_controllers:LearnedFusionController",
 }
 
 #: Files a complete run folder has.
 REQUIRED_FILES = (MANIFEST, "train.yaml", "scenario.yaml", "controller/baseline.yaml", "model.zip")
 
 _HOW = (
-    "create one with `hhamr train motivation|tactic|end-to-end --config "
+    "create one with `hhamr train motivation|tactic|end-to-end|fusion --config "
     "configs/train/NAME.yaml --out runs/` (a run that was interrupted can be continued with "
     "--resume)"
 )

@@ -55,7 +55,7 @@ def test_a_config_without_kind_asks_for_it(tmp_path: Path) -> None:
 def test_neither_kind_nor_config_is_a_usage_error() -> None:
     res = runner.invoke(app, ["train"], terminal_width=200)
     assert res.exit_code == 2
-    assert "give what to learn (motivation, tactic, end-to-end)" in res.stderr
+    assert "give what to learn (motivation, tactic, end-to-end, fusion)" in res.stderr
 
 
 def test_a_resumed_run_without_config_names_its_kind(tmp_path: Path) -> None:
