@@ -50,8 +50,9 @@ form SB3's Gaussian policies expect):
   ``(W + floor) / (1 + k floor)`` (``k`` masked-in behaviours), within about ``k * floor`` of
   eq. (3)'s (0.1 % per behaviour with the default floor ``1e-3``), so training starts at the
   baseline; the floor lets the policy switch on a behaviour eq. (3) gives no weight (a gain
-  on eq. 3's weights could not: the issue's complaint about multiplicative residuals), at
-  ``logit_scale`` 6 up to ``e^6 floor`` = 40 % of the weight against one behaviour at 1.
+  on eq. 3's weights could not: the issue's complaint about multiplicative residuals): at
+  ``logit_scale`` 6 a weight ratio of up to ``e^6 floor`` (about 0.4) to a behaviour of
+  weight 1, and up to ``e^12 floor`` (about 160) when the policy also lowers that one.
 * ``softmax``: ``z = logit_scale * a``, the weights from scratch (action 0: the plain mean of
   the masked-in contributions).
 

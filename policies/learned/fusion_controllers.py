@@ -15,6 +15,10 @@
   interface's, none is. Its :attr:`~HandcraftedFusionControl.max_deviation` is the largest
   ``|u - u_eq3|`` seen so far.
 
+**Introspection.** The baseline's diagnostics and trace (``start_trace``) record the
+behaviour system's tick, whose ``outputs`` are eq. (3)'s; the fused variables the robots were
+actually driven with are the interface's (``FusionInterface.fused_actions``).
+
 *Our choice*, as for the other controls (:mod:`policies.learned.controls`): the control is
 built from the same classes as the learned controller, so a change to the interface changes
 both.
