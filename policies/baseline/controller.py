@@ -63,6 +63,7 @@ from hhamr_arch.errors import Issue, SpecError, issues_from_validation_error, no
 from hhamr_arch.fatigue import FatigueSetting
 from hhamr_arch.modules import MapGeometry, OccupancyGrid, SitePlanner, make_localiser
 from hhamr_arch.modules.localisation import SensorNoise
+from hhamr_arch.modules.localisation.base import Localiser
 from hhamr_arch.modules.mapping import MappingConfig
 from hhamr_arch.util.arrays import BoolArray, FloatArray, IntArray
 from hhamr_arch.util.models import StrictFiniteMutableModel
@@ -120,6 +121,29 @@ class PlannerConfig(StrictFiniteMutableModel):
     resolution: float = Field(default=0.1, gt=0.0, le=10.0)
     margin: float = Field(default=0.04, ge=0.0, le=10.0)
     lookahead: float = Field(default=1.0, gt=0.0, le=1000.0)
+
+
+class ContactInflationConfig(StrictFiniteMutableModel):
+    """Distrust of odometry during a bumper contact (``contact_inflation:``).
+
+    While a robot's bumper is pressed, its wheels may skid (pushing something it cannot move)
+    or it may be pushed while its wheels stand still; its wheel encoders see neither. Every
+    tick in contact, the localiser's position and heading std grow by ``position_rate`` and
+    ``heading_rate`` times the tick (on top of the odometry noise model), so that the filter's
+    innovation gate lets the landmark detections back in instead of rejecting them as the
+    pose error grows. *Our choice*, not the paper's (ROBOT2013's robots do not report it);
+    the defaults are the Kertrolbot's top speed (a wheel spinning freely at full speed) and a
+    fifth of its top turn rate. It needs a Gaussian localiser (``ekf`` or ``ukf``). Measured
+    in docs/mujoco.md ("The baseline in MuJoCo").
+
+    Attributes:
+        position_rate: Growth of the position std per second in contact (m/s), at most 100.
+        heading_rate: Growth of the heading std per second in contact (rad/s), at most 100.
+
+    """
+
+    position_rate: float = Field(default=0.4, ge=0.0, le=100.0)
+    heading_rate: float = Field(default=0.5, ge=0.0, le=100.0)
 
 
 class RolesConfig(StrictFiniteMutableModel):
@@ -258,6 +282,10 @@ class BaselineConfig(StrictFiniteMutableModel):
             ``unknown``; :mod:`policies.baseline.mapping`).
         overflow_fill_level: Stock fraction at or above which box-to-box relocation relieves a
             box (:mod:`policies.baseline.relocation`; *our choice*, 0.75).
+        contact_inflation: Widen the pose belief while the bumper is pressed
+            (:class:`ContactInflationConfig`); None (the default) leaves the filter to the
+            odometry noise model alone, as in every shipped controller but
+            ``baseline-contact.yaml``.
 
     """
 
@@ -277,6 +305,7 @@ class BaselineConfig(StrictFiniteMutableModel):
     roles: RolesConfig = RolesConfig()
     mapping: MappingConfig = MappingConfig()
     overflow_fill_level: float = Field(default=0.75, gt=0.0, le=1.0)
+    contact_inflation: ContactInflationConfig | None = None
 
 
 def _shipped_controller(name: str) -> Path:
@@ -720,6 +749,22 @@ class BaselineController(Controller):
             raise SpecError(
                 [i.prefixed("localisation") for i in err.issues], source=cfg_file
             ) from None
+        self._contact_inflation = cfg.contact_inflation
+        if (
+            cfg.contact_inflation is not None
+            and type(self.localiser)._inflate is Localiser._inflate
+        ):
+            method = cfg.localisation.get("method", "ekf")
+            raise SpecError(
+                [
+                    Issue(
+                        "contact_inflation",
+                        f"needs a localiser that can widen its belief (ekf or ukf); "
+                        f"localisation.method is {method!r} (set contact_inflation: null)",
+                    )
+                ],
+                source=cfg_file,
+            )
 
     def _init_behaviours(self, cfg: BaselineConfig, folder: Path, cfg_file: str) -> Path:
         """Individual behaviour layer: the behaviours file, ablations, roles; return its path."""
@@ -1104,6 +1149,10 @@ class BaselineController(Controller):
             raw = self.last_raw = self.perception(obs)
         with timer.section("localisation"):  # global modelling
             self.localiser.predict(raw.odometry)
+            ci = self._contact_inflation
+            if ci is not None and raw.bumper.any():  # odometry during a contact: distrusted
+                grow = raw.bumper * self.dt
+                self.localiser.inflate(grow * ci.position_rate, grow * ci.heading_rate)
             self.localiser.update(raw.landmarks)
             pose, cov = self.localiser.estimate()
             self._pose = pose

@@ -259,6 +259,41 @@ class Localiser(abc.ABC):
         _, cov = self.estimate()
         return np.asarray(np.sqrt(cov[..., 0, 0] + cov[..., 1, 1]), dtype=np.float64)
 
+    def inflate(self, position_std: npt.ArrayLike, heading_std: npt.ArrayLike) -> None:
+        """Widen the belief of every robot by the given standard deviations.
+
+        For odometry the filter cannot trust (e.g. during a bumper contact, when the wheels may
+        skid or the robot be pushed): each robot's position and heading spread grow by
+        ``position_std`` (m, on x and y) and ``heading_std`` (rad), so that its innovation
+        gate lets landmark detections back in. Filters that do not support it raise.
+
+        Args:
+            position_std: ``(E, R)`` growth of the position std (m), ``>= 0``.
+            heading_std: ``(E, R)`` growth of the heading std (rad), ``>= 0``.
+
+        Raises:
+            NotImplementedError: If the filter has no way to widen its belief.
+            ValueError: If a shape does not match the last reset or a value is negative or
+                not finite.
+
+        """
+        e, r = self._require_shape()
+        ps = np.asarray(position_std, dtype=np.float64)
+        hs = np.asarray(heading_std, dtype=np.float64)
+        for name, a in (("position_std", ps), ("heading_std", hs)):
+            if a.shape != (e, r):
+                raise ValueError(
+                    f"{name} must have shape (n_envs, n_robots) = {(e, r)}; got {a.shape}"
+                )
+            if not np.all(np.isfinite(a)) or np.any(a < 0.0):
+                raise ValueError(f"{name} must be finite and >= 0")
+        self._inflate(ps, hs)
+
+    def _inflate(self, position_std: FloatArray, heading_std: FloatArray) -> None:
+        raise NotImplementedError(
+            f"{type(self).__name__} cannot widen its belief (inflate); the EKF and UKF can"
+        )
+
     def step(
         self, odometry: npt.ArrayLike, detections: LandmarkDetections | npt.ArrayLike | None
     ) -> tuple[FloatArray, FloatArray]:

@@ -77,6 +77,11 @@ class _GaussianLocaliser(Localiser):
         self._require_shape()
         return np.asarray(np.sqrt(self._cov[_XX] + self._cov[_YY]), dtype=np.float64)
 
+    def _inflate(self, position_std: FloatArray, heading_std: FloatArray) -> None:
+        """Grow the x, y and heading std by the given amounts (cross terms kept: still PSD)."""
+        for k, add in ((_XX, position_std), (_YY, position_std), (_TT, heading_std)):
+            self._cov[k] = np.square(np.sqrt(self._cov[k]) + add)
+
     def _gate(self, d2: FloatArray) -> BoolArray:
         gate = self.config.gate_chi2
         if gate is None:
