@@ -821,10 +821,13 @@ def reference_evaluation(kind: TrainKind | str, cfg: TrainConfig) -> dict[str, A
     The periodic evaluations (``evaluations.npz``) measure the learned policy's return; this
     measures, on the same env, seeds and episodes, the return of what the learned piece
     replaces, so that a learning curve can be read against it: for a residual motivation run
-    the gain 1 everywhere (the paper's motivation functions exactly), for a tactic run the
+    the gain 1 everywhere (the paper's motivation functions exactly), for a residual fusion run
+    action 0 (eq. 3's fusion weights within the floor, :mod:`policies.learned.fusion`), for a
+    tactic run the
     hand-crafted coordinator's assignment (:meth:`~policies.learned.vec.TacticVecEnv.
     expert_actions`, applied at the run's decision times). None where there is no such
-    reference (override motivations, end-to-end) or the periodic evaluation is off.
+    reference (override motivations, softmax fusion, end-to-end) or the periodic evaluation is
+    off.
 
     Returns:
         ``{"what", "mean_reward", "std_reward", "n_episodes", "mean_length"}`` or None.
