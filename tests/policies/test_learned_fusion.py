@@ -182,3 +182,24 @@ def test_vec_env_slots_spaces_and_reference():
     with pytest.raises(ValueError, match="actions must have shape"):
         venv.step(np.zeros((4, 3)))
     assert FusionVecEnv("tiny", 1, mode="softmax").reference_actions() is None
+
+
+def test_gymnasium_form_passes_the_env_checker_and_starts_at_eq3():
+    import gymnasium
+    from gymnasium.utils.env_checker import check_env
+
+    import policies.learned  # noqa: F401  (registers hhamr/Fusion-v0)
+
+    env = gymnasium.make("hhamr/Fusion-v0", scenario="tiny", max_cycles=20)
+    check_env(env.unwrapped, skip_render_check=True)
+    obs, _ = env.reset(seed=2)
+    assert obs.shape == env.observation_space.shape
+    ended = False
+    for _ in range(20):
+        obs, _reward, terminated, truncated, info = env.step(np.zeros(env.action_space.shape))
+        ended = terminated or truncated
+        if ended:
+            break
+    assert ended and truncated and "episode" in info
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(np.zeros(env.action_space.shape))
