@@ -23,3 +23,22 @@ def test_the_diagnosis_reports_every_robot_on_both_cores(tmp_path: Path) -> None
         # the robots drove: the odometry error is measured against real motion
         assert sum(r["true_turn_rad"] for r in robots) > 0.1
     assert len(diagnosis_markdown(d).splitlines()) == 2 + 2 * 4
+
+
+def test_the_diagnosis_reports_gated_detections_and_runs_the_contact_preset(
+    tmp_path: Path,
+) -> None:
+    import yaml
+
+    from train.benchmarks.sim_to_sim import CONTACT_INFLATION
+
+    preset = yaml.safe_load(Path("configs/controllers/baseline-contact.yaml").read_text())
+    assert preset["contact_inflation"] == CONTACT_INFLATION
+    out = tmp_path / "d.json"
+    main(["--diagnose", "factory-4", "--minutes", "0.1", "--contact-inflation", "--json", str(out)])
+    d = json.loads(out.read_text())
+    assert d["controller_args"]["contact_inflation"] == CONTACT_INFLATION
+    for physics in ("2d", "mujoco"):
+        for r in d[physics]["robots"]:
+            # 6 s from a good start: the gate lets (almost) every true detection in
+            assert 0.0 <= r["gate_rejected_fraction"] < 0.1, (physics, r)

@@ -83,6 +83,10 @@ def table(folder: Path) -> str:
     return "\n".join(lines)
 
 
+#: The contact inflation of ``configs/controllers/baseline-contact.yaml`` (a test checks
+#: that they agree).
+CONTACT_INFLATION = {"position_rate": 0.4, "heading_rate": 0.5}
+
 #: A robot whose action asks for less than this fraction of its top speed and turn rate is
 #: standing (so that what it moves then, it was pushed).
 STANDING = 0.05
@@ -92,7 +96,9 @@ def _wrap(a: np.ndarray) -> np.ndarray:
     return np.remainder(a + math.pi, 2 * math.pi) - math.pi
 
 
-def diagnose(scenario: str, minutes: float = 2.0, seed: int = 0) -> dict[str, Any]:
+def diagnose(
+    scenario: str, minutes: float = 2.0, seed: int = 0, contact_inflation: bool = False
+) -> dict[str, Any]:
     """Run the baseline on one seed on both cores; return per-robot dead-reckoning and contacts.
 
     Per core and robot: the mean and final position error of the controller's pose estimate,
@@ -101,7 +107,12 @@ def diagnose(scenario: str, minutes: float = 2.0, seed: int = 0) -> dict[str, An
     and the same for the translation, the fraction of steps in contact, the collisions, and
     how far the robot moved while it stood (``pushed_m``: actions below :data:`STANDING`).
     On the 2D core a push-out is motion the odometry reads; on the MuJoCo core a pushed
-    robot's wheels skid and its encoders do not see it.
+    robot's wheels skid and its encoders do not see it. ``gate_rejected_fraction``: the
+    fraction of the robot's landmark detections that the EKF's innovation gate rejected (a
+    filter whose pose error has outgrown its covariance rejects true detections and cannot
+    recover). ``contact_inflation`` runs the baseline with the preset
+    ``baseline-contact.yaml``'s :class:`~policies.baseline.controller.ContactInflationConfig`
+    (the coordination file is named in both cases: ``baseline/coordination.yaml``).
     """
     from hhamr_env.mujoco_core import MujocoCore
     from hhamr_env.warehouse.core import WarehouseCore
@@ -109,12 +120,15 @@ def diagnose(scenario: str, minutes: float = 2.0, seed: int = 0) -> dict[str, An
     from policies.registry import make_controller
 
     out: dict[str, Any] = {"scenario": scenario, "minutes": minutes, "seed": seed}
+    extra: dict[str, Any] = {"coordination": "baseline/coordination.yaml"}
+    if contact_inflation:
+        extra["contact_inflation"] = dict(CONTACT_INFLATION)
+    out["controller_args"] = extra
     cores: dict[str, Any] = {"2d": WarehouseCore, "mujoco": MujocoCore}
     for physics, cls in cores.items():
         steps = max(1, round(minutes * 60 / load_scenario(scenario).control.dt))
         core = cls(scenario, 1, seed=seed, auto_reset=False, max_cycles=steps)
-        ctrl = make_controller("baseline", core.scenario, 1,
-                               coordination="baseline/coordination.yaml")  # fmt: skip
+        ctrl = make_controller("baseline", core.scenario, 1, **extra)
         obs = core.reset(seed=seed)
         ctrl.reset(obs, seed=seed, start_pose=core.start_pose_estimate.copy())
         odo = core.layout["odometry"].slice
@@ -122,11 +136,17 @@ def diagnose(scenario: str, minutes: float = 2.0, seed: int = 0) -> dict[str, An
         err = np.zeros((steps, n))
         dth_err, turn, dxy_err, contact, pushed = (np.zeros(n) for _ in range(5))
         collisions = np.zeros(n, dtype=np.int64)
+        accepted, rejected = np.zeros(n), np.zeros(n)
         prev = core.true_pose[0].copy()
         for k in range(steps):
             act = ctrl.act(obs)
             est = ctrl.diagnostics()["pose_estimate"][0]
             err[k] = np.hypot(*(est[:, :2] - core.true_pose[0, :, :2]).T)
+            loc = getattr(ctrl, "localiser", None)  # the EKF's gate masks of this tick
+            acc, rej = getattr(loc, "last_accepted", None), getattr(loc, "last_rejected", None)
+            if acc is not None and rej is not None:
+                accepted += acc[0].sum(axis=-1)
+                rejected += rej[0].sum(axis=-1)
             res = core.step(act)
             obs = res.obs
             pose = core.true_pose[0].copy()
@@ -156,6 +176,9 @@ def diagnose(scenario: str, minutes: float = 2.0, seed: int = 0) -> dict[str, An
                     "contact_fraction": float(contact[i] / steps),
                     "collisions": int(collisions[i]),
                     "pushed_m": float(pushed[i]),
+                    "gate_rejected_fraction": float(
+                        rejected[i] / max(accepted[i] + rejected[i], 1.0)
+                    ),
                 }
                 for i in range(n)
             ],
@@ -167,8 +190,9 @@ def diagnosis_markdown(d: dict[str, Any]) -> str:
     """Return the per-robot table of :func:`diagnose`'s result (markdown)."""
     lines = [
         "| core | robot | pose error mean / final (m) | odometry heading error / true turn "
-        "(rad) | odometry translation error (m) | in contact | collisions | pushed (m) |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|",
+        "(rad) | odometry translation error (m) | in contact | collisions | pushed (m) "
+        "| landmarks gated out |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for physics in ("2d", "mujoco"):
         for r in d[physics]["robots"]:
@@ -176,7 +200,8 @@ def diagnosis_markdown(d: dict[str, Any]) -> str:
                 f"| {physics} | {r['robot']} | {r['pose_error_mean_m']:.3f} / "
                 f"{r['pose_error_final_m']:.3f} | {r['odometry_heading_error_rad']:.2f} / "
                 f"{r['true_turn_rad']:.2f} | {r['odometry_translation_error_m']:.3f} | "
-                f"{r['contact_fraction']:.2f} | {r['collisions']} | {r['pushed_m']:.2f} |"
+                f"{r['contact_fraction']:.2f} | {r['collisions']} | {r['pushed_m']:.2f} | "
+                f"{r.get('gate_rejected_fraction', math.nan):.3f} |"
             )
     return "\n".join(lines)
 
@@ -189,11 +214,16 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--minutes", type=float, default=2.0, help="episode length (--diagnose)")
     ap.add_argument("--seed", type=int, default=0, help="seed (--diagnose)")
     ap.add_argument("--json", type=Path, help="write the diagnosis here (--diagnose)")
+    ap.add_argument(
+        "--contact-inflation",
+        action="store_true",
+        help="the baseline with contact_inflation on, as baseline-contact.yaml (--diagnose)",
+    )
     args = ap.parse_args(argv)
     if args.diagnose:
         if not args.minutes > 0:
             ap.error(f"--minutes must be positive, got {args.minutes}")
-        d = diagnose(args.diagnose, args.minutes, args.seed)
+        d = diagnose(args.diagnose, args.minutes, args.seed, args.contact_inflation)
         argv_s = " ".join(sys.argv[1:]) if argv is None else " ".join(argv)
         d["command"] = f"python -m train.benchmarks.sim_to_sim {argv_s}"
         if args.json is not None:
