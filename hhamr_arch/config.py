@@ -315,14 +315,24 @@ def load_controller_document(path: str | Path, *, what: str = "controller config
         SpecError: For an unreadable file, a bad ``extends:`` or ``remove:``, naming the file.
 
     """
-    doc, _ = load_yaml_extends(
+    return load_controller_chain(path, what=what)[0]
+
+
+def load_controller_chain(
+    path: str | Path, *, what: str = "controller config"
+) -> tuple[Any, list[Path]]:
+    """:func:`load_controller_document`, also returning the files of the chain (``path`` first).
+
+    The files let a caller name, for an issue of the merged document, the file that wrote the
+    entry (:func:`hhamr_arch.yamlio.defining_file`).
+    """
+    return load_yaml_extends(
         path,
         what=what,
         named=_shipped_controller,
         append=("imports",),
         rebase=rebase_imports,
     )
-    return doc
 
 
 def _read_yaml(path: Path) -> Any:

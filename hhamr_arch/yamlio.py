@@ -38,7 +38,8 @@ file when it does not end in ``.yaml`` (``baseline`` is ``configs/controllers/ba
 
 from __future__ import annotations
 
-from collections.abc import Callable, Collection, Hashable, Mapping
+import os
+from collections.abc import Callable, Collection, Hashable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -372,7 +373,8 @@ def load_yaml_extends(
         if named is not None and not ref.endswith((".yaml", ".yml")):
             base_path = named(ref)  # a shipped name
         else:
-            base_path = layers[-1][0].parent / Path(ref).expanduser()
+            # lexically normalised, so messages name ``baseline/core.yaml``, not ``missions/../``
+            base_path = Path(os.path.normpath(layers[-1][0].parent / Path(ref).expanduser()))
         if base_path.resolve() in chain:
             cycle = " -> ".join(str(c) for c in [*chain, base_path.resolve()])
             raise SpecError([Issue("extends", f"extends itself: {cycle}")], source=source)
@@ -399,3 +401,37 @@ def load_yaml_extends(
         if "remove" in layer:
             merged = _remove_paths(merged, layer["remove"], str(file))
     return merged, chain
+
+
+def defining_file(files: Sequence[Path], field: str) -> Path | None:
+    """Return the file of an ``extends:`` chain that writes the entry an issue's ``field`` names.
+
+    A merged document's issue (``behaviours.align_dock.params.site``) is located in the first
+    file of ``files`` (the chain as :func:`load_yaml_extends` returns it, the extending file
+    first) that writes that entry: the section and the name under it (``behaviours`` /
+    ``align_dock``), or the section alone for a one-part field. Only called on an error, so the
+    files are simply read again.
+
+    Args:
+        files: The chain's files, the extending one first.
+        field: The issue's field path (``a.b[2].c``).
+
+    Returns:
+        The file, or ``None`` when no file of the chain writes that entry (e.g. a missing one).
+
+    """
+    parts = [q for q in field.replace("[", ".").replace("]", "").split(".") if q][:2]
+    if not parts:
+        return None
+    for f in files:
+        try:
+            node: Any = load_yaml(f)
+        except SpecError:
+            return None
+        for q in parts:
+            if not isinstance(node, Mapping) or q not in node:
+                break
+            node = node[q]
+        else:
+            return f
+    return None

@@ -4,8 +4,10 @@
 # made with it (docs/results/learned-factory-4, generalisation-*, fault-tolerance and the
 # run folders under docs/results/runs) reproduce with it bit for bit, e.g.
 #   hhamr run --controller baseline --controller-arg config=configs/controllers/baseline-queue.yaml
-# Everything else is as in baseline.yaml.
-behaviours: baseline/behaviours.yaml
+# It reads the behaviours file of those versions (baseline/behaviours-earlier.yaml, the same
+# behaviours in their earlier order); everything else but the coordination is as in baseline.yaml
+# (the default, with the paper's coordination).
+behaviours: baseline/behaviours-earlier.yaml
 coordination: baseline/coordination.yaml
 localisation:
   method: ekf

@@ -47,7 +47,7 @@ from pydantic import Field, ValidationError
 
 from hhamr_arch.config import (
     build_behaviour_system,
-    load_controller_document,
+    load_controller_chain,
     parse_controller_config,
 )
 from hhamr_arch.coordination import (
@@ -69,7 +69,7 @@ from hhamr_arch.util.arrays import BoolArray, FloatArray, IntArray
 from hhamr_arch.util.models import StrictFiniteMutableModel
 from hhamr_arch.util.shipped import shipped_path
 from hhamr_arch.util.timing import SectionTimer
-from hhamr_arch.yamlio import load_yaml_extends
+from hhamr_arch.yamlio import defining_file, load_yaml_extends
 from policies.base import Controller, ControllerInputError
 from policies.baseline.arrivals import PlanPhase, arrivals_per_minute
 from policies.baseline.mapping import attach_map_builder
@@ -770,20 +770,29 @@ class BaselineController(Controller):
         """Individual behaviour layer: the behaviours file, ablations, roles; return its path."""
         e, r = self.n_envs, self.n_robots
         beh_path = folder / cfg.behaviours
-        doc = load_controller_document(beh_path, what="behaviours file")
-        bcfg = parse_controller_config(doc, source=str(beh_path))  # the file as written
-        ablated = self._apply_ablations(doc)
-        if ablated is not doc:
-            bcfg = parse_controller_config(ablated, source=str(beh_path))
-        # every percept, site and mission the file names is resolved here, not at the first tick
-        self.system = build_behaviour_system(
-            bcfg,
-            n_envs=e,
-            n_robots=r,
-            source=str(beh_path),
-            percepts=PERCEPT_NAMES,
-            sites=SITE_ROLES,
-        )
+        doc, chain = load_controller_chain(beh_path, what="behaviours file")
+        try:
+            bcfg = parse_controller_config(doc, source=str(beh_path))  # the file as written
+            ablated = self._apply_ablations(doc)
+            if ablated is not doc:
+                bcfg = parse_controller_config(ablated, source=str(beh_path))
+            # every percept, site and mission the file names is resolved here, not at the first
+            # tick
+            self.system = build_behaviour_system(
+                bcfg,
+                n_envs=e,
+                n_robots=r,
+                source=str(beh_path),
+                percepts=PERCEPT_NAMES,
+                sites=SITE_ROLES,
+            )
+        except SpecError as exc:
+            # name the file of the extends chain that wrote the entry (e.g. baseline/core.yaml)
+            origins = {defining_file(chain, i.path) for i in exc.issues}
+            origin = origins.pop() if len(origins) == 1 else None
+            if origin is None or len(chain) == 1:
+                raise
+            raise SpecError(exc.issues, source=str(origin)) from None
         # the controller reads only the fused outputs: skip the hooks of idle behaviours
         self.system.skip_idle_behaviours = True
         self.system.fatigue_weights = cfg.fatigue.weights

@@ -62,12 +62,12 @@ def _once(old: str, new: str) -> Callable[[str], str]:
     [
         ("baseline.yaml", lambda t: t + "fatigue: false\n", None, "fatigue"),
         (
-            "baseline/behaviours.yaml",
+            "baseline/core.yaml",
             _once("  hold:\n", "  hold:\n    type: stop\n  hold:\n"),
             None,
             "hold",
         ),
-        ("baseline/coordination.yaml", lambda t: t + "plan: {}\n", None, "plan"),
+        ("baseline/coordination-paper.yaml", lambda t: t + "plan: {}\n", None, "plan"),
     ],
 )
 def test_duplicate_keys_are_refused_with_file_and_line(
@@ -79,11 +79,13 @@ def test_duplicate_keys_are_refused_with_file_and_line(
 
 
 def test_syntax_error_missing_and_binary_files(tmp_path: Path) -> None:
-    f, text = _build_with(tmp_path / "a", "baseline/behaviours.yaml", _once("hold:", "hold: ["))
+    f, text = _build_with(tmp_path / "a", "baseline/core.yaml", _once("hold:", "hold: ["))
     assert text.startswith(f"{f}: line ") and "invalid YAML in the behaviours file" in text
     with pytest.raises(SpecError, match=r"nope\.yaml: controller config not found"):
         BaselineController(SCENARIO, 1, config=tmp_path / "nope.yaml")
-    f, text = _build_with(tmp_path / "b", "baseline/coordination.yaml", lambda t: "\x00\x01\x02")
+    f, text = _build_with(
+        tmp_path / "b", "baseline/coordination-paper.yaml", lambda t: "\x00\x01\x02"
+    )
     assert (
         text
         == f"{f}: the coordination config is a binary file (it contains NUL bytes), not YAML text"
@@ -133,7 +135,7 @@ def test_unknown_percept_in_a_condition_is_refused_at_build(tmp_path: Path) -> N
         "params: {input: dock_distance, threshold: 0.12}",
         "params: {input: dock_distanse, threshold: 0.12}",
     )
-    f, text = _build_with(tmp_path, "baseline/behaviours.yaml", edit)
+    f, text = _build_with(tmp_path, "baseline/core.yaml", edit)
     prefix = f"{f}: missions.freight_reception.transitions["
     assert text.startswith(prefix)
     assert "].params.input: unknown percept 'dock_distanse'; percepts are ['at_box', " in text
@@ -142,7 +144,7 @@ def test_unknown_percept_in_a_condition_is_refused_at_build(tmp_path: Path) -> N
 
 def test_unknown_percept_in_an_accomplishment_is_refused(tmp_path: Path) -> None:
     edit = _once("{input: dock_distance, distance: 6.0}", "{input: dock_distanse, distance: 6.0}")
-    f, text = _build_with(tmp_path, "baseline/behaviours.yaml", edit)
+    f, text = _build_with(tmp_path, "baseline/core.yaml", edit)
     assert text.startswith(
         f"{f}: submissions.go_to_dock.accomplishment.params.input: unknown percept 'dock_distanse'"
     )
@@ -150,14 +152,14 @@ def test_unknown_percept_in_an_accomplishment_is_refused(tmp_path: Path) -> None
 
 def test_unknown_site_is_refused_with_the_sites(tmp_path: Path) -> None:
     edit = _once("params: {site: dock, turn_gain", "params: {site: dok, turn_gain")
-    f, text = _build_with(tmp_path, "baseline/behaviours.yaml", edit)
+    f, text = _build_with(tmp_path, "baseline/core.yaml", edit)
     site = "behaviours.align_dock.params.site"
     assert text == f"{f}: {site}: unknown site 'dok'; sites are {sorted(SITE_ROLES)}"
 
 
 def test_coordination_mission_missing_from_the_behaviours_file(tmp_path: Path) -> None:
     folder = _copy(tmp_path)
-    co = folder / "baseline" / "coordination.yaml"
+    co = folder / "baseline" / "coordination-paper.yaml"
     co.write_text(co.read_text().replace("standby", "stand_by"))
     with pytest.raises(SpecError) as info:
         BaselineController(SCENARIO, 1, config=folder / "baseline.yaml")
@@ -244,11 +246,21 @@ def test_a_run_folder_written_before_roles_and_the_rename_still_builds() -> None
     assert "roles:" not in (folder / "baseline.yaml").read_text()
     old = BaselineController(SCENARIO, 1, config=folder / "baseline.yaml")
     new = BaselineController(SCENARIO, 1)
-    assert old.submission_sites == new.submission_sites
+
+    # the same site for every submission (the shipped file lists the submissions in another
+    # order: the dispatch mission's are a file of their own, appended to the core's)
+    def sites(c: BaselineController) -> dict[str, str | None]:
+        return dict(zip(c.system.submission_names, c.submission_sites, strict=True))
+
+    assert sites(old) == sites(new)
     # the old file's mission is called relocating_objects: without roles no mission is named,
     # and the stock / dispatch percepts follow the same states (every state of that mission)
     assert old._relocating is None
-    np.testing.assert_array_equal(old._reloc_sub, new._reloc_sub)
+
+    def reloc(c: BaselineController) -> dict[str, bool]:
+        return dict(zip(c.system.submission_names, c._reloc_sub[:-1].tolist(), strict=True))
+
+    assert reloc(old) == reloc(new)
     (moving,) = [m for m in old.system.missions if m.name == "relocating_objects"]
     index = old.system.submission_index
     assert all(old._reloc_sub[index[st.submission]] for st in moving.states)
@@ -269,7 +281,12 @@ def test_declared_percepts_are_exactly_what_a_tick_produces(fast: bool) -> None:
 
 # ----------------------------------------------------------------------------- fuzz
 
-FILES = ("baseline.yaml", "baseline/behaviours.yaml", "baseline/coordination.yaml")
+FILES = (
+    "baseline.yaml",
+    "baseline/core.yaml",
+    "baseline/missions/dispatching_objects.yaml",
+    "baseline/coordination-paper.yaml",
+)
 DOCS = {name: yaml.safe_load((CONTROLLERS / name).read_text()) for name in FILES}
 ODD_VALUES: list[Any] = [
     None,
