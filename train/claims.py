@@ -83,6 +83,10 @@ class ConditionResult:
     reception_before_failure: list[int] | None = None
     reception_after_failure: list[int] | None = None
     reassigned_within_s: list[float] | None = None
+    #: Per episode: the failed robot ran its tactic's default mission, which no slot counts, so
+    #: there is no slot to take up (``reassigned_within_s`` is then NaN unless more survivors
+    #: join that mission anyway).
+    failed_on_default_mission: list[bool] | None = None
     wall_s: float = 0.0
     #: Per episode, the plan and charging-slot metrics (:data:`train.metrics.PLAN_COLUMNS`).
     plan: list[dict[str, float]] | None = None
@@ -116,6 +120,8 @@ class _Claims(RolloutHook):
         self.lost_mission = np.full(seeds, -1, dtype=np.int64)
         self.lost_count = np.zeros(seeds, dtype=np.int64)
         self.taken_after = np.full(seeds, np.nan)
+        #: The failed robot ran its tactic's default mission (no slot of its own to take up).
+        self.lost_default = np.zeros(seeds, dtype=bool)
         self.nav = ctl.navigating_submissions
         self.window = round(60.0 / core.dt)
         # no progress: path length left to the active site role vs 10 s earlier
@@ -141,6 +147,10 @@ class _Claims(RolloutHook):
             self.rec_before[now] = on_reception.sum(axis=1)[now]
             lost = ctl.system.mission[:, 0]
             self.lost_mission[now] = lost[now]
+            co = ctl.coordinator
+            default = co.tactics.default_mission[np.maximum(co.tactic, 0)]
+            default_sys = np.where(default >= 0, ctl._mission_map[np.maximum(default, 0)], -1)
+            self.lost_default[now] = (lost == default_sys)[now]
             self.lost_count[now] = ((ctl.system.mission == lost[:, None]) & survivors).sum(1)[now]
             em = core.episode_metrics()
             self.delivered_at_fail[now] = em["deliveries"][now]
@@ -214,8 +224,13 @@ def run_condition(
     seed: int,
     progress: bool = True,
     overrides: dict[str, Any] | None = None,
+    config: str | Path | None = None,
 ) -> ConditionResult:
-    """Run one condition on ``seeds`` envs for ``minutes`` simulated minutes."""
+    """Run one condition on ``seeds`` envs for ``minutes`` simulated minutes.
+
+    ``config`` is the baseline controller file the condition starts from (``None``: the shipped
+    ``configs/controllers/baseline.yaml``); the condition's own change is applied on top of it.
+    """
     import hhamr_env
     from policies.baseline import BaselineController
 
@@ -223,7 +238,7 @@ def run_condition(
     probe = hhamr_env.load_scenario(scenario, **(overrides or {}))
     steps = round(minutes * 60.0 / probe.control.dt)
     core = hhamr_env.make_core(probe, seeds, seed=seed, auto_reset=False, max_cycles=steps)
-    ctl = BaselineController(core.scenario, seeds, **kwargs)
+    ctl = BaselineController(core.scenario, seeds, config=config, **kwargs)
     obs = core.reset(seed=seed)
     ctl.reset(obs, seed=seed, start_pose=core.start_pose_estimate.copy())
     rec = MetricsRecorder(seeds, core.n_robots, core.dt, max_steps=steps)
@@ -266,6 +281,7 @@ def run_condition(
         out.reception_before_failure = rec_before.tolist()
         out.reception_after_failure = rec_after.tolist()
         out.reassigned_within_s = h.taken_after.tolist()
+        out.failed_on_default_mission = h.lost_default.tolist()
     return out
 
 
@@ -327,6 +343,7 @@ def run_claims(
     overrides: dict[str, Any],
     settings: dict[str, Any],
     progress: bool = True,
+    config: str | Path | None = None,
 ) -> None:
     """``hhamr claims`` once its options are checked: run, print the table, write the JSON.
 
@@ -342,6 +359,7 @@ def run_claims(
         overrides: The ``--set`` overrides, parsed.
         settings: The options as given, recorded as ``"args"`` in the JSON.
         progress: Show each condition's progress on stderr (``--no-progress``: none).
+        config: ``--controller-config``: the baseline controller file (``None``: the shipped one).
 
     """
     from rich.console import Console
@@ -356,7 +374,7 @@ def run_claims(
         try:
             for c in conditions:
                 results.append(
-                    run_condition(c, scenario, seeds, minutes, seed, progress, overrides)
+                    run_condition(c, scenario, seeds, minutes, seed, progress, overrides, config)
                 )
                 if sigint.hit:  # a Ctrl-C that some library turned into a caught error
                     raise KeyboardInterrupt

@@ -104,6 +104,19 @@ def _check_json(path: Path | None) -> Path | None:
     return path
 
 
+def _checked_controller_config(path: Path | None) -> Path | None:
+    """Load ``--controller-config`` once before anything runs, so a bad file is a usage error."""
+    if path is not None:
+        from hhamr_arch.errors import SpecError
+        from policies.baseline.controller import load_baseline_config
+
+        try:
+            load_baseline_config(path)
+        except SpecError as exc:
+            raise typer.BadParameter(str(exc), param_hint="--controller-config") from None
+    return path
+
+
 def _sizes(text: str | None, option: str) -> tuple[int, ...] | None:
     """Read ``--sizes`` / ``--change-sizes`` (comma-separated env counts), or None."""
     if text is None:
@@ -577,6 +590,13 @@ def claims(
     ] = None,
     progress: Annotated[bool, typer.Option(help="show progress on stderr")] = True,
     physics: PhysicsOption = None,
+    controller_config: Annotated[
+        Path | None,
+        typer.Option(
+            help="baseline controller file every condition starts from, e.g. "
+            "configs/controllers/baseline-queue.yaml (default: the shipped baseline.yaml)"
+        ),
+    ] = None,
 ) -> None:
     """Measure on the baseline properties the paper describes (our figures, docs/baseline.md).
 
@@ -608,8 +628,20 @@ def claims(
         "physics": probe.physics,
         "json": str(json_path),
         "set": list(set_ or []),
+        "controller_config": None if controller_config is None else str(controller_config),
     }
-    run_claims(scenario, seeds, minutes, seed, chosen, json_path, overrides, settings, progress)
+    run_claims(
+        scenario,
+        seeds,
+        minutes,
+        seed,
+        chosen,
+        json_path,
+        overrides,
+        settings,
+        progress,
+        config=_checked_controller_config(controller_config),
+    )
 
 
 @app.command(

@@ -4,7 +4,7 @@
 # (baseline/coordination-paper.yaml), fatigue weighting the motivation. The ablation report
 # (configs/eval/ablations.yaml, docs/results/ablations-factory-4) and the plan-agreement report
 # (docs/results/coordination-factory-4) name this file, so they reproduce bit for bit whatever
-# the default is, e.g.
+# the default is. It is the same controller as the default, baseline.yaml; e.g.
 #   hhamr run --controller baseline --controller-arg config=configs/controllers/baseline-paper.yaml
 # Paths are relative to this file's folder. Every field is documented in
 # policies/baseline/controller.py (BaselineConfig).

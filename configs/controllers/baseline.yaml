@@ -1,8 +1,12 @@
-# The baseline warehouse controller: the paper's architecture, hand-crafted.
+# The baseline warehouse controller: the paper's architecture, hand-crafted, with the group
+# coordination as the paper describes it (the plan driven by the freight arriving, three distinct
+# tactics, the reception tactic's charging slot always filled: baseline/coordination-paper.yaml).
+# The same controller is the named preset baseline-paper.yaml (the reports that name it reproduce
+# whatever the default is); the coordination of earlier versions is baseline-queue.yaml.
 # Paths are relative to this file's folder. Every field is documented in
 # policies/baseline/controller.py (BaselineConfig).
 behaviours: baseline/behaviours.yaml
-coordination: baseline/coordination.yaml
+coordination: baseline/coordination-paper.yaml
 localisation:
   method: ekf
   odometry_noise: {forward_std_per_m: 0.05, lateral_std_per_m: 0.02, heading_std_per_m: 0.02, heading_std_per_rad: 0.05}
@@ -15,7 +19,7 @@ start_pose_std: [0.05, 0.05, 0.05]
 planner: {resolution: 0.1, margin: 0.04, lookahead: 1.0}
 staging_distance: 0.3
 landmark_following: true
-fatigue: true
+fatigue: {enabled: true, weights: motivation}
 composition: null
 # Which names of the behaviours file play which part in the controller (checked at load):
 # navigation: submission -> the site role it drives to (dock, box, charger, stock, dispatch,

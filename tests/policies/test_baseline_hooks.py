@@ -65,10 +65,14 @@ def test_trace_export_writes_a_loadable_trace(tmp_path):
 
 @pytest.mark.slow
 def test_with_no_arrivals_the_plan_dispatches_stored_freight():
-    # no freight arrives: the plan moves to merchandise dispatch (after its 60 s dwell), whose
-    # tactic assigns dispatching_objects; robots take stock out of box_A and dispatch it
+    # no freight arrives (the arrival phase is "none" for the whole episode): the plan's filter
+    # of the arrivals sees none, so the plan moves to merchandise dispatch, whose tactic
+    # assigns dispatching_objects; robots take stock out of box_A and dispatch it
     steps = 2000
-    none = {f"freight.arrival.phases.{p}.rate": 0.0 for p in ("heavy", "normal", "none")}
+    none = {
+        "freight.arrival.initial_phase": "none",
+        "freight.arrival.phases.none.mean_duration": 1.0e6,
+    }
     core = hhamr_env.WarehouseCore(
         "tiny",
         n_envs=1,

@@ -24,7 +24,7 @@ def test_hall_controller_resolves_its_slots_for_the_hall():
     # one receiver for the one dock, 2 chargers
     assert counts["standard_movement"] == (3, 2)
     assert counts["merchandise_dispatch"] == (8, 1, 2)
-    # the shipped baseline keeps the factory's fixed slots in the same hall
+    # the factory controller (the coordination the hall one scales) keeps its fixed slots
     fixed = BaselineController(load_scenario("hall-gen-16"), 1, config=b.TEAM_CONFIGS["fixed"])
     assert fixed.coordinator.tactics.slot_counts["standard_movement"] == (3, 1)
 

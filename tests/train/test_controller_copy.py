@@ -18,7 +18,7 @@ def test_extending_controller_config_is_copied_merged(tmp_path: Path) -> None:
     copy = tmp_path / "controller" / "baseline.yaml"
     text = (tmp_path / "controller" / "behaviours.yaml").read_text(encoding="utf-8")
     assert "\nextends:" not in text and "slow_near_obstacles.py" in text
-    assert (tmp_path / "controller" / "files" / "coordination.yaml").is_file()
+    assert (tmp_path / "controller" / "files" / "coordination-paper.yaml").is_file()
     allow_imports("slow_near_obstacles")
     ctrl = BaselineController("tiny", 1, config=copy)
     assert "slow" in ctrl.behaviour_names

@@ -13,9 +13,9 @@ hall-32's floor area, docks, boxes and chargers per robot):
 * **Team throughput** (with ``--team`` or ``--minutes``): the baseline's deliveries per hour
   and idle fraction in one episode per size (``--team-sizes``, default ``--sizes``), the
   episode long enough for the hall (``--minutes`` simulated minutes, default the hall's
-  episode length), with the tactics' fixed slots (``configs/controllers/baseline.yaml``, the
-  factory's 3 receivers + 1 charger) and with slots that scale with the team and the docks
-  (``configs/controllers/baseline-hall.yaml``).
+  episode length), with the tactics' fixed slots (``configs/controllers/baseline-queue.yaml``,
+  the factory's 3 receivers + 1 charger of the coordination the hall controller scales) and
+  with slots that scale with the team and the docks (``configs/controllers/baseline-hall.yaml``).
 
 The cost rows run the baseline with the scaling slots (``baseline-hall.yaml``), the
 controller meant for these halls.
@@ -45,7 +45,7 @@ BUFFER = 32  # random actions drawn ahead of timing, reused cyclically
 WARMUP = 50  # baseline steps before timing (5 s: every robot has planned its first route)
 #: The controller files of the team rows: the tactics' fixed slots and the scaling ones.
 TEAM_CONFIGS: dict[str, str] = {
-    "fixed": str(shipped_path("controllers", "baseline.yaml")),
+    "fixed": str(shipped_path("controllers", "baseline-queue.yaml")),
     "scaled": str(shipped_path("controllers", "baseline-hall.yaml")),
 }
 

@@ -86,19 +86,20 @@ class ConsensusResult:
     wall_s: float = 0.0
 
 
-def _controller_kwargs(assigner: str, tmp: Path) -> dict[str, Any]:
+def _controller_kwargs(assigner: str, tmp: Path, config: str | None = None) -> dict[str, Any]:
     """Return controller keyword arguments that swap the coordination file's assigner."""
     from hhamr_arch.yamlio import load_yaml
     from policies.baseline.controller import load_baseline_config
 
+    base: dict[str, Any] = {} if config is None else {"config": config}
     if assigner == "battery_criterion":
-        return {}
-    cfg, folder = load_baseline_config()
+        return base
+    cfg, folder = load_baseline_config(config)
     doc = load_yaml(folder / cfg.coordination, what="coordination config", mapping=True)
     doc["assignment"]["assigner"] = assigner
     path = tmp / f"coordination-{assigner}.yaml"
     path.write_text(yaml.safe_dump(doc, sort_keys=False))
-    return {"coordination": str(path.resolve())}
+    return {**base, "coordination": str(path.resolve())}
 
 
 class _Watch(RolloutHook):
@@ -186,6 +187,8 @@ class Episodes:
     minutes: float = 20.0
     seed: int = 0
     kill_robot: int = 0
+    #: The baseline controller file every condition starts from (None: the shipped one).
+    config: str | None = None
 
 
 def run_condition(scheme: str, loss: float, runs: Episodes = Episodes()) -> ConsensusResult:
@@ -214,7 +217,7 @@ def run_condition(scheme: str, loss: float, runs: Episodes = Episodes()) -> Cons
         raise ValueError(f"kill_robot {kill_robot} out of range: {core.n_robots} robots")
     with tempfile.TemporaryDirectory() as tmp:
         ctl = BaselineController(
-            core.scenario, episodes, **_controller_kwargs(SCHEMES[scheme], Path(tmp))
+            core.scenario, episodes, **_controller_kwargs(SCHEMES[scheme], Path(tmp), runs.config)
         )
     ctl.channel.loss_probability = float(loss)
     obs = core.reset(seed=seed)
@@ -337,6 +340,10 @@ OPTIONS: dict[str, dict[str, Any]] = {
     "--losses": {"nargs": "*", "type": float, "default": list(LOSSES), "help": "in [0, 1]"},
     "--out": {"type": Path, "default": Path("docs/results/consensus")},
     "--jobs": {"type": int, "default": 1, "help": "conditions run in parallel (>= 1)"},
+    "--config": {
+        "default": None,
+        "help": "baseline controller file (default: the shipped configs/controllers/baseline.yaml)",
+    },
 }
 
 
@@ -369,6 +376,14 @@ def main(argv: list[str] | None = None) -> None:
     for refused, message in refusals:
         if refused:
             p.error(message)
+    if args.config is not None:
+        from hhamr_arch.errors import SpecError
+        from policies.baseline.controller import load_baseline_config
+
+        try:
+            load_baseline_config(args.config)
+        except SpecError as exc:
+            p.error(f"--config: {exc}")
     try:  # fail before the runs, not after them (and leave earlier results alone)
         args.out.mkdir(parents=True, exist_ok=True)
         tempfile.NamedTemporaryFile(dir=args.out).close()
@@ -376,7 +391,7 @@ def main(argv: list[str] | None = None) -> None:
         p.error(f"cannot write into --out {str(args.out)!r}: {exc}")
     jobs = [(s, x) for x in args.losses for s in args.schemes]
     command = " ".join(["python -m train.benchmarks.consensus", *argv])
-    runs = Episodes(args.scenario, args.episodes, args.minutes, args.seed)
+    runs = Episodes(args.scenario, args.episodes, args.minutes, args.seed, config=args.config)
     t0 = time.perf_counter()
     results: list[ConsensusResult] = []
     with ProcessPoolExecutor(max_workers=args.jobs) if args.jobs > 1 else nullcontext() as pool:
