@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pytest
+
 from train.benchmarks.sim_to_sim import diagnosis_markdown, main
 
 
@@ -42,3 +44,21 @@ def test_the_diagnosis_reports_gated_detections_and_runs_the_contact_preset(
         for r in d[physics]["robots"]:
             # 6 s from a good start: the gate lets (almost) every true detection in
             assert 0.0 <= r["gate_rejected_fraction"] < 0.1, (physics, r)
+
+
+def test_the_sensor_check_finds_the_2d_readings_and_catches_an_offset_ray(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from train.benchmarks.sim_to_sim import sensor_check
+
+    d = sensor_check("hetero-6", minutes=0.05, every=3)
+    assert d["checked_steps"] == 10 and d["readings"]["laser"] > 0 and d["readings"]["ir"] > 0
+    assert d["readings_off_by_more_than_1cm"] == {"ir": 0, "laser": 0}
+    assert d["landmark_entries_off_by_more_than_1e-4"] == 0
+    assert d["max_chassis_tilt_deg"] < 1.0
+    # a rangefinder reading 5 cm short is caught (what a site inside the wrong body would do)
+    import hhamr_env.mujoco_core.core as mjcore
+
+    monkeypatch.setattr(mjcore, "RAY_OFFSET", mjcore.RAY_OFFSET - 0.05)
+    bad = sensor_check("hetero-6", minutes=0.05, every=3)
+    assert bad["readings_off_by_more_than_1cm"]["ir"] > 0

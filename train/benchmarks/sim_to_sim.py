@@ -9,6 +9,13 @@ statistics of the reports themselves), and writes ``FOLDER/README.md``::
 
     python -m train.benchmarks.sim_to_sim docs/results/sim-to-sim-baseline
 
+``--check-sensors SCENARIO`` checks that the MuJoCo core's rangefinders and landmark
+detections read what the 2D core's do at the same poses while the baseline drives
+(:func:`sensor_check`)::
+
+    python -m train.benchmarks.sim_to_sim --check-sensors factory-4 --minutes 2 \
+        --json docs/results/sim-to-sim-baseline/sensor-check-factory-4.json
+
 ``--diagnose SCENARIO`` looks at why a controller does worse in MuJoCo: it runs the baseline
 on one seed on both cores and writes, per robot, what dead reckoning and contacts did
 (:func:`diagnose`)::
@@ -186,6 +193,105 @@ def diagnose(
     return out
 
 
+class _PosesWorld:
+    """A world generator that starts every env from given poses (queues and boxes empty)."""
+
+    def __init__(self, pose: np.ndarray, n_docks: int, max_queue: int) -> None:
+        self.pose, self.n_docks, self.max_queue = pose, n_docks, max_queue
+
+    def __call__(self, rng: np.random.Generator, n_envs: int) -> Any:
+        from hhamr_env.warehouse.generator import InitialWorld
+
+        n = self.pose.shape[0]
+        return InitialWorld(
+            pose=np.repeat(self.pose[None], n_envs, axis=0),
+            battery=np.full((n_envs, n), 100.0),
+            phase=np.ones(n_envs, dtype=np.int64),
+            queue=np.full((n_envs, self.n_docks, self.max_queue), -1, dtype=np.int64),
+            queue_len=np.zeros((n_envs, self.n_docks), dtype=np.int64),
+        )
+
+
+def sensor_check(
+    scenario: str, minutes: float = 2.0, seed: int = 0, every: int = 5
+) -> dict[str, Any]:
+    """Compare the MuJoCo core's range sensors and landmark detections with the 2D core's.
+
+    The baseline drives the MuJoCo core (sensor noise off) for ``minutes``; every ``every``
+    steps a 2D core is started at the MuJoCo robots' true poses and its first observation is
+    compared with the MuJoCo observation of that step, ray by ray (IR ring and laser) and
+    slot by slot (landmark detections): the same geometry must give the same readings whatever
+    the robots are doing (pressed together, against walls, carrying freight). Also the largest
+    chassis tilt (a tilted ray plane could pass over a robot's chassis). Noise is off on both
+    cores so that a difference is geometry, not noise.
+    """
+    from hhamr_env.mujoco_core import MujocoCore
+    from hhamr_env.warehouse.core import WarehouseCore
+    from hhamr_env.warehouse.scenario import load_scenario
+    from policies.registry import make_controller
+
+    sc = load_scenario(scenario)
+    quiet: dict[str, Any] = {
+        f"sensors.landmarks.{k}": 0.0
+        for k in ("range_noise_std", "range_noise_per_metre", "bearing_noise_std_deg")
+    }
+    for name, rt in sc.robot_types.items():
+        for sensor in ("ir_ring", "laser"):
+            if getattr(rt, sensor) is not None:
+                quiet[f"robot_types.{name}.{sensor}.noise_std"] = 0.0
+    steps = max(1, round(minutes * 60 / sc.control.dt))
+    core = MujocoCore(scenario, 1, seed=seed, auto_reset=False, max_cycles=steps, **quiet)
+    ctrl = make_controller("baseline", core.scenario, 1, coordination="baseline/coordination.yaml")
+    obs = core.reset(seed=seed)
+    ctrl.reset(obs, seed=seed, start_pose=core.start_pose_estimate.copy())
+    lay = core.layout
+    parts = {
+        "ir": (lay["ir_valid"].slice, lay["ir_ranges"].slice),
+        "laser": (lay["laser_valid"].slice, lay["laser_ranges"].slice),
+    }
+    lm = lay["landmarks"].slice
+    n_docks, max_queue = core.params.statics.dock_pick.shape[0], int(core.params.max_queue)
+    worst = {"ir": 0.0, "laser": 0.0, "landmarks": 0.0}
+    count = {"ir": 0, "laser": 0, "landmarks": 0}
+    over = {"ir": 0, "laser": 0, "landmarks": 0}
+    tilt, checks, in_contact = 0.0, 0, 0
+    qadr = core.wm.robot_qpos
+    for k in range(steps):
+        res = core.step(ctrl.act(obs))
+        obs = res.obs
+        for a in qadr.tolist():  # the chassis z axis against the vertical
+            qx, qy = core.datas[0].qpos[a + 4 : a + 6]
+            tilt = max(tilt, math.degrees(math.acos(min(1.0, 1.0 - 2.0 * (qx * qx + qy * qy)))))
+        if k % every:
+            continue
+        checks += 1
+        in_contact += int(res.events.in_contact[0].sum())
+        world = _PosesWorld(np.array(core.true_pose[0]), n_docks, max_queue)
+        ref = WarehouseCore(scenario, 1, generator=world, max_cycles=2, **quiet).reset(seed=seed)
+        for name, (valid, rays) in parts.items():
+            has = ref[0, :, valid][:, 0] > 0
+            d = np.abs(ref[0, has, rays] - obs[0, has, rays])
+            count[name] += d.size
+            over[name] += int((d > 0.01).sum())
+            worst[name] = max(worst[name], float(d.max(initial=0.0)))
+        d = np.abs(ref[0, :, lm] - obs[0, :, lm])
+        count["landmarks"] += d.size
+        over["landmarks"] += int((d > 1e-4).sum())
+        worst["landmarks"] = max(worst["landmarks"], float(d.max(initial=0.0)))
+    return {
+        "scenario": scenario,
+        "minutes": minutes,
+        "seed": seed,
+        "checked_steps": checks,
+        "robot_steps_in_contact_at_the_checks": in_contact,
+        "readings": count,
+        "readings_off_by_more_than_1cm": {k: over[k] for k in ("ir", "laser")},
+        "landmark_entries_off_by_more_than_1e-4": over["landmarks"],
+        "worst_difference": worst,
+        "max_chassis_tilt_deg": tilt,
+    }
+
+
 def diagnosis_markdown(d: dict[str, Any]) -> str:
     """Return the per-robot table of :func:`diagnose`'s result (markdown)."""
     lines = [
@@ -215,11 +321,27 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--seed", type=int, default=0, help="seed (--diagnose)")
     ap.add_argument("--json", type=Path, help="write the diagnosis here (--diagnose)")
     ap.add_argument(
+        "--check-sensors",
+        metavar="SCENARIO",
+        help="compare the MuJoCo range sensors and landmarks with the 2D core's instead",
+    )
+    ap.add_argument(
         "--contact-inflation",
         action="store_true",
         help="the baseline with contact_inflation on, as baseline-contact.yaml (--diagnose)",
     )
     args = ap.parse_args(argv)
+    if args.check_sensors:
+        if not args.minutes > 0:
+            ap.error(f"--minutes must be positive, got {args.minutes}")
+        d = sensor_check(args.check_sensors, args.minutes, args.seed)
+        argv_s = " ".join(sys.argv[1:]) if argv is None else " ".join(argv)
+        d["command"] = f"python -m train.benchmarks.sim_to_sim {argv_s}"
+        if args.json is not None:
+            args.json.parent.mkdir(parents=True, exist_ok=True)
+            args.json.write_text(json.dumps(d, indent=1) + "\n", encoding="utf-8")
+        print(json.dumps(d, indent=1))
+        return
     if args.diagnose:
         if not args.minutes > 0:
             ap.error(f"--minutes must be positive, got {args.minutes}")
