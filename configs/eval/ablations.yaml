@@ -15,9 +15,9 @@
 # submission; `fatigue: false` disables every fatigue factor (paper 3.2, Figure 4) and keeps
 # the composition; fatigue-on-contribution weights the contribution instead of the motivation
 # (the reference is the motivation weighting); threshold-charging fills the reception tactic's
-# charging slot only below the charging threshold; queue-plan is the whole controller of
-# earlier versions (configs/controllers/baseline-queue.yaml: queue-level plan, identical
-# reception and standard slots, threshold charging, fatigue on the motivation).
+# charging slot only below the charging threshold; queue-plan is the coordination of earlier
+# versions (baseline/coordination.yaml: queue-level plan, identical reception and standard slots,
+# threshold charging) on the same controller, so that only the coordination differs.
 # Cost: about 40 s per controller on an idle core (10 envs x 18000 steps), 9 controllers; the
 # rows that decide the default controller come first.
 description: >-
@@ -35,7 +35,7 @@ controllers:
     kwargs: {config: configs/controllers/baseline-paper.yaml}
   - label: queue-plan
     controller: baseline
-    kwargs: {config: configs/controllers/baseline-queue.yaml}
+    kwargs: {config: configs/controllers/baseline-paper.yaml, coordination: baseline/coordination.yaml}
   - label: fatigue-on-contribution
     controller: baseline
     kwargs: {config: configs/controllers/baseline-paper.yaml, fatigue: {weights: contribution}}

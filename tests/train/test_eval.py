@@ -120,7 +120,9 @@ def test_shipped_ablation_preset_resolves() -> None:
     paper = "configs/controllers/baseline-paper.yaml"
     assert plan.controllers[5].spec == f"baseline:config={paper},composition=weighted_mean"
     assert dict(plan.controllers[4].kwargs) == {"config": paper, "fatigue": False}
-    assert dict(plan.controllers[1].kwargs) == {"config": "configs/controllers/baseline-queue.yaml"}
+    # the earlier coordination on the same controller: only the coordination file differs
+    queue = {"config": paper, "coordination": "baseline/coordination.yaml"}
+    assert dict(plan.controllers[1].kwargs) == queue
     # command line wins over the preset (seeds 10, minutes 30, scenario factory-4 there)
     assert (plan.seeds, plan.steps, plan.scenario.name) == (2, 60, "tiny")
     # a shipped preset is also found by name; CLI controllers are appended after the preset's
