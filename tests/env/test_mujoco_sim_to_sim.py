@@ -62,3 +62,27 @@ def test_the_sensor_check_finds_the_2d_readings_and_catches_an_offset_ray(
     monkeypatch.setattr(mjcore, "RAY_OFFSET", mjcore.RAY_OFFSET - 0.05)
     bad = sensor_check("hetero-6", minutes=0.05, every=3)
     assert bad["readings_off_by_more_than_1cm"]["ir"] > 0
+
+
+def _report(folder: Path, label: str, deliveries: list[float]) -> None:
+    folder.mkdir()
+    cols = ["controller", "episode", "sim_seconds", "deliveries_per_hour", "collisions"]
+    cols += ["pose_rmse_m", "stuck_fraction"]
+    lines = [",".join(cols)]
+    for core, scale in (("2d", 1.0), ("mujoco", 0.5)):
+        for ep, v in enumerate(deliveries):
+            lines.append(f"{label}@{core},{ep},600.0,{v * scale},10,0.1,0.01")
+    (folder / "results.csv").write_text("\n".join(lines) + "\n")
+
+
+def test_the_summary_compares_a_contact_run_with_its_default_on_each_core(tmp_path: Path) -> None:
+    from train.benchmarks.sim_to_sim import table
+
+    _report(tmp_path / "f4", "baseline", [10.0, 20.0, 30.0, 40.0])
+    _report(tmp_path / "f4-contact", "baseline-contact", [30.0, 40.0, 50.0, 60.0])
+    text = table(tmp_path)
+    rows = [r for r in text.splitlines() if r.startswith("| f4 |")]
+    assert len(rows) == 8  # two cores x four metrics
+    d2 = next(r for r in rows if "| 2D |" in r and "deliveries" in r)
+    dm = next(r for r in rows if "| MuJoCo |" in r and "deliveries" in r)
+    assert d2.endswith("| **20.0 [20.0, 20.0]** |") and dm.endswith("| **10.0 [10.0, 10.0]** |")

@@ -78,15 +78,73 @@ def summarise(folder: Path) -> list[str]:
     return out
 
 
+def _by_controller(folder: Path) -> tuple[list[str], dict[str, list[dict[str, str]]]]:
+    with (folder / "results.csv").open(encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    labels = list(dict.fromkeys(r["controller"] for r in rows))
+    if len(labels) != 2:
+        raise ValueError(f"{folder}: expected two controllers (2D, MuJoCo), found {labels}")
+    by = {c: sorted((r for r in rows if r["controller"] == c), key=lambda r: int(r["episode"]))
+          for c in labels}  # fmt: skip
+    return labels, by
+
+
+def contact_rows(default: Path, contact: Path) -> list[str]:
+    """Markdown rows: ``contact`` (``NAME-contact``) against ``default`` (``NAME``), per core.
+
+    Both folders hold the same scenario, seeds and length (one seed, one world on either
+    run), so the difference contact - default is paired by episode.
+    """
+    la, da = _by_controller(default)
+    lb, db = _by_controller(contact)
+    out = []
+    for core, ka, kb in (("2D", la[0], lb[0]), ("MuJoCo", la[1], lb[1])):
+        a_rows, b_rows = da[ka], db[kb]
+        if [r["episode"] for r in a_rows] != [r["episode"] for r in b_rows]:
+            raise ValueError(f"{default} and {contact}: the episodes differ")
+        minutes = float(a_rows[0]["sim_seconds"]) / 60.0
+        for col, head in METRICS:
+            a, b = (np.array([float(r[col]) for r in rs]) for rs in (a_rows, b_rows))
+            d = paired_difference(b, a)
+            diff = f"{_fmt(d.mean)} [{_fmt(d.ci_low)}, {_fmt(d.ci_high)}]"
+            diff = f"**{diff}**" if d.excludes_zero else diff
+            out.append(
+                f"| {default.name} | {core} | {len(a)} x {minutes:g} min | {head} | "
+                f"{_mean_ci(a)} | {_mean_ci(b)} | {diff} |"
+            )
+    return out
+
+
 def table(folder: Path) -> str:
-    """Return the summary table of every report under ``folder``."""
+    """Return the summary table of every report under ``folder``.
+
+    Where a report ``NAME`` has a sibling ``NAME-contact`` (the same run with the baseline's
+    ``contact_inflation`` on, ``configs/eval/sim-to-sim-contact.yaml``), a second table gives
+    the contact run against the default on each core (:func:`contact_rows`).
+    """
     lines = [
         "| report | seeds x length | metric | 2D [95 % CI] | MuJoCo [95 % CI] "
         "| MuJoCo - 2D, paired [95 % CI] |",
         "|---|---|---|---:|---:|---:|",
     ]
-    for sub in sorted(p for p in folder.iterdir() if (p / "results.csv").is_file()):
+    subs = sorted(p for p in folder.iterdir() if (p / "results.csv").is_file())
+    for sub in subs:
         lines += summarise(sub)
+    pairs = [
+        (p, folder / f"{p.name}-contact") for p in subs if folder / f"{p.name}-contact" in subs
+    ]
+    if pairs:
+        lines += [
+            "",
+            "With `contact_inflation` (`NAME-contact`) against the default (`NAME`), each core on "
+            "the same seeds:",
+            "",
+            "| report | core | seeds x length | metric | default [95 % CI] | contact_inflation "
+            "[95 % CI] | contact - default, paired [95 % CI] |",
+            "|---|---|---|---|---:|---:|---:|",
+        ]
+        for a, b in pairs:
+            lines += contact_rows(a, b)
     return "\n".join(lines)
 
 
