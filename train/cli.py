@@ -807,8 +807,8 @@ def train_(
     kind: Annotated[
         str | None,
         typer.Argument(
-            help="what to learn: motivation, tactic or end-to-end (default: the config's "
-            "kind, or the resumed run's)"
+            help="what to learn: motivation, tactic, end-to-end or fusion (default: the "
+            "config's kind, or the resumed run's)"
         ),
     ] = None,
     config: Annotated[
@@ -831,7 +831,7 @@ def train_(
         list[str] | None, typer.Option("--allow-import", help=ALLOW_IMPORT_HELP)
     ] = None,
 ) -> None:
-    """Train learned motivations, a learned tactic or the end-to-end reference (SB3)."""
+    """Train learned motivations, a learned tactic, learned fusion or the end-to-end reference."""
     from rich.console import Console
 
     from train.outputs import print_error, print_text
