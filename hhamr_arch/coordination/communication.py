@@ -34,6 +34,17 @@ does exactly what it did before (no extra draws, no extra buffers).
 
 Everything is vectorised over ``(n_envs, n_senders, n_receivers)``; the inbox costs
 ``n_envs * n_robots**2 * N_MESSAGE_FIELDS`` floats (plus ``P`` per pair with a payload).
+
+**Sparse links for large teams** (our choice): with a finite range and at least
+:data:`SPARSE_MIN_ROBOTS` robots per env, the channel finds the links in range with a k-d tree
+(:class:`scipy.spatial.cKDTree`, one tree over all envs, the envs set apart along x), keeps the
+links of a tick as a sorted array of flat ``(env, receiver, sender)`` indices, draws the loss
+only for those links (in that order) and delivers only over them. It delivers exactly the links
+the dense path delivers for the same positions and the same loss outcomes; the loss draws differ
+(one per link in range instead of one per pair), so the random stream then depends on the
+positions, with the same loss rate. Smaller teams (every shipped scenario) keep the dense path
+and its draws bit for bit. The inbox stays dense ``(n_envs, n_robots, n_robots, F)``: the
+coordinator's replicated views read it so.
 """
 
 from __future__ import annotations
@@ -45,6 +56,7 @@ from enum import IntEnum
 import numpy as np
 import numpy.typing as npt
 from pydantic import Field
+from scipy.spatial import cKDTree
 
 from hhamr_arch.coordination.errors import CoordinationConfigError
 from hhamr_arch.util.arrays import BoolArray, FloatArray, IntArray
@@ -53,6 +65,7 @@ from hhamr_arch.util.models import StrictModel
 __all__ = [
     "NEVER_RECEIVED",
     "N_MESSAGE_FIELDS",
+    "SPARSE_MIN_ROBOTS",
     "CommunicationChannel",
     "CommunicationConfig",
     "Inbox",
@@ -63,6 +76,12 @@ __all__ = [
 
 #: Value of :attr:`Inbox.sent_tick` for a link over which nothing was ever received.
 NEVER_RECEIVED: int = -1
+
+#: Robots per env from which a channel with a finite range finds, draws and delivers only the
+#: links in range (see the module docstring). Our choice: above every shipped scenario (hall-32
+#: has 32 robots, hall-gen-64 64), so those keep the dense path and its random stream; at 256
+#: robots in hall-gen-256 (113 x 85 m, range 40 m) a minority of the pairs are in range.
+SPARSE_MIN_ROBOTS: int = 128
 
 
 class MessageField(IntEnum):
@@ -249,6 +268,9 @@ class CommunicationChannel:
         latency_ticks: Whole ticks between sending and receiving (>= 0).
         rng: Generator used for the loss draws; :meth:`reset` replaces it. When omitted, a
             generator must be given to :meth:`reset` before the first step.
+        sparse: Use the sparse links (module docstring): None (default) from
+            :data:`SPARSE_MIN_ROBOTS` robots on with a finite range; True or False forces it
+            (True needs a finite range).
 
     Raises:
         CoordinationConfigError: If an argument is out of range (the message says which and the
@@ -265,6 +287,7 @@ class CommunicationChannel:
         loss_probability: float = 0.0,
         latency_ticks: int = 0,
         rng: np.random.Generator | None = None,
+        sparse: bool | None = None,
     ) -> None:
         if int(n_envs) < 1 or int(n_robots) < 1:
             raise CoordinationConfigError(
@@ -286,9 +309,20 @@ class CommunicationChannel:
                 "CommunicationChannel: latency_ticks must be a whole number of ticks >= 0, got "
                 f"{latency_ticks!r}."
             )
+        if sparse and not math.isfinite(range_m):
+            raise CoordinationConfigError(
+                "CommunicationChannel: sparse=True needs a finite range_m (metres), got "
+                f"{range_m!r}; with no range limit every pair is a link."
+            )
         self.n_envs = int(n_envs)
         self.n_robots = int(n_robots)
         self.range_m = float(range_m)
+        #: Whether the links are found, drawn and delivered sparsely (module docstring).
+        self.sparse = (
+            bool(sparse)
+            if sparse is not None
+            else math.isfinite(range_m) and self.n_robots >= SPARSE_MIN_ROBOTS
+        )
         self.loss_probability = float(loss_probability)
         self.latency_ticks = int(latency_ticks)
         e, r, f = self.n_envs, self.n_robots, N_MESSAGE_FIELDS
@@ -312,6 +346,11 @@ class CommunicationChannel:
         # Payload buffers, allocated at the first step that carries one (see the module doc).
         self._buf_payload: FloatArray | None = None
         self._inbox_payload: FloatArray | None = None
+        # Sparse path: the links of each ring slot as sorted flat (env, receiver, sender)
+        # indices into an (E, R, R) array.
+        self._sparse_links: list[IntArray] = [
+            np.zeros(0, dtype=np.int64) for _ in range(self.latency_ticks + 1)
+        ]
 
     @classmethod
     def from_config(
@@ -372,6 +411,8 @@ class CommunicationChannel:
         self._known.fill(False)
         self._delivered.fill(False)
         self._buf_payload = self._inbox_payload = None
+        for k in range(len(self._sparse_links)):
+            self._sparse_links[k] = np.zeros(0, dtype=np.int64)
         self._tick = -1
 
     def reset_envs(self, envs: BoolArray) -> None:
@@ -390,6 +431,9 @@ class CommunicationChannel:
                 f"({self.n_envs},), got {envs.shape}"
             )
         self._buf_links[:, envs] = False
+        rr = self.n_robots * self.n_robots
+        for k, idx in enumerate(self._sparse_links):
+            self._sparse_links[k] = idx[~envs[idx // rr]]
         self._inbox[envs] = np.nan
         self._sent_tick[envs] = NEVER_RECEIVED
         self._known[envs] = False
@@ -439,6 +483,8 @@ class CommunicationChannel:
         sending = (messages[..., MessageField.ALIVE] > 0.5) & (
             messages[..., MessageField.BATTERY] > 0.0
         )
+        if self.sparse:
+            return self._step_sparse(messages, positions, payload, sending, tick, slot)
         links = self._buf_links[slot]  # (E, receiver, sender)
         np.logical_and(sending[:, None, :], self._not_self, out=links)
         if math.isfinite(self.range_m):
@@ -488,6 +534,105 @@ class CommunicationChannel:
             self._delivered.fill(False)
 
         # A robot always knows its own current message.
+        self._inbox[:, self._diag, self._diag] = messages
+        self._sent_tick[:, self._diag, self._diag] = tick
+        self._known[:, self._diag, self._diag] = True
+        if payload is not None and self._inbox_payload is not None:
+            self._inbox_payload[:, self._diag, self._diag] = payload
+        return self.inbox()
+
+    def _positions(self, messages: FloatArray, positions: FloatArray | None) -> FloatArray:
+        """Return the positions the range limit uses (see :meth:`step`), shape-checked."""
+        if positions is None:
+            return messages[..., MessageField.X : MessageField.Y + 1]
+        e, r = self.n_envs, self.n_robots
+        if positions.shape != (e, r, 2):
+            raise ValueError(
+                "CommunicationChannel.step: positions must have shape (n_envs, n_robots, "
+                f"2) = {(e, r, 2)}, got {positions.shape}."
+            )
+        return positions
+
+    def links_in_range(self, positions: FloatArray, sending: BoolArray) -> IntArray:
+        """Return the links in range this tick as sorted flat ``(env, receiver, sender)`` indices.
+
+        One k-d tree over all envs (each env shifted along x by more than the range past the
+        previous one, so no pair crosses envs); a link joins two distinct robots at most
+        ``range_m`` apart whose sender transmits.
+
+        Args:
+            positions: ``(n_envs, n_robots, 2)`` (m).
+            sending: ``(n_envs, n_robots)`` whether each robot transmits.
+
+        Returns:
+            Sorted int64 indices into an ``(n_envs, n_robots, n_robots)`` array.
+
+        """
+        e, r = self.n_envs, self.n_robots
+        pts = np.array(positions, dtype=np.float64).reshape(e * r, 2)
+        if not np.isfinite(pts).all():
+            raise ValueError(
+                "CommunicationChannel.step: positions for the range limit must be finite "
+                "(a NaN or inf position has no neighbours to compute)."
+            )
+        if e > 1:
+            span = float(np.ptp(pts[:, 0])) + 2.0 * self.range_m + 1.0
+            pts[:, 0] += np.repeat(np.arange(e, dtype=np.float64) * span, r)
+        pairs = cKDTree(pts).query_pairs(self.range_m, output_type="ndarray")
+        a, b = pairs[:, 0].astype(np.int64), pairs[:, 1].astype(np.int64)
+        recv = np.concatenate([a, b])
+        send = np.concatenate([b, a])
+        send_ok = sending.reshape(e * r)[send]
+        recv, send = recv[send_ok], send[send_ok]
+        env = recv // r
+        flat = (recv * r) + (send - env * r)
+        flat.sort()
+        return flat
+
+    def _step_sparse(
+        self,
+        messages: FloatArray,
+        positions: FloatArray | None,
+        payload: FloatArray | None,
+        sending: BoolArray,
+        tick: int,
+        slot: int,
+    ) -> Inbox:
+        """:meth:`step` over the links in range only (module docstring)."""
+        e, r, f = self.n_envs, self.n_robots, N_MESSAGE_FIELDS
+        depth = self.latency_ticks + 1
+        links = self.links_in_range(self._positions(messages, positions), sending)
+        if self.loss_probability > 0.0:
+            if self._rng is None:
+                raise RuntimeError(
+                    "CommunicationChannel.step: no random generator; call reset(rng) with a "
+                    "generator derived from the episode seed first."
+                )
+            links = links[self._rng.random(links.shape[0]) >= self.loss_probability]
+        self._sparse_links[slot] = links
+        self._buf_messages[slot] = messages
+        if payload is not None:
+            self._stage_payload(payload, slot)
+
+        delivered = self._delivered.reshape(-1)
+        delivered.fill(False)
+        sent = tick - self.latency_ticks
+        if sent >= 0:
+            rslot = sent % depth
+            idx = self._sparse_links[rslot]
+            sender = (idx // (r * r)) * r + idx % r  # flat (env, sender) of each link
+            self._inbox.reshape(e * r * r, f)[idx] = self._buf_messages[rslot].reshape(e * r, f)[
+                sender
+            ]
+            self._sent_tick.reshape(-1)[idx] = sent
+            self._known.reshape(-1)[idx] = True
+            delivered[idx] = True
+            if self._inbox_payload is not None and self._buf_payload is not None:
+                p = self._inbox_payload.shape[3]
+                self._inbox_payload.reshape(e * r * r, p)[idx] = self._buf_payload[rslot].reshape(
+                    e * r, p
+                )[sender]
+
         self._inbox[:, self._diag, self._diag] = messages
         self._sent_tick[:, self._diag, self._diag] = tick
         self._known[:, self._diag, self._diag] = True

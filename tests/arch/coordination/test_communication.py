@@ -177,3 +177,73 @@ def test_wrong_shape_and_missing_rng():
 def test_from_config():
     ch = CommunicationChannel.from_config(CommunicationConfig(latency_ticks=2), 3, 4)
     assert ch.latency_ticks == 2 and math.isinf(ch.range_m)
+
+
+def _scene(rng: np.random.Generator, e: int, r: int, tick: int) -> tuple[np.ndarray, np.ndarray]:
+    pos = rng.uniform(0.0, 60.0, (e, r, 2))
+    alive = rng.random((e, r)) > 0.1
+    msgs = make_messages(
+        x=pos[..., 0], y=pos[..., 1], timestamp=float(tick), load=tick, alive=alive
+    )
+    return msgs, pos + rng.normal(0.0, 0.5, pos.shape)  # true positions differ from estimates
+
+
+@pytest.mark.parametrize("latency", [0, 2])
+def test_sparse_links_deliver_exactly_what_the_dense_path_delivers(latency):
+    e, r, range_m = 3, 40, 15.0
+    dense = CommunicationChannel(e, r, range_m=range_m, latency_ticks=latency, sparse=False)
+    sparse = CommunicationChannel(e, r, range_m=range_m, latency_ticks=latency, sparse=True)
+    assert sparse.sparse and not dense.sparse
+    rng = np.random.default_rng(3)
+    some_delivered = 0
+    for t in range(12):
+        msgs, pos = _scene(rng, e, r, t)
+        payload = rng.normal(size=(e, r, 2))
+        a = dense.step(msgs, positions=pos, payload=payload)
+        b = sparse.step(msgs, positions=pos, payload=payload)
+        np.testing.assert_array_equal(dense.delivered, sparse.delivered)
+        np.testing.assert_array_equal(a.known, b.known)
+        np.testing.assert_array_equal(a.sent_tick, b.sent_tick)
+        np.testing.assert_array_equal(a.messages, b.messages)  # NaN == NaN here
+        np.testing.assert_array_equal(a.payload, b.payload)
+        some_delivered += int(sparse.delivered.sum())
+        if t == 6:  # an auto-reset of one env drops its in-flight links on both paths
+            mask = np.array([False, True, False])
+            dense.reset_envs(mask)
+            sparse.reset_envs(mask)
+    off = e * r * (r - 1) * (12 - latency)
+    assert 0 < some_delivered < off / 2  # the range limit matters in this scene
+
+
+def test_sparse_loss_rate_matches_the_dense_one():
+    e, r, p, ticks = 2, 150, 0.3, 30
+    rng = np.random.default_rng(5)
+    pos = rng.uniform(0.0, 80.0, (e, r, 2))
+    msgs = make_messages(x=pos[..., 0], y=pos[..., 1])
+    rates = []
+    for sparse in (False, True):
+        ch = CommunicationChannel(
+            e, r, range_m=20.0, loss_probability=p, rng=np.random.default_rng(9), sparse=sparse
+        )
+        in_range = CommunicationChannel(e, r, range_m=20.0, sparse=sparse)
+        in_range.step(msgs)
+        n_links = int(in_range.delivered.sum())
+        got = 0
+        for _ in range(ticks):
+            ch.step(msgs)
+            got += int(ch.delivered.sum())
+            assert not (ch.delivered & ~in_range.delivered).any()  # only links in range
+        rates.append(1.0 - got / (ticks * n_links))
+    # ~2 x 150 x 149 x 0.16 x 30 = 2e5 Bernoulli(0.3) trials each: std of a rate ~0.001.
+    assert abs(rates[0] - p) < 0.01 and abs(rates[1] - p) < 0.01
+    assert abs(rates[0] - rates[1]) < 0.01
+
+
+def test_sparse_path_is_chosen_by_team_size_and_range():
+    from hhamr_arch.coordination.communication import SPARSE_MIN_ROBOTS
+
+    assert not CommunicationChannel(1, SPARSE_MIN_ROBOTS - 1, range_m=40.0).sparse
+    assert CommunicationChannel(1, SPARSE_MIN_ROBOTS, range_m=40.0).sparse
+    assert not CommunicationChannel(1, SPARSE_MIN_ROBOTS).sparse  # every pair in range
+    with pytest.raises(CoordinationConfigError, match="sparse=True needs a finite range_m"):
+        CommunicationChannel(1, 4, sparse=True)
