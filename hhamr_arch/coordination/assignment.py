@@ -220,8 +220,15 @@ class ChargingRule(StrictModel):
         if self.reserve_per_m <= 0.0:
             return bound
         if chargers is not None:
-            diff = position[:, :, None, :] - chargers[None, None]
-            bound += np.sqrt(diff[..., 0] ** 2 + diff[..., 1] ** 2).min(axis=2)
+            # (B, R, C) squared distances, the nearest's root: sqrt is monotonic and correctly
+            # rounded, so this equals the minimum of the roots bit for bit at a third the cost
+            # (the views replicate the team, so this term is B x R x C per call).
+            d2 = position[:, :, 0, None] - chargers[:, 0]
+            dy = position[:, :, 1, None] - chargers[:, 1]
+            d2 *= d2
+            dy *= dy
+            d2 += dy
+            bound += np.sqrt(d2.min(axis=2))
         if pos_std is not None:
             bound += self.reserve_sigmas * pos_std
         return np.asarray(self.reserve_per_m * np.nan_to_num(bound, nan=0.0), dtype=np.float64)
@@ -364,6 +371,13 @@ class Assigner(ABC):
         self, view: AssignmentView, feas: BoolArray
     ) -> tuple[BoolArray, BoolArray, BoolArray]:
         """Return (is_charging_slot (B,S), keepers (B,R), candidates (B,R))."""
+        is_charge, keep, cand, _ = self._charging_candidates_critical(view, feas)
+        return is_charge, keep, cand
+
+    def _charging_candidates_critical(
+        self, view: AssignmentView, feas: BoolArray
+    ) -> tuple[BoolArray, BoolArray, BoolArray, BoolArray]:
+        """Return :meth:`_charging_candidates` and :meth:`critical` (computed once)."""
         rule = self.rule
         is_charge = view.slots.mission == self.charging_mission
         if self.charging_mission < 0:
@@ -382,16 +396,16 @@ class Assigner(ABC):
         cand = can_charge & need & ~keep
         if rule.defer_when_loaded:
             cand &= (view.load <= 0.0) | critical
-        return is_charge, keep, cand
+        return is_charge, keep, cand, critical
 
     def _fill_charging(self, view: AssignmentView, feas: BoolArray, slot_of: IntArray) -> BoolArray:
         """Fill the charging slots by the charging rule; writes ``slot_of``; returns taken."""
         b_n, _ = view.battery.shape
         bidx = np.arange(b_n)
-        is_charge, keep, cand = self._charging_candidates(view, feas)
+        is_charge, keep, cand, crit = self._charging_candidates_critical(view, feas)
         taken = np.zeros(is_charge.shape, dtype=np.bool_)
         battery = view.battery
-        critical = self.critical(view) if self.rule.reserve_per_m > 0.0 else None
+        critical = crit if self.rule.reserve_per_m > 0.0 else None
         n_charge_cols = np.flatnonzero(is_charge.any(axis=0))
         for s in n_charge_cols:
             active = is_charge[:, s]

@@ -97,3 +97,19 @@ def test_bad_reserve_parameters_and_sites_are_refused() -> None:
         BatteryCriterionParams(reserve_sigmas=float("nan"))
     with pytest.raises(ValueError, match=r"\(n_chargers, 2\)"):
         BatteryCriterionAssigner(BC, RULE).set_charger_sites(np.zeros((2, 3)))
+
+
+def test_reserve_equals_the_nearest_charger_distance_bit_for_bit() -> None:
+    # the reserve takes the root of the nearest squared distance; it must equal the minimum of
+    # the distances (the earlier formula) exactly, NaN positions (never heard from) included
+    rng = np.random.default_rng(4)
+    pos = rng.uniform(-50.0, 50.0, (7, 9, 2))
+    pos[rng.random((7, 9)) < 0.2] = np.nan
+    std = rng.uniform(0.0, 1.0, (7, 9))
+    chargers = rng.uniform(-50.0, 50.0, (5, 2))
+    diff = pos[:, :, None, :] - chargers[None, None]
+    nearest = np.sqrt(diff[..., 0] ** 2 + diff[..., 1] ** 2).min(axis=2)
+    expected = RULE.reserve_per_m * np.nan_to_num(nearest + RULE.reserve_sigmas * std, nan=0.0)
+    got = RULE.reserve(pos, std, chargers)
+    np.testing.assert_array_equal(got, expected)
+    assert (got == 0.0).sum() == np.isnan(nearest).sum() > 0
