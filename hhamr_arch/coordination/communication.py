@@ -558,7 +558,7 @@ class CommunicationChannel:
 
         One k-d tree over all envs (each env shifted along x by more than the range past the
         previous one, so no pair crosses envs); a link joins two distinct robots at most
-        ``range_m`` apart whose sender transmits.
+        ``range_m`` apart whose sender transmits; a robot at a non-finite position has none.
 
         Args:
             positions: ``(n_envs, n_robots, 2)`` (m).
@@ -570,16 +570,14 @@ class CommunicationChannel:
         """
         e, r = self.n_envs, self.n_robots
         pts = np.array(positions, dtype=np.float64).reshape(e * r, 2)
-        if not np.isfinite(pts).all():
-            raise ValueError(
-                "CommunicationChannel.step: positions for the range limit must be finite "
-                "(a NaN or inf position has no neighbours to compute)."
-            )
-        if e > 1:
-            span = float(np.ptp(pts[:, 0])) + 2.0 * self.range_m + 1.0
+        # a robot at a NaN or infinite position is in nobody's range (as on the dense path)
+        finite = np.flatnonzero(np.isfinite(pts).all(axis=1))
+        if e > 1 and finite.size:
+            xs = pts[finite, 0]
+            span = float(xs.max() - xs.min()) + 2.0 * self.range_m + 1.0
             pts[:, 0] += np.repeat(np.arange(e, dtype=np.float64) * span, r)
-        pairs = cKDTree(pts).query_pairs(self.range_m, output_type="ndarray")
-        a, b = pairs[:, 0].astype(np.int64), pairs[:, 1].astype(np.int64)
+        pairs = cKDTree(pts[finite]).query_pairs(self.range_m, output_type="ndarray")
+        a, b = finite[pairs[:, 0]], finite[pairs[:, 1]]
         recv = np.concatenate([a, b])
         send = np.concatenate([b, a])
         send_ok = sending.reshape(e * r)[send]

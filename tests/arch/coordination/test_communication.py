@@ -247,3 +247,20 @@ def test_sparse_path_is_chosen_by_team_size_and_range():
     assert not CommunicationChannel(1, SPARSE_MIN_ROBOTS).sparse  # every pair in range
     with pytest.raises(CoordinationConfigError, match="sparse=True needs a finite range_m"):
         CommunicationChannel(1, 4, sparse=True)
+
+
+def test_sparse_links_skip_robots_at_unknown_positions_as_the_dense_path_does():
+    e, r = 2, 30
+    rng = np.random.default_rng(11)
+    pos = rng.uniform(0.0, 30.0, (e, r, 2))
+    pos[0, 3] = np.nan
+    pos[1, 7, 0] = np.inf
+    msgs = make_messages(x=pos[..., 0], y=pos[..., 1])
+    dense = CommunicationChannel(e, r, range_m=10.0, sparse=False)
+    sparse = CommunicationChannel(e, r, range_m=10.0, sparse=True)
+    with np.errstate(invalid="ignore"):
+        dense.step(msgs)
+    sparse.step(msgs)
+    np.testing.assert_array_equal(dense.delivered, sparse.delivered)
+    assert not sparse.delivered[0, 3].any() and not sparse.delivered[1, :, 7].any()
+    assert sparse.delivered.sum() > 0
