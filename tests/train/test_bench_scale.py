@@ -47,3 +47,22 @@ def test_bench_scale_writes_the_table_and_the_curves(tmp_path, monkeypatch):
     assert team[0]["deliveries_per_hour"] == team[1]["deliveries_per_hour"]
     assert team[0]["idle_fraction"] == team[1]["idle_fraction"]
     assert png.stat().st_size > 10_000
+
+
+def test_bench_split_times_the_nested_parts_and_restores_the_methods():
+    loop = b._Loop(4, controller=True)
+    for k in range(3):
+        loop.step(k)
+    split = b.bench_split(loop, ticks=4)
+    assert split["ticks"] == 4 and split["step_ms"] > 0.0
+    ms = split["parts_ms"]
+    assert set(ms) == {"channel", "coordinator", "assignment", "charging_fill", "dock_busy"}
+    # nested: the coordinator runs the assignment, which runs the charging fill
+    assert ms["coordinator"] >= ms["assignment"] >= ms["charging_fill"] >= 0.0
+    assert ms["channel"] > 0.0 and 0.0 < split["parts_share"]["coordinator"] < 1.0
+    assert set(split["sections_ms"]) >= {"coordination", "planning", "behaviours"}
+    for obj, meth in b._parts(loop.ctrl).values():
+        assert meth not in vars(obj)  # the timing wrappers are gone
+    assert not loop.ctrl.timings  # the section timers are off again
+    with pytest.raises(ValueError, match="controller=True"):
+        b.bench_split(b._Loop(4), ticks=1)

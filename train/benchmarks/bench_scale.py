@@ -8,6 +8,13 @@ hall-32's floor area, docks, boxes and chargers per robot):
   localisation, communication, coordination, planning, behaviours, actuation), as
   microseconds per robot-step; the ratio to the 4-robot figure is the scaling (target: within
   2x at 256 robots, for the env and for the controller).
+* **Where the controller's time goes** (the ``split`` of each cost row): after the timing,
+  ``SPLIT_TICKS`` more ticks with the controller's section timers on (perception,
+  localisation, coordination, planning, behaviours, actuation) and, inside them, the parts
+  that grow with the team: the communication channel, the group coordinator (views, plan,
+  tactics, assignment), the assignment, its charging-slot fill, and the dock-busy percept; mean
+  milliseconds per tick and each one's share of the controller's step. Ratios within one run
+  only: the timers add a few calls per tick.
 * **Batching**: env-steps/s of the core with random actions at 1, 16, 64 and 256 envs of
   ``hall-gen-4``.
 * **Team throughput** (with ``--team`` or ``--minutes``): the baseline's deliveries per hour
@@ -43,6 +50,7 @@ SIZES: tuple[int, ...] = (4, 16, 64, 256)
 BATCHES: tuple[int, ...] = (1, 16, 64, 256)
 BUFFER = 32  # random actions drawn ahead of timing, reused cyclically
 WARMUP = 50  # baseline steps before timing (5 s: every robot has planned its first route)
+SPLIT_TICKS = 100  # ticks of the timer split after the timing
 #: The controller files of the team rows: the tactics' fixed slots and the scaling ones.
 TEAM_CONFIGS: dict[str, str] = {
     "fixed": str(shipped_path("controllers", "baseline-queue.yaml")),
@@ -88,7 +96,7 @@ class _Loop:
 
 def bench_cost(sizes: Sequence[int], seconds: float, repeat: int) -> list[dict[str, Any]]:
     """Microseconds per robot-step of the env alone and of the env with the baseline."""
-    rows = []
+    rows: list[dict[str, Any]] = []
     for n in sizes:
         env = _Loop(n)
         env_s = 1.0 / timed(env.step, seconds, repeat, warmup=5, min_calls=3)
@@ -96,12 +104,14 @@ def bench_cost(sizes: Sequence[int], seconds: float, repeat: int) -> list[dict[s
         # warm-up outside the timing: kernel compilation and the first plans of every robot
         full_s = 1.0 / timed(loop.step, seconds, repeat, warmup=WARMUP, min_calls=3)
         env_share = loop.env_seconds / max(loop.steps, 1)
+        split = bench_split(loop)
         rows.append(
             {
                 "robots": n,
                 "env_us_per_robot_step": 1e6 / (env_s * n),
                 "baseline_us_per_robot_step": 1e6 * (1.0 / full_s - env_share) / n,
                 "env_plus_baseline_us_per_robot_step": 1e6 / (full_s * n),
+                "split": split,
             }
         )
     ref = rows[0]
@@ -111,6 +121,72 @@ def bench_cost(sizes: Sequence[int], seconds: float, repeat: int) -> list[dict[s
                 r[f"{key}_us_per_robot_step"] / ref[f"{key}_us_per_robot_step"]
             )
     return rows
+
+
+def _parts(ctrl: Any) -> dict[str, tuple[Any, str]]:
+    """Return the controller's parts timed in the split: name -> (object, method name)."""
+    coord = ctrl.coordinator
+    return {
+        "channel": (ctrl.channel, "step"),
+        "coordinator": (coord, "coordinate"),
+        "assignment": (coord.assigner, "assign"),
+        "charging_fill": (coord.assigner, "_fill_charging"),
+        "dock_busy": (ctrl.site_percepts, "_dock_busy"),
+    }
+
+
+def bench_split(loop: _Loop, ticks: int = SPLIT_TICKS) -> dict[str, Any]:
+    """Time the controller's sections and its team-size parts over ``ticks`` ticks of ``loop``.
+
+    Each part's method is shadowed on its instance by a timing wrapper for the duration and
+    restored after (the results are unchanged: the wrapper calls the method).
+
+    Returns:
+        ``{"ticks", "step_ms", "sections_ms", "parts_ms", "parts_share"}``: the controller's
+        mean ms per tick, its sections' and the parts' mean ms per tick, and each part's
+        share of the controller's step.
+
+    """
+    ctrl = loop.ctrl
+    if ctrl is None:
+        raise ValueError("bench_split: the loop runs no controller (controller=True)")
+    totals: dict[str, float] = {}
+    parts = _parts(ctrl)
+
+    def wrap(name: str, fn: Any) -> Any:
+        def timed_call(*args: Any, **kwargs: Any) -> Any:
+            t0 = time.perf_counter()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                totals[name] = totals.get(name, 0.0) + time.perf_counter() - t0
+
+        return timed_call
+
+    for name, (obj, meth) in parts.items():
+        setattr(obj, meth, wrap(name, getattr(obj, meth)))
+    ctrl.enable_timings(True)
+    env0, steps0 = loop.env_seconds, loop.steps
+    t0 = time.perf_counter()
+    try:
+        for k in range(ticks):
+            loop.step(k)
+    finally:
+        wall = time.perf_counter() - t0
+        sections = ctrl.timings
+        ctrl.enable_timings(False)
+        for obj, meth in parts.values():
+            delattr(obj, meth)
+    n = loop.steps - steps0
+    step_ms = 1e3 * (wall - (loop.env_seconds - env0)) / n
+    parts_ms = {k: 1e3 * totals.get(k, 0.0) / n for k in parts}
+    return {
+        "ticks": n,
+        "step_ms": step_ms,
+        "sections_ms": {k: 1e3 * v for k, v in sections.items()},
+        "parts_ms": parts_ms,
+        "parts_share": {k: v / step_ms for k, v in parts_ms.items()},
+    }
 
 
 def bench_batches(batches: Sequence[int], seconds: float, repeat: int) -> list[dict[str, Any]]:
@@ -243,6 +319,18 @@ def main(
             f"{r[f'env_ratio_to_{ref}']:.2f}",
             f"{r['baseline_us_per_robot_step']:.1f}",
             f"{r[f'baseline_ratio_to_{ref}']:.2f}",
+        )
+    console.print(t)
+    names = list(result["cost"][0]["split"]["parts_ms"])
+    t = Table(title=f"baseline step split, ms per tick ({SPLIT_TICKS} ticks; share of the step)")
+    for col in ("robots", "step ms", *names):
+        t.add_column(col, justify="right")
+    for r in result["cost"]:
+        sp = r["split"]
+        t.add_row(
+            str(r["robots"]),
+            f"{sp['step_ms']:.2f}",
+            *(f"{sp['parts_ms'][k]:.2f} ({sp['parts_share'][k]:.0%})" for k in names),
         )
     console.print(t)
     t = Table(title="batched core, hall-gen-4, random actions")
