@@ -24,7 +24,7 @@ def controller(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     sys.modules.pop(FIXTURE, None)
     folder = tmp_path / "controllers"
     shutil.copytree(shipped_path("controllers"), folder)
-    beh = folder / "baseline" / "behaviours.yaml"
+    beh = folder / "baseline" / "core.yaml"  # the file of the chain that lists the imports
     old = "imports: [hhamr_arch.basic_behaviours, policies.baseline.behaviours]"
     assert old in beh.read_text()
     beh.write_text(beh.read_text().replace(old, old[:-1] + f", {FIXTURE}]"))

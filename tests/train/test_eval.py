@@ -66,8 +66,9 @@ def test_bad_spec_syntax(text: str, match: str) -> None:
         (
             ["nope"],
             r"unknown controller 'nope'; registered controllers: baseline, end-to-end, "
-            r"handcrafted-via-motivation, handcrafted-via-tactic, idle, "
-            r"learned-combined, learned-motivation, learned-tactic, random, sb3; or give a run "
+            r"handcrafted-via-fusion, handcrafted-via-motivation, handcrafted-via-tactic, idle, "
+            r"learned-combined, learned-fusion, learned-motivation, learned-tactic, random, sb3; "
+            r"or give a run "
             r"folder runs/<name>/ or a plain Stable-Baselines3 model as sb3:PATH.zip",
         ),
         (["idle:speed=1"], r"controller 'idle' has no option 'speed'; its options: none"),
