@@ -360,3 +360,30 @@ def main(
     if png is not None:
         plot(result, png)
     return result
+
+
+def split_sizes(sizes: Sequence[int], ticks: int = SPLIT_TICKS) -> dict[str, Any]:
+    """Return :func:`bench_split` at each size after :data:`WARMUP` ticks, keyed by robots."""
+    out: dict[str, Any] = {}
+    for n in sizes:
+        loop = _Loop(n, controller=True)
+        for k in range(WARMUP):
+            loop.step(k)
+        out[str(n)] = bench_split(loop, ticks)
+    return out
+
+
+if __name__ == "__main__":  # the step split alone: python -m train.benchmarks.bench_scale
+    import argparse
+    import json as _json
+
+    ap = argparse.ArgumentParser(description="The baseline's step split at some team sizes.")
+    ap.add_argument("--sizes", default="64,256", help="team sizes, comma-separated")
+    ap.add_argument("--ticks", type=int, default=SPLIT_TICKS, help="ticks timed per size")
+    ap.add_argument("--json", default=None, help="write the splits here")
+    ns = ap.parse_args()
+    res = split_sizes([int(x) for x in ns.sizes.split(",")], ns.ticks)
+    print(_json.dumps(res, indent=1))
+    if ns.json:
+        with open(ns.json, "w", encoding="utf-8") as fh:
+            _json.dump(res, fh, indent=1)
