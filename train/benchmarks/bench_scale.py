@@ -32,6 +32,8 @@ robot-step; envs vs env-steps/s; deliveries/h vs robots) to ``--png``.
 
     hhamr bench scale [--sizes 4,16,64,256] [--seconds 1.0] [--repeat 3] [--team]
                       [--team-sizes 4,16,64] [--minutes M] [--json out.json] [--png out.png]
+    python -m train.benchmarks.bench_scale [--sizes 64,256] [--ticks 100] [--json out.json]
+                      # the step split alone
 """
 
 from __future__ import annotations
