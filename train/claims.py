@@ -362,11 +362,16 @@ def run_claims(
         config: ``--controller-config``: the baseline controller file (``None``: the shipped one).
 
     """
-    from rich.console import Console
     from rich.table import Table
     from rich.text import Text
 
-    from train.outputs import EXIT_INTERRUPTED, print_text, watch_interrupts, write_json_atomic
+    from train.outputs import (
+        EXIT_INTERRUPTED,
+        print_text,
+        stdout_console,
+        watch_interrupts,
+        write_json_atomic,
+    )
 
     results: list[ConditionResult] = []
     interrupted = False
@@ -382,7 +387,7 @@ def run_claims(
             if not sigint.interrupted(exc):
                 raise
             interrupted = True
-    out = Console()
+    out = stdout_console()
     if progress and sys.stderr.isatty():
         print(file=sys.stderr)  # past the progress line
     title = (

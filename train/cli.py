@@ -370,6 +370,7 @@ def run(
         check_output_file,
         print_error,
         print_text,
+        stdout_console,
     )
 
     _allow_imports(allow_import)
@@ -435,7 +436,7 @@ def run(
         raise typer.Exit(2) from None
     except runner.RunInterrupted as exc:
         interrupted, results = exc, exc.results
-    out = Console()
+    out = stdout_console()
     if results:
         runner.print_metrics_table(results, out, title=f"{controller} on {scenario}")
     for note in notes:

@@ -37,6 +37,7 @@ import io
 import json
 import os
 import signal
+import sys
 import tempfile
 import threading
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
@@ -302,6 +303,25 @@ def watch_interrupts() -> Iterator[InterruptWatch]:
 
 # ----------------------------------------------------------------------------------------------
 # console messages, verbatim
+
+
+#: Width of a table written to a file or a pipe (rich's default there is 80 columns, which wraps
+#: the claims and metrics tables mid-cell in ``hhamr claims > claims.txt``).
+FILE_WIDTH = 200
+
+
+def stdout_console() -> Any:
+    """Return the :class:`rich.console.Console` for results on stdout.
+
+    At a terminal it takes the terminal's width; written to a file or a pipe it is
+    :data:`FILE_WIDTH` wide (``COLUMNS`` in the environment still wins), so that a redirected
+    table keeps one row per line.
+    """
+    from rich.console import Console
+
+    if sys.stdout.isatty() or os.environ.get("COLUMNS"):
+        return Console()
+    return Console(width=FILE_WIDTH)
 
 
 def print_text(console: Any, message: str, style: str | None = None) -> None:

@@ -96,3 +96,16 @@ def test_claims_refuse_a_bad_controller_config(tmp_path):
 
 def test_the_cli_offers_every_condition():
     assert list(CLAIMS_CONDITIONS) == list(CONDITIONS)
+
+
+def test_the_table_written_to_a_file_keeps_one_row_per_line(monkeypatch):
+    """hhamr claims > claims.txt: every row's label on one line (not wrapped at 80 columns)."""
+    from train.claims import TABLE_ROWS
+
+    monkeypatch.delenv("COLUMNS", raising=False)
+    args = ["claims", "--scenario", "tiny", "--seeds", "1", "--minutes", "0.2", "--no-progress"]
+    res = CliRunner().invoke(app, args)
+    assert res.exit_code == 0, res.output
+    lines = res.output.splitlines()
+    for label in TABLE_ROWS.values():
+        assert any(label in line for line in lines), label
