@@ -257,7 +257,9 @@ class BaselineConfig(StrictFiniteMutableModel):
     Attributes:
         behaviours: Behaviour-system YAML (behaviours, submissions, missions), relative to
             this file's folder.
-        coordination: Coordination YAML (plan, tactics, assignment, communication).
+        coordination: Coordination YAML (plan, tactics, assignment, communication); the
+            default is the paper's coordination, as in the shipped ``baseline.yaml``
+            (``baseline/coordination.yaml`` is that of earlier versions).
         localisation: Localiser config (``method: ekf | ukf | particle`` and its parameters).
         start_pose_std: Assumed std of the start pose handed over at reset (m, m, rad).
         planner: Occupancy grid and planner settings.
@@ -290,7 +292,7 @@ class BaselineConfig(StrictFiniteMutableModel):
     """
 
     behaviours: str = "baseline/behaviours.yaml"
-    coordination: str = "baseline/coordination.yaml"
+    coordination: str = "baseline/coordination-paper.yaml"
     localisation: dict[str, Any] = Field(default_factory=lambda: {"method": "ekf"})
     start_pose_std: tuple[float, float, float] = (0.05, 0.05, 0.05)
     planner: PlannerConfig = PlannerConfig()
