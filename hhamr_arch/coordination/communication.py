@@ -534,12 +534,7 @@ class CommunicationChannel:
             self._delivered.fill(False)
 
         # A robot always knows its own current message.
-        self._inbox[:, self._diag, self._diag] = messages
-        self._sent_tick[:, self._diag, self._diag] = tick
-        self._known[:, self._diag, self._diag] = True
-        if payload is not None and self._inbox_payload is not None:
-            self._inbox_payload[:, self._diag, self._diag] = payload
-        return self.inbox()
+        return self._know_own(messages, tick, payload)
 
     def _positions(self, messages: FloatArray, positions: FloatArray | None) -> FloatArray:
         """Return the positions the range limit uses (see :meth:`step`), shape-checked."""
@@ -631,6 +626,10 @@ class CommunicationChannel:
                     e * r, p
                 )[sender]
 
+        return self._know_own(messages, tick, payload)
+
+    def _know_own(self, messages: FloatArray, tick: int, payload: FloatArray | None) -> FloatArray:
+        """Write each robot's own current message to its diagonal (it always knows it); the inbox."""
         self._inbox[:, self._diag, self._diag] = messages
         self._sent_tick[:, self._diag, self._diag] = tick
         self._known[:, self._diag, self._diag] = True
