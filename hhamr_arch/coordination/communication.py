@@ -628,7 +628,7 @@ class CommunicationChannel:
 
         return self._know_own(messages, tick, payload)
 
-    def _know_own(self, messages: FloatArray, tick: int, payload: FloatArray | None) -> FloatArray:
+    def _know_own(self, messages: FloatArray, tick: int, payload: FloatArray | None) -> Inbox:
         """Write each robot's own message to its diagonal (it always knows it); the inbox."""
         self._inbox[:, self._diag, self._diag] = messages
         self._sent_tick[:, self._diag, self._diag] = tick
