@@ -211,16 +211,41 @@ class TacticVecEnv(BatchVecEnv):
     """A learned group coordinator per warehouse: every warehouse of the batch is a slot.
 
     Observation, action, masks and reward as :class:`~policies.learned.tactic.TacticEnv`;
-    :meth:`action_masks` returns ``(num_envs, n_robots * M)``. Decisions are periodic (all
-    warehouses decide together); a step is cut short when a warehouse ends.
+    :meth:`action_masks` returns ``(num_envs, n_robots * M)``.
+
+    **Periodic decisions** (``decision="period"``): all warehouses decide together every
+    ``decision_period_s``; a step is cut short when a warehouse ends.
+
+    **Event-driven decisions** (``decision="events"``), for any ``n_envs``: each warehouse
+    decides when its hand-crafted group coordinator has a decision event
+    (:meth:`~policies.learned.tactic.TacticSchedule.event`), right after a reset, and at the
+    latest ``max_interval_s`` after its last decision, as
+    :class:`~policies.learned.controllers.LearnedTacticController` does in an evaluation. A
+    step runs the control steps until *some* warehouse is due (or one ends); the warehouses
+    that are due at the returned observation are :meth:`deciding` (``infos[k]["decision"]``).
+    The step that follows applies the actions of those warehouses only; the others keep their
+    missions (a no-op step), and their :meth:`action_masks` allow one choice per robot, its
+    current mission, so that MaskablePPO gives that step's action log-probability 0 and
+    entropy 0: no policy gradient flows from a no-op step, while the value function is still
+    fitted there. (With plain PPO the ignored actions are noise in the gradient; use
+    MaskablePPO.) :meth:`expert_actions` gives the same no-op choice there. With
+    ``n_envs=1`` every step is a decision (the interval between two decisions).
+
+    **Rewards between decisions** (our choice): a step's reward is the sum, over the control
+    steps it ran, of the mean over robots of the env's per-robot rewards, undiscounted within
+    the step; SB3 discounts by ``gamma`` per step. A warehouse's reward between two of its
+    decisions is so split over the steps in between (no-op steps included), and the discount
+    counts VecEnv steps, not seconds: with event-driven decisions more warehouses make more,
+    shorter steps (``infos[k]["ticks"]`` gives a step's control steps), so ``gamma`` spans a
+    shorter time as ``n_envs`` grows. A decision applies from the next control step on (the
+    observation it was made on is that of its decision tick), as in the Gymnasium form.
 
     Args:
         scenario: Preset name, YAML path or ``hhamr_env.Scenario``.
         n_envs: Number of warehouses.
-        decision: ``"period"``, or ``"events"`` with ``n_envs=1`` (event-driven decisions are
-            per warehouse).
-        decision_period_s: Seconds between decisions.
-        max_interval_s: Longest interval between decisions (events, ``n_envs=1`` only).
+        decision: ``"period"`` or ``"events"`` (see above).
+        decision_period_s: Seconds between decisions (``period``).
+        max_interval_s: Longest interval between a warehouse's decisions (``events``).
         seed: Seed of the first reset when none is stored by :meth:`seed`.
         max_cycles: Steps per episode (default: the scenario's).
         controller_config: Baseline controller config path.
@@ -230,8 +255,7 @@ class TacticVecEnv(BatchVecEnv):
         **scenario_overrides: Scenario overrides.
 
     Raises:
-        ValueError: For a bad schedule (``"events"`` with more than one warehouse), scenario
-            or ``n_envs``.
+        ValueError: For a bad schedule, scenario or ``n_envs``.
 
     """
 
@@ -262,12 +286,7 @@ class TacticVecEnv(BatchVecEnv):
         )
         wh = self.warehouse
         self.schedule = TacticSchedule.make(decision, decision_period_s, max_interval_s, wh.dt)
-        if self.schedule.decision is DecisionMode.EVENTS and wh.n_envs > 1:
-            raise ValueError(
-                "decision='events' needs one warehouse per env (decisions are per warehouse): "
-                "use decision='period' with n_envs > 1, or the Gymnasium form "
-                "hhamr/Tactic-v0 (TacticEnv) in a DummyVecEnv"
-            )
+        self.events = self.schedule.decision is DecisionMode.EVENTS
         self.n_envs, self.n_robots = wh.n_envs, wh.n_robots
         self.features = TacticFeatures(wh, hint=hint)
         self.hint = bool(hint)
@@ -277,24 +296,54 @@ class TacticVecEnv(BatchVecEnv):
         self._init_book(self.n_envs)
         self._actions = np.zeros((self.n_envs, self.n_robots), dtype=np.int64)
         self._obs = np.zeros((self.n_envs, self.features.dim), dtype=np.float32)
+        # the missions each warehouse's last decision gave (-1: keep), and ticks since it
+        self._missions = np.full((self.n_envs, self.n_robots), -1, dtype=np.int64)
+        self._since = np.zeros(self.n_envs, dtype=np.int64)
+        self._due = np.ones(self.n_envs, dtype=bool)
 
     @property
     def mission_names(self) -> tuple[str, ...]:
         """The missions, in action order."""
         return self.features.missions
 
+    def deciding(self) -> NDArray[np.bool_]:
+        """``(num_envs,)`` warehouses whose next action is applied (all, with ``period``)."""
+        return self._due.copy()
+
+    def _keep(self) -> NDArray[np.int64]:
+        """``(E, R)`` the no-op choice: each robot's current mission (0 when it has none)."""
+        return np.maximum(self.features.coord_mission(), 0)
+
     def action_masks(self) -> NDArray[np.bool_]:
-        """``(num_envs, n_robots * M)`` feasible missions (for MaskablePPO)."""
-        return self.features.action_masks().reshape(self.n_envs, -1)
+        """``(num_envs, n_robots * M)`` feasible missions (for MaskablePPO).
+
+        A warehouse that does not decide at this observation (event-driven decisions) allows
+        only its no-op choice (see the class docstring).
+        """
+        m = self.features.action_masks()
+        if not self._due.all():
+            keep = self._keep()[..., None] == np.arange(m.shape[-1])
+            m = np.where(self._due[:, None, None], m, keep)
+        return m.reshape(self.n_envs, -1)
 
     def expert_actions(self) -> NDArray[np.int64]:
-        """``(num_envs, n_robots)`` actions that reproduce the hand-crafted assignment now."""
-        return self.features.expert()
+        """``(num_envs, n_robots)`` actions that reproduce the hand-crafted assignment now.
+
+        The no-op choice in a warehouse that does not decide at this observation.
+        """
+        expert = self.features.expert()
+        if self._due.all():
+            return expert
+        out: NDArray[np.int64] = np.where(self._due[:, None], expert, self._keep())
+        return out
 
     def reset(self) -> VecEnvObs:
         """Reset every warehouse; return the first decision's observations."""
         self.warehouse.reset(self._pending_seed())
         self._begin_episodes()
+        self._missions[:] = -1
+        self._since[:] = 0
+        self._due[:] = True
         self._obs = self.features()
         return self._obs.copy()
 
@@ -310,28 +359,47 @@ class TacticVecEnv(BatchVecEnv):
         self._actions[:] = _checked(actions, self._actions.shape, what, integer=True)
 
     def step_wait(self) -> VecEnvStepReturn:
-        """Assign the missions and run every warehouse until the next decision."""
+        """Apply the deciding warehouses' missions; run until some warehouse decides next."""
         self._check_reset()
-        wh = self.warehouse
+        wh, sched = self.warehouse, self.schedule
+        due = self._due
         missions, bad = apply_assignment(self._actions, self.features.action_masks())
-        events = self.schedule.decision is DecisionMode.EVENTS
+        self._missions[due] = missions[due]
+        bad = np.where(due, bad, 0)
+        self._since[due] = 0
         rewards = np.zeros(self.n_envs)
+        ticks = 0
         last = self._obs
         res = None
-        for _ in range(self.schedule.max_ticks):
-            res = wh.tick(missions=missions)
+        while True:
+            res = wh.tick(missions=self._missions)
+            ticks += 1
+            self._since += 1
             rewards += res.rewards.mean(axis=1)
             if res.done.any():
                 break
             last = self.features()
-            if events and self.schedule.event(wh.controller).any():
+            if not self.events:
+                if ticks >= sched.max_ticks:
+                    break
+                continue
+            nxt = sched.event(wh.controller) | (self._since >= sched.max_ticks)
+            if nxt.any():
                 break
         assert res is not None
+        dones = res.done.copy()
+        if self.events:
+            # a warehouse that ended starts its next episode with a decision
+            self._due = dones | sched.event(wh.controller) | (self._since >= sched.max_ticks)
+            self._missions[dones] = -1
+            self._since[dones] = 0
         obs = self.features()
         self._ret += rewards
         self._len += 1
-        dones = res.done.copy()
-        infos: list[dict[str, Any]] = [{"infeasible": int(b)} for b in bad]
+        infos: list[dict[str, Any]] = [
+            {"infeasible": int(b), "decision": bool(d), "ticks": ticks}
+            for b, d in zip(bad, self._due, strict=True)
+        ]
         team = team_metrics(res.episode, np.flatnonzero(dones).tolist())
         self._end_episodes(infos, dones, last, res.truncated, team)
         self._obs = obs

@@ -44,8 +44,8 @@ def test_unknown_mode_and_schedule_are_refused():
         gymnasium.make(learned.TACTIC_V0, scenario="tiny", decision="sometimes")
     with pytest.raises(ValueError, match="decision_period_s must be a positive"):
         gymnasium.make(learned.TACTIC_V0, scenario="tiny", decision_period_s=0)
-    with pytest.raises(ValueError, match="events"):
-        TacticVecEnv("tiny", 2, decision="events")
+    with pytest.raises(ValueError, match="max_interval_s must be a positive"):
+        TacticVecEnv("tiny", 2, decision="events", max_interval_s=-1.0)
 
 
 def _baseline_poses(seed: int, steps: int) -> list[np.ndarray]:
