@@ -742,6 +742,7 @@ class BehaviourSystem:
         motivation_override: ArrayLike | None = None,
         motivation_gain: ArrayLike | None = None,
         enabled: BoolArray | None = None,
+        motivation_add: ArrayLike | None = None,
     ) -> TickResult:
         """Advance every robot by one control step (see the module docstring).
 
@@ -758,6 +759,11 @@ class BehaviourSystem:
                 combined with ``motivation_override``.
             enabled: Optional ``(n_envs, n_robots)`` mask; robots where it is false do not
                 take mission transitions (e.g. stopped robots).
+            motivation_add: ``(n_envs, n_robots, n_behaviours)`` finite terms added to the
+                hand-crafted motivations (times ``motivation_gain`` when given), the sum
+                clipped to ``[0, 1]`` (an additive residual can switch on a behaviour whose
+                hand-crafted motivation is 0); cannot be combined with
+                ``motivation_override``.
 
         Returns:
             The fused actuator variables and the step info.
@@ -815,6 +821,9 @@ class BehaviourSystem:
         info.motivation = self._motivation_view_raw
         if motivation_override is not None or motivation_gain is not None:
             m_used = self._external_motivation(motivation_override, motivation_gain)
+            info.motivation = self._motivation_view_buf
+        if motivation_add is not None:
+            m_used = self._add_motivation(m_used, motivation_add, motivation_override)
             info.motivation = self._motivation_view_buf
 
         # 6. fatigue and effective motivation
@@ -875,6 +884,25 @@ class BehaviourSystem:
             if not (src.min() >= 0.0 and np.isfinite(src).all()):
                 raise ValueError("motivation_gain values must be finite and >= 0")
             np.multiply(self._m_raw, src, out=buf)
+        return buf
+
+    def _add_motivation(
+        self, m_used: FloatArray, add: ArrayLike, override: ArrayLike | None
+    ) -> FloatArray:
+        shape = (*self.shape, self.n_behaviours)
+        if override is not None:
+            raise ValueError("give motivation_override or motivation_add, not both")
+        arr = np.asarray(add, dtype=np.float64)
+        if arr.shape != shape:
+            raise ValueError(
+                f"motivation_add must have shape (n_envs, n_robots, n_behaviours) = {shape}, "
+                f"got {arr.shape}; behaviours are {list(self.behaviour_names)}"
+            )
+        if not np.isfinite(arr).all():
+            raise ValueError("motivation_add values must be finite")
+        buf = self._m_buf
+        np.add(m_used, np.moveaxis(arr, -1, 0), out=buf)
+        np.clip(buf, 0.0, 1.0, out=buf)
         return buf
 
     def _fuse(self, m_eff: FloatArray, contrib: FloatArray) -> None:

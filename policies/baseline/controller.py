@@ -1252,6 +1252,7 @@ class BaselineController(Controller):
         *,
         motivation_override: FloatArray | None = None,
         motivation_gain: FloatArray | None = None,
+        motivation_add: FloatArray | None = None,
     ) -> NDArray[np.float32]:
         """Second half of :meth:`act`: the behaviour system's tick and actuation.
 
@@ -1260,6 +1261,10 @@ class BaselineController(Controller):
         Args:
             motivation_override: See :meth:`act`.
             motivation_gain: See :meth:`act`.
+            motivation_add: ``(E, R, n_behaviours)`` terms added to the (gained) hand-crafted
+                motivations, clipped to ``[0, 1]`` (an additive residual,
+                :meth:`hhamr_arch.individual.BehaviourSystem.tick`); zero where the config
+                disables a behaviour (gain 0), so that it stays off.
 
         """
         timer = self._timer
@@ -1272,12 +1277,15 @@ class BaselineController(Controller):
                 motivation_override = np.asarray(motivation_override, dtype=np.float64) * (
                     self._gain > 0
                 )
+            if motivation_add is not None and self._gain is not None:
+                motivation_add = np.asarray(motivation_add, dtype=np.float64) * (self._gain > 0)
             out = self.system.tick(
                 self.last_percepts,
                 self._time,
                 motivation_override=motivation_override,
                 motivation_gain=None if motivation_override is not None else gain,
                 enabled=self._alive,
+                motivation_add=motivation_add,
             )
         with timer.section("actuation"):
             f = out.outputs

@@ -172,35 +172,66 @@ class _MotivationPolicy:
 
     After the baseline's ``perceive``, :meth:`__call__` runs the policy on every robot's
     belief state (batched over ``n_envs x n_robots``) and returns the ``decide`` keywords.
+    The run's interface options (:class:`~policies.learned.vec.MotivationVecEnv`): with a
+    ``decision_period_s`` of ``k`` ticks an env decides at its first tick after a reset and
+    every ``k`` ticks after, holding the action in between (the training env's schedule);
+    ``additive`` and ``observation`` as in training.
     """
 
     def __init__(self, policy: LearnedPolicy, baseline: Any) -> None:
-        from policies.learned.features import BeliefFeatures
-        from policies.learned.motivation import motivation_action_space, parse_mode
+        from policies.learned.features import motivation_features
+        from policies.learned.motivation import check_interface, decision_ticks, parse_mode
 
         self.policy = policy
         self.baseline = baseline
         kw = policy.env_kwargs
         self.mode = parse_mode(kw.get("mode", "override"))
         self.normalized = bool(kw.get("normalized_actions", True))
-        self.features = BeliefFeatures(baseline)
+        self.additive, observation = check_interface(
+            self.mode, kw.get("additive", False), self.normalized, kw.get("observation", "belief")
+        )
+        self.ticks = decision_ticks(kw.get("decision_period_s"), float(baseline.dt))
+        self.features = motivation_features(baseline, observation)
         n_b = baseline.system.n_behaviours
         why = "the controller config's submissions and missions, not on the scenario"
         policy.check_space(
             "observation", (self.features.dim,), policy.model.observation_space, baseline, why
         )
         why = "the controller config's behaviours"
-        policy.check_space("action", (n_b,), policy.model.action_space, baseline, why)
-        self._high = float(motivation_action_space(self.mode, n_b).high.max())
+        n_a = 2 * n_b if self.additive else n_b
+        policy.check_space("action", (n_a,), policy.model.action_space, baseline, why)
+        self._high = 1.0 if self.mode.value == "override" else 2.0
+        self._since = np.zeros(baseline.n_envs, dtype=np.int64)
+        self._held: NDArray[np.float64] | None = None
+
+    def reset(self) -> None:
+        """Start new episodes in every env (they decide at their next tick)."""
+        self._since[:] = 0
+
+    def reset_envs(self, mask: Any) -> None:
+        """Start new episodes in the envs of ``mask`` (they decide at their next tick)."""
+        self._since[np.asarray(mask, dtype=bool)] = 0
 
     def __call__(self) -> MotivationArgs:
         """``decide`` keywords (``motivation_override`` or ``motivation_gain``) of this tick."""
         from policies.learned.motivation import to_motivations
 
-        x = self.features()
-        e, r, d = x.shape
-        a = self.policy(x.reshape(e * r, d)).reshape(e, r, -1)
-        return to_motivations(self.mode, a, self._high, self.normalized)
+        if self.ticks == 1:
+            x = self.features()
+            e, r, d = x.shape
+            a = self.policy(x.reshape(e * r, d)).reshape(e, r, -1)
+            return to_motivations(self.mode, a, self._high, self.normalized, self.additive)
+        due = (self._since == 0) | (self._since >= self.ticks)
+        if self._held is None or due.any():
+            x = self.features()
+            e, r, d = x.shape
+            a = np.asarray(self.policy(x.reshape(e * r, d)), dtype=np.float64).reshape(e, r, -1)
+            if self._held is None:
+                self._held = a
+            self._held[due] = a[due]
+            self._since[due] = 0
+        self._since += 1
+        return to_motivations(self.mode, self._held, self._high, self.normalized, self.additive)
 
 
 class _TacticPolicy:
@@ -353,12 +384,16 @@ class _Learned(Controller):
         self.baseline.reset(obs, infos, seed=seed, start_pose=start_pose)
         if self.learned_tactic is not None:
             self.learned_tactic.reset()
+        if self.learned_motivation is not None:
+            self.learned_motivation.reset()
 
     def reset_envs(self, mask, obs, start_pose=None):  # type: ignore[no-untyped-def]
         """Start new episodes in the envs of ``mask`` (they decide again at their next step)."""
         self.baseline.reset_envs(mask, obs, start_pose=start_pose)
         if self.learned_tactic is not None:
             self.learned_tactic.reset_envs(mask)
+        if self.learned_motivation is not None:
+            self.learned_motivation.reset_envs(mask)
 
     def act(self, obs):  # type: ignore[no-untyped-def]
         """One control step: learned missions where due, then the (learned) motivations."""

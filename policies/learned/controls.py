@@ -189,8 +189,8 @@ class HandcraftedMotivationControl(_Learned):
         run: Path | None = None,
         **overrides: Any,
     ) -> None:
-        from policies.learned.features import BeliefFeatures
-        from policies.learned.motivation import MotivationMode, parse_mode
+        from policies.learned.features import motivation_features
+        from policies.learned.motivation import MotivationMode, check_interface, parse_mode
 
         if parse_mode(options.get("mode", "residual")) is not MotivationMode.RESIDUAL:
             raise RunFolderError(
@@ -198,14 +198,25 @@ class HandcraftedMotivationControl(_Learned):
                 "action that means the hand-crafted motivation (gain 1); "
                 f"{'run ' + repr(str(run)) if run else 'mode'} is {options.get('mode')!r}"
             )
+        normalized = bool(options.get("normalized_actions", True))
+        try:
+            additive, observation = check_interface(
+                MotivationMode.RESIDUAL,
+                options.get("additive", False),
+                normalized,
+                options.get("observation", "belief"),
+            )
+        except ValueError as exc:
+            raise RunFolderError(f"controller 'handcrafted-via-motivation': {exc}") from None
         super().__init__(scenario, n_envs, config, **overrides)
         n_b = self.baseline.system.n_behaviours
-        # gain 1: 0 on the normalised [-1, 1] scale, 1 on the native [0, 2] one
-        one = 0.0 if bool(options.get("normalized_actions", True)) else 1.0
+        n_a = 2 * n_b if additive else n_b
+        # gain 1 (and term 0): 0 on the normalised [-1, 1] scale, 1 on the native [0, 2] one
+        one = 0.0 if normalized else 1.0
         model = _HandcraftedModel(
-            _Space((BeliefFeatures(self.baseline).dim,)),
-            _Space((n_b,)),
-            lambda x: np.full((x.shape[0], n_b), one, dtype=np.float32),
+            _Space((motivation_features(self.baseline, observation).dim,)),
+            _Space((n_a,)),
+            lambda x: np.full((x.shape[0], n_a), one, dtype=np.float32),
         )
         policy = LearnedPolicy(run or Path("(hand-crafted)"), model, None, options)
         self.learned_motivation = _MotivationPolicy(policy, self.baseline)
@@ -256,6 +267,9 @@ def handcrafted_via_motivation(
     scenario: Any,
     n_envs: int = 1,
     run: str | Path | None = None,
+    decision_period_s: float | None = None,
+    additive: bool | None = None,
+    observation: str | None = None,
     **overrides: Any,
 ) -> Controller:
     """Return the motivation control (registered factory ``handcrafted-via-motivation``).
@@ -264,13 +278,28 @@ def handcrafted_via_motivation(
         scenario: Scenario name, path or object.
         n_envs: Parallel envs.
         run: A motivation run folder: its interface options and controller config.
+        decision_period_s: Seconds the (hand-crafted) action is held (default: the run's,
+            else every tick). With a period the hand-crafted motivations of the decision tick
+            are *not* held (the action is gain 1, term 0, which means "this tick's
+            hand-crafted motivation"), so the control equals the baseline at any period; it
+            differs from it only through the learned interface's own effects.
+        additive: Whether the interface has the additive term (default: the run's, else
+            false).
+        observation: ``belief`` or ``rich`` (default: the run's, else ``belief``); it changes
+            nothing the control decides, kept so the observation is the run's.
         **overrides: Fields of the baseline controller config.
 
     Raises:
-        RunFolderError: For a missing folder, one of another kind, or an override-mode run.
+        RunFolderError: For a missing folder, one of another kind, an override-mode run or a
+            bad interface option (named).
 
     """
-    options, config = _options("motivation", run, MOTIVATION_OPTIONS, {})
+    given = {
+        "decision_period_s": decision_period_s,
+        "additive": additive,
+        "observation": observation,
+    }
+    options, config = _options("motivation", run, MOTIVATION_OPTIONS, given)
     folder = Path(run) if run else None
     return HandcraftedMotivationControl(
         scenario, n_envs, options=options, config=config, run=folder, **overrides

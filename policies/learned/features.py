@@ -26,7 +26,16 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["N_RANGE_SECTORS", "ROLE_PERCEPTS", "BeliefFeatures", "Feature", "feature_table"]
+__all__ = [
+    "N_RANGE_SECTORS",
+    "ROLE_PERCEPTS",
+    "BeliefFeatures",
+    "Feature",
+    "RichFeatures",
+    "feature_table",
+    "motivation_features",
+    "rich_feature_table",
+]
 
 #: Number of angular sectors of the rangefinder summary (sector ``k`` spans
 #: ``[k - 1/2, k + 1/2) * 360 / N`` degrees from the robot's heading, counter-clockwise).
@@ -263,3 +272,180 @@ class BeliefFeatures:
         one_mis = mis[..., None] == np.arange(self._n_mis)
         out = np.concatenate([head, one_sub, one_mis], axis=-1).astype(np.float32)
         return np.clip(out, self.low, self.high)
+
+
+#: Teammate summaries of :class:`RichFeatures` (name, meaning, units, high).
+_TEAM: tuple[tuple[str, str, str, float], ...] = (
+    ("teammates_alive", "fraction of teammates whose last message says alive", "1", 1.0),
+    ("teammates_battery_mean", "mean battery of the live teammates (their messages)", "1", 1.0),
+    ("teammates_battery_min", "lowest battery of the live teammates (1 with none)", "1", 1.0),
+    ("teammates_loaded", "fraction of live teammates carrying freight", "1", 1.0),
+    (
+        "teammate_nearest_distance",
+        "distance to the nearest live teammate's broadcast pose "
+        "estimate (from the own estimate; 0 with none)",
+        "m",
+        _BIG_M,
+    ),
+)
+
+
+def rich_feature_table(
+    behaviour_names: tuple[str, ...], mission_names: tuple[str, ...]
+) -> list[Feature]:
+    """Return the entries :class:`RichFeatures` appends to the belief state, in order.
+
+    Args:
+        behaviour_names: The controller's behaviours (global order, the action order).
+        mission_names: The controller's missions.
+
+    """
+    f = [
+        Feature(
+            f"base_motivation_{b}",
+            f"hand-crafted motivation of {b!r} at the last tick (0 where inactive)",
+            "1",
+            0.0,
+            1.0,
+        )
+        for b in behaviour_names
+    ]
+    f += [
+        Feature(f"fatigue_{b}", f"fatigue factor of {b!r} at the last tick (0 inactive)", "1", 0, 1)
+        for b in behaviour_names
+    ]
+    f.append(
+        Feature(
+            "dock_queue_level",
+            "fill fraction of the fullest dock queue, as the robot perceives it (broadcast)",
+            "1",
+            0.0,
+            1.0,
+        )
+    )
+    f += [Feature(n, m, u, 0.0, h) for n, m, u, h in _TEAM]
+    f += [
+        Feature(
+            f"teammates_mission_{m}",
+            f"fraction of live teammates whose last message names mission {m!r}",
+            "1",
+            0.0,
+            1.0,
+        )
+        for m in mission_names
+    ]
+    return f
+
+
+class RichFeatures:
+    """The belief state plus what the motivation functions and the team already compute.
+
+    The ``observation: rich`` option of the learned-motivation interface
+    (:class:`~policies.learned.vec.MotivationVecEnv`): residual policy learning feeds the base
+    action in, so the policy sees, after :class:`BeliefFeatures`' entries
+    (:func:`rich_feature_table`):
+
+    * ``base_motivation_<b>``: the hand-crafted motivation of every behaviour, and
+      ``fatigue_<b>``: its fatigue factor (paper 3.2), both of the **last** tick (the behaviour
+      system computes them inside the tick the policy decides for, so the newest the policy
+      can see are one tick old; 0 where the behaviour is inactive; right after a reset, those
+      of the tick before it);
+    * ``dock_queue_level``: the fullest dock queue's fill fraction, as the robot perceives it;
+    * teammate summaries of what the communication module carries (every robot's latest copy
+      of its teammates' messages: liveness, battery, load, mission, pose estimate): the
+      fraction alive, their mean and lowest battery, the fraction loaded, the distance to the
+      nearest, and the fraction on each mission. Summaries, not per-teammate rows, so the
+      observation does not depend on the team size (parameter sharing over robots).
+
+    *Our choice* of summaries; nothing in it is ground truth.
+
+    Args:
+        controller: A :class:`~policies.baseline.BaselineController` (after a
+            :meth:`~policies.baseline.BaselineController.perceive`).
+
+    """
+
+    def __init__(self, controller: Any) -> None:
+        self.controller = controller
+        self.belief = BeliefFeatures(controller)
+        system = controller.system
+        self._n_b = int(system.n_behaviours)
+        self._n_mis = len(system.mission_names)
+        extra = rich_feature_table(tuple(system.behaviour_names), tuple(system.mission_names))
+        self.features = [*self.belief.features, *extra]
+        self.dim = len(self.features)
+        self.low = np.array([f.low for f in self.features], dtype=np.float32)
+        self.high = np.array([f.high for f in self.features], dtype=np.float32)
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Entry names, in order."""
+        return tuple(f.name for f in self.features)
+
+    def _team(self, e: int, r: int) -> NDArray[np.float64]:
+        from hhamr_arch.coordination.communication import MessageField as F
+
+        n_t = len(_TEAM) + self._n_mis
+        inbox = getattr(self.controller, "_inbox", None)
+        if inbox is None or r < 2:
+            out = np.zeros((e, r, n_t))
+            out[..., 2] = 1.0
+            return out
+        msg = np.asarray(inbox.messages, dtype=np.float64)  # (E, R, R, F)
+        known = np.asarray(inbox.known, dtype=bool) & ~np.eye(r, dtype=bool)
+        alive = known & (np.nan_to_num(msg[..., int(F.ALIVE)]) > 0.5)
+        n_live = alive.sum(axis=-1)
+        safe = np.maximum(n_live, 1)
+        bat = np.where(alive, np.nan_to_num(msg[..., int(F.BATTERY)]), 0.0)
+        loaded = alive & (np.nan_to_num(msg[..., int(F.LOAD)]) > 0.0)
+        pose = np.asarray(self.controller.diagnostics()["pose_estimate"], dtype=np.float64)
+        dx = np.nan_to_num(msg[..., int(F.X)]) - pose[..., None, 0]
+        dy = np.nan_to_num(msg[..., int(F.Y)]) - pose[..., None, 1]
+        dist = np.where(alive, np.hypot(dx, dy), np.inf).min(axis=-1)
+        mis = np.where(alive, np.nan_to_num(msg[..., int(F.MISSION)], nan=-1.0), -1.0)
+        one = np.rint(mis)[..., None] == np.arange(self._n_mis)
+        cols = [
+            n_live / (r - 1),
+            bat.sum(axis=-1) / safe,
+            np.where(n_live > 0, np.where(alive, bat, np.inf).min(axis=-1), 1.0),
+            loaded.sum(axis=-1) / safe,
+            np.where(np.isfinite(dist), dist, 0.0),
+        ]
+        fr = one.sum(axis=-2) / safe[..., None]
+        return np.concatenate([np.stack(cols, axis=-1), fr], axis=-1)
+
+    def __call__(self) -> NDArray[np.float32]:
+        """Return ``(n_envs, n_robots, dim)`` float32 features of the last tick.
+
+        Raises:
+            RuntimeError: If the controller has not perceived yet.
+
+        """
+        head = self.belief()
+        c = self.controller
+        info = c.system.info
+        active = np.asarray(info.active, dtype=bool)
+        base = np.where(active, np.asarray(info.motivation_raw, dtype=np.float64), 0.0)
+        fat = np.where(active, np.asarray(info.fatigue, dtype=np.float64), 0.0)
+        level = np.asarray(c.last_raw.dock_level, dtype=np.float64)
+        queue = level.max(axis=-1) if level.shape[-1] else np.zeros(head.shape[:2])
+        e, r = head.shape[:2]
+        team = self._team(e, r)
+        out = np.concatenate(
+            [head.astype(np.float64), base, fat, queue[..., None], team], axis=-1
+        ).astype(np.float32)
+        return np.clip(out, self.low, self.high)
+
+
+def motivation_features(controller: Any, observation: str) -> BeliefFeatures | RichFeatures:
+    """Return the feature builder of the motivation interface's ``observation`` option.
+
+    Raises:
+        ValueError: For an unknown option (names the field and the allowed values).
+
+    """
+    if observation == "belief":
+        return BeliefFeatures(controller)
+    if observation == "rich":
+        return RichFeatures(controller)
+    raise ValueError(f"observation must be one of ['belief', 'rich'], got {observation!r}")

@@ -12,6 +12,7 @@ Three forms share one implementation (:class:`~policies.learned.warehouse.Contro
 
 from __future__ import annotations
 
+import math
 from enum import StrEnum
 from pathlib import Path
 from typing import Any, TypedDict
@@ -25,7 +26,14 @@ from policies.learned.features import BeliefFeatures
 from policies.learned.gymbase import ControlledEnv
 from policies.learned.warehouse import TickResult
 
-__all__ = ["MOTIVATION_V0", "MotivationEnv", "MotivationMode", "motivation_action_space"]
+__all__ = [
+    "MOTIVATION_V0",
+    "MotivationEnv",
+    "MotivationMode",
+    "check_interface",
+    "decision_ticks",
+    "motivation_action_space",
+]
 
 MOTIVATION_V0 = "hhamr/Motivation-v0"
 
@@ -58,10 +66,73 @@ def parse_mode(mode: str | MotivationMode) -> MotivationMode:
         ) from None
 
 
-def motivation_action_space(mode: MotivationMode, n_behaviours: int) -> spaces.Box:
-    """One robot's action space: ``Box(0, 1, (B,))`` (override) or ``Box(0, 2, (B,))``."""
+def motivation_action_space(
+    mode: MotivationMode, n_behaviours: int, additive: bool = False
+) -> spaces.Box:
+    """One robot's action space: ``Box(0, 1, (B,))`` (override) or ``Box(0, 2, (B,))``.
+
+    With ``additive`` (residual mode only) ``2 B`` entries: the gains in ``[0, 2]``, then the
+    additive terms in ``[-1, 1]``.
+    """
     high = 1.0 if mode is MotivationMode.OVERRIDE else 2.0
+    if additive:
+        lo = np.r_[np.zeros(n_behaviours), -np.ones(n_behaviours)].astype(np.float32)
+        hi = np.r_[np.full(n_behaviours, high), np.ones(n_behaviours)].astype(np.float32)
+        return spaces.Box(lo, hi, dtype=np.float32)
     return spaces.Box(0.0, high, shape=(n_behaviours,), dtype=np.float32)
+
+
+def decision_ticks(decision_period_s: float | None, dt: float) -> int:
+    """Control ticks per decision of the interface's ``decision_period_s`` option.
+
+    ``None`` (the default) decides every tick. A period must be a positive multiple of the
+    control step ``dt`` (within 1e-6 of one).
+
+    Raises:
+        ValueError: Naming ``decision_period_s``, for a period that is not a finite positive
+            multiple of ``dt``.
+
+    """
+    if decision_period_s is None:
+        return 1
+    try:
+        p = float(decision_period_s)
+    except (TypeError, ValueError):
+        p = math.nan
+    k = round(p / dt) if math.isfinite(p) and p > 0 else 0
+    if k < 1 or abs(k * dt - p) > 1e-6:
+        raise ValueError(
+            f"decision_period_s must be null (every tick) or a positive multiple of the "
+            f"control step dt = {dt} s, got {decision_period_s!r}"
+        )
+    return int(k)
+
+
+def check_interface(
+    mode: MotivationMode, additive: Any, normalized: bool, observation: Any
+) -> tuple[bool, str]:
+    """Validate the ``additive`` and ``observation`` options together with ``mode``.
+
+    Returns:
+        ``(additive, observation)`` as a bool and a string.
+
+    Raises:
+        ValueError: Naming the field: ``additive`` not a bool, or set in override mode or with
+            ``normalized_actions: false``; ``observation`` not ``belief`` or ``rich``.
+
+    """
+    if not isinstance(additive, bool):
+        raise ValueError(f"additive must be true or false, got {additive!r}")
+    if additive and mode is not MotivationMode.RESIDUAL:
+        raise ValueError(f"additive: true needs mode: residual (the gain and a term), got {mode}")
+    if additive and not normalized:
+        raise ValueError(
+            "additive: true needs normalized_actions: true (action 0 is then gain 1 and term 0, "
+            "the hand-crafted motivation)"
+        )
+    if observation not in ("belief", "rich"):
+        raise ValueError(f"observation must be one of ['belief', 'rich'], got {observation!r}")
+    return additive, str(observation)
 
 
 class MotivationArgs(TypedDict, total=False):
@@ -69,28 +140,43 @@ class MotivationArgs(TypedDict, total=False):
 
     motivation_override: NDArray[np.float64]
     motivation_gain: NDArray[np.float64]
+    motivation_add: NDArray[np.float64]
 
 
 def to_motivations(
-    mode: MotivationMode, actions: NDArray[Any], high: float, normalized: bool = False
+    mode: MotivationMode,
+    actions: NDArray[Any],
+    high: float,
+    normalized: bool = False,
+    additive: bool = False,
 ) -> MotivationArgs:
     """Keyword arguments of :meth:`ControlledWarehouse.tick` for ``(E, R, B)`` actions.
 
     Args:
         mode: Override or residual.
-        actions: The actions.
+        actions: The actions; ``(E, R, 2 B)`` with ``additive``.
         high: Top of the native range (1 for motivations, 2 for gains).
         normalized: The actions are in ``[-1, 1]`` and map linearly onto ``[0, high]``
             (``0`` is motivation 0.5, or gain 1: the hand-crafted motivations).
+        additive: Residual mode with an additive term: the last ``B`` entries are terms in
+            ``[-1, 1]`` (clipped) added to ``gain x`` the hand-crafted motivation, the sum
+            clipped to ``[0, 1]`` (``motivation_add``); so a behaviour whose hand-crafted
+            motivation is 0 can be switched on.
 
     """
     a = np.asarray(actions, dtype=np.float64)
+    add = None
+    if additive:
+        n_b = a.shape[-1] // 2
+        a, add = a[..., :n_b], np.clip(a[..., n_b:], -1.0, 1.0)
     if normalized:
         a = (np.clip(a, -1.0, 1.0) + 1.0) * (0.5 * high)
     else:
         a = np.clip(a, 0.0, high)
     if mode is MotivationMode.OVERRIDE:
         return {"motivation_override": a}
+    if add is not None:
+        return {"motivation_gain": a, "motivation_add": add}
     return {"motivation_gain": a}
 
 

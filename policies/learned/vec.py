@@ -35,8 +35,15 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs, VecEnvStepR
 
 from hhamr_env.vecbase import BatchVecEnv, RobotSlotsVecEnv, team_metrics
 from hhamr_env.warehouse.env import action_problem, check_scenario_overrides
-from policies.learned.features import BeliefFeatures
-from policies.learned.motivation import motivation_action_space, parse_mode, to_motivations
+from policies.learned.features import motivation_features
+from policies.learned.motivation import (
+    MotivationMode,
+    check_interface,
+    decision_ticks,
+    motivation_action_space,
+    parse_mode,
+    to_motivations,
+)
 from policies.learned.tactic import (
     DecisionMode,
     TacticFeatures,
@@ -112,6 +119,27 @@ class MotivationVecEnv(RobotSlotsVecEnv):
     ``infos[k]["masked"]`` True), ended by a termination when the warehouse resets, exactly
     as in :class:`hhamr_env.WarehouseVecEnv`.
 
+    **Interface options** (the issue's "learning set up to win"; each defaults to the first
+    release's behaviour, so shipped runs load and evaluate as before):
+
+    * ``decision_period_s`` (semi-MDP decisions): the action is held for ``k =
+      decision_period_s / dt`` ticks and a step returns the **sum** of the ``k`` ticks' rewards
+      (undiscounted within the step). A discount ``gamma`` per step is ``gamma ** (1 / k)`` per
+      tick: ``gamma: 0.98`` with a 1 s period at 10 Hz is 0.998 per tick (a ~50 s horizon
+      instead of 0.99 per tick's ~10 s). A step is cut short when a warehouse ends (episodes
+      of all warehouses end together at the time limit); a robot that runs out of battery
+      within a step is terminated at the step's end and earns nothing after it ran out.
+      Decisions then restart from the reset, as in evaluation
+      (:class:`~policies.learned.controllers.LearnedMotivationController`).
+    * ``additive`` (residual mode, normalised actions): ``2 B`` action entries, the gains and
+      terms ``add`` in ``[-1, 1]``; motivation ``clip(gain * m_base + add, 0, 1)``, so a
+      behaviour whose hand-crafted motivation is 0 can be switched on. Action 0 is still the
+      hand-crafted motivation exactly.
+    * ``observation``: ``"belief"`` (the table above) or ``"rich"``: the belief state plus the
+      last tick's hand-crafted motivations and fatigue factors, the dock queue level and
+      summaries of the teammates' messages
+      (:class:`~policies.learned.features.RichFeatures`).
+
     Args:
         scenario: Preset name, YAML path or ``hhamr_env.Scenario``.
         n_envs: Number of warehouses.
@@ -121,10 +149,14 @@ class MotivationVecEnv(RobotSlotsVecEnv):
         max_cycles: Steps per episode (default: the scenario's).
         controller_config: Baseline controller config path.
         controller_overrides: Baseline config fields to override.
+        decision_period_s: Seconds an action is held (a multiple of the control step), or
+            None: a decision every tick (the default).
+        additive: Residual mode with an additive term as well as the gain (default false).
+        observation: ``"belief"`` (default) or ``"rich"``.
         **scenario_overrides: Scenario overrides.
 
     Raises:
-        ValueError: For a bad mode, scenario or ``n_envs``.
+        ValueError: For a bad mode, interface option (named), scenario or ``n_envs``.
 
     """
 
@@ -139,10 +171,17 @@ class MotivationVecEnv(RobotSlotsVecEnv):
         max_cycles: int | None = None,
         controller_config: str | Path | None = None,
         controller_overrides: dict[str, Any] | None = None,
+        decision_period_s: float | None = None,
+        additive: bool = False,
+        observation: str = "belief",
         **scenario_overrides: Any,
     ) -> None:
         self.mode = parse_mode(mode)
         self.normalized_actions = bool(normalized_actions)
+        self.additive, self.observation = check_interface(
+            self.mode, additive, self.normalized_actions, observation
+        )
+        self.decision_period_s = decision_period_s
         self.warehouse = _warehouse(
             self,
             scenario,
@@ -155,16 +194,18 @@ class MotivationVecEnv(RobotSlotsVecEnv):
         )
         wh = self.warehouse
         self.n_envs, self.n_robots = wh.n_envs, wh.n_robots
-        self.features = BeliefFeatures(wh.controller)
+        self.decision_ticks = decision_ticks(decision_period_s, float(wh.dt))
+        self.features = motivation_features(wh.controller, self.observation)
         obs_space = spaces.Box(self.features.low, self.features.high, dtype=np.float32)
-        act_space = motivation_action_space(self.mode, wh.n_behaviours)
-        self._high = float(act_space.high.max())
+        act_space = motivation_action_space(self.mode, wh.n_behaviours, self.additive)
+        self._high = 1.0 if self.mode is MotivationMode.OVERRIDE else 2.0
         if self.normalized_actions:
             act_space = spaces.Box(-1.0, 1.0, shape=act_space.shape, dtype=np.float32)
         n = self.n_envs * self.n_robots
         super().__init__(n, obs_space, act_space)
         self._init_book(n)
-        self._actions = np.zeros((self.n_envs, self.n_robots, wh.n_behaviours))
+        n_a = int(act_space.shape[0])
+        self._actions = np.zeros((self.n_envs, self.n_robots, n_a))
         self._obs = np.zeros((n, self.features.dim), dtype=np.float32)
 
     @property
@@ -196,12 +237,24 @@ class MotivationVecEnv(RobotSlotsVecEnv):
         self._check_reset()
         n_slots = self.num_envs
         last = self._obs
-        res = self.warehouse.tick(
-            **to_motivations(self.mode, self._actions, self._high, self.normalized_actions)
+        kw = to_motivations(
+            self.mode, self._actions, self._high, self.normalized_actions, self.additive
         )
+        res = self.warehouse.tick(**kw)
+        reward, terminated = res.rewards, res.terminated
+        if self.decision_ticks > 1:  # semi-MDP: hold the action, sum the rewards
+            out = np.asarray(terminated, dtype=bool).copy()
+            reward = np.asarray(reward, dtype=np.float64).copy()
+            for _ in range(self.decision_ticks - 1):
+                if res.done.any():
+                    break
+                res = self.warehouse.tick(**kw)
+                reward += np.where(out, 0.0, res.rewards)
+                out |= res.terminated
+            terminated = out
         obs = self.features().reshape(n_slots, -1)
         rewards, dones, infos = self._robot_slots_step(
-            res.rewards, res.terminated, res.done, res.truncated, obs, last, res.episode
+            reward, terminated, res.done, res.truncated, obs, last, res.episode
         )
         self._obs = obs
         return obs.copy(), rewards.astype(np.float32), dones, infos

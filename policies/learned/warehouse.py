@@ -198,6 +198,7 @@ class ControlledWarehouse:
         motivation_gain: NDArray[np.float64] | None = None,
         missions: NDArray[np.int64] | None = None,
         robot_actions: tuple[NDArray[np.bool_], NDArray[np.float64]] | None = None,
+        motivation_add: NDArray[np.float64] | None = None,
     ) -> TickResult:
         """Decide, step the core, auto-reset ended envs, perceive.
 
@@ -211,6 +212,8 @@ class ControlledWarehouse:
             missions: ``(E, R)`` missions for the *next* perception (``-1`` keeps).
             robot_actions: ``(mask (E, R), actions (E, R, 3))``: replace the architecture's
                 actions of the robots in ``mask`` (direct control, the end-to-end reference).
+            motivation_add: ``(E, R, B)`` terms added to the (gained) hand-crafted
+                motivations, clipped to ``[0, 1]`` (the additive residual).
 
         Returns:
             The step's :class:`TickResult`.
@@ -222,8 +225,9 @@ class ControlledWarehouse:
         if self._needs_reset:
             raise RuntimeError("ControlledWarehouse.tick() before reset(); call reset() first")
         ctrl, core = self.controller, self.core
+        add_kw = {} if motivation_add is None else {"motivation_add": motivation_add}
         actions = ctrl.decide(
-            motivation_override=motivation_override, motivation_gain=motivation_gain
+            motivation_override=motivation_override, motivation_gain=motivation_gain, **add_kw
         )
         if robot_actions is not None:
             mask, given = robot_actions
