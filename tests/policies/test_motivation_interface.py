@@ -239,3 +239,29 @@ def test_tiny_training_with_the_new_options_end_to_end(tmp_path):
     bad.write_text(TINY.replace("decision_period_s: 0.5", "decision_period_s: 0.55"))
     with pytest.raises(TrainConfigError, match="decision_period_s"):
         train("motivation", bad, out=tmp_path / "runs-bad")
+
+
+def test_shipped_motivation_run_acts_as_before_the_interface_options():
+    """The shipped run (no new options in its env_kwargs) gives the actions it gave before.
+
+    The digest is of 300 ticks x 2 envs of factory-4 (seed 7), recorded with the code of the
+    commit before the options were added.
+    """
+    import hashlib
+
+    from hhamr_env.warehouse.core import WarehouseCore
+    from policies.learned.runs import load_run
+    from train.run import controller_seed
+
+    run = Path(__file__).parents[2] / "docs/results/runs/motivation-factory-4-s0"
+    core = WarehouseCore("factory-4", n_envs=2, seed=7, auto_reset=False, max_cycles=300)
+    ctrl = load_run(run)(core.scenario, 2)
+    assert ctrl.learned_motivation.ticks == 1 and not ctrl.learned_motivation.additive
+    obs = core.reset(seed=7)
+    ctrl.reset(obs, seed=controller_seed(7), start_pose=core.start_pose_estimate.copy())
+    h = hashlib.sha256()
+    for _ in range(300):
+        a = np.asarray(ctrl.act(obs), dtype=np.float32)
+        h.update(a.tobytes())
+        obs = core.step(a).obs
+    assert h.hexdigest() == "d6ed1f7085ffa93bf2345146bff22c5b45baa10fc6c0ad83d735ec364d9cc6fc"
