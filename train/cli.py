@@ -270,7 +270,7 @@ def bench_scale(
         str | None, typer.Option(metavar="N,N,...", help="team sizes (default 4,16,64,256)")
     ] = None,
     team: Annotated[
-        bool, typer.Option("--team", help="also run one baseline episode per team size")
+        bool, typer.Option("--team", help="also run the baseline's team throughput per size")
     ] = False,
     minutes: Annotated[
         float | None,
@@ -281,19 +281,41 @@ def bench_scale(
         str | None,
         typer.Option(metavar="N,N,...", help="team sizes of the --team episodes (default --sizes)"),
     ] = None,
+    team_seeds: Annotated[
+        int, typer.Option(min=1, help="episodes per team size and slot kind (seeds 0, 1, ...)")
+    ] = 1,
+    team_hall: Annotated[
+        str,
+        typer.Option(
+            metavar="longhall|hall",
+            help="generated hall family of the --team episodes: longhall-gen-N (trips that do "
+            "not grow with the team) or hall-gen-N (hall-32's proportions)",
+        ),
+    ] = "longhall",
+    team_only: Annotated[
+        bool, typer.Option("--team-only", help="run the --team episodes alone (no cost rows)")
+    ] = False,
 ) -> None:
     """Time the env and the baseline from 4 to 256 robots in generated halls (hall-gen-N)."""
     from train.benchmarks import bench_scale as b
+
+    if team_hall not in ("longhall", "hall"):
+        raise typer.BadParameter(
+            f"{team_hall!r}: choose longhall or hall", param_hint="--team-hall"
+        )
 
     b.main(
         _sizes(sizes, "--sizes") or b.SIZES,
         seconds=seconds,
         repeat=repeat,
         minutes=minutes,
-        team=team,
+        team=team or team_only,
         json=None if json_path is None else str(json_path),
         png=None if png is None else str(png),
         team_sizes=_sizes(team_sizes, "--team-sizes"),
+        team_seeds=team_seeds,
+        team_hall=team_hall,
+        cost=not team_only,
     )
 
 

@@ -1323,14 +1323,14 @@ def _dotted(loc: Sequence[int | str]) -> str:
 
 
 def _generated(name: str) -> dict[str, Any] | None:
-    """Return the document of a generated scenario (``hall-gen-<N>``), None for other names."""
-    from hhamr_env.warehouse.halls import GENERATED_HALL, hall_document
+    """Return the document of a generated scenario, None for other names.
 
-    m = GENERATED_HALL.fullmatch(name)
-    if m is None:
-        return None
+    Generated: ``hall-gen-<N>`` and ``longhall-gen-<N>`` (:mod:`hhamr_env.warehouse.halls`).
+    """
+    from hhamr_env.warehouse.halls import generated_document
+
     try:
-        return hall_document(int(m.group(1)))
+        return generated_document(name)
     except ValueError as exc:
         raise ScenarioError(f"scenario {name!r}: {exc}") from None
 

@@ -39,7 +39,7 @@ import copy
 import math
 from collections.abc import Iterable
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -92,6 +92,7 @@ __all__ = [
     "MessagePacker",
     "RobotReport",
     "RolesConfig",
+    "SiteChoiceConfig",
 ]
 
 #: Sections of :meth:`BaselineController.act` timed by :meth:`BaselineController.enable_timings`.
@@ -144,6 +145,39 @@ class ContactInflationConfig(StrictFiniteMutableModel):
 
     position_rate: float = Field(default=0.4, ge=0.0, le=100.0)
     heading_rate: float = Field(default=0.5, ge=0.0, le=100.0)
+
+
+class SiteChoiceConfig(StrictFiniteMutableModel):
+    """Which dock and which box a robot drives to where a map has several (``sites:``).
+
+    Paper 5.4 names the roles (the dock to load at, the box for the freight carried) but not
+    which of several docks or boxes; these rules are *our choice*:
+
+    * ``dock: most_waiting`` (the default): the dock with the most freight waiting, ties to the
+      first; every robot heads for the same dock, right for a factory with one or two docks.
+      ``nearest_waiting``: the dock nearest to the robot's pose estimate (straight line to its
+      pick goal) among those with freight waiting, the nearest dock when none has any; in a
+      hall with a dock every few robots, each robot serves the docks around it.
+    * ``box: last_listed`` (the default): the last box of the map that accepts the freight type.
+      ``nearest_open``: the nearest box that accepts the type and is not full (from the boxes'
+      broadcast; the nearest accepting one when all are full).
+    * ``stock: most_stock`` (the default): a relocating robot picks from the pickable box with
+      the most stock; ``nearest_stocked``: from the nearest pickable box that has some.
+
+    The defaults are what every shipped controller but the hall's (``baseline-hall.yaml``) runs;
+    in a hall of many docks and boxes they send the whole team to one dock and four boxes
+    (docs/benchmarks.md, "Team throughput").
+
+    Attributes:
+        dock: ``most_waiting`` or ``nearest_waiting``.
+        box: ``last_listed`` or ``nearest_open``.
+        stock: ``most_stock`` or ``nearest_stocked``.
+
+    """
+
+    dock: Literal["most_waiting", "nearest_waiting"] = "most_waiting"
+    box: Literal["last_listed", "nearest_open"] = "last_listed"
+    stock: Literal["most_stock", "nearest_stocked"] = "most_stock"
 
 
 class RolesConfig(StrictFiniteMutableModel):
@@ -288,6 +322,7 @@ class BaselineConfig(StrictFiniteMutableModel):
             (:class:`ContactInflationConfig`); None (the default) leaves the filter to the
             odometry noise model alone, as in every shipped controller but
             ``baseline-contact.yaml``.
+        sites: Which of several docks and boxes a robot drives to (:class:`SiteChoiceConfig`).
 
     """
 
@@ -308,6 +343,7 @@ class BaselineConfig(StrictFiniteMutableModel):
     mapping: MappingConfig = MappingConfig()
     overflow_fill_level: float = Field(default=0.75, gt=0.0, le=1.0)
     contact_inflation: ContactInflationConfig | None = None
+    sites: SiteChoiceConfig = SiteChoiceConfig()
 
 
 def _shipped_controller(name: str) -> Path:
@@ -911,6 +947,9 @@ class BaselineController(Controller):
         self._trace: Any = None
         layout = self.perception.layout
         contacts = layout["contacts"]
+        accepts = np.zeros((sites.n_boxes, len(sites.box_of_type)), dtype=bool)
+        for b in self.map.boxes:
+            accepts[b.index, list(b.accepts)] = True
         self.site_percepts = SitePerceptBuilder(
             sites,
             self.planner,
@@ -920,10 +959,11 @@ class BaselineController(Controller):
             queue_radius=cfg.queue_radius,
             stock_slice=(layout["box_stock"].slice if "box_stock" in layout.names() else None),
             dispatch_contact=contacts.start + 4 if contacts.size > 4 else None,
+            dock_rule=cfg.sites.dock,
+            box_rule=cfg.sites.box,
+            accepts=accepts,
+            stock_rule=cfg.sites.stock,
         )
-        accepts = np.zeros((sites.n_boxes, len(sites.box_of_type)), dtype=bool)
-        for b in self.map.boxes:
-            accepts[b.index, list(b.accepts)] = True
         self.box_relocation = BoxRelocationPercepts(
             self.site_percepts, accepts, cfg.overflow_fill_level
         )
@@ -1181,7 +1221,7 @@ class BaselineController(Controller):
             if self.map_builder is not None:  # map building, sharing, re-planning
                 self.map_builder.step(raw, pose, inbox, self.radius, self._time, self._alive)
             sp = self.site_percepts
-            percepts.update(sp(raw, pose, self._parking, inbox))
+            percepts.update(sp(raw, pose, self._parking, inbox, obs))
             relocating = self._relocating is not None and bool(
                 np.any(self.system.mission == self._relocating)
                 or np.any(self._reloc_sub[self.system.sub])

@@ -511,6 +511,8 @@ def _site_kernel(
     ranges: FloatArray,
     ray_angles: FloatArray,
     parking: FloatArray,
+    dock_pick: IntArray,
+    box_pick: IntArray,
     box_of_type: IntArray,
     dock_goal: FloatArray,
     box_goal: FloatArray,
@@ -544,15 +546,20 @@ def _site_kernel(
     for e in range(n_envs):
         for r in range(n_robots):
             x, y, th = pose[e, r, 0], pose[e, r, 1], pose[e, r, 2]
-            # the dock with the most freight waiting (first on ties), the box for the load
-            dock = 0
-            if n_docks > 1:
-                best = dock_level[e, r, 0]
-                for d in range(1, n_docks):
-                    if dock_level[e, r, d] > best:
-                        best, dock = dock_level[e, r, d], d
+            # the dock with the most freight waiting (first on ties), the box for the load,
+            # unless the site-choice rule picked them (dock_pick / box_pick >= 0)
+            dock = dock_pick[e, r]
+            if dock < 0:
+                dock = 0
+                if n_docks > 1:
+                    best = dock_level[e, r, 0]
+                    for d in range(1, n_docks):
+                        if dock_level[e, r, d] > best:
+                            best, dock = dock_level[e, r, d], d
             ftype = load[e, r] if load[e, r] >= 0 else max(dock_head[e, r, dock], 0)
-            box = box_of_type[ftype]
+            box = box_pick[e, r]
+            if box < 0:
+                box = box_of_type[ftype]
             charger = 0
             best = np.inf
             for c in range(n_chargers):
@@ -733,9 +740,15 @@ class SitePercepts:
         self._busy_r2 = float(busy_radius) ** 2
         self._queue_radius = float(queue_radius)
         self._fields = tuple(int(f) for f in message_fields)
+        self._no_pick = np.full((0, 0), -1, dtype=np.int64)
 
     def __call__(
-        self, raw: RawPercepts, pose: FloatArray, parking: FloatArray, inbox: Any
+        self,
+        raw: RawPercepts,
+        pose: FloatArray,
+        parking: FloatArray,
+        inbox: Any,
+        pick: tuple[IntArray, IntArray] | None = None,
     ) -> dict[str, NDArray[Any]]:
         """Return the percepts for ``(E, R, 3)`` pose estimates (fresh arrays).
 
@@ -744,6 +757,9 @@ class SitePercepts:
             pose: ``(E, R, 3)`` pose estimates.
             parking: ``(E, R, 2)`` parking positions (m).
             inbox: This tick's :class:`~hhamr_arch.coordination.Inbox`.
+            pick: ``(dock, box)``, each ``(E, R)``: the dock and box each robot heads for,
+                chosen by a site-choice rule; None (the default rule): the dock with the most
+                freight waiting and the box of the freight type.
 
         Returns:
             Every name of :data:`SITE_ROWS`, :data:`BEARING_ROWS`, ``charger_distance``,
@@ -755,6 +771,10 @@ class SitePercepts:
         out = np.empty((nf + nb, e, r))
         vec = np.empty((2, nb, e, r))
         flags = np.empty((2, e, r), dtype=bool)
+        if pick is None:
+            if self._no_pick.shape != (e, r):
+                self._no_pick = np.full((e, r), -1, dtype=np.int64)
+            pick = (self._no_pick, self._no_pick)
         _site_kernel(
             pose,
             raw.load,
@@ -763,6 +783,8 @@ class SitePercepts:
             raw.ranges,
             raw.ray_angles[0] if raw.ray_angles.ndim == 3 else raw.ray_angles,
             parking,
+            pick[0],
+            pick[1],
             *self._static,
             self._plan,
             inbox.messages,

@@ -179,6 +179,14 @@ class SitePerceptBuilder:
         stock_slice: Slice of the boxes' ``box_stock`` broadcast in the observation, or None
             where the scenario has no stock.
         dispatch_contact: Observation index of the ``at_dispatch`` contact flag, or None.
+        dock_rule: Which dock a robot heads for: ``most_waiting`` (the default) or
+            ``nearest_waiting`` (``BaselineConfig.sites``, :class:`SiteChoiceConfig
+            <policies.baseline.controller.SiteChoiceConfig>`).
+        box_rule: Which box: ``last_listed`` (the default) or ``nearest_open``.
+        stock_rule: Which box a relocating robot picks stock from: ``most_stock`` (the
+            default) or ``nearest_stocked``.
+        accepts: ``(B, T)`` whether each box accepts each freight type (needed by
+            ``nearest_open``).
 
     Attributes:
         fast: Run the compiled variant (the default where numba compiles and the map has a
@@ -196,8 +204,29 @@ class SitePerceptBuilder:
         queue_radius: float,
         stock_slice: slice | None,
         dispatch_contact: int | None,
+        dock_rule: str = "most_waiting",
+        box_rule: str = "last_listed",
+        accepts: BoolArray | None = None,
+        stock_rule: str = "most_stock",
     ) -> None:
         g = self.geometry = geometry
+        if dock_rule not in ("most_waiting", "nearest_waiting"):
+            raise ValueError(
+                f"dock_rule must be most_waiting or nearest_waiting, got {dock_rule!r}"
+            )
+        if box_rule not in ("last_listed", "nearest_open"):
+            raise ValueError(f"box_rule must be last_listed or nearest_open, got {box_rule!r}")
+        if stock_rule not in ("most_stock", "nearest_stocked"):
+            raise ValueError(
+                f"stock_rule must be most_stock or nearest_stocked, got {stock_rule!r}"
+            )
+        self.stock_rule = stock_rule
+        if box_rule == "nearest_open" and accepts is None:
+            raise ValueError("box_rule nearest_open needs the boxes' accepts matrix")
+        self.dock_rule = dock_rule if g.n_docks > 1 else "most_waiting"
+        self.box_rule = box_rule
+        self._accepts = accepts
+        self._box_pick: IntArray | None = None
         self.planner = planner
         self.dock_state = dock_state
         self.timeout_ticks = int(timeout_ticks)
@@ -233,7 +262,12 @@ class SitePerceptBuilder:
         return self.stock_slice is not None and self.geometry.n_dispatch > 0
 
     def __call__(
-        self, raw: RawPercepts, pose: FloatArray, parking: FloatArray, inbox: Any
+        self,
+        raw: RawPercepts,
+        pose: FloatArray,
+        parking: FloatArray,
+        inbox: Any,
+        obs: NDArray[np.float32] | None = None,
     ) -> dict[str, Any]:
         """Return the site, obstacle and landmark percepts and ``loaded`` / ``unloaded``.
 
@@ -242,27 +276,81 @@ class SitePerceptBuilder:
             pose: ``(E, R, 3)`` pose estimates.
             parking: ``(E, R, 2)`` each robot's parking position (its start pose, m).
             inbox: This tick's :class:`~hhamr_arch.coordination.Inbox`.
+            obs: ``(E, R, obs_dim)`` observations: the boxes' stock broadcast, which the
+                ``nearest_open`` box rule reads (None: every box counts as open).
 
         """
+        pick = self.choose(raw, pose, obs)
         if self.fast and self.compiled is not None:
-            return self.compiled(raw, pose, parking, inbox)
-        return self.reference(raw, pose, parking, inbox)
+            return self.compiled(raw, pose, parking, inbox, pick)
+        return self.reference(raw, pose, parking, inbox, pick)
+
+    def choose(
+        self, raw: RawPercepts, pose: FloatArray, obs: NDArray[np.float32] | None = None
+    ) -> tuple[IntArray, IntArray] | None:
+        """Return the dock and box each robot heads for under the site-choice rules (numpy).
+
+        Returns None under the default rules (the dock with the most freight waiting, the last
+        box listed for the freight type), which the percepts compute themselves; else
+        ``(dock, box)``, each ``(E, R)``. The box is also what :meth:`box_full` checks.
+        """
+        if self.dock_rule == "most_waiting" and self.box_rule == "last_listed":
+            self._box_pick = None
+            return None
+        g = self.geometry
+        e, r = pose.shape[:2]
+        xy = pose[..., :2]
+        ridx = np.arange(r)
+        if self.dock_rule == "nearest_waiting":
+            d = xy[..., None, :] - g.dock_goal[ridx][None]
+            dist = np.hypot(d[..., 0], d[..., 1])
+            # docks without freight rank after every dock with some (then by distance)
+            dock = np.where(raw.dock_level > 0.0, dist, dist + 1e9).argmin(axis=-1)
+        elif g.n_docks > 1:
+            dock = raw.dock_level.argmax(axis=-1)
+        else:
+            dock = np.zeros((e, r), np.int64)
+        head = np.take_along_axis(raw.dock_head, dock[..., None], -1)[..., 0]
+        ftype = np.where(raw.load >= 0, raw.load, np.maximum(head, 0))
+        if self.box_rule == "nearest_open" and self._accepts is not None:
+            d = xy[..., None, :] - g.box_goal[ridx][None]
+            dist = np.hypot(d[..., 0], d[..., 1])
+            accepts = self._accepts.T[ftype]  # (E, R, B)
+            score = np.where(accepts, dist, dist + 2e9)
+            if obs is not None and self.stock_slice is not None:
+                full = obs[..., self.stock_slice] >= 0.999
+                score = np.where(full, score + 1e9, score)
+            box = score.argmin(axis=-1)
+        else:
+            box = g.box_of_type[ftype]
+        self._box_pick = box
+        return dock.astype(np.int64), box.astype(np.int64)
 
     def reference(
-        self, raw: RawPercepts, pose: FloatArray, parking: FloatArray, inbox: Any
+        self,
+        raw: RawPercepts,
+        pose: FloatArray,
+        parking: FloatArray,
+        inbox: Any,
+        pick: tuple[IntArray, IntArray] | None = None,
     ) -> dict[str, Any]:
         """Numpy version of :meth:`__call__`, the specification of the compiled variant."""
         p: dict[str, Any] = {
             "loaded": (raw.load >= 0).astype(np.float64),
             "unloaded": (raw.load < 0).astype(np.float64),
         }
-        p.update(self.site_percepts(raw, pose, parking, inbox))
+        p.update(self.site_percepts(raw, pose, parking, inbox, pick))
         p.update(self.obstacle_percepts(raw))
         p.update(self.landmark_percepts(pose))
         return p
 
     def site_percepts(
-        self, raw: RawPercepts, pose: FloatArray, parking: FloatArray, inbox: Any
+        self,
+        raw: RawPercepts,
+        pose: FloatArray,
+        parking: FloatArray,
+        inbox: Any,
+        pick: tuple[IntArray, IntArray] | None = None,
     ) -> dict[str, Any]:
         """Percepts of the ``dock``, ``box``, ``charger`` and ``parking`` roles (numpy)."""
         g = self.geometry
@@ -270,11 +358,14 @@ class SitePerceptBuilder:
         th = pose[..., 2]
         xy = pose[..., :2]
         p: dict[str, Any] = {}
-        # choose the dock with the most freight waiting (ties: the first)
-        dock = raw.dock_level.argmax(axis=-1) if g.n_docks > 1 else np.zeros((e, r), np.int64)
-        head = np.take_along_axis(raw.dock_head, dock[..., None], -1)[..., 0]
-        ftype = np.where(raw.load >= 0, raw.load, np.maximum(head, 0))
-        box = g.box_of_type[ftype]
+        if pick is not None:  # a site-choice rule chose (see choose)
+            dock, box = pick
+        else:
+            # the dock with the most freight waiting (ties: the first), the box of the type
+            dock = raw.dock_level.argmax(axis=-1) if g.n_docks > 1 else np.zeros((e, r), np.int64)
+            head = np.take_along_axis(raw.dock_head, dock[..., None], -1)[..., 0]
+            ftype = np.where(raw.load >= 0, raw.load, np.maximum(head, 0))
+            box = g.box_of_type[ftype]
         if g.n_chargers:
             dc = np.linalg.norm(xy[..., None, :] - g.charger_xy, axis=-1)
             charger = dc.argmin(axis=-1)
@@ -356,7 +447,14 @@ class SitePerceptBuilder:
             return self._relocation_idle
         xy, th = pose[..., :2], pose[..., 2]
         stock = np.where(g.pickable, obs[..., self.stock_slice], -1.0)
-        box = stock.argmax(axis=-1)
+        if self.stock_rule == "nearest_stocked":
+            # the nearest pickable box with stock (the one with the most when none has any)
+            d = xy[..., None, :] - g.box_goal[np.arange(r)][None]
+            dist = np.hypot(d[..., 0], d[..., 1])
+            box = np.where(stock > 0.0, dist, np.inf).argmin(axis=-1)
+            box = np.where(stock.max(axis=-1) > 0.0, box, stock.argmax(axis=-1))
+        else:
+            box = stock.argmax(axis=-1)
         available = np.take_along_axis(stock, box[..., None], -1)[..., 0] > 0.0
         ridx = np.arange(r)[None, :]
         if g.n_dispatch > 1:
@@ -386,7 +484,11 @@ class SitePerceptBuilder:
         """
         if self.stock_slice is None:
             return np.zeros(load.shape, dtype=bool)
-        box = self.geometry.box_of_type[np.maximum(load, 0)]
+        box = (
+            self.geometry.box_of_type[np.maximum(load, 0)]
+            if self._box_pick is None
+            else self._box_pick
+        )
         level = np.take_along_axis(obs[..., self.stock_slice], box[..., None], -1)[..., 0]
         out: BoolArray = (level >= 0.999) & (load >= 0)
         return out

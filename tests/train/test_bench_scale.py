@@ -14,19 +14,24 @@ from train.benchmarks import bench_scale as b
 def test_hall_controller_resolves_its_slots_for_the_hall():
     from policies.baseline import BaselineController
 
-    # hall-gen-16: 16 robots, one dock (16 // 16), hall-32's arrival process per dock; and
-    # hall-gen-64: 4 docks, 12 receivers
-    big = BaselineController(load_scenario("hall-gen-64"), 1, config=b.TEAM_CONFIGS["scaled"])
-    assert big.coordinator.tactics.slot_counts["merchandise_reception"] == (12, 8)
-    ctl = BaselineController(load_scenario("hall-gen-16"), 1, config=b.TEAM_CONFIGS["scaled"])
+    # longhall-gen-64: 64 robots, 4 docks (64 // 16): reception 8 charging slots (one per 8
+    # robots, always filled) and 12 receivers (3 per dock), as the paper's tactic scaled
+    big = BaselineController(load_scenario("longhall-gen-64"), 1, config=b.TEAM_CONFIGS["scaled"])
+    assert big.coordinator.tactics.slot_counts["merchandise_reception"] == (8, 12)
+    ctl = BaselineController(load_scenario("longhall-gen-16"), 1, config=b.TEAM_CONFIGS["scaled"])
     counts = ctl.coordinator.tactics.slot_counts
-    # receivers 3 for the one dock, chargers 16 / 8 = 2; dispatch: 16 / 2 = 8 relocators,
-    # one receiver for the one dock, 2 chargers
-    assert counts["standard_movement"] == (3, 2)
-    assert counts["merchandise_dispatch"] == (8, 1, 2)
-    # the factory controller (the coordination the hall one scales) keeps its fixed slots
-    fixed = BaselineController(load_scenario("hall-gen-16"), 1, config=b.TEAM_CONFIGS["fixed"])
-    assert fixed.coordinator.tactics.slot_counts["standard_movement"] == (3, 1)
+    # one dock: charging 16 / 8 = 2, receivers 2, relocators 16 / 4 = 4; dispatch: 2 chargers,
+    # 16 / 2 = 8 relocators, one receiver for the one dock
+    assert counts["standard_movement"] == (2, 2, 4)
+    assert counts["merchandise_dispatch"] == (2, 8, 1)
+    # the default controller keeps the paper's fixed slots whatever the team
+    fixed = BaselineController(load_scenario("longhall-gen-16"), 1, config=b.TEAM_CONFIGS["fixed"])
+    assert fixed.coordinator.tactics.slot_counts["standard_movement"] == (1, 2, 1)
+    assert fixed.site_percepts.dock_rule == "most_waiting"
+    # at 4 robots and one dock the hall's slots are the factory's
+    small = BaselineController(load_scenario("factory-4"), 1, config=b.TEAM_CONFIGS["scaled"])
+    paper = BaselineController(load_scenario("factory-4"), 1, config=b.TEAM_CONFIGS["fixed"])
+    assert small.coordinator.tactics.slot_counts == paper.coordinator.tactics.slot_counts
 
 
 @pytest.mark.slow
@@ -34,18 +39,29 @@ def test_bench_scale_writes_the_table_and_the_curves(tmp_path, monkeypatch):
     monkeypatch.setattr(b, "BATCHES", (1, 2))
     monkeypatch.setattr(b, "WARMUP", 5)
     out, png = tmp_path / "scale.json", tmp_path / "scale.png"
-    b.main(sizes=(4,), seconds=0.05, repeat=1, minutes=0.1, json=str(out), png=str(png))
+    b.main(
+        sizes=(4,),
+        seconds=0.05,
+        repeat=1,
+        minutes=0.1,
+        json=str(out),
+        png=str(png),
+        team_seeds=2,
+    )
     data = json.loads(out.read_text())
     (row,) = data["cost"]
     assert row["robots"] == 4 and row["env_ratio_to_4"] == 1.0
     assert 0 < row["env_us_per_robot_step"] < row["env_plus_baseline_us_per_robot_step"]
     assert [r["n_envs"] for r in data["batches"]] == [1, 2]
     team = data["team"]
-    assert [(r["robots"], r["slots"]) for r in team] == [(4, "fixed"), (4, "scaled")]
-    assert all(np.isclose(r["minutes"], 0.1) for r in team)
-    # at 4 robots and one dock the scaled slots are the fixed ones: the same episode
-    assert team[0]["deliveries_per_hour"] == team[1]["deliveries_per_hour"]
-    assert team[0]["idle_fraction"] == team[1]["idle_fraction"]
+    assert [(r["hall"], r["slots"]) for r in team] == [
+        ("longhall-gen-4", "fixed"),
+        ("longhall-gen-4", "scaled"),
+    ]
+    assert all(np.isclose(r["minutes"], 0.1) and r["seeds"] == 2 for r in team)
+    for r in team:  # the means are over the two episodes
+        assert len(r["episodes"]["throughput_per_hour"]) == 2
+        assert r["idle_fraction"] == pytest.approx(np.mean(r["episodes"]["idle_fraction"]))
     assert png.stat().st_size > 10_000
 
 

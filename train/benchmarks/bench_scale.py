@@ -53,11 +53,16 @@ BATCHES: tuple[int, ...] = (1, 16, 64, 256)
 BUFFER = 32  # random actions drawn ahead of timing, reused cyclically
 WARMUP = 50  # baseline steps before timing (5 s: every robot has planned its first route)
 SPLIT_TICKS = 100  # ticks of the timer split after the timing
-#: The controller files of the team rows: the tactics' fixed slots and the scaling ones.
+#: The controller files of the team rows: the default controller (the paper's coordination,
+#: its tactics' fixed slots: 3 receivers + 1 charger, every robot to the dock with the most
+#: freight) and the hall controller (slots that scale with the team and the docks, each robot to
+#: the nearest dock with freight and the nearest open box).
 TEAM_CONFIGS: dict[str, str] = {
-    "fixed": str(shipped_path("controllers", "baseline-queue.yaml")),
+    "fixed": str(shipped_path("controllers", "baseline.yaml")),
     "scaled": str(shipped_path("controllers", "baseline-hall.yaml")),
 }
+#: The generated hall family of the team rows (``longhall-gen-<N>``: trips that do not grow).
+TEAM_HALL = "longhall"
 
 
 class _Loop:
@@ -202,38 +207,65 @@ def bench_batches(batches: Sequence[int], seconds: float, repeat: int) -> list[d
     return rows
 
 
-def bench_team(sizes: Sequence[int], minutes: float | None) -> list[dict[str, Any]]:
-    """Measure the baseline's throughput and idle fraction in one episode per team size.
+def bench_team(
+    sizes: Sequence[int],
+    minutes: float | None,
+    seeds: int = 1,
+    hall: str = TEAM_HALL,
+    slots: Sequence[str] = tuple(TEAM_CONFIGS),
+) -> list[dict[str, Any]]:
+    """Measure the baseline's throughput and idle fraction per team size and slot kind.
 
-    Each size runs with the fixed slots and with the scaling slots (:data:`TEAM_CONFIGS`).
+    Each size runs ``seeds`` episodes (env seeds 0 to ``seeds - 1``, one batch through
+    :func:`train.evaluation.plan_eval` / :func:`~train.evaluation.run_plan`, the same seeds for
+    every slot kind: a paired design) of ``<hall>-gen-<robots>`` with each controller of
+    :data:`TEAM_CONFIGS` named in ``slots``.
+
+    Returns:
+        One row per (size, slot kind): the means over the episodes of ``deliveries_per_hour``
+        (``correct_deliveries_per_hour``: first deliveries and relocations),
+        ``throughput_per_hour`` (first deliveries and dispatches), ``idle_fraction``,
+        ``arrivals``, ``picks`` and ``collisions``, each with its per-episode values under
+        ``episodes``, and the wall seconds of the batch.
+
     """
     from hhamr_env import load_scenario
-    from train.run import run_episodes
+    from train.evaluation.plan import plan_eval
+    from train.evaluation.running import run_plan
+    from train.evaluation.spec import parse_controller_spec
 
+    unknown = [k for k in slots if k not in TEAM_CONFIGS]
+    if unknown:
+        raise ValueError(f"unknown slot kinds {unknown}; choose from {list(TEAM_CONFIGS)}")
+    keys = (
+        "deliveries_per_hour",
+        "throughput_per_hour",
+        "idle_fraction",
+        "arrivals",
+        "picks",
+        "collisions",
+    )
     rows = []
     for n in sizes:
-        sc = load_scenario(f"hall-gen-{n}")
-        steps = None if minutes is None else round(minutes * 60.0 / sc.control.dt)
-        for slots, config in TEAM_CONFIGS.items():
-            t0 = time.perf_counter()
-            (m,) = run_episodes(
-                sc,
-                "baseline",
-                episodes=1,
-                seed=0,
-                max_cycles=steps,
-                progress=False,
-                controller_kwargs={"config": config},
-            )
+        name = f"{hall}-gen-{n}"
+        sc = load_scenario(name)
+        mins = minutes if minutes is not None else sc.control.max_cycles * sc.control.dt / 60.0
+        specs = [parse_controller_spec(f"{k}=baseline:config={TEAM_CONFIGS[k]}") for k in slots]
+        plan = plan_eval(name, specs, seeds=seeds, minutes=mins, seed=0)
+        result = run_plan(plan, progress=False)
+        for run in result.runs:
+            eps = {k: [float(r[k]) for r in run.rows] for k in keys}
             rows.append(
                 {
                     "robots": n,
-                    "slots": slots,
-                    "minutes": m.sim_seconds / 60.0,
-                    "deliveries_per_hour": m.deliveries_per_hour,
-                    "arrivals": m.arrivals,
-                    "idle_fraction": m.idle_fraction,
-                    "wall_seconds": time.perf_counter() - t0,
+                    "hall": name,
+                    "slots": run.spec.label,
+                    "config": TEAM_CONFIGS[run.spec.label],
+                    "seeds": seeds,
+                    "minutes": mins,
+                    **{k: float(np.mean(v)) for k, v in eps.items()},
+                    "episodes": eps,
+                    "wall_seconds": run.wall_seconds,
                 }
             )
     return rows
@@ -249,8 +281,21 @@ def plot(result: dict[str, Any], path: str) -> None:
 
     from train.outputs import savefig_atomic
 
-    panels = 3 if result.get("team") else 2
-    fig, axes = plt.subplots(1, panels, figsize=(5 * panels, 4))
+    panels = (2 if result.get("cost") else 0) + (1 if result.get("team") else 0)
+    if panels == 0:
+        return
+    fig, axes = plt.subplots(1, panels, figsize=(5 * panels, 4), squeeze=False)
+    axes = axes[0]
+    if result.get("cost"):
+        _plot_cost(axes[:2], result, matplotlib)
+    if result.get("team"):
+        _plot_team(axes[-1], result["team"], matplotlib)
+    fig.tight_layout()
+    savefig_atomic(fig, path, dpi=100)
+    plt.close(fig)
+
+
+def _plot_cost(axes: Any, result: dict[str, Any], matplotlib: Any) -> None:
     cost = result["cost"]
     robots = [r["robots"] for r in cost]
     ax = axes[0]
@@ -266,26 +311,29 @@ def plot(result: dict[str, Any], path: str) -> None:
     ax.plot([r["n_envs"] for r in b], [r["env_steps_per_s"] for r in b], "o-")
     ax.set(xscale="log", yscale="log", xlabel="envs", ylabel="env-steps / s")
     ax.set_title("batched core, hall-gen-4")
-    if panels == 3:
-        ax = axes[2]
-        ax2 = ax.twinx()
-        for slots, colour in (("fixed", "tab:grey"), ("scaled", "tab:blue")):
-            t = [r for r in result["team"] if r.get("slots", "fixed") == slots]
-            if not t:
-                continue
-            n = [r["robots"] for r in t]
-            ax.plot(n, [r["deliveries_per_hour"] for r in t], "o-", color=colour, label=slots)
-            ax2.plot(n, [r["idle_fraction"] for r in t], "s:", color=colour)
-        ax.set(xscale="log", xlabel="robots", ylabel="deliveries / h (solid)")
-        sizes = sorted({r["robots"] for r in result["team"]})
-        ax.set_xticks(sizes, [str(n) for n in sizes], minor=False)
-        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
-        ax2.set(ylabel="idle fraction (dotted)", ylim=(0, 1))
-        ax.legend(title="tactic slots")
-        ax.set_title("baseline team throughput")
-    fig.tight_layout()
-    savefig_atomic(fig, path, dpi=100)
-    plt.close(fig)
+
+
+def _plot_team(ax: Any, team: list[dict[str, Any]], matplotlib: Any) -> None:
+    ax2 = ax.twinx()
+    for slots, colour in (("fixed", "tab:grey"), ("scaled", "tab:blue")):
+        t = [r for r in team if r.get("slots", "fixed") == slots]
+        if not t:
+            continue
+        n = [r["robots"] for r in t]
+        key = "throughput_per_hour" if "throughput_per_hour" in t[0] else "deliveries_per_hour"
+        ax.plot(n, [r[key] for r in t], "o-", color=colour, label=slots)
+        for r in t:  # every episode's value
+            if "episodes" in r:
+                v = r["episodes"][key]
+                ax.plot([r["robots"]] * len(v), v, ".", color=colour, alpha=0.4)
+        ax2.plot(n, [r["idle_fraction"] for r in t], "s:", color=colour)
+    ax.set(xscale="log", xlabel="robots", ylabel="throughput / h (solid)")
+    sizes = sorted({r["robots"] for r in team})
+    ax.set_xticks(sizes, [str(n) for n in sizes], minor=False)
+    ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+    ax2.set(ylabel="idle fraction (dotted)", ylim=(0, 1))
+    ax.legend(title="tactic slots")
+    ax.set_title(f"baseline team, {team[0].get('hall', 'hall-gen').rsplit('-', 1)[0]}-<N>")
 
 
 def main(
@@ -297,19 +345,69 @@ def main(
     json: str | None = None,
     png: str | None = None,
     team_sizes: Sequence[int] | None = None,
+    team_seeds: int = 1,
+    team_hall: str = TEAM_HALL,
+    cost: bool = True,
 ) -> dict[str, Any]:
-    """Run the benchmark, print the tables, write the JSON and PNG when asked."""
+    """Run the benchmark, print the tables, write the JSON and PNG when asked.
+
+    ``cost=False`` runs the team rows alone (with ``team`` or ``minutes``).
+    """
     from rich.console import Console
     from rich.table import Table
 
     result: dict[str, Any] = {
         "machine": {"python": platform.python_version(), "processor": platform.machine()},
-        "cost": bench_cost(sizes, seconds, repeat),
-        "batches": bench_batches(BATCHES, seconds, repeat),
     }
+    if cost:
+        result["cost"] = bench_cost(sizes, seconds, repeat)
+        result["batches"] = bench_batches(BATCHES, seconds, repeat)
     if team or minutes is not None:
-        result["team"] = bench_team(sizes if team_sizes is None else team_sizes, minutes)
+        result["team"] = bench_team(
+            sizes if team_sizes is None else team_sizes, minutes, team_seeds, team_hall
+        )
     console = Console()
+    if cost:
+        _print_cost(console, result)
+    if "team" in result:
+        t = Table(title="baseline team (mean over the episodes)")
+        for col in (
+            "hall",
+            "slots",
+            "episodes x minutes",
+            "throughput/h",
+            "deliveries/h",
+            "arrivals",
+            "picks",
+            "idle fraction",
+            "collisions",
+        ):
+            t.add_column(col, justify="right")
+        for r in result["team"]:
+            t.add_row(
+                r["hall"],
+                r["slots"],
+                f"{r['seeds']} x {r['minutes']:.0f}",
+                f"{r['throughput_per_hour']:.1f}",
+                f"{r['deliveries_per_hour']:.1f}",
+                f"{r['arrivals']:.1f}",
+                f"{r['picks']:.1f}",
+                f"{r['idle_fraction']:.2f}",
+                f"{r['collisions']:.0f}",
+            )
+        console.print(t)
+    if json is not None:
+        from train.outputs import write_json_atomic
+
+        write_json_atomic(json, result)
+    if png is not None:
+        plot(result, png)
+    return result
+
+
+def _print_cost(console: Any, result: dict[str, Any]) -> None:
+    from rich.table import Table
+
     ref = result["cost"][0]["robots"]
     t = Table(title="cost per robot-step, one env of hall-gen-<robots>")
     for col in ("robots", "env µs", f"env / {ref}", "baseline µs", f"baseline / {ref}"):
@@ -341,27 +439,6 @@ def main(
     for r in result["batches"]:
         t.add_row(str(r["n_envs"]), f"{r['env_steps_per_s']:,.0f}")
     console.print(t)
-    if "team" in result:
-        t = Table(title="baseline team, one episode per size")
-        for col in ("robots", "slots", "minutes", "deliveries/h", "arrivals", "idle fraction"):
-            t.add_column(col, justify="right")
-        for r in result["team"]:
-            t.add_row(
-                str(r["robots"]),
-                r["slots"],
-                f"{r['minutes']:.1f}",
-                f"{r['deliveries_per_hour']:.1f}",
-                str(r["arrivals"]),
-                f"{r['idle_fraction']:.2f}",
-            )
-        console.print(t)
-    if json is not None:
-        from train.outputs import write_json_atomic
-
-        write_json_atomic(json, result)
-    if png is not None:
-        plot(result, png)
-    return result
 
 
 def split_sizes(sizes: Sequence[int], ticks: int = SPLIT_TICKS) -> dict[str, Any]:
