@@ -5,13 +5,15 @@
 #   hhamr eval --preset sim-to-sim-baseline --scenario factory-4 \
 #       --out docs/results/sim-to-sim-baseline/factory-4
 #
-# The controller configuration is named, not left to the default: the coordination file is
-# given as a controller argument, so the report reproduces whatever the baseline's default
-# becomes.
+# The controller configuration is named, not left to the default: the default controller's
+# files (configs/controllers/baseline.yaml: baseline/behaviours.yaml and the paper's coordination
+# baseline/coordination-paper.yaml) are given as controller arguments, so the report reproduces
+# this controller whatever the baseline's default becomes.
 description: >-
-  The baseline controller (tuned on the 2D core; coordination baseline/coordination.yaml) on
-  the 2D numba core and on the MuJoCo rigid-body core, same seeds and worlds: what changes when
-  wheels slip, robots have mass and contacts are compliant.
+  The default baseline controller (tuned on the 2D core; behaviours baseline/behaviours.yaml,
+  the paper's coordination baseline/coordination-paper.yaml) on the 2D numba core and on the
+  MuJoCo rigid-body core, same seeds and worlds: what changes when wheels slip, robots have mass
+  and contacts are compliant.
 scenario: factory-4
 seeds: 10
 minutes: 10
@@ -20,8 +22,8 @@ controllers:
   - label: baseline@2d
     controller: baseline
     physics: 2d
-    kwargs: {coordination: baseline/coordination.yaml}
+    kwargs: {behaviours: baseline/behaviours.yaml, coordination: baseline/coordination-paper.yaml}
   - label: baseline@mujoco
     controller: baseline
     physics: mujoco
-    kwargs: {coordination: baseline/coordination.yaml}
+    kwargs: {behaviours: baseline/behaviours.yaml, coordination: baseline/coordination-paper.yaml}

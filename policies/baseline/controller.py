@@ -1217,6 +1217,7 @@ class BaselineController(Controller):
                 "on_charger": raw.on_charger,
                 "at_dock": raw.at_dock,
                 "at_box": raw.at_box,
+                "bumper": raw.bumper,
             }
             if self.map_builder is not None:  # map building, sharing, re-planning
                 self.map_builder.step(raw, pose, inbox, self.radius, self._time, self._alive)

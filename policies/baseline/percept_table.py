@@ -28,6 +28,7 @@ on_charger        | bool  | -        | the robot stands on a charger
 at_dock           | bool  | -        | at a dock's pick point, facing it
 at_box            | bool  | -        | at a box's drop point, facing it
 at_dispatch       | bool  | -        | the contact sensor facing the dispatch area touches it
+bumper            | bool  | -        | the bumper is pressed: the chassis touches something
 loaded            | float | 0/1      | the gripper holds freight
 unloaded          | float | 0/1      | the gripper is empty
 box_full          | bool  | -        | the box for the carried freight is full (broadcast stock)

@@ -86,6 +86,7 @@ PERCEPT_NAMES: frozenset[str] = frozenset(
         "on_charger",
         "at_dock",
         "at_box",
+        "bumper",
         "loaded",
         "unloaded",
         "box_full",

@@ -37,15 +37,19 @@ def test_inflate_is_refused_where_the_filter_cannot_and_checks_its_input() -> No
         ekf.inflate(np.zeros((1, 2)), np.full((1, 2), -1.0))
 
 
-def test_preset_is_the_baseline_with_contact_inflation_on() -> None:
+def test_preset_is_the_baseline_with_contact_inflation_and_the_back_off_on() -> None:
     base, folder = load_baseline_config(None)
     cfg, cfg_folder = load_baseline_config("configs/controllers/baseline-contact.yaml")
     assert base.contact_inflation is None
     assert cfg.contact_inflation is not None and cfg.contact_inflation.position_rate == 0.4
     files = {"behaviours", "coordination", "contact_inflation"}
     assert cfg.model_dump(exclude=files) == base.model_dump(exclude=files)
-    for f in ("behaviours", "coordination"):  # the same files, named relative to each config
-        assert (cfg_folder / getattr(cfg, f)).resolve() == (folder / getattr(base, f)).resolve()
+    # the default's coordination file, named relative to each config
+    assert (cfg_folder / cfg.coordination).resolve() == (folder / base.coordination).resolve()
+    # the default's behaviours plus the bumper back-off (tests/policies/test_bumper_back_off.py)
+    assert (cfg_folder / cfg.behaviours).resolve() == (
+        folder / base.behaviours
+    ).resolve().with_name("behaviours-contact.yaml")
 
 
 def test_contact_inflation_needs_a_gaussian_localiser_and_valid_rates() -> None:
