@@ -31,7 +31,9 @@ the field)::
                                 # (--timesteps scales both frequencies to the new budget)
     imitation: {steps: 20000, epochs: 10, batch_size: 256, learning_rate: 1.0e-3}
                                 # optional warm start: clone the env's expert first (tactic
-                                # runs: the hand-crafted coordinator; train.imitation)
+                                # runs: the hand-crafted coordinator; train.imitation), or
+                                # method: dagger, iterations: 4, beta_schedule: exponential,
+                                # beta_p: 0.5 (DAgger); n_timesteps: 0 skips PPO after it
 
 **Checks before training** (:func:`check_config`): the algorithm's hyperparameter names; the
 rollout (``n_steps x slots``) against ``batch_size`` (must hold at least one batch and split
@@ -73,7 +75,7 @@ from typing import Any, Literal
 
 import numpy as np
 import yaml
-from pydantic import BaseModel, Field, PrivateAttr, ValidationError
+from pydantic import BaseModel, Field, PrivateAttr, ValidationError, model_validator
 
 from hhamr_arch.util.files import git_commit
 from hhamr_arch.util.models import StrictFiniteMutableModel
@@ -147,13 +149,47 @@ class EvalSection(StrictFiniteMutableModel):
 
 
 class ImitationSection(StrictFiniteMutableModel):
-    """Behaviour cloning of the env's expert before reinforcement (:mod:`train.imitation`)."""
+    """Imitation of the env's expert before reinforcement (:mod:`train.imitation`).
 
+    ``method: clone`` (default): one-shot behaviour cloning of ``steps`` expert decisions.
+    ``method: dagger``: ``iterations`` rollouts of ``steps`` each, mixed with the expert by
+    ``beta_schedule`` / ``beta_p`` (:func:`train.imitation.betas`), aggregated and refitted.
+    """
+
+    method: Literal["clone", "dagger"] = "clone"
     steps: int = Field(ge=1)
     epochs: int = Field(default=10, ge=1)
     batch_size: int = Field(default=256, ge=1)
     learning_rate: float = Field(default=1.0e-3, gt=0.0)
     fit_value: bool = True
+    iterations: int | None = Field(default=None, ge=2)
+    beta_schedule: Literal["exponential", "constant", "linear"] | None = None
+    beta_p: float | None = Field(default=None, ge=0.0, le=1.0)
+
+    @model_validator(mode="after")
+    def _dagger_fields(self) -> ImitationSection:
+        dagger_only = [
+            k for k in ("iterations", "beta_schedule", "beta_p") if getattr(self, k) is not None
+        ]
+        if self.method == "clone" and dagger_only:
+            raise ValueError(
+                f"imitation.{dagger_only[0]} is a DAgger field: set imitation.method: dagger, "
+                f"or remove {', '.join(dagger_only)}"
+            )
+        if self.method == "dagger" and self.iterations is None:
+            raise ValueError(
+                "imitation.iterations is required with method: dagger (rollouts, the "
+                "expert's first one included; at least 2)"
+            )
+        return self
+
+    def call_kwargs(self) -> dict[str, Any]:
+        """Return the keywords of :func:`train.imitation.imitate` (DAgger's defaults filled in)."""
+        kw = self.model_dump()
+        if self.method == "dagger":
+            kw["beta_schedule"] = self.beta_schedule or "exponential"
+            kw["beta_p"] = 0.5 if self.beta_p is None else self.beta_p
+        return kw
 
 
 class CheckpointSection(StrictFiniteMutableModel):
@@ -171,7 +207,7 @@ class TrainConfig(StrictFiniteMutableModel):
     description: str | None = None
     algo: Literal["PPO", "MaskablePPO"] = "PPO"
     policy: str = "MlpPolicy"
-    n_timesteps: int = Field(ge=1)
+    n_timesteps: int = Field(ge=0)  # 0: imitation only (no reinforcement learning)
     seed: int = Field(default=0, ge=0)
     device: str = "cpu"
     torch_threads: int = Field(default=1, ge=1)
@@ -491,7 +527,13 @@ def check_config(kind: TrainKind | str, cfg: TrainConfig) -> Any:
             f"{src}: hyperparameters.batch_size ({batch}) does not split the rollout, {what}, "
             f"into whole minibatches; use batch_size {near} (or change n_steps / env.n_envs)"
         )
-    if cfg.n_timesteps < rollout:
+    if cfg.n_timesteps == 0:
+        if cfg.imitation is None:
+            raise TrainConfigError(
+                f"{src}: n_timesteps is 0 (no reinforcement learning) but there is no imitation "
+                "section: nothing would be trained; add imitation or raise n_timesteps"
+            )
+    elif cfg.n_timesteps < rollout:
         raise TrainConfigError(
             f"{src}: n_timesteps ({cfg.n_timesteps}) is less than one rollout, {what}; raise "
             f"n_timesteps to at least {rollout} or lower n_steps"
@@ -709,6 +751,8 @@ def scale_schedule(cfg: TrainConfig, timesteps: int) -> list[str]:
         One line per changed frequency, saying what it was and what it is now.
 
     """
+    if cfg.n_timesteps == 0:
+        return []
     factor = timesteps / cfg.n_timesteps
     notes: list[str] = []
     for what, section in (("evaluation", cfg.eval), ("checkpoint", cfg.checkpoint)):
@@ -1058,22 +1102,22 @@ def train(
         venv.seed(cfg.seed + int(model.num_timesteps))
     imitation = dict(manifest.get("imitation") or {})
     if cfg.imitation is not None and resume is None:
-        from train.imitation import clone_expert
+        from train.imitation import imitate
 
-        im = cfg.imitation
-        # the imitation section's fields are clone_expert's keywords (validated by the section)
-        imitation = clone_expert(model, venv, **im.model_dump(), seed=cfg.seed)
-    callbacks = _callbacks(cfg, kind, folder, slots, venv, resume=resume is not None)
-    if progress:
-        callbacks.append(_progress_callback(steps))
+        # the imitation section's fields are imitate()'s keywords (validated by the section)
+        imitation = imitate(model, venv, cfg.imitation.call_kwargs(), seed=cfg.seed)
     t0 = time.perf_counter()
-    model.learn(
-        total_timesteps=steps,
-        callback=callbacks,
-        progress_bar=False,
-        tb_log_name="run",
-        reset_num_timesteps=resume is None,
-    )
+    if steps > 0:  # n_timesteps: 0 is imitation only
+        callbacks = _callbacks(cfg, kind, folder, slots, venv, resume=resume is not None)
+        if progress:
+            callbacks.append(_progress_callback(steps))
+        model.learn(
+            total_timesteps=steps,
+            callback=callbacks,
+            progress_bar=False,
+            tb_log_name="run",
+            reset_num_timesteps=resume is None,
+        )
     wall = time.perf_counter() - t0
     model.save(str(folder / "model.zip"))
     if norm is not None:
