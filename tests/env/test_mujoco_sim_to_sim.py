@@ -86,3 +86,29 @@ def test_the_summary_compares_a_contact_run_with_its_default_on_each_core(tmp_pa
     d2 = next(r for r in rows if "| 2D |" in r and "deliveries" in r)
     dm = next(r for r in rows if "| MuJoCo |" in r and "deliveries" in r)
     assert d2.endswith("| **20.0 [20.0, 20.0]** |") and dm.endswith("| **10.0 [10.0, 10.0]** |")
+
+
+def test_the_summary_compares_each_variant_with_its_default_on_each_core(tmp_path: Path) -> None:
+    from train.benchmarks.sim_to_sim import METRICS, VARIANTS
+
+    cols = ["controller", "episode", "sim_seconds", *(c for c, _ in METRICS)]
+    runs = {"f4": (60, 10), "f4-contact": (70, 40), "f4-inflation": (62, 30)}
+    for name, (d2, dmj) in runs.items():
+        (tmp_path / name).mkdir()
+        lines = [",".join(cols)]
+        for label, dph in (("b@2d", d2), ("b@mujoco", dmj)):
+            lines += [f"{label},{e},600,{dph + e},4,0.02,0.01" for e in range(3)]
+        (tmp_path / name / "results.csv").write_text("\n".join(lines) + "\n")
+    main([str(tmp_path)])
+    text = (tmp_path / "README.md").read_text()
+    for suffix in ("contact", "inflation"):  # one table per variant, after the main one
+        assert f"With {VARIANTS[suffix]} (`NAME-{suffix}`)" in text
+    rows = [x for x in text.splitlines() if x.startswith("| f4 |") and "deliveries / h" in x]
+    # contact - default: +10 on 2D and +30 on MuJoCo; inflation - default: +2 and +20
+    assert [r.split("|")[2].strip() for r in rows] == ["2D", "MuJoCo", "2D", "MuJoCo"]
+    assert [r.rsplit("|", 2)[1].strip() for r in rows] == [
+        "**10.0 [10.0, 10.0]**",
+        "**30.0 [30.0, 30.0]**",
+        "**2.0 [2.0, 2.0]**",
+        "**20.0 [20.0, 20.0]**",
+    ]

@@ -115,12 +115,24 @@ def contact_rows(default: Path, contact: Path) -> list[str]:
     return out
 
 
+#: Sibling reports ``NAME-SUFFIX`` that :func:`table` compares with ``NAME`` (the same scenario,
+#: seeds and length with another controller configuration): suffix -> what the run changes.
+VARIANTS = {
+    "contact": (
+        "the contact preset (`configs/controllers/baseline-contact.yaml`: the bumper back-off "
+        "and `contact_inflation`)"
+    ),
+    "inflation": "`contact_inflation` alone (no bumper back-off)",
+}
+
+
 def table(folder: Path) -> str:
     """Return the summary table of every report under ``folder``.
 
-    Where a report ``NAME`` has a sibling ``NAME-contact`` (the same run with the baseline's
-    ``contact_inflation`` on, ``configs/eval/sim-to-sim-contact.yaml``), a second table gives
-    the contact run against the default on each core (:func:`contact_rows`).
+    Where a report ``NAME`` has a sibling ``NAME-SUFFIX`` for a suffix of :data:`VARIANTS`
+    (e.g. ``NAME-contact``, the same run with ``configs/eval/sim-to-sim-contact.yaml``), a
+    further table per suffix gives that run against ``NAME`` on each core
+    (:func:`contact_rows`).
     """
     lines = [
         "| report | seeds x length | metric | 2D [95 % CI] | MuJoCo [95 % CI] "
@@ -130,17 +142,21 @@ def table(folder: Path) -> str:
     subs = sorted(p for p in folder.iterdir() if (p / "results.csv").is_file())
     for sub in subs:
         lines += summarise(sub)
-    pairs = [
-        (p, folder / f"{p.name}-contact") for p in subs if folder / f"{p.name}-contact" in subs
-    ]
-    if pairs:
+    for suffix, what in VARIANTS.items():
+        pairs = [
+            (p, folder / f"{p.name}-{suffix}")
+            for p in subs
+            if folder / f"{p.name}-{suffix}" in subs
+        ]
+        if not pairs:
+            continue
         lines += [
             "",
-            "With `contact_inflation` (`NAME-contact`) against the default (`NAME`), each core on "
-            "the same seeds:",
+            f"With {what} (`NAME-{suffix}`) against the default (`NAME`), each core on the same "
+            "seeds:",
             "",
-            "| report | core | seeds x length | metric | default [95 % CI] | contact_inflation "
-            "[95 % CI] | contact - default, paired [95 % CI] |",
+            f"| report | core | seeds x length | metric | default [95 % CI] | {suffix} "
+            f"[95 % CI] | {suffix} - default, paired [95 % CI] |",
             "|---|---|---|---|---:|---:|---:|",
         ]
         for a, b in pairs:
