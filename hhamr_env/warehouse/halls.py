@@ -1,4 +1,10 @@
-"""Generated distribution halls for any team size: ``hall-gen-<N>`` scenarios.
+"""Generated distribution halls for any team size: ``hall-gen-<N>`` and ``longhall-gen-<N>``.
+
+Two families, both with hall-32's floor area, docks, boxes, chargers and dispatch areas per
+robot: ``hall-gen-<N>`` grows in both directions (below), so its trips grow with the square
+root of the team; ``longhall-gen-<N>`` (:func:`long_hall_document`) is 40 m deep and grows in
+length only, so a trip from a dock to a box does not grow with the team (the halls of the
+team-throughput study).
 
 A hall for ``N`` robots keeps the floor area, docks, boxes, chargers and dispatch areas per robot
 of the shipped ``hall-32`` (40 m x 30 m for 32 robots: 37.5 m² per robot), so that scaling
@@ -23,9 +29,9 @@ Everything else (robot types cycling 3 KertrolBots : 1 YAIR, battery, sensors) i
 use case (section 5) is one small warehouse. Use one like any shipped scenario:
 ``load_scenario("hall-gen-256")``, ``hhamr run --scenario hall-gen-64``. The baseline for these
 halls is ``configs/controllers/baseline-hall.yaml``, whose tactic slots grow with the team and
-the docks (``hhamr run --scenario hall-gen-64 --controller-arg
-config=configs/controllers/baseline-hall.yaml``); the shipped ``baseline.yaml`` keeps the
-factory's fixed slots (3 receivers + 1 charger) whatever the team.
+the docks and whose robots serve the nearest dock and box (``hhamr run --scenario
+longhall-gen-64 --controller-arg config=configs/controllers/baseline-hall.yaml``); the shipped
+``baseline.yaml`` keeps the factory's fixed slots (3 receivers + 1 charger) whatever the team.
 """
 
 from __future__ import annotations

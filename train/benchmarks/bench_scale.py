@@ -353,7 +353,6 @@ def main(
 
     ``cost=False`` runs the team rows alone (with ``team`` or ``minutes``).
     """
-    from rich.console import Console
     from rich.table import Table
 
     result: dict[str, Any] = {
@@ -366,7 +365,9 @@ def main(
         result["team"] = bench_team(
             sizes if team_sizes is None else team_sizes, minutes, team_seeds, team_hall
         )
-    console = Console()
+    from train.outputs import stdout_console
+
+    console = stdout_console()
     if cost:
         _print_cost(console, result)
     if "team" in result:
