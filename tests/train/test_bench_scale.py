@@ -82,3 +82,21 @@ def test_bench_split_times_the_nested_parts_and_restores_the_methods():
     assert not loop.ctrl.timings  # the section timers are off again
     with pytest.raises(ValueError, match="controller=True"):
         b.bench_split(b._Loop(4), ticks=1)
+
+
+def test_merge_team_joins_parts_sorted_and_refuses_a_file_without_rows(tmp_path):
+    small = {"team": [{"robots": 16, "slots": "scaled"}, {"robots": 4, "slots": "scaled"}]}
+    large = {"team": [{"robots": 256, "slots": "scaled"}, {"robots": 16, "slots": "fixed"}]}
+    (tmp_path / "a.json").write_text(json.dumps(small))
+    (tmp_path / "b.json").write_text(json.dumps(large))
+    res = b.merge_team([str(tmp_path / "a.json"), str(tmp_path / "b.json")])
+    assert [(r["robots"], r["slots"]) for r in res["team"]] == [
+        (4, "scaled"),
+        (16, "fixed"),
+        (16, "scaled"),
+        (256, "scaled"),
+    ]
+    assert res["team"][-1]["source"] == "b.json"
+    (tmp_path / "c.json").write_text(json.dumps({"cost": []}))
+    with pytest.raises(ValueError, match=r"c\.json: no team rows"):
+        b.merge_team([str(tmp_path / "c.json")])

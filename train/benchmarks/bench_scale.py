@@ -453,6 +453,27 @@ def split_sizes(sizes: Sequence[int], ticks: int = SPLIT_TICKS) -> dict[str, Any
     return out
 
 
+def merge_team(paths: Sequence[str]) -> dict[str, Any]:
+    """Join the ``team`` rows of several ``hhamr bench scale --json`` files, sorted by robots.
+
+    For a team study run in parts (e.g. the small teams with several seeds, the largest with
+    one): ``python -m train.benchmarks.bench_scale --merge-team A.json B.json --json OUT
+    --png OUT``.
+    """
+    import json as _json
+    from pathlib import Path
+
+    rows: list[dict[str, Any]] = []
+    for p in paths:
+        doc = _json.loads(Path(p).read_text(encoding="utf-8"))
+        if not doc.get("team"):
+            raise ValueError(f"{p}: no team rows (write it with hhamr bench scale --team --json)")
+        rows += [{**r, "source": Path(p).name} for r in doc["team"]]
+    order = list(TEAM_CONFIGS)
+    rows.sort(key=lambda r: (r["robots"], order.index(r["slots"]) if r["slots"] in order else 9))
+    return {"team": rows, "merged_from": [Path(p).name for p in paths]}
+
+
 if __name__ == "__main__":  # the step split alone: python -m train.benchmarks.bench_scale
     import argparse
     import json as _json
@@ -460,9 +481,18 @@ if __name__ == "__main__":  # the step split alone: python -m train.benchmarks.b
     ap = argparse.ArgumentParser(description="The baseline's step split at some team sizes.")
     ap.add_argument("--sizes", default="64,256", help="team sizes, comma-separated")
     ap.add_argument("--ticks", type=int, default=SPLIT_TICKS, help="ticks timed per size")
-    ap.add_argument("--json", default=None, help="write the splits here")
+    ap.add_argument("--json", default=None, help="write the splits (or the merged rows) here")
+    ap.add_argument(
+        "--merge-team", nargs="+", default=None, metavar="JSON", help="join these team rows"
+    )
+    ap.add_argument("--png", default=None, help="with --merge-team: draw the team curve here")
     ns = ap.parse_args()
-    res = split_sizes([int(x) for x in ns.sizes.split(",")], ns.ticks)
+    if ns.merge_team:
+        res = merge_team(ns.merge_team)
+        if ns.png:
+            plot(res, ns.png)
+    else:
+        res = split_sizes([int(x) for x in ns.sizes.split(",")], ns.ticks)
     print(_json.dumps(res, indent=1))
     if ns.json:
         with open(ns.json, "w", encoding="utf-8") as fh:
