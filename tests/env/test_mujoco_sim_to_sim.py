@@ -102,7 +102,7 @@ def test_the_summary_compares_each_variant_with_its_default_on_each_core(tmp_pat
     main([str(tmp_path)])
     text = (tmp_path / "README.md").read_text()
     for suffix in ("contact", "inflation"):  # one table per variant, after the main one
-        assert f"With {VARIANTS[suffix]} (`NAME-{suffix}`)" in text
+        assert f"`NAME-{suffix}`, {VARIANTS[suffix]}, against the default `NAME`" in text
     rows = [x for x in text.splitlines() if x.startswith("| f4 |") and "deliveries / h" in x]
     # contact - default: +10 on 2D and +30 on MuJoCo; inflation - default: +2 and +20
     assert [r.split("|")[2].strip() for r in rows] == ["2D", "MuJoCo", "2D", "MuJoCo"]

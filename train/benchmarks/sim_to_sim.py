@@ -152,8 +152,7 @@ def table(folder: Path) -> str:
             continue
         lines += [
             "",
-            f"With {what} (`NAME-{suffix}`) against the default (`NAME`), each core on the same "
-            "seeds:",
+            f"`NAME-{suffix}`, {what}, against the default `NAME`, each core on the same seeds:",
             "",
             f"| report | core | seeds x length | metric | default [95 % CI] | {suffix} "
             f"[95 % CI] | {suffix} - default, paired [95 % CI] |",
