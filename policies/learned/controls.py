@@ -13,7 +13,12 @@ interface changed.
   the tactic's resource restrictions, the same observation built; the decision is
   :meth:`~policies.learned.tactic.TacticFeatures.expert`, the hand-crafted coordinator's
   assignment of that tick where the masks allow it (what imitation learning clones). Its
-  ``handcrafted_agreement`` is 1 by construction.
+  ``handcrafted_agreement`` is 1 by construction. With ``decision: events`` it decides on
+  exactly the ticks the hand-crafted coordinator does (any ``n_envs``, each env on its own
+  events) and its missions are the hand-crafted assignment of that tick from the next control
+  step on: the one-step lag is the whole difference from the hand-crafted controller, which
+  applies an assignment on the tick it makes it (tested on factory-4: the same actions until
+  the first reassignment, then one step later).
 * ``handcrafted-via-motivation`` (:class:`HandcraftedMotivationControl`): the learned
   motivations' interface in residual mode
   (:class:`~policies.learned.controllers.LearnedMotivationController`), the belief-state
