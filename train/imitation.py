@@ -169,9 +169,10 @@ def _collect(
 ) -> dict[str, Any]:
     """Roll out the ``beta``-mixture for ``steps`` env steps; add the labelled steps to ``data``.
 
-    Returns the rollout's ``decisions`` (robot-decisions of live robots) and ``agreement``
-    (fraction of them where the action taken was the expert's; NaN with ``beta = 1``, where
-    the learner did not act).
+    Returns the rollout's ``decisions`` (decision steps of a warehouse: the labelled samples),
+    ``learner_decisions`` (robot-decisions of live robots in the warehouses where the learner
+    acted) and ``learner_agreement`` (the fraction of those where the learner chose the
+    expert's mission; None with ``beta = 1``, where the learner did not act).
     """
     masked = _masked(model, inner)
     n = int(venv.num_envs)
@@ -398,12 +399,13 @@ def dagger(
 
     Returns:
         A summary for the manifest: ``method``, ``iterations``, ``beta_schedule``,
-        ``beta_p``, ``betas``, ``steps`` (decisions in the final data set), ``epochs``,
-        ``accuracy`` / ``nll`` of the final policy on the whole data set, ``wall_seconds``
-        and ``history``: per iteration its ``beta``, ``decisions`` collected,
-        ``learner_agreement`` (how often the learner's own choice, where it acted, was the
-        expert's: on its own state distribution, before the refit; null at ``beta = 1``) and
-        the refit's ``accuracy`` and ``nll``.
+        ``beta_p``, ``betas``, ``steps`` (warehouse decisions in the final data set),
+        ``epochs``, ``accuracy`` / ``nll`` of the final policy on the whole data set (per
+        robot-decision), ``wall_seconds`` and ``history``: per iteration its ``beta``,
+        ``decisions`` collected (warehouse decisions), ``learner_decisions`` and
+        ``learner_agreement`` (robot-decisions of live robots where the learner acted, and how
+        often its choice was the expert's: on the states of the ``beta``-mixture, before the
+        refit; null at ``beta = 1``) and the refit's ``accuracy`` and ``nll``.
 
     Raises:
         ValueError: If no env of ``venv`` has an expert, or for a bad size or schedule.
