@@ -112,3 +112,8 @@ def test_the_summary_compares_each_variant_with_its_default_on_each_core(tmp_pat
         "**2.0 [2.0, 2.0]**",
         "**20.0 [20.0, 20.0]**",
     ]
+    # and the contact run against the inflation run: +8 on 2D, +10 on MuJoCo
+    assert "`NAME-contact` against `NAME-inflation`" in text
+    rows = [x for x in text.splitlines() if x.startswith("| f4-inflation |")]
+    got = [r.rsplit("|", 2)[1].strip() for r in rows if "deliveries / h" in r]
+    assert got == ["**8.0 [8.0, 8.0]**", "**10.0 [10.0, 10.0]**"]

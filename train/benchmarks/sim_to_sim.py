@@ -160,6 +160,24 @@ def table(folder: Path) -> str:
         ]
         for a, b in pairs:
             lines += contact_rows(a, b)
+    # both variants of one report: what the bumper back-off adds to contact_inflation alone
+    both = [
+        (folder / f"{p.name}-inflation", folder / f"{p.name}-contact")
+        for p in subs
+        if {folder / f"{p.name}-inflation", folder / f"{p.name}-contact"} <= set(subs)
+    ]
+    if both:
+        lines += [
+            "",
+            "`NAME-contact` against `NAME-inflation` (what the bumper back-off adds to "
+            "`contact_inflation`), each core on the same seeds:",
+            "",
+            "| report | core | seeds x length | metric | inflation [95 % CI] | contact [95 % CI] "
+            "| contact - inflation, paired [95 % CI] |",
+            "|---|---|---|---|---:|---:|---:|",
+        ]
+        for a, b in both:
+            lines += contact_rows(a, b)
     return "\n".join(lines)
 
 
