@@ -3,8 +3,8 @@
 # the runs' controller config (the default baseline's files, copied into the run folders) and
 # the event-driven control: the hand-crafted decisions through the same interface (decisions on
 # the coordinator's events, applied from the next control step; policies.learned.controls).
-# Two training seeds (0, 1): a third was not affordable on the shared 2-core machine (one
-# DAgger run took 15-20 minutes there); a new seed is one more controller of the method.
+# One training seed (0): more were not affordable on the shared 2-core machine (one DAgger
+# run took 19 minutes there); a new seed is one more controller of the method.
 #
 #   hhamr eval --preset tactic-dagger-busy-factory-4 --out docs/results/learned-study/tactic-dagger-busy-factory-4
 description: >-
@@ -26,4 +26,3 @@ controllers:
     kwargs: {run: docs/results/runs/tactic-dagger-busy-factory-4-s0}
     method: control-tactic-events
   - {label: dagger-s0, controller: docs/results/runs/tactic-dagger-busy-factory-4-s0, method: tactic-dagger}
-  - {label: dagger-s1, controller: docs/results/runs/tactic-dagger-busy-factory-4-s1, method: tactic-dagger}
