@@ -8,8 +8,9 @@
 # that). The observation has no hint (hint: false): with the hand-crafted assignment in the
 # observation, cloning is copying one input, and there is nothing for DAgger to correct; here
 # the policy must infer the assignment from batteries, loads, missions, dock levels and the
-# plan's tactic. Budget: one rollout is about 6000 control steps of 16 warehouses (~2 minutes
-# on one core of a shared 2-core machine); the run folder's manifest records the wall time.
+# plan's tactic.
+# Wall time on a shared 2-core machine (run.yaml: imitation.wall_seconds): 920 s and 1300 s for
+# seeds 0 and 1.
 #
 #   hhamr train tactic --config configs/train/tactic-dagger-factory-4.yaml --seed 0 \
 #       --out docs/results/runs
