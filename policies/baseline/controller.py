@@ -53,6 +53,7 @@ from hhamr_arch.config import (
 from hhamr_arch.coordination import (
     N_MESSAGE_FIELDS,
     CommunicationChannel,
+    CoordinationScheme,
     MessageField,
     build_group_coordinator,
     load_coordination_config,
@@ -1254,8 +1255,11 @@ class BaselineController(Controller):
         payload = self.coordinator.outgoing_payload()  # the consensus assigner's claims
         inbox = self._inbox = self.channel.step(msgs, payload=payload)
         plan_inputs = self.plan_phase.inputs(raw.dock_level)
+        # replicated: every robot decides on what it received; centralised: one coordinator
+        # per env sees every message as sent (a base station with a perfect link)
+        received = inbox if self.coordinator.scheme is CoordinationScheme.REPLICATED else msgs
         result = self.coordinator.coordinate(
-            inbox, arrival_level=waiting, time=t, plan_inputs=plan_inputs
+            received, arrival_level=waiting, time=t, plan_inputs=plan_inputs
         )
         self.last_coordination = result
         coord_mission = np.asarray(result.mission)

@@ -367,3 +367,26 @@ def test_fuzz_other_shipped_controller_files_load_or_raise_spec_error(
                 load_controller(p)
         except SpecError as exc:
             assert str(exc).startswith(f"{p}: ")
+
+
+def test_centralised_coordination_runs_in_the_baseline(tmp_path):
+    # scheme: centralised (one coordinator per env seeing every message as sent) is a valid
+    # coordination file; the baseline hands it the messages, not the inbox
+    from hhamr_arch.util.shipped import shipped_path
+
+    src = shipped_path("controllers", "baseline", "coordination-paper.yaml")
+    text = open(src, encoding="utf-8").read().replace("scheme: replicated", "scheme: centralised")
+    (tmp_path / "coord.yaml").write_text(text)
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text("extends: baseline\ncoordination: coord.yaml\n")
+    core = hhamr_env.WarehouseCore("factory-4", n_envs=2, seed=0)
+    obs = core.reset(seed=0)
+    ctl = BaselineController(core.scenario, 2, config=str(cfg))
+    ctl.reset(obs, seed=0, start_pose=core.start_pose_estimate.copy())
+    assert ctl.coordinator.n_views == 1
+    for _ in range(50):
+        obs = core.step(ctl.act(obs)).obs
+    mission = np.asarray(ctl.coordinator.mission)
+    assert mission.shape == (2, 4) and (mission >= 0).all()
+    # the reception tactic's slots are filled once per env: one charger at most
+    assert ((mission == 1).sum(axis=1) <= 1).all()
