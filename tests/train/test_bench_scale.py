@@ -100,3 +100,13 @@ def test_merge_team_joins_parts_sorted_and_refuses_a_file_without_rows(tmp_path)
     (tmp_path / "c.json").write_text(json.dumps({"cost": []}))
     with pytest.raises(ValueError, match=r"c\.json: no team rows"):
         b.merge_team([str(tmp_path / "c.json")])
+
+
+def test_docs_team_table_is_the_shipped_artefact():
+    # docs/benchmarks.md's team table is generated from docs/results/scale/team/team.json
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    team = json.loads((root / "docs/results/scale/team/team.json").read_text())["team"]
+    assert {r["slots"] for r in team} == {"fixed", "scaled"}
+    assert b.team_markdown(team) in (root / "docs/benchmarks.md").read_text()

@@ -68,14 +68,16 @@ TEAM_HALL = "longhall"
 class _Loop:
     """One batch of ``hall-gen-<robots>`` envs, random actions or the baseline in the loop."""
 
-    def __init__(self, robots: int, n_envs: int = 1, controller: bool = False) -> None:
+    def __init__(
+        self, robots: int, n_envs: int = 1, controller: bool = False, config: str | None = None
+    ) -> None:
         from hhamr_env import WarehouseCore
         from policies.baseline import BaselineController
 
         self.core = WarehouseCore(f"hall-gen-{robots}", n_envs, seed=0)
         self.obs = self.core.reset(seed=0)
         self.ctrl = (
-            BaselineController(self.core.scenario, n_envs, config=TEAM_CONFIGS["scaled"])
+            BaselineController(self.core.scenario, n_envs, config=config or TEAM_CONFIGS["scaled"])
             if controller
             else None
         )
@@ -229,6 +231,8 @@ def bench_team(
         ``episodes``, and the wall seconds of the batch.
 
     """
+    from pathlib import Path
+
     from hhamr_env import load_scenario
     from train.evaluation.plan import plan_eval
     from train.evaluation.running import run_plan
@@ -260,7 +264,7 @@ def bench_team(
                     "robots": n,
                     "hall": name,
                     "slots": run.spec.label,
-                    "config": TEAM_CONFIGS[run.spec.label],
+                    "config": f"configs/controllers/{Path(TEAM_CONFIGS[run.spec.label]).name}",
                     "seeds": seeds,
                     "minutes": mins,
                     **{k: float(np.mean(v)) for k, v in eps.items()},
@@ -321,18 +325,26 @@ def _plot_team(ax: Any, team: list[dict[str, Any]], matplotlib: Any) -> None:
             continue
         n = [r["robots"] for r in t]
         key = "throughput_per_hour" if "throughput_per_hour" in t[0] else "deliveries_per_hour"
-        ax.plot(n, [r[key] for r in t], "o-", color=colour, label=slots)
+        name = t[0].get("config", slots).rsplit("/", 1)[-1]
+        ax.plot(n, [r[key] for r in t], "o-", color=colour, label=f"{slots}: {name}")
         for r in t:  # every episode's value
             if "episodes" in r:
                 v = r["episodes"][key]
                 ax.plot([r["robots"]] * len(v), v, ".", color=colour, alpha=0.4)
         ax2.plot(n, [r["idle_fraction"] for r in t], "s:", color=colour)
-    ax.set(xscale="log", xlabel="robots", ylabel="throughput / h (solid)")
+    values = [r.get("throughput_per_hour", r.get("deliveries_per_hour", 0.0)) for r in team]
+    log_y = min(values, default=0.0) > 0.0  # a log axis needs every value positive
+    ax.set(
+        xscale="log",
+        yscale="log" if log_y else "linear",
+        xlabel="robots",
+        ylabel="throughput / h (solid)",
+    )
     sizes = sorted({r["robots"] for r in team})
     ax.set_xticks(sizes, [str(n) for n in sizes], minor=False)
     ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
     ax2.set(ylabel="idle fraction (dotted)", ylim=(0, 1))
-    ax.legend(title="tactic slots")
+    ax.legend(title="controller", fontsize="small")
     ax.set_title(f"baseline team, {team[0].get('hall', 'hall-gen').rsplit('-', 1)[0]}-<N>")
 
 
@@ -442,15 +454,43 @@ def _print_cost(console: Any, result: dict[str, Any]) -> None:
     console.print(t)
 
 
-def split_sizes(sizes: Sequence[int], ticks: int = SPLIT_TICKS) -> dict[str, Any]:
-    """Return :func:`bench_split` at each size after :data:`WARMUP` ticks, keyed by robots."""
+def split_sizes(
+    sizes: Sequence[int], ticks: int = SPLIT_TICKS, config: str | None = None
+) -> dict[str, Any]:
+    """Return :func:`bench_split` at each size after :data:`WARMUP` ticks, keyed by robots.
+
+    ``config``: the controller file (default the hall controller, ``TEAM_CONFIGS["scaled"]``).
+    """
     out: dict[str, Any] = {}
     for n in sizes:
-        loop = _Loop(n, controller=True)
+        loop = _Loop(n, controller=True, config=config)
         for k in range(WARMUP):
             loop.step(k)
         out[str(n)] = bench_split(loop, ticks)
     return out
+
+
+def team_markdown(rows: Sequence[dict[str, Any]]) -> str:
+    """Return the team rows as the Markdown table of docs/benchmarks.md (means, per episode)."""
+
+    def per_episode(r: dict[str, Any], key: str, fmt: str) -> str:
+        v = r.get("episodes", {}).get(key, [])
+        mean = format(r[key], fmt)
+        return mean if len(v) < 2 else f"{mean} ({', '.join(format(x, fmt) for x in v)})"
+
+    lines = [
+        "| robots | hall | controller | episodes x min | throughput / h | deliveries / h | "
+        "idle fraction | collisions |",
+        "|---:|---|---|---|---:|---:|---:|---:|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['robots']} | `{r['hall']}` | {r['slots']} | {r['seeds']} x {r['minutes']:g} | "
+            f"{per_episode(r, 'throughput_per_hour', '.0f')} | "
+            f"{per_episode(r, 'deliveries_per_hour', '.0f')} | "
+            f"{per_episode(r, 'idle_fraction', '.2f')} | {r['collisions']:.0f} |"
+        )
+    return "\n".join(lines)
 
 
 def merge_team(paths: Sequence[str]) -> dict[str, Any]:
@@ -486,13 +526,16 @@ if __name__ == "__main__":  # the step split alone: python -m train.benchmarks.b
         "--merge-team", nargs="+", default=None, metavar="JSON", help="join these team rows"
     )
     ap.add_argument("--png", default=None, help="with --merge-team: draw the team curve here")
+    ap.add_argument(
+        "--config", default=None, help="controller file of the split (default baseline-hall)"
+    )
     ns = ap.parse_args()
     if ns.merge_team:
         res = merge_team(ns.merge_team)
         if ns.png:
             plot(res, ns.png)
     else:
-        res = split_sizes([int(x) for x in ns.sizes.split(",")], ns.ticks)
+        res = split_sizes([int(x) for x in ns.sizes.split(",")], ns.ticks, ns.config)
     print(_json.dumps(res, indent=1))
     if ns.json:
         with open(ns.json, "w", encoding="utf-8") as fh:
