@@ -6,8 +6,7 @@
 #     config the runs were trained inside (the same as today's default baseline.yaml);
 #   - motivation-busy: the training seeds of configs/train/motivation-busy-factory-4.yaml
 #     (semi-MDP 1 s decisions, additive residual, rich observation, gSDE, throughput reward):
-#     4 seeds (0, 1, 2, 3; seed 4 of the sweep file's 5 did not fit
-#     the time on the shared machine); a new seed is one more controller with the
+#     5 seeds (0, 1, 2, 3, 4); a new seed is one more controller with the
 #     method's label;
 #   - control-motivation-busy: the hand-crafted motivations through the same interface
 #     (handcrafted-via-motivation with run s0's options: 1 s period, additive, rich).
@@ -26,7 +25,7 @@
 # rows; that was not rerun as one call.)
 description: >-
   Emergent (the paper's hand-crafted motivations) against learned motivations set up to win
-  (4 training seeds) and the hand-crafted decisions through the learned interface, on
+  (5 training seeds) and the hand-crafted decisions through the learned interface, on
   busy-factory-4; method-level statistics in summary.json.
 scenario: busy-factory-4
 seeds: 16
@@ -43,6 +42,7 @@ controllers:
   - {label: motivation-busy-s1, controller: docs/results/runs/motivation-busy-factory-4-s1, method: motivation-busy}
   - {label: motivation-busy-s2, controller: docs/results/runs/motivation-busy-factory-4-s2, method: motivation-busy}
   - {label: motivation-busy-s3, controller: docs/results/runs/motivation-busy-factory-4-s3, method: motivation-busy}
+  - {label: motivation-busy-s4, controller: docs/results/runs/motivation-busy-factory-4-s4, method: motivation-busy}
   - label: control-motivation-busy
     controller: handcrafted-via-motivation
     kwargs: {run: docs/results/runs/motivation-busy-factory-4-s0}

@@ -14,14 +14,14 @@
 #     every other weight 0), so a robot's return is the team's throughput while it was alive.
 # Not in it: an annealed penalty toward the hand-crafted action (docs/learning.md says why).
 #
-# Budget: 100k decisions per seed (1M robot ticks, 8 warehouses x 4 robots = 32 slots; about
-# 3 min of one free core, several times that on the shared, contended 2-core machine the
-# shipped runs trained on; run.yaml records the wall time): a much reduced budget, 1/8 of the
-# factory-4 preset's 8M robot steps and about 1/80 of the issue's 10x, so that 5 seeds train
-# one after the other within the time there was. No checkpoint selection: one evaluation on 8
-# held-out validation episodes of 5 minutes at the end (the issue asks for >= 32 episodes to
-# select among checkpoints; with a budget this small each would cost a large part of the
-# training), so model.zip, which evaluations load, is the final policy.
+# Budget: 100k decisions per seed (1M robot ticks; 8 warehouses x 4 robots = 32 slots): a much
+# reduced budget, 1/8 of the factory-4 preset's 8M robot steps and about 1/80 of the issue's
+# 10x, so that 5 seeds (at most two at a time) trained within the time there was on a shared,
+# contended 2-core machine (run.yaml records the wall time). No checkpoint selection: one
+# evaluation at the end on held-out 5-minute episodes, n_episodes 8 of which SB3 counts robot
+# slots, so 2 warehouses x 4 robots (the issue asks for >= 32 episodes to select among
+# checkpoints; with a budget this small each would cost a large part of the training), so
+# model.zip, which evaluations load, is the final policy.
 #
 #   hhamr train motivation --config configs/train/motivation-busy-factory-4.yaml --seed 0
 kind: motivation
