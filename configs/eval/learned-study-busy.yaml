@@ -18,11 +18,9 @@
 #   hhamr eval --preset configs/eval/learned-study-busy.yaml \
 #       --out docs/results/learned-study/busy-factory-4
 #
-# (The shipped docs/results/learned-study/busy-factory-4 ran these controllers in several
-# hhamr eval calls with the same scenario, seeds, minutes and batch seed, while the runs were
-# still training, and joined their results.csv; its README gives the commands. Each
-# controller runs its own batch of the seeds, so one call of this preset should give the same
-# rows; that was not rerun as one call.)
+# (docs/results/learned-study/busy-factory-4 is one call of this preset. The controllers had
+# first been run in several calls with the same scenario, seeds, minutes and batch seed while
+# later seeds trained; the joined rows equal this call's on every episode.)
 description: >-
   Emergent (the paper's hand-crafted motivations) against learned motivations set up to win
   (5 training seeds) and the hand-crafted decisions through the learned interface, on
