@@ -213,6 +213,7 @@ def long_hall_document(n_robots: int) -> dict[str, Any]:
         dispatch,
         chargers,
         max_cycles=3000,
+        wall_chargers=True,
     )
 
 
@@ -267,8 +268,13 @@ def _document(
     dispatch: list[dict[str, Any]],
     chargers: list[dict[str, Any]],
     max_cycles: int,
+    wall_chargers: bool = False,
 ) -> dict[str, Any]:
-    """Return a generated hall's document: its sites, plus the shelves, landmarks and the rest."""
+    """Return a generated hall's document: its sites, plus the shelves, landmarks and the rest.
+
+    ``wall_chargers``: the chargers stand against a wall among the sites (the long hall), so
+    no wall landmark is placed beside them either.
+    """
     width, height = size
     obstacles: list[dict[str, Any]] = []
     landmarks: list[dict[str, Any]] = []
@@ -294,7 +300,7 @@ def _document(
         (float(c[0]), float(c[1]))
         for c in (
             *(d["body"]["center"] for d in (*docks, *boxes, *dispatch)),
-            *(c["center"] for c in chargers if name.startswith("longhall")),
+            *(c["center"] for c in chargers if wall_chargers),
         )
     ]
     walls = [
