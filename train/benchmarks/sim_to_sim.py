@@ -195,7 +195,11 @@ def _wrap(a: np.ndarray) -> np.ndarray:
 
 
 def diagnose(
-    scenario: str, minutes: float = 2.0, seed: int = 0, contact_inflation: bool = False
+    scenario: str,
+    minutes: float = 2.0,
+    seed: int = 0,
+    contact_inflation: bool = False,
+    coordination: str | None = None,
 ) -> dict[str, Any]:
     """Run the baseline on one seed on both cores; return per-robot dead-reckoning and contacts.
 
@@ -209,8 +213,10 @@ def diagnose(
     fraction of the robot's landmark detections that the EKF's innovation gate rejected (a
     filter whose pose error has outgrown its covariance rejects true detections and cannot
     recover). ``contact_inflation`` runs the baseline with the preset
-    ``baseline-contact.yaml``'s :class:`~policies.baseline.controller.ContactInflationConfig`
-    (the coordination file is named in both cases: ``baseline/coordination.yaml``).
+    ``baseline-contact.yaml``'s :class:`~policies.baseline.controller.ContactInflationConfig`.
+    ``coordination`` names the coordination file; None runs the default controller's
+    (``configs/controllers/baseline.yaml``: the paper's coordination), and the JSON records
+    which one ran.
     """
     from hhamr_env.mujoco_core import MujocoCore
     from hhamr_env.warehouse.core import WarehouseCore
@@ -218,10 +224,11 @@ def diagnose(
     from policies.registry import make_controller
 
     out: dict[str, Any] = {"scenario": scenario, "minutes": minutes, "seed": seed}
-    extra: dict[str, Any] = {"coordination": "baseline/coordination.yaml"}
+    extra: dict[str, Any] = {} if coordination is None else {"coordination": coordination}
     if contact_inflation:
         extra["contact_inflation"] = dict(CONTACT_INFLATION)
     out["controller_args"] = extra
+    out["coordination"] = coordination or "default (configs/controllers/baseline.yaml)"
     cores: dict[str, Any] = {"2d": WarehouseCore, "mujoco": MujocoCore}
     for physics, cls in cores.items():
         steps = max(1, round(minutes * 60 / load_scenario(scenario).control.dt))
@@ -421,6 +428,12 @@ def main(argv: list[str] | None = None) -> None:
         action="store_true",
         help="the baseline with contact_inflation on, as baseline-contact.yaml (--diagnose)",
     )
+    ap.add_argument(
+        "--coordination",
+        metavar="FILE",
+        help="the baseline's coordination file, e.g. baseline/coordination.yaml for the earlier "
+        "queue-level one (--diagnose; default: the default controller's)",
+    )
     args = ap.parse_args(argv)
     if args.check_sensors:
         if not args.minutes > 0:
@@ -436,7 +449,9 @@ def main(argv: list[str] | None = None) -> None:
     if args.diagnose:
         if not args.minutes > 0:
             ap.error(f"--minutes must be positive, got {args.minutes}")
-        d = diagnose(args.diagnose, args.minutes, args.seed, args.contact_inflation)
+        d = diagnose(
+            args.diagnose, args.minutes, args.seed, args.contact_inflation, args.coordination
+        )
         argv_s = " ".join(sys.argv[1:]) if argv is None else " ".join(argv)
         d["command"] = f"python -m train.benchmarks.sim_to_sim {argv_s}"
         if args.json is not None:
