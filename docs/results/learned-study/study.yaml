@@ -1,0 +1,55 @@
+# The reports of the learned-vs-hand-crafted study that summary.json joins (paths relative to
+# this folder). Regenerate summary.json and the tables between the study-summary markers of
+# the documents below, from the repository root:
+#   python -m train.reporting.study docs/results/learned-study
+# A report listed with `include` contributes only those methods, so that a comparison two
+# reports share counts once in the study-wide Holm family.
+reports:
+  - name: learned-factory-4
+    scenario: factory-4
+    minutes: 30
+    summary: ../learned-factory-4-by-method/summary-deliveries_per_hour.json
+    note: >-
+      The first study's evaluation (docs/results/learned-factory-4, 20 x 30 min, batch seed
+      1000) re-read by method; its reference is the preset baseline-queue, the coordination the
+      runs were trained inside; headline deliveries per hour (box-to-box relocations included),
+      as its results.csv predates the throughput column.
+  - name: fusion-factory-4
+    scenario: factory-4
+    results: ../fusion-factory-4/results.csv
+    headline: throughput_per_hour
+    minutes: 10
+    methods:
+      hand-crafted: [baseline]
+      control-fusion: [control]
+      fusion: [fusion]
+    note: >-
+      Learned fusion, one training seed at 1 M of the preset's 8 M robot-steps; the summary is
+      computed here from the report's results.csv (it ships none).
+  - name: tactic-dagger-factory-4
+    scenario: factory-4
+    summary: tactic-dagger-factory-4/summary.json
+    note: The event-driven coordinator trained by DAgger (no hint), and its control.
+  - name: tactic-clone-factory-4
+    scenario: factory-4
+    minutes: 10
+    summary: tactic-dagger-factory-4-clone/summary-throughput_per_hour.json
+    include: [tactic-clone]
+    note: >-
+      One-shot cloning with DAgger's number of expert labels, on the episodes of
+      tactic-dagger-factory-4 (world digests checked); only its own comparison enters the
+      study (the other rows are tactic-dagger-factory-4's).
+  - name: motivation-busy-factory-4
+    scenario: busy-factory-4
+    summary: busy-factory-4/summary.json
+    note: >-
+      Learned motivations set up to win (1 s decisions, additive term, rich observation, gSDE,
+      the throughput reward), 5 training seeds of 100 k decisions, and the control.
+  - name: tactic-dagger-busy-factory-4
+    scenario: busy-factory-4
+    summary: tactic-dagger-busy-factory-4/summary.json
+    note: The event-driven DAgger coordinator (one training seed) and its control.
+documents:
+  - README.md
+  - ../../learning.md
+  - ../../../README.md
