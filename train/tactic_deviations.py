@@ -12,20 +12,89 @@ instead, split by the robot's battery level at the decision::
 ``hhamr eval`` reports the agreement of a whole episode (``handcrafted_agreement``); this
 breaks it down, which is what tells a distribution shift (for instance battery levels never
 met in training) from a deliberate change of strategy.
+
+A robot-decision is a live robot of a warehouse whose decision is due at that step, as
+``hhamr eval`` counts them (:attr:`policies.learned.controllers.LearnedTacticController`'s
+agreement). With event-driven decisions (``decision: events``) a VecEnv step is a no-op for the
+warehouses that do not decide at it: their masks allow only each robot's current mission, so
+the policy's choice there is no decision and is not counted (counting it as an agreement made
+the agreement of the event-driven DAgger coordinator on busy-factory-4 read 0.863 where the
+evaluation measured 0.651). The episode runs for the requested simulated time, whatever the
+number of VecEnv steps that takes (event-driven steps are as short as the next event).
 """
 
 from __future__ import annotations
 
 import argparse
 import collections
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any, cast
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["deviations", "main"]
+if TYPE_CHECKING:
+    from policies.learned.vec import TacticVecEnv
+
+__all__ = ["count_deviations", "deviations", "main"]
+
+
+def count_deviations(
+    env: TacticVecEnv,
+    policy: Callable[..., Any],
+    *,
+    ticks: int,
+    masked: bool = True,
+    battery_split: float = 0.5,
+) -> dict[str, Any]:
+    """Run ``policy`` in ``env`` for ``ticks`` control steps and count its departures.
+
+    Args:
+        env: A reset :class:`~policies.learned.vec.TacticVecEnv` (its first observation is
+            taken from :meth:`~policies.learned.vec.TacticVecEnv.reset` here).
+        policy: ``policy(obs, action_masks=...) -> (num_envs, n_robots)`` missions.
+        ticks: Control steps to run (the episode length; the loop stops earlier when every
+            warehouse has ended).
+        masked: Whether to pass ``action_masks`` to the policy.
+        battery_split: Battery fraction that splits the deviations into low and high.
+
+    Returns:
+        ``{"decisions", "agreement", "ticks", "steps", "deviations": [(hand-crafted,
+        learned, battery, count)]}`` with the deviations sorted by count; ``decisions``
+        counts the live robots of the warehouses that decided (module docstring).
+
+    """
+    n_envs = env.num_envs
+    obs = env.reset()
+    names = env.mission_names
+    agree = total = elapsed = steps = 0
+    count: collections.Counter[tuple[str, str, str]] = collections.Counter()
+    while elapsed < ticks:
+        masks = env.action_masks()
+        kw_mask = {"action_masks": masks} if masked else {}
+        a = np.asarray(policy(cast("NDArray[np.float32]", obs), **kw_mask)).reshape(n_envs, -1)
+        e = env.expert_actions()
+        live = env.warehouse.controller.alive & env.deciding()[:, None]
+        battery = np.asarray(env.warehouse.controller.last_percepts["battery"])
+        agree += int(((a == e) & live).sum())
+        total += int(live.sum())
+        off = (a != e) & live
+        for h, learned, b in zip(e[off], a[off], battery[off], strict=True):
+            level = f"battery < {battery_split:g}" if b < battery_split else f">= {battery_split:g}"
+            count[names[h], names[learned], level] += 1
+        obs, _, done, infos = env.step(a)
+        elapsed += int(infos[0]["ticks"])
+        steps += 1
+        if done.all():
+            break
+    return {
+        "decisions": total,
+        "agreement": agree / total if total else float("nan"),
+        "ticks": elapsed,
+        "steps": steps,
+        "deviations": [(*k, v) for k, v in count.most_common()],
+    }
 
 
 def deviations(
@@ -46,8 +115,7 @@ def deviations(
         battery_split: Battery fraction that splits the deviations into low and high.
 
     Returns:
-        ``{"decisions", "agreement", "deviations": [(hand-crafted, learned, battery, count)]}``
-        with the deviations sorted by count.
+        As :func:`count_deviations`.
 
     Raises:
         policies.learned.runs.RunFolderError: If ``run`` is not a tactic run folder.
@@ -70,37 +138,19 @@ def deviations(
         n_envs,
         decision=kw.get("decision", "period"),
         decision_period_s=float(kw.get("decision_period_s", 5.0)),
+        max_interval_s=float(kw.get("max_interval_s", 30.0)),
         max_cycles=max(1, round(minutes * 60.0 / dt)),
         controller_config=str(folder / "controller" / "baseline.yaml"),
         hint=bool(kw.get("hint", False)),
     )
-    steps = max(1, round(minutes * 60.0 / dt / env.schedule.max_ticks))
     env.seed(seed)
-    obs = env.reset()
-    names = env.mission_names
-    agree = total = 0
-    count: collections.Counter[tuple[str, str, str]] = collections.Counter()
-    for _ in range(steps):
-        masks = env.action_masks()
-        kw_mask = {"action_masks": masks} if policy.masked else {}
-        a = np.asarray(policy(cast("NDArray[np.float32]", obs), **kw_mask)).reshape(n_envs, -1)
-        e = env.expert_actions()
-        live = env.warehouse.controller.alive
-        battery = np.asarray(env.warehouse.controller.last_percepts["battery"])
-        agree += int(((a == e) & live).sum())
-        total += int(live.sum())
-        off = (a != e) & live
-        for h, learned, b in zip(e[off], a[off], battery[off], strict=True):
-            level = f"battery < {battery_split:g}" if b < battery_split else f">= {battery_split:g}"
-            count[names[h], names[learned], level] += 1
-        obs, _, done, _ = env.step(a)
-        if done.all():
-            break
-    return {
-        "decisions": total,
-        "agreement": agree / total if total else float("nan"),
-        "deviations": [(*k, v) for k, v in count.most_common()],
-    }
+    return count_deviations(
+        env,
+        policy,
+        ticks=max(1, round(minutes * 60.0 / dt)),
+        masked=policy.masked,
+        battery_split=battery_split,
+    )
 
 
 def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
@@ -112,7 +162,10 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     p.add_argument("--seed", type=int, default=1234, help="batch seed (1234)")
     args = p.parse_args(argv)
     res = deviations(args.run, minutes=args.minutes, n_envs=args.envs, seed=args.seed)
-    print(f"{res['decisions']} robot-decisions, agreement {res['agreement']:.3f}")
+    print(
+        f"{res['decisions']} robot-decisions over {res['ticks']} control steps, "
+        f"agreement {res['agreement']:.3f}"
+    )
     print("| hand-crafted | learned | battery | robot-decisions |")
     print("|---|---|---|---:|")
     for h, learned, level, n in res["deviations"]:
