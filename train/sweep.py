@@ -21,6 +21,12 @@ controller under test, ``eval.overrides.<key>`` for a scenario override). A grid
 motivation, config: motivation-factory-4}, {kind: tactic, config: tactic-factory-4}]``; a
 ``label`` field in such a mapping names the entry in the reports).
 
+``metric`` ranks the trials: ``train/mean_reward``, or ``eval/<metric>`` (the candidate's mean
+over the evaluation episodes) or ``eval/diff/<metric>`` (its mean paired difference to the first
+reference controller) for every metric of the evaluation's report (:data:`EVAL_METRICS`:
+``throughput_per_hour``, ``freight_served_per_hour``, ``deliveries_per_hour``, ...), with
+``mode: max`` or ``min``.
+
 Each trial runs the same code as the command line: :func:`train.train.train` writes the trial's
 run folder (in ``segments`` equal parts, resumed with ``--resume`` semantics, so that a
 scheduler sees intermediate results), then :func:`train.eval.evaluate` compares the trained
@@ -60,6 +66,7 @@ from typing import Any, Literal
 from pydantic import Field, ValidationError, model_validator
 
 from hhamr_arch.util.models import StrictFiniteMutableModel
+from train.reporting.stats import REPORT_METRICS
 from train.train import TrainConfig, TrainKind
 
 __all__ = [
@@ -73,18 +80,12 @@ __all__ = [
 #: The metric reported by a trial that trains but does not evaluate.
 TRAIN_METRIC = "train/mean_reward"
 #: Numeric columns of an evaluation that a trial reports (``eval/<name>``; the paired
-#: difference to the first reference as ``eval/diff/<name>``).
-EVAL_METRICS: tuple[str, ...] = (
-    "deliveries_per_hour",
-    "dispatches_per_hour",
-    "mean_delivery_time_s",
-    "collisions",
-    "battery_outs",
-    "pose_rmse_m",
-    "stuck_fraction",
-    "idle_fraction",
-    "mission_swaps",
-)
+#: difference to the first reference as ``eval/diff/<name>``): every metric of the
+#: evaluation's report (:data:`train.reporting.stats.REPORT_METRICS`), so every metric an eval
+#: preset may name as its ``headline`` (throughput and freight served per hour among them) can
+#: rank a sweep. A metric that a controller does not measure (e.g. the agreement with the
+#: hand-crafted coordinator for a controller without a learned one) is reported as NaN.
+EVAL_METRICS: tuple[str, ...] = tuple(m.name for m in REPORT_METRICS)
 _SECTIONS = ("train", "eval")
 
 
@@ -599,8 +600,11 @@ def _eval_metrics(
 ) -> dict[str, float]:
     import numpy as np
 
+    def value(v: Any) -> float:
+        return math.nan if v is None or v == "" else float(v)
+
     def values(label: str, m: str) -> Any:
-        return np.array([float(r[m]) for r in rows if r["controller"] == label], dtype=float)
+        return np.array([value(r.get(m)) for r in rows if r["controller"] == label], dtype=float)
 
     out: dict[str, float] = {}
     for m in EVAL_METRICS:
@@ -634,10 +638,15 @@ def run_trial(params: dict[str, Any], *, sweep_doc: dict[str, Any], source: str,
     folder = Path(out) / "trials" / trial.name
     folder.mkdir(parents=True, exist_ok=True)
     marker = folder / "trial.json"
+    pending: dict[str, float] = {}
+    if trial.eval_part is not None:
+        pending = {f"eval/{m}": math.nan for m in EVAL_METRICS}
+        pending |= {f"eval/diff/{m}": math.nan for m in EVAL_METRICS}
     if marker.is_file():  # finished before (a resumed sweep): report it, do not run it again
         done = json.loads(marker.read_text(encoding="utf-8"))
         recorded = {k: math.nan if v is None else v for k, v in done["metrics"].items()}
-        tune.report({**recorded, "skipped": 1})
+        # a trial recorded by a version that reported fewer metrics reports NaN for the rest
+        tune.report({**pending, **recorded, "skipped": 1})
         return
     state: dict[str, Any] = {"timesteps": 0, "train_seconds": 0.0, "segments_done": 0}
     run = folder / "run"
@@ -645,10 +654,6 @@ def run_trial(params: dict[str, Any], *, sweep_doc: dict[str, Any], source: str,
     if checkpoint is not None:
         state.update(_restore_run(checkpoint, run))
     metrics: dict[str, float] = {}
-    pending: dict[str, float] = {}
-    if trial.eval_part is not None:
-        pending = {f"eval/{m}": math.nan for m in EVAL_METRICS}
-        pending |= {f"eval/diff/{m}": math.nan for m in EVAL_METRICS}
     if trial.train_part is not None and trial.train_config is not None:
         part = trial.train_part
         cfg_path = folder / "train.yaml"

@@ -66,6 +66,38 @@ def test_bad_sweep_file_is_refused_naming_the_field(
     assert str(tmp_path / "sweep.yaml") in str(info.value)
 
 
+def test_every_headline_metric_of_the_evaluation_can_rank_a_sweep(tmp_path: Path) -> None:
+    from train.reporting.stats import REPORT_METRICS
+    from train.sweep import _eval_metrics
+
+    with pytest.raises(SweepConfigError) as info:
+        load_sweep(_write(tmp_path, TINY + "metric: eval/throughput\n"))
+    for m in REPORT_METRICS:  # the error lists every metric an eval preset may take as headline
+        assert f"'eval/{m.name}'" in str(info.value) and f"'eval/diff/{m.name}'" in str(info.value)
+    for metric in (
+        "eval/throughput_per_hour",
+        "eval/freight_served_per_hour",
+        "eval/diff/throughput_per_hour",
+        "eval/relocations_per_hour",
+    ):
+        sweep, _ = load_sweep(_write(tmp_path, TINY + f"metric: {metric}\n"))  # no Ray needed
+        assert sweep.target == metric
+    rows = [
+        {"controller": c, "throughput_per_hour": t, "freight_served_per_hour": f, "collisions": 1}
+        for c, t, f in (
+            ("base", 10.0, 8.0),
+            ("base", 20.0, 9.0),
+            ("new", 13.0, 9.0),
+            ("new", 26.0, 11.0),
+        )
+    ]
+    got = _eval_metrics(rows, "new", "base")
+    assert got["eval/throughput_per_hour"] == 19.5 and got["eval/diff/throughput_per_hour"] == 4.5
+    assert got["eval/diff/freight_served_per_hour"] == 1.5
+    # a metric the rows do not carry (no learned coordinator: no agreement) is NaN, not an error
+    assert math.isnan(got["eval/handcrafted_agreement"])
+
+
 def test_an_existing_output_folder_is_not_overwritten(tmp_path: Path) -> None:
     out = tmp_path / "out"
     out.mkdir()
