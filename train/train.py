@@ -27,6 +27,9 @@ the field)::
     hyperparameters: {n_steps: 256, batch_size: 256, learning_rate: 3.0e-4,
                       policy_kwargs: {net_arch: [64, 64], activation_fn: tanh}}
     eval: {freq: 20000, n_episodes: 4, n_envs: 2, seed_offset: 1000000, max_cycles: null}
+                                # or select_on: throughput_per_hour (checkpoint selection on
+                                # the metric over n_episodes warehouse episodes, as hhamr eval
+                                # runs them: train.selection; selection.npz, best/)
     checkpoint: {freq: 100000, keep: 3}   # the last 3 checkpoints stay on disk
                                 # (--timesteps scales both frequencies to the new budget)
     imitation: {steps: 20000, epochs: 10, batch_size: 256, learning_rate: 1.0e-3}
@@ -48,7 +51,8 @@ eval.seed_offset``, the same seeds at every evaluation, on a separate env), chec
 ``HParam``). ``--resume`` continues a run folder where it stopped (its own config; the
 timesteps are added) and appends to the manifest's ``history``; the resumed segment's
 periodic evaluations are appended to the earlier ones in ``evaluations.npz`` and
-``best_model.zip`` is the best over all of them (:func:`continue_evaluations`); it unpickles
+``best_model.zip`` is the best over all of them (:func:`continue_evaluations`; with
+``eval.select_on``, ``selection.npz`` and ``best/`` likewise, :mod:`train.selection`); it unpickles
 nothing (the algorithm is rebuilt from ``train.yaml``, the weights and optimizer state are read from
 ``model.zip``'s ``.pth`` entries with ``torch.load(weights_only=True)``, the statistics from
 ``normalization.npz``), so a folder of the old format is converted first (``hhamr
@@ -138,7 +142,16 @@ class NormalizeSection(StrictFiniteMutableModel):
 
 
 class EvalSection(StrictFiniteMutableModel):
-    """Periodic evaluation on held-out seeds (``freq: 0`` turns it off)."""
+    """Periodic evaluation on held-out seeds (``freq: 0`` turns it off).
+
+    Without ``select_on`` (the default): SB3's ``EvalCallback`` on an env of ``n_envs``
+    warehouses, ``n_episodes`` counted in its slots (a motivation run's robots), the mean
+    return selecting ``best_model.zip``, ``evaluations.npz``. With ``select_on`` (one of
+    :data:`train.selection.SELECT_METRICS`): checkpoint selection on that metric over
+    ``n_episodes`` **warehouse episodes** of ``max_cycles`` steps, run as ``hhamr eval`` runs
+    the run folder (:mod:`train.selection`, ``selection.npz``); ``n_envs`` is not used then
+    (the episodes are one batch) and the actions are the policy's mode.
+    """
 
     freq: int = Field(default=10_000, ge=0)
     n_episodes: int = Field(default=2, ge=1)
@@ -146,6 +159,36 @@ class EvalSection(StrictFiniteMutableModel):
     seed_offset: int = Field(default=1_000_000, ge=1)
     max_cycles: int | None = Field(default=None, ge=1)
     deterministic: bool = True
+    select_on: str | None = None
+
+    @model_validator(mode="after")
+    def _selection_fields(self) -> EvalSection:
+        if self.select_on is None:
+            return self
+        from train.selection import SELECT_METRICS
+
+        if self.select_on not in SELECT_METRICS:
+            raise ValueError(
+                f"eval.select_on: unknown metric {self.select_on!r}; choose one of "
+                f"{', '.join(SELECT_METRICS)}"
+            )
+        if self.freq == 0:
+            raise ValueError(
+                "eval.select_on needs the periodic evaluation: eval.freq is 0; set eval.freq "
+                "> 0 (training steps between selection rounds) or remove eval.select_on"
+            )
+        if self.n_envs != 1:
+            raise ValueError(
+                f"eval.n_envs ({self.n_envs}) is not used with eval.select_on (the "
+                "eval.n_episodes warehouse episodes run as one batch, as hhamr eval runs "
+                "them); remove eval.n_envs"
+            )
+        if not self.deterministic:
+            raise ValueError(
+                "eval.deterministic: false is not possible with eval.select_on (the "
+                "controller hhamr eval builds plays the policy's mode); remove it"
+            )
+        return self
 
 
 class ImitationSection(StrictFiniteMutableModel):
@@ -580,7 +623,9 @@ def _callbacks(
             return True
 
     out: list[Any] = [HParamCallback()]
-    if cfg.eval.freq > 0:
+    if cfg.eval.freq > 0 and cfg.eval.select_on is not None:
+        out.append(_selection_callback(cfg, kind, folder, slots, venv, resume))
+    elif cfg.eval.freq > 0:
         eval_env = make_vec_env(kind, cfg, n_envs=cfg.eval.n_envs, max_cycles=cfg.eval.max_cycles)
         norm = cfg.normalization
         if norm is not None:
@@ -644,6 +689,36 @@ def _callbacks(
             )
         )
     return out
+
+
+def _selection_callback(
+    cfg: TrainConfig, kind: TrainKind, folder: Path, slots: int, venv: Any, resume: bool
+) -> Any:
+    """Return the :class:`train.selection.HeadlineSelection` of ``eval.select_on``."""
+    from hhamr_env import load_scenario
+    from train.selection import HeadlineSelection, continue_selection
+
+    e = cfg.eval
+    assert e.select_on is not None
+    steps = e.max_cycles or cfg.env.max_cycles
+    if steps is None:
+        steps = int(load_scenario(folder / "scenario.yaml").control.max_cycles)
+    callback = HeadlineSelection(
+        folder,
+        kind.value,
+        _recorded_env_kwargs(cfg, venv),
+        metric=e.select_on,
+        n_episodes=e.n_episodes,
+        seed=cfg.seed + e.seed_offset,
+        steps=int(steps),
+        eval_freq=max(1, e.freq // slots),
+    )
+    if resume:
+        try:
+            continue_selection(callback, folder)
+        except ValueError as exc:
+            raise TrainConfigError(f"--resume: {exc}") from None
+    return callback
 
 
 def continue_evaluations(callback: Any, folder: Path) -> int:
@@ -880,7 +955,7 @@ def reference_evaluation(kind: TrainKind | str, cfg: TrainConfig) -> dict[str, A
     from stable_baselines3.common.evaluation import evaluate_policy
 
     kind = TrainKind(kind)
-    if cfg.eval.freq <= 0 or kind is TrainKind.END_TO_END:
+    if cfg.eval.freq <= 0 or kind is TrainKind.END_TO_END or cfg.eval.select_on is not None:
         return None
     env = make_vec_env(kind, cfg, n_envs=cfg.eval.n_envs, max_cycles=cfg.eval.max_cycles)
     n = int(env.num_envs)
@@ -1132,13 +1207,8 @@ def train(
         "finished": datetime.now(UTC).isoformat(timespec="seconds"),
     }
     history = [*(manifest.get("history") or []), entry]
-    env_kwargs = dict(cfg.env.kwargs)
-    inner = venv.venv if isinstance(venv, VecNormalize) else venv
-    if hasattr(inner, "normalized_actions"):
-        env_kwargs["normalized_actions"] = bool(inner.normalized_actions)
-    hint = getattr(inner, "hint", None)
-    if isinstance(hint, bool):
-        env_kwargs["hint"] = hint
+    env_kwargs = _recorded_env_kwargs(cfg, venv)
+    selecting = cfg.eval.freq > 0 and cfg.eval.select_on is not None
     manifest = {
         "format": "hhamr-run",
         "version": FORMAT_VERSION,
@@ -1157,6 +1227,7 @@ def train(
         "normalize": norm is not None,
         "last_eval": _last_eval(folder),
         "reference_eval": reference_evaluation(kind, cfg),
+        **({"selection": _selection_summary(folder)} if selecting else {}),
         **({"imitation": imitation} if imitation else {}),
         "versions": _versions(),
         "git_commit": git_commit(Path(__file__).resolve().parent)[0],
@@ -1164,8 +1235,36 @@ def train(
         "digests": run.record_digests(),
     }
     run.write_manifest(manifest)
+    if selecting:
+        from train.selection import write_best_folder
+
+        write_best_folder(folder, manifest)
     venv.close()
     return TrainResult(folder, model, manifest)
+
+
+def _recorded_env_kwargs(cfg: TrainConfig, venv: Any) -> dict[str, Any]:
+    """Return the env options the manifest records (``env_kwargs``; the controllers read it).
+
+    The config's ``env.kwargs`` plus what the env decided on its own: ``normalized_actions``
+    and ``hint`` where it has them.
+    """
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    env_kwargs = dict(cfg.env.kwargs)
+    inner = venv.venv if isinstance(venv, VecNormalize) else venv
+    if hasattr(inner, "normalized_actions"):
+        env_kwargs["normalized_actions"] = bool(inner.normalized_actions)
+    hint = getattr(inner, "hint", None)
+    if isinstance(hint, bool):
+        env_kwargs["hint"] = hint
+    return env_kwargs
+
+
+def _selection_summary(folder: Path) -> dict[str, Any] | None:
+    from train.selection import selection_summary
+
+    return selection_summary(folder)
 
 
 def _stderr(line: str) -> None:
@@ -1240,6 +1339,8 @@ def _write_inputs(cfg: TrainConfig, folder: Path) -> None:
     from hhamr_env import load_scenario
 
     data = cfg.model_dump(mode="json", exclude_none=False)
+    if cfg.eval.select_on is None:  # an opt-in field: absent, train.yaml reads as before
+        del data["eval"]["select_on"]
     (folder / "train.yaml").write_text(
         f"# train config of this run (from {_source(cfg)}, command-line overrides applied)\n"
         + yaml.safe_dump(data, sort_keys=False),
