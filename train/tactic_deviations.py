@@ -160,8 +160,21 @@ def main(argv: Sequence[str] | None = None) -> dict[str, Any]:
     p.add_argument("--minutes", type=float, default=30.0, help="minutes per episode (30)")
     p.add_argument("--envs", type=int, default=4, help="episodes (4)")
     p.add_argument("--seed", type=int, default=1234, help="batch seed (1234)")
+    p.add_argument("--out", default=None, help="also write the result as JSON to this file")
     args = p.parse_args(argv)
     res = deviations(args.run, minutes=args.minutes, n_envs=args.envs, seed=args.seed)
+    if args.out:
+        import json
+
+        doc = {
+            "run": str(args.run),
+            "minutes": args.minutes,
+            "envs": args.envs,
+            "seed": args.seed,
+            **res,
+        }
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.out).write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
     print(
         f"{res['decisions']} robot-decisions over {res['ticks']} control steps, "
         f"agreement {res['agreement']:.3f}"
