@@ -37,6 +37,10 @@ the field)::
                                 # runs: the hand-crafted coordinator; train.imitation), or
                                 # method: dagger, iterations: 4, beta_schedule: exponential,
                                 # beta_p: 0.5 (DAgger); n_timesteps: 0 skips PPO after it
+    penalty: {weight: 0.1, anneal_steps: 50000}
+                                # optional (motivation runs, residual mode): reward -
+                                # lambda(t) * mean((a - a_hand)^2) on the training env only,
+                                # lambda linear from weight to 0 (train.penalty)
 
 **Checks before training** (:func:`check_config`): the algorithm's hyperparameter names; the
 rollout (``n_steps x slots``) against ``batch_size`` (must hold at least one batch and split
@@ -235,6 +239,17 @@ class ImitationSection(StrictFiniteMutableModel):
         return kw
 
 
+class PenaltySection(StrictFiniteMutableModel):
+    """An annealed penalty toward the hand-crafted action, training env only (motivation runs).
+
+    ``reward - lambda(t) * mean((a - a_hand)^2)`` with ``lambda`` falling linearly from
+    ``weight`` to 0 over ``anneal_steps`` training timesteps (:mod:`train.penalty`).
+    """
+
+    weight: float = Field(gt=0.0)
+    anneal_steps: int = Field(ge=1)
+
+
 class CheckpointSection(StrictFiniteMutableModel):
     """Periodic checkpoints (``freq: 0`` turns them off); only the last ``keep`` are kept."""
 
@@ -261,6 +276,7 @@ class TrainConfig(StrictFiniteMutableModel):
     eval: EvalSection = Field(default_factory=EvalSection)
     checkpoint: CheckpointSection = Field(default_factory=CheckpointSection)
     imitation: ImitationSection | None = None
+    penalty: PenaltySection | None = None
     _source: str = PrivateAttr(default="train config")
 
     @property
@@ -321,14 +337,19 @@ def load_train_config(path: str | Path) -> TrainConfig:
 
 
 def _section_model(loc: tuple[Any, ...]) -> type[BaseModel]:
+    import typing
+
     model: type[BaseModel] = TrainConfig
     for key in loc:
         field = model.model_fields.get(str(key))
         ann = getattr(field, "annotation", None)
-        if isinstance(ann, type) and issubclass(ann, BaseModel):
-            model = ann
-        elif str(key) == "normalize":
+        # an optional section (``ImitationSection | None``) is the section
+        options = [a for a in (ann, *typing.get_args(ann)) if isinstance(a, type)]
+        sections = [a for a in options if issubclass(a, BaseModel)]
+        if str(key) == "normalize":
             model = NormalizeSection
+        elif sections:
+            model = sections[0]
     return model
 
 
@@ -540,8 +561,20 @@ def check_config(kind: TrainKind | str, cfg: TrainConfig) -> Any:
             "device) or leave them out (tensorboard_log, verbose are set by hhamr train)"
         )
     _policy_kwargs(cfg.hyperparameters)
+    if cfg.penalty is not None and kind is not TrainKind.MOTIVATION:
+        raise TrainConfigError(
+            f"{src}: penalty: the penalty toward the hand-crafted action is for motivation "
+            f"runs (residual mode), not {kind.value} runs; remove the penalty section"
+        )
     venv = make_vec_env(kind, cfg, seed=cfg.seed)
     slots = int(venv.num_envs)
+    if cfg.penalty is not None:
+        from train.penalty import handcrafted_action
+
+        try:
+            handcrafted_action(venv)
+        except ValueError as exc:
+            raise TrainConfigError(f"{src}: {exc}") from None
     if cfg.imitation is not None:
         from train.imitation import expert_of
 
@@ -623,10 +656,21 @@ def _callbacks(
             return True
 
     out: list[Any] = [HParamCallback()]
+    if cfg.penalty is not None:
+        from train.penalty import HandcraftedPenalty, PenaltyLog
+
+        env = venv
+        while not isinstance(env, HandcraftedPenalty):
+            env = env.venv
+        out.append(PenaltyLog(env))
     if cfg.eval.freq > 0 and cfg.eval.select_on is not None:
         out.append(_selection_callback(cfg, kind, folder, slots, venv, resume))
     elif cfg.eval.freq > 0:
         eval_env = make_vec_env(kind, cfg, n_envs=cfg.eval.n_envs, max_cycles=cfg.eval.max_cycles)
+        if cfg.penalty is not None:  # no penalty; the wrapper chains match (Unpenalised)
+            from train.penalty import Unpenalised
+
+            eval_env = Unpenalised(eval_env)
         norm = cfg.normalization
         if norm is not None:
             from stable_baselines3.common.vec_env import VecNormalize
@@ -820,7 +864,9 @@ def scale_schedule(cfg: TrainConfig, timesteps: int) -> list[str]:
     Our choice: a preset keeps its number of evaluations and checkpoints per run whatever the
     budget (``tiny-motivation`` evaluates every 32 of its 64 steps: unscaled, ``--timesteps
     20000`` gave 625 evaluations and 1,250 checkpoint files; scaled, it evaluates and saves
-    every 10,000 steps). SB3 counts the frequency in steps of all slots together.
+    every 10,000 steps). SB3 counts the frequency in steps of all slots together. The
+    penalty's ``anneal_steps`` is scaled too, so that it anneals over the same fraction of the
+    run.
 
     Returns:
         One line per changed frequency, saying what it was and what it is now.
@@ -839,6 +885,15 @@ def scale_schedule(cfg: TrainConfig, timesteps: int) -> list[str]:
                     f"(--timesteps {timesteps} is {factor:g} x the config's {cfg.n_timesteps})"
                 )
                 section.freq = new
+    if cfg.penalty is not None and factor != 1.0:
+        new = max(1, round(cfg.penalty.anneal_steps * factor))
+        if new != cfg.penalty.anneal_steps:
+            notes.append(
+                f"penalty annealed over {new} steps instead of the config's "
+                f"{cfg.penalty.anneal_steps} (--timesteps {timesteps} is {factor:g} x the "
+                f"config's {cfg.n_timesteps})"
+            )
+            cfg.penalty.anneal_steps = new
     if notes and cfg.checkpoint.freq > 0:
         notes.append(f"only the last {cfg.checkpoint.keep} checkpoints are kept (checkpoint.keep)")
     return notes
@@ -1149,6 +1204,11 @@ def train(
         folder.mkdir(parents=True, exist_ok=True)
         _write_inputs(cfg, folder)
     cls = _algo_class(cfg.algo)
+    if cfg.penalty is not None:  # the training env only (train.penalty)
+        from train.penalty import HandcraftedPenalty
+
+        start = int(manifest["timesteps"]) if resume is not None else 0
+        venv = HandcraftedPenalty(venv, cfg.penalty.weight, cfg.penalty.anneal_steps, start)
     norm = cfg.normalization
     if norm is not None:
         if resume is not None:
@@ -1228,6 +1288,7 @@ def train(
         "last_eval": _last_eval(folder),
         "reference_eval": reference_evaluation(kind, cfg),
         **({"selection": _selection_summary(folder)} if selecting else {}),
+        **({"penalty": _penalty_record(cfg, venv)} if cfg.penalty is not None else {}),
         **({"imitation": imitation} if imitation else {}),
         "versions": _versions(),
         "git_commit": git_commit(Path(__file__).resolve().parent)[0],
@@ -1259,6 +1320,24 @@ def _recorded_env_kwargs(cfg: TrainConfig, venv: Any) -> dict[str, Any]:
     if isinstance(hint, bool):
         env_kwargs["hint"] = hint
     return env_kwargs
+
+
+def _penalty_record(cfg: TrainConfig, venv: Any) -> dict[str, Any]:
+    """Return what the manifest records of the penalty (train.penalty)."""
+    from train.penalty import HandcraftedPenalty
+
+    assert cfg.penalty is not None
+    env = venv
+    while not isinstance(env, HandcraftedPenalty):
+        env = env.venv
+    return {
+        "weight": cfg.penalty.weight,
+        "anneal_steps": cfg.penalty.anneal_steps,
+        "distance": "mean over the action entries of (a - a_hand)^2, a clipped to the space",
+        "a_hand": [float(x) for x in env.reference],
+        "coefficient_at_end": round(env.coefficient(), 6),
+        "where": "training env only (validation, reference and evaluation envs unpenalised)",
+    }
 
 
 def _selection_summary(folder: Path) -> dict[str, Any] | None:
@@ -1339,8 +1418,10 @@ def _write_inputs(cfg: TrainConfig, folder: Path) -> None:
     from hhamr_env import load_scenario
 
     data = cfg.model_dump(mode="json", exclude_none=False)
-    if cfg.eval.select_on is None:  # an opt-in field: absent, train.yaml reads as before
+    if cfg.eval.select_on is None:  # opt-in fields: absent, train.yaml reads as before
         del data["eval"]["select_on"]
+    if cfg.penalty is None:
+        del data["penalty"]
     (folder / "train.yaml").write_text(
         f"# train config of this run (from {_source(cfg)}, command-line overrides applied)\n"
         + yaml.safe_dump(data, sort_keys=False),
