@@ -27,12 +27,13 @@ on one seed on both cores and writes, per robot, what dead reckoning and contact
 from __future__ import annotations
 
 import argparse
+import collections
 import csv
 import json
 import math
 import sys
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -242,10 +243,14 @@ def diagnose(
         dth_err, turn, dxy_err, contact, pushed = (np.zeros(n) for _ in range(5))
         collisions = np.zeros(n, dtype=np.int64)
         accepted, rejected = np.zeros(n), np.zeros(n)
+        partners: list[collections.Counter[str]] = [collections.Counter() for _ in range(n)]
+        in_sub: list[collections.Counter[str]] = [collections.Counter() for _ in range(n)]
+        sub_names = cast(Any, ctrl).system.submission_names
         prev = core.true_pose[0].copy()
         for k in range(steps):
             act = ctrl.act(obs)
-            est = ctrl.diagnostics()["pose_estimate"][0]
+            diag = ctrl.diagnostics()
+            est, sub = diag["pose_estimate"][0], diag["submission"][0]
             err[k] = np.hypot(*(est[:, :2] - core.true_pose[0, :, :2]).T)
             loc = getattr(ctrl, "localiser", None)  # the EKF's gate masks of this tick
             acc, rej = getattr(loc, "last_accepted", None), getattr(loc, "last_rejected", None)
@@ -264,6 +269,11 @@ def diagnose(
             turn += np.abs(dth)
             dxy_err += np.hypot(o[:, 0] - fx, o[:, 1] - fy)
             contact += res.events.in_contact[0]
+            for i in np.flatnonzero(res.events.in_contact[0]).tolist():
+                in_sub[i][sub_names[int(sub[i])]] += 1
+            if physics == "mujoco":
+                for i, what in _contact_partners(core):
+                    partners[i][what] += 1
             collisions += res.events.collisions[0]
             standing = np.abs(act[0, :, :2]).max(axis=1) < STANDING
             pushed += np.where(standing, np.hypot(d[:, 0], d[:, 1]), 0.0)
@@ -284,11 +294,53 @@ def diagnose(
                     "gate_rejected_fraction": float(
                         rejected[i] / max(accepted[i] + rejected[i], 1.0)
                     ),
+                    "contact_submissions": _fractions(in_sub[i], steps),
+                    **(
+                        {"contact_partners": _fractions(partners[i], steps)}
+                        if physics == "mujoco"
+                        else {}
+                    ),
                 }
                 for i in range(n)
             ],
         }
     return out
+
+
+def _fractions(counts: collections.Counter[str], steps: int) -> dict[str, float]:
+    """Return ``counts`` as fractions of ``steps``, largest first."""
+    return {k: round(v / steps, 4) for k, v in counts.most_common()}
+
+
+def _contact_partners(core: Any) -> list[tuple[int, str]]:
+    """Return the (robot, what it touches) pairs of env 0's MuJoCo contacts this step, once each.
+
+    ``what`` is ``robot`` for a teammate's chassis; for the static geometry the map's name
+    (``core.map``: interior walls ``wall_K``, the scenario's obstacle names, dock, box and
+    dispatch names; ``hall_wall_K`` the hall's boundary); else the touched geom's or its body's
+    name (e.g. ``freight_K``). Only chassis contacts count (wheels and casters on the floor are
+    not bumper contacts, as in the core).
+    """
+    import mujoco
+
+    m, dat, geom_robot = core.model, core.datas[0], core.wm.geom_robot
+    static = {f"rect_{k}": r.name for k, r in enumerate(core.map.rects)}
+    static.update({f"circle_{k}": c.name for k, c in enumerate(core.map.circles)})
+    seen: set[tuple[int, str]] = set()
+    for g1, g2 in dat.contact.geom[: dat.ncon].tolist():
+        for a, b in ((g1, g2), (g2, g1)):
+            robot = int(geom_robot[a])
+            if robot < 0:
+                continue
+            if geom_robot[b] >= 0:
+                what = "robot"
+            else:
+                name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, b) or str(
+                    mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(m.geom_bodyid[b]))
+                )
+                what = static.get(name, name)
+            seen.add((robot, what))
+    return sorted(seen)
 
 
 class _PosesWorld:
