@@ -17,10 +17,10 @@ A robot-decision is a live robot of a warehouse whose decision is due at that st
 ``hhamr eval`` counts them (:attr:`policies.learned.controllers.LearnedTacticController`'s
 agreement). With event-driven decisions (``decision: events``) a VecEnv step is a no-op for the
 warehouses that do not decide at it: their masks allow only each robot's current mission, so
-the policy's choice there is no decision and is not counted (counting it as an agreement made
-the agreement of the event-driven DAgger coordinator on busy-factory-4 read 0.863 where the
-evaluation measured 0.651). The episode runs for the requested simulated time, whatever the
-number of VecEnv steps that takes (event-driven steps are as short as the next event).
+the policy's choice there is no decision and is not counted (counted as an agreement, it
+inflated the agreement of event-driven runs above what the evaluation measures). The
+episode runs for the requested simulated time, whatever the number of VecEnv steps that takes
+(event-driven steps are as short as the next event).
 """
 
 from __future__ import annotations
