@@ -28,10 +28,31 @@ Python call per robot (one ``mj_multiRay`` per robot was ~40 us).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
-from hhamr_arch.util.jit import njit
+from hhamr_arch.util.jit import compiled, njit
 from hhamr_env.warehouse import _kernels as K
+
+
+def entry_point(kernel: Callable[..., Any], args: tuple[Any, ...]) -> Callable[..., Any]:
+    """Return ``kernel`` compiled for the types of ``args``, called without numba's type dispatch.
+
+    On every call numba types each argument to pick the compiled version; for the core's state
+    (a NamedTuple of 31 arrays) and statics (29 tables) that is most of a kernel call at one env
+    (~70 of ~110 us for :func:`drive_kernel`, measured; docs/mujoco.md, "Speed"). The MuJoCo
+    core passes the same arrays on every step, so it resolves the compiled version once (our
+    choice): the caller must pass arguments of exactly these types (the same arrays, or arrays
+    of the same dtype, dimensions and layout, and scalars of the same kind), which the entry
+    point does not check. Without numba, or with its JIT disabled, ``kernel`` itself.
+    """
+    compile_sig = getattr(kernel, "compile", None)
+    if compile_sig is None or not compiled():
+        return kernel
+    import numba
+
+    sig = tuple(numba.typeof(a, numba.core.typing.typeof.Purpose.argument) for a in args)
+    return compile_sig(sig)
 
 
 @njit
@@ -46,19 +67,23 @@ def drive_kernel(
     wheel_r: Any,
     planar: bool,
     ctrl: Any,
+    load0: Any,
 ) -> None:
     """Clear the step's events, accelerate the commands, write the actuator targets.
 
     ``ws_cmd`` is the core's state with ``vel`` swapped for its command array ``(E, N, 2)``
     (MuJoCo measures the velocity; the command is the 2D core's velocity state). Saves each
     active env's start poses and alive flags in ``pose0`` and ``alive0`` for
-    :func:`task_kernel`, and writes ``ctrl[e, act_idx[i, k]]`` for every active env.
+    :func:`task_kernel`, every env's loads in ``load0``, and writes ``ctrl[e, act_idx[i, k]]``
+    for every active env.
     """
     sc = K._scratch(ks, ws_cmd.pose.shape[0], ws_cmd.pose.shape[1])
     K._begin(ws_cmd, sc)
     K._accelerate(ws_cmd, ks, sc, actions)
     half_dt = 0.5 * ks.fp[K.F_DT]
     for e in range(ws_cmd.pose.shape[0]):
+        for i in range(ws_cmd.pose.shape[1]):
+            load0[e, i] = ws_cmd.load[e, i]
         if not ws_cmd.active[e]:
             continue
         for i in range(ws_cmd.pose.shape[1]):
@@ -211,6 +236,7 @@ def task_kernel(
     wheel: Any,
     planar: bool,
     offset: float,
+    bodies: Any,
 ) -> int:
     """Everything after the physics of one control step; returns the number of done envs.
 
@@ -219,6 +245,11 @@ def task_kernel(
     ``(qpos (E, nq), qvel (E, nv), sensordata (E, ns), touch (E, N), ray_adr (N, R))`` read from
     MuJoCo after the step. Stages: :func:`_read_back`, then the 2D core's gripper, battery,
     arrivals (with the phase change), rewards and observation stages, then :func:`_mj_ranges`.
+    ``bodies`` is ``(load0 (E, N), dock_shown (E, D), changed (2,))``: ``changed`` receives the
+    number of robots whose load went from empty to carrying or back since ``load0`` (their
+    freight bodies need welding or parking) and the number of envs whose queue lengths differ
+    from ``dock_shown`` (their dock freight bodies need staging), so that the core looks at
+    the bodies only on the steps that change them.
     """
     phase_u, arrivals, type_u = randomness
     qpos, qvel, sens, touch, ray_adr = mj
@@ -237,4 +268,15 @@ def task_kernel(
     n_done = K._rewards(ws, ks, sc, max_cycles)
     K._observe_envs(ws, ks, sc, ws.active, max_cycles, True)
     _mj_ranges(ws, ks, ws.active, sens, ray_adr, offset)
+    load0, shown, changed = bodies
+    changed[0] = 0
+    changed[1] = 0
+    for e in range(ws.pose.shape[0]):
+        for i in range(ws.pose.shape[1]):
+            if (load0[e, i] < 0) != (ws.load[e, i] < 0):
+                changed[0] += 1
+        for k in range(shown.shape[1]):
+            if ws.queue_len[e, k] != shown[e, k]:
+                changed[1] += 1
+                break
     return int(n_done)

@@ -4,11 +4,12 @@ One :class:`mujoco.MjModel` per scenario, one :class:`mujoco.MjData` per env. A 
 accelerate the commanded ``(v, w)`` towards the action within the robot type's acceleration
 limits (as the 2D core) and turn them into actuator targets (wheel speeds by the
 differential-drive inverse kinematics, or planar joint velocities), step every active env one
-control period with one ``mujoco.rollout`` call on a persistent thread pool (``timestep``
-at a time: 20 substeps of 5 ms at 0.1 s for the wheeled model, 5 of 20 ms for the planar
-one), and read pose, velocity, bumper contacts, the IR and laser rangefinders and the wheel
-encoders back from MuJoCo. The warehouse task on top (gripper, battery, freight arrivals,
-arrival phase, rewards, observations) is the 2D core's own compiled stages run on the
+control period with one ``mujoco.rollout`` call on a persistent thread pool, or on one thread
+(every one-env core) with ``mj_step`` on each env's own ``MjData``, the same physics bit for
+bit (``timestep`` at a time: 20 substeps of 5 ms at 0.1 s for the wheeled model, 5 of 20 ms
+for the planar one), and read pose, velocity, bumper contacts, the IR and laser rangefinders
+and the wheel encoders back from MuJoCo. The warehouse task on top (gripper, battery, freight
+arrivals, arrival phase, rewards, observations) is the 2D core's own compiled stages run on the
 MuJoCo-read state (:mod:`hhamr_env.mujoco_core._task`), drawing the same random numbers from
 the same generator in the same order, so one seed gives the same initial world, the same
 arrivals and the same noise on both backends.
@@ -43,7 +44,7 @@ from hhamr_env.mujoco_core.model import (
     build_model,
 )
 from hhamr_env.warehouse import _kernels as K
-from hhamr_env.warehouse.core import StepResult, checked_actions, draw_step_randomness
+from hhamr_env.warehouse.core import StepResult, checked_actions
 from hhamr_env.warehouse.corebase import ScenarioCore
 from hhamr_env.warehouse.protocol import EVENT_COLUMNS
 from hhamr_env.warehouse.scenario import ScenarioError
@@ -66,6 +67,9 @@ _R = {name: k for k, name in enumerate(_ROBOT_STATS)}
 #: measured (docs/mujoco.md, "Timestep"): the wheeled model needs 5 ms for its wheel servos
 #: and tyre contacts; the planar one holds the parity bounds at 20 ms (5 substeps).
 DEFAULT_TIMESTEP = {"wheeled": TIMESTEP, "planar": 0.02}
+#: Up to this many docks in a batch (envs x docks), :meth:`MujocoCore._draw` draws the Poisson
+#: arrivals one dock at a time (the same numbers; faster than numpy's array call there).
+SCALAR_POISSON = 16
 
 
 class MujocoCore(ScenarioCore):
@@ -214,9 +218,26 @@ class MujocoCore(ScenarioCore):
         self._ev, self._env_ev, self._normals = ws.ev, ws.env_ev, ws.normals
         self._rates_dt = p.dock_rates * self.dt
         self._rng = np.random.default_rng(seed)
+        # preallocated per-step buffers (see step): the actions as the kernels take them, the
+        # loads before the step, the expected and drawn arrivals, the body-change counts
+        self._act = np.zeros((e, n, 3))
+        self._load0 = np.full((e, n), -1, dtype=np.int64)
+        self._lam = np.zeros((e, d))
+        self._arrivals = np.zeros((e, d), dtype=np.int64)
+        self._no_types = np.zeros(0)
+        self._changed = np.zeros(2, dtype=np.int64)
+        # on one thread each env steps its own MjData (see _physics); the numpy views of each
+        # env's MjData fields that a step reads or writes, made once (MjData never moves them)
+        self._direct = self.nthread == 1
+        self._views = [
+            (dat.ctrl, dat.qacc_warmstart, dat.warning.number, dat.qpos, dat.qvel, dat.sensordata)
+            for dat in self.datas
+        ]
+        self._opt = m.opt
         self._needs_reset = True
         # queue slots whose dock freight body is on stage, per env and dock
         self._dock_shown = np.zeros((e, d), dtype=np.int64)
+        self._bind_kernels()
         col = {c: read_only_view(self._ev[:, :, k]) for c, k in _EV.items()}
         self._events = StepEvents(
             arrivals=read_only_view(self._env_ev[:, :, 0]),
@@ -304,10 +325,10 @@ class MujocoCore(ScenarioCore):
             self._sens[e] = dat.sensordata
         self._dock_bodies(ids)
         self._rng.standard_normal(dtype=np.float32, out=self._normals)
-        _task.observe_kernel(
+        self._observe(
             self._ws,
             self.params.statics,
-            mask,
+            np.ascontiguousarray(mask, dtype=np.bool_),
             self._max_cycles,
             self._sens,
             wm.ray_adr,
@@ -331,33 +352,29 @@ class MujocoCore(ScenarioCore):
             ValueError: If ``actions`` has the wrong shape or contains NaN or infinity.
 
         """
-        a = checked_actions(self, actions, reset_done=not self._needs_reset)
-        ws, st, wm = self._ws, self.params.statics, self.wm
-        # the same draws, in the same order, as the 2D core
-        randomness = draw_step_randomness(
-            self._rng, ws.normals, self._rates_dt[ws.phase], None if self.auto_reset else ws.active
-        )
+        a = self._act
+        a[...] = checked_actions(self, actions, reset_done=not self._needs_reset)
+        ws = self._ws
+        randomness = self._draw()  # the same draws, in the same order, as the 2D core
         approach = self.scenario.rewards.approach  # shaping, 0 unless a scenario asks
         before = (ws.pose.copy(), ws.alive & ws.active[:, None]) if approach else None
-        _task.drive_kernel(
-            self._ws_cmd, st, a, self._pose0, self._alive0, wm.actuator, wm.half_track,
-            wm.wheel_radius, self._planar, self._ctrl,
-        )  # fmt: skip
-        load0 = ws.load.copy()
+        self._drive(*self._drive_args)
         self._physics(ws.active)
-        mj = (self._qpos, self._qvel, self._sens, self._touch, wm.ray_adr)
-        n_done = _task.task_kernel(
-            ws, st, a, randomness, self._max_cycles, mj, self._pose0, self._alive0, self._tabs,
-            self._wheel, self._planar, RAY_OFFSET,
-        )  # fmt: skip
+        n_done = self._task(
+            ws, self.params.statics, a, randomness, self._max_cycles, *self._task_args
+        )
         if before is not None:
+            st = self.params.statics
             at = (st.dock_pick, st.box_drop, st.box_accepts)
             extra = approach_reward(approach, before[0], ws.pose, ws.load, *at)
             extra = np.where(before[1], extra, 0.0)
             ws.rewards[:] += extra
             ws.rst[..., K.RS_RETURN] += extra
-        self._grip_bodies(load0)
-        self._dock_bodies(np.flatnonzero((ws.queue_len != self._dock_shown).any(axis=1)))
+        changed = self._changed
+        if changed[0]:
+            self._grip_bodies(self._load0)
+        if changed[1]:
+            self._dock_bodies(np.flatnonzero((ws.queue_len != self._dock_shown).any(axis=1)))
         truncated, done = ws.truncated.copy(), ws.done.copy()
         terminated = ~ws.alive
         final_obs = episode = None
@@ -379,24 +396,147 @@ class MujocoCore(ScenarioCore):
             episode=episode,
         )
 
+    def _bind_kernels(self) -> None:
+        """Resolve the compiled drive, task and observation kernels for this core's arrays.
+
+        The kernels always get the same arrays (or, for the step's random draws, arrays of
+        fixed types), so their compiled versions are looked up once here instead of on every
+        call (:func:`hhamr_env.mujoco_core._task.entry_point`: numba's per-call typing of the
+        state and the statics was the largest single cost of a one-env step).
+        """
+        ws, st, wm = self._ws, self.params.statics, self.wm
+        self._drive_args = (
+            self._ws_cmd, st, self._act, self._pose0, self._alive0, wm.actuator, wm.half_track,
+            wm.wheel_radius, self._planar, self._ctrl, self._load0,
+        )  # fmt: skip
+        mj = (self._qpos, self._qvel, self._sens, self._touch, wm.ray_adr)
+        bodies = (self._load0, self._dock_shown, self._changed)
+        self._task_args = (
+            mj, self._pose0, self._alive0, self._tabs, self._wheel, self._planar, RAY_OFFSET,
+            bodies,
+        )  # fmt: skip
+        e = self.n_envs
+        draws = (np.zeros(e), self._arrivals, self._no_types)
+        self._drive = _task.entry_point(_task.drive_kernel, self._drive_args)
+        self._task = _task.entry_point(
+            _task.task_kernel, (ws, st, self._act, draws, self._max_cycles, *self._task_args)
+        )
+        mask = np.zeros(e, dtype=np.bool_)
+        self._observe = _task.entry_point(
+            _task.observe_kernel,
+            (ws, st, mask, self._max_cycles, self._sens, wm.ray_adr, RAY_OFFSET),
+        )
+
+    def _draw(self) -> tuple[NDArray[np.float64], IntArray, NDArray[np.float64]]:
+        """Draw one step's random numbers, exactly as the 2D core's draw_step_randomness.
+
+        The calls of :func:`~hhamr_env.warehouse.core.draw_step_randomness` on the same
+        generator in the same order (noise, phase uniforms, arrivals, freight-type uniforms),
+        so the numbers and the generator's state after them are the 2D core's (a test compares
+        the two). Our choice, for speed: with at most :data:`SCALAR_POISSON` docks in the batch
+        the Poisson arrivals are drawn one dock at a time, which numpy computes with the same
+        per-element sampler as the array call, at ~2 us a draw instead of ~40 us for the array
+        call's checks and broadcasting.
+        """
+        rng, ws = self._rng, self._ws
+        rng.standard_normal(dtype=np.float32, out=ws.normals)
+        phase_u = rng.random(self.n_envs)
+        lam = self._lam
+        self._rates_dt.take(ws.phase, axis=0, out=lam)
+        if not self.auto_reset:
+            lam *= ws.active[:, None]
+        arrivals = self._arrivals
+        if lam.size <= SCALAR_POISSON:
+            counts = [rng.poisson(x) for x in lam.ravel().tolist()]
+            arrivals.ravel()[:] = counts
+            total = sum(counts)
+        else:
+            arrivals[...] = rng.poisson(lam)
+            total = int(arrivals.sum())
+        type_u = rng.random(total) if total else self._no_types
+        return phase_u, arrivals, type_u
+
     def _physics(self, act: BoolArray) -> None:
-        """Step the active envs one control period with ``mujoco.rollout``, then read back.
+        """Step the active envs one control period, then read back what the task needs.
 
         Each env's state (``mjSTATE_FULLPHYSICS``) and its controls and weld flags
         (``mjSTATE_CTRL | mjSTATE_EQ_ACTIVE``, constant over the substeps of a control step)
         go to one :class:`mujoco.rollout.Rollout` call over the batch, on :attr:`nthread`
         threads of a persistent pool; the final states come back into the envs' ``MjData``,
-        where the position stage and the position sensors (rangefinders, encoders) run once
-        (:meth:`_sense`) and the contacts are read. Our choice: every batch size, 1 included,
-        takes this path, so that an env's physics does not depend on the batch it runs in; the
-        solver starts each control step without warm start (rollout's default), which keeps
-        it independent of which thread ran the env before.
+        where the positions, the contacts and the position sensors (rangefinders, encoders)
+        are evaluated once (:meth:`_sense`). On one thread (every one-env core) each env steps
+        its own ``MjData`` instead (:meth:`_step_direct`: what the rollout does, without
+        copying the state out and back). Our choice: either path gives the same physics bit
+        for bit, so an env's physics does not depend on the batch it runs in (a test checks
+        it); the solver starts each control step without warm start (rollout's default),
+        which keeps it independent of which thread ran the env before.
         """
-        envs = np.flatnonzero(act)
-        if envs.size == 0:
+        envs = act.nonzero()[0].tolist()
+        if not envs:
             return
+        m, datas, full, views = self.model, self.datas, self._full, self._views
+        if self._direct:
+            for e in envs:
+                self._step_direct(datas[e], e)
+        else:
+            self._step_rollout(envs)
+        touch, geom_robot, qpos, qvel, sens = (
+            self._touch,
+            self.wm.geom_robot,
+            self._qpos,
+            self._qvel,
+            self._sens,
+        )
+        opt = self._opt
+        opt.disableflags &= ~self._no_sensor
+        for e in envs:
+            d = datas[e]
+            if not self._direct:
+                mujoco.mj_setState(m, d, self._states[e, -1], full)
+            mujoco.mj_kinematics(m, d)
+            mujoco.mj_collision(m, d)
+            mujoco.mj_sensorPos(m, d)
+            v = views[e]
+            qpos[e], qvel[e], sens[e] = v[3], v[4], v[5]
+            touch[e] = False
+            if d.ncon:
+                g = geom_robot[d.contact.geom[: d.ncon]]
+                touch[e, g[g >= 0]] = True
+        opt.disableflags |= self._no_sensor
+
+    def _step_direct(self, d: mujoco.MjData, e: int) -> None:
+        """Step env ``e``'s own ``MjData`` one control period, as ``mujoco.rollout`` would.
+
+        What the rollout does to an env (``_unsafe_rollout`` in MuJoCo's rollout.cc): set the
+        controls and weld flags, zero the warm-start accelerations and the warning counters,
+        then ``mj_step`` the substeps, stopping (the state held) at the first substep after
+        which a warning was raised. Here the substeps run in one ``mj_step(nstep=...)`` call; if
+        a warning was raised the control step is replayed substep by substep from the saved
+        start state, stopping where the rollout stops. The applied forces the rollout zeroes
+        are never set by this core, and the mocap bodies it moves to their model positions
+        (the dock freight) have no contact or mass, so neither changes the physics.
+        """
+        m = self.model
+        ctrl, warmstart, warn = self._views[e][:3]
+        ctrl[:] = self._ctrl[e]
+        start = self._state0[e]
+        mujoco.mj_getState(m, d, start, self._full)
+        warmstart[:] = 0.0
+        warn[:] = 0
+        mujoco.mj_step(m, d, nstep=self.substeps)
+        if np.count_nonzero(warn):
+            mujoco.mj_setState(m, d, start, self._full)
+            warmstart[:] = 0.0
+            warn[:] = 0
+            for _ in range(self.substeps):
+                mujoco.mj_step(m, d)
+                if np.count_nonzero(warn):
+                    break
+
+    def _step_rollout(self, envs: list[int]) -> None:
+        """Step ``envs`` one control period with one ``mujoco.rollout`` call (see _physics)."""
         m, datas, full, user = self.model, self.datas, self._full, self._user
-        for e in envs.tolist():
+        for e in envs:
             d = datas[e]
             d.ctrl[:] = self._ctrl[e]
             mujoco.mj_getState(m, d, self._state0[e], full)
@@ -405,28 +545,17 @@ class MujocoCore(ScenarioCore):
             self._pool = rollout.Rollout(nthread=self.nthread if self.nthread > 1 else 0)
             self._threads = [mujoco.MjData(m) for _ in range(max(1, self.nthread))]
             weakref.finalize(self, self._pool.close)
-        every = envs.size == self.n_envs
+        every = len(envs) == self.n_envs
         idx = slice(None) if every else envs
         u = self._user0[idx]
         u[:, 1:] = u[:, :1]
-        states = self._states if every else self._states[envs]
+        states = self._states[idx]
         self._pool.rollout(
-            [m] * envs.size, self._threads, self._state0[idx], u, control_spec=user,
+            [m] * len(envs), self._threads, self._state0[idx], u, control_spec=user,
             skip_checks=True, nstep=self.substeps, state=states,
         )  # fmt: skip
-        touch, geom_robot = self._touch, self.wm.geom_robot
-        m.opt.disableflags &= ~self._no_sensor
-        for k, e in enumerate(envs.tolist()):
-            d = datas[e]
-            mujoco.mj_setState(m, d, states[k, -1], full)
-            mujoco.mj_fwdPosition(m, d)
-            mujoco.mj_sensorPos(m, d)
-            self._qpos[e], self._qvel[e], self._sens[e] = d.qpos, d.qvel, d.sensordata
-            touch[e] = False
-            if d.ncon:
-                g = geom_robot[d.contact.geom[: d.ncon]]
-                touch[e, g[g >= 0]] = True
-        m.opt.disableflags |= self._no_sensor
+        if not every:
+            self._states[envs] = states
 
     def close(self) -> None:
         """Shut the rollout thread pool down (a later step starts a new one)."""

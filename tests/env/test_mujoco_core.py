@@ -356,7 +356,8 @@ def test_planar_variant_carries_freight_on_the_weld_and_keeps_the_task_rules() -
 
 def test_an_env_s_physics_does_not_depend_on_its_batch_or_the_rollout_threads() -> None:
     """One rollout call steps the batch: env k of a 3-env batch on 2 threads moves exactly as
-    the same world alone on the calling thread (same actions, same start)."""
+    the same world alone on one thread, which steps its own MjData without the rollout (same
+    actions, same start)."""
     world = FixedWorld(LANE, max_queue=8)
     one = MujocoCore("factory-4", 1, generator=world, max_cycles=100, nthread=1)
     many = MujocoCore("factory-4", 3, generator=world, max_cycles=100, nthread=2)
@@ -368,9 +369,66 @@ def test_an_env_s_physics_does_not_depend_on_its_batch_or_the_rollout_threads() 
         one.step(a)
         many.step(np.repeat(a, 3, axis=0))
     assert many.nthread == 2 and many._pool.nthread == 2
+    assert one._direct and one._pool is None and not many._direct
     assert np.array_equal(many.true_pose, np.repeat(one.true_pose, 3, axis=0))
     assert np.abs(one.true_pose[0, :, :2] - np.array(LANE)[:, :2]).max() > 0.05  # it moved
     many.close()
+
+
+def test_the_one_thread_path_stops_at_a_physics_warning_as_the_rollout_does() -> None:
+    """A huge velocity makes MuJoCo warn (and reset the data) in the first substep; the rollout
+    then holds that state for the rest of the control step, and so must the direct path."""
+    cores = [MujocoCore("factory-4", 1, variant="planar", seed=0) for _ in range(2)]
+    cores[1]._direct = False  # the same one-env core, stepped by mujoco.rollout
+    rng = np.random.default_rng(3)
+    for c in cores:
+        c.reset(seed=4)
+    for k in range(4):
+        a = rng.uniform(-1, 1, (1, 4, 3))
+        if k == 2:
+            for c in cores:
+                c.datas[0].qvel[c.wm.robot_dof[0]] = 1e12
+        res = [c.step(a) for c in cores]
+        assert np.array_equal(res[0].obs, res[1].obs), k
+        d0, d1 = cores[0].datas[0], cores[1].datas[0]
+        assert np.array_equal(d0.qpos, d1.qpos) and d0.time == d1.time, k
+    assert cores[0].datas[0].time < 4 * cores[0].dt - 1e-9  # the warning stopped a step
+    assert cores[1]._pool is not None and cores[0]._pool is None
+    cores[1].close()
+
+
+@pytest.mark.parametrize("n_envs, scalar", [(1, True), (3, True), (3, False)])
+def test_the_step_draws_are_the_shared_draw_function_s(
+    monkeypatch: pytest.MonkeyPatch, n_envs: int, scalar: bool
+) -> None:
+    """One seed, one world on both cores: the MuJoCo core's draws (one Poisson call per dock in
+    small batches) are draw_step_randomness's numbers, and leave the generator in its state."""
+    import copy
+
+    from hhamr_env.mujoco_core import core as mjcore
+    from hhamr_env.warehouse.core import draw_step_randomness
+
+    if not scalar:
+        monkeypatch.setattr(mjcore, "SCALAR_POISSON", 0)
+    core = MujocoCore("factory-4", n_envs, variant="planar", auto_reset=False, seed=0)
+    core.reset(seed=2)
+    ws, arrived = core._ws, 0
+    core._rates_dt = np.linspace(0.5, 4.0, core._rates_dt.size).reshape(core._rates_dt.shape)
+    for k in range(3):
+        ws.phase[:] = (np.arange(n_envs) + k) % 3
+        ws.active[:] = True
+        ws.active[k % n_envs] = k == 0
+        ref_rng = copy.deepcopy(core._rng)
+        ref_normals = np.empty_like(ws.normals)
+        ref = draw_step_randomness(ref_rng, ref_normals, core._rates_dt[ws.phase], ws.active.copy())
+        got = core._draw()
+        assert np.array_equal(ws.normals, ref_normals)
+        for g, r in zip(got, ref, strict=True):
+            assert g.dtype == r.dtype and np.array_equal(g, r), k
+        assert got[2].size == ref[1].sum() and not ref[1][~ws.active].any()
+        assert core._rng.random() == ref_rng.random()
+        arrived += int(ref[1].sum())
+    assert arrived > 0
 
 
 def test_variant_timestep_and_thread_options_are_checked_and_say_what_is_allowed() -> None:

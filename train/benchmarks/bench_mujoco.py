@@ -11,11 +11,11 @@ timed runs of about ``--seconds`` each:
   yardstick for one env;
 * each MuJoCo row's physics substeps per control step and its cost split (process CPU time,
   the rollout threads' included, over 200 steps at 1 env and 20 at the batch size):
-  ``physics`` (the rollout call), ``sensors`` (the position stage, contacts and position
-  sensors evaluated once per control step: ``mj_fwdPosition`` and ``mj_sensorPos``), ``task``
-  (the compiled drive and task kernels: gripper, battery, arrivals, rewards, observations)
-  and ``wrapper`` (the rest: action checks, random draws, state copies into and out of the
-  rollout, the step result);
+  ``physics`` (the rollout call over the batch; at one env, the env's own ``mj_step`` call),
+  ``sensors`` (kinematics, contacts and position sensors evaluated once per control step:
+  ``mj_kinematics``, ``mj_collision`` and ``mj_sensorPos``), ``task`` (the compiled drive and
+  task kernels: gripper, battery, arrivals, rewards, observations) and ``wrapper`` (the rest:
+  action checks, random draws, state copies into and out of the rollout, the step result);
 * a timestep study (:func:`timestep_study`): both variants at 5, 10, 20 and 50 ms against
   the 2D core on a straight line, a turn on the spot and an arc (the basis of the default
   timesteps);
@@ -42,7 +42,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from hhamr_env.mujoco_core import MujocoCore, _task
+from hhamr_env.mujoco_core import MujocoCore
 from hhamr_env.warehouse.core import WarehouseCore
 from hhamr_env.warehouse.generator import InitialWorld
 from train.benchmarks.bench_env import bench_rware
@@ -143,11 +143,14 @@ def cost_split(core: MujocoCore, steps: int) -> dict[str, float]:
     core.reset(seed=0)
     rng = np.random.default_rng(2)
     core.step(rng.uniform(-1, 1, (core.n_envs, core.n_robots, 3)))  # starts the pool
-    timed(core._pool, "rollout", "physics")
-    for name in ("mj_fwdPosition", "mj_sensorPos"):
+    if core._pool is not None:  # the batch: one rollout call
+        timed(core._pool, "rollout", "physics")
+    else:  # one thread: the envs' own mj_step calls
+        timed(mujoco, "mj_step", "physics")
+    for name in ("mj_kinematics", "mj_collision", "mj_sensorPos"):
         timed(mujoco, name, "sensors")
-    for name in ("drive_kernel", "task_kernel"):
-        timed(_task, name, "task")
+    for name in ("_drive", "_task"):
+        timed(core, name, "task")
     try:
         t0 = time.process_time()
         for _ in range(steps):
