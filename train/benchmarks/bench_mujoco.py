@@ -3,10 +3,12 @@
 Measures on ``--scenario`` (default factory-4) with random actions, best of ``--repeat``
 timed runs of about ``--seconds`` each:
 
-* env-steps/s of the 2D core, the MuJoCo core's wheeled model (the default) and its planar
-  variant (:class:`hhamr_env.mujoco_core.MujocoCore` ``variant=``), at 1 env and at
-  ``--n-envs`` (default 64) envs, the batch stepped by one ``mujoco.rollout`` call on a pool of
-  ``--threads`` threads (default: the CPUs this process may use);
+* env-steps/s of the 2D core, the MuJoCo core's wheeled model (the default), its planar
+  variant (:class:`hhamr_env.mujoco_core.MujocoCore` ``variant=``) and the wheeled model at a
+  10 ms timestep (:data:`ROWS`), at 1 env and at ``--n-envs`` (default 64) envs, the batch
+  stepped by one ``mujoco.rollout`` call on a pool of ``--threads`` threads (default: the CPUs
+  this process may use), with the process CPU time per env-step of each figure and the load
+  average at the start and the end;
 * RWARE ``rware-small-4ag-v2`` (:func:`train.benchmarks.bench_env.bench_rware`), the issue's
   yardstick for one env;
 * each MuJoCo row's physics substeps per control step and its cost split (process CPU time,
@@ -51,6 +53,10 @@ from train.benchmarks.bench_env import bench_rware
 TARGET_ONE_ENV = 1500.0
 TARGET_BATCH_GAIN = 2.0
 VARIANTS = ("wheeled", "planar")
+#: The timed MuJoCo rows: (name, variant, timestep; None is the variant's default). The wheeled
+#: model at 10 ms holds the parity bounds (docs/mujoco.md, "Robot model and timestep") with half
+#: the default's substeps; it is measured, not the default.
+ROWS = (("wheeled", "wheeled", None), ("planar", "planar", None), ("wheeled_10ms", "wheeled", 0.01))
 #: Timesteps (s) of the timestep study, and its motions: (name, v, w) as action fractions.
 TIMESTEPS = (0.005, 0.01, 0.02, 0.05)
 MOTIONS = (("straight", 1.0, 0.0), ("turn", 0.0, 1.0), ("arc", 0.5, 0.3))
@@ -102,24 +108,31 @@ def timestep_study(scenario: str) -> dict[str, Any]:
     return out
 
 
-def rate(core: Any, seconds: float, repeat: int) -> float:
-    """Return the env-steps/s of ``core`` under random actions (best of ``repeat`` runs)."""
+def rate(core: Any, seconds: float, repeat: int) -> tuple[float, float]:
+    """Return the env-steps/s of ``core`` under random actions (best of ``repeat`` runs).
+
+    Also returns the process CPU time (us) per env-step of that best run (every thread of the
+    process counted, the rollout pool's included): on a shared machine the wall rate falls with
+    the load, the CPU time much less.
+    """
     core.reset(seed=0)
     rng = np.random.default_rng(1)
     actions = rng.uniform(-1, 1, (16, core.n_envs, core.n_robots, 3))
     for k in range(3):  # compile and warm up
         core.step(actions[k])
-    best = 0.0
+    best, cpu = 0.0, math.nan
     for _ in range(repeat):
-        n, t0 = 0, time.perf_counter()
+        n, t0, c0 = 0, time.perf_counter(), time.process_time()
         while True:
             core.step(actions[n % 16])
             n += 1
             dt = time.perf_counter() - t0
             if dt >= seconds and n >= 3:
                 break
-        best = max(best, n * core.n_envs / dt)
-    return best
+        if n * core.n_envs / dt > best:
+            best = n * core.n_envs / dt
+            cpu = (time.process_time() - c0) / (n * core.n_envs) * 1e6
+    return best, cpu
 
 
 def cost_split(core: MujocoCore, steps: int) -> dict[str, float]:
@@ -169,9 +182,17 @@ def cost_split(core: MujocoCore, steps: int) -> dict[str, float]:
 
 def measure(
     make: Callable[[int], Any], sizes: tuple[int, ...], seconds: float, repeat: int
-) -> dict[str, float]:
-    """Return ``{"<n>_envs": env-steps/s}`` of the cores ``make(n)`` builds."""
-    return {f"{n}_envs": rate(make(n), seconds, repeat) for n in sizes}
+) -> dict[str, Any]:
+    """Return ``{"<n>_envs": env-steps/s}`` of the cores ``make(n)`` builds.
+
+    With ``"cpu_us_per_env_step": {"<n>_envs": us}``, the process CPU time of each best run.
+    """
+    out: dict[str, Any] = {}
+    cpu: dict[str, float] = {}
+    for n in sizes:
+        out[f"{n}_envs"], cpu[f"{n}_envs"] = rate(make(n), seconds, repeat)
+    out["cpu_us_per_env_step"] = cpu
+    return out
 
 
 def main(
@@ -185,17 +206,21 @@ def main(
     """Run the benchmark, print the table and the ratios, optionally write JSON; return it."""
     sizes = (1, n_envs)
     cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    t0, c0 = time.perf_counter(), time.process_time()
     out: dict[str, Any] = {
         "scenario": scenario,
         "cpus": cpus,
         "seconds": seconds,
         "repeat": repeat,
+        "load_average_start": os.getloadavg()[0],
         "2d": measure(lambda n: WarehouseCore(scenario, n, seed=0), sizes, seconds, repeat),
     }
-    for variant in VARIANTS:
+    for name, variant, timestep in ROWS:
 
-        def make(n: int, variant: str = variant) -> MujocoCore:
-            return MujocoCore(scenario, n, seed=0, variant=variant, nthread=threads)
+        def make(n: int, variant: str = variant, timestep: float | None = timestep) -> MujocoCore:
+            return MujocoCore(
+                scenario, n, seed=0, variant=variant, timestep=timestep, nthread=threads
+            )
 
         row: dict[str, Any] = measure(make, sizes, seconds, repeat)
         probe = make(n_envs)
@@ -207,12 +232,14 @@ def main(
         )
         probe.close()
         row["batch_gain"] = row[f"{n_envs}_envs"] / row["1_envs"]
-        out[f"mujoco_{variant}"] = row
+        out[f"mujoco_{name}"] = row
     out["timestep_study"] = timestep_study(scenario)
     rw = bench_rware(seconds, repeat)
     out["rware"] = rw
     rw_rate = rw["env_steps_per_s"] if isinstance(rw, dict) else None
     out["targets"] = {"one_env_env_steps_per_s": TARGET_ONE_ENV, "batch_gain": TARGET_BATCH_GAIN}
+    out["load_average_end"] = os.getloadavg()[0]
+    out["wall_s"], out["cpu_s"] = time.perf_counter() - t0, time.process_time() - c0
     _report(out, n_envs, rw_rate)
     if json_path:
         with open(json_path, "w") as fh:
@@ -225,24 +252,33 @@ def _report(out: dict[str, Any], n_envs: int, rw_rate: float | None) -> None:
     """Print the table, the cost split and the ratios against the targets."""
     big = f"{n_envs}_envs"
     print(f"{out['scenario']}, random actions, env-steps/s (best of {out['repeat']}):")
-    print(f"  {'core':<16} {'1 env':>10} {f'{n_envs} envs':>10}  substeps  batch gain")
-    print(f"  {'2d':<16} {out['2d']['1_envs']:>10,.0f} {out['2d'][big]:>10,.0f}")
-    for variant in VARIANTS:
-        r = out[f"mujoco_{variant}"]
+    print(f"  {'core':<20} {'1 env':>10} {f'{n_envs} envs':>10}  substeps  batch gain")
+    print(f"  {'2d':<20} {out['2d']['1_envs']:>10,.0f} {out['2d'][big]:>10,.0f}")
+    for name, _, _ in ROWS:
+        r = out[f"mujoco_{name}"]
         print(
-            f"  {'mujoco ' + variant:<16} {r['1_envs']:>10,.0f} {r[big]:>10,.0f}  "
+            f"  {'mujoco ' + name:<20} {r['1_envs']:>10,.0f} {r[big]:>10,.0f}  "
             f"{r['substeps_per_control_step']:>3} x {r['timestep_s'] * 1e3:g} ms  "
             f"{r['batch_gain']:.2f}x ({r['rollout_threads']} threads)"
         )
     if rw_rate is not None:
-        print(f"  {'rware':<16} {rw_rate:>10,.0f}")
+        print(f"  {'rware':<20} {rw_rate:>10,.0f}")
     else:
         print(f"  rware: {out['rware']}")
+    print("process CPU time per env-step (us; the rollout threads' included):")
+    for name in ("2d", *(f"mujoco_{r}" for r, _, _ in ROWS)):
+        cpu = out[name]["cpu_us_per_env_step"]
+        print(f"  {name:<20} {cpu['1_envs']:>8,.0f} (1 env) {cpu[big]:>8,.0f} ({n_envs} envs)")
+    print(
+        f"load average {out['load_average_start']:.2f} at the start, "
+        f"{out['load_average_end']:.2f} at the end; {out['wall_s']:.0f} s wall, "
+        f"{out['cpu_s']:.0f} s CPU"
+    )
     print("cost split of a MuJoCo step (physics / sensors / task / wrapper):")
-    for variant in VARIANTS:
-        for key, split in out[f"mujoco_{variant}"]["cost_split"].items():
+    for name, _, _ in ROWS:
+        for key, split in out[f"mujoco_{name}"]["cost_split"].items():
             parts = " / ".join(f"{split[k]:.0%}" for k in ("physics", "sensors", "task", "wrapper"))
-            print(f"  {variant:<8} {key:<8} {parts}")
+            print(f"  {name:<12} {key:<8} {parts}")
     print("timestep study: largest pose difference to 2D after 3 s + 1 s braking (mm / deg):")
     for key, row in out["timestep_study"].items():
         cells = "  ".join(
@@ -250,11 +286,11 @@ def _report(out: dict[str, Any], n_envs: int, rw_rate: float | None) -> None:
         )
         print(f"  {key:<16} {row['substeps']:>2} substeps  {cells}")
     print("ratios (targets: 1 env >= 1,500 env-steps/s and RWARE, the batch >= 3,000):")
-    for variant in VARIANTS:
-        r = out[f"mujoco_{variant}"]
+    for name, _, _ in ROWS:
+        r = out[f"mujoco_{name}"]
         vs = f"{r['1_envs'] / rw_rate:.2f}x RWARE" if rw_rate else "RWARE not measured"
         print(
-            f"  {variant:<8} 1 env {vs}, {r['1_envs'] / TARGET_ONE_ENV:.2f}x the 1,500 target; "
+            f"  {name:<12} 1 env {vs}, {r['1_envs'] / TARGET_ONE_ENV:.2f}x the 1,500 target; "
             f"{n_envs} envs {r[big] / (TARGET_BATCH_GAIN * TARGET_ONE_ENV):.2f}x the 3,000 "
             f"target; 2D / MuJoCo {out['2d']['1_envs'] / r['1_envs']:.1f}x (1 env), "
             f"{out['2d'][big] / r[big]:.1f}x ({n_envs} envs)"
