@@ -161,6 +161,9 @@ def test_bad_study_files_name_the_field(tmp_path: Path) -> None:
     y.write_text("reports:\n  - {name: A, scenario: s, summary: a.json, include: [nope]}\n")
     with pytest.raises(ValueError, match=r"include names \['nope'\]"):
         st.study_summary(tmp_path, commits=False)
+    y.write_text("reports:\n  - {name: A, scenario: s, summary: a.json}\nexcluded: [x]\n")
+    with pytest.raises(ValueError, match=r"excluded: a list of \{report: PATH, why: TEXT\}"):
+        st.load_study(y)
     with pytest.raises(ValueError, match="needs exactly one"):
         st.replace_table("no markers", "t\n")
 
@@ -180,7 +183,8 @@ def test_shipped_summary_is_current_and_the_docs_tables_are_generated_from_it() 
     for r in fresh["reports"]:
         assert r.pop("commit") is None
     assert fresh == shipped  # the same sources (SHA-256) and the same numbers
-    _, docs = st.load_study(STUDY / "study.yaml")
+    _, docs, excluded = st.load_study(STUDY / "study.yaml")
+    assert shipped["excluded"] == excluded and excluded  # the family is stated
     assert {d.resolve() for d in docs} == {
         (STUDY / "README.md").resolve(),
         (ROOT / "docs/learning.md").resolve(),

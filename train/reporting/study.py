@@ -32,6 +32,8 @@ rewrites the table between the markers ``<!-- study-summary:begin -->`` and
                                              # controllers) enter the study
         note: one shortened training seed    # optional, copied into the JSON
     documents: [README.md, ../../learning.md]
+    excluded:                               # cited by the docs, not in the Holm family
+      - {report: ../generalisation-hetero-6, why: transfer to another scenario}
 
 **What is computed.** Nothing of a report is re-estimated: each method's (and controller's)
 entry is copied as the report's summary has it (``n_training_seeds``, ``n_eval_episodes``, IQM
@@ -149,8 +151,12 @@ def _fail(where: str, msg: str) -> ValueError:
     return ValueError(f"{where}: {msg}")
 
 
-def load_study(path: str | Path) -> tuple[list[ReportSource], list[Path]]:
-    """Read ``study.yaml``: the reports and the documents (paths resolved against its folder).
+def load_study(path: str | Path) -> tuple[list[ReportSource], list[Path], list[dict[str, str]]]:
+    """Read ``study.yaml``: the reports, the documents and the reports left out of the family.
+
+    Paths are resolved against the file's folder. ``excluded`` lists reports that the docs
+    cite but that are not in the study's Holm family, each ``{report: PATH, why: TEXT}``
+    (copied into the JSON, so the family is stated, not implied).
 
     Raises:
         ValueError: Naming the file and the field, for a missing or unknown field, a report
@@ -163,9 +169,9 @@ def load_study(path: str | Path) -> tuple[list[ReportSource], list[Path]]:
     data = yaml.safe_load(p.read_text(encoding="utf-8"))
     if not isinstance(data, dict):
         raise _fail(str(p), "expected a mapping with 'reports' (and 'documents')")
-    unknown = sorted(set(data) - {"reports", "documents"})
+    unknown = sorted(set(data) - {"reports", "documents", "excluded"})
     if unknown:
-        raise _fail(str(p), f"unknown field(s) {unknown}; allowed: reports, documents")
+        raise _fail(str(p), f"unknown field(s) {unknown}; allowed: reports, documents, excluded")
     reports = data.get("reports")
     if not isinstance(reports, list) or not reports:
         raise _fail(f"{p}: reports", "a non-empty list of reports is required")
@@ -219,7 +225,15 @@ def load_study(path: str | Path) -> tuple[list[ReportSource], list[Path]]:
     docs = data.get("documents") or []
     if not isinstance(docs, list) or not all(isinstance(d, str) for d in docs):
         raise _fail(f"{p}: documents", "a list of Markdown paths is required")
-    return out, [base / d for d in docs]
+    excluded = data.get("excluded") or []
+    if not isinstance(excluded, list) or not all(
+        isinstance(e, dict)
+        and set(e) == {"report", "why"}
+        and all(isinstance(v, str) for v in e.values())
+        for e in excluded
+    ):
+        raise _fail(f"{p}: excluded", "a list of {report: PATH, why: TEXT} is required")
+    return out, [base / d for d in docs], [dict(e) for e in excluded]
 
 
 def _git_commit(path: Path) -> str | None:
@@ -346,7 +360,7 @@ def study_summary(
     """
     p = Path(study)
     yml = p / "study.yaml" if p.is_dir() else p
-    sources, _ = load_study(yml)
+    sources, _, excluded = load_study(yml)
     base = Path.cwd() if root is None else Path(root)
     loaded: list[tuple[ReportSource, Mapping[str, Any]]] = []
     info: list[dict[str, Any]] = []
@@ -408,6 +422,7 @@ def study_summary(
         "policy equal to the reference on every episode. With one "
         "training seed a verdict is about one policy, not the method.",
         "reports": info,
+        "excluded": excluded,
         "methods": methods,
         "controllers": ctrls,
     }
@@ -531,7 +546,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = ap.parse_args(argv)
     folder = Path(args.study)
     try:
-        _, docs = load_study(folder / "study.yaml")
+        _, docs, _ = load_study(folder / "study.yaml")
         summary = study_summary(folder)
         table = study_markdown(summary)
         out = folder / "summary.json"

@@ -53,3 +53,15 @@ documents:
   - README.md
   - ../../learning.md
   - ../../../README.md
+# Reports the docs cite that are not in the family: the first study's runs evaluated, without
+# retraining, on other scenarios (docs/learning.md, "Generalisation"); their differences are
+# per policy and uncorrected, and the docs say so.
+excluded:
+  - report: ../generalisation-hetero-6
+    why: transfer of the factory-4 runs to another scenario, not a comparison of the study
+  - report: ../generalisation-factory-6
+    why: transfer of the factory-4 runs to six robots, not a comparison of the study
+  - report: ../generalisation-busy-factory-4
+    why: transfer of the factory-4 runs to faster arrivals, not a comparison of the study
+  - report: ../tiny-dense/eval
+    why: the learn-from-scratch preset on tiny-dense, a demonstration, not a study comparison
