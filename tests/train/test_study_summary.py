@@ -198,3 +198,35 @@ def test_shipped_summary_is_current_and_the_docs_tables_are_generated_from_it() 
         d = r["difference"]
         if d is not None and d["t_p"] is not None:
             assert d["holm_p"] >= d["holm_p_report"] - 1e-12, (r["report"], r["method"])
+
+
+#: The first study's per-policy table (README.md, docs/learning.md): row label -> controller.
+_PER_POLICY = {
+    "learned residual motivations, seed 0": "motivation",
+    "learned mission assignment, seed 0": "tactic",
+    "both learned pieces (seed 0 runs)": "both",
+    "end-to-end robot 0 + 3 baseline robots": "end-to-end",
+    "learned residual motivations, seed 1": "motivation-s1",
+    "learned mission assignment, seed 1": "tactic-s1",
+    "learned mission assignment, 30-min training episodes": "tactic-long",
+}
+
+
+def _p_cell(p: float) -> str:
+    return "< 0.001" if p < 0.001 else (f"{p:.3f}" if p < 0.05 else f"{p:.2f}")
+
+
+def test_per_policy_tables_take_holm_and_bold_from_the_summary() -> None:
+    shipped = json.loads((STUDY / "summary.json").read_text())
+    rows = {
+        r["controller"]: r for r in shipped["controllers"] if r["report"] == "learned-factory-4"
+    }
+    for doc in (ROOT / "README.md", ROOT / "docs/learning.md"):
+        text = doc.read_text()
+        for label, ctrl in _PER_POLICY.items():
+            line = next(x for x in text.splitlines() if x.startswith(f"| {label} |"))
+            cells = [c.strip() for c in line.strip("|").split("|")]
+            r = rows[ctrl]
+            assert cells[3] == _p_cell(r["difference"]["holm_p"]), (doc.name, label)
+            # bold (a loss of that policy) exactly where the study's verdict is a loss
+            assert cells[2].startswith("**") == (r["verdict"] == "loss"), (doc.name, label)
