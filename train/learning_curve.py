@@ -130,7 +130,7 @@ def write_learning_curve(folder: str | Path, out: str | Path) -> list[str]:
             ax.plot([sel.timesteps[b]], [sel.mean[b]], "r*", ms=12, label="selected (best_model)")
         ax.set_xlabel("timesteps")
         ax.set_ylabel(sel.metric)
-        ax.set_title(f"{folder.name}: checkpoint selection on {sel.metric}")
+        ax.set_title(f"{folder.name}\ncheckpoint selection on {sel.metric}", fontsize=10)
         ax.grid(alpha=0.3)
         ax.legend(loc="lower right", fontsize=8)
     fig.tight_layout()

@@ -1334,7 +1334,9 @@ def _penalty_record(cfg: TrainConfig, venv: Any) -> dict[str, Any]:
         "weight": cfg.penalty.weight,
         "anneal_steps": cfg.penalty.anneal_steps,
         "distance": "mean over the action entries of (a - a_hand)^2, a clipped to the space",
-        "a_hand": [float(x) for x in env.reference],
+        # the same value in every entry (0: gain 1 and term 0; 1: gain 1 in native units)
+        "a_hand": float(env.reference[0]),
+        "action_entries": int(env.reference.size),
         "coefficient_at_end": round(env.coefficient(), 6),
         "where": "training env only (validation, reference and evaluation envs unpenalised)",
     }
