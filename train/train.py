@@ -1001,7 +1001,8 @@ def reference_evaluation(kind: TrainKind | str, cfg: TrainConfig) -> dict[str, A
     hand-crafted coordinator's assignment (:meth:`~policies.learned.vec.TacticVecEnv.
     expert_actions`, applied at the run's decision times). None where there is no such
     reference (override motivations, softmax fusion, end-to-end) or the periodic evaluation is
-    off.
+    off, and with ``eval.select_on``, whose rounds have their own reference on the validation
+    episodes (the hand-crafted controller, ``selection.npz``; :mod:`train.selection`).
 
     Returns:
         ``{"what", "mean_reward", "std_reward", "n_episodes", "mean_length"}`` or None.

@@ -218,3 +218,17 @@ def test_without_select_on_the_eval_section_is_unchanged(tmp_path):
     cfg = load_train_config("tiny-motivation")
     assert cfg.eval.select_on is None
     assert "select_on" not in cfg.eval.model_fields_set
+
+
+def test_selection_runs_a_tactic_run_through_its_masked_controller(tmp_path):
+    from policies.learned.runs import load_run
+
+    doc = yaml.safe_load(load_train_config("tiny-tactic").model_dump_json())
+    doc["eval"] = {"freq": 8, "n_episodes": 2, "max_cycles": 20, "select_on": "dispatches_per_hour"}
+    path = tmp_path / "tactic.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    result = train("tactic", path, out=tmp_path / "runs", name="t")
+    s = selection.load_selection(result.folder / selection.SELECTION_FILE)
+    assert s.results.shape == (2, 2) and s.metric == "dispatches_per_hour"
+    assert result.manifest["algo"] == "MaskablePPO"
+    load_run(result.folder / selection.BEST_FOLDER)("tiny", 2)  # an evaluable run folder
