@@ -35,9 +35,10 @@ with the observation statistics of that moment; the run's configs and a manifest
 when training ends, :func:`write_best_folder`), so that ``hhamr eval`` can evaluate it:
 ``best=runs/NAME/best``.
 
-**Reference.** At the run's first round the hand-crafted controller (the baseline with the
-run's controller config: what a residual learned piece replaces, and the study's reference
-row) is run on the same episodes once; its values are stored beside the rounds.
+**Reference.** When the run's training starts (once per run: a ``--resume`` reads it back)
+the hand-crafted controller (the baseline with the run's controller config: what a residual
+learned piece replaces, and the study's reference row) is run on the same episodes; its values
+are stored beside the rounds.
 
 **File** ``selection.npz`` (plain arrays, ``np.load(allow_pickle=False)``): ``timesteps``
 ``(n_rounds,)``, ``results`` ``(n_rounds, n_episodes)`` the metric per warehouse episode,

@@ -23,6 +23,10 @@ A run folder ``runs/<name>/`` holds:
 ``best_model.zip``          the best policy of the periodic evaluations (when they ran; SB3's
                             format, not read by hhamr)
 ``evaluations.npz``         the periodic evaluations (SB3's ``EvalCallback`` format)
+``selection.npz``           instead, with ``eval.select_on``: the checkpoint-selection rounds
+                            on a metric over warehouse episodes (:mod:`train.selection`)
+``best/``                   with ``eval.select_on``: the selected policy as a run folder of
+                            its own (what ``hhamr eval`` loads of it: ``RUN/best``)
 ``checkpoints/``            periodic checkpoints (SB3's format, not read by hhamr)
 ``tb/``                     TensorBoard logs, hyperparameters included
 ==========================  ==================================================================
