@@ -24,7 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 from hhamr_env.warehouse.env import action_problem
 from policies.learned.features import BeliefFeatures
 from policies.learned.gymbase import ControlledEnv
-from policies.learned.warehouse import TickResult
+from policies.learned.warehouse import ControlledWarehouse, TickResult
 
 __all__ = [
     "MOTIVATION_V0",
@@ -32,6 +32,7 @@ __all__ = [
     "MotivationMode",
     "check_interface",
     "decision_ticks",
+    "held_decision",
     "motivation_action_space",
 ]
 
@@ -178,6 +179,37 @@ def to_motivations(
     if add is not None:
         return {"motivation_gain": a, "motivation_add": add}
     return {"motivation_gain": a}
+
+
+def held_decision(
+    warehouse: ControlledWarehouse, motivations: MotivationArgs, ticks: int
+) -> TickResult:
+    """Run one decision of the interface's ``decision_period_s`` option (a semi-MDP step).
+
+    The motivations are held for ``ticks`` control steps, fewer when an env of the batch ends
+    on one of them (episodes end inside a held period: the step is cut short there). With
+    ``ticks == 1`` this is one :meth:`ControlledWarehouse.tick`, its result unchanged.
+
+    Returns:
+        The last tick's :class:`~policies.learned.warehouse.TickResult` (``done``,
+        ``truncated``, ``episode`` and the observations of that tick), with ``rewards`` the
+        **sum** of the held ticks' per-robot rewards (undiscounted; a robot earns nothing
+        after the tick it ran out of battery on) and ``terminated`` true for a robot out of
+        battery after any of them.
+
+    """
+    res = warehouse.tick(**motivations)
+    if ticks > 1:  # semi-MDP: hold the action, sum the rewards
+        out = np.asarray(res.terminated, dtype=bool).copy()
+        reward = np.asarray(res.rewards, dtype=np.float64).copy()
+        for _ in range(ticks - 1):
+            if res.done.any():
+                break
+            res = warehouse.tick(**motivations)
+            reward += np.where(out, 0.0, res.rewards)
+            out |= res.terminated
+        res.rewards, res.terminated = reward, out
+    return res
 
 
 class MotivationEnv(ControlledEnv[NDArray[np.float32], NDArray[np.float32]]):

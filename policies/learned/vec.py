@@ -40,6 +40,7 @@ from policies.learned.motivation import (
     MotivationMode,
     check_interface,
     decision_ticks,
+    held_decision,
     motivation_action_space,
     parse_mode,
     to_motivations,
@@ -240,21 +241,10 @@ class MotivationVecEnv(RobotSlotsVecEnv):
         kw = to_motivations(
             self.mode, self._actions, self._high, self.normalized_actions, self.additive
         )
-        res = self.warehouse.tick(**kw)
-        reward, terminated = res.rewards, res.terminated
-        if self.decision_ticks > 1:  # semi-MDP: hold the action, sum the rewards
-            out = np.asarray(terminated, dtype=bool).copy()
-            reward = np.asarray(reward, dtype=np.float64).copy()
-            for _ in range(self.decision_ticks - 1):
-                if res.done.any():
-                    break
-                res = self.warehouse.tick(**kw)
-                reward += np.where(out, 0.0, res.rewards)
-                out |= res.terminated
-            terminated = out
+        res = held_decision(self.warehouse, kw, self.decision_ticks)
         obs = self.features().reshape(n_slots, -1)
         rewards, dones, infos = self._robot_slots_step(
-            reward, terminated, res.done, res.truncated, obs, last, res.episode
+            res.rewards, res.terminated, res.done, res.truncated, obs, last, res.episode
         )
         self._obs = obs
         return obs.copy(), rewards.astype(np.float32), dones, infos
