@@ -7,6 +7,7 @@ a few seconds.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -375,9 +376,12 @@ def test_an_env_s_physics_does_not_depend_on_its_batch_or_the_rollout_threads() 
     many.close()
 
 
-def test_the_one_thread_path_stops_at_a_physics_warning_as_the_rollout_does() -> None:
+def test_the_one_thread_path_stops_at_a_physics_warning_as_the_rollout_does(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     """A huge velocity makes MuJoCo warn (and reset the data) in the first substep; the rollout
     then holds that state for the rest of the control step, and so must the direct path."""
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs the warnings to MUJOCO_LOG.TXT in the cwd
     cores = [MujocoCore("factory-4", 1, variant="planar", seed=0) for _ in range(2)]
     cores[1]._direct = False  # the same one-env core, stepped by mujoco.rollout
     rng = np.random.default_rng(3)
