@@ -103,7 +103,9 @@ def test_training_is_penalised_and_the_evaluation_env_is_not(tmp_path):
     assert rec["coefficient_at_end"] == 500.0  # 32 of 64 steps done
     assert (rec["a_hand"], rec["action_entries"]) == (0.0, pen.model.action_space.shape[0])
     assert "penalty" not in plain.manifest
-    assert "penalty" not in yaml.safe_load((plain.folder / "train.yaml").read_text())
+    plain_doc = yaml.safe_load((plain.folder / "train.yaml").read_text())
+    assert "penalty" not in plain_doc and "select_on" not in plain_doc["eval"]  # as before
+    assert "selection" not in plain.manifest
     saved = yaml.safe_load((pen.folder / "train.yaml").read_text())
     assert saved["penalty"] == heavy
 
