@@ -882,8 +882,14 @@ def train_(
         print_error(err, str(exc))
         raise typer.Exit(2) from None
     m = result.manifest
-    ev = m.get("last_eval") or {}
+    ev, sel = m.get("last_eval") or {}, m.get("selection") or {}
     extra = f", last evaluation {ev['mean_reward']:.3f}" if ev else ""
+    if "best_mean" in sel:  # checkpoint selection (eval.select_on): what was selected
+        extra += (
+            f", selected on {sel['metric']} over {sel['n_episodes']} episodes: "
+            f"{sel['best_mean']:.1f} at {sel['best_timesteps']} steps (last round "
+            f"{sel['mean']:.1f}), policy in {result.folder / sel['best_folder']}"
+        )
     print_text(
         Console(),
         f"trained {m['kind']} ({m['algo']}) for {m['timesteps']} steps in "

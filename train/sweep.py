@@ -21,7 +21,9 @@ controller under test, ``eval.overrides.<key>`` for a scenario override). A grid
 motivation, config: motivation-factory-4}, {kind: tactic, config: tactic-factory-4}]``; a
 ``label`` field in such a mapping names the entry in the reports).
 
-``metric`` ranks the trials: ``train/mean_reward``, or ``eval/<metric>`` (the candidate's mean
+``metric`` ranks the trials: ``train/mean_reward``, ``train/selection_mean`` (a training run's
+checkpoint selection, ``eval.select_on``: its last round's mean headline; the trial is then
+evaluated on the selected policy, ``run/best``), or ``eval/<metric>`` (the candidate's mean
 over the evaluation episodes) or ``eval/diff/<metric>`` (its mean paired difference to the first
 reference controller) for every metric of the evaluation's report (:data:`EVAL_METRICS`:
 ``throughput_per_hour``, ``freight_served_per_hour``, ``deliveries_per_hour``, ...), with
@@ -79,6 +81,10 @@ __all__ = [
 
 #: The metric reported by a trial that trains but does not evaluate.
 TRAIN_METRIC = "train/mean_reward"
+#: The last checkpoint-selection round's mean headline metric of a training run with
+#: ``eval.select_on`` (:mod:`train.selection`; NaN for a run without it, whose periodic
+#: evaluation gives :data:`TRAIN_METRIC` instead, NaN with it).
+SELECT_METRIC = "train/selection_mean"
 #: Numeric columns of an evaluation that a trial reports (``eval/<name>``; the paired
 #: difference to the first reference as ``eval/diff/<name>``): every metric of the
 #: evaluation's report (:data:`train.reporting.stats.REPORT_METRICS`), so every metric an eval
@@ -474,7 +480,7 @@ def check_sweep(sweep: SweepConfig, source: Path) -> list[Trial]:
         if not values:
             raise SweepConfigError(f"grid.{key}: give at least one value")
     target = sweep.target
-    allowed = [TRAIN_METRIC] if sweep.train is not None else []
+    allowed = [TRAIN_METRIC, SELECT_METRIC] if sweep.train is not None else []
     if sweep.eval is not None:
         allowed += [f"eval/{m}" for m in EVAL_METRICS] + [f"eval/diff/{m}" for m in EVAL_METRICS]
     if target not in allowed:
@@ -485,10 +491,11 @@ def check_sweep(sweep: SweepConfig, source: Path) -> list[Trial]:
                 "scheduler.type: pbt mutates hyperparameters: give at least one search "
                 "dimension train.hyperparameters.<name>"
             )
-    if sweep.scheduler.type != "fifo" and target != TRAIN_METRIC:
+    if sweep.scheduler.type != "fifo" and target not in (TRAIN_METRIC, SELECT_METRIC):
         raise SweepConfigError(
             f"metric: {sweep.scheduler.type} compares trials while they train, before any "
-            f"evaluation: use metric {TRAIN_METRIC} (the held-out return of the training runs)"
+            f"evaluation: use metric {TRAIN_METRIC} (the held-out return of the training runs) "
+            f"or {SELECT_METRIC} (their checkpoint selection's headline, eval.select_on)"
         )
     if sweep.scheduler.type != "fifo" and (sweep.train is None or sweep.train.segments < 2):
         raise SweepConfigError(
@@ -595,6 +602,33 @@ def _restore_run(checkpoint: Any, run: Path) -> dict[str, Any]:
     return dict(state)
 
 
+def _train_metrics(manifest: dict[str, Any]) -> dict[str, float]:
+    """Return a training segment's :data:`TRAIN_METRIC` and :data:`SELECT_METRIC` (NaN if absent).
+
+    Args:
+        manifest: The run's ``run.yaml`` as :func:`train.train.train` returns it: ``last_eval``
+            (SB3's periodic evaluation) or ``selection`` (``eval.select_on``), or neither.
+
+    """
+    last = manifest.get("last_eval") or {}
+    selection = manifest.get("selection") or {}
+    return {
+        TRAIN_METRIC: float(last.get("mean_reward", math.nan)),
+        SELECT_METRIC: float(selection.get("mean", math.nan)),
+    }
+
+
+def _evaluated_folder(run: Path) -> Path:
+    """Return the run folder a trial evaluates: ``run/best`` where training selected one.
+
+    A run with checkpoint selection (``eval.select_on``) writes its selected policy as the
+    complete run folder ``best/`` (:func:`train.selection.write_best_folder`); ``model.zip``
+    is its final policy. Other runs are evaluated on ``model.zip``.
+    """
+    best = run / "best"
+    return best if (best / "run.yaml").is_file() else run
+
+
 def _eval_metrics(
     rows: Sequence[Mapping[str, Any]], candidate: str, reference: str | None
 ) -> dict[str, float]:
@@ -678,16 +712,17 @@ def run_trial(params: dict[str, Any], *, sweep_doc: dict[str, Any], source: str,
             state["timesteps"] = done_steps
             state["segments_done"] = int(state["segments_done"]) + 1
             state["train_seconds"] = float(state["train_seconds"]) + time.perf_counter() - t0
-            last = result.manifest.get("last_eval") or {}
-            metrics[TRAIN_METRIC] = float(last.get("mean_reward", math.nan))
+            metrics.update(_train_metrics(result.manifest))
             # the evaluation's metrics are not known yet: NaN (Tune checks every report has them)
             tune.report(
                 {**pending, **metrics, "timesteps": done_steps}, checkpoint=_checkpoint(run, state)
             )
     if trial.eval_part is not None:
         e = trial.eval_part
+        trained = _evaluated_folder(run)
+        state["evaluated"] = e.candidate or str(trained.relative_to(folder))
         spec = PresetController(
-            label=trial.label, controller=e.candidate or str(run), kwargs=e.kwargs
+            label=trial.label, controller=e.candidate or str(trained), kwargs=e.kwargs
         ).to_spec()
         scenario = e.scenario
         if scenario is None and trial.train_config is not None:
@@ -711,6 +746,9 @@ def run_trial(params: dict[str, Any], *, sweep_doc: dict[str, Any], source: str,
         "label": trial.label,
         "params": trial.params,
         "metrics": metrics,
+        # what the evaluation ran: the candidate, or the trial's run folder (run/best when
+        # the training selected a checkpoint)
+        "evaluated": state.get("evaluated"),
         "cost": {
             k: state.get(k)
             for k in ("timesteps", "train_seconds", "eval_seconds", "eval_env_steps")

@@ -232,3 +232,19 @@ def test_selection_runs_a_tactic_run_through_its_masked_controller(tmp_path):
     assert s.results.shape == (2, 2) and s.metric == "dispatches_per_hour"
     assert result.manifest["algo"] == "MaskablePPO"
     load_run(result.folder / selection.BEST_FOLDER)("tiny", 2)  # an evaluable run folder
+
+
+def test_the_command_line_and_the_report_say_what_was_selected(tmp_path):
+    from typer.testing import CliRunner
+
+    from train.cli import app
+    from train.reporting.runs import read_run_info
+
+    args = ["train", "motivation", "--config", str(_config(tmp_path)), "--out", str(tmp_path)]
+    out = CliRunner().invoke(app, [*args, "--name", "m", "--no-progress"])
+    assert out.exit_code == 0, out.output
+    text = " ".join(out.output.split())
+    assert "selected on throughput_per_hour over 3 episodes" in text
+    assert str(tmp_path / "m" / "best") in text.replace(" ", "")
+    info = read_run_info(tmp_path / "m", "m")
+    assert info.curve is None and "checkpoint selection" in info.curve_note

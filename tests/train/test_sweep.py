@@ -153,3 +153,27 @@ def test_tiny_sweep_runs_on_local_ray_aggregates_and_resumes(tmp_path: Path) -> 
     assert [r["status"] for r in third.trials] == ["finished", "finished"]
     assert {p: p.stat().st_mtime_ns for p in stamps} == stamps
     assert _csv(out / "report" / "results.csv") == rows
+
+
+def test_a_checkpoint_selection_headline_can_rank_a_sweep_while_it_trains(tmp_path: Path) -> None:
+    staged = TINY.replace("timesteps: 64}", "timesteps: 64, segments: 2}")
+    text = staged + "metric: train/selection_mean\nscheduler: {type: asha}\n"
+    sweep, _ = load_sweep(_write(tmp_path, text))  # no Ray needed
+    assert sweep.target == "train/selection_mean"
+    eval_only = "eval: {scenario: tiny, controllers: [baseline], seeds: 2, minutes: 0.5}\n"
+    with pytest.raises(SweepConfigError, match="train/selection_mean' is not reported"):
+        load_sweep(_write(tmp_path, eval_only + "metric: train/selection_mean\n"))
+
+
+def test_a_trial_reports_the_selection_and_evaluates_the_selected_policy(tmp_path: Path) -> None:
+    from train.sweep import SELECT_METRIC, TRAIN_METRIC, _evaluated_folder, _train_metrics
+
+    got = _train_metrics({"selection": {"mean": 87.5, "best_mean": 90.0}})
+    assert got[SELECT_METRIC] == 87.5 and math.isnan(got[TRAIN_METRIC])
+    got = _train_metrics({"last_eval": {"mean_reward": 1.25}})
+    assert got[TRAIN_METRIC] == 1.25 and math.isnan(got[SELECT_METRIC])
+    run = tmp_path / "run"
+    (run / "best").mkdir(parents=True)
+    assert _evaluated_folder(run) == run  # a best/ without its manifest is not a run folder
+    (run / "best" / "run.yaml").write_text("name: run/best\n", encoding="utf-8")
+    assert _evaluated_folder(run) == run / "best"

@@ -165,7 +165,9 @@ def read_run_info(
     except ValueError as exc:
         note = f"evaluations.npz unusable: {exc}"
     else:
-        if curve is None:
+        if curve is None and (p / "selection.npz").is_file():
+            note = "checkpoint selection instead of SB3's periodic evaluation (selection.npz)"
+        elif curve is None:
             note = "no evaluations.npz (the run made no periodic evaluation)"
     return RunInfo(
         folder=str(folder),
