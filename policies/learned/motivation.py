@@ -22,7 +22,7 @@ from gymnasium import spaces
 from numpy.typing import ArrayLike, NDArray
 
 from hhamr_env.warehouse.env import action_problem
-from policies.learned.features import BeliefFeatures
+from policies.learned.features import BeliefFeatures, RichFeatures, motivation_features
 from policies.learned.gymbase import ControlledEnv
 from policies.learned.warehouse import ControlledWarehouse, TickResult
 
@@ -267,15 +267,31 @@ class MotivationEnv(ControlledEnv[NDArray[np.float32], NDArray[np.float32]]):
     relocation roles (``stock``, ``dispatch``) are zeros while no robot of the warehouse runs
     the relocating-objects mission (the controller does not compute them then).
 
+    With ``observation="rich"`` each row continues with the last tick's hand-crafted
+    motivations and fatigue factors, the dock queue level and summaries of the teammates'
+    messages (:class:`~policies.learned.features.RichFeatures`): ``2 B + 6 + M`` entries more.
+
     **Action.** ``Box(0, 1, (n_robots, B))`` float32 (``B`` behaviours, 21 shipped), or
-    ``Box(0, 2, (n_robots, B))`` with ``mode="residual"``; values outside are clipped.
+    ``Box(0, 2, (n_robots, B))`` with ``mode="residual"``; values outside are clipped. With
+    ``normalized_actions=True``, ``Box(-1, 1, (n_robots, B))`` mapped linearly onto the native
+    range (motivation ``(a + 1) / 2``, gain ``a + 1``: 0 is the baseline in residual mode),
+    and with ``additive=True`` as well (residual mode) ``Box(-1, 1, (n_robots, 2 B))``: the
+    gains, then terms added to ``gain x`` the hand-crafted motivation (the sum clipped to
+    ``[0, 1]``; :func:`to_motivations`), as in :class:`~policies.learned.vec.MotivationVecEnv`.
+
+    **Decisions.** One step is one control step, or with ``decision_period_s`` one decision of
+    a semi-MDP: the action is held for ``decision_period_s / dt`` control steps
+    (:attr:`decision_ticks`), as in :class:`~policies.learned.vec.MotivationVecEnv`.
 
     **Reward.** The mean over robots of the env's per-robot rewards: the team reward for
     every correct delivery and dispatch, plus the robots' mean penalty for misdeliveries,
-    collisions, battery run-outs and steps (weights: the scenario's ``rewards``).
+    collisions, battery run-outs and steps (weights: the scenario's ``rewards``). With
+    ``decision_period_s`` each robot's reward is the sum over the held control steps
+    (undiscounted), and the step's reward the mean of those sums.
 
     **Episode end.** ``terminated`` when every robot is out of battery; ``truncated`` at
-    ``max_cycles`` (the time limit is never a termination). The info of the last step holds
+    ``max_cycles`` control steps (the time limit is never a termination); a held decision is
+    cut short at the control step the episode ends on. The info of the last step holds
     ``episode``: the warehouse's metrics (``WarehouseCore.episode_metrics``, per-robot entries
     as lists).
 
@@ -283,21 +299,33 @@ class MotivationEnv(ControlledEnv[NDArray[np.float32], NDArray[np.float32]]):
     seed derived from it; same seed and actions give bit-identical episodes.
 
     **Rendering.** ``render_mode="rgb_array"`` draws the warehouse
-    (:class:`hhamr_env.render.Renderer`).
+    (:class:`hhamr_env.render.Renderer`); ``metadata["render_fps"]`` is one frame per step
+    (``1 / (decision_ticks dt)``, rounded, at least 1).
 
     Args:
         scenario: Preset name, YAML path or ``hhamr_env.Scenario``.
         mode: ``"override"`` or ``"residual"`` (:class:`MotivationMode`).
-        max_cycles: Steps per episode (default: the scenario's).
+        max_cycles: Control steps per episode (default: the scenario's).
         controller_config: Baseline controller config path (default: the shipped one).
         controller_overrides: Baseline config fields to override (e.g. ``fatigue=False``).
         render_mode: None or ``"rgb_array"``.
+        normalized_actions: Actions in ``[-1, 1]`` instead of the native range (default
+            False).
+        decision_period_s: Seconds an action is held (a multiple of the control step), or
+            None: a decision every control step (the default).
+        additive: Residual mode with an additive term as well as the gain (default False;
+            needs ``mode="residual"`` and ``normalized_actions=True``).
+        observation: ``"belief"`` (default) or ``"rich"``.
         **scenario_overrides: Scenario overrides (``n_robots=3``, ...).
 
     Raises:
-        ValueError: For an unknown mode or render mode, or a bad scenario.
+        ValueError: For an unknown mode or render mode, a bad interface option (named, with
+            the messages of :class:`~policies.learned.vec.MotivationVecEnv`), or a bad
+            scenario.
 
-    **Version history.** v0: first release.
+    **Version history.** v0: first release; the interface options ``normalized_actions``,
+    ``decision_period_s``, ``additive`` and ``observation`` were added later (their defaults
+    are the first release's env bit for bit).
 
     """
 
@@ -309,9 +337,19 @@ class MotivationEnv(ControlledEnv[NDArray[np.float32], NDArray[np.float32]]):
         controller_config: str | Path | None = None,
         controller_overrides: dict[str, Any] | None = None,
         render_mode: str | None = None,
+        *,
+        normalized_actions: bool = False,
+        decision_period_s: float | None = None,
+        additive: bool = False,
+        observation: str = "belief",
         **scenario_overrides: Any,
     ) -> None:
         self.mode = parse_mode(mode)
+        self.normalized_actions = bool(normalized_actions)
+        self.additive, self.observation = check_interface(
+            self.mode, additive, self.normalized_actions, observation
+        )
+        self.decision_period_s = decision_period_s
         self._open(
             scenario,
             max_cycles,
@@ -320,20 +358,31 @@ class MotivationEnv(ControlledEnv[NDArray[np.float32], NDArray[np.float32]]):
             render_mode,
             scenario_overrides,
         )
-        self.controller = self.warehouse.controller
-        self.features = BeliefFeatures(self.controller)
-        r, d = self.warehouse.n_robots, self.features.dim
+        wh = self.warehouse
+        self.decision_ticks = decision_ticks(decision_period_s, wh.dt)
+        self.controller = wh.controller
+        self.features: BeliefFeatures | RichFeatures = motivation_features(
+            self.controller, self.observation
+        )
+        r, d = wh.n_robots, self.features.dim
         self.observation_space = spaces.Box(
             np.broadcast_to(self.features.low, (r, d)).copy(),
             np.broadcast_to(self.features.high, (r, d)).copy(),
             dtype=np.float32,
         )
-        one = motivation_action_space(self.mode, self.warehouse.n_behaviours)
-        self._high = float(one.high.max())
-        self.action_space = spaces.Box(
-            0.0, self._high, shape=(r, self.warehouse.n_behaviours), dtype=np.float32
-        )
-        self.metadata = {**type(self).metadata, "render_fps": round(1.0 / self.warehouse.dt)}
+        one = motivation_action_space(self.mode, wh.n_behaviours, self.additive)
+        self._high = 1.0 if self.mode is MotivationMode.OVERRIDE else 2.0
+        if self.normalized_actions:
+            self.action_space = spaces.Box(
+                -1.0, 1.0, shape=(r, int(one.shape[0])), dtype=np.float32
+            )
+        else:
+            self.action_space = spaces.Box(
+                0.0, self._high, shape=(r, wh.n_behaviours), dtype=np.float32
+            )
+        # one frame per step: a step is decision_ticks control steps
+        fps = max(1, round(1.0 / (self.decision_ticks * wh.dt)))
+        self.metadata = {**type(self).metadata, "render_fps": fps}
 
     @property
     def behaviour_names(self) -> tuple[str, ...]:
@@ -359,7 +408,7 @@ class MotivationEnv(ControlledEnv[NDArray[np.float32], NDArray[np.float32]]):
     def step(
         self, action: ArrayLike
     ) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
-        """Run one control step with the given motivations (or gains).
+        """Run one decision (one control step, or ``decision_ticks`` of them) with the action.
 
         Raises:
             RuntimeError: After the episode ended (call :meth:`reset`).
@@ -375,17 +424,20 @@ class MotivationEnv(ControlledEnv[NDArray[np.float32], NDArray[np.float32]]):
             info["episode"] = {k: v.tolist() for k, v in self.episode_metrics(res).items()}
         return self.features()[0], reward, terminated, truncated, info
 
-    def tick(self, action: ArrayLike, normalized: bool = False) -> TickResult:
-        """Run one control step and return the warehouse's per-robot result.
+    def tick(self, action: ArrayLike) -> TickResult:
+        """Run one decision and return the warehouse's per-robot result.
 
         The part of :meth:`step` before the team reward is formed, shared with the PettingZoo
         form (:class:`~policies.learned.parallel.MotivationParallelEnv`); after an episode end
-        (``res.done[0]``) the env needs :meth:`reset`.
+        (``res.done[0]``) the env needs :meth:`reset`. With ``decision_period_s`` the action
+        is held for :attr:`decision_ticks` control steps (:func:`held_decision`: rewards
+        summed over them, terminations of any of them, cut short at the episode's end).
 
         Args:
-            action: ``(n_robots, B)`` motivations or gains, in the native range of
-                :attr:`action_space` (values outside are clipped).
-            normalized: The actions are in ``[-1, 1]`` instead (see :func:`to_motivations`).
+            action: An action of :attr:`action_space`: ``(n_robots, B)`` motivations or
+                gains in the native range, or with ``normalized_actions`` ``(n_robots, B)``
+                (``(n_robots, 2 B)`` with ``additive``) in ``[-1, 1]`` (see
+                :func:`to_motivations`); values outside are clipped.
 
         Returns:
             The :class:`~policies.learned.warehouse.TickResult` (batch axis of size 1).
@@ -401,12 +453,14 @@ class MotivationEnv(ControlledEnv[NDArray[np.float32], NDArray[np.float32]]):
         shape = tuple(self.action_space.shape or ())
         problem = action_problem(action, shape)
         if problem is not None:
+            what = "(n_robots, 2 n_behaviours)" if self.additive else "(n_robots, n_behaviours)"
             raise ValueError(
-                f"action must have shape {shape} (n_robots, n_behaviours) of finite real "
+                f"action must have shape {shape} {what} of finite real "
                 f"numbers; it {problem}; behaviours are {list(self.behaviour_names)}"
             )
         a = np.asarray(action, dtype=np.float64)
-        res = self.warehouse.tick(**to_motivations(self.mode, a[None], self._high, normalized))
+        kw = to_motivations(self.mode, a[None], self._high, self.normalized_actions, self.additive)
+        res = held_decision(self.warehouse, kw, self.decision_ticks)
         if res.done[0]:
             self._needs_reset = True
         return res

@@ -49,27 +49,41 @@ class MotivationParallelEnv(
     :attr:`feature_names`), computed by :class:`~policies.learned.features.BeliefFeatures`
     from what the controller perceived, never ground truth.
 
+    With ``observation="rich"``, the rich row of
+    :class:`~policies.learned.features.RichFeatures` (the belief state, then the last tick's
+    hand-crafted motivations and fatigue factors, the dock queue level and teammate
+    summaries).
+
     **Action** (per agent): the robot's motivation for every behaviour of the controller
     (:attr:`behaviour_names`), ``Box(0, 1, (B,))``, or with ``mode="residual"`` a gain on the
     hand-crafted motivations, ``Box(0, 2, (B,))`` (gain 1 everywhere is the baseline exactly):
     one robot's row of :class:`~policies.learned.motivation.MotivationEnv`'s action. With
     ``normalized_actions=True`` the action is ``Box(-1, 1, (B,))`` mapped linearly onto the
     native range (motivation ``(a + 1) / 2``, gain ``a + 1``; 0 is the baseline in residual
-    mode), as in :class:`~policies.learned.vec.MotivationVecEnv`. Values outside the box are
-    clipped. Live agents missing from the action dict get the zero action of their space (as
-    in ``hhamr/Warehouse-v0``); actions of agents no longer in :attr:`agents` are ignored.
+    mode), as in :class:`~policies.learned.vec.MotivationVecEnv`; with ``additive=True`` as
+    well (residual mode) ``Box(-1, 1, (2 B,))``: the gains, then additive terms. Values outside
+    the box are clipped. Live agents missing from the action dict get the zero action of their
+    space (as in ``hhamr/Warehouse-v0``); actions of agents no longer in :attr:`agents` are
+    ignored.
+
+    **Decisions.** One step is one control step, or with ``decision_period_s`` one semi-MDP
+    decision held for ``decision_period_s / dt`` control steps (:attr:`decision_ticks`), as in
+    :class:`~policies.learned.vec.MotivationVecEnv`.
 
     **Reward** (per agent): the robot's own reward from the env, the slot reward of
     :class:`~policies.learned.vec.MotivationVecEnv`: the team reward for every correct
     delivery and dispatch, plus its own penalties for misdeliveries, collisions, battery
-    run-out and steps (weights: the scenario's ``rewards``).
+    run-out and steps (weights: the scenario's ``rewards``); with ``decision_period_s`` the sum
+    over the held control steps (nothing after the robot ran out of battery).
 
     **Episode end.** As in ``hhamr/Warehouse-v0``: a robot whose battery runs out stops where
-    it is (an obstacle for the others), is ``terminated`` on that step and leaves
-    :attr:`agents`; the others go on. ``max_cycles`` truncates every live agent (never a
-    termination); the episode also ends when every robot is out of battery. On the last step
-    of an episode each agent's info holds ``episode``: the warehouse's team metrics
-    (``WarehouseCore.episode_metrics``) and the agent's own ``robot_*`` entries.
+    it is (an obstacle for the others), is ``terminated`` on that step (with
+    ``decision_period_s``: at the end of the step it ran out in) and leaves :attr:`agents`; the
+    others go on. ``max_cycles`` control steps truncate every live agent (never a
+    termination; a held decision is cut short there); the episode also ends when every robot
+    is out of battery. On the last step of an episode each agent's info holds ``episode``: the
+    warehouse's team metrics (``WarehouseCore.episode_metrics``) and the agent's own
+    ``robot_*`` entries.
 
     **State** (``state()``, ``state_space``): the warehouse's global true state for
     centralised critics (``hhamr_env.warehouse.layout.StateLayout``), as in
@@ -92,12 +106,21 @@ class MotivationParallelEnv(
         controller_config: Baseline controller config path (default: the shipped one).
         controller_overrides: Baseline config fields to override (e.g. ``fatigue=False``).
         render_mode: None or ``"rgb_array"``.
+        decision_period_s: Seconds an action is held (a multiple of the control step), or
+            None: a decision every control step (the default).
+        additive: Residual mode with an additive term as well as the gain (default False;
+            needs ``mode="residual"`` and ``normalized_actions=True``).
+        observation: ``"belief"`` (default) or ``"rich"``.
         **scenario_overrides: Scenario overrides (``n_robots=3``, ...).
 
     Raises:
-        ValueError: For an unknown mode or render mode, or a bad scenario.
+        ValueError: For an unknown mode or render mode, a bad interface option (named, with
+            the messages of :class:`~policies.learned.vec.MotivationVecEnv`), or a bad
+            scenario.
 
-    **Version history.** v0: first release.
+    **Version history.** v0: first release; the interface options ``decision_period_s``,
+    ``additive`` and ``observation`` were added later (their defaults are the first release's
+    env bit for bit).
 
     """
 
@@ -117,6 +140,10 @@ class MotivationParallelEnv(
         controller_config: str | Path | None = None,
         controller_overrides: dict[str, Any] | None = None,
         render_mode: str | None = None,
+        *,
+        decision_period_s: float | None = None,
+        additive: bool = False,
+        observation: str = "belief",
         **scenario_overrides: Any,
     ) -> None:
         check_scenario_overrides(scenario_overrides, type(self).__name__)
@@ -127,10 +154,17 @@ class MotivationParallelEnv(
             controller_config=controller_config,
             controller_overrides=controller_overrides,
             render_mode=render_mode,
+            normalized_actions=normalized_actions,
+            decision_period_s=decision_period_s,
+            additive=additive,
+            observation=observation,
             **scenario_overrides,
         )
         self.mode: MotivationMode = self.env.mode
-        self.normalized_actions = bool(normalized_actions)
+        self.normalized_actions = self.env.normalized_actions
+        self.additive, self.observation = self.env.additive, self.env.observation
+        self.decision_period_s = decision_period_s
+        self.decision_ticks = self.env.decision_ticks
         self.render_mode = render_mode
         self.metadata = {**type(self).metadata, "render_fps": self.env.metadata["render_fps"]}
         self.warehouse = self.env.warehouse
@@ -141,13 +175,14 @@ class MotivationParallelEnv(
         self.possible_agents: list[str] = [f"robot_{i}" for i in range(n)]
         self.agents: list[str] = []
         self._index = {a: i for i, a in enumerate(self.possible_agents)}
-        native = motivation_action_space(self.mode, b)
+        native = motivation_action_space(self.mode, b, self.additive)
+        n_a = int(native.shape[0])
         self._obs_spaces = {
             a: spaces.Box(self.features.low, self.features.high, dtype=np.float32)
             for a in self.possible_agents
         }
         self._act_spaces = {
-            a: spaces.Box(-1.0, 1.0, shape=(b,), dtype=np.float32)
+            a: spaces.Box(-1.0, 1.0, shape=(n_a,), dtype=np.float32)
             if self.normalized_actions
             else spaces.Box(native.low, native.high, dtype=np.float32)
             for a in self.possible_agents
@@ -162,7 +197,7 @@ class MotivationParallelEnv(
             )
         )
         self.state_space = spaces.Box(-bound, bound, shape=(core.state_dim,), dtype=np.float32)
-        self._actions = np.zeros((n, b))
+        self._actions = np.zeros((n, n_a))
 
     # -- names -----------------------------------------------------------------------------------
 
@@ -210,7 +245,7 @@ class MotivationParallelEnv(
         dict[str, bool],
         dict[str, dict[str, Any]],
     ]:
-        """Apply every live agent's motivations (or gains) and run one control step.
+        """Apply every live agent's motivations (or gains) and run one decision (see the card).
 
         Args:
             actions: ``{agent: (B,) action}``; see the card for missing and ended agents.
@@ -242,12 +277,13 @@ class MotivationParallelEnv(
                 continue
             problem = action_problem(a, (b,))
             if problem is not None:
+                per = "a gain, then a term" if self.additive else "one entry"
                 raise ValueError(
-                    f"action of {agent} must have shape ({b},) of finite real numbers (one "
-                    f"entry per behaviour: {list(self.behaviour_names)}); it {problem}"
+                    f"action of {agent} must have shape ({b},) of finite real numbers ({per} "
+                    f"per behaviour: {list(self.behaviour_names)}); it {problem}"
                 )
             act[i] = np.asarray(a, dtype=np.float64)
-        res = self.env.tick(act, normalized=self.normalized_actions)
+        res = self.env.tick(act)
         feats = self.features()[0]
         rew = res.rewards[0].tolist()
         term = res.terminated[0].tolist()
@@ -296,6 +332,7 @@ def parallel_env(
         mode: ``"override"`` or ``"residual"``.
         max_cycles: Steps per episode (default: the scenario's).
         **kwargs: The other arguments of :class:`MotivationParallelEnv` (``normalized_actions``,
+            the interface options ``decision_period_s``, ``additive`` and ``observation``,
             ``render_mode``, controller config and scenario overrides).
 
     """
