@@ -39,12 +39,13 @@ def entry_point(kernel: Callable[..., Any], args: tuple[Any, ...]) -> Callable[.
     """Return ``kernel`` compiled for the types of ``args``, called without numba's type dispatch.
 
     On every call numba types each argument to pick the compiled version; for the core's state
-    (a NamedTuple of 31 arrays) and statics (29 tables) that is most of a kernel call at one env
-    (~70 of ~110 us for :func:`drive_kernel`, measured; docs/mujoco.md, "Speed"). The MuJoCo
-    core passes the same arrays on every step, so it resolves the compiled version once (our
-    choice): the caller must pass arguments of exactly these types (the same arrays, or arrays
-    of the same dtype, dimensions and layout, and scalars of the same kind), which the entry
-    point does not check. Without numba, or with its JIT disabled, ``kernel`` itself.
+    (a NamedTuple of 31 arrays) and statics (29 tables) that is a large part of a kernel call at
+    one env (:func:`drive_kernel`: 35.7 us through the dispatcher, 21.8 us through the entry
+    point; docs/mujoco.md, "Speed"). The MuJoCo core passes the same arrays on every step, so it
+    resolves the compiled version once (our choice): the caller must pass arguments of exactly
+    these types (the same arrays, or arrays of the same dtype, dimensions and layout, and
+    scalars of the same kind), which the entry point does not check. Without numba, or with its
+    JIT disabled, ``kernel`` itself.
     """
     compile_sig = getattr(kernel, "compile", None)
     if compile_sig is None or not compiled():

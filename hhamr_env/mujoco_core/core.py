@@ -435,8 +435,8 @@ class MujocoCore(ScenarioCore):
         so the numbers and the generator's state after them are the 2D core's (a test compares
         the two). Our choice, for speed: with at most :data:`SCALAR_POISSON` docks in the batch
         the Poisson arrivals are drawn one dock at a time, which numpy computes with the same
-        per-element sampler as the array call, at ~2 us a draw instead of ~40 us for the array
-        call's checks and broadcasting.
+        per-element sampler as the array call, at ~3 us for one dock instead of ~30 us for the
+        array call's checks and broadcasting (docs/mujoco.md, "Speed").
         """
         rng, ws = self._rng, self._ws
         rng.standard_normal(dtype=np.float32, out=ws.normals)
