@@ -402,7 +402,7 @@ class MujocoCore(ScenarioCore):
         The kernels always get the same arrays (or, for the step's random draws, arrays of
         fixed types), so their compiled versions are looked up once here instead of on every
         call (:func:`hhamr_env.mujoco_core._task.entry_point`: numba's per-call typing of the
-        state and the statics was the largest single cost of a one-env step).
+        state and the statics was a large part of each kernel call at one env).
         """
         ws, st, wm = self._ws, self.params.statics, self.wm
         self._drive_args = (
