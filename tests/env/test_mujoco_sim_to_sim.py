@@ -117,3 +117,22 @@ def test_the_summary_compares_each_variant_with_its_default_on_each_core(tmp_pat
     rows = [x for x in text.splitlines() if x.startswith("| f4-inflation |")]
     got = [r.rsplit("|", 2)[1].strip() for r in rows if "deliveries / h" in r]
     assert got == ["**8.0 [8.0, 8.0]**", "**10.0 [10.0, 10.0]**"]
+
+
+def test_the_learned_inflation_preset_runs_the_motivation_run_with_the_contact_rates() -> None:
+    from hhamr_env import load_scenario
+    from train.benchmarks.sim_to_sim import CONTACT_INFLATION
+    from train.evaluation.presets import load_preset
+    from train.evaluation.spec import _resolve
+
+    specs = load_preset("sim-to-sim-learned-inflation").controller_specs()
+    assert [s.physics for s in specs] == ["2d", "mujoco"]
+    run = Path("docs/results/runs/motivation-factory-4-s0")
+    for s in specs:
+        assert s.run == run and dict(s.kwargs) == {"contact_inflation": CONTACT_INFLATION}
+    # the run folder's controller takes the override: its baseline's localiser inflates
+    factory = _resolve(specs[0], load_scenario("factory-4"))
+    ctrl = factory(load_scenario("factory-4"), 1, **dict(specs[0].kwargs))
+    ci = ctrl.baseline._contact_inflation
+    assert (ci.position_rate, ci.heading_rate) == (0.4, 0.5)
+    assert factory(load_scenario("factory-4"), 1).baseline._contact_inflation is None
