@@ -119,17 +119,27 @@ def test_the_summary_compares_each_variant_with_its_default_on_each_core(tmp_pat
     assert got == ["**8.0 [8.0, 8.0]**", "**10.0 [10.0, 10.0]**"]
 
 
-def test_the_learned_inflation_preset_runs_the_motivation_run_with_the_contact_rates() -> None:
+@pytest.mark.parametrize(
+    ("preset", "run"),
+    [
+        ("sim-to-sim-learned-inflation", "motivation-factory-4-s0"),
+        ("sim-to-sim-learned-inflation-tactic", "tactic-factory-4-s0"),
+        ("sim-to-sim-learned-inflation-end-to-end", "end-to-end-factory-4-s0"),
+    ],
+)
+def test_the_learned_inflation_presets_run_a_learned_run_with_the_contact_rates(
+    preset: str, run: str
+) -> None:
     from hhamr_env import load_scenario
     from train.benchmarks.sim_to_sim import CONTACT_INFLATION
     from train.evaluation.presets import load_preset
     from train.evaluation.spec import _resolve
 
-    specs = load_preset("sim-to-sim-learned-inflation").controller_specs()
+    specs = load_preset(preset).controller_specs()
     assert [s.physics for s in specs] == ["2d", "mujoco"]
-    run = Path("docs/results/runs/motivation-factory-4-s0")
     for s in specs:
-        assert s.run == run and dict(s.kwargs) == {"contact_inflation": CONTACT_INFLATION}
+        assert s.run == Path("docs/results/runs") / run
+        assert dict(s.kwargs) == {"contact_inflation": CONTACT_INFLATION}
     # the run folder's controller takes the override: its baseline's localiser inflates
     factory = _resolve(specs[0], load_scenario("factory-4"))
     ctrl = factory(load_scenario("factory-4"), 1, **dict(specs[0].kwargs))
