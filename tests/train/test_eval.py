@@ -43,6 +43,17 @@ def test_parse_specs() -> None:
     assert (s.label, s.run) == ("learned", Path("runs/motivation"))
 
 
+def test_a_run_folder_takes_values_with_colons_and_paths() -> None:
+    """A mapping value holds ':' and a file value '/': the keywords start at the first 'key='."""
+    text = "m=runs/m@mujoco:contact_inflation={position_rate: 0.4, heading_rate: 0.5}"
+    s = parse_controller_spec(text)
+    assert (s.label, s.run, s.physics) == ("m", Path("runs/m"), "mujoco")
+    assert dict(s.kwargs) == {"contact_inflation": {"position_rate": 0.4, "heading_rate": 0.5}}
+    s = parse_controller_spec("runs/t:behaviours=baseline/behaviours-contact.yaml,fatigue=false")
+    assert s.run == Path("runs/t")
+    assert dict(s.kwargs) == {"behaviours": "baseline/behaviours-contact.yaml", "fatigue": False}
+
+
 @pytest.mark.parametrize(
     ("text", "match"),
     [

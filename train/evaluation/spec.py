@@ -10,6 +10,7 @@ import functools
 import importlib
 import inspect
 import os
+import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -108,6 +109,10 @@ def _looks_like_path(spec: str) -> bool:
     return "/" in spec or os.sep in spec or spec.startswith((".", "~"))
 
 
+#: Where the keywords of a run-folder spec start: a ':' followed by an identifier and '='.
+_KWARGS_START = re.compile(r":(?=\s*[A-Za-z_]\w*\s*=)")
+
+
 def _parse_kwargs(text: str, where: str) -> dict[str, Any]:
     example = "e.g. baseline:fatigue=false,composition=softmax"
     out: dict[str, Any] = {}
@@ -165,9 +170,11 @@ def parse_controller_spec(text: str) -> ControllerSpec:
     # part before the first ':' decides whether the spec is a path
     if _looks_like_path(spec.partition(":")[0] if ":" in spec else spec):
         path, kwargs = spec, {}
-        base, colon, tail = spec.rpartition(":")
-        if colon and "=" in tail and "/" not in tail:
-            path, kwargs = base, _parse_kwargs(tail, text)
+        # the keywords start at the first ':' followed by 'key=' (a value may hold ':' and '/':
+        # contact_inflation={position_rate: 0.4}, behaviours=baseline/behaviours.yaml)
+        start = _KWARGS_START.search(spec)
+        if start is not None and start.start() > 0:
+            path, kwargs = spec[: start.start()], _parse_kwargs(spec[start.end() :], text)
         path, physics = _split_physics(path, text)
         if "+" in path and not Path(path).expanduser().is_dir():
             parts = [p.strip() for p in path.split("+")]
