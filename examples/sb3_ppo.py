@@ -7,6 +7,7 @@ it asks for --trust-run-folder: trust only your own files; docs/security.md).
     python examples/sb3_ppo.py [TIMESTEPS] [OUT_DIR]
 """
 
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -27,7 +28,9 @@ model.learn(total_timesteps=timesteps)
 model.save(out / "ppo_tiny.zip")
 
 # the same model next to the baseline on paired seeds (report in OUT_DIR/eval)
-cmd = ["hhamr", "eval", "--scenario", "tiny", "--seeds", "2", "--minutes", "0.5", "--no-progress"]
+# the hhamr command installed beside this Python (found even when its venv is not activated)
+hhamr = shutil.which("hhamr", path=str(Path(sys.executable).parent)) or "hhamr"
+cmd = [hhamr, "eval", "--scenario", "tiny", "--seeds", "2", "--minutes", "0.5", "--no-progress"]
 cmd += ["--out", str(out / "eval"), "--trust-run-folder"]
 cmd += ["--controllers", "baseline", f"ppo=sb3:{out / 'ppo_tiny.zip'}"]
 subprocess.run(cmd, check=True)
