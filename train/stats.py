@@ -77,6 +77,7 @@ __all__ = [
     "MethodComparison",
     "crossed_bootstrap_ci",
     "holm",
+    "join_results",
     "merge_summaries",
     "method_summary",
     "paired_tests",
@@ -493,6 +494,67 @@ def summarise_results(
     return {"format": SUMMARY_FORMAT, "version": 1, "results": str(path), **body}
 
 
+def _same_row(a: Mapping[str, Any], b: Mapping[str, Any]) -> bool:
+    for k in set(a) | set(b):
+        if k == "spec":  # the same controller may be spelled with another path
+            continue
+        x, y = a.get(k), b.get(k)
+        if isinstance(x, float) and isinstance(y, float) and math.isnan(x) and math.isnan(y):
+            continue
+        if x != y:
+            return False
+    return True
+
+
+def join_results(paths: Sequence[str | os.PathLike[str]]) -> list[dict[str, Any]]:
+    """Join the rows of several ``results.csv`` of the same episodes into one table.
+
+    So that controllers evaluated in different calls (the same scenario, seeds, minutes and
+    batch seed) can be compared with :func:`summarise_results` as if they had been one call. A
+    controller label that two files share must have the same values on every episode (it is
+    then the same controller on the same episodes, e.g. the reference, and is kept once);
+    otherwise the join is refused.
+
+    Raises:
+        ValueError: If fewer than two files are given, the files' episodes (episode index and
+            seed) differ, or a shared label differs between two files.
+
+    """
+    from train.evaluation.results import read_results_csv
+
+    if len(paths) < 2:
+        raise ValueError("join needs two or more results.csv files")
+    out: list[dict[str, Any]] = []
+    seen: dict[str, tuple[str, list[dict[str, Any]]]] = {}
+    episodes: tuple[tuple[int, int], ...] | None = None
+    first = ""
+    for path in paths:
+        rows = read_results_csv(path)
+        by: dict[str, list[dict[str, Any]]] = {}
+        for r in rows:
+            by.setdefault(str(r["controller"]), []).append(r)
+        for label, rs in by.items():
+            eps = tuple((int(r["episode"]), int(r["seed"])) for r in rs)
+            if episodes is None:
+                episodes, first = eps, f"{path} ({label})"
+            elif eps != episodes:
+                raise ValueError(
+                    f"{path}: controller {label!r} ran other episodes than {first}; a join "
+                    "needs the same scenario, --seeds, --minutes and --seed in every call"
+                )
+            if label in seen:
+                other, prev = seen[label]
+                if not all(_same_row(a, b) for a, b in zip(prev, rs, strict=True)):
+                    raise ValueError(
+                        f"controller {label!r} differs between {other} and {path}: two "
+                        "controllers share a label; rename one in its eval call or preset"
+                    )
+                continue
+            seen[label] = (str(path), rs)
+            out.extend(rs)
+    return out
+
+
 def summary_markdown(summary: Mapping[str, Any]) -> str:
     """Return the method table of a summary as a Markdown section (``report.md`` ends with it).
 
@@ -611,12 +673,31 @@ def main(argv: Sequence[str] | None = None) -> int:
     stdout), so shipped evaluations can be re-read by method without running them again.
     ``python -m train.stats merge [NAME=]SUMMARY.json ... --out FILE`` joins the summaries
     of several evaluations (:func:`merge_summaries`; NAME defaults to the file's folder).
+    ``python -m train.stats join A/results.csv B/results.csv --out C/results.csv`` joins the
+    rows of evaluations of the same episodes (:func:`join_results`).
     """
     import argparse
     import json
     import sys
 
     args_list = list(sys.argv[1:] if argv is None else argv)
+    if args_list[:1] == ["join"]:
+        j = argparse.ArgumentParser(prog="python -m train.stats join")
+        j.add_argument("results", nargs="+", help="results.csv files of the same episodes")
+        j.add_argument("--out", required=True, help="the joined results.csv")
+        jargs = j.parse_args(args_list[1:])
+        try:
+            from train.evaluation.results import write_results_csv
+
+            joined = join_results(jargs.results)
+            Path(jargs.out).parent.mkdir(parents=True, exist_ok=True)
+            write_results_csv(jargs.out, joined)
+        except (OSError, ValueError) as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        labels = list(dict.fromkeys(str(r["controller"]) for r in joined))
+        print(f"wrote {jargs.out}: {len(labels)} controllers ({', '.join(labels)})")
+        return 0
     if args_list[:1] == ["merge"]:
         m = argparse.ArgumentParser(prog="python -m train.stats merge")
         m.add_argument("summaries", nargs="+", help="[NAME=]summary.json")

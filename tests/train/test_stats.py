@@ -244,3 +244,39 @@ def test_merged_summaries_get_holm_over_every_comparison(tmp_path):
     assert [d["holm_p"] for d in ds] == pytest.approx([d["t_p"] for d in ds])
     np.testing.assert_allclose([d["holm_p_all"] for d in ds], holm([d["t_p"] for d in ds]))
     assert main(["merge", paths[0], paths[0]]) == 2  # two summaries of one name
+
+
+def test_join_results_of_two_calls_on_the_same_episodes(tmp_path, capsys):
+    from train.evaluation.results import read_results_csv, write_results_csv
+    from train.stats import main
+
+    def csv(name, values, seed0=1000):
+        rows = _rows(values)
+        for r in rows:
+            r["seed"] = seed0 + int(r["episode"])
+            r["world_digest"] = f"{r['controller']}-{r['episode']}"
+        path = tmp_path / name
+        write_results_csv(path, rows)
+        return path
+
+    a = csv("a.csv", {"hand": [10.0, 12.0], "old": [11.0, 13.0]})
+    b = csv("b.csv", {"hand": [10.0, 12.0], "new": [12.0, 15.0]})
+    out = tmp_path / "j" / "results.csv"
+    assert main(["join", str(a), str(b), "--out", str(out)]) == 0
+    assert "3 controllers (hand, old, new)" in capsys.readouterr().out
+    rows = read_results_csv(out)
+    assert [r["controller"] for r in rows] == ["hand", "hand", "old", "old", "new", "new"]
+    s = tmp_path / "s.json"
+    argv = [str(out), "--headline", "throughput_per_hour", "--reference", "old", "--out", str(s)]
+    assert main(argv) == 0
+    # new - old, paired on the two episodes: (1 + 2) / 2
+    assert json.loads(s.read_text())["methods"]["new"]["difference"]["mean"] == pytest.approx(1.5)
+    # the shared label with other values is refused, and so are other episodes
+    c = csv("c.csv", {"hand": [10.0, 99.0]})
+    assert main(["join", str(a), str(c), "--out", str(tmp_path / "x.csv")]) == 2
+    assert "controller 'hand' differs between" in capsys.readouterr().err
+    d = csv("d.csv", {"other": [1.0, 2.0]}, seed0=2000)
+    assert main(["join", str(a), str(d), "--out", str(tmp_path / "y.csv")]) == 2
+    assert "ran other episodes" in capsys.readouterr().err
+    assert not (tmp_path / "x.csv").exists() and not (tmp_path / "y.csv").exists()
+    assert main(["join", str(a), "--out", str(tmp_path / "z.csv")]) == 2
