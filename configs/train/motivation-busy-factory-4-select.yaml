@@ -26,8 +26,14 @@
 # anneal_steps to 2048) trained and made 5 selection rounds and the reference, 6 x 32 episodes
 # of 3000 steps, in 375 s (wall_seconds of its run.yaml), about 55-60 s per 32-episode round.
 #
+# The study's runs (seeds 0-4, 100 k decisions, about 500 s each with two trainings at a time):
+# docs/results/runs/motivation-busy-factory-4-select-sS, evaluated by
+# configs/eval/learned-study-busy-select.yaml; continued to 300 k decisions
+# (docs/results/runs/resumed-300k/, configs/eval/learned-study-busy-select-300k.yaml); the
+# results: docs/learning.md, "Checkpoint selection, the penalty and the budget".
+#
 #   hhamr train motivation --config configs/train/motivation-busy-factory-4-select.yaml --seed 0
-#   hhamr eval --preset learned-study-busy --controllers selected-s0=runs/motivation-busy-factory-4-select-s0/best ...
+#   hhamr eval --preset learned-study-busy-select --out out/busy-factory-4-select
 kind: motivation
 algo: PPO
 policy: MlpPolicy

@@ -49,14 +49,48 @@ reports:
     scenario: busy-factory-4
     summary: tactic-dagger-busy-factory-4/summary.json
     note: The event-driven DAgger coordinator (one training seed) and its control.
+  - name: motivation-busy-select-factory-4
+    scenario: busy-factory-4
+    summary: busy-factory-4-select/summary.json
+    include: [motivation-busy-select, motivation-busy-select-final]
+    note: >-
+      The same interface and budget with checkpoint selection on throughput (5 rounds of 32
+      validation warehouses) and an annealed penalty toward the hand-crafted action, 5 training
+      seeds; the selected (best/) and the final policies. Its control equals the hand-crafted
+      controller on every episode, as the motivation-busy report's does (the same interface),
+      so only the two learned methods enter the study.
+  - name: motivation-busy-select-300k-factory-4
+    scenario: busy-factory-4
+    summary: busy-factory-4-select-300k/summary.json
+    note: >-
+      The five runs of the selection preset continued to 300 k decisions (3x), the policy
+      selected over all 15 validation rounds.
+  - name: motivation-busy-select-300k-confirm
+    scenario: busy-factory-4
+    results: busy-factory-4-select-300k-confirm/results.csv
+    headline: throughput_per_hour
+    minutes: 10
+    methods:
+      hand-crafted: [hand-crafted]
+      motivation-busy-select-300k: [select-300k-s0, select-300k-s1, select-300k-s2, select-300k-s3, select-300k-s4]
+    note: >-
+      The same controllers on 80 fresh episodes (batch seed 2000), run after the 16-episode
+      report as its confirmation; two calls joined by train.stats join.
 documents:
   - README.md
   - ../../learning.md
   - ../../../README.md
-# Reports the docs cite that are not in the family: the first study's runs evaluated, without
-# retraining, on other scenarios (docs/learning.md, "Generalisation"); their differences are
-# per policy and uncorrected, and the docs say so.
+# Reports the docs cite that are not in the family: the ablations of the busy-factory-4
+# motivation preset (each variant against the full preset, not against the hand-crafted
+# controller), and the first study's runs evaluated, without retraining, on other scenarios
+# (docs/learning.md, "Generalisation"); their differences are per policy and uncorrected, and
+# the docs say so.
 excluded:
+  - report: busy-factory-4-ablations
+    why: >-
+      the motivation preset with one option switched off, 2 training seeds per variant: each
+      variant is compared with the full preset (summary-vs-full.json, its own Holm family), not
+      a learned-vs-hand-crafted comparison
   - report: ../generalisation-hetero-6
     why: transfer of the factory-4 runs to another scenario, not a comparison of the study
   - report: ../generalisation-factory-6
