@@ -86,6 +86,12 @@ documents:
 # (docs/learning.md, "Generalisation"); their differences are per policy and uncorrected, and
 # the docs say so.
 excluded:
+  - report: factory-4
+    why: >-
+      the first study's runs re-evaluated on throughput with the controller config their
+      folders carry, which today builds another controller than the reference the first study
+      compared with (72.6 deliveries per hour against 83.0 on the same worlds): not a
+      regeneration of learned-factory-4, whose comparisons stay in the family
   - report: busy-factory-4-ablations
     why: >-
       the motivation preset with one option switched off, 2 training seeds per variant: each
