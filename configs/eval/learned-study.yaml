@@ -5,7 +5,12 @@
 # the hand-crafted controller on the headline metric, throughput per hour (train.metrics:
 # first deliveries + dispatches; relocations excluded).
 #
-#   hhamr eval --preset learned-study --out docs/results/learned-study
+#   hhamr eval --preset learned-study --out docs/results/learned-study/factory-4
+#
+# (docs/results/learned-study/factory-4 is this call. Its reference is built from the config the
+# first study's run folders carry, which today gives another controller than the first study's
+# reference, baseline-queue: 72.6 deliveries per hour against 83.0 on the same worlds; its
+# README says why it is not in the study's family.)
 #   hhamr eval --preset learned-study --set freight.arrival.phases.heavy.rate=0.08 \
 #       --set freight.arrival.phases.normal.rate=0.04 --out out/learned-study-busy
 #
