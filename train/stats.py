@@ -83,6 +83,7 @@ __all__ = [
     "paired_tests",
     "summarise_results",
     "summary_markdown",
+    "t_interval",
 ]
 
 #: ``format`` field of ``summary.json``.
@@ -220,6 +221,21 @@ def crossed_bootstrap_ci(
     return (float(low), float(high))
 
 
+def t_interval(values: ArrayLike, confidence: float = CONFIDENCE) -> tuple[float, float]:
+    """Return the t interval of the mean of ``values``: ``mean ± t(n-1) * sd / sqrt(n)``.
+
+    ``(mean, mean)`` for values without spread, ``(nan, nan)`` for fewer than 2.
+    """
+    from scipy import stats
+
+    v = np.asarray(values, dtype=np.float64).ravel()
+    if v.size < 2:
+        return (math.nan, math.nan)
+    mean, sd = float(v.mean()), float(v.std(ddof=1))
+    half = float(stats.t.ppf(0.5 + confidence / 2.0, v.size - 1)) * sd / math.sqrt(v.size)
+    return (mean - half, mean + half)
+
+
 @dataclass(frozen=True, slots=True)
 class PairedTests:
     """The tests of a paired difference (:func:`paired_tests`).
@@ -282,13 +298,10 @@ def paired_tests(
     nan = math.nan
     t_p, t_ci, w_p = nan, (nan, nan), nan
     if n >= 2:
-        sd = float(v.std(ddof=1))
-        if sd > 0.0:
-            half = float(stats.t.ppf(0.5 + confidence / 2.0, n - 1)) * sd / math.sqrt(n)
-            t_ci = (mean - half, mean + half)
+        t_ci = t_interval(v, confidence)
+        if float(v.std(ddof=1)) > 0.0:
             t_p = float(stats.ttest_1samp(v, 0.0).pvalue)
         else:
-            t_ci = (mean, mean)
             t_p = 1.0 if mean == 0.0 else 0.0
         if np.any(v != 0.0):
             with warnings.catch_warnings():

@@ -83,16 +83,12 @@ class BudgetCurve:
 
 
 def t_interval(values: NDArray[np.float64]) -> tuple[float, float, float]:
-    """Mean and t interval of ``values`` (NaN interval for fewer than 2)."""
-    from scipy import stats
+    """Mean and t interval of ``values`` (:func:`train.stats.t_interval`; NaN for fewer than 2)."""
+    from train.stats import t_interval as interval
 
     v = np.asarray(values, dtype=np.float64)
     mean = float(v.mean()) if v.size else math.nan
-    if v.size < 2:
-        return mean, math.nan, math.nan
-    half = float(stats.t.ppf(0.5 + CONFIDENCE / 2.0, v.size - 1)) * float(v.std(ddof=1))
-    half /= math.sqrt(v.size)
-    return mean, mean - half, mean + half
+    return (mean, *interval(v, CONFIDENCE))
 
 
 def load_runs(folders: Sequence[str | Path]) -> list[tuple[str, Any]]:
