@@ -911,8 +911,9 @@ def _copy_controller_config(cfg: TrainConfig, dest: Path) -> None:
     src = Path(cfg.controller.config) if cfg.controller.config else None
     src = src or shipped_path("controllers", "baseline.yaml")
     from hhamr_arch.config import load_controller_document, rebase_imports
+    from hhamr_arch.coordination import load_coordination_config, resolved_coordination_document
     from hhamr_arch.yamlio import load_yaml
-    from policies.baseline.controller import load_baseline_document
+    from policies.baseline.controller import load_baseline_document, resolved_baseline_document
 
     # extends: chains are written merged, so the run folder holds the whole controller
     data = load_baseline_document(src)
@@ -926,7 +927,16 @@ def _copy_controller_config(cfg: TrainConfig, dest: Path) -> None:
         else:
             target, source = rel, src.parent / rel
         (dest / target).parent.mkdir(parents=True, exist_ok=True)
-        doc = load_yaml(source, what="behaviours file", mapping=True) if key == "behaviours" else {}
+        if key == "coordination":  # every field written out, defaults included
+            resolved = resolved_coordination_document(load_coordination_config(source))
+            (dest / target).write_text(
+                f"# {source}, every field written out (defaults included)\n"
+                + yaml.safe_dump(resolved, sort_keys=False, default_flow_style=None),
+                encoding="utf-8",
+            )
+            data[key] = str(target)
+            continue
+        doc = load_yaml(source, what="behaviours file", mapping=True)
         files = [i for i in doc.get("imports") or [] if str(i).endswith(".py")]
         if "extends" in doc or files:  # a self-contained copy of the behaviours file
             merged = rebase_imports(load_controller_document(source), source.parent)
@@ -938,9 +948,16 @@ def _copy_controller_config(cfg: TrainConfig, dest: Path) -> None:
         else:
             shutil.copyfile(source, dest / target)
         data[key] = str(target)
-    text = yaml.safe_dump(data, sort_keys=False, default_flow_style=None)
+    # every field written out, defaults included, so that the folder builds the same
+    # controller under a later version whose defaults differ
+    text = yaml.safe_dump(
+        resolved_baseline_document(BaselineConfig.model_validate(data)),
+        sort_keys=False,
+        default_flow_style=None,
+    )
     (dest / "baseline.yaml").write_text(
-        f"# baseline controller config of this run (from {src}, overrides applied)\n{text}",
+        f"# baseline controller config of this run (from {src}, overrides applied, every "
+        f"field written out)\n{text}",
         encoding="utf-8",
     )
 

@@ -58,6 +58,7 @@ from hhamr_arch.coordination.config import (
     build_group_coordinator,
     coordination_config_from_dict,
     load_coordination_config,
+    resolved_coordination_document,
 )
 from hhamr_arch.coordination.consensus import (
     ConsensusAssigner,
@@ -122,4 +123,5 @@ __all__ = [
     "coordination_config_from_dict",
     "load_coordination_config",
     "make_messages",
+    "resolved_coordination_document",
 ]

@@ -69,6 +69,7 @@ __all__ = [
     "build_group_coordinator",
     "coordination_config_from_dict",
     "load_coordination_config",
+    "resolved_coordination_document",
 ]
 
 
@@ -245,6 +246,27 @@ def coordination_config_from_dict(
             source=source,
         )
     return cfg
+
+
+def resolved_coordination_document(config: CoordinationConfig) -> dict[str, Any]:
+    """Return ``config`` as plain data with every field written out, defaults included.
+
+    The assigner's ``params`` are those of its parameter model (every parameter, defaults
+    included), so the document builds the same coordination under a later version whose
+    defaults differ: what run folders record (``controller/``). Loading the document
+    (:func:`coordination_config_from_dict`) gives a configuration equal to ``config`` but for
+    ``assignment.params``, which then lists every parameter.
+
+    Args:
+        config: A validated configuration (:func:`load_coordination_config`).
+
+    Returns:
+        A JSON- and YAML-safe mapping.
+
+    """
+    data = config.model_dump(mode="json", by_alias=True)
+    data["assignment"]["params"] = config.assigner_params().model_dump(mode="json")
+    return data
 
 
 def load_coordination_config(path: str | Path) -> CoordinationConfig:

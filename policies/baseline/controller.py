@@ -94,6 +94,7 @@ __all__ = [
     "RobotReport",
     "RolesConfig",
     "SiteChoiceConfig",
+    "resolved_baseline_document",
 ]
 
 #: Sections of :meth:`BaselineController.act` timed by :meth:`BaselineController.enable_timings`.
@@ -421,6 +422,29 @@ def load_baseline_config(
         }
         raise SpecError(issues_from_validation_error(exc, "", allowed), source=str(p)) from None
     return cfg, p.parent
+
+
+def resolved_baseline_document(config: BaselineConfig) -> dict[str, Any]:
+    """Return ``config`` as plain data with every field written out, defaults included.
+
+    The localiser section lists every parameter of its filter (the filter's config model), so
+    the document builds the same controller under a later version whose defaults differ: what
+    run folders record (``controller/baseline.yaml``). ``behaviours`` and ``coordination``
+    stay the file names the config gives.
+
+    Args:
+        config: A validated config (:func:`load_baseline_config`).
+
+    Returns:
+        A JSON- and YAML-safe mapping that :func:`load_baseline_config` reads back to an equal
+        config (``localisation`` then lists every parameter).
+
+    """
+    from hhamr_arch.modules.localisation import parse_localiser_config
+
+    data = config.model_dump(mode="json")
+    data["localisation"] = parse_localiser_config(config.localisation).model_dump(mode="json")
+    return data
 
 
 class Actuation:

@@ -11,6 +11,7 @@ from hhamr_arch.coordination import (
     CoordinationScheme,
     HungarianAssigner,
     build_group_coordinator,
+    coordination_config_from_dict,
     load_coordination_config,
 )
 
@@ -116,3 +117,27 @@ def test_malformed_and_missing_files(tmp_path):
         load_coordination_config(p)
     with pytest.raises(CoordinationConfigError, match=r"nope\.yaml: coordination config not found"):
         load_coordination_config(tmp_path / "nope.yaml")
+
+
+@pytest.mark.parametrize(
+    "name",
+    sorted(
+        [f"baseline/{p.name}" for p in (CONFIGS.parent / "baseline").glob("coordination*.yaml")]
+        + [f"coordination/{p.name}" for p in CONFIGS.glob("*.yaml")]
+    ),
+)
+def test_resolved_document_reads_back_to_the_same_configuration(name: str) -> None:
+    from hhamr_arch.coordination import resolved_coordination_document
+
+    path = CONFIGS.parent / name
+    cfg = load_coordination_config(path)
+    doc = resolved_coordination_document(cfg)
+    back = coordination_config_from_dict(doc)
+    assert back.model_dump(exclude={"assignment"}) == cfg.model_dump(exclude={"assignment"})
+    assert back.assigner_params() == cfg.assigner_params()
+    assert back.assignment.model_dump(exclude={"params"}) == cfg.assignment.model_dump(
+        exclude={"params"}
+    )
+    # every parameter written out, defaults included
+    assert set(doc["assignment"]["params"]) == set(type(cfg.assigner_params()).model_fields)
+    assert resolved_coordination_document(back) == doc
