@@ -29,7 +29,10 @@ or from a script::
   different scenarios are refused with what to change.
 
 A run folder or a pair may end with ``:key=value,...`` overrides of the baseline controller
-config, as a registered controller.
+config, as a registered controller; ``config=FILE`` runs the policy inside another baseline
+controller config than the folder's ``controller/`` (for a folder written by a version that
+wrote only the fields it set: a later version fills the rest with its own defaults, so give the
+config that reproduces the run's controller, as ``configs/eval/learned-study.yaml`` does).
 
 The label (default: the spec itself) names the controller in the tables, plots and CSV. Every
 spec is checked before anything runs: unknown controllers, bad keys and bad values are refused

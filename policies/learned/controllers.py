@@ -448,15 +448,21 @@ class _SinglePolicy(_Learned):
     ) -> Callable[..., Controller]:
         """Return a factory ``(scenario, n_envs, **overrides)`` sharing one loaded policy.
 
-        The controllers use the run's baseline controller config (``controller/baseline.yaml``);
-        the overrides are fields of it (``fatigue=False``, ...). ``trust``: see
+        The controllers use the run's baseline controller config (``controller/baseline.yaml``)
+        unless ``config`` names another file (a run folder written by an earlier version,
+        whose controller config a later version reads with other defaults, is evaluated inside
+        the config that reproduces its controller: ``RUN:config=FILE``); the other overrides
+        are fields of it (``fatigue=False``, ...). ``trust``: see
         :func:`policies.learned.runs.load_run`.
         """
         policy = LearnedPolicy.load(folder, manifest, trust=trust)
-        config = folder / "controller" / "baseline.yaml"
+        own = folder / "controller" / "baseline.yaml"
 
-        def make(scenario: Any, n_envs: int = 1, **overrides: Any) -> Controller:
-            return cls(scenario, n_envs, policy=policy, config=config, **overrides)
+        def make(
+            scenario: Any, n_envs: int = 1, config: str | Path | None = None, **overrides: Any
+        ) -> Controller:
+            chosen = own if config is None else config
+            return cls(scenario, n_envs, policy=policy, config=chosen, **overrides)
 
         make.__name__ = f"load_run({folder})"
         return make
@@ -563,15 +569,17 @@ class LearnedCombinedController(_Learned):
         """
         m_policy = LearnedPolicy.load(*motivation, trust=trust)
         t_policy = LearnedPolicy.load(*tactic, trust=trust)
-        config = tactic[0] / "controller" / "baseline.yaml"
+        own = tactic[0] / "controller" / "baseline.yaml"
 
-        def make(scenario: Any, n_envs: int = 1, **overrides: Any) -> Controller:
+        def make(
+            scenario: Any, n_envs: int = 1, config: str | Path | None = None, **overrides: Any
+        ) -> Controller:
             return cls(
                 scenario,
                 n_envs,
                 motivation=m_policy,
                 tactic=t_policy,
-                config=config,
+                config=own if config is None else config,
                 **overrides,
             )
 

@@ -236,6 +236,7 @@ def handcrafted_via_tactic(
     decision_period_s: float | None = None,
     max_interval_s: float | None = None,
     hint: bool | None = None,
+    config: str | Path | None = None,
     **overrides: Any,
 ) -> Controller:
     """Return the tactic control (registered factory ``handcrafted-via-tactic``).
@@ -249,6 +250,8 @@ def handcrafted_via_tactic(
         max_interval_s: Longest gap between event decisions (default: the run's, else 30).
         hint: Whether the observation holds the hand-crafted assignment (it changes nothing
             the control decides; kept so the observation is the run's).
+        config: A baseline controller config to use instead of the run's (as for a learned
+            run, ``RUN:config=FILE``).
         **overrides: Fields of the baseline controller config.
 
     Raises:
@@ -261,10 +264,15 @@ def handcrafted_via_tactic(
         "max_interval_s": max_interval_s,
         "hint": hint,
     }
-    options, config = _options("tactic", run, TACTIC_OPTIONS, given)
+    options, own = _options("tactic", run, TACTIC_OPTIONS, given)
     folder = Path(run) if run else None
     return HandcraftedTacticControl(
-        scenario, n_envs, options=options, config=config, run=folder, **overrides
+        scenario,
+        n_envs,
+        options=options,
+        config=own if config is None else config,
+        run=folder,
+        **overrides,
     )
 
 
@@ -275,6 +283,7 @@ def handcrafted_via_motivation(
     decision_period_s: float | None = None,
     additive: bool | None = None,
     observation: str | None = None,
+    config: str | Path | None = None,
     **overrides: Any,
 ) -> Controller:
     """Return the motivation control (registered factory ``handcrafted-via-motivation``).
@@ -292,6 +301,8 @@ def handcrafted_via_motivation(
             false).
         observation: ``belief`` or ``rich`` (default: the run's, else ``belief``); it changes
             nothing the control decides, kept so the observation is the run's.
+        config: A baseline controller config to use instead of the run's (as for a learned
+            run, ``RUN:config=FILE``).
         **overrides: Fields of the baseline controller config.
 
     Raises:
@@ -304,8 +315,13 @@ def handcrafted_via_motivation(
         "additive": additive,
         "observation": observation,
     }
-    options, config = _options("motivation", run, MOTIVATION_OPTIONS, given)
+    options, own = _options("motivation", run, MOTIVATION_OPTIONS, given)
     folder = Path(run) if run else None
     return HandcraftedMotivationControl(
-        scenario, n_envs, options=options, config=config, run=folder, **overrides
+        scenario,
+        n_envs,
+        options=options,
+        config=own if config is None else config,
+        run=folder,
+        **overrides,
     )

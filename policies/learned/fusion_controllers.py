@@ -169,6 +169,7 @@ def handcrafted_via_fusion(
     scenario: Any,
     n_envs: int = 1,
     run: str | Path | None = None,
+    config: str | Path | None = None,
     **overrides: Any,
 ) -> Controller:
     """Return the fusion control (registered factory ``handcrafted-via-fusion``).
@@ -178,6 +179,8 @@ def handcrafted_via_fusion(
         n_envs: Parallel envs.
         run: A fusion run folder: its interface options and controller config
             (``controller/baseline.yaml``); default the shipped controller.
+        config: A baseline controller config to use instead of the run's (as for a learned
+            run, ``RUN:config=FILE``).
         **overrides: Fields of the baseline controller config.
 
     Raises:
@@ -186,8 +189,13 @@ def handcrafted_via_fusion(
     """
     from policies.learned.controls import _options
 
-    options, config = _options("fusion", run, FUSION_OPTIONS, {})
+    options, own = _options("fusion", run, FUSION_OPTIONS, {})
     folder = Path(run) if run else None
     return HandcraftedFusionControl(
-        scenario, n_envs, options=options, config=config, run=folder, **overrides
+        scenario,
+        n_envs,
+        options=options,
+        config=own if config is None else config,
+        run=folder,
+        **overrides,
     )

@@ -77,3 +77,29 @@ def test_override_mode_has_no_hand_crafted_action():
 
     with pytest.raises(RunFolderError, match="only the residual interface"):
         HandcraftedMotivationControl("tiny", 1, options={"mode": "override"})
+
+
+def test_runs_and_controls_take_another_controller_config(runs, tmp_path):
+    """``RUN:config=FILE`` runs a run's policy (or its control) inside another controller config,
+    for a folder whose own config a later version reads differently."""
+    import shutil
+
+    import yaml
+
+    from policies.registry import load_run
+
+    controls = {"motivation": "handcrafted-via-motivation", "tactic": "handcrafted-via-tactic"}
+    for kind, control in controls.items():
+        other = tmp_path / kind
+        shutil.copytree(runs[kind] / "controller", other)
+        doc = yaml.safe_load((other / "baseline.yaml").read_text(encoding="utf-8"))
+        own_radius = doc["queue_radius"]
+        assert own_radius != 0.75
+        doc["queue_radius"] = 0.75
+        (other / "baseline.yaml").write_text(yaml.safe_dump(doc), encoding="utf-8")
+        factory = load_run(runs[kind])
+        assert factory("tiny", 1).baseline.config.queue_radius == own_radius
+        moved = factory("tiny", 1, config=other / "baseline.yaml")
+        assert moved.baseline.config.queue_radius == 0.75
+        ctrl = make_controller(control, "tiny", 1, run=runs[kind], config=other / "baseline.yaml")
+        assert ctrl.baseline.config.queue_radius == 0.75
