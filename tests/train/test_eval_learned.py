@@ -289,3 +289,28 @@ def test_tactic_deviations_add_up(runs) -> None:
     assert off == round(res["decisions"] * (1.0 - res["agreement"]))
     with pytest.raises(RunFolderError, match="give a tactic run folder"):
         deviations(runs["motivation"], minutes=0.1)
+
+
+def test_report_notes_the_controller_config_a_run_runs_inside(runs, tmp_path) -> None:
+    """A given config=FILE is named; a folder whose config lists only some fields is flagged."""
+    from train.evaluation.results import _controller_notes
+
+    m = runs["motivation"]
+    assert _controller_notes(parse_controller_spec(f"m={m}")) == ()  # written in full
+    given = parse_controller_spec(f"m={m}:config=configs/controllers/baseline-queue.yaml")
+    (note,) = _controller_notes(given)
+    assert "`configs/controllers/baseline-queue.yaml` (given)" in note
+    assert f"`{m}/controller/baseline.yaml`" in note
+    old = tmp_path / "old"
+    shutil.copytree(m, old)
+    path = old / "controller" / "baseline.yaml"
+    doc = yaml.safe_load(path.read_text(encoding="utf-8"))
+    del doc["roles"], doc["sites"]
+    path.write_text(yaml.safe_dump(doc), encoding="utf-8")
+    (note,) = _controller_notes(parse_controller_spec(f"m={old}"))
+    assert "`roles`, `sites` take this version's defaults" in note
+    assert "RUN:config=FILE" in note
+    # a shipped folder of the first study, written before run folders wrote every field
+    first = Path(__file__).resolve().parents[2] / "docs/results/runs/motivation-factory-4-s0"
+    (note,) = _controller_notes(parse_controller_spec(f"m={first}"))
+    assert "(a folder written by an earlier version)" in note and "`roles`" in note

@@ -352,6 +352,41 @@ def _summary(
 
 
 def _controller_notes(spec: ControllerSpec) -> tuple[str, ...]:
+    """Return the setup lines about the controller config a run-folder controller runs inside."""
+    given = spec.kwargs.get("config")
+    if given is not None and spec.run_folders:
+        own = " and ".join(f"`{f}/controller/baseline.yaml`" for f in spec.run_folders)
+        return (f"baseline controller config: `{given}` (given), not the run's own {own}",)
+    partial = [n for f in spec.run_folders for n in _partial_config_note(f)]
+    return tuple(partial) + _combined_notes(spec)
+
+
+def _partial_config_note(folder: Path) -> tuple[str, ...]:
+    """Return a note when a run folder's controller config lists only some of its fields.
+
+    Folders written by earlier versions hold only the fields their config set; the others take
+    this version's defaults, which may not be those the run was trained inside.
+    """
+    from hhamr_arch.yamlio import load_yaml
+    from policies.baseline.controller import BaselineConfig
+
+    try:
+        doc = load_yaml(Path(folder) / "controller" / "baseline.yaml", mapping=True)
+    except Exception:
+        return ()
+    missing = sorted(set(BaselineConfig.model_fields) - set(doc))
+    if not missing:
+        return ()
+    return (
+        f"`{folder}/controller/baseline.yaml` lists {len(doc)} of the controller config's "
+        f"{len(BaselineConfig.model_fields)} fields (a folder written by an earlier version): "
+        f"{', '.join(f'`{m}`' for m in missing)} take this version's defaults; if those "
+        "changed since the run was trained, give the config it was trained inside "
+        "(`RUN:config=FILE`)",
+    )
+
+
+def _combined_notes(spec: ControllerSpec) -> tuple[str, ...]:
     """Return the setup lines about a combined controller's controller config."""
     if not spec.combined:
         return ()
