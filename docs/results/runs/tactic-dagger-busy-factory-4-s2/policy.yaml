@@ -1,0 +1,34 @@
+# the policy of this run, described for a load that runs no code from the folder
+# (policies.learned.runfiles; weights: the policy.pth entry of model.zip)
+format: hhamr-policy
+version: 1
+algo: MaskablePPO
+policy: MlpPolicy
+weights: model.zip:policy.pth
+observation_space:
+  type: Box
+  shape: [44]
+  dtype: float32
+  low: [0.0, 0.0, 0.0, -10.0, -10.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -10.0, -10.0, 0.0, 0.0, 0.0,
+    0.0, 0.0, 0.0, 0.0, 0.0, -10.0, -10.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -10.0, -10.0, 0.0,
+    0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+  high: [1.0, 1.0, 1.0, 10.0, 10.0, 1000.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 10.0, 10.0, 1000.0, 1.0,
+    1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 10.0, 10.0, 1000.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 10.0, 10.0, 1000.0,
+    1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]
+action_space:
+  type: MultiDiscrete
+  nvec: [4, 4, 4, 4]
+  dtype: int64
+  start: [0, 0, 0, 0]
+policy_kwargs:
+  net_arch: [64, 64]
+  activation_fn: Tanh
+  ortho_init: true
+  features_extractor_class: FlattenExtractor
+  features_extractor_kwargs: {}
+  share_features_extractor: true
+  normalize_images: true
+  optimizer_class: Adam
+  optimizer_kwargs: {eps: 1.0e-05}
+normalization: {file: normalization.npz, norm_obs: true, norm_reward: false, clip_obs: 10.0, clip_reward: 10.0,
+  gamma: 0.95, epsilon: 1.0e-08}
