@@ -47,8 +47,11 @@ reports:
       the throughput reward), 5 training seeds of 100 k decisions, and the control.
   - name: tactic-dagger-busy-factory-4
     scenario: busy-factory-4
-    summary: tactic-dagger-busy-factory-4/summary.json
-    note: The event-driven DAgger coordinator (one training seed) and its control.
+    minutes: 10
+    summary: tactic-dagger-busy-factory-4-5-seeds/summary.json
+    note: >-
+      The event-driven DAgger coordinator (five training seeds) and its control: the seed-0
+      report (tactic-dagger-busy-factory-4/) and seeds 1-4 on the same episodes, joined.
   - name: motivation-busy-select-factory-4
     scenario: busy-factory-4
     summary: busy-factory-4-select/summary.json
@@ -86,6 +89,10 @@ documents:
 # (docs/learning.md, "Generalisation"); their differences are per policy and uncorrected, and
 # the docs say so.
 excluded:
+  - report: tactic-dagger-busy-factory-4
+    why: >-
+      the seed-0 call of tactic-dagger-busy-factory-4-5-seeds, whose joined rows hold it (the
+      same hand-crafted, control and dagger-s0 rows): counted there
   - report: factory-4
     why: >-
       the first study's runs re-evaluated on throughput with the controller config their
