@@ -1,0 +1,58 @@
+# hhamr training run (policies.learned.runs describes the folder)
+format: hhamr-run
+version: 2
+kind: motivation
+algo: PPO
+policy: MlpPolicy
+name: motivation-busy-factory-4-short-horizon-s2
+command: hhamr train motivation --config configs/train/motivation-busy-factory-4-short-horizon.yaml
+  --seed 2 --out /work/runs-new --no-progress
+seed: 2
+timesteps: 100352
+wall_seconds: 541.21
+scenario: busy-factory-4
+n_envs: 8
+slots: 32
+env_kwargs:
+  mode: residual
+  decision_period_s: 1.0
+  additive: true
+  observation: rich
+  normalized_actions: true
+normalize: true
+last_eval:
+  timesteps: 100000
+  mean_reward: 10.5
+  best_timesteps: 100000
+  best_mean_reward: 10.5
+  evaluations: 1
+reference_eval:
+  what: gain 1 on every hand-crafted motivation (the baseline)
+  mean_reward: 12.0
+  std_reward: 1.0
+  n_episodes: 8
+  mean_length: 300.0
+versions:
+  python: 3.11.7
+  hhamr: 0.1.0
+  numpy: 2.4.6
+  torch: 2.13.0+cpu
+  stable-baselines3: 2.9.2
+  sb3-contrib: 2.9.2
+  gymnasium: 1.4.0
+git_commit: 15c14e14cd5393ed811201ae2166500a19f24067
+history:
+- command: hhamr train motivation --config configs/train/motivation-busy-factory-4-short-horizon.yaml
+    --seed 2 --out /work/runs-new --no-progress
+  seed: 2
+  timesteps: 100000
+  wall_seconds: 541.21
+  finished: '2026-12-18T17:40:30+00:00'
+digests:
+  controller/baseline.yaml: sha256:f34620cfc2839f88f9875a9831d603d60ced4dfd2681b78b12dd59f1a0e111c3
+  controller/baseline/behaviours.yaml: sha256:832c438004b757d4101ef0e819250556a0e804b75bfecc5b81a12dc342648ec4
+  controller/baseline/coordination-paper.yaml: sha256:d4d0234dfbe8201b77035144ee38c246974fbaa84c7da70c7cf216e0d28981bb
+  normalization.npz: sha256:5d5d43c2617829aaeebfe9593d4c763af2c40ce13054bac4ba06e07309ae997a
+  policy.yaml: sha256:c23bd1bebc5f99b786e0fb86aaacd3eb5f807f7dddbb526380a0ca9241993320
+  scenario.yaml: sha256:c87a46a795dd5d7ece791cfc5c63887e867062a52f86e7c48d26963d649acb4d
+  train.yaml: sha256:f9daaf994e66759f394538bef1d37f192f728c5a8a439c715cfbf193a5394359
