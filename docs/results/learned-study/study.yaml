@@ -16,16 +16,12 @@ reports:
       as its results.csv predates the throughput column.
   - name: fusion-factory-4
     scenario: factory-4
-    results: ../fusion-factory-4/results.csv
-    headline: throughput_per_hour
     minutes: 10
-    methods:
-      hand-crafted: [baseline]
-      control-fusion: [control]
-      fusion: [fusion]
+    summary: fusion-factory-4-5-seeds/summary.json
     note: >-
-      Learned fusion, one training seed at 1 M of the preset's 8 M robot-steps; the summary is
-      computed here from the report's results.csv (it ships none).
+      Learned fusion, five training seeds at 1 M of the preset's 8 M robot-steps, and its
+      control: the seed-0 report (../fusion-factory-4) and seeds 1-4 on the same episodes,
+      joined.
   - name: tactic-dagger-factory-4
     scenario: factory-4
     summary: tactic-dagger-factory-4/summary.json
@@ -89,6 +85,10 @@ documents:
 # (docs/learning.md, "Generalisation"); their differences are per policy and uncorrected, and
 # the docs say so.
 excluded:
+  - report: ../fusion-factory-4
+    why: >-
+      the seed-0 call of fusion-factory-4-5-seeds, whose joined rows hold it (the same
+      baseline, control and fusion rows): counted there
   - report: tactic-dagger-busy-factory-4
     why: >-
       the seed-0 call of tactic-dagger-busy-factory-4-5-seeds, whose joined rows hold it (the
