@@ -99,6 +99,10 @@ excluded:
       folders carry, which today builds another controller than the reference the first study
       compared with (72.6 deliveries per hour against 83.0 on the same worlds): not a
       regeneration of learned-factory-4, whose comparisons stay in the family
+  - report: busy-factory-4-ablations-3-seeds
+    why: >-
+      the ablations with a third training seed per variant and of the full preset
+      (summary-vs-full.json, its own Holm family), not a learned-vs-hand-crafted comparison
   - report: busy-factory-4-ablations
     why: >-
       the motivation preset with one option switched off, 2 training seeds per variant: each
