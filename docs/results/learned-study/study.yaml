@@ -5,15 +5,16 @@
 # A report listed with `include` contributes only those methods, so that a comparison two
 # reports share counts once in the study-wide Holm family.
 reports:
-  - name: learned-factory-4
+  - name: factory-4
     scenario: factory-4
-    minutes: 30
-    summary: ../learned-factory-4-by-method/summary-deliveries_per_hour.json
+    summary: factory-4/summary.json
+    include: [hand-crafted, motivation, tactic, tactic-long, both, end-to-end, control-tactic, control-motivation]
     note: >-
-      The first study's evaluation (docs/results/learned-factory-4, 20 x 30 min, batch seed
-      1000) re-read by method; its reference is the preset baseline-queue, the coordination the
-      runs were trained inside; headline deliveries per hour (box-to-box relocations included),
-      as its results.csv predates the throughput column.
+      The first study's runs regenerated on throughput inside the controller they were trained
+      in (configs/controllers/baseline-queue.yaml, given to every controller), on the first
+      study's 20 episodes x 30 min: the hand-crafted rows equal the first study's bit for bit,
+      the learned ones within floating-point drift (factory-4/README.md). baseline-today
+      (today's default baseline) is not a learned-vs-hand-crafted comparison and is left out.
   - name: fusion-factory-4
     scenario: factory-4
     minutes: 10
@@ -93,12 +94,10 @@ excluded:
     why: >-
       the seed-0 call of tactic-dagger-busy-factory-4-5-seeds, whose joined rows hold it (the
       same hand-crafted, control and dagger-s0 rows): counted there
-  - report: factory-4
+  - report: ../learned-factory-4-by-method
     why: >-
-      the first study's runs re-evaluated on throughput with the controller config their
-      folders carry, which today builds another controller than the reference the first study
-      compared with (72.6 deliveries per hour against 83.0 on the same worlds): not a
-      regeneration of learned-factory-4, whose comparisons stay in the family
+      the first study's evaluation on deliveries (relocations included), regenerated on
+      throughput by factory-4 (the same runs, episodes and controller): counted there
   - report: busy-factory-4-ablations-3-seeds
     why: >-
       the ablations with a third training seed per variant and of the full preset
