@@ -200,15 +200,16 @@ def test_shipped_summary_is_current_and_the_docs_tables_are_generated_from_it() 
             assert d["holm_p"] >= d["holm_p_report"] - 1e-12, (r["report"], r["method"])
 
 
-#: The first study's per-policy table (README.md, docs/learning.md): row label -> controller.
+#: The first study's per-policy tables (README.md on throughput with the study's Holm p,
+#: docs/learning.md on deliveries): row label -> controller of the regenerated report factory-4.
 _PER_POLICY = {
-    "learned residual motivations, seed 0": "motivation",
-    "learned mission assignment, seed 0": "tactic",
-    "both learned pieces (seed 0 runs)": "both",
-    "end-to-end robot 0 + 3 baseline robots": "end-to-end",
+    "learned residual motivations, seed 0": "motivation-s0",
+    "learned mission assignment, seed 0": "tactic-s0",
+    "both learned pieces (seed 0 runs)": "both-s0",
+    "end-to-end robot 0 + 3 baseline robots": "end-to-end-s0",
     "learned residual motivations, seed 1": "motivation-s1",
     "learned mission assignment, seed 1": "tactic-s1",
-    "learned mission assignment, 30-min training episodes": "tactic-long",
+    "learned mission assignment, 30-min training episodes": "tactic-long-s0",
 }
 
 
@@ -218,15 +219,15 @@ def _p_cell(p: float) -> str:
 
 def test_per_policy_tables_take_holm_and_bold_from_the_summary() -> None:
     shipped = json.loads((STUDY / "summary.json").read_text())
-    rows = {
-        r["controller"]: r for r in shipped["controllers"] if r["report"] == "learned-factory-4"
-    }
+    rows = {r["controller"]: r for r in shipped["controllers"] if r["report"] == "factory-4"}
+    assert set(_PER_POLICY.values()) <= set(rows)
     for doc in (ROOT / "README.md", ROOT / "docs/learning.md"):
         text = doc.read_text()
         for label, ctrl in _PER_POLICY.items():
             line = next(x for x in text.splitlines() if x.startswith(f"| {label} |"))
             cells = [c.strip() for c in line.strip("|").split("|")]
             r = rows[ctrl]
-            assert cells[3] == _p_cell(r["difference"]["holm_p"]), (doc.name, label)
+            if doc.name == "README.md":  # the throughput table carries the study's Holm p
+                assert cells[3] == _p_cell(r["difference"]["holm_p"]), (doc.name, label)
             # bold (a loss of that policy) exactly where the study's verdict is a loss
             assert cells[2].startswith("**") == (r["verdict"] == "loss"), (doc.name, label)
