@@ -268,8 +268,11 @@ def write_budget_curve(
     ax1.axhline(0.0, color="0.3", ls="--", lw=1)
     ax1.set_ylabel("learned − hand-crafted (paired)")
     k, n = len(curve.runs), int(curve.n_episodes.min())
+    from matplotlib.ticker import EngFormatter
+
     for ax in (ax0, ax1):
         ax.set_xlabel("training steps")
+        ax.xaxis.set_major_formatter(EngFormatter(sep=""))  # 100k, not 100000 (ticks collide)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="lower right")
     fig.suptitle(
