@@ -101,13 +101,20 @@ class _HandcraftedModel:
 
 
 def _options(
-    kind: str, run: str | Path | None, defaults: dict[str, Any], given: dict[str, Any]
-) -> tuple[dict[str, Any], Path | None]:
-    """Return the interface's env options and the controller config of ``run`` (if any)."""
+    kind: str,
+    run: str | Path | None,
+    defaults: dict[str, Any],
+    given: dict[str, Any],
+    config: str | Path | None = None,
+) -> tuple[dict[str, Any], str | Path | None]:
+    """Return the interface's env options and its controller config.
+
+    The config is ``config`` if given, else that of ``run`` (if any).
+    """
     from policies.learned.runs import read_manifest
 
     options = dict(defaults)
-    config = None
+    chosen = config
     if run:
         manifest = read_manifest(run)
         if manifest.get("kind") != kind:
@@ -116,9 +123,10 @@ def _options(
                 f"{manifest.get('kind')} run"
             )
         options.update({k: v for k, v in (manifest.get("env_kwargs") or {}).items()})
-        config = Path(run) / "controller" / "baseline.yaml"
+        if chosen is None:
+            chosen = Path(run) / "controller" / "baseline.yaml"
     options.update({k: v for k, v in given.items() if v is not None})
-    return options, config
+    return options, chosen
 
 
 class HandcraftedTacticControl(_Learned):
@@ -264,13 +272,13 @@ def handcrafted_via_tactic(
         "max_interval_s": max_interval_s,
         "hint": hint,
     }
-    options, own = _options("tactic", run, TACTIC_OPTIONS, given)
+    options, chosen = _options("tactic", run, TACTIC_OPTIONS, given, config)
     folder = Path(run) if run else None
     return HandcraftedTacticControl(
         scenario,
         n_envs,
         options=options,
-        config=own if config is None else config,
+        config=chosen,
         run=folder,
         **overrides,
     )
@@ -315,13 +323,13 @@ def handcrafted_via_motivation(
         "additive": additive,
         "observation": observation,
     }
-    options, own = _options("motivation", run, MOTIVATION_OPTIONS, given)
+    options, chosen = _options("motivation", run, MOTIVATION_OPTIONS, given, config)
     folder = Path(run) if run else None
     return HandcraftedMotivationControl(
         scenario,
         n_envs,
         options=options,
-        config=own if config is None else config,
+        config=chosen,
         run=folder,
         **overrides,
     )

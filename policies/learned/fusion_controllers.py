@@ -189,13 +189,13 @@ def handcrafted_via_fusion(
     """
     from policies.learned.controls import _options
 
-    options, own = _options("fusion", run, FUSION_OPTIONS, {})
+    options, chosen = _options("fusion", run, FUSION_OPTIONS, {}, config)
     folder = Path(run) if run else None
     return HandcraftedFusionControl(
         scenario,
         n_envs,
         options=options,
-        config=own if config is None else config,
+        config=chosen,
         run=folder,
         **overrides,
     )
